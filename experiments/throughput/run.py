@@ -30,7 +30,7 @@ from pathlib import Path
 from nlpik.experiments import metadata
 from nlpik.experiments.config import load_config
 from nlpik.experiments.runner import run_experiment
-from nlpik.experiments.store import TIMING_COLUMNS
+from nlpik.experiments.columns import TIMING_COLUMNS
 
 HERE = Path(__file__).resolve().parent
 ROOT = HERE.parents[1]

@@ -16,7 +16,7 @@ from pathlib import Path
 
 import pandas as pd
 
-from nlpik.experiments.store import TIMING_COLUMNS
+from nlpik.experiments.columns import TIMING_COLUMNS
 from nlpik.solvers.base import Solver
 
 

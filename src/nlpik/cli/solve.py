@@ -216,7 +216,7 @@ def print_solve(figure, problem, result, goals: list[dict], q0_desc: str, build_
     from rich.markup import escape
     from rich.table import Table
 
-    from nlpik.goals.base import ERROR_UNITS
+    from nlpik.measures import ERROR_UNITS
 
     con = _console()
     colour = "green" if result.success else "red"

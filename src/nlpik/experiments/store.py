@@ -6,7 +6,8 @@ part on disk means its history is there too.  Killing the process loses at most 
 rows.  :meth:`ResultStore.finished_ids` reads the case_ids of the results parts (what
 ``--resume`` skips); :meth:`ResultStore.finalize` writes ``results.parquet`` sorted by case_id and
 ``history.parquet`` sorted by (case_id, iteration), so a resumed run's tables equal an
-uninterrupted run's apart from timing and worker columns.
+uninterrupted run's apart from timing and worker columns.  The schemas are
+:mod:`nlpik.experiments.columns`'.
 """
 
 from __future__ import annotations
@@ -21,27 +22,8 @@ from pathlib import Path
 import pyarrow as pa
 import pyarrow.parquet as pq
 
-RESULTS_SCHEMA = pa.schema([
-    ("case_id", pa.string()), ("figure", pa.string()), ("dof", pa.int64()), ("goal_set", pa.string()),
-    ("n_goals", pa.int64()), ("target", pa.int64()), ("target_seed", pa.int64()), ("start", pa.string()),
-    ("start_seed", pa.int64()), ("solver", pa.string()), ("solver_label", pa.string()), ("settings", pa.string()),
-    ("repetition", pa.int64()), ("status", pa.string()), ("success", pa.bool_()), ("raw_status", pa.string()),
-    ("message", pa.string()), ("iterations", pa.int64()), ("n_f", pa.int64()), ("n_grad", pa.int64()),
-    ("setup_time", pa.float64()), ("build_time", pa.float64()), ("solve_time", pa.float64()),
-    ("objective", pa.float64()), ("err_position", pa.float64()), ("err_orientation", pa.float64()),
-    ("err_aim", pa.float64()), ("err_distance", pa.float64()), ("viol_bounds", pa.float64()),
-    ("viol_linear", pa.float64()), ("viol_hard", pa.float64()), ("joint_jump", pa.float64()),
-    ("q", pa.list_(pa.float64())), ("worker", pa.string()),
-])
-HISTORY_SCHEMA = pa.schema([
-    ("case_id", pa.string()), ("figure", pa.string()), ("goal_set", pa.string()), ("solver", pa.string()),
-    ("solver_label", pa.string()), ("target", pa.int64()), ("repetition", pa.int64()), ("iteration", pa.int64()),
-    ("elapsed", pa.float64()), ("objective", pa.float64()), ("violation", pa.float64()),
-    ("err_position", pa.float64()), ("err_orientation", pa.float64()), ("err_aim", pa.float64()),
-    ("err_distance", pa.float64()),
-])
-#: Columns that measure time or say where a case ran: they differ between runs of the same config.
-TIMING_COLUMNS = ("setup_time", "build_time", "solve_time", "worker")
+from nlpik.experiments.columns import HISTORY_SCHEMA, RESULTS_SCHEMA
+
 _PART = re.compile(r"^results-(\d+)\.parquet$")
 
 

@@ -159,8 +159,8 @@ def unique(src: Source, items: list[tuple[str, str]], what: str, fix: str = "nam
 
 
 def tolerances(src: Source, t: Table, key: str) -> dict:
-    """The success-tolerance table at ``key`` (position, orientation, aim, distance), each > 0."""
-    from nlpik.goals.base import ERROR_UNITS
+    """The success-tolerance table at ``key`` (a measure of :mod:`nlpik.measures` each), each > 0."""
+    from nlpik.measures import MEASURES
 
-    tol = Table(src, t.get(key, "table", {}), t.at(key), ERROR_UNITS)
+    tol = Table(src, t.get(key, "table", {}), t.at(key), tuple(MEASURES))
     return {k: tol.get(k, "float", check=positive) for k in tol.data}

@@ -20,8 +20,9 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from nlpik.experiments.cases import Case, ProblemSpec
+from nlpik.experiments.columns import HISTORY_KEYS, empty_row
+from nlpik.measures import GOAL_MEASURES, VIOLATIONS
 
-ERROR_MEASURES = ("position", "orientation", "aim", "distance")
 _LOCAL = threading.local()
 
 
@@ -119,16 +120,8 @@ def problem_for(spec: ProblemSpec) -> BuiltProblem:
 # ---- rows ------------------------------------------------------------------------------------
 def base_row(case: Case, worker: str) -> dict:
     """A results row with the case's keys and every measured column empty (NaN/0), status error."""
-    nan = math.nan
-    return {
-        **case.keys(),
-        "dof": case.problem.figure.dof, "n_goals": case.problem.goal_set.n_goals,
-        "status": "error", "success": False, "raw_status": "", "message": "",
-        "iterations": 0, "n_f": 0, "n_grad": 0, "setup_time": 0.0, "build_time": 0.0, "solve_time": nan,
-        "objective": nan, **{f"err_{m}": nan for m in ERROR_MEASURES},
-        "viol_bounds": nan, "viol_linear": nan, "viol_hard": nan, "joint_jump": nan,
-        "q": [], "worker": worker,
-    }
+    keys = {**case.keys(), "dof": case.problem.figure.dof, "n_goals": case.problem.goal_set.n_goals}
+    return empty_row(keys) | {"worker": worker}
 
 
 def failed_row(case: Case, worker: str, status: str, message: str, solve_time: float = math.nan) -> dict:
@@ -175,10 +168,8 @@ def run_case(case: Case, worker: str = "serial", on_start: Callable[[], None] | 
         "n_grad": int(res.n_grad), "setup_time": float(res.setup_time), "solve_time": float(res.solve_time),
         "build_time": 0.0 if built.build_reported else float(built.build_time),
         "objective": float(res.objective),
-        **{f"err_{m}": res.max_error(m) for m in ERROR_MEASURES},
-        "viol_bounds": float(res.violations.get("bounds", math.nan)),
-        "viol_linear": float(res.violations.get("linear", math.nan)),
-        "viol_hard": float(res.violations.get("hard", math.nan)),
+        **{m.column: res.max_error(m.name) for m in GOAL_MEASURES},
+        **{v.column: float(res.violations.get(v.name, math.nan)) for v in VIOLATIONS},
         "joint_jump": float(np.max(np.abs(q - q0))) if q.size and np.all(np.isfinite(q)) else math.nan,
         "q": [float(x) for x in q],
     })
@@ -191,11 +182,9 @@ def history_rows(case: Case, history) -> list[dict]:
     n = len(history)
     if not n:
         return []
-    keys = {"case_id": case.case_id, "figure": case.problem.figure.label, "goal_set": case.problem.goal_set.name,
-            "solver": case.solver.name, "solver_label": case.solver.label, "target": case.target,
-            "repetition": case.repetition}
+    keys = {k: v for k, v in case.keys().items() if k in HISTORY_KEYS}
     nan = np.full(n, math.nan)
-    cols = {f"err_{m}": np.asarray(history.errors.get(m, nan), dtype=float) for m in ERROR_MEASURES}
+    cols = {m.column: np.asarray(history.errors.get(m.name, nan), dtype=float) for m in GOAL_MEASURES}
     return [
         {**keys, "iteration": int(history.iteration[i]), "elapsed": float(history.elapsed[i]),
          "objective": float(history.objective[i]), "violation": float(history.violation[i]),

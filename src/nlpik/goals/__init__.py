@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from nlpik.goals.aim import AimGoal
-from nlpik.goals.base import DEFAULT_TOLERANCES, ERROR_UNITS, Goal, GoalContext
+from nlpik.goals.base import Goal, GoalContext
 from nlpik.goals.line import LineGoal
 from nlpik.goals.orientation import OrientationGoal
 from nlpik.goals.plane import PlaneGoal
@@ -11,6 +11,7 @@ from nlpik.goals.pose import PoseGoal
 from nlpik.goals.position import PositionGoal
 from nlpik.goals.posture import PostureGoal
 from nlpik.goals.region import BoxRegionGoal, HalfSpaceGoal
+from nlpik.measures import DEFAULT_TOLERANCES, ERROR_UNITS
 from nlpik.goals.spec import GOAL_KINDS, goal_from_dict, goal_to_dict, goals_from_toml, parse_goal
 
 __all__ = [

@@ -23,10 +23,6 @@ import numpy as np
 
 from nlpik.errors import GoalError
 
-#: Error measures a goal can report, with their units and default success tolerances.
-ERROR_UNITS = {"position": "m", "orientation": "rad", "aim": "rad", "distance": "m"}
-DEFAULT_TOLERANCES = {"position": 1e-3, "orientation": 1e-2, "aim": 1e-2, "distance": 1e-3}
-
 
 class GoalContext:
     """What a goal's residual may use: symbolic site frames and the joint vector."""
@@ -61,7 +57,8 @@ class Goal(ABC):
 
     @abstractmethod
     def errors(self, R: np.ndarray, p: np.ndarray, q: np.ndarray) -> dict[str, float]:
-        """Error measures (keys of :data:`ERROR_UNITS`) at a numeric frame (R, p) and joints q."""
+        """Error measures (names of :data:`nlpik.measures.GOAL_MEASURES`) at a numeric frame (R, p)
+        and joints q."""
 
     def constraint(self, ctx: GoalContext, v, tol: float) -> tuple[ca.SX, np.ndarray, np.ndarray]:
         """Hard form: (g, lbg, ubg) with lbg ≤ g ≤ ubg.  Default: every residual entry in [−tol, tol]."""

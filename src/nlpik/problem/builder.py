@@ -22,8 +22,9 @@ import numpy as np
 from nlpik.casadi_fast import BufferedFunction
 from nlpik.errors import GoalError, ProblemError, choices
 from nlpik.figure.figure import Figure
-from nlpik.goals.base import DEFAULT_TOLERANCES, Goal, GoalContext
+from nlpik.goals.base import Goal, GoalContext
 from nlpik.kinematics.fk import kinematics
+from nlpik.measures import DEFAULT_TOLERANCES
 from nlpik.problem.linear import LinearConstraints
 
 
@@ -229,24 +230,26 @@ class Problem:
         return out
 
     def assess(self, q, p: np.ndarray | None = None, tolerances: dict | None = None,
-               constraint_tol: float = 1e-6) -> tuple[list[dict[str, float]], dict[str, float], bool]:
+               ) -> tuple[list[dict[str, float]], dict[str, float], bool]:
         """(goal errors, violations, success) at joints q, each computed once.
 
-        Success: every goal's errors within tolerance and no limit or constraint broken by more
-        than ``constraint_tol`` — judged on recomputed FK, never on a solver's own flag.
+        Success: every goal's errors within the tolerance of their measure and no limit or
+        constraint broken by more than the ``constraint`` tolerance (:mod:`nlpik.measures`;
+        ``tolerances`` overrides the problem's) — judged on recomputed FK, never on a solver's
+        own flag.
         """
         errors = self.goal_errors(q, p)
         viol = self.violations(q, p)
         tol = {**self.tolerances, **(tolerances or {})}
         ok = all(val <= tol.get(key, np.inf) for errs in errors for key, val in errs.items())
         # the hard rows' bounds already include ±hard_tolerance: violations are measured beyond them
-        ok = ok and all(v <= constraint_tol for v in viol.values())
+        ctol = tol["constraint"]
+        ok = ok and all(v <= ctol for v in viol.values())
         return errors, viol, bool(ok)
 
-    def success(self, q, p: np.ndarray | None = None, tolerances: dict | None = None,
-                constraint_tol: float = 1e-6) -> bool:
+    def success(self, q, p: np.ndarray | None = None, tolerances: dict | None = None) -> bool:
         """True when every goal's errors are within tolerance and no limit or constraint is broken."""
-        return self.assess(q, p, tolerances, constraint_tol)[2]
+        return self.assess(q, p, tolerances)[2]
 
 
 def build_problem(
@@ -266,8 +269,9 @@ def build_problem(
         goals: soft goals, each adding wᵢ|rᵢ|² to the objective.
         constraints: hard goals: r = 0 within ±``hard_tolerance`` (one-sided for regions).
         linear: lb ≤ Aθ ≤ ub rows, checked for feasibility with the limits here.
-        tolerances: success tolerances per error measure (position [m], orientation [rad], aim
-            [rad], distance [m]); defaults :data:`~nlpik.goals.base.DEFAULT_TOLERANCES`.
+        tolerances: success tolerances by measure (position [m], orientation [rad], aim [rad],
+            distance [m], and constraint: the largest allowed limit or row violation); defaults
+            :data:`nlpik.measures.DEFAULT_TOLERANCES`.
         limits: impose the joint limits as bounds.
         jit: JIT-compile the CasADi Functions with the system C compiler.
     """

@@ -34,7 +34,7 @@ from nlpik.reports.plots import (
     TimesPlot,
 )
 from nlpik.reports.plots.base import figure_order, solver_colors
-from nlpik.reports.run_data import ERROR_COLUMNS, ReportError, RunData, load_run
+from nlpik.reports.run_data import ERROR_COLUMNS, VIOLATION_COLUMNS, ReportError, RunData, load_run
 from nlpik.reports.setup_tables import run_summary, setup_blocks
 from nlpik.reports.tables import (
     build_times,
@@ -159,7 +159,7 @@ def result_blocks(res: pd.DataFrame, shift: float, failures: str) -> list[Block]
                             [[r.solver_label, r.status, str(r.count), r.message] for r in em.itertuples()],
                             "The commonest messages of solves that raised or were killed.", numeric={2}))
     fe = failure_errors(res)
-    units = {**ERROR_COLUMNS, "viol_bounds": "rad or m", "viol_linear": "-", "viol_hard": "-"}
+    units = {**ERROR_COLUMNS, **VIOLATION_COLUMNS}
     cols = [c for c in fe.columns if c != "failures" and fe[c].notna().any()]
     blocks += [Heading(3, "Errors of the failures"),
                Table(["solver", "failures", *(f"{c} [{units.get(c, '-')}]" for c in cols)],

@@ -14,15 +14,16 @@ from pathlib import Path
 import pandas as pd
 
 from nlpik.errors import NlpikError, choices
+from nlpik.measures import GOAL_MEASURES, VIOLATIONS
 
 #: Result columns a report cannot do without.
 REQUIRED_RESULTS = ("case_id", "figure", "solver_label", "status", "success", "solve_time")
 #: History columns the convergence plots need.
 REQUIRED_HISTORY = ("case_id", "solver_label", "iteration", "elapsed", "objective")
 #: Goal-error columns with their units, in report order.
-ERROR_COLUMNS = {"err_position": "m", "err_orientation": "rad", "err_aim": "rad", "err_distance": "m"}
-#: Violation columns (joint limits are rad or m, constraints in their own units).
-VIOLATION_COLUMNS = ("viol_bounds", "viol_linear", "viol_hard")
+ERROR_COLUMNS = {m.column: m.unit for m in GOAL_MEASURES}
+#: Violation columns with their units (joint limits are rad or m, constraints in their own units).
+VIOLATION_COLUMNS = {v.column: v.unit for v in VIOLATIONS}
 
 
 class ReportError(NlpikError, ValueError):

@@ -7,18 +7,11 @@ import json
 
 import pandas as pd
 
+from nlpik.measures import DEFAULT_TOLERANCES, MEASURES
+
 from nlpik.reports.document import Block, Details, Heading, Note, Paragraph, Table
 from nlpik.reports.tables import label_backends, label_settings, settings_summary
 
-#: Units of the goal-error measures (as in ``nlpik.goals.base.ERROR_UNITS``).
-MEASURE_UNITS = {"position": "m", "orientation": "rad", "aim": "rad", "distance": "m"}
-
-
-def default_tolerances() -> dict[str, float]:
-    """nlpik's default success tolerances (what a run uses where its config sets none)."""
-    from nlpik.goals.base import DEFAULT_TOLERANCES
-
-    return dict(DEFAULT_TOLERANCES)
 
 
 def _value(v) -> str:
@@ -54,13 +47,13 @@ def run_summary(meta: dict, run_path: str) -> Paragraph:
 def tolerance_table(meta: dict) -> tuple[Table, str]:
     """Success tolerances per goal set (defaults ← experiment ← goal set) and a sentence on where
     they came from."""
-    defaults = default_tolerances()
+    defaults = dict(DEFAULT_TOLERANCES)
     cr = meta.get("config_resolved") or {}
     exp = cr.get("experiment") or {}
     base = exp.get("tolerances") or cr.get("tolerances") or {}
     goal_sets = cr.get("goal_sets") or []
-    measures = list(dict.fromkeys([*MEASURE_UNITS, *defaults]))
-    cols = ["goal set"] + [f"{m} [{MEASURE_UNITS.get(m, '-')}]" for m in measures] + ["hard-goal tolerance"]
+    measures = list(MEASURES)
+    cols = ["goal set"] + [f"{m} [{MEASURES[m].unit}]" for m in measures] + ["hard-goal tolerance"]
     rows = []
     for gs in goal_sets or [{"name": "(all)"}]:
         tol = {**defaults, **base, **(gs.get("tolerances") or {})}
@@ -73,7 +66,8 @@ def tolerance_table(meta: dict) -> tuple[Table, str]:
     if any(gs.get("tolerances") for gs in goal_sets):
         src.append("each goal set's own `tolerances`")
     how = ("A solve succeeds when, on forward kinematics recomputed at the returned joints, every goal's "
-           "error is within these tolerances and no joint limit or constraint is violated. Tolerances: "
+           "error is within these tolerances and no joint limit or constraint is violated by more than the "
+           "`constraint` tolerance. Tolerances: "
            + ", overridden by ".join(src) + ".")
     if not cr:
         how += " run.json records no resolved config, so the defaults are shown."

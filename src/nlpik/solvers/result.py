@@ -8,6 +8,8 @@ from enum import Enum
 
 import numpy as np
 
+from nlpik.measures import MEASURES
+
 
 class Status(str, Enum):
     """Unified outcome.  ``SUCCESS`` is decided by recomputed FK and constraint checks only."""
@@ -41,12 +43,13 @@ class History:
         return int(self.iteration.size)
 
     def as_rows(self) -> list[dict]:
-        """One dict per iteration (for tables)."""
+        """One dict per iteration (for tables): errors in the ``err_<measure>`` columns of
+        ``docs/results-schema.md``."""
         rows = []
         for i in range(len(self)):
             row = {"iteration": int(self.iteration[i]), "elapsed": float(self.elapsed[i]),
                    "objective": float(self.objective[i]), "violation": float(self.violation[i])}
-            row.update({f"error_{k}": float(v[i]) for k, v in self.errors.items()})
+            row.update({MEASURES[k].column: float(v[i]) for k, v in self.errors.items()})
             row.update({k: float(v[i]) for k, v in self.extra.items()})
             rows.append(row)
         return rows

@@ -6,14 +6,15 @@ import numpy as np
 import pandas as pd
 from matplotlib.figure import Figure
 
+from nlpik.measures import GOAL_MEASURES
+
 from nlpik.reports.plots.base import LEGEND_WIDTH, Plot, legend_outside, log_axis, new_figure
 from nlpik.reports.stats import clip_floor
 
 #: Series drawn (if present and not all NaN): column -> axis label with unit.
 METRICS = {
     "objective": "objective f [-]",
-    "err_position": "position error [m]",
-    "err_orientation": "orientation error [rad]",
+    **{m.column: m.label for m in GOAL_MEASURES if m.name in ("position", "orientation")},
 }
 
 
