@@ -98,8 +98,15 @@ class BufferedFunction:
         buf[:] = flat
 
 
+def function_options(jit: bool) -> dict:
+    """CasADi Function (or nlpsol) options: JIT compilation through the system C compiler
+    (``compiler='shell'``, ``-O2``) when ``jit``, else none.  The one place they are written."""
+    if not jit:
+        return {}
+    return {"jit": True, "compiler": "shell", "jit_options": {"flags": ["-O2"], "verbose": False}}
+
+
 def _jit(fn: ca.Function) -> ca.Function:
-    """JIT-compile ``fn`` through the system C compiler (``compiler='shell'``)."""
-    opts = {"jit": True, "compiler": "shell", "jit_options": {"flags": ["-O2"], "verbose": False}}
+    """JIT-compile ``fn`` through the system C compiler."""
     ins = fn.sx_in() if fn.is_a("SXFunction") else fn.mx_in()
-    return ca.Function(fn.name() + "_jit", ins, fn.call(ins), fn.name_in(), fn.name_out(), opts)
+    return ca.Function(fn.name() + "_jit", ins, fn.call(ins), fn.name_in(), fn.name_out(), function_options(True))

@@ -8,6 +8,7 @@ import math
 
 import numpy as np
 import pytest
+from scipy.spatial.transform import Rotation
 
 from nlpik.errors import SolverError
 from nlpik.figure.builtin import builtin_figure, chain, humanoid
@@ -17,9 +18,20 @@ from nlpik.problem.builder import build_problem
 from nlpik.problem.generators import random_reachable_goals
 from nlpik.problem.linear import LinearConstraints
 from nlpik.solvers import solve
-from nlpik.solvers.support import best_turn, clamp_turn, joint_axes, rotate, turn
+from nlpik.solvers.turns import best_turn, clamp_turn
 
 POSITION_SOLVERS = ["jacobian-transpose", "dls", "dls-fixed", "ccd", "fabrik"]
+
+
+def rotate(points: np.ndarray, origin: np.ndarray, axis: np.ndarray, angle: float) -> np.ndarray:
+    """Points (3, K) turned by ``angle`` about the line through ``origin`` along unit ``axis`` (scipy)."""
+    R = Rotation.from_rotvec(np.asarray(axis) * angle).as_matrix()
+    return origin[:, None] + R @ (points - origin[:, None])
+
+
+def turn(vectors: np.ndarray, axis: np.ndarray, angle: float) -> np.ndarray:
+    """Directions (3, K) turned by ``angle`` about unit ``axis`` (scipy)."""
+    return Rotation.from_rotvec(np.asarray(axis) * angle).as_matrix() @ vectors
 
 
 def planar_tip(q: np.ndarray, step: float) -> np.ndarray:
@@ -47,6 +59,15 @@ def test_best_turn_is_the_brute_force_optimum():
         assert np.dot(w, np.sum((rotate(a, o, n, phi) - b) ** 2, axis=0)) <= cost.min() + 1e-12
 
 
+def test_best_turn_leaves_a_joint_whose_arms_lie_on_its_axis():
+    n = np.array([0.0, 0.6, 0.8])
+    a = np.outer(n, [1.0, 2.0]) + 1e-17  # on the axis up to round-off: every turn is as good
+    b = np.outer(n, [3.0, -1.0])
+    assert best_turn(a, b, np.ones(2), n) == 0.0
+    off = a + np.array([[0.1], [0.0], [0.0]])  # off the axis: a definite optimum
+    assert best_turn(off, b + np.array([[0.0], [0.1], [0.0]]), np.ones(2), n) != 0.0
+
+
 @pytest.mark.parametrize("phi,lo,hi", [(0.5, -1, 1), (2.0, -1, 1), (-2.5, -1, 1), (3.0, -1, 1),
                                        (-0.1, 0.2, 0.9), (6.0, -1, 1), (1.0, -10, 10)])
 def test_clamp_turn_maximises_cos_on_the_interval(phi, lo, hi):
@@ -67,7 +88,8 @@ def test_joint_axes_of_a_floating_humanoid_with_prismatic_root():
 
 
 def _check_axes(fig):
-    ja, kin = joint_axes(fig), kinematics(fig)
+    kin = kinematics(fig)
+    ja = kin.joint_axes()
     q = fig.random_q(0)
     PL, O, W, PS = ja(q)
     P_ref, _ = kin.sites(q)

@@ -28,7 +28,7 @@ from scipy.spatial.transform import Rotation
 from nlpik.errors import SolverError
 from nlpik.figure.builtin import chain, humanoid
 from nlpik.kinematics.fk import kinematics
-from nlpik.problem.builder import Problem, build_problem
+from nlpik.problem import Problem, build_problem
 from nlpik.problem.generators import random_reachable_goals
 from nlpik.problem.linear import LinearConstraints
 from nlpik.solvers import Status, available_solvers, get_solver, solve

@@ -389,3 +389,16 @@ def test_quat_to_matrix_sym_matches_scipy(q):
     qs = ca.SX.sym("q", 4)
     f = ca.Function("M", [qs], [quat_to_matrix_sym(qs)])
     np.testing.assert_allclose(np.array(f(q)), scipy_rot(q).as_matrix(), atol=1e-12)
+
+
+def test_axis_angle_matrix_is_scipys_rotation_vector():
+    from nlpik.spatial import axis_angle_matrix, axis_angle_rows
+
+    rng = np.random.default_rng(11)
+    for _ in range(20):
+        n = rng.normal(size=3)
+        n /= np.linalg.norm(n)
+        angle = rng.uniform(-4, 4)
+        ref = Rotation.from_rotvec(n * angle).as_matrix()
+        np.testing.assert_allclose(axis_angle_matrix(n, angle), ref, atol=1e-14)
+        np.testing.assert_allclose(np.array(axis_angle_rows(n, angle)), ref, atol=1e-14)

@@ -26,6 +26,11 @@ class PostureGoal(Goal):
 
     kind = "posture"
 
+    @property
+    def site(self) -> None:
+        """A posture goal reads no site."""
+        return None
+
     def __post_init__(self) -> None:
         ref = np.asarray(self.reference, dtype=float).reshape(-1)
         if ref.size == 0 or not np.all(np.isfinite(ref)):

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from nlpik.kinematics.axes import JointAxes
 from nlpik.kinematics.fk import Kinematics, forward_frames, kinematics
 
-__all__ = ["Kinematics", "forward_frames", "kinematics"]
+__all__ = ["JointAxes", "Kinematics", "forward_frames", "kinematics"]

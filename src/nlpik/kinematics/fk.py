@@ -11,6 +11,8 @@ the first two columns of the site's rotation matrix, two orthogonal unit axes.
 
 from __future__ import annotations
 
+import threading
+import weakref
 from dataclasses import dataclass
 
 import casadi as ca
@@ -19,6 +21,7 @@ import numpy as np
 from nlpik.casadi_fast import BufferedFunction
 from nlpik.errors import FigureError
 from nlpik.figure.figure import Figure
+from nlpik.kinematics.axes import JointAxes, build_joint_axes
 from nlpik.spatial.quaternion import quat_to_matrix
 from nlpik.spatial.symbolic import axis_angle_matrix_sym
 
@@ -73,8 +76,12 @@ def end_effector_9d(R, p):
 class Kinematics:
     """Compiled FK of one figure: named CasADi Functions and numpy-facing helpers.
 
-    Get it with :func:`kinematics` (cached per figure).  Shapes: ``q`` is ``(dof,)`` or a batch
-    ``(N, dof)``; positions come back as ``(..., 3)``, rotations ``(..., 3, 3)`` [m].
+    It owns every compiled object of its figure's kinematics (the SX graph, its Functions, their
+    buffers, the joint axes); the figure itself holds none, so figures pickle.  A Kinematics
+    pickles as its figure and is rebuilt on the other side.  Get the shared one of a figure with
+    :func:`kinematics`.  Shapes: ``q`` is ``(dof,)`` or a batch ``(N, dof)``; positions come back
+    as ``(..., 3)``, rotations ``(..., 3, 3)`` [m].  Its buffers make one instance unsafe to share
+    between threads.
     """
 
     def __init__(self, figure: Figure) -> None:
@@ -93,6 +100,17 @@ class Kinematics:
         self._site_fns: dict[str, ca.Function] = {}
         self._maps: dict[tuple[str, int], ca.Function] = {}
         self._buffered: dict[str, BufferedFunction] = {}
+        self._joint_axes: JointAxes | None = None
+
+    def __reduce__(self):
+        return (Kinematics, (self.figure,))
+
+    def joint_axes(self) -> JointAxes:
+        """World axes and origins of every coordinate (:class:`~nlpik.kinematics.axes.JointAxes`),
+        built on first use."""
+        if self._joint_axes is None:
+            self._joint_axes = build_joint_axes(self)
+        return self._joint_axes
 
     # ---- symbolic --------------------------------------------------------------------------
     def site_sym(self, site: str, q) -> tuple:
@@ -178,12 +196,21 @@ def _unpack(P: np.ndarray, R: np.ndarray, n: int, batched: bool):
     return pos, rot
 
 
+_SHARED: dict[tuple[int, int], Kinematics] = {}
+
+
 def kinematics(figure: Figure) -> Kinematics:
-    """The compiled :class:`Kinematics` of ``figure``, built once and kept on the figure."""
+    """The compiled :class:`Kinematics` of ``figure``, built once per figure and thread.
+
+    The cache lives here, keyed by the figure object's identity and the calling thread, and drops
+    a figure's entry when the figure is garbage-collected; nothing is stored on the figure.
+    """
     if not isinstance(figure, Figure):
         raise FigureError(f"kinematics() needs a Figure; got {type(figure).__name__}")
-    kin = figure.__dict__.get("_kinematics")
-    if kin is None:
+    key = (id(figure), threading.get_ident())
+    kin = _SHARED.get(key)
+    if kin is None or kin.figure is not figure:
         kin = Kinematics(figure)
-        figure.__dict__["_kinematics"] = kin  # frozen dataclass: cache beside the fields
+        _SHARED[key] = kin
+        weakref.finalize(figure, _SHARED.pop, key, None)
     return kin

@@ -1,15 +1,18 @@
-"""The IK problem builder: goals, joint limits and linear constraints as a CasADi NLP."""
+"""The IK problem: goals, joint limits and linear constraints as a CasADi NLP."""
 
 from __future__ import annotations
 
-from nlpik.problem.builder import GoalBlock, Problem, build_problem
-from nlpik.problem.generators import random_reachable_goals, unreachable_goals, goal_structure
+from nlpik.problem.builder import build_problem
+from nlpik.problem.generators import goal_structure, random_reachable_goals, unreachable_goals
 from nlpik.problem.linear import LinearConstraints
+from nlpik.problem.problem import FUNCTIONS, GoalBlock, Problem, ProblemCache
 
 __all__ = [
+    "FUNCTIONS",
     "GoalBlock",
     "LinearConstraints",
     "Problem",
+    "ProblemCache",
     "build_problem",
     "goal_structure",
     "random_reachable_goals",

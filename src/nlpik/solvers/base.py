@@ -18,7 +18,7 @@ from typing import Any, ClassVar
 import numpy as np
 
 from nlpik.errors import SolverError, choices
-from nlpik.problem.builder import Problem
+from nlpik.problem.problem import Problem
 from nlpik.solvers.result import History, RawResult, Recorder, SolveResult, Status
 
 #: Settings every back end accepts.
@@ -198,11 +198,12 @@ def _takers(problem: Problem) -> list[str]:
     return out
 
 
-def _freeze(v):
+def freeze(v):
+    """``v`` with dicts and lists turned into (sorted) tuples: hashable, for cache keys."""
     if isinstance(v, dict):
-        return tuple(sorted((k, _freeze(x)) for k, x in v.items()))
+        return tuple(sorted((k, freeze(x)) for k, x in v.items()))
     if isinstance(v, (list, tuple)):
-        return tuple(_freeze(x) for x in v)
+        return tuple(freeze(x) for x in v)
     return v
 
 
@@ -227,19 +228,21 @@ def solve(problem: Problem, solver: str = "ipopt", settings: dict | None = None,
     if not np.all(np.isfinite(p)):
         raise SolverError("p (goal targets and weights) has non-finite entries")
     backend = cls()
-    cache = problem._fast.setdefault("_prepared", {})
-    key = (solver, _freeze(backend.prepare_key(st)))
+    key = (solver, freeze(backend.prepare_key(st)))
     t_setup = time.perf_counter()
     setup_time: float | None = None
     raw: RawResult
     recorder = Recorder(enabled=bool(st["history"]))
+
+    def prepare():
+        check_takes(backend, problem, st)
+        return backend.prepare(problem, st)
+
     try:
-        if key not in cache:
-            check_takes(backend, problem, st)
-            cache[key] = backend.prepare(problem, st)
+        prepared = problem.cache.prepared(key, prepare)
         setup_time = time.perf_counter() - t_setup
         recorder = Recorder(enabled=bool(st["history"]))  # its clock is the solve's
-        raw = backend.run(problem, cache[key], q0, p, st, recorder)
+        raw = backend.run(problem, prepared, q0, p, st, recorder)
         solve_time = recorder.elapsed()
     except Exception as exc:  # a failing back end marks its own result
         if st["strict"]:

@@ -13,7 +13,7 @@ the classical "rotate the effector toward the target in the plane perpendicular 
 summed over several effectors.  The limits are honoured exactly: the optimum over the feasible
 interval is the copy of φ* inside it, or the better end.  A prismatic coordinate slides to
 Σ wᵢ n·(tᵢ − pᵢ)/Σ wᵢ, clamped.  Axes, origins and site positions come from the one FK
-(:class:`~nlpik.solvers.support.JointAxes`), evaluated once per sweep; within a sweep the sites
+(:class:`~nlpik.kinematics.JointAxes`), evaluated once per sweep; within a sweep the sites
 a coordinate carries are turned rigidly with it — exact, since that is what the coordinate does.
 
 Only position goals (``goal_kinds``); no hard goals or linear constraints.  Stops when f ≤ ``tol``,
@@ -22,49 +22,15 @@ when a sweep improves f by less than ``ftol`` relatively, at ``max_iter`` sweeps
 
 from __future__ import annotations
 
-import math
 from typing import Any, ClassVar
 
 import numpy as np
 
 from nlpik.solvers.base import Solver, register
 from nlpik.solvers.result import RawResult, Recorder, Status
-from nlpik.solvers.support import (
-    IterationLoop,
-    clamp_turn,
-    joint_axes,
-    position_targets,
-)
-
-
-def _objective(P, T, w) -> float:
-    """Σ wᵢ |pᵢ − tᵢ|² over lists of [x, y, z]."""
-    return sum(wi * ((p[0] - t[0]) ** 2 + (p[1] - t[1]) ** 2 + (p[2] - t[2]) ** 2) for p, t, wi in zip(P, T, w))
-
-
-def _best_turn(P, T, w, idx, o, n) -> float:
-    """φ* = atan2(Σ w n·(a×b), Σ w (a·b − (n·a)(n·b))) for arms a = p − o, b = t − o (scalar form of
-    :func:`nlpik.solvers.support.best_turn`)."""
-    num = den = 0.0
-    for i in idx:
-        p, t, wi = P[i], T[i], w[i]
-        a0, a1, a2 = p[0] - o[0], p[1] - o[1], p[2] - o[2]
-        b0, b1, b2 = t[0] - o[0], t[1] - o[1], t[2] - o[2]
-        num += wi * (n[0] * (a1 * b2 - a2 * b1) + n[1] * (a2 * b0 - a0 * b2) + n[2] * (a0 * b1 - a1 * b0))
-        den += wi * (a0 * b0 + a1 * b1 + a2 * b2 - (n[0] * a0 + n[1] * a1 + n[2] * a2) * (n[0] * b0 + n[1] * b1 + n[2] * b2))
-    return math.atan2(num, den)
-
-
-def _turn_points(P, idx, o, n, phi) -> None:
-    """Turn the points P[i], i in idx, by φ about the line through o along unit n (Rodrigues), in place."""
-    c, s = math.cos(phi), math.sin(phi)
-    for i in idx:
-        p = P[i]
-        v0, v1, v2 = p[0] - o[0], p[1] - o[1], p[2] - o[2]
-        d = (1 - c) * (n[0] * v0 + n[1] * v1 + n[2] * v2)
-        P[i] = [o[0] + c * v0 + s * (n[1] * v2 - n[2] * v1) + d * n[0],
-                o[1] + c * v1 + s * (n[2] * v0 - n[0] * v2) + d * n[1],
-                o[2] + c * v2 + s * (n[0] * v1 - n[1] * v0) + d * n[2]]
+from nlpik.solvers.loop import IterationLoop
+from nlpik.solvers.turns import clamp_turn, position_targets, turn_angle, turn_terms
+from nlpik.spatial.axis_angle import axis_angle_rows
 
 
 @register
@@ -82,7 +48,7 @@ class CCDSolver(Solver):
 
     def prepare(self, problem, st):
         fig = problem.figure
-        axes = joint_axes(fig)
+        axes = problem.kinematics.joint_axes()
         site_of_goal = np.array([fig.site_index[g.site] for g in problem.goals], dtype=int)
         # for each coordinate, the goals whose site it carries
         carried = []
@@ -99,8 +65,10 @@ class CCDSolver(Solver):
         loop = IterationLoop(st)
         q = np.clip(np.asarray(q0, dtype=float), lo, hi)
 
+        # The sweep is scalar Python on lists of [x, y, z]: a coordinate carries few goal sites,
+        # where numpy's per-call cost would dominate.
         _, O, W, PS = axes(q)
-        P = PS[:, site_of_goal].T.tolist()  # per goal [x, y, z]: plain floats, the loop is scalar
+        P = PS[:, site_of_goal].T.tolist()
         T = targets.T.tolist()
         wl = w.tolist()
         f = _objective(P, T, wl)
@@ -113,10 +81,16 @@ class CCDSolver(Solver):
                 gi = carried[k]
                 n, o = Wl[k], Ol[k]
                 if axes.revolute[k]:
-                    phi = _best_turn(P, T, wl, gi, o, n)
-                    phi = clamp_turn(phi, lol[k] - qs[k], hil[k] - qs[k])
+                    num = den = scale = 0.0
+                    for i in gi:
+                        triple, dots, size = turn_terms(P[i], T[i], o, n)
+                        num, den, scale = num + wl[i] * triple, den + wl[i] * dots, scale + wl[i] * size
+                    phi = clamp_turn(turn_angle(num, den, scale), lol[k] - qs[k], hil[k] - qs[k])
                     if phi != 0.0:
-                        _turn_points(P, gi, o, n, phi)
+                        M = axis_angle_rows(n, phi)
+                        for i in gi:
+                            v = (P[i][0] - o[0], P[i][1] - o[1], P[i][2] - o[2])
+                            P[i] = [o[r] + M[r][0] * v[0] + M[r][1] * v[1] + M[r][2] * v[2] for r in range(3)]
                         qs[k] += phi
                 else:
                     num = sum(wl[i] * sum(n[c] * (T[i][c] - P[i][c]) for c in range(3)) for i in gi)
@@ -137,3 +111,8 @@ class CCDSolver(Solver):
                 loop.stop(Status.LOCAL_MINIMUM, "sweep improvement below ftol")
                 break
         return loop.result(q, n_f=loop.it + 1, n_grad=0, message=f"{loop.reason} after {loop.it} sweeps")
+
+
+def _objective(P, T, w) -> float:
+    """Σ wᵢ |pᵢ − tᵢ|² over lists of [x, y, z]."""
+    return sum(wi * ((p[0] - t[0]) ** 2 + (p[1] - t[1]) ** 2 + (p[2] - t[2]) ** 2) for p, t, wi in zip(P, T, w))

@@ -28,7 +28,8 @@ import numpy as np
 
 from nlpik.solvers.base import Solver, register
 from nlpik.solvers.result import RawResult, Recorder, Status
-from nlpik.solvers.support import IterationLoop, Residual, cap_step
+from nlpik.solvers.loop import IterationLoop
+from nlpik.solvers.residual import Residual, cap_step
 
 
 def damped_step(J: np.ndarray, r: np.ndarray, lam: float) -> np.ndarray:

@@ -16,7 +16,7 @@ limits), so this module is a hybrid, and says so:
 2. **Backward pass** — unchanged FABRIK: leaves on their targets, then toward the root, with
    sub-base positions the goal-weighted centroid of the branch candidates.
 3. **Forward pass in joint space** — from the root out, each joint turns about its own axes (the
-   closed-form per-axis optimum of :func:`~nlpik.solvers.support.best_turn`, clamped to the
+   closed-form per-axis optimum of :func:`~nlpik.solvers.turns.best_turn`, clamped to the
    limits; ``fit_cycles`` cycles over a multi-axis joint's axes) so that the points of its subtree,
    as its ancestors have already moved them, come as close as they can to their backward-pass
    positions (weighted by the goal weight each carries); a prismatic axis slides by projection.
@@ -42,14 +42,9 @@ import numpy as np
 
 from nlpik.solvers.base import Solver, register
 from nlpik.solvers.result import RawResult, Recorder, Status
-from nlpik.solvers.support import (
-    IterationLoop,
-    best_turn,
-    clamp_turn,
-    joint_axes,
-    position_targets,
-    turn_matrix,
-)
+from nlpik.solvers.loop import IterationLoop
+from nlpik.solvers.turns import best_turn, clamp_turn, position_targets
+from nlpik.spatial.axis_angle import axis_angle_matrix
 
 
 class _Skeleton:
@@ -107,7 +102,7 @@ class FabrikSolver(Solver):
     }
 
     def prepare(self, problem, st):
-        return joint_axes(problem.figure), _Skeleton(problem)
+        return problem.kinematics.joint_axes(), _Skeleton(problem)
 
     def run(self, problem, prepared, q0, p, st, recorder: Recorder) -> RawResult:
         axes, sk = prepared
@@ -185,7 +180,7 @@ class FabrikSolver(Solver):
                             phi = clamp_turn(phi, lo[k] - q[k], hi[k] - q[k])
                             if phi == 0.0:
                                 continue
-                            M = turn_matrix(n, phi)
+                            M = axis_angle_matrix(n, phi)
                             R, t = M @ R, M @ (t - o) + o
                             A = M @ (A - o[:, None]) + o[:, None]
                         else:

@@ -17,7 +17,8 @@ from typing import Any, ClassVar
 import casadi as ca
 import numpy as np
 
-from nlpik.problem.builder import Problem
+from nlpik.casadi_fast import function_options
+from nlpik.problem.problem import Problem
 from nlpik.solvers.base import Solver, register
 from nlpik.solvers.casadi_callback import IterationCallback
 from nlpik.solvers.result import RawResult, Recorder, Status
@@ -67,8 +68,7 @@ class _Ipopt(Solver):
         if st["history"]:
             cb = IterationCallback(f"cb_{id(problem)}", problem.dof, problem.n_g, problem.p.shape[0])
             opts["iteration_callback"] = cb
-        if problem.jit:
-            opts.update({"jit": True, "compiler": "shell", "jit_options": {"flags": ["-O2"]}})
+        opts.update(function_options(problem.jit))
         solver = ca.nlpsol("ik_" + self.name.replace("-", "_"), "ipopt", problem.nlp(), opts)
         return solver, cb
 

@@ -73,7 +73,7 @@ from typing import Any, ClassVar
 import numpy as np
 
 from nlpik.errors import SolverError, choices
-from nlpik.problem.builder import Problem
+from nlpik.problem.problem import Problem
 from nlpik.solvers.base import Solver, register
 from nlpik.solvers.result import RawResult, Recorder, Status
 

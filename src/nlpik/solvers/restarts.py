@@ -25,7 +25,7 @@ from typing import Any, ClassVar
 import numpy as np
 
 from nlpik.errors import SolverError
-from nlpik.solvers.base import Solver, _freeze, get_solver, register, resolve_settings
+from nlpik.solvers.base import Solver, freeze, get_solver, register, resolve_settings
 from nlpik.solvers.result import RawResult, Recorder, Status
 
 
@@ -49,7 +49,7 @@ class RestartsSolver(Solver):
     }
 
     def prepare_key(self, st):
-        return (st["inner"], _freeze(st["inner_settings"]), st["budget"], st["time_limit"])
+        return (st["inner"], freeze(st["inner_settings"]), st["budget"], st["time_limit"])
 
     def capabilities(self, st: dict):
         return self._inner_class(st)

@@ -77,11 +77,12 @@ import casadi as ca
 import numpy as np
 
 from nlpik.errors import SolverError, choices
-from nlpik.problem.builder import Problem
+from nlpik.casadi_fast import function_options
+from nlpik.problem.problem import Problem
 from nlpik.solvers.base import Solver, register
 from nlpik.solvers.casadi_callback import IterationCallback
 from nlpik.solvers.result import RawResult, Recorder, Status
-from nlpik.solvers.support import LinearProjection
+from nlpik.solvers.projection import LinearProjection
 
 #: QP solvers shipped in the casadi wheel that work inside the SQPs here.
 QP_SOLVERS = ("qrqp", "osqp", "qpoases", "daqp", "highs", "proxqp")
@@ -134,7 +135,7 @@ def gauss_newton_hessian(problem: Problem, damping: float, damping_min: float) -
     H = lam_f * (2 * ca.mtimes(J.T, J) + (damping_min + damping * problem.f) * ca.SX.eye(problem.dof))
     if problem.n_g:
         H = H + ca.hessian(ca.dot(lam_g, problem.g), x)[0]
-    opts = {"jit": True, "compiler": "shell", "jit_options": {"flags": ["-O2"]}} if problem.jit else {}
+    opts = function_options(problem.jit)
     return ca.Function("nlp_hess_l", [x, p, lam_f, lam_g], [ca.densify(H)],
                        ["x", "p", "lam_f", "lam_g"], ["hess_gamma_x_x"], opts)
 
@@ -196,8 +197,7 @@ class _CasadiSqp(Solver):
             # casadi's eigen-decomposition counts QR sweeps over the whole matrix: the default (50)
             # fails silently beyond about 10 variables, leaving no return status.
             opts["max_iter_eig"] = 100000
-        if problem.jit:
-            opts.update({"jit": True, "compiler": "shell", "jit_options": {"flags": ["-O2"]}})
+        opts.update(function_options(problem.jit))
         cb = _TimedCallback(f"cb_{self.name.replace('-', '_')}_{id(problem)}", problem.dof, problem.n_g, problem.p.shape[0])
         opts["iteration_callback"] = cb
         opts.update(dict(st["options"]))
@@ -315,8 +315,7 @@ class FatropSolver(Solver):
             fopts["mu_init"] = 1e-8
         fopts.update(dict(st["options"]))
         opts = {"print_time": False, "structure_detection": "none", "fatrop": fopts}
-        if problem.jit:
-            opts.update({"jit": True, "compiler": "shell", "jit_options": {"flags": ["-O2"]}})
+        opts.update(function_options(problem.jit))
         return ca.nlpsol("ik_fatrop", "fatrop", problem.nlp(), opts)
 
     def run(self, problem, solver, q0, p, st, recorder: Recorder) -> RawResult:

@@ -56,10 +56,12 @@ from typing import Any, ClassVar
 import numpy as np
 
 from nlpik.errors import SolverError
-from nlpik.problem.builder import Problem
+from nlpik.problem.problem import Problem
 from nlpik.solvers.base import Solver, register
 from nlpik.solvers.result import RawResult, Recorder, Status
-from nlpik.solvers.support import IterationLoop, LinearProjection, cap_step
+from nlpik.solvers.loop import IterationLoop
+from nlpik.solvers.projection import LinearProjection
+from nlpik.solvers.residual import cap_step
 
 
 class LinearSet:

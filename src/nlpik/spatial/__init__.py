@@ -7,6 +7,7 @@ Rotation matrices act on column vectors.
 
 from __future__ import annotations
 
+from nlpik.spatial.axis_angle import axis_angle_matrix, axis_angle_rows
 from nlpik.spatial.quaternion import (
     quat_add,
     quat_conjugate,
@@ -28,6 +29,8 @@ from nlpik.spatial.slerp import slerp, squad, squad_control_points
 from nlpik.spatial.symbolic import axis_angle_matrix_sym, quat_to_matrix_sym
 
 __all__ = [
+    "axis_angle_matrix",
+    "axis_angle_rows",
     "axis_angle_matrix_sym",
     "quat_add",
     "quat_conjugate",

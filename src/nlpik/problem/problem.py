@@ -1,0 +1,312 @@
+"""The built IK problem: an inspectable CasADi NLP over the joint vector (Zhao & Badler),
+
+    minimise  f(θ; p) = Σ_soft wᵢ |rᵢ(θ; pᵢ)|²
+    subject to  lower ≤ θ ≤ upper,   lbg ≤ g(θ; p) ≤ ubg
+
+where g stacks the hard goals' constraints and the linear rows A θ.  Goal targets and weights
+live in the parameter vector p, so one build serves any number of targets: :meth:`Problem.pack`
+turns goals of the same structure into a new p, :meth:`Problem.goals_at` turns p back into goal
+objects for error measurement.
+
+A :class:`Problem` is frozen once built.  What is compiled from it on demand — CasADi Functions,
+their buffers, back ends prepared for it — lives in its :class:`ProblemCache`.  It pickles as the
+recipe it was built from (figure, goals, constraints, options) and is rebuilt on the other side.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from functools import cached_property
+from typing import Any
+
+import casadi as ca
+import numpy as np
+
+from nlpik.casadi_fast import BufferedFunction, function_options
+from nlpik.errors import GoalError, ProblemError, choices
+from nlpik.figure.figure import Figure
+from nlpik.goals.base import Goal
+from nlpik.kinematics.fk import Kinematics
+from nlpik.problem.linear import LinearConstraints
+
+#: The compiled Functions a problem offers through :meth:`Problem.fast`.
+FUNCTIONS = ("f_fn", "grad_fn", "hess_fn", "g_fn", "jac_g_fn", "residual_fn")
+
+
+@dataclass(frozen=True)
+class GoalBlock:
+    """Where one goal sits: its parameter slice (weight first, then values) and, if hard, its g rows."""
+
+    goal: Goal
+    hard: bool
+    p_slice: slice
+    g_slice: slice | None
+
+
+class ProblemCache:
+    """What is built from one :class:`Problem` on first use and reused by every later solve:
+    buffered Functions (:meth:`buffered`), back ends prepared for the problem (:meth:`prepared`),
+    and the goals of the last parameter vector asked for (:meth:`goals`).
+
+    Its buffers make it unsafe to share between threads: use one problem per thread.
+    """
+
+    def __init__(self) -> None:
+        self._buffered: dict[str, BufferedFunction] = {}
+        self._prepared: dict[tuple, Any] = {}
+        self._goals: tuple[bytes, list] | None = None
+
+    def buffered(self, name: str, fn: Callable[[], ca.Function]) -> BufferedFunction:
+        """The buffered form of the Function ``fn()`` under ``name``, built on first use."""
+        if name not in self._buffered:
+            self._buffered[name] = BufferedFunction(fn())
+        return self._buffered[name]
+
+    def prepared(self, key: tuple, prepare: Callable[[], Any]) -> Any:
+        """The back end prepared under ``key`` (solver name and the settings its preparation
+        depends on); ``prepare()`` runs only the first time."""
+        if key not in self._prepared:
+            self._prepared[key] = prepare()
+        return self._prepared[key]
+
+    def goals(self, p: np.ndarray, make: Callable[[], list]) -> list:
+        """The goals at parameters ``p``: ``make()`` unless ``p`` equals the last one asked for."""
+        key = p.tobytes()
+        if self._goals is None or self._goals[0] != key:
+            self._goals = (key, make())
+        return self._goals[1]
+
+
+@dataclass(frozen=True)
+class Problem:
+    """A built IK problem.  Build with :func:`~nlpik.problem.build_problem`; hand to
+    :func:`nlpik.solvers.solve`.
+
+    Attributes: ``figure`` and its compiled ``kinematics``; ``x`` (dof) and ``p`` the CasADi
+    symbols; ``f``, ``g``, ``residual`` expressions; ``lbx/ubx`` joint limits, ``lbg/ubg``
+    constraint bounds (read-only arrays); ``p0`` the parameters of the goals it was built with;
+    ``linear_rows`` the slice of g that is linear; ``tolerances`` the success tolerance of every
+    measure (:mod:`nlpik.measures`); ``build_time`` [s]; ``recipe`` the arguments of
+    :func:`~nlpik.problem.build_problem` it was built from; ``cache`` its compiled state.
+    """
+
+    figure: Figure
+    kinematics: Kinematics
+    blocks: tuple[GoalBlock, ...]
+    linear: LinearConstraints | None
+    x: ca.SX
+    p: ca.SX
+    f: ca.SX
+    g: ca.SX
+    residual: ca.SX
+    lbx: np.ndarray
+    ubx: np.ndarray
+    lbg: np.ndarray
+    ubg: np.ndarray
+    p0: np.ndarray
+    linear_rows: slice
+    tolerances: dict[str, float]
+    hard_tolerance: float
+    recipe: dict = field(repr=False)
+    jit: bool = False
+    build_time: float = 0.0
+    cache: ProblemCache = field(default_factory=ProblemCache, repr=False, compare=False)
+
+    def __reduce__(self):
+        from nlpik.problem.builder import build_problem
+
+        return (_rebuild, (build_problem, self.recipe))
+
+    # ---- structure -------------------------------------------------------------------------
+    @property
+    def dof(self) -> int:
+        """Number of decision variables (joint coordinates)."""
+        return int(self.x.shape[0])
+
+    @property
+    def n_g(self) -> int:
+        """Number of constraint rows (hard goals, then linear rows)."""
+        return int(self.g.shape[0])
+
+    @property
+    def goals(self) -> tuple[Goal, ...]:
+        """The soft goals it was built with."""
+        return tuple(b.goal for b in self.blocks if not b.hard)
+
+    @property
+    def hard_goals(self) -> tuple[Goal, ...]:
+        """The hard goals it was built with."""
+        return tuple(b.goal for b in self.blocks if b.hard)
+
+    @property
+    def has_constraints(self) -> bool:
+        """Whether g is non-empty (hard goals or linear rows)."""
+        return self.n_g > 0
+
+    def describe(self) -> str:
+        """A short human-readable summary."""
+        kinds = ", ".join(f"{'hard ' if b.hard else ''}{b.goal.name}" for b in self.blocks)
+        return (f"IK problem on {self.figure.name}: {self.dof} variables, {len(self.blocks)} goals "
+                f"({kinds}), {self.n_g} constraint rows, {self.p.shape[0]} parameters, built in "
+                f"{self.build_time * 1e3:.1f} ms")
+
+    # ---- parameters ------------------------------------------------------------------------
+    def pack(self, goals=None, hard=None) -> np.ndarray:
+        """Parameters p for new goals of the same structure as the built ones (same order)."""
+        return pack_blocks(self.blocks, self.goals if goals is None else goals,
+                           self.hard_goals if hard is None else hard)
+
+    def goals_at(self, p: np.ndarray | None = None) -> list[tuple[Goal, bool]]:
+        """(goal, hard) for every block, with the targets and weights held in ``p``."""
+        p = self.p0 if p is None else np.asarray(p, dtype=float)
+
+        def make():
+            out = []
+            for b in self.blocks:
+                v = p[b.p_slice]
+                goal = b.goal.with_values(v[1:])
+                if goal.weight != v[0]:
+                    goal = dataclasses.replace(goal, weight=float(v[0]))
+                out.append((goal, b.hard))
+            return out
+
+        return self.cache.goals(p, make)
+
+    # ---- compiled functions ----------------------------------------------------------------
+    def _function(self, name: str, ins: list, outs: list, in_names: list[str],
+                  out_names: list[str]) -> ca.Function:
+        return ca.Function(name, ins, [ca.densify(o) if o.is_dense() else o for o in outs],
+                           in_names, out_names, function_options(self.jit))
+
+    @cached_property
+    def f_fn(self) -> ca.Function:
+        """f(x, p)."""
+        return self._function("f", [self.x, self.p], [self.f], ["x", "p"], ["f"])
+
+    @cached_property
+    def grad_fn(self) -> ca.Function:
+        """(f, ∇f)(x, p) by reverse-mode AD."""
+        return self._function("grad_f", [self.x, self.p],
+                              [self.f, ca.densify(ca.gradient(self.f, self.x))], ["x", "p"], ["f", "grad"])
+
+    @cached_property
+    def hess_fn(self) -> ca.Function:
+        """Hessian of the Lagrangian σ∇²f + Σλᵢ∇²gᵢ (x, p, σ, λ) — of f alone where g is empty."""
+        sigma = ca.SX.sym("sigma")
+        lam = ca.SX.sym("lam", self.n_g)
+        L = sigma * self.f + (ca.dot(lam, self.g) if self.n_g else 0)
+        H = ca.hessian(L, self.x)[0]
+        return self._function("hess_lag", [self.x, self.p, sigma, lam], [ca.densify(H)],
+                              ["x", "p", "sigma", "lam"], ["H"])
+
+    @cached_property
+    def g_fn(self) -> ca.Function:
+        """g(x, p)."""
+        return self._function("g", [self.x, self.p], [self.g], ["x", "p"], ["g"])
+
+    @cached_property
+    def jac_g_fn(self) -> ca.Function:
+        """(g, ∂g/∂x)(x, p), the Jacobian dense."""
+        return self._function("jac_g", [self.x, self.p],
+                              [self.g, ca.densify(ca.jacobian(self.g, self.x))], ["x", "p"], ["g", "J"])
+
+    @cached_property
+    def residual_fn(self) -> ca.Function:
+        """(r, ∂r/∂x)(x, p): the stacked soft residuals sqrt(wᵢ) rᵢ, so f = |r|² (Gauss–Newton, LM)."""
+        return self._function("residual", [self.x, self.p],
+                              [self.residual, ca.densify(ca.jacobian(self.residual, self.x))],
+                              ["x", "p"], ["r", "J"])
+
+    def fast(self, name: str) -> BufferedFunction:
+        """The buffered (allocation-free) form of one of :data:`FUNCTIONS`:
+        ``problem.fast("grad_fn")(x, p) -> [f, grad]``."""
+        if name not in FUNCTIONS:
+            raise ProblemError(f"unknown function {name!r}; valid: {choices(FUNCTIONS)}")
+        return self.cache.buffered(name, lambda: getattr(self, name))
+
+    def nlp(self) -> dict:
+        """``{'x', 'p', 'f', 'g'}`` for ``casadi.nlpsol``."""
+        return {"x": self.x, "p": self.p, "f": self.f, "g": self.g}
+
+    # ---- numeric evaluation ----------------------------------------------------------------
+    # These run after every solve (and per iterate for histories), so they use the buffered
+    # call path: one site-FK evaluation and one g evaluation, no DM conversion.
+    def goal_errors(self, q, p: np.ndarray | None = None) -> list[dict[str, float]]:
+        """Error measures of every goal at joints q (FK recomputed), in block order."""
+        q = self.figure.check_q(q)
+        P, R = self.cache.buffered("fk_sites", lambda: self.kinematics.sites_fn)(q)  # (3, S), (3, 3S)
+        out = []
+        index = self.figure.site_index
+        for goal, _ in self.goals_at(p):
+            if goal.site is None:
+                out.append(goal.errors(None, None, q))
+            else:
+                i = index[goal.site]
+                out.append(goal.errors(R[:, 3 * i:3 * i + 3], P[:, i], q))
+        return out
+
+    def violations(self, q, p: np.ndarray | None = None) -> dict[str, float]:
+        """Largest violation of the joint limits, the linear rows and the hard-goal rows
+        (:data:`nlpik.measures.VIOLATIONS`)."""
+        q = self.figure.check_q(q)
+        p = self.p0 if p is None else p
+        bounds = float(max(0.0, np.max(self.lbx - q, initial=0.0), np.max(q - self.ubx, initial=0.0)))
+        out = {"bounds": bounds, "linear": 0.0, "hard": 0.0}
+        if self.n_g:
+            g = self.fast("g_fn")(q, p)[0].ravel()
+            viol = np.maximum(0.0, np.maximum(self.lbg - g, g - self.ubg))
+            out["linear"] = float(viol[self.linear_rows].max(initial=0.0))
+            mask = np.ones(self.n_g, bool)
+            mask[self.linear_rows] = False
+            out["hard"] = float(viol[mask].max(initial=0.0))
+        return out
+
+    def assess(self, q, p: np.ndarray | None = None, tolerances: dict | None = None,
+               ) -> tuple[list[dict[str, float]], dict[str, float], bool]:
+        """(goal errors, violations, success) at joints q, each computed once.
+
+        Success: every goal's errors within the tolerance of their measure and no limit or
+        constraint broken by more than the ``constraint`` tolerance (:mod:`nlpik.measures`;
+        ``tolerances`` overrides the problem's) — judged on recomputed FK, never on a solver's
+        own flag.
+        """
+        errors = self.goal_errors(q, p)
+        viol = self.violations(q, p)
+        tol = {**self.tolerances, **(tolerances or {})}
+        ok = all(val <= tol.get(key, np.inf) for errs in errors for key, val in errs.items())
+        # the hard rows' bounds already include ±hard_tolerance: violations are measured beyond them
+        ctol = tol["constraint"]
+        ok = ok and all(v <= ctol for v in viol.values())
+        return errors, viol, bool(ok)
+
+    def success(self, q, p: np.ndarray | None = None, tolerances: dict | None = None) -> bool:
+        """True when every goal's errors are within tolerance and no limit or constraint is broken."""
+        return self.assess(q, p, tolerances)[2]
+
+
+def pack_blocks(blocks: tuple[GoalBlock, ...], soft, hard) -> np.ndarray:
+    """Parameters p of ``blocks`` for goals ``soft`` and ``hard`` of the same structure."""
+    soft, hard = list(soft), list(hard)
+    built_soft = [b.goal for b in blocks if not b.hard]
+    built_hard = [b.goal for b in blocks if b.hard]
+    for what, new, old in (("soft", soft, built_soft), ("hard", hard, built_hard)):
+        if len(new) != len(old):
+            raise GoalError(f"{what} goals: the problem was built with {len(old)}, got {len(new)}")
+        for i, (a, b) in enumerate(zip(new, old)):
+            if a.structure() != b.structure():
+                raise GoalError(f"{what} goal {i}: {a.name} does not match the built {b.name}; "
+                                "build a new problem for a different goal structure")
+    n = max((b.p_slice.stop for b in blocks), default=0)
+    p = np.empty(n)
+    it = {False: iter(soft), True: iter(hard)}
+    for b in blocks:
+        goal = next(it[b.hard])
+        p[b.p_slice] = np.concatenate([[goal.weight], goal.values()])
+    return p
+
+
+def _rebuild(build: Callable[..., Problem], recipe: dict) -> Problem:
+    """Unpickling: build the problem again from its recipe."""
+    return build(**recipe)
