@@ -67,7 +67,6 @@ def comparable(df: pd.DataFrame, drop=TIMING_COLUMNS) -> pd.DataFrame:
 class _Fake(Solver):
     family = "test"
     description = "test double"
-    handles_constraints = True
 
 
 class RaisingSolver(_Fake):

@@ -114,11 +114,11 @@ def case(name: str) -> Case:
 def runs_on(name: str, c: Case) -> bool:
     """Whether back end ``name`` is meant to take problem ``c`` (goal kinds, constraints)."""
     cls = get_solver(name)
-    kinds = getattr(cls, "goal_kinds", None)
+    kinds = cls.takes.goal_kinds
     if kinds is not None and any(g.kind not in kinds for g in c.problem.goals):
         return False
     if c.problem.has_constraints:
-        return bool(cls.handles_constraints or getattr(cls, "handles_linear", False))
+        return cls.takes.rows in ("all", "linear")
     return True
 
 
@@ -273,7 +273,7 @@ def test_warm_start_from_a_solution_converges_at_once(name, case_name):
 @pytest.mark.parametrize("name", NAMES)
 def test_a_raising_back_end_returns_error_unless_strict(name, monkeypatch):
     cls = get_solver(name)
-    c = case("chain-position") if getattr(cls, "goal_kinds", None) else case("chain-pose")
+    c = case("chain-position") if cls.takes.goal_kinds else case("chain-pose")
     message = f"boom from {name}"
 
     def explode(self, *args, **kwargs):
@@ -290,8 +290,8 @@ def test_a_raising_back_end_returns_error_unless_strict(name, monkeypatch):
 @pytest.mark.parametrize("name", NAMES)
 def test_iteration_cap_is_honoured(name):
     cls = get_solver(name)
-    c = case("chain-position") if getattr(cls, "goal_kinds", None) else case("humanoid")
-    case_name = "chain-position" if getattr(cls, "goal_kinds", None) else "humanoid"
+    c = case("chain-position") if cls.takes.goal_kinds else case("humanoid")
+    case_name = "chain-position" if cls.takes.goal_kinds else "humanoid"
     r = solve(c.problem, name, settings_for(name, max_iter=2), q0=c.q0)
     # fatrop counts the start as an iteration: allow one more than the cap
     assert r.iterations <= 3, f"{name} ran {r.iterations} iterations with max_iter=2"
@@ -318,7 +318,7 @@ def test_unknown_setting_raises_with_the_valid_keys(name):
 def test_constraints_refused_by_back_ends_that_do_not_take_them(name):
     cls = get_solver(name)
     c = case("linear")
-    if runs_on(name, c) or getattr(cls, "goal_kinds", None):
+    if runs_on(name, c) or cls.takes.goal_kinds:
         pytest.skip(f"{name} takes linear rows (or not pose goals at all)")
     r = solve(c.problem, name, q0=c.q0)
     assert r.status == Status.ERROR and not r.success

@@ -5,18 +5,18 @@ function that adds its parser and sets ``func`` to a handler ``(args) -> int``.
 from __future__ import annotations
 
 import argparse
-import importlib
 import sys
 
 import nlpik
+from nlpik.cli import figures, report, run, solve
 from nlpik.errors import NlpikError
 
 # Modules that contribute subcommands, in the order ``nlpik --help`` lists them.
-_COMMAND_MODULES = (
-    "nlpik.cli.figures",  # figures, fk
-    "nlpik.cli.solve",  # solvers, solve
-    "nlpik.cli.run",  # run, show
-    "nlpik.cli.report",  # report
+COMMAND_MODULES = (
+    figures,  # figures, fk, demo
+    solve,  # solvers, solve
+    run,  # run, show
+    report,  # report
 )
 
 
@@ -28,13 +28,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     parser.add_argument("--version", action="version", version=f"nlpik {nlpik.__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
-    for name in _COMMAND_MODULES:
-        try:
-            module = importlib.import_module(name)
-        except ModuleNotFoundError as exc:
-            if exc.name == name:
-                continue  # not written yet
-            raise
+    for module in COMMAND_MODULES:
         module.register(sub)
     return parser
 

@@ -67,10 +67,9 @@ def solver_rows() -> list[dict]:
     rows = []
     for row in available_solvers():
         cls = get_solver(row["name"])
-        kinds = getattr(cls, "goal_kinds", None)
-        takes = "hard goals, linear rows" if cls.handles_constraints else \
-            "linear rows" if getattr(cls, "handles_linear", False) else \
-            "inequality rows" if getattr(cls, "handles_inequality", False) else "bounds only"
+        kinds = cls.takes.goal_kinds
+        takes = {"all": "hard goals, linear rows", "linear": "linear rows", "inequality": "inequality rows",
+                 "none": "bounds only"}[cls.takes.rows]
         rows.append({**row, "goal_kinds": sorted(kinds) if kinds else None, "takes": takes,
                      "settings": {k: _jsonable(v) for k, v in dict(getattr(cls, "settings", {})).items()}})
     return rows

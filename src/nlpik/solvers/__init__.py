@@ -1,16 +1,17 @@
 """Solver back ends behind one contract: ``solve(problem, solver=..., settings=...) -> SolveResult``.
 
-Back ends register themselves by name when their module is imported; :func:`_load_backends`
-imports every back-end module that exists.
+Every back-end module is imported here and registers its :class:`Solver` classes by name, so the
+registry is complete whenever :mod:`nlpik.solvers` is imported; a module that fails to import
+fails loudly.
 """
 
 from __future__ import annotations
 
-import importlib
-
 from nlpik.solvers.base import (
     COMMON_SETTINGS,
+    ROWS,
     Solver,
+    Takes,
     available_solvers,
     get_solver,
     register,
@@ -21,41 +22,28 @@ from nlpik.solvers.base import (
 from nlpik.solvers.result import History, RawResult, Recorder, SolveResult, Status
 
 # One module per back end (or family); each registers its Solver classes on import.
-_BACKEND_MODULES = (
-    "nlpik.solvers.ipopt",
-    "nlpik.solvers.sqp",
-    "nlpik.solvers.nlopt_backend",
-    "nlpik.solvers.zhao_badler",
-    "nlpik.solvers.jacobian_transpose",
-    "nlpik.solvers.dls",
-    "nlpik.solvers.ccd",
-    "nlpik.solvers.fabrik",
-    "nlpik.solvers.restarts",
+from nlpik.solvers import (  # noqa: E402, F401  (imported to register)
+    ccd,
+    dls,
+    fabrik,
+    ipopt,
+    jacobian_transpose,
+    nlopt_backend,
+    restarts,
+    sqp,
+    zhao_badler,
 )
-_loaded = False
-
-
-def _load_backends() -> None:
-    global _loaded
-    if _loaded:
-        return
-    for name in _BACKEND_MODULES:
-        try:
-            importlib.import_module(name)
-        except ModuleNotFoundError as exc:
-            if exc.name != name:
-                raise
-    _loaded = True
-
 
 __all__ = [
     "COMMON_SETTINGS",
+    "ROWS",
     "History",
     "RawResult",
     "Recorder",
     "SolveResult",
     "Solver",
     "Status",
+    "Takes",
     "available_solvers",
     "get_solver",
     "register",

@@ -1,10 +1,10 @@
 """The back-end contract, the registry, and :func:`solve`.
 
 A back end is a :class:`Solver` subclass registered under a name.  It declares its own settings
-with defaults and what it takes (``goal_kinds``, ``handles_constraints``, ``handles_linear``,
-``handles_inequality``); :func:`solve` validates the settings, refuses a problem the back end does
-not take (:func:`check_takes`, one check for every back end), prepares the back end once per
-problem (timed as setup), runs it from a start point with a
+with defaults and what it takes (one :class:`Takes`); :func:`solve` validates the settings,
+refuses a problem the back end does not take (:func:`check_takes`, one check for every back end),
+prepares the back end once per problem (timed as setup, kept in the problem's
+:class:`~nlpik.problem.ProblemCache`), runs it from a start point with a
 :class:`~nlpik.solvers.result.Recorder`, and judges the outcome itself by recomputing FK.
 """
 
@@ -13,6 +13,7 @@ from __future__ import annotations
 import time
 import traceback
 from abc import ABC, abstractmethod
+from dataclasses import dataclass
 from typing import Any, ClassVar
 
 import numpy as np
@@ -31,35 +32,55 @@ COMMON_SETTINGS: dict[str, Any] = {
 }
 
 
+#: What constraint rows a back end takes beside the joint limits (which every back end takes).
+ROWS: dict[str, str] = {
+    "all": "hard goals and linear rows, equalities and inequalities",
+    "linear": "linear rows (equalities and inequalities), no hard goals",
+    "inequality": "inequality rows only (hard goals or linear), no equalities",
+    "none": "joint limits only: no hard goals, no linear rows",
+}
+
+
+@dataclass(frozen=True)
+class Takes:
+    """What a back end takes: soft ``goal_kinds`` (None: every kind) and constraint ``rows`` (a
+    key of :data:`ROWS`)."""
+
+    goal_kinds: tuple[str, ...] | None = None
+    rows: str = "all"
+
+    def __post_init__(self) -> None:
+        if self.rows not in ROWS:
+            raise SolverError(f"Takes.rows must be one of {choices(ROWS)}; got {self.rows!r}")
+
+    def describe(self) -> str:
+        """What it takes, in words (``nlpik solvers``, refusals)."""
+        kinds = f"goal kinds {choices(self.goal_kinds)} only; " if self.goal_kinds is not None else ""
+        return kinds + ROWS[self.rows]
+
+
 class Solver(ABC):
     """Base class of back ends.  Subclasses set ``name``, ``description``, ``settings``, what they
-    take (``goal_kinds``, ``handles_*``; :func:`solve` refuses the rest) and implement :meth:`run`
-    (and usually :meth:`prepare`)."""
+    take (``takes``; :func:`solve` refuses the rest) and implement :meth:`run` (and usually
+    :meth:`prepare`)."""
 
     name: ClassVar[str] = ""
     description: ClassVar[str] = ""
     family: ClassVar[str] = ""  # "nlp", "nlopt", "paper", "baseline", "wrapper"
     #: Own settings and their defaults (beside COMMON_SETTINGS).
     settings: ClassVar[dict[str, Any]] = {}
-    #: Soft goal kinds taken (None: every kind).
-    goal_kinds: ClassVar[tuple[str, ...] | None] = None
-    #: Whether hard goals and linear constraints are handled (bounds always are).
-    handles_constraints: ClassVar[bool] = True
-    #: Whether linear constraint rows are handled where ``handles_constraints`` is False.
-    handles_linear: ClassVar[bool] = False
-    #: Whether inequality rows (hard goals or linear) are handled where ``handles_constraints``
-    #: is False; equality rows are not.
-    handles_inequality: ClassVar[bool] = False
+    #: What it takes (every goal kind, every constraint row unless it says otherwise).
+    takes: ClassVar[Takes] = Takes()
 
     @classmethod
     def available(cls) -> tuple[bool, str]:
         """(usable here, reason if not)."""
         return True, ""
 
-    def capabilities(self, settings: dict) -> type[Solver]:
-        """The class whose ``goal_kinds`` and ``handles_*`` say what this back end takes with
+    def capabilities(self, settings: dict) -> tuple[str, Takes]:
+        """(name, what it takes) of the back end that decides what this one takes with
         ``settings``: its own (a wrapper answers with its inner back end's)."""
-        return type(self)
+        return self.name, self.takes
 
     def prepare(self, problem: Problem, settings: dict) -> Any:
         """Build whatever can be reused across solves of ``problem`` (compiled solvers, buffers)."""
@@ -88,9 +109,6 @@ def register(cls: type[Solver]) -> type[Solver]:
 
 def solver_names() -> list[str]:
     """Every registered back end's name."""
-    from nlpik.solvers import _load_backends
-
-    _load_backends()
     return list(_REGISTRY)
 
 
@@ -109,7 +127,7 @@ def available_solvers() -> list[dict]:
         cls = _REGISTRY[name]
         ok, why = cls.available()
         out.append({"name": name, "family": cls.family, "description": cls.description,
-                    "available": ok, "reason": why, "constraints": cls.handles_constraints})
+                    "available": ok, "reason": why, "constraints": cls.takes.rows == "all"})
     return out
 
 
@@ -128,30 +146,30 @@ def resolve_settings(cls: type[Solver], settings: dict | None) -> dict:
     return merged
 
 
-def _unmet(caps: type[Solver], problem: Problem) -> tuple[str, str] | None:
-    """(what a back end with ``caps``'s attributes takes, what of ``problem`` it does not), or None
-    when it takes ``problem``."""
-    kinds = caps.goal_kinds
+def _unmet(takes: Takes, problem: Problem) -> tuple[str, str] | None:
+    """(what a back end that takes ``takes`` takes, what of ``problem`` it does not), or None when
+    it takes ``problem``."""
+    kinds = takes.goal_kinds
     if kinds is not None:
         bad = [g.name for g in problem.goals if g.kind not in kinds]
         if bad:
             return f"goal kinds {choices(kinds)} only", f"goals of other kinds {bad}"
-    if caps.handles_constraints or not problem.has_constraints:
+    if takes.rows == "all" or not problem.has_constraints:
         return None
-    if caps.handles_inequality:
+    if takes.rows == "inequality":
         eq = np.flatnonzero(np.isfinite(problem.lbg) & (problem.lbg == problem.ubg))
         if eq.size:
             return "inequality constraints only", f"{eq.size} equality rows ({_row_names(problem, eq)})"
         return None
+    linear = takes.rows == "linear"
     has = []
     if problem.hard_goals:
         has.append(f"hard goals {[g.name for g in problem.hard_goals]}")
-    if problem.linear is not None and problem.linear.m and not caps.handles_linear:
+    if problem.linear is not None and problem.linear.m and not linear:
         has.append(f"{problem.linear.m} linear constraint rows")
     if not has:
         return None
-    takes = "soft goals and joint limits" + (" and linear constraints" if caps.handles_linear else "")
-    return takes + " only", " and ".join(has)
+    return "soft goals and joint limits" + (" and linear constraints" if linear else "") + " only", " and ".join(has)
 
 
 def _row_names(problem: Problem, rows: np.ndarray) -> str:
@@ -174,13 +192,13 @@ def check_takes(backend: Solver, problem: Problem, settings: dict) -> None:
     """Raise :class:`SolverError` if ``backend`` (with ``settings``) does not take ``problem``: a
     goal kind outside its ``goal_kinds``, hard goals or linear rows it does not handle; the
     message names what it takes and the back ends that take this problem."""
-    caps = backend.capabilities(settings)
-    unmet = _unmet(caps, problem)
+    decider, takes = backend.capabilities(settings)
+    unmet = _unmet(takes, problem)
     if unmet is None:
         return
-    takes, has = unmet
-    who = repr(backend.name) + (f" (inner {caps.name!r})" if caps is not type(backend) else "")
-    raise SolverError(f"solver {who} takes {takes}; this problem has {has}. "
+    what, has = unmet
+    who = repr(backend.name) + (f" (inner {decider!r})" if decider != backend.name else "")
+    raise SolverError(f"solver {who} takes {what}; this problem has {has}. "
                       f"Use one that takes this problem: {choices(_takers(problem), limit=60)}")
 
 
@@ -190,10 +208,10 @@ def _takers(problem: Problem) -> list[str]:
     for name in solver_names():
         cls = _REGISTRY[name]
         try:
-            caps = cls().capabilities(resolve_settings(cls, None))
+            _, takes = cls().capabilities(resolve_settings(cls, None))
         except SolverError:  # a wrapper whose default inner is unavailable: not a candidate
             continue
-        if _unmet(caps, problem) is None:
+        if _unmet(takes, problem) is None:
             out.append(name)
     return out
 

@@ -16,7 +16,7 @@ interval is the copy of φ* inside it, or the better end.  A prismatic coordinat
 (:class:`~nlpik.kinematics.JointAxes`), evaluated once per sweep; within a sweep the sites
 a coordinate carries are turned rigidly with it — exact, since that is what the coordinate does.
 
-Only position goals (``goal_kinds``); no hard goals or linear constraints.  Stops when f ≤ ``tol``,
+Only position goals (``takes``); no hard goals or linear constraints.  Stops when f ≤ ``tol``,
 when a sweep improves f by less than ``ftol`` relatively, at ``max_iter`` sweeps or ``time_limit``.
 """
 
@@ -26,7 +26,7 @@ from typing import Any, ClassVar
 
 import numpy as np
 
-from nlpik.solvers.base import Solver, register
+from nlpik.solvers.base import Solver, Takes, register
 from nlpik.solvers.result import RawResult, Recorder, Status
 from nlpik.solvers.loop import IterationLoop
 from nlpik.solvers.turns import clamp_turn, position_targets, turn_angle, turn_terms
@@ -40,8 +40,7 @@ class CCDSolver(Solver):
     name = "ccd"
     description = "cyclic coordinate descent, closed-form per axis, position goals on chains and trees"
     family = "baseline"
-    handles_constraints = False
-    goal_kinds = ("position",)
+    takes = Takes(goal_kinds=("position",), rows="none")
     settings: ClassVar[dict[str, Any]] = {
         "ftol": 1e-12,  # stop when a sweep lowers f by less than ftol · f
     }

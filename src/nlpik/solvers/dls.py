@@ -16,7 +16,7 @@ system for that step, so the others are not dragged by a step that clipping woul
 clipping.  Both cap ‖Δθ‖∞ at ``max_step`` (0.2 rad): a Gauss–Newton step from a singular pose
 (a straight arm) is huge, and clipping it slams every joint against a limit — measured on a
 5-link planar arm, the cap raised success from 5/10 to 10/10.  Neither handles hard goals or linear constraints
-(``handles_constraints = False``: :func:`~nlpik.solvers.solve` refuses them, naming the back ends
+(``Takes(rows="none")``: :func:`~nlpik.solvers.solve` refuses them, naming the back ends
 that take the problem).
 """
 
@@ -26,7 +26,7 @@ from typing import Any, ClassVar
 
 import numpy as np
 
-from nlpik.solvers.base import Solver, register
+from nlpik.solvers.base import Solver, Takes, register
 from nlpik.solvers.result import RawResult, Recorder, Status
 from nlpik.solvers.loop import IterationLoop
 from nlpik.solvers.residual import Residual, cap_step
@@ -45,7 +45,7 @@ def damped_step(J: np.ndarray, r: np.ndarray, lam: float) -> np.ndarray:
 
 class _DLS(Solver):
     family = "baseline"
-    handles_constraints = False
+    takes = Takes(rows="none")
     adaptive = True
     settings: ClassVar[dict[str, Any]] = {
         "damping": 0.1,  # λ (initial for dls, constant for dls-fixed) [residual units per rad]

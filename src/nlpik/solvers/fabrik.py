@@ -29,7 +29,7 @@ limits), so this module is a hybrid, and says so:
 So the backward pass is FABRIK's, the forward pass is a per-joint least-squares fit that makes
 each iterate a valid, limit-respecting joint vector.  On a planar chain of z hinges the fit of a
 joint is exact for its next segment and the method behaves like plain FABRIK.  Position goals
-only (``goal_kinds``); no hard goals or linear constraints.  Stops when f ≤ ``tol``, after
+only (``takes``); no hard goals or linear constraints.  Stops when f ≤ ``tol``, after
 ``patience`` iterations without a relative improvement of ``ftol`` on the best f, at ``max_iter``
 or ``time_limit``.
 """
@@ -40,7 +40,7 @@ from typing import Any, ClassVar
 
 import numpy as np
 
-from nlpik.solvers.base import Solver, register
+from nlpik.solvers.base import Solver, Takes, register
 from nlpik.solvers.result import RawResult, Recorder, Status
 from nlpik.solvers.loop import IterationLoop
 from nlpik.solvers.turns import best_turn, clamp_turn, position_targets
@@ -93,8 +93,7 @@ class FabrikSolver(Solver):
     name = "fabrik"
     description = "FABRIK (Aristidou & Lasenby): backward pass on positions, forward pass as a joint-angle fit"
     family = "baseline"
-    handles_constraints = False
-    goal_kinds = ("position",)
+    takes = Takes(goal_kinds=("position",), rows="none")
     settings: ClassVar[dict[str, Any]] = {
         "fit_cycles": 1,  # cycles over a multi-axis joint's axes in the forward fit
         "ftol": 1e-9,  # relative improvement of the best f that resets the patience count

@@ -9,7 +9,7 @@ of f/2.  The step length is the standard choice that minimises the linearised re
 so no tuning is needed.  Because clipping at the limits (and the nonlinearity) can make that
 step increase f, a step that does is halved up to ``backtracks`` times (0: take every step
 as the classical method does).  ``max_step`` caps ‖Δθ‖∞.  Works on every soft goal kind; hard
-goals and linear constraints are not handled (``handles_constraints = False``: :func:`~nlpik.solvers.solve`
+goals and linear constraints are not handled (``Takes(rows="none")``: :func:`~nlpik.solvers.solve`
 refuses them and names back ends that take the problem).
 """
 
@@ -19,7 +19,7 @@ from typing import Any, ClassVar
 
 import numpy as np
 
-from nlpik.solvers.base import Solver, register
+from nlpik.solvers.base import Solver, Takes, register
 from nlpik.solvers.result import RawResult, Recorder, Status
 from nlpik.solvers.loop import IterationLoop
 from nlpik.solvers.residual import Residual, cap_step
@@ -32,7 +32,7 @@ class JacobianTransposeSolver(Solver):
     name = "jacobian-transpose"
     description = "Jacobian transpose, step <r,JJ'r>/|JJ'r|^2, limits by clipping"
     family = "baseline"
-    handles_constraints = False
+    takes = Takes(rows="none")
     settings: ClassVar[dict[str, Any]] = {
         "backtracks": 8,  # halvings of a step that increases f (0: never)
         "max_step": 0.5,  # cap on ‖Δθ‖∞ per step [rad or m], None for none

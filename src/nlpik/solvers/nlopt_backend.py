@@ -7,8 +7,8 @@ asked for); constraint rows through ``fast("jac_g_fn")`` / ``fast("g_fn")``.
 Constraints.  Hard goals and linear rows (lbg ≤ g ≤ ubg) become NLopt vector constraints: rows
 with lbg = ubg are equalities g − lbg = 0, the others inequalities g − ubg ≤ 0 and lbg − g ≤ 0
 (each finite side), all with tolerance ``constraint_tol``.  SLSQP, COBYLA and AUGLAG take both
-kinds (``handles_constraints = True``).  MMA and CCSAQ take inequalities only
-(``handles_constraints = False``, ``handles_inequality = True``): hard region goals (half-space,
+kinds (``Takes(rows="all")``).  MMA and CCSAQ take inequalities only
+(``Takes(rows="inequality")``): hard region goals (half-space,
 box), inequality linear rows, hard goals with a ``hard_tolerance`` (a two-sided row; a narrow one
 behaves like an equality and converges slowly).  Given as a slab of width 2·ctol, equality rows
 left them stuck (0/6 on chain-7 with two equal-coordinate rows, 0.2–0.5 s), so they refuse
@@ -74,7 +74,7 @@ import numpy as np
 
 from nlpik.errors import SolverError, choices
 from nlpik.problem.problem import Problem
-from nlpik.solvers.base import Solver, register
+from nlpik.solvers.base import Solver, Takes, register
 from nlpik.solvers.result import RawResult, Recorder, Status
 
 try:
@@ -353,8 +353,7 @@ def _define(name: str, algorithm: str, description: str, kind: str = "gradient",
             "algorithm": algorithm,
             "description": description,
             "kind": kind,
-            "handles_constraints": constraints == "both",
-            "handles_inequality": constraints is not None,
+            "takes": Takes(rows={"both": "all", "inequality": "inequality", None: "none"}[constraints]),
             "settings": {**_NLopt.settings, **(extra or {})},
             "__doc__": description,
             "__module__": __name__,

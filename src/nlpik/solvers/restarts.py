@@ -25,7 +25,7 @@ from typing import Any, ClassVar
 import numpy as np
 
 from nlpik.errors import SolverError
-from nlpik.solvers.base import Solver, freeze, get_solver, register, resolve_settings
+from nlpik.solvers.base import Solver, Takes, freeze, get_solver, register, resolve_settings
 from nlpik.solvers.result import RawResult, Recorder, Status
 
 
@@ -36,7 +36,7 @@ class RestartsSolver(Solver):
     name = "restarts"
     description = "TRAC-IK style random restarts of an inner back end (default dls) within a time budget"
     family = "wrapper"
-    handles_constraints = False  # the default inner's (dls); what it takes is its inner's: capabilities()
+    takes = Takes(rows="none")  # the default inner's (dls); what it takes is its inner's: capabilities()
     settings: ClassVar[dict[str, Any]] = {
         "inner": "dls",  # the back end to restart
         "inner_settings": {},  # its settings
@@ -52,7 +52,8 @@ class RestartsSolver(Solver):
         return (st["inner"], freeze(st["inner_settings"]), st["budget"], st["time_limit"])
 
     def capabilities(self, st: dict):
-        return self._inner_class(st)
+        cls = self._inner_class(st)
+        return cls().capabilities(resolve_settings(cls, st["inner_settings"]))
 
     def _inner_class(self, st: dict):
         if st["inner"] == self.name:
@@ -104,8 +105,7 @@ class RestartsSolver(Solver):
             if iters_left <= 0:
                 status, raw = Status.MAX_ITER, "max_iter"
                 break
-            sub = Recorder(enabled=recorder.enabled)
-            sub.t0 = recorder.t0
+            sub = recorder.child()
             attempt_st = {**ist, "time_limit": max(min(ist["time_limit"], remaining), 1e-6),
                           "max_iter": min(int(ist["max_iter"]), iters_left)}
             res = inner.run(problem, inner_prep, start, p, attempt_st, sub)
@@ -113,13 +113,7 @@ class RestartsSolver(Solver):
             iterations += int(res.iterations)
             n_f += int(res.n_f)
             n_grad += int(res.n_grad)
-            for x, t, fx in zip(sub.xs, sub.times, sub.fs):
-                recorder.xs.append(x)
-                recorder.times.append(t)
-                recorder.fs.append(fx)
-            for k in set(recorder.extra) | set(sub.extra) | {"restart"}:
-                series = recorder.extra.setdefault(k, [np.nan] * (len(recorder.fs) - len(sub.fs)))
-                series += [float(attempt)] * len(sub.fs) if k == "restart" else list(sub.extra.get(k, [np.nan] * len(sub.fs)))
+            recorder.extend(sub, restart=attempt)
             q = np.asarray(res.q, dtype=float)
             if q.shape != (problem.dof,) or not np.all(np.isfinite(q)):
                 continue

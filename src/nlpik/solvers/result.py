@@ -60,6 +60,9 @@ class Recorder:
 
     Back ends call :meth:`record` once per iteration (the start point as iteration 0 is welcome).
     Goal errors are computed after the solve, so recording costs a copy, not an FK evaluation.
+    What it holds, read by :func:`~nlpik.solvers.solve`: ``xs`` (iterates), ``times`` [s since
+    ``t0``], ``fs`` (objectives) and ``extra`` (back-end series of the same length).  A wrapper
+    runs an inner solve on a :meth:`child` and merges it with :meth:`extend`.
     """
 
     def __init__(self, enabled: bool = True) -> None:
@@ -86,6 +89,23 @@ class Recorder:
     def elapsed(self) -> float:
         """Seconds since the recorder (the solve) started."""
         return time.perf_counter() - self.t0
+
+    def child(self) -> Recorder:
+        """An empty recorder on this one's clock, for an inner solve (merge it with :meth:`extend`)."""
+        rec = Recorder(enabled=self.enabled)
+        rec.t0 = self.t0
+        return rec
+
+    def extend(self, other: Recorder, **series: float) -> None:
+        """Append ``other``'s iterates (recorded on this clock, see :meth:`child`), with each of
+        ``series`` as a constant extra series over them (a restart's number, say)."""
+        n0, m = len(self.fs), len(other.fs)
+        self.xs += other.xs
+        self.times += other.times
+        self.fs += other.fs
+        for k in set(self.extra) | set(other.extra) | set(series):
+            column = self.extra.setdefault(k, [np.nan] * n0)
+            column += [float(series[k])] * m if k in series else list(other.extra.get(k, [np.nan] * m))
 
 
 @dataclass

@@ -79,7 +79,7 @@ import numpy as np
 from nlpik.errors import SolverError, choices
 from nlpik.casadi_fast import function_options
 from nlpik.problem.problem import Problem
-from nlpik.solvers.base import Solver, register
+from nlpik.solvers.base import Solver, Takes, register
 from nlpik.solvers.casadi_callback import IterationCallback
 from nlpik.solvers.result import RawResult, Recorder, Status
 from nlpik.solvers.projection import LinearProjection
@@ -279,8 +279,7 @@ class SqpTrustRegionSolver(_CasadiSqp):
     plugin = "feasiblesqpmethod"
     settings: ClassVar[dict[str, Any]] = {**_CasadiSqp.settings, "convexify": "eigen-clip"}
     chatty = True  # prints ACCEPTED/REJECTED and trust-region diagnostics at every step
-    handles_constraints = False  # hard goals: no feasible start is known
-    handles_linear = True
+    takes = Takes(rows="linear")  # hard goals: no feasible start is known
 
     def prepare(self, problem: Problem, st: dict):
         solver, cb = super().prepare(problem, st)

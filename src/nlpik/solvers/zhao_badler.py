@@ -44,7 +44,7 @@ Like every active-set method it commits to the limits it meets: from a limit-bou
 humanoid's straight knees) it ends in a limit-bound local minimum more often than an interior
 point method (measured: 4/12 against IPOPT's 12/12 on four position goals; L-BFGS-B, also active
 set, 6/12).  Gradients come from CasADi AD through the buffered ``grad_fn``.  Nonlinear hard
-goals are not part of the method (``handles_constraints = False``, ``handles_linear = True``):
+goals are not part of the method (``takes = Takes(rows="linear")``):
 :func:`~nlpik.solvers.solve` refuses them and names the back ends that take the problem.
 """
 
@@ -57,7 +57,7 @@ import numpy as np
 
 from nlpik.errors import SolverError
 from nlpik.problem.problem import Problem
-from nlpik.solvers.base import Solver, register
+from nlpik.solvers.base import Solver, Takes, register
 from nlpik.solvers.result import RawResult, Recorder, Status
 from nlpik.solvers.loop import IterationLoop
 from nlpik.solvers.projection import LinearProjection
@@ -121,8 +121,7 @@ class ZhaoBadlerSolver(Solver):
     name = "zhao-badler"
     description = "the paper's method: BFGS variable metric, active-set gradient projection on limits and linear rows"
     family = "paper"
-    handles_constraints = False  # hard (nonlinear) goals: no
-    handles_linear = True  # joint limits and linear rows: yes
+    takes = Takes(rows="linear")  # joint limits and linear rows; hard (nonlinear) goals: no
     settings: ClassVar[dict[str, Any]] = {
         "max_iter": 1000,  # BFGS needs a few times n iterations: 200 is too few at 50 DoF
         "gtol": 1e-9,  # stationarity ‖g − Nᵀλ‖∞ at a KKT point
