@@ -61,7 +61,8 @@ def _per_call(fn, n: int = 2000) -> float:
 def micro_timings() -> dict:
     """Costs of the pieces of a solve on the Panda's TCP pose problem [s]."""
     from nlpik.figure import builtin_figure
-    from nlpik.problem import build_problem, random_reachable_goals
+    from nlpik.problem import build_problem
+    from nlpik.goals import random_reachable_goals
     from nlpik.solvers import solve
     from nlpik.solvers.dls import damped_step
 

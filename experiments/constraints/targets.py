@@ -21,7 +21,7 @@ import numpy as np
 
 from nlpik.figure import builtin_figure
 from nlpik.goals.spec import goal_to_dict
-from nlpik.problem import random_reachable_goals
+from nlpik.goals import random_reachable_goals
 
 HERE = Path(__file__).resolve().parent
 P_NEAR, NEAR = 0.35, 0.05

@@ -44,7 +44,7 @@ def lower_bounds(run_dir: Path) -> pd.DataFrame:
     from nlpik.experiments.config import load_config
     from nlpik.experiments.worker import target_goals
     from nlpik.figure.io import load_figure
-    from nlpik.problem.generators import reach
+    from nlpik.goals import reach
 
     meta = json.loads((run_dir / "run.json").read_text())
     config = load_config(meta["config_path"], meta.get("overrides", ()), text=meta["config_given"])

@@ -16,7 +16,7 @@ from scipy.spatial.transform import Rotation
 
 from nlpik.cli import main
 from nlpik.figure.io import load_figure
-from nlpik.problem import random_reachable_goals
+from nlpik.goals import random_reachable_goals
 
 SCHEMA_DOC = Path(__file__).resolve().parents[2] / "docs" / "results-schema.md"
 

@@ -9,7 +9,8 @@ from scipy.spatial.transform import Rotation
 from nlpik.figure import panda
 from nlpik.goals.orientation import MIN_ORIENTATION_BAND
 from nlpik.kinematics import kinematics
-from nlpik.problem import build_problem, random_reachable_goals
+from nlpik.problem import build_problem
+from nlpik.goals import random_reachable_goals
 from nlpik.solvers import solve
 
 

@@ -15,7 +15,7 @@ from nlpik.figure.builtin import builtin_figure, chain, humanoid
 from nlpik.goals import PositionGoal
 from nlpik.kinematics.fk import kinematics
 from nlpik.problem.builder import build_problem
-from nlpik.problem.generators import random_reachable_goals
+from nlpik.goals import random_reachable_goals
 from nlpik.problem.linear import LinearConstraints
 from nlpik.solvers import solve
 from nlpik.solvers.turns import best_turn, clamp_turn

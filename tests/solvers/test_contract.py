@@ -29,7 +29,7 @@ from nlpik.errors import SolverError
 from nlpik.figure.builtin import chain, humanoid
 from nlpik.kinematics.fk import kinematics
 from nlpik.problem import Problem, build_problem
-from nlpik.problem.generators import random_reachable_goals
+from nlpik.goals import random_reachable_goals
 from nlpik.problem.linear import LinearConstraints
 from nlpik.solvers import Status, available_solvers, get_solver, solve
 

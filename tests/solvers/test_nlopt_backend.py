@@ -14,7 +14,7 @@ import pytest
 from nlpik.figure.builtin import chain, humanoid
 from nlpik.kinematics.fk import kinematics
 from nlpik.problem.builder import build_problem
-from nlpik.problem.generators import random_reachable_goals
+from nlpik.goals import random_reachable_goals
 from nlpik.problem.linear import LinearConstraints
 from nlpik.solvers import Status, get_solver, resolve_settings, solve
 

@@ -12,7 +12,7 @@ import pytest
 from nlpik.errors import SolverError
 from nlpik.figure.builtin import chain, humanoid
 from nlpik.problem.builder import build_problem
-from nlpik.problem.generators import random_reachable_goals
+from nlpik.goals import random_reachable_goals
 from nlpik.problem.linear import LinearConstraints
 from nlpik.solvers import Status, solve
 from nlpik.solvers.sqp import QP_SOLVERS, gauss_newton_hessian

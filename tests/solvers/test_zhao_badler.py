@@ -11,7 +11,7 @@ from nlpik.errors import SolverError
 from nlpik.figure.builtin import builtin_figure, chain
 from nlpik.goals import PositionGoal, PostureGoal
 from nlpik.problem.builder import build_problem
-from nlpik.problem.generators import random_reachable_goals
+from nlpik.goals import random_reachable_goals
 from nlpik.problem.linear import LinearConstraints
 from nlpik.solvers import solve
 

@@ -195,7 +195,7 @@ def cmd_solve(args: argparse.Namespace) -> int:
     # a bad-input error before solving
     check_takes(cls(), problem, resolve_settings(cls, settings))
     result = solve(problem, args.solver, settings, q0=q0)
-    goals = [{"name": g.name, "kind": g.kind, "site": getattr(g, "site", None), "hard": h,
+    goals = [{"name": g.name, "kind": g.kind, "site": g.site, "hard": h,
               "weight": g.weight, "spec": goal_to_dict(g, h)} for g, h in problem.goals_at()]
     if args.json:
         doc = {"figure": figure.name, "dof": figure.dof, **result.summary(),

@@ -6,7 +6,7 @@ from __future__ import annotations
 import tomllib
 from pathlib import Path
 
-from nlpik.errors import ConfigError, NlpikError, choices
+from nlpik.errors import ConfigError, NlpikError, choices, did_you_mean
 from nlpik.experiments.specs import GENERATORS, FigureSpec, GoalSetSpec
 from nlpik.experiments.validate import (
     Source,
@@ -19,14 +19,14 @@ from nlpik.experiments.validate import (
     type_name,
 )
 
-#: Keys a goal-template table may hold (besides kind and site), by what the generators read.
-TEMPLATE_KEYS = ("kind", "site", "weight", "axis", "scale", "half_size", "stiffness")
-
-
 # ---- goal sets -------------------------------------------------------------------------------
 def _template(src: Source, t: Table, key: str) -> tuple[dict, ...]:
+    """The goal template at ``key``: ``"kind:site"`` strings or tables of kind, site, weight and the
+    kind's own template keys (:attr:`~nlpik.goals.base.Goal.template_keys`)."""
     from nlpik.goals import GOAL_KINDS
+    from nlpik.goals.registry import template_keys
 
+    extra = template_keys()
     items = t.get(key, "list")
     if not items:
         raise t.error(key, "give at least one goal (\"kind:site\" or a table {kind, site, ...})")
@@ -37,18 +37,26 @@ def _template(src: Source, t: Table, key: str) -> tuple[dict, ...]:
             kind, _, site = item.partition(":")
             d = {"kind": kind} | ({"site": site} if site else {})
         elif isinstance(item, dict):
-            d = dict(Table(src, item, path, TEMPLATE_KEYS).data)
+            d = dict(Table(src, item, path, ("kind", "site", "weight", *extra)).data)
         else:
             raise src.error(path, f"must be a \"kind:site\" string or a table; got {type_name(item)} {item!r}")
-        if d.get("kind") not in GOAL_KINDS:
-            raise src.error(path, f"unknown goal kind {d.get('kind')!r}; valid kinds: {choices(GOAL_KINDS)}")
-        if d["kind"] != "posture" and not isinstance(d.get("site"), str):
-            raise src.error(path, f"a {d['kind']} goal needs a site (\"{d['kind']}:<site>\")")
-        for k, n in (("axis", 3), ("scale", 2)):
-            if k in d:
+        kind = d.get("kind")
+        if kind not in GOAL_KINDS:
+            raise src.error(path, f"unknown goal kind {kind!r}{did_you_mean(kind, GOAL_KINDS)}; "
+                                  f"valid kinds: {choices(GOAL_KINDS)}")
+        cls = GOAL_KINDS[kind]
+        if cls.takes_site() and not isinstance(d.get("site"), str):
+            raise src.error(path, f"a {kind} goal needs a site (\"{kind}:<site>\")")
+        for k in d:
+            if k in extra and k not in cls.template_keys:
+                takers = [name for name, c in GOAL_KINDS.items() if k in c.template_keys]
+                raise src.error(join(path, k), f"applies to {' and '.join(takers)} goals, not {kind}")
+        for k, n in {"weight": 1, **cls.template_keys}.items():
+            if k not in d:
+                continue
+            if n > 1:
                 d[k] = numbers(src, join(path, k), d[k], n)
-        for k in ("weight", "half_size"):
-            if k in d and (isinstance(d[k], bool) or not isinstance(d[k], (int, float)) or d[k] < 0):
+            elif isinstance(d[k], bool) or not isinstance(d[k], (int, float)) or d[k] < 0:
                 raise src.error(join(path, k), f"must be a number >= 0; got {d[k]!r}")
         out.append(d)
     return tuple(out)

@@ -8,12 +8,11 @@ and what would have been accepted.
 
 from __future__ import annotations
 
-import difflib
 import math
 from collections.abc import Callable, Iterable
 from typing import Any
 
-from nlpik.errors import ConfigError, choices
+from nlpik.errors import ConfigError, choices, did_you_mean
 
 _REQUIRED = object()
 
@@ -54,11 +53,6 @@ class Source:
         return ConfigError(f"{where}: {message}")
 
 
-def _hint(key: str, valid: Iterable[str]) -> str:
-    close = difflib.get_close_matches(key, list(valid), n=1)
-    return f" (did you mean {close[0]!r}?)" if close else ""
-
-
 class Table:
     """One TOML table at ``path`` whose keys must be among ``keys``."""
 
@@ -68,7 +62,7 @@ class Table:
             raise src.error(path, f"must be a table; got {type_name(data)} {data!r}")
         for key in data:
             if key not in self.keys:
-                raise src.error(join(path, key), f"unknown key{_hint(key, self.keys)}; valid keys: {choices(self.keys)}")
+                raise src.error(join(path, key), f"unknown key{did_you_mean(key, self.keys)}; valid keys: {choices(self.keys)}")
         self.data = data
 
     def __contains__(self, key: str) -> bool:

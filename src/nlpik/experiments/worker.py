@@ -61,7 +61,7 @@ def target_goals(spec: ProblemSpec, figure, target: int) -> tuple[list, list]:
     """(soft goals, hard goals) of target ``target`` (regenerated from its seed, or read from the file)."""
     from nlpik.experiments.cases import target_seed
     from nlpik.goals import goal_from_dict
-    from nlpik.problem import random_reachable_goals, unreachable_goals
+    from nlpik.goals import random_reachable_goals, unreachable_goals
 
     gs = spec.goal_set
     if gs.generator == "file":

@@ -12,8 +12,10 @@ import casadi as ca
 import numpy as np
 
 from nlpik.goals.base import Goal, check_site, check_unit, check_vec, check_weight, safe_norm
+from nlpik.goals.registry import register_goal
 
 
+@register_goal
 @dataclass(frozen=True)
 class AimGoal(Goal):
     """Point ``site``'s local ``axis`` (default x, the gaze of the ``eyes`` site) at ``target`` [m]."""
@@ -24,6 +26,8 @@ class AimGoal(Goal):
     axis: tuple[float, float, float] = (1.0, 0.0, 0.0)
 
     kind = "aim"
+    inline = "aim:SITE:x,y,z"
+    template_keys = {"axis": 3}
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "site", check_site("aim goal", self.site))
@@ -53,3 +57,16 @@ class AimGoal(Goal):
 
     def with_values(self, values):
         return AimGoal(self.site, tuple(values[:3]), self.weight, self.axis)
+
+    @classmethod
+    def reachable(cls, figure, site, R, p, rng, weight=1.0, axis=(1.0, 0.0, 0.0), **options):
+        """The target 0.5–1.5 m along the site's aim axis."""
+        axis = np.asarray(axis, dtype=float)
+        dist = rng.uniform(0.5, 1.5)
+        return cls(site, tuple(p + dist * (R @ axis) / np.linalg.norm(axis)), weight, tuple(axis))
+
+    def conflict(self, other):
+        """A perpendicular axis aimed at the same target: R·axis ⟂ R·axis' cannot both point at it."""
+        axis = np.asarray(self.axis)
+        perp = np.cross(axis, np.eye(3)[int(np.argmin(np.abs(axis)))])
+        return AimGoal(self.site, self.target, other.weight, tuple(perp / np.linalg.norm(perp)))

@@ -1,4 +1,5 @@
-"""The goal contract: a residual r over an end-effector frame, potential P = |r|².
+"""The goal contract: a residual r over an end-effector frame, potential P = |r|², and what a goal
+kind says about itself.
 
 Zhao & Badler pose IK as minimising G(θ) = Σ wᵢ Pᵢ(eᵢ(θ)), each goal pairing an end-effector
 site with a potential that measures its distance from the goal.  Here every goal gives a
@@ -9,6 +10,13 @@ inequality), and as least-squares rows for Gauss–Newton style baselines.
 Targets are NLP *parameters*: a goal's numeric targets are packed into a vector
 (:meth:`Goal.values`) and its residual is written over a symbol of the same length, so one built
 problem serves any number of targets.
+
+A goal kind is one module: a :class:`Goal` subclass registered with
+:func:`nlpik.goals.registry.register_goal` (and imported in ``nlpik/goals/__init__.py``).  The
+class describes itself — how it is written inline and as a table, how it checks itself against a
+figure, how a reachable or unreachable target is drawn for it, whether it reads a site — and the
+parsers, the target generators, the problem builder and the experiment configs ask it, never a
+list of kinds.
 """
 
 from __future__ import annotations
@@ -16,12 +24,16 @@ from __future__ import annotations
 import math
 from abc import ABC, abstractmethod
 from dataclasses import dataclass
-from typing import ClassVar
+from dataclasses import fields
+from typing import TYPE_CHECKING, Any, ClassVar
 
 import casadi as ca
 import numpy as np
 
-from nlpik.errors import GoalError
+from nlpik.errors import GoalError, choices
+
+if TYPE_CHECKING:
+    from nlpik.figure.figure import Figure
 
 
 class GoalContext:
@@ -40,11 +52,21 @@ class GoalContext:
 class Goal(ABC):
     """Base class of every goal kind.
 
-    Subclasses are frozen dataclasses with ``site`` and ``weight`` fields (posture has no site),
-    set ``kind``, and implement :meth:`values`, :meth:`residual` and :meth:`errors`.
+    Subclasses are frozen dataclasses with a ``weight`` field and, when the goal reads a site, a
+    ``site`` field (a goal without one, such as posture, has a ``site`` property that is None);
+    they set ``kind`` and implement :meth:`values`, :meth:`residual`, :meth:`errors` and
+    :meth:`with_values`.  The hooks below have defaults that fit most kinds.
     """
 
     kind: ClassVar[str] = "goal"
+    #: The inline form (``nlpik solve --goal``), e.g. ``"position:SITE:x,y,z"``; None: no inline form.
+    inline: ClassVar[str | None] = None
+    #: Table keys beside the dataclass fields (``quat`` for orientation and pose).
+    table_extras: ClassVar[tuple[str, ...]] = ()
+    #: Keys a goal template may hold beside kind, site and weight, with their count of numbers.
+    template_keys: ClassVar[dict[str, int]] = {}
+
+    site: ClassVar[str | None]  # a dataclass field in sited kinds, None in the others
 
     # ---- numeric side ----------------------------------------------------------------------
     @abstractmethod
@@ -70,8 +92,7 @@ class Goal(ABC):
     @property
     def name(self) -> str:
         """``kind:site`` (or the kind alone), used in reports and error tables."""
-        site = getattr(self, "site", None)
-        return f"{self.kind}:{site}" if site else self.kind
+        return f"{self.kind}:{self.site}" if self.site else self.kind
 
     @property
     def n_values(self) -> int:
@@ -80,11 +101,75 @@ class Goal(ABC):
 
     def structure(self) -> tuple:
         """What must match for two goals to share one built problem (kind, site, sizes, constants)."""
-        return (self.kind, getattr(self, "site", None), self.n_values)
+        return (self.kind, self.site, self.n_values)
 
-    def with_values(self, values: np.ndarray) -> "Goal":
+    def with_values(self, values: np.ndarray) -> Goal:
         """A copy with new packed targets (inverse of :meth:`values`)."""
         raise NotImplementedError(f"{type(self).__name__} cannot be rebuilt from packed values")
+
+    @classmethod
+    def takes_site(cls) -> bool:
+        """Whether goals of this kind read a site (have a ``site`` field)."""
+        return "site" in cls.field_names()
+
+    @classmethod
+    def field_names(cls) -> tuple[str, ...]:
+        """The dataclass fields: the keys of its table form (beside ``kind``, ``hard`` and
+        :attr:`table_extras`)."""
+        return tuple(f.name for f in fields(cls))
+
+    # ---- written forms ---------------------------------------------------------------------
+    @classmethod
+    def from_inline(cls, site: str, values: list[list[float]], weight: float) -> Goal:
+        """The goal of an inline spec: ``site`` and the number groups of :attr:`inline` in order."""
+        return cls(site, *(tuple(v) for v in values), weight)
+
+    @classmethod
+    def from_table(cls, table: dict[str, Any]) -> Goal:
+        """The goal of a table's keys (its fields and :attr:`table_extras`; ``kind`` and ``hard``
+        already taken out)."""
+        return cls(**table)
+
+    def to_table(self) -> dict[str, Any]:
+        """The table form (plain lists, TOML-ready), ``kind`` first."""
+        d: dict[str, Any] = {"kind": self.kind}
+        for name in self.field_names():
+            v = getattr(self, name)
+            d[name] = list(v) if isinstance(v, tuple) else v
+        return d
+
+    def check(self, figure: Figure) -> None:
+        """Raise :class:`~nlpik.errors.GoalError` if the goal cannot apply to ``figure``
+        (default: its site must exist)."""
+        if self.site is not None and self.site not in figure.site_index:
+            raise GoalError(f"{self.name}: figure {figure.name!r} has no site {self.site!r}; "
+                            f"valid sites: {choices(figure.site_index)}")
+
+    # ---- target generation -----------------------------------------------------------------
+    @classmethod
+    def reachable(cls, figure: Figure, site: str | None, R: np.ndarray | None, p: np.ndarray | None,
+                  rng: np.random.Generator, weight: float = 1.0, **options) -> Goal:
+        """A goal of this kind met exactly by a pose in which ``site`` is at frame (R (3, 3),
+        p (3,)) — the FK of a random joint vector (:func:`~nlpik.goals.targets.random_reachable_goals`).
+        ``options`` are the template's :attr:`template_keys`; draw any randomness from ``rng``."""
+        raise NotImplementedError(f"{cls.kind} goals have no target generator")
+
+    @classmethod
+    def has_place(cls) -> bool:
+        """Whether the goal sits somewhere in space, so that it can be moved out of reach
+        (it implements :meth:`beyond`)."""
+        return cls.beyond is not Goal.beyond
+
+    def beyond(self, base: np.ndarray, far: np.ndarray, d: np.ndarray, rng: np.random.Generator) -> Goal:
+        """This goal moved so that what it asks for lies at ``far`` or beyond, as seen from the
+        chain's ``base`` (``d`` = unit(far − base)): out of reach."""
+        raise NotImplementedError(f"{self.kind} goals have no place in space to move out of reach")
+
+    def conflict(self, other: Goal) -> Goal:
+        """A partner goal on the same site that no pose meets together with this one; ``other`` is
+        the same template goal drawn from another random pose (default: ``other`` itself — two
+        points, frames or lines of two random poses)."""
+        return other
 
 
 # ---- validation helpers shared by the goal kinds -------------------------------------------

@@ -11,8 +11,10 @@ import casadi as ca
 import numpy as np
 
 from nlpik.goals.base import Goal, check_site, check_unit, check_vec, check_weight
+from nlpik.goals.registry import register_goal
 
 
+@register_goal
 @dataclass(frozen=True)
 class LineGoal(Goal):
     """Keep ``site`` on a line [m]; ``direction`` need not be unit length (it is normalised)."""
@@ -23,6 +25,7 @@ class LineGoal(Goal):
     weight: float = 1.0
 
     kind = "line"
+    inline = "line:SITE:px,py,pz:dx,dy,dz"
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "site", check_site("line goal", self.site))
@@ -54,6 +57,18 @@ class LineGoal(Goal):
 
     def with_values(self, values):
         return LineGoal(self.site, tuple(values[:3]), tuple(values[3:6]), self.weight)
+
+    @classmethod
+    def reachable(cls, figure, site, R, p, rng, weight=1.0, **options):
+        """A line of random direction through the site, its point up to 0.5 m along it."""
+        u = rng.normal(size=3)
+        u /= np.linalg.norm(u)
+        return cls(site, tuple(p + rng.uniform(-0.5, 0.5) * u), tuple(u), weight)
+
+    def beyond(self, base, far, d, rng):
+        """Through ``far``, perpendicular to d: its nearest point to the base is ``far``."""
+        u = np.cross(d, rng.normal(size=3))
+        return LineGoal(self.site, tuple(far), tuple(u / np.linalg.norm(u)), self.weight)
 
 
 def _perpendicular_pair_sym(u):

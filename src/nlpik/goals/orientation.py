@@ -17,6 +17,7 @@ import numpy as np
 
 from nlpik.errors import GoalError
 from nlpik.goals.base import Goal, check_site, check_vec, check_weight
+from nlpik.goals.registry import register_goal
 from nlpik.spatial.quaternion import quat_to_matrix
 
 
@@ -92,6 +93,7 @@ def orientation_residual(R, x_g, y_g, c_x, c_y):
     return ca.vertcat(c_x * (x_g - R[:, 0]), c_y * (y_g - R[:, 1]))
 
 
+@register_goal
 @dataclass(frozen=True)
 class OrientationGoal(Goal):
     """Turn ``site`` so its x and y axes match (x_axis, y_axis); also built from a quaternion.
@@ -106,6 +108,9 @@ class OrientationGoal(Goal):
     scale: tuple[float, float] = (1.0, 1.0)
 
     kind = "orientation"
+    inline = "orientation:SITE:qw,qx,qy,qz"
+    table_extras = ("quat",)
+    template_keys = {"scale": 2}
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "site", check_site("orientation goal", self.site))
@@ -140,3 +145,22 @@ class OrientationGoal(Goal):
     def with_values(self, values):
         v = np.asarray(values, dtype=float)
         return OrientationGoal(self.site, tuple(v[0:3]), tuple(v[3:6]), self.weight, tuple(v[6:8]))
+
+    @classmethod
+    def from_inline(cls, site, values, weight):
+        return cls.from_quat(site, values[0], weight)
+
+    @classmethod
+    def from_table(cls, table):
+        """Fields, or ``quat`` = (w, x, y, z) instead of x_axis/y_axis."""
+        if "quat" not in table:
+            return cls(**table)
+        table = dict(table)
+        quat = table.pop("quat")
+        if "x_axis" in table or "y_axis" in table:
+            raise GoalError(f"{cls.kind}: give either a quaternion or x_axis/y_axis, not both")
+        return cls.from_quat(table.pop("site", None), quat, **table)
+
+    @classmethod
+    def reachable(cls, figure, site, R, p, rng, weight=1.0, scale=(1.0, 1.0), **options):
+        return cls(site, tuple(R[:, 0]), tuple(R[:, 1]), weight, tuple(scale))

@@ -8,6 +8,7 @@ import casadi as ca
 import numpy as np
 
 from nlpik.goals.base import Goal, check_site, check_unit, check_vec, check_weight
+from nlpik.goals.registry import register_goal
 
 
 @dataclass(frozen=True)
@@ -38,12 +39,18 @@ class PointNormalGoal(Goal):
         """n·(p − a) [m] at a numeric position."""
         return float(np.asarray(self.normal) @ (np.asarray(p) - np.asarray(self.point)))
 
+    def anchor(self) -> np.ndarray:
+        """The plane's reference point (for the gap between conflicting regions)."""
+        return np.asarray(self.point)
 
+
+@register_goal
 @dataclass(frozen=True)
 class PlaneGoal(PointNormalGoal):
     """Keep ``site`` on a plane [m]; ``normal`` is normalised."""
 
     kind = "plane"
+    inline = "plane:SITE:px,py,pz:nx,ny,nz"
 
     def residual(self, ctx, v):
         _, p = ctx.frame(self.site)
@@ -51,3 +58,19 @@ class PlaneGoal(PointNormalGoal):
 
     def errors(self, R, p, q):
         return {"distance": abs(self.signed_distance(p))}
+
+    @classmethod
+    def reachable(cls, figure, site, R, p, rng, weight=1.0, **options):
+        """A plane of random normal through the site, its point 0.3 m away within it."""
+        u = rng.normal(size=3)
+        u /= np.linalg.norm(u)
+        v = np.cross(u, rng.normal(size=3))
+        return cls(site, tuple(p + 0.3 * v), tuple(u), weight)
+
+    def beyond(self, base, far, d, rng):
+        return PlaneGoal(self.site, tuple(far), tuple(d), self.weight)
+
+    def conflict(self, other):
+        """The parallel plane a gap away (the distance between the two random goals' anchors)."""
+        gap = float(np.linalg.norm(other.anchor() - self.anchor()))
+        return PlaneGoal(self.site, tuple(self.anchor() + gap * np.asarray(self.normal)), self.normal, other.weight)

@@ -12,6 +12,7 @@ from functools import cached_property
 import casadi as ca
 import numpy as np
 
+from nlpik.errors import GoalError
 from nlpik.goals.base import Goal, check_site, check_vec
 from nlpik.goals.orientation import (
     MIN_ORIENTATION_BAND,
@@ -21,8 +22,10 @@ from nlpik.goals.orientation import (
     orientation_residual,
     set_orientation_fields,
 )
+from nlpik.goals.registry import register_goal
 
 
+@register_goal
 @dataclass(frozen=True)
 class PoseGoal(Goal):
     """Put ``site`` at ``target`` [m] with axes (x_axis, y_axis); :meth:`from_quat` takes (w, x, y, z)."""
@@ -35,6 +38,9 @@ class PoseGoal(Goal):
     scale: tuple[float, float] = (0.5, 0.5)
 
     kind = "pose"
+    inline = "pose:SITE:x,y,z:qw,qx,qy,qz"
+    table_extras = ("quat",)
+    template_keys = {"scale": 2}
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "site", check_site("pose goal", self.site))
@@ -79,3 +85,25 @@ class PoseGoal(Goal):
     def with_values(self, values):
         v = np.asarray(values, dtype=float)
         return PoseGoal(self.site, tuple(v[0:3]), tuple(v[3:6]), tuple(v[6:9]), self.weight, tuple(v[9:11]))
+
+    @classmethod
+    def from_inline(cls, site, values, weight):
+        return cls.from_quat(site, values[0], values[1], weight)
+
+    @classmethod
+    def from_table(cls, table):
+        """Fields, or ``quat`` = (w, x, y, z) instead of x_axis/y_axis."""
+        if "quat" not in table:
+            return cls(**table)
+        table = dict(table)
+        quat = table.pop("quat")
+        if "x_axis" in table or "y_axis" in table:
+            raise GoalError(f"{cls.kind}: give either a quaternion or x_axis/y_axis, not both")
+        return cls.from_quat(table.pop("site", None), table.pop("target", None), quat, **table)
+
+    @classmethod
+    def reachable(cls, figure, site, R, p, rng, weight=1.0, scale=(0.5, 0.5), **options):
+        return cls(site, tuple(p), tuple(R[:, 0]), tuple(R[:, 1]), weight, tuple(scale))
+
+    def beyond(self, base, far, d, rng):
+        return PoseGoal(self.site, tuple(far), self.x_axis, self.y_axis, self.weight, self.scale)

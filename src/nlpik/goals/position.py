@@ -7,8 +7,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from nlpik.goals.base import Goal, check_site, check_vec, check_weight
+from nlpik.goals.registry import register_goal
 
 
+@register_goal
 @dataclass(frozen=True)
 class PositionGoal(Goal):
     """Put ``site``'s origin at ``target`` [m].  Residual r = p_goal − p (3)."""
@@ -18,6 +20,7 @@ class PositionGoal(Goal):
     weight: float = 1.0
 
     kind = "position"
+    inline = "position:SITE:x,y,z"
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "site", check_site("position goal", self.site))
@@ -36,3 +39,10 @@ class PositionGoal(Goal):
 
     def with_values(self, values):
         return PositionGoal(self.site, tuple(values[:3]), self.weight)
+
+    @classmethod
+    def reachable(cls, figure, site, R, p, rng, weight=1.0, **options):
+        return cls(site, tuple(p), weight)
+
+    def beyond(self, base, far, d, rng):
+        return PositionGoal(self.site, tuple(far), self.weight)

@@ -14,8 +14,10 @@ import numpy as np
 
 from nlpik.errors import GoalError
 from nlpik.goals.base import Goal, check_weight
+from nlpik.goals.registry import register_goal
 
 
+@register_goal
 @dataclass(frozen=True)
 class PostureGoal(Goal):
     """Pull θ toward ``reference`` (length dof) with per-coordinate ``stiffness`` k ≥ 0."""
@@ -25,6 +27,7 @@ class PostureGoal(Goal):
     weight: float = 1.0
 
     kind = "posture"
+    template_keys = {"stiffness": 1}
 
     @property
     def site(self) -> None:
@@ -57,3 +60,13 @@ class PostureGoal(Goal):
     def with_values(self, values):
         n = len(self.reference)
         return PostureGoal(tuple(values[:n]), tuple(values[n:2 * n]), self.weight)
+
+    def check(self, figure):
+        if len(self.reference) != figure.dof:
+            raise GoalError(f"posture goal: reference has {len(self.reference)} entries but {figure.name!r} "
+                            f"has {figure.dof} DoF")
+
+    @classmethod
+    def reachable(cls, figure, site, R, p, rng, weight=1.0, stiffness=1.0, **options):
+        """Toward the figure's rest pose."""
+        return cls(tuple(figure.rest), stiffness, weight)

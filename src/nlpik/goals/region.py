@@ -17,13 +17,16 @@ import numpy as np
 from nlpik.errors import GoalError
 from nlpik.goals.base import Goal, check_site, check_vec, check_weight
 from nlpik.goals.plane import PointNormalGoal
+from nlpik.goals.registry import register_goal
 
 
+@register_goal
 @dataclass(frozen=True)
 class HalfSpaceGoal(PointNormalGoal):
     """Keep ``site`` on the side of the plane (``point``, ``normal``) that the normal points away from."""
 
     kind = "halfspace"
+    inline = "halfspace:SITE:px,py,pz:nx,ny,nz"
 
     def residual(self, ctx, v):
         _, p = ctx.frame(self.site)
@@ -36,7 +39,25 @@ class HalfSpaceGoal(PointNormalGoal):
     def errors(self, R, p, q):
         return {"distance": max(0.0, self.signed_distance(p))}
 
+    @classmethod
+    def reachable(cls, figure, site, R, p, rng, weight=1.0, **options):
+        """A half-space of random normal whose boundary is up to 5 cm beyond the site."""
+        u = rng.normal(size=3)
+        u /= np.linalg.norm(u)
+        return cls(site, tuple(p + rng.uniform(0.0, 0.05) * u), tuple(u), weight)
 
+    def beyond(self, base, far, d, rng):
+        """The allowed side {d·(x − far) >= 0}, away from the base."""
+        return HalfSpaceGoal(self.site, tuple(far), tuple(-d), self.weight)
+
+    def conflict(self, other):
+        """{n·(x − a) <= 0} against {n·(x − a) >= gap}: the opposite half-space a gap away."""
+        gap = float(np.linalg.norm(other.anchor() - self.anchor()))
+        n = np.asarray(self.normal)
+        return HalfSpaceGoal(self.site, tuple(self.anchor() + gap * n), tuple(-n), other.weight)
+
+
+@register_goal
 @dataclass(frozen=True)
 class BoxRegionGoal(Goal):
     """Keep ``site`` inside the axis-aligned box [lower, upper] [m]."""
@@ -47,6 +68,8 @@ class BoxRegionGoal(Goal):
     weight: float = 1.0
 
     kind = "box"
+    inline = "box:SITE:lx,ly,lz:ux,uy,uz"
+    template_keys = {"half_size": 1}
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "site", check_site("box goal", self.site))
@@ -75,3 +98,27 @@ class BoxRegionGoal(Goal):
 
     def with_values(self, values):
         return BoxRegionGoal(self.site, tuple(values[:3]), tuple(values[3:6]), self.weight)
+
+    def anchor(self) -> np.ndarray:
+        """The box's centre (for the gap between conflicting regions)."""
+        return (np.asarray(self.lower) + np.asarray(self.upper)) / 2
+
+    @classmethod
+    def reachable(cls, figure, site, R, p, rng, weight=1.0, half_size=0.05, **options):
+        """A cube of half side ``half_size`` [m] around the site, its centre up to that far off."""
+        half = float(half_size)
+        c = p + rng.uniform(-half, half, 3)
+        return cls(site, tuple(c - half), tuple(c + half), weight)
+
+    def beyond(self, base, far, d, rng):
+        """The box moved so its nearest corner is at ``far`` or beyond."""
+        half = (np.asarray(self.upper) - np.asarray(self.lower)) / 2
+        c = far + d * np.linalg.norm(half)
+        return BoxRegionGoal(self.site, tuple(c - half), tuple(c + half), self.weight)
+
+    def conflict(self, other):
+        """A box beside it along x, a gap away."""
+        gap = float(np.linalg.norm(other.anchor() - self.anchor()))
+        shift = np.array([self.upper[0] - self.lower[0] + gap, 0.0, 0.0])
+        return BoxRegionGoal(self.site, tuple(np.asarray(self.lower) + shift), tuple(np.asarray(self.upper) + shift),
+                             other.weight)

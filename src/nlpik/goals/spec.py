@@ -1,5 +1,8 @@
 """Goals from plain data: dicts (TOML tables) and the CLI's inline ``kind:site:...`` strings.
 
+Each goal kind says how it is written (:attr:`~nlpik.goals.base.Goal.inline`,
+:meth:`~nlpik.goals.base.Goal.from_table`); this module only reads the text and asks the kind.
+
 TOML::
 
     [[goal]]
@@ -19,25 +22,13 @@ from pathlib import Path
 
 import numpy as np
 
-from nlpik.errors import GoalError, choices
-from nlpik.goals.aim import AimGoal
+from nlpik.errors import GoalError
 from nlpik.goals.base import Goal
-from nlpik.goals.line import LineGoal
-from nlpik.goals.orientation import OrientationGoal
-from nlpik.goals.plane import PlaneGoal
-from nlpik.goals.pose import PoseGoal
-from nlpik.goals.position import PositionGoal
-from nlpik.goals.posture import PostureGoal
-from nlpik.goals.region import BoxRegionGoal, HalfSpaceGoal
+from nlpik.goals.registry import GOAL_KINDS, goal_kind
 
-GOAL_KINDS: dict[str, type[Goal]] = {
-    cls.kind: cls
-    for cls in (PositionGoal, OrientationGoal, PoseGoal, AimGoal, LineGoal, PlaneGoal,
-                HalfSpaceGoal, BoxRegionGoal, PostureGoal)
-}
-
-# Keys a table may hold besides the dataclass fields.
-_EXTRA = {"kind", "hard", "quat"}  # success tolerances are per problem or goal set, not per goal
+#: Keys every goal table may hold besides its kind's fields (success tolerances are per problem
+#: or goal set, not per goal).
+COMMON_KEYS = ("kind", "hard")
 
 
 def goal_from_dict(d: dict, where: str = "goal") -> tuple[Goal, bool]:
@@ -45,29 +36,22 @@ def goal_from_dict(d: dict, where: str = "goal") -> tuple[Goal, bool]:
     if not isinstance(d, dict):
         raise GoalError(f"{where}: a goal must be a table; got {type(d).__name__}")
     kind = d.get("kind")
-    if kind not in GOAL_KINDS:
-        raise GoalError(f"{where}.kind: unknown goal kind {kind!r}; valid kinds: {choices(GOAL_KINDS)}")
-    cls = GOAL_KINDS[kind]
-    fields = {f.name for f in dataclasses.fields(cls)}
-    unknown = set(d) - fields - _EXTRA
+    cls = goal_kind(kind, where=f"{where}.kind")
+    fields = set(cls.field_names())
+    valid = fields | set(COMMON_KEYS) | set(cls.table_extras)
+    unknown = sorted(set(d) - valid)
+    for key in unknown:
+        others = [k for k, c in GOAL_KINDS.items() if key in c.table_extras]
+        if others:
+            raise GoalError(f"{where}: {key!r} applies to {' and '.join(others)} goals, not {kind}")
     if unknown:
-        raise GoalError(f"{where}: unknown key(s) {sorted(unknown)} for a {kind} goal; valid: {sorted(fields | _EXTRA)}")
-    args = {k: v for k, v in d.items() if k in fields}
+        raise GoalError(f"{where}: unknown key(s) {unknown} for a {kind} goal; valid: {sorted(valid)}")
     hard = d.get("hard", False)
     if not isinstance(hard, bool):
         raise GoalError(f"{where}.hard: hard must be true or false; got {hard!r}")
+    args = {k: v for k, v in d.items() if k not in COMMON_KEYS}
     try:
-        if "quat" in d:
-            if "x_axis" in args or "y_axis" in args:
-                raise GoalError(f"{kind}: give either a quaternion or x_axis/y_axis, not both")
-            if kind == "orientation":
-                goal = OrientationGoal.from_quat(args.pop("site", None), d["quat"], **args)
-            elif kind == "pose":
-                goal = PoseGoal.from_quat(args.pop("site", None), args.pop("target", None), d["quat"], **args)
-            else:
-                raise GoalError(f"{where}: 'quat' applies to orientation and pose goals, not {kind}")
-        else:
-            goal = cls(**args)
+        goal = cls.from_table(args)
     except TypeError as exc:
         missing = sorted(f.name for f in dataclasses.fields(cls)
                          if f.default is dataclasses.MISSING and f.name not in args)
@@ -79,10 +63,7 @@ def goal_from_dict(d: dict, where: str = "goal") -> tuple[Goal, bool]:
 
 def goal_to_dict(goal: Goal, hard: bool = False) -> dict:
     """The inverse of :func:`goal_from_dict` (plain lists, TOML-ready)."""
-    d = {"kind": goal.kind}
-    for f in dataclasses.fields(goal):
-        v = getattr(goal, f.name)
-        d[f.name] = list(v) if isinstance(v, tuple) else v
+    d = goal.to_table()
     if hard:
         d["hard"] = True
     return d
@@ -105,6 +86,11 @@ def goals_from_toml(path: str | Path) -> tuple[list[Goal], list[Goal]]:
     return soft, hard
 
 
+def inline_forms() -> dict[str, str]:
+    """The inline form of every kind that has one, by kind."""
+    return {k: cls.inline for k, cls in GOAL_KINDS.items() if cls.inline}
+
+
 def _nums(text: str, n: int | None, what: str, spec: str) -> list[float]:
     try:
         vals = [float(x) for x in text.split(",")]
@@ -117,22 +103,16 @@ def _nums(text: str, n: int | None, what: str, spec: str) -> list[float]:
     return vals
 
 
-_INLINE = {
-    "position": "position:SITE:x,y,z",
-    "orientation": "orientation:SITE:qw,qx,qy,qz",
-    "pose": "pose:SITE:x,y,z:qw,qx,qy,qz",
-    "aim": "aim:SITE:x,y,z",
-    "line": "line:SITE:px,py,pz:dx,dy,dz",
-    "plane": "plane:SITE:px,py,pz:nx,ny,nz",
-    "halfspace": "halfspace:SITE:px,py,pz:nx,ny,nz",
-    "box": "box:SITE:lx,ly,lz:ux,uy,uz",
-}
+#: How a number group is named in messages, where its placeholder is not plain enough.
+_LABELS = {"qw,qx,qy,qz": "quaternion"}
 
 
 def parse_goal(spec: str) -> tuple[Goal, bool]:
     """(goal, hard) from an inline spec such as ``pose:right_hand:0.3,0.2,1:1,0,0,0``.
 
-    Append ``@W`` for a weight (``position:tip:1,0,0@2``) and ``!`` for a hard goal.
+    Append ``@W`` for a weight (``position:tip:1,0,0@2``) and ``!`` for a hard goal.  The forms
+    are the kinds' :attr:`~nlpik.goals.base.Goal.inline`; each number group after the site has as
+    many numbers as its placeholder names.
     """
     s = spec.strip()
     hard = s.endswith("!")
@@ -142,23 +122,13 @@ def parse_goal(spec: str) -> tuple[Goal, bool]:
         s, w = s.rsplit("@", 1)
         weight = _nums(w, 1, "weight", spec)[0]
     parts = s.split(":")
+    forms = inline_forms()
     kind = parts[0]
-    if kind not in _INLINE:
-        forms = "; ".join(_INLINE.values())
-        raise GoalError(f"goal {spec!r}: unknown kind {kind!r}; inline forms: {forms}")
-    want = _INLINE[kind].count(":") + 1
-    if len(parts) != want:
-        raise GoalError(f"goal {spec!r}: expected the form {_INLINE[kind]}")
-    site = parts[1]
-    if kind == "position":
-        goal = PositionGoal(site, _nums(parts[2], 3, "x,y,z", spec), weight)
-    elif kind == "orientation":
-        goal = OrientationGoal.from_quat(site, _nums(parts[2], 4, "quaternion", spec), weight)
-    elif kind == "pose":
-        goal = PoseGoal.from_quat(site, _nums(parts[2], 3, "x,y,z", spec), _nums(parts[3], 4, "quaternion", spec), weight)
-    elif kind == "aim":
-        goal = AimGoal(site, _nums(parts[2], 3, "x,y,z", spec), weight)
-    else:
-        cls = GOAL_KINDS[kind]
-        goal = cls(site, _nums(parts[2], 3, "point", spec), _nums(parts[3], 3, "vector", spec), weight)
-    return goal, hard
+    if kind not in forms:
+        raise GoalError(f"goal {spec!r}: unknown kind {kind!r}; inline forms: {'; '.join(forms.values())}")
+    form = forms[kind].split(":")
+    if len(parts) != len(form):
+        raise GoalError(f"goal {spec!r}: expected the form {forms[kind]}")
+    groups = [_nums(text, len(placeholder.split(",")), _LABELS.get(placeholder, placeholder), spec)
+              for text, placeholder in zip(parts[2:], form[2:])]
+    return GOAL_KINDS[kind].from_inline(parts[1], groups, weight), hard

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 from nlpik.problem.builder import build_problem
-from nlpik.problem.generators import goal_structure, random_reachable_goals, unreachable_goals
 from nlpik.problem.linear import LinearConstraints
 from nlpik.problem.problem import FUNCTIONS, GoalBlock, Problem, ProblemCache
 
@@ -14,7 +13,4 @@ __all__ = [
     "Problem",
     "ProblemCache",
     "build_problem",
-    "goal_structure",
-    "random_reachable_goals",
-    "unreachable_goals",
 ]

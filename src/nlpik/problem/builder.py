@@ -57,11 +57,7 @@ def build_problem(
     for g in goals + constraints:
         if not isinstance(g, Goal):
             raise ProblemError(f"goals must be Goal objects; got {type(g).__name__}")
-        site = getattr(g, "site", None)
-        if site is not None and site not in figure.site_index:
-            raise GoalError(f"{g.name}: figure {figure.name!r} has no site {site!r}; valid sites: {choices(figure.site_index)}")
-        if g.kind == "posture" and len(g.reference) != figure.dof:
-            raise GoalError(f"posture goal: reference has {len(g.reference)} entries but {figure.name!r} has {figure.dof} DoF")
+        g.check(figure)
     if hard_tolerance < 0 or not np.isfinite(hard_tolerance):
         raise ProblemError(f"hard_tolerance must be finite and >= 0; got {hard_tolerance}")
     tol = dict(DEFAULT_TOLERANCES)

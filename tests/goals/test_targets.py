@@ -5,12 +5,13 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from problem_helpers import ipopt
+from problem.problem_helpers import ipopt
 
 from nlpik.errors import GoalError
 from nlpik.goals import AimGoal, PlaneGoal, PositionGoal, PostureGoal
 from nlpik.kinematics import kinematics
-from nlpik.problem import build_problem, random_reachable_goals, unreachable_goals
+from nlpik.problem import build_problem
+from nlpik.goals import random_reachable_goals, unreachable_goals
 
 SITE_KINDS = ("position", "orientation", "pose", "aim", "line", "plane", "halfspace", "box")
 HUMAN_TEMPLATE = ["pose:left_hand", "position:right_hand", {"kind": "aim", "site": "eyes"},
