@@ -22,7 +22,8 @@ Array = NDArray[np.float64]
 _EPS = 1e-12
 
 
-def _q(q: ArrayLike) -> Array:
+def as_quat(q: ArrayLike) -> Array:
+    """``q`` as a float array of quaternions (last axis 4, (w, x, y, z)), or a SpatialError."""
     a = np.asarray(q, dtype=float)
     if a.shape[-1:] != (4,):
         raise SpatialError(f"a quaternion array must have last axis of length 4 (w, x, y, z); got shape {a.shape}")
@@ -45,12 +46,12 @@ def quat_identity(shape: tuple[int, ...] = ()) -> Array:
 
 def quat_add(p: ArrayLike, q: ArrayLike) -> Array:
     """The seed's sum p + q = (θ + φ, u + v)."""
-    return _q(p) + _q(q)
+    return as_quat(p) + as_quat(q)
 
 
 def quat_multiply(p: ArrayLike, q: ArrayLike) -> Array:
     """The Hamilton product pq = (θφ − u·v, θv + φu + u×v); composes rotations (p after q)."""
-    p, q = _q(p), _q(q)
+    p, q = as_quat(p), as_quat(q)
     theta, u = p[..., :1], p[..., 1:]
     phi, v = q[..., :1], q[..., 1:]
     w = theta * phi - np.sum(u * v, axis=-1, keepdims=True)
@@ -60,12 +61,12 @@ def quat_multiply(p: ArrayLike, q: ArrayLike) -> Array:
 
 def quat_norm(q: ArrayLike) -> Array:
     """|q| = sqrt(θ² + u·u), shape ``(...)``."""
-    return np.linalg.norm(_q(q), axis=-1)
+    return np.linalg.norm(as_quat(q), axis=-1)
 
 
 def quat_normalize(q: ArrayLike) -> Array:
     """q / |q|; raises on a zero quaternion, which represents no rotation."""
-    q = _q(q)
+    q = as_quat(q)
     n = quat_norm(q)[..., None]
     if np.any(n < _EPS):
         raise SpatialError("cannot normalise a zero quaternion")
@@ -74,13 +75,13 @@ def quat_normalize(q: ArrayLike) -> Array:
 
 def quat_conjugate(q: ArrayLike) -> Array:
     """(θ, −u)."""
-    q = _q(q)
+    q = as_quat(q)
     return np.concatenate([q[..., :1], -q[..., 1:]], axis=-1)
 
 
 def quat_inverse(q: ArrayLike) -> Array:
     """q⁻¹ = conj(q) / |q|², so that q q⁻¹ = (1, 0, 0, 0)."""
-    q = _q(q)
+    q = as_quat(q)
     n2 = np.sum(q * q, axis=-1, keepdims=True)
     if np.any(n2 < _EPS):
         raise SpatialError("a zero quaternion has no inverse")
@@ -89,7 +90,7 @@ def quat_inverse(q: ArrayLike) -> Array:
 
 def quat_rotate(q: ArrayLike, r: ArrayLike) -> Array:
     """Rotate vector(s) r by unit quaternion(s) q: the vector part of q (0, r) q⁻¹."""
-    q, r = _q(q), _v(r)
+    q, r = as_quat(q), _v(r)
     w, u = q[..., :1], q[..., 1:]
     t = 2.0 * np.cross(u, r)
     return r + w * t + np.cross(u, t)
@@ -121,7 +122,7 @@ def quat_to_axis_angle(q: ArrayLike) -> tuple[Array, Array]:
 
 def quat_to_matrix(q: ArrayLike) -> Array:
     """The seed's matrix M (upper-left 3×3 block), shape ``(..., 3, 3)``, for unit q = (s, x, y, z)."""
-    q = _q(q)
+    q = as_quat(q)
     s, x, y, z = q[..., 0], q[..., 1], q[..., 2], q[..., 3]
     rows = [
         [1 - 2 * (y * y + z * z), 2 * x * y - 2 * s * z, 2 * s * y + 2 * x * z],

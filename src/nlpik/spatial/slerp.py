@@ -15,7 +15,7 @@ from numpy.typing import ArrayLike
 from nlpik.errors import SpatialError
 from nlpik.spatial.quaternion import (
     Array,
-    _q,
+    as_quat,
     quat_conjugate,
     quat_multiply,
     quat_normalize,
@@ -67,7 +67,7 @@ def squad_control_points(keys: ArrayLike) -> Array:
     s_i = q_i exp(−(log(q_i⁻¹ q_{i+1}) + log(q_i⁻¹ q_{i−1})) / 4), with the end keys as their own
     control points.  Keys are first made sign-consistent (each on the hemisphere of the last).
     """
-    q = quat_normalize(np.array(_q(keys), dtype=float))
+    q = quat_normalize(np.array(as_quat(keys), dtype=float))
     for i in range(1, len(q)):
         if np.dot(q[i - 1], q[i]) < 0:
             q[i] = -q[i]
@@ -85,7 +85,7 @@ def squad(keys: ArrayLike, t: ArrayLike) -> Array:
     On segment i (t ∈ [i, i+1], u = t − i):
     squad = slerp(slerp(q_i, q_{i+1}, u), slerp(s_i, s_{i+1}, u), 2u(1 − u)).
     """
-    keys = quat_normalize(np.array(_q(keys), dtype=float))
+    keys = quat_normalize(np.array(as_quat(keys), dtype=float))
     for i in range(1, len(keys)):
         if np.dot(keys[i - 1], keys[i]) < 0:
             keys[i] = -keys[i]
