@@ -184,6 +184,15 @@ def quat_from_rpy(roll: ArrayLike, pitch: ArrayLike, yaw: ArrayLike) -> Array:
 
 
 def rotation_angle_between(p: ArrayLike, q: ArrayLike) -> Array:
-    """Geodesic angle [rad] in [0, π] between the rotations of unit quaternions p and q."""
-    d = np.abs(np.sum(quat_normalize(p) * quat_normalize(q), axis=-1))
-    return 2.0 * np.arccos(np.clip(d, 0.0, 1.0))
+    """Geodesic angle [rad] in [0, π] between the rotations of unit quaternions p and q.
+
+    The relative rotation r = p⁻¹q = (p·q, w_p u_q − w_q u_p − u_p × u_q) has angle
+    2 atan2(|vec r|, |p·q|): accurate to round-off near 0 and near π, where 2 arccos|p·q| loses
+    half the digits (10 % wrong at 1e-7 rad, 0 below 1e-8).
+    """
+    p, q = quat_normalize(p), quat_normalize(q)
+    wp, up = p[..., :1], p[..., 1:]
+    wq, uq = q[..., :1], q[..., 1:]
+    vec = wp * uq - wq * up - np.cross(up, uq)
+    d = np.abs(np.sum(p * q, axis=-1))
+    return 2.0 * np.arctan2(np.linalg.norm(vec, axis=-1), d)

@@ -4,7 +4,10 @@
 
 for unit quaternions p and q separated by angle Ω (cos Ω = p·q).  q and −q are the same rotation,
 so q is flipped when p·q < 0 to take the shorter arc; as Ω → 0 the formula becomes 0/0 and
-normalised linear interpolation (its limit) is used.
+normalised linear interpolation (its limit) is used.  As Ω → π (q ≈ −p, only with
+``shortest=False``) it becomes 0/0 too, and the great circle through p and q is then fixed by the
+part of q orthogonal to p; for q = −p exactly, where every great circle through p passes −p, the
+path is p·exp(πu i): a full turn about the body x axis, the same rotation at both ends.
 """
 
 from __future__ import annotations
@@ -22,6 +25,7 @@ from nlpik.spatial.quaternion import (
 )
 
 _NLERP_BELOW = 1e-6  # Ω [rad] below which sin Ω is too small to divide by
+_HALF_TURN_WITHIN = 1e-6  # π − Ω [rad] within which the circle is taken from q's orthogonal part
 
 
 def slerp(p: ArrayLike, q: ArrayLike, u: ArrayLike, shortest: bool = True) -> Array:
@@ -37,11 +41,27 @@ def slerp(p: ArrayLike, q: ArrayLike, u: ArrayLike, shortest: bool = True) -> Ar
         dot = np.abs(dot)
     omega = np.arccos(np.clip(dot, -1.0, 1.0))
     small = omega < _NLERP_BELOW
-    sin_omega = np.where(small, 1.0, np.sin(omega))
+    half_turn = omega > np.pi - _HALF_TURN_WITHIN
+    sin_omega = np.where(small | half_turn, 1.0, np.sin(omega))
     a = np.where(small, 1.0 - u, np.sin((1.0 - u) * omega) / sin_omega)
     b = np.where(small, u, np.sin(omega * u) / sin_omega)
     out = a * p + b * q
+    if np.any(half_turn):
+        out = np.where(half_turn, _half_turn(p, q, dot, u), out)
     return out / np.linalg.norm(out, axis=-1, keepdims=True)
+
+
+def _half_turn(p: Array, q: Array, dot: Array, u: Array) -> Array:
+    """cos(Ωu) p + sin(Ωu) r with r the unit part of q orthogonal to p and Ω = atan2(|q⊥|, p·q):
+    the seed's formula rewritten so that nothing divides by sin Ω ≈ 0.  Where q⊥ vanishes (q = −p)
+    r = p·(0, 1, 0, 0) = (−x, w, z, −y), orthogonal to p."""
+    perp = q - dot * p
+    s = np.linalg.norm(perp, axis=-1, keepdims=True)
+    w, x, y, z = p[..., :1], p[..., 1:2], p[..., 2:3], p[..., 3:4]
+    fixed = np.concatenate([-x, w, z, -y], axis=-1)
+    r = np.where(s > 1e-300, perp / np.where(s > 1e-300, s, 1.0), fixed)
+    omega = np.arctan2(s, dot)
+    return np.cos(omega * u) * p + np.sin(omega * u) * r
 
 
 def _log_unit(q: Array) -> Array:
