@@ -51,7 +51,7 @@ NAN, INF = float("nan"), float("inf")
         (dict(origin_xyz=(0.0, 1.0)), r"joint 'elbow': origin_xyz must have 3 numbers"),
         (dict(origin_quat=(0.0, 0.0, 0.0, 0.0)), r"joint 'elbow': origin_quat is a zero quaternion"),
         (dict(origin_quat=(1.0, NAN, 0.0, 0.0)), r"joint 'elbow': origin_quat must be finite"),
-        (dict(type="ball"), r"joint 'elbow': unknown type 'ball'; valid types: revolute, prismatic, fixed"),
+        (dict(type="spherical"), r"joint 'elbow': unknown type 'spherical'; valid types: revolute, prismatic, ball, fixed"),
     ],
 )
 def test_bad_joint_raises_figure_error_naming_the_joint(kwargs, message):
@@ -109,9 +109,8 @@ def _two_links():
 
 
 @pytest.mark.parametrize("joints, sites, message", [
-    (_two_links() + [revolute("a", "b")], [], r"duplicate name 'a' \(joint and joint\)"),
-    (_two_links(), [Site("b", "a")], r"duplicate name 'b' \(joint and site\)"),
-    (_two_links(), [Site("tip", "b"), Site("tip", "a")], r"duplicate name 'tip' \(site and site\)"),
+    (_two_links() + [revolute("a", "b")], [], r"duplicate joint name 'a'; joint names must be unique"),
+    (_two_links(), [Site("tip", "b"), Site("tip", "a")], r"duplicate site name 'tip'; site names must be unique"),
     (_two_links() + [revolute("c", "nowhere")], [], r"joint 'c' has unknown parent 'nowhere'; valid parents: None"),
     (_two_links(), [Site("tip", "bb")], r"site 'tip' has unknown parent joint 'bb'; valid: None .*'a', 'b'"),
     ([revolute("a", "b"), revolute("b", "c"), revolute("c", "a")], [], r"cycle: a -> b -> c -> a"),
@@ -328,7 +327,7 @@ def _mirror_map(fig: Figure) -> tuple[np.ndarray, np.ndarray]:
             assert abs(abs(d) - 1.0) < 1e-12, f"{j.name}: axis {k} does not mirror onto {other.name}'s"
             i = fig.dof_slice(other.name).start + k
             perm[i] = fig.dof_slice(j.name).start + k
-            sign[i] = -d if j.type == "revolute" else d
+            sign[i] = -d if j.type in ("revolute", "ball") else d  # a rotation vector is axial too
     return perm, sign
 
 

@@ -122,7 +122,7 @@ xyz = [0.25, 0.0, 0.0]
         ('[[joint]]\nname = "a"\naxes = "zq"\n', ["joint[0].axes", "'zq'", "letters are x, y, z"]),
         ('[[joint]]\nname = "a"\n[[joint]]\nname = "b"\naxes = [[1.0, 0.0]]\n',
          ["joint[1].axes", "1 to 3 axes"]),
-        ('[[joint]]\nname = "a"\ntype = "ball"\n', ["joint[0].type", "'ball'", "revolute, prismatic, fixed"]),
+        ('[[joint]]\nname = "a"\ntype = "spherical"\n', ["joint[0].type", "'spherical'", "revolute, prismatic, ball, fixed"]),
         ('[[joint]]\nname = "a"\nxyz = [0.0, "one", 0.0]\n', ["joint[0].xyz", "list of 3 finite numbers"]),
         ('[[joint]]\nname = "a"\nquat = [1.0, 0.0, 0.0]\n', ["joint[0].quat", "list of 4"]),
         ('[[joint]]\nname = "a"\naxes = "zy"\nlower = [-1.0]\n', ["joint[0].lower", "list of 2"]),

@@ -126,12 +126,12 @@ def test_default_axis_is_x_and_prismatic_slides():
     np.testing.assert_allclose(T[:3, 3], [0, -0.25, 0], atol=1e-12)
 
 
-def test_mimic_is_recorded_but_not_enforced():
+def test_mimic_kept_free_is_recorded_but_not_enforced():
     fig = load_urdf("""<robot name="r"><link name="a"/><link name="b"/><link name="c"/>
         <joint name="f1" type="prismatic"><parent link="a"/><child link="b"/><limit lower="0" upper="1"/></joint>
         <joint name="f2" type="prismatic"><parent link="a"/><child link="c"/><limit lower="0" upper="1"/>
-          <mimic joint="f1" multiplier="-1" offset="0.5"/></joint></robot>""")
-    assert fig.dof == 2
+          <mimic joint="f1" multiplier="-1" offset="0.5"/></joint></robot>""", mimic=False)
+    assert fig.dof == 2 and fig.joint("f2").mimic is None
     assert fig.meta["mimic"] == {"f2": ("f1", -1.0, 0.5)}
 
 
@@ -168,8 +168,6 @@ LINKS2 = '<link name="a"/><link name="b"/>'
                   '<joint name="j2" type="fixed"><parent link="c"/><child link="b"/></joint>',
          ["'j1', 'j2'", "not connected to the root link 'a'"]),
         (LINKS2 + '<link name="a"/>', ["link 'a' is defined twice"]),
-        ('<link name="a"/><link name="j"/><joint name="j" type="fixed"><parent link="a"/><child link="j"/></joint>',
-         ["duplicate name 'j'", "share a name"]),
     ],
 )
 def test_malformed_urdf_names_file_element_and_problem(tmp_path, body, needles):

@@ -83,8 +83,10 @@ def test_joint_axes_match_finite_displacements_of_the_fk(name):
     _check_axes(builtin_figure(name))
 
 
-def test_joint_axes_of_a_floating_humanoid_with_prismatic_root():
-    _check_axes(humanoid(root="floating"))
+def test_joint_axes_of_a_floating_humanoid_with_prismatic_root_and_ball_joint():
+    fig = humanoid(root="floating")
+    assert kinematics(fig).joint_axes().ball.sum() == 3
+    _check_axes(fig)
 
 
 def _check_axes(fig):
@@ -97,7 +99,9 @@ def _check_axes(fig):
     d = 0.3
     for k in range(fig.dof):
         q2 = q.copy()
-        q2[k] += d
+        ja.turn(q2, k, d)  # q2[k] += d, or for a ball joint the rotation vector of the turn
+        if not ja.ball[k]:
+            assert np.array_equal(q2[np.arange(fig.dof) != k], q[np.arange(fig.dof) != k]) and q2[k] == q[k] + d
         P2, _ = kin.sites(q2)  # the one FK, evaluated independently of JointAxes
         L2, _ = kin.links(q2)
         _, _, W2, _ = ja(q2)

@@ -12,7 +12,7 @@ from collections.abc import Callable
 
 from nlpik.errors import FigureError, choices
 from nlpik.figure.figure import Figure
-from nlpik.figure.joint import Joint, Site, fixed, prismatic, revolute
+from nlpik.figure.joint import Joint, Site, ball, fixed, prismatic, revolute
 
 
 def _d(deg: float) -> float:
@@ -105,22 +105,26 @@ def _hand(s: float, side: str) -> tuple[list[Joint], list[Site]]:
     return J, S
 
 
-def humanoid(hands: bool = False, root: str = "fixed") -> Figure:
+def humanoid(hands: bool = False, root: str = "fixed", floating_base: bool = False) -> Figure:
     """A Jack-like human: segmented spine, neck, head with eyes, arms, legs; 50 DoF (90 with hands).
 
     Spine: four vertebra groups (lower/upper lumbar, lower/upper thoracic) of 3 DoF each;
     neck (3) and head (3) with ``eyes`` (x axis = gaze direction) and ``head_top`` sites;
     per side: clavicle (2), shoulder ball (3), elbow, forearm twist, wrist (2), hip ball (3),
     knee, ankle (2), toe.  ``hands=True`` adds five 4-DoF fingers per hand (fingertip sites).
-    ``root="floating"`` prepends a 6-DoF free base (3 prismatic + 3 revolute) at the pelvis.
-    The standing rest pose has the pelvis 1.0 m above the world origin.
+    ``root="floating"`` (or ``floating_base=True``) prepends a 6-DoF free base at the pelvis:
+    ``root_xyz``, 3 translations (±2 m about the rest position), and ``root_rot``, a ball joint
+    whose rotation vector turns the whole body about the pelvis without gimbal lock.  The
+    standing rest pose has the pelvis 1.0 m above the world origin.
     """
+    if floating_base:
+        root = "floating"
     if root not in ("fixed", "floating"):
         raise FigureError(f"humanoid(root): valid values are 'fixed' and 'floating'; got {root!r}")
     J: list[Joint] = []
     if root == "floating":
         J.append(prismatic("root_xyz", None, "xyz", xyz=(0, 0, 1.0), lower=-2.0, upper=2.0))
-        J.append(revolute("root_rot", "root_xyz", "zyx", lower=-math.pi, upper=math.pi))
+        J.append(ball("root_rot", "root_xyz"))
         J.append(fixed("pelvis_link", "root_rot"))
     else:
         J.append(fixed("pelvis_link", None, xyz=(0, 0, 1.0)))
@@ -142,7 +146,10 @@ def humanoid(hands: bool = False, root: str = "fixed") -> Figure:
         J += j
         S += s
     name = ("humanoid-hands" if hands else "humanoid") + ("-floating" if root == "floating" else "")
-    return Figure(name, tuple(J), tuple(S), meta={"builtin": "humanoid", "hands": hands, "root": root})
+    meta = {"builtin": "humanoid", "hands": hands, "root": root}
+    if root == "floating":
+        meta["floating_base"] = True
+    return Figure(name, tuple(J), tuple(S), meta=meta)
 
 
 def octopus(arms: int = 8, links: int = 12, arm_length: float = 0.9) -> Figure:
@@ -193,7 +200,9 @@ _NAME = re.compile(r"^(?P<base>[a-z-]+?)(?:-(?P<n>\d+)(?:x(?P<m>\d+))?)?$")
 def builtin_figure(spec: str, **params) -> Figure:
     """A built-in figure by name: ``chain-30``, ``humanoid``, ``humanoid-hands``, ``octopus-8x12``, ``panda``.
 
-    Keyword ``params`` go to the builder (``builtin_figure("chain", n=30, length=2.0)``).
+    Keyword ``params`` go to the builder (``builtin_figure("chain", n=30, length=2.0)``);
+    ``floating_base=True`` puts any of them on a free root (the humanoid's own, at the pelvis;
+    the others through :func:`~nlpik.figure.floating.with_floating_base`, at the world origin).
     """
     m = _NAME.match(spec.strip().lower())
     base = m.group("base") if m else spec
@@ -211,7 +220,17 @@ def builtin_figure(spec: str, **params) -> Figure:
                 params.setdefault("links", int(m.group("m")))
         else:
             raise FigureError(f"figure {base!r} takes no size suffix; got {spec!r}")
+    floating = params.pop("floating_base", False)
+    if not isinstance(floating, bool):
+        raise FigureError(f"floating_base must be true or false; got {floating!r}")
+    if floating and base in ("humanoid", "humanoid-hands"):
+        params["floating_base"] = True
     try:
-        return BUILTIN_FIGURES[base](**params)
+        figure = BUILTIN_FIGURES[base](**params)
     except TypeError as exc:
         raise FigureError(f"bad parameters for built-in figure {base!r}: {exc}") from None
+    if floating and not figure.meta.get("floating_base"):
+        from nlpik.figure.floating import with_floating_base
+
+        figure = with_floating_base(figure)
+    return figure

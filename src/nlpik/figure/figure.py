@@ -15,9 +15,21 @@ from nlpik.figure.joint import Joint, Site
 class Figure:
     """A hierarchical model: joints in topological order (parents first) and sites.
 
-    The joint vector θ concatenates every joint's coordinates in that order; ``dof_slice(name)``
-    gives a joint's slice of it.  Construction validates the tree and raises
+    The joint vector θ concatenates every joint's free coordinates in that order;
+    ``dof_slice(name)`` gives a joint's slice of it.  Joint names are unique among the joints and
+    site names among the sites, but a joint and a site may share a name (URDF keeps joints and
+    links apart, and nlpik names a URDF link's site after it): a name is looked up as a joint by
+    :meth:`joint` and as a site by :meth:`site`.  Construction validates the tree and raises
     :class:`~nlpik.errors.FigureError` naming the offending joint or site.
+
+    Mimic joints (:attr:`Joint.mimic`) have no entry of their own in θ.  Then :attr:`dof`,
+    :attr:`dof_names`, :attr:`lower`, :attr:`upper` and :attr:`rest` are about the free
+    coordinates only, and the *full* joint vector φ (one entry per axis of every joint, the mimic
+    ones included: :attr:`full_dof`, :attr:`full_dof_names`, :meth:`full_slice`) is
+    φ = E θ + c (:meth:`expand`, :attr:`coupling`), which the forward kinematics applies inside its
+    one graph.  A free coordinate's limits are its own joint's intersected with those its mimic
+    joints imply (lower_m ≤ multiplier · θ + offset ≤ upper_m), so every θ within the limits puts
+    every joint within its own.  Without mimic joints φ = θ.
     """
 
     name: str
@@ -28,15 +40,13 @@ class Figure:
     def __post_init__(self) -> None:
         joints = tuple(self.joints)
         sites = tuple(self.sites)
-        seen: dict[str, str] = {}
-        for item in joints + sites:
-            kind = "joint" if isinstance(item, Joint) else "site"
-            if item.name in seen:
-                raise FigureError(
-                    f"figure {self.name!r}: duplicate name {item.name!r} ({seen[item.name]} and {kind}); "
-                    "joint and site names must be unique"
-                )
-            seen[item.name] = kind
+        for kind, items in (("joint", joints), ("site", sites)):
+            seen: set[str] = set()
+            for item in items:
+                if item.name in seen:
+                    raise FigureError(f"figure {self.name!r}: duplicate {kind} name {item.name!r}; "
+                                      f"{kind} names must be unique (a joint and a site may share one)")
+                seen.add(item.name)
         names = {j.name for j in joints}
         for j in joints:
             if j.parent is not None and j.parent not in names:
@@ -52,6 +62,8 @@ class Figure:
                 )
         object.__setattr__(self, "joints", _topological(self.name, joints))
         object.__setattr__(self, "sites", sites)
+        if any(j.mimic for j in self.joints):
+            _ = self._limits  # resolves the mimic joints: raises on a bad source, a cycle or no room
 
     # ---- structure -------------------------------------------------------------------------
     @cached_property
@@ -66,28 +78,81 @@ class Figure:
 
     @cached_property
     def _offsets(self) -> np.ndarray:
+        return np.cumsum([0] + [0 if j.mimic else j.dof for j in self.joints])
+
+    @cached_property
+    def _full_offsets(self) -> np.ndarray:
         return np.cumsum([0] + [j.dof for j in self.joints])
 
     @property
     def dof(self) -> int:
-        """Length of the joint vector θ."""
+        """Length of the joint vector θ: the free coordinates (mimic joints have none)."""
         return int(self._offsets[-1])
 
     def dof_slice(self, joint: str) -> slice:
-        """The slice of θ that belongs to ``joint``."""
+        """The slice of θ that belongs to ``joint`` (empty for a fixed or a mimic joint)."""
         self.joint(joint)  # raises with the valid names
         i = self.joint_index[joint]
         return slice(int(self._offsets[i]), int(self._offsets[i + 1]))
 
     @cached_property
     def dof_names(self) -> tuple[str, ...]:
-        """Names of the entries of θ."""
-        return tuple(n for j in self.joints for n in j.dof_names)
+        """Names of the entries of θ (:attr:`Joint.dof_names` of the free joints)."""
+        return tuple(n for j in self.joints if not j.mimic for n in j.dof_names)
 
     @cached_property
     def dof_index(self) -> dict[str, int]:
         """Coordinate name (see :attr:`Joint.dof_names`) → index in θ."""
         return {n: i for i, n in enumerate(self.dof_names)}
+
+    # ---- mimic joints: the full joint vector ----------------------------------------------
+    @cached_property
+    def mimics(self) -> dict[str, tuple[int, float, float]]:
+        """Mimic joint name → (index in θ of the coordinate it follows, multiplier, offset),
+        resolved through chains of mimic joints; empty without mimic joints."""
+        resolved = _resolve_mimic(self.name, self.joints)
+        return {name: (self.dof_slice(src).start, a, b) for name, (src, a, b) in resolved.items()}
+
+    @property
+    def full_dof(self) -> int:
+        """Length of the full joint vector φ: every axis of every joint, mimic joints included."""
+        return int(self._full_offsets[-1])
+
+    def full_slice(self, joint: str) -> slice:
+        """The slice of the full joint vector φ that belongs to ``joint``."""
+        self.joint(joint)
+        i = self.joint_index[joint]
+        return slice(int(self._full_offsets[i]), int(self._full_offsets[i + 1]))
+
+    @cached_property
+    def full_dof_names(self) -> tuple[str, ...]:
+        """Names of the entries of φ (equal to :attr:`dof_names` without mimic joints)."""
+        return tuple(n for j in self.joints for n in j.dof_names)
+
+    @cached_property
+    def coupling(self) -> tuple[np.ndarray, np.ndarray]:
+        """(E (full_dof, dof), c (full_dof,)) with the full joint vector φ = E θ + c (read-only)."""
+        E = np.zeros((self.full_dof, self.dof))
+        c = np.zeros(self.full_dof)
+        for j in self.joints:
+            full = self.full_slice(j.name)
+            if j.name in self.mimics:
+                k, a, b = self.mimics[j.name]
+                E[full.start, k], c[full.start] = a, b
+            else:
+                own = self.dof_slice(j.name)
+                E[full, own] = np.eye(j.dof)
+        E.flags.writeable = False
+        c.flags.writeable = False
+        return E, c
+
+    def expand(self, q) -> np.ndarray:
+        """The full joint vector φ = E θ + c of joint vector(s) ``q`` (..., dof) → (..., full_dof)."""
+        q = self.check_q(q)
+        if not self.mimics:
+            return q.copy()
+        E, c = self.coupling
+        return q @ E.T + c
 
     def joint(self, name: str) -> Joint:
         """The joint called ``name``; the error lists the valid names."""
@@ -112,7 +177,8 @@ class Figure:
         return {k: tuple(v) for k, v in out.items()}
 
     def chain_to(self, name: str) -> tuple[str, ...]:
-        """Joint names from the root down to ``name`` (a joint or a site's parent)."""
+        """Joint names from the root down to ``name``: a site's parent joint, or a joint (a name
+        that is both a site's and a joint's is taken as the site)."""
         parent = self.site(name).parent if name in self.site_index else self.joint(name).name
         path = []
         while parent is not None:
@@ -123,18 +189,42 @@ class Figure:
     # ---- vectors ---------------------------------------------------------------------------
     @cached_property
     def lower(self) -> np.ndarray:
-        """Lower limits of θ, shape (dof,) [rad or m]."""
-        return np.array([x for j in self.joints for x in j.lower], dtype=float)
+        """Lower limits of θ, shape (dof,) [rad or m] (with mimic joints: see the class)."""
+        return self._limits[0]
 
     @cached_property
     def upper(self) -> np.ndarray:
         """Upper limits of θ, shape (dof,)."""
-        return np.array([x for j in self.joints for x in j.upper], dtype=float)
+        return self._limits[1]
 
     @cached_property
     def rest(self) -> np.ndarray:
-        """Rest pose θ₀, shape (dof,)."""
-        return np.array([x for j in self.joints for x in j.rest], dtype=float)
+        """Rest pose θ₀, shape (dof,): the free joints' rest values (with mimic joints, clipped
+        into the limits they imply)."""
+        r = np.array([x for j in self.joints if not j.mimic for x in j.rest], dtype=float)
+        return np.clip(r, self.lower, self.upper) if self.mimics else r
+
+    @cached_property
+    def _limits(self) -> tuple[np.ndarray, np.ndarray]:
+        lo = np.array([x for j in self.joints if not j.mimic for x in j.lower], dtype=float)
+        hi = np.array([x for j in self.joints if not j.mimic for x in j.upper], dtype=float)
+        for name, (k, a, b) in self.mimics.items():
+            j = self.joint(name)
+            mlo, mhi = j.lower[0], j.upper[0]
+            if a == 0.0:
+                if not mlo <= b <= mhi:
+                    raise FigureError(f"figure {self.name!r}: mimic joint {name!r} is held at its offset {b}, "
+                                      f"outside its limits [{mlo}, {mhi}]")
+                continue
+            with np.errstate(invalid="ignore"):
+                ends = sorted(((mlo - b) / a, (mhi - b) / a))
+            lo[k], hi[k] = max(lo[k], ends[0]), min(hi[k], ends[1])
+            if lo[k] > hi[k]:
+                raise FigureError(
+                    f"figure {self.name!r}: mimic joint {name!r} ({a:g} × {self.dof_names[k]} + {b:g}) "
+                    f"cannot stay within its limits [{mlo}, {mhi}] while {self.dof_names[k]} stays within "
+                    f"its own: no joint vector is feasible")
+        return lo, hi
 
     def check_q(self, q, what: str = "q") -> np.ndarray:
         """``q`` as a float vector of length :attr:`dof`, or a clear error."""
@@ -165,6 +255,33 @@ class Figure:
 
     def __repr__(self) -> str:
         return f"Figure({self.name!r}, dof={self.dof}, joints={len(self.joints)}, sites={len(self.sites)})"
+
+
+def _resolve_mimic(figure: str, joints: tuple[Joint, ...]) -> dict[str, tuple[str, float, float]]:
+    """Mimic joint → (the free joint it follows, multiplier, offset), composing chains
+    (a joint that mimics a mimic joint); raises on an unknown or unsuitable source or a cycle."""
+    by_name = {j.name: j for j in joints}
+    out: dict[str, tuple[str, float, float]] = {}
+    for j in joints:
+        if j.mimic is None:
+            continue
+        a, b, seen, cur = 1.0, 0.0, [j.name], j
+        while cur.mimic is not None:
+            src, m, o = cur.mimic
+            if src not in by_name:
+                raise FigureError(f"figure {figure!r}: joint {cur.name!r} mimics unknown joint {src!r}; valid: "
+                                  f"{choices(sorted(n for n, k in by_name.items() if k.dof == 1 and n != cur.name))}")
+            if src in seen:
+                raise FigureError(f"figure {figure!r}: mimic joints form a cycle: {' -> '.join(seen + [src])}")
+            source = by_name[src]
+            if source.dof != 1:
+                raise FigureError(f"figure {figure!r}: joint {cur.name!r} mimics {src!r}, a {source.type} joint "
+                                  f"with {source.dof} coordinates; a mimic source has exactly one")
+            a, b = a * m, a * o + b
+            seen.append(src)
+            cur = source
+        out[j.name] = (cur.name, a, b)
+    return out
 
 
 def _topological(figure: str, joints: tuple[Joint, ...]) -> tuple[Joint, ...]:

@@ -1,15 +1,23 @@
 """Joints and sites: the parts a figure's tree is made of.
 
 A joint has 0–3 degrees of freedom.  A revolute joint with several axes turns about them in
-order at one point (a 3-DoF ball is three consecutive axes, as the Jack figure models a
-shoulder); a prismatic joint slides along its axes; a fixed joint (no axes) is a rigid offset.
-The joint's frame, after its motion, is the frame of the link it moves: links and joints share
-names.  Frames: ``T_parent_joint = (origin_xyz, origin_quat)`` places the joint in its parent's
-frame before motion.  Units: metres, radians.
+order at one point (a 3-DoF shoulder as three consecutive axes, as the Jack figure models it);
+a prismatic joint slides along its axes; a fixed joint (no axes) is a rigid offset.  A ``ball``
+joint turns freely about its origin: its three coordinates are a rotation vector v in the joint
+frame, R = exp([v]×), which has no gimbal lock (the Euler angles of a 3-axis revolute joint lock
+where two of its axes line up); its default limits are ±π per component, a box that holds a
+vector of every rotation and stays inside |v| < 2π, where the map is regular.  The joint's frame,
+after its motion, is the frame of the link it moves.  Frames: ``T_parent_joint = (origin_xyz,
+origin_quat)`` places the joint in its parent's frame before motion.  Units: metres, radians.
+
+A one-axis revolute or prismatic joint may *mimic* another one-coordinate joint (URDF's
+``<mimic>``): its coordinate is ``multiplier · θ_source + offset`` and it adds no entry to the
+figure's joint vector (see :class:`~nlpik.figure.figure.Figure`).
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from typing import Literal
 
@@ -17,8 +25,12 @@ import numpy as np
 
 from nlpik.errors import FigureError
 
-JointType = Literal["revolute", "prismatic", "fixed"]
-JOINT_TYPES: tuple[str, ...] = ("revolute", "prismatic", "fixed")
+JointType = Literal["revolute", "prismatic", "ball", "fixed"]
+JOINT_TYPES: tuple[str, ...] = ("revolute", "prismatic", "ball", "fixed")
+#: The axes of a ball joint: its rotation vector's components in the joint frame.
+BALL_AXES: tuple[tuple[float, float, float], ...] = ((1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (0.0, 0.0, 1.0))
+#: Default per-component limit [rad] of a ball joint's rotation vector.
+BALL_LIMIT = math.pi
 
 
 def _vec(value, n: int, what: str) -> tuple[float, ...]:
@@ -60,14 +72,18 @@ class Joint:
     """One joint of a figure.
 
     Args:
-        name: unique among the figure's joints and sites; also names the link the joint moves.
+        name: unique among the figure's joints (a site may have the same name); also names the
+            link the joint moves.
         parent: name of the parent joint, or ``None`` for a joint attached to the world.
-        type: ``"revolute"``, ``"prismatic"`` or ``"fixed"``.
-        axes: ``(k, 3)`` unit axes in the joint frame, k = 1..3 (0 for fixed).
+        type: ``"revolute"``, ``"prismatic"``, ``"ball"`` or ``"fixed"``.
+        axes: ``(k, 3)`` unit axes in the joint frame, k = 1..3 (0 for fixed; a ball joint's are
+            x, y, z, the components of its rotation vector, and it takes no others).
         origin_xyz: translation [m] of the joint frame in the parent frame.
         origin_quat: rotation (w, x, y, z) of the joint frame in the parent frame.
-        lower, upper: per-axis limits [rad or m]; ``-inf``/``inf`` for none.
+        lower, upper: per-axis limits [rad or m]; ``-inf``/``inf`` for none (a ball joint: ±π).
         rest: per-axis rest value, inside the limits.
+        mimic: ``(source joint, multiplier, offset)``: this one-axis joint's coordinate is
+            multiplier · θ_source + offset [rad or m] instead of a free one; ``None``: free.
     """
 
     name: str
@@ -79,6 +95,7 @@ class Joint:
     lower: tuple[float, ...] = field(default=None)  # type: ignore[assignment]
     upper: tuple[float, ...] = field(default=None)  # type: ignore[assignment]
     rest: tuple[float, ...] = field(default=None)  # type: ignore[assignment]
+    mimic: tuple[str, float, float] | None = None
 
     def __post_init__(self) -> None:
         where = f"joint {self.name!r}"
@@ -86,6 +103,17 @@ class Joint:
             raise FigureError(f"a joint name must be a non-empty string; got {self.name!r}")
         if self.type not in JOINT_TYPES:
             raise FigureError(f"{where}: unknown type {self.type!r}; valid types: {', '.join(JOINT_TYPES)}")
+        if self.type == "ball":
+            axes_given = np.asarray(self.axes, dtype=float).reshape(-1, 3) if len(self.axes) else np.zeros((0, 3))
+            if len(axes_given) and not (np.array_equal(axes_given, [[0.0, 0.0, 1.0]])
+                                        or np.array_equal(axes_given, np.eye(3))):
+                raise FigureError(f"{where}: a ball joint takes no axes (its coordinates are a rotation "
+                                  "vector in the joint frame); orient the joint with origin_quat instead")
+            object.__setattr__(self, "axes", BALL_AXES)
+            if self.lower is None:
+                object.__setattr__(self, "lower", (-BALL_LIMIT,) * 3)
+            if self.upper is None:
+                object.__setattr__(self, "upper", (BALL_LIMIT,) * 3)
         if self.type == "fixed" or not len(self.axes):
             axes = np.zeros((0, 3))
         else:
@@ -123,13 +151,22 @@ class Joint:
         for i, (r, lo, hi) in enumerate(zip(rest, lower, upper)):
             if not np.isfinite(r) or not lo <= r <= hi:
                 raise FigureError(f"{where}: rest value {r} on axis {i} is outside [{lo}, {hi}]")
+        if self.type == "ball":
+            corner = math.hypot(*(max(abs(lo), abs(hi)) for lo, hi in zip(lower, upper)))
+            if not corner < 2 * math.pi:
+                raise FigureError(f"{where}: a ball joint's limits must keep its rotation vector inside "
+                                  f"|v| < 2π, where it is regular; the farthest corner of the box has |v| = "
+                                  f"{corner:.4g} (±π per component, the default, holds every rotation)")
         object.__setattr__(self, "lower", lower)
         object.__setattr__(self, "upper", upper)
         object.__setattr__(self, "rest", rest)
+        if self.mimic is not None:
+            object.__setattr__(self, "mimic", _mimic(self, where))
 
     @property
     def dof(self) -> int:
-        """Number of degrees of freedom (axes)."""
+        """Number of coordinates of its motion (axes); a mimic joint's one is not free (see
+        :attr:`~nlpik.figure.figure.Figure.dof`)."""
         return len(self.axes)
 
     @property
@@ -140,12 +177,31 @@ class Joint:
         return tuple(f"{self.name}[{i}]" for i in range(self.dof))
 
 
+def _mimic(joint: Joint, where: str) -> tuple[str, float, float]:
+    """A checked ``(source, multiplier, offset)``."""
+    m = joint.mimic
+    if not (isinstance(m, (tuple, list)) and len(m) == 3 and isinstance(m[0], str) and m[0]):
+        raise FigureError(f"{where}: mimic must be (source joint name, multiplier, offset); got {m!r}")
+    if joint.type not in ("revolute", "prismatic") or joint.dof != 1:
+        raise FigureError(f"{where}: only a one-axis revolute or prismatic joint can mimic another; "
+                          f"this is a {joint.dof}-axis {joint.type} joint")
+    if m[0] == joint.name:
+        raise FigureError(f"{where}: a joint cannot mimic itself")
+    try:
+        factor, offset = float(m[1]), float(m[2])
+    except (TypeError, ValueError):
+        raise FigureError(f"{where}: mimic multiplier and offset must be numbers; got {m[1]!r}, {m[2]!r}") from None
+    if not (math.isfinite(factor) and math.isfinite(offset)):
+        raise FigureError(f"{where}: mimic multiplier and offset must be finite; got {factor}, {offset}")
+    return (m[0], factor, offset)
+
+
 @dataclass(frozen=True)
 class Site:
     """A named frame fixed to a link: an end effector (hand, eye, tool centre point).
 
     Args:
-        name: unique among joints and sites.
+        name: unique among the sites (a joint may have the same name).
         parent: the joint (link) it is fixed to, or ``None`` for the world.
         xyz: translation [m] in the link frame.
         quat: rotation (w, x, y, z) in the link frame.
@@ -173,6 +229,13 @@ def prismatic(name: str, parent: str | None, axes="z", xyz=(0, 0, 0), quat=(1, 0
               lower=None, upper=None, rest=None) -> Joint:
     """Shorthand for a prismatic joint; ``axes`` as for :func:`revolute`."""
     return Joint(name, parent, "prismatic", _axes(axes), xyz, quat, lower, upper, rest)
+
+
+def ball(name: str, parent: str | None, xyz=(0, 0, 0), quat=(1, 0, 0, 0), lower=None, upper=None,
+         rest=None) -> Joint:
+    """A ball joint: three coordinates, the rotation vector v of R = exp([v]×) in its joint frame
+    (limits per component, default ±π)."""
+    return Joint(name, parent, "ball", (), xyz, quat, lower, upper, rest)
 
 
 def fixed(name: str, parent: str | None, xyz=(0, 0, 0), quat=(1, 0, 0, 0)) -> Joint:

@@ -14,13 +14,14 @@ Layout (every number a TOML float, angles in radians, lengths in metres)::
     [[joint]]
     name = "j0"
     # parent omitted: attached to the world
-    type = "revolute"        # revolute | prismatic | fixed
-    axes = [[0.0, 0.0, 1.0]] # or letters, "zxy"; omitted for fixed joints
+    type = "revolute"        # revolute | prismatic | ball | fixed
+    axes = [[0.0, 0.0, 1.0]] # or letters, "zxy"; omitted for fixed and ball joints
     xyz = [0.0, 0.0, 0.0]    # T_parent_joint translation
     quat = [1.0, 0.0, 0.0, 0.0]  # T_parent_joint rotation (w, x, y, z)
     lower = [-2.6]           # per axis; -inf / inf for none
     upper = [2.6]
     rest = [0.0]
+    # mimic = { joint = "j1", multiplier = 1.0, offset = 0.0 }   # optional: follow joint j1
 
     [[site]]
     name = "tip"
@@ -29,8 +30,10 @@ Layout (every number a TOML float, angles in radians, lengths in metres)::
     quat = [1.0, 0.0, 0.0, 0.0]
 
 On reading, only ``name`` is required for a joint (``type`` defaults to revolute, ``axes`` to
-z, ``xyz``/``quat`` to the identity, limits to none) and a single number may stand for a
-one-axis ``lower``/``upper``/``rest``.  Errors name the file and the key path
+z, ``xyz``/``quat`` to the identity, limits to none, ±π per component for a ball joint) and a
+single number may stand for a one-axis ``lower``/``upper``/``rest``.  A ball joint has three
+coordinates, the rotation vector of its turn in the joint frame, and no ``axes`` key; ``mimic``
+makes a one-axis joint follow another (``multiplier`` defaults to 1, ``offset`` to 0).  Errors name the file and the key path
 (``joint[3].axes``) and say what is valid.  Floats are written with ``repr``, so values read
 back bit for bit.
 """
@@ -51,7 +54,8 @@ FORMAT_VERSION = 1
 _LETTERS = {"x": (1.0, 0.0, 0.0), "y": (0.0, 1.0, 0.0), "z": (0.0, 0.0, 1.0)}
 _TOP_KEYS = ("format", "version", "figure", "joint", "site")
 _FIGURE_KEYS = ("name", "meta")
-_JOINT_KEYS = ("name", "parent", "type", "axes", "xyz", "quat", "lower", "upper", "rest")
+_JOINT_KEYS = ("name", "parent", "type", "axes", "xyz", "quat", "lower", "upper", "rest", "mimic")
+_MIMIC_KEYS = ("joint", "multiplier", "offset")
 _SITE_KEYS = ("name", "parent", "xyz", "quat")
 
 
@@ -77,11 +81,14 @@ def figure_to_toml(figure: Figure) -> str:
         if j.parent is not None:
             out.append(f"parent = {_str(j.parent)}")
         out.append(f"type = {_str(j.type)}")
-        if j.dof:
+        if j.dof and j.type != "ball":
             out.append(f"axes = [{', '.join(_floats(a) for a in j.axes)}]")
         out += [f"xyz = {_floats(j.origin_xyz)}", f"quat = {_floats(j.origin_quat)}"]
         if j.dof:
             out += [f"lower = {_floats(j.lower)}", f"upper = {_floats(j.upper)}", f"rest = {_floats(j.rest)}"]
+        if j.mimic is not None:
+            src, factor, offset = j.mimic
+            out.append(f"mimic = {{ joint = {_str(src)}, multiplier = {_float(factor)}, offset = {_float(offset)} }}")
     for s in figure.sites:
         out += ["", "[[site]]", f"name = {_str(s.name)}"]
         if s.parent is not None:
@@ -190,7 +197,12 @@ def _joint(entry: dict, where: str, key: str) -> Joint:
     if jtype not in JOINT_TYPES:
         raise FileFormatError(f"{where}: {key}.type = {jtype!r}; valid types: {', '.join(JOINT_TYPES)}")
     axes: tuple = ()
-    if jtype != "fixed":
+    if jtype == "ball":
+        if "axes" in entry:
+            raise FileFormatError(f"{where}: {key}.axes: a ball joint has no axes (its coordinates are a rotation "
+                                  "vector in the joint frame); remove the key and orient the joint with quat")
+        axes = ((1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (0.0, 0.0, 1.0))
+    elif jtype != "fixed":
         raw = entry.get("axes", "z")
         if isinstance(raw, str):
             if not raw or len(raw) > 3 or any(c not in _LETTERS for c in raw.lower()):
@@ -217,10 +229,31 @@ def _joint(entry: dict, where: str, key: str) -> Joint:
             limits[lim] = (float(entry[lim]),)
         else:
             limits[lim] = _numbers(entry, lim, k, where, key, None, finite=lim == "rest")
+    mimic = _mimic(entry, where, key)
     try:
-        return Joint(name, parent, jtype, axes, xyz, quat, limits["lower"], limits["upper"], limits["rest"])
+        return Joint(name, parent, jtype, axes, xyz, quat, limits["lower"], limits["upper"], limits["rest"], mimic)
     except FigureError as exc:
         raise FileFormatError(f"{where}: {key}: {exc}") from None
+
+
+def _mimic(entry: dict, where: str, key: str) -> tuple[str, float, float] | None:
+    """``mimic = { joint, multiplier, offset }`` of a joint table, checked."""
+    if "mimic" not in entry:
+        return None
+    table = entry["mimic"]
+    at = f"{key}.mimic"
+    if not isinstance(table, dict):
+        raise FileFormatError(f"{where}: {at} must be a table {{ joint = \"...\", multiplier = 1.0, offset = 0.0 }}; "
+                              f"got {table!r}")
+    _known(table, _MIMIC_KEYS, where, at)
+    source = _string(table, "joint", where, at)
+    numbers = []
+    for k, default in (("multiplier", 1.0), ("offset", 0.0)):
+        v = table.get(k, default)
+        if not _is_num(v) or not math.isfinite(float(v)):
+            raise FileFormatError(f"{where}: {at}.{k} = {v!r}; it must be a finite number")
+        numbers.append(float(v))
+    return (source, numbers[0], numbers[1])
 
 
 def _site(entry: dict, where: str, key: str) -> Site:

@@ -10,8 +10,17 @@ Mapping (URDF → nlpik):
 * every ``<link>`` becomes a :class:`Site` named after the link: the child link of a joint is
   a site on that joint with identity offset; the root link is a site fixed to the world.  A
   joint whose parent link is the root has parent ``None``: the root link is the world frame.
-* ``<mimic>`` tags are ignored: the mimicking joint gets its own free coordinate.  The tags
-  are kept in ``figure.meta["mimic"]`` as ``{joint: (mimicked joint, multiplier, offset)}``.
+  URDF keeps joint and link names apart, and so does nlpik: a joint and a site may share a name
+  (quadrupeds and grippers often name a joint after its child link); goals name sites, ``--set``
+  and posture references name joints, so no name is ambiguous.
+* ``<mimic joint multiplier offset>`` (default ``mimic=True``): the joint's coordinate is
+  multiplier · θ_mimicked + offset, with no free coordinate of its own (see
+  :class:`~nlpik.figure.figure.Figure` for what ``dof``, ``dof_names`` and the limits then
+  mean).  ``mimic=False`` keeps every mimicking joint free.  The tags are kept in
+  ``figure.meta["mimic"]`` as ``{joint: (mimicked joint, multiplier, offset)}`` either way.
+* ``floating_base=True`` puts the robot on a free root at its root link
+  (:func:`~nlpik.figure.floating.with_floating_base`: ``root_xyz``, 3 translations, and
+  ``root_rot``, a ball joint), for whole-body IK of humanoids and legged robots.
 * visual, collision, inertial, transmission and gazebo elements are ignored.
 
 Errors are :class:`~nlpik.errors.FileFormatError` and name the file, the joint or link, and what
@@ -27,7 +36,7 @@ import defusedxml.ElementTree as SafeET
 import numpy as np
 from defusedxml import DefusedXmlException
 
-from nlpik.errors import FigureError, FileFormatError, choices
+from nlpik.errors import FigureError, FileFormatError, choices, did_you_mean
 from nlpik.figure.figure import Figure
 from nlpik.figure.joint import Joint, Site
 from nlpik.spatial.quaternion import quat_from_rpy
@@ -35,11 +44,14 @@ from nlpik.spatial.quaternion import quat_from_rpy
 URDF_JOINT_TYPES: tuple[str, ...] = ("revolute", "continuous", "prismatic", "fixed")
 
 
-def load_urdf(source: str | Path) -> Figure:
+def load_urdf(source: str | Path, floating_base: bool = False, mimic: bool = True) -> Figure:
     """Load a URDF robot as a figure.
 
     Args:
         source: a path to a ``.urdf`` file, or the XML text itself (a string starting with ``<``).
+        floating_base: put the root link on a free root (3 translations and a ball joint).
+        mimic: honour ``<mimic>`` tags (a mimicking joint follows its source); False keeps
+            every joint a free coordinate.
 
     Returns:
         The figure, named after ``<robot name>``, with ``meta = {"source": ..., "format": "urdf",
@@ -59,7 +71,15 @@ def load_urdf(source: str | Path) -> Figure:
     if root.tag != "robot":
         raise FileFormatError(f"{where}: the root element is <{root.tag}>; a URDF file has <robot> at its root")
     name = root.get("name") or (Path(where).stem if where != "<string>" else "urdf")
-    return _build(root, name, where)
+    figure = _build(root, name, where, bool(mimic))
+    if floating_base:
+        from nlpik.figure.floating import with_floating_base
+
+        try:
+            figure = with_floating_base(figure)
+        except FigureError as exc:
+            raise FileFormatError(f"{where}: {exc}") from None
+    return figure
 
 
 def _read(source: str | Path) -> tuple[str, str]:
@@ -74,7 +94,7 @@ def _read(source: str | Path) -> tuple[str, str]:
         raise FileFormatError(f"{path}: cannot read URDF file ({exc})") from None
 
 
-def _build(robot: Element, name: str, where: str) -> Figure:
+def _build(robot: Element, name: str, where: str, honour_mimic: bool) -> Figure:
     links: list[str] = []
     for i, el in enumerate(robot.findall("link")):
         link = el.get("name")
@@ -116,22 +136,40 @@ def _build(robot: Element, name: str, where: str) -> Figure:
 
     joints = []
     mimic: dict[str, tuple[str, float, float]] = {}
+    by_name = {spec["name"]: spec for spec in parsed}
     for spec in parsed:
         parent = None if spec["parent"] == root_link else child_of[spec["parent"]]
-        try:
-            joints.append(Joint(spec["name"], parent, spec["type"], spec["axes"], spec["xyz"], spec["quat"],
-                                spec["lower"], spec["upper"]))
-        except FigureError as exc:
-            raise FileFormatError(f"{where}: joint {spec['name']!r}: {exc}") from None
+        follows = None
         if spec["mimic"] is not None:
             mimic[spec["name"]] = spec["mimic"]
+            if honour_mimic:
+                follows = _checked_mimic(spec, by_name, where)
+        try:
+            joints.append(Joint(spec["name"], parent, spec["type"], spec["axes"], spec["xyz"], spec["quat"],
+                                spec["lower"], spec["upper"], mimic=follows))
+        except FigureError as exc:
+            raise FileFormatError(f"{where}: joint {spec['name']!r}: {exc}") from None
     sites = [Site(link, child_of.get(link)) for link in links]
     meta = {"source": where, "format": "urdf", "root_link": root_link, "mimic": mimic}
     try:
         return Figure(name, tuple(joints), tuple(sites), meta=meta)
     except FigureError as exc:
-        raise FileFormatError(f"{where}: {exc} (nlpik names joints after URDF joints and sites after "
-                              "URDF links, so a joint and a link may not share a name)") from None
+        raise FileFormatError(f"{where}: {exc}") from None
+
+
+def _checked_mimic(spec: dict, by_name: dict[str, dict], where: str) -> tuple[str, float, float] | None:
+    """The ``(source, multiplier, offset)`` a joint follows, or an error naming the joint and its tag."""
+    at = f"{where}: joint {spec['name']!r}: <mimic joint=\"{spec['mimic'][0]}\">"
+    if spec["type"] == "fixed":
+        return None  # a fixed joint has no coordinate to couple; the tag changes nothing
+    source = spec["mimic"][0]
+    if source not in by_name:
+        hint = did_you_mean(source, by_name)
+        raise FileFormatError(f"{at} names no joint of the robot{hint}; valid: "
+                              f"{choices(sorted(n for n, p in by_name.items() if p['type'] != 'fixed'))}")
+    if by_name[source]["type"] == "fixed":
+        raise FileFormatError(f"{at}: {source!r} is a fixed joint, which has no coordinate to follow")
+    return spec["mimic"]
 
 
 def _joint_spec(el: Element, index: int, where: str, links: set[str]) -> dict:

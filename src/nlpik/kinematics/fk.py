@@ -5,6 +5,11 @@ of products T_world_child = T_world_parent · T_parent_joint · T_motion(θ_join
 symbol it yields expressions (from which goals, gradients and Hessians are built); compiled once
 per figure into named ``casadi.Function`` objects it is the numeric FK.  There is no second FK.
 
+T_motion is a product of axis rotations (revolute), a translation (prismatic) or exp([v]×) of a
+ball joint's rotation vector.  A figure with mimic joints has its full joint vector φ = E θ + c
+(:attr:`~nlpik.figure.figure.Figure.coupling`) expanded inside the same graph, so the FK, its
+Jacobians and Hessians take θ and the coupling is differentiated through.
+
 The 9D end effector of a site (Zhao & Badler; the seed) is e(θ) = (p, x̂, ŷ): the position and
 the first two columns of the site's rotation matrix, two orthogonal unit axes.
 """
@@ -13,7 +18,7 @@ from __future__ import annotations
 
 import threading
 import weakref
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import casadi as ca
 import numpy as np
@@ -23,21 +28,26 @@ from nlpik.errors import FigureError
 from nlpik.figure.figure import Figure
 from nlpik.kinematics.axes import JointAxes, build_joint_axes
 from nlpik.spatial.quaternion import quat_to_matrix
-from nlpik.spatial.symbolic import axis_angle_matrix_sym
+from nlpik.spatial.symbolic import axis_angle_matrix_sym, rotvec_matrix_sym
 
 
 @dataclass(frozen=True)
 class Frames:
-    """Symbolic world frames: ``links[name] = (R, p)`` and ``sites[name] = (R, p)``."""
+    """Symbolic world frames: ``links[name] = (R, p)`` and ``sites[name] = (R, p)``;
+    ``before[name] = (R, p)`` is a joint's frame before its own motion (parent · T_parent_joint)."""
 
     links: dict
     sites: dict
+    before: dict = field(default_factory=dict)
 
 
 def forward_frames(figure: Figure, q) -> Frames:
     """World frames of every link and site of ``figure`` at joint vector ``q`` (SX or MX, (dof, 1))."""
     links: dict = {}
+    before: dict = {}
     k = 0
+    if figure.mimics:
+        q = expand_sym(figure, q)
     for j in figure.joints:
         R0 = quat_to_matrix(j.origin_quat)
         p0 = np.asarray(j.origin_xyz).reshape(3, 1)
@@ -46,6 +56,7 @@ def forward_frames(figure: Figure, q) -> Frames:
         else:
             Rp, pp = links[j.parent]
             R, p = ca.mtimes(Rp, ca.DM(R0)), pp + ca.mtimes(Rp, ca.DM(p0))
+        before[j.name] = (R, p)
         if j.type == "revolute":
             for a in j.axes:
                 R = ca.mtimes(R, axis_angle_matrix_sym(np.array(a), q[k]))
@@ -56,6 +67,9 @@ def forward_frames(figure: Figure, q) -> Frames:
                 t = t + ca.DM(np.array(a).reshape(3, 1)) * q[k]
                 k += 1
             p = p + ca.mtimes(R, t)
+        elif j.type == "ball":
+            R = ca.mtimes(R, rotvec_matrix_sym(q[k:k + 3]))
+            k += 3
         links[j.name] = (R, p)
     sites: dict = {}
     for s in figure.sites:
@@ -65,7 +79,21 @@ def forward_frames(figure: Figure, q) -> Frames:
         else:
             Rp, pp = links[s.parent]
             sites[s.name] = (ca.mtimes(Rp, Rs), pp + ca.mtimes(Rp, ps))
-    return Frames(links, sites)
+    return Frames(links, sites, before)
+
+
+def expand_sym(figure: Figure, q):
+    """The full joint vector φ (full_dof, 1) of a symbolic θ: θ's entries, with each mimic joint's
+    coordinate multiplier · θ_source + offset in its place."""
+    out = []
+    for j in figure.joints:
+        if j.name in figure.mimics:
+            src, a, b = figure.mimics[j.name]
+            out.append(a * q[src] + b)
+        else:
+            sl = figure.dof_slice(j.name)
+            out += [q[i] for i in range(sl.start, sl.stop)]
+    return ca.vertcat(*out) if out else q
 
 
 def end_effector_9d(R, p):

@@ -11,7 +11,9 @@ aᵢ = pᵢ − o and bᵢ = tᵢ − o,
 
 the classical "rotate the effector toward the target in the plane perpendicular to the axis",
 summed over several effectors.  The limits are honoured exactly: the optimum over the feasible
-interval is the copy of φ* inside it, or the better end.  A prismatic coordinate slides to
+interval is the copy of φ* inside it, or the better end (a ball joint's coordinates are turned
+about the three axes of its parent-fixed frame, unclamped, and clipped to their box after the
+turn: :meth:`~nlpik.kinematics.axes.JointAxes.turn`).  A prismatic coordinate slides to
 Σ wᵢ n·(tᵢ − pᵢ)/Σ wᵢ, clamped.  Axes, origins and site positions come from the one FK
 (:class:`~nlpik.kinematics.JointAxes`), evaluated once per sweep; within a sweep the sites
 a coordinate carries are turned rigidly with it — exact, since that is what the coordinate does.
@@ -74,6 +76,7 @@ class CCDSolver(Solver):
         recorder.record(q, f)
         qs = q.tolist()
         lol, hil = lo.tolist(), hi.tolist()
+        ball = axes.ball.tolist()
         while loop.next(f):
             Ol, Wl = O.T.tolist(), W.T.tolist()
             for k in order:
@@ -84,13 +87,15 @@ class CCDSolver(Solver):
                     for i in gi:
                         triple, dots, size = turn_terms(P[i], T[i], o, n)
                         num, den, scale = num + wl[i] * triple, den + wl[i] * dots, scale + wl[i] * size
-                    phi = clamp_turn(turn_angle(num, den, scale), lol[k] - qs[k], hil[k] - qs[k])
+                    phi = turn_angle(num, den, scale)
+                    if not ball[k]:
+                        phi = clamp_turn(phi, lol[k] - qs[k], hil[k] - qs[k])
                     if phi != 0.0:
                         M = axis_angle_rows(n, phi)
                         for i in gi:
                             v = (P[i][0] - o[0], P[i][1] - o[1], P[i][2] - o[2])
                             P[i] = [o[r] + M[r][0] * v[0] + M[r][1] * v[1] + M[r][2] * v[2] for r in range(3)]
-                        qs[k] += phi
+                        axes.turn(qs, k, phi)
                 else:
                     num = sum(wl[i] * sum(n[c] * (T[i][c] - P[i][c]) for c in range(3)) for i in gi)
                     t = num / max(sum(wl[i] for i in gi), 1e-300)

@@ -121,7 +121,7 @@ class FabrikSolver(Solver):
         recorder.record(q, f)
         while loop.next(best_f):
             B = self._backward(X, targets, sk, wp)
-            q = self._forward_fit(q, X, O, W, B, sk, wp, axes.revolute, lo, hi, int(st["fit_cycles"]))
+            q = self._forward_fit(q, X, O, W, B, sk, wp, axes, lo, hi, int(st["fit_cycles"]))
             X, O, W, f = state(q)
             recorder.record(q, f, best=min(f, best_f))
             if f < best_f * (1 - st["ftol"]):
@@ -156,10 +156,13 @@ class FabrikSolver(Solver):
         return B
 
     @staticmethod
-    def _forward_fit(q, X, O, W, B, sk: _Skeleton, wp, revolute, lo, hi, cycles: int) -> np.ndarray:
+    def _forward_fit(q, X, O, W, B, sk: _Skeleton, wp, axes, lo, hi, cycles: int) -> np.ndarray:
         """The forward pass in joint space (see the module): root out, each joint turns its axes to
         bring its subtree's points (as moved by its ancestors) toward B.  The motion so far is
-        carried as one rigid transform x ↦ R x + t per joint point."""
+        carried as one rigid transform x ↦ R x + t per joint point.  A ball joint turns about the
+        three axes of its parent-fixed frame (unclamped; the box is applied after), which its own
+        turns do not move."""
+        revolute, ball = axes.revolute, axes.ball
         q = q.copy()
         n_pts = sk.n_joints
         Rs, ts = [None] * n_pts, [None] * n_pts
@@ -170,13 +173,15 @@ class FabrikSolver(Solver):
             if len(dofs) and sub.size:
                 A = R @ X[:, sub] + t[:, None]
                 target, wk = B[:, sub], wp[sub]
+                R_entry = R
                 for _ in range(cycles if len(dofs) > 1 else 1):
                     for k in dofs:
-                        n = R @ W[:, k]
+                        n = (R_entry if ball[k] else R) @ W[:, k]
                         if revolute[k]:
                             o = R @ O[:, k] + t
                             phi = best_turn(A - o[:, None], target - o[:, None], wk, n)
-                            phi = clamp_turn(phi, lo[k] - q[k], hi[k] - q[k])
+                            if not ball[k]:
+                                phi = clamp_turn(phi, lo[k] - q[k], hi[k] - q[k])
                             if phi == 0.0:
                                 continue
                             M = axis_angle_matrix(n, phi)
@@ -187,6 +192,6 @@ class FabrikSolver(Solver):
                             phi = float(np.clip(step, lo[k] - q[k], hi[k] - q[k]))
                             t = t + phi * n
                             A = A + phi * n[:, None]
-                        q[k] += phi
+                        axes.turn(q, k, phi)
             Rs[i], ts[i] = R, t
         return np.clip(q, lo, hi)

@@ -1,4 +1,4 @@
-"""Spatial math: quaternions (w, x, y, z), rotation matrices, slerp and squad.
+"""Spatial math: quaternions (w, x, y, z), rotation matrices, rotation vectors, slerp and squad.
 
 Quaternions are scalar first, ``(w, x, y, z)``, the seed's ``(s, x, y, z)``.  Every function
 accepts batched numpy arrays of shape ``(..., 4)`` (and ``(..., 3, 3)`` for matrices).
@@ -25,8 +25,15 @@ from nlpik.spatial.quaternion import (
     quat_to_matrix4,
     rotation_angle_between,
 )
+from nlpik.spatial.rotation_vector import (
+    rotvec_from_matrix,
+    rotvec_from_quat,
+    rotvec_nearest,
+    rotvec_to_matrix,
+    rotvec_to_quat,
+)
 from nlpik.spatial.slerp import slerp, squad, squad_control_points
-from nlpik.spatial.symbolic import axis_angle_matrix_sym, quat_to_matrix_sym
+from nlpik.spatial.symbolic import axis_angle_matrix_sym, quat_to_matrix_sym, rotvec_matrix_sym
 
 __all__ = [
     "axis_angle_matrix",
@@ -48,6 +55,12 @@ __all__ = [
     "quat_to_matrix4",
     "quat_to_matrix_sym",
     "rotation_angle_between",
+    "rotvec_from_matrix",
+    "rotvec_from_quat",
+    "rotvec_matrix_sym",
+    "rotvec_nearest",
+    "rotvec_to_matrix",
+    "rotvec_to_quat",
     "slerp",
     "squad",
     "squad_control_points",

@@ -46,3 +46,30 @@ def quat_to_matrix_sym(q):
         ca.horzcat(2 * x * y + 2 * s * z, 1 - 2 * (x * x + z * z), -2 * s * x + 2 * y * z),
         ca.horzcat(-2 * s * y + 2 * x * z, 2 * s * x + 2 * y * z, 1 - 2 * (x * x + y * y)),
     )
+
+
+#: θ² [rad²] below which :func:`rotvec_matrix_sym` uses the Taylor series of cos(θ/2) and
+#: sin(θ/2)/(θ/2) in θ²: five terms leave an error below 1e-20 there, and above it the closed
+#: forms and their first two derivatives lose no more than ~1e-13 to cancellation.
+ROTVEC_SERIES_BELOW = 1e-2
+
+
+def rotvec_matrix_sym(v):
+    """R = exp([v]×) of a symbolic rotation vector v (3×1), branch-free and smooth at v = 0.
+
+    Through the unit quaternion (cos(θ/2), ½ sinc(θ/2) v), θ² = v·v: both are analytic functions
+    of t = θ², written as their Taylor series below :data:`ROTVEC_SERIES_BELOW` and in closed form
+    above, where the closed form is evaluated at a safe substitute t (never √0), so the value,
+    gradient and Hessian are finite everywhere (the ``where`` trick, with ``casadi.if_else``).
+    """
+    t = ca.sumsqr(v)
+    small = t < ROTVEC_SERIES_BELOW
+    safe = ca.if_else(small, ROTVEC_SERIES_BELOW, t)
+    half = ca.sqrt(safe) / 2
+    # cos(θ/2) = Σ (−t/4)^k / (2k)!,   sin(θ/2)/(θ/2) = Σ (−t/4)^k / (2k + 1)!
+    x = -t / 4
+    cos_series = 1 + x * (1 / 2 + x * (1 / 24 + x * (1 / 720 + x / 40320)))
+    sinc_series = 1 + x * (1 / 6 + x * (1 / 120 + x * (1 / 5040 + x / 362880)))
+    w = ca.if_else(small, cos_series, ca.cos(half))
+    s = ca.if_else(small, sinc_series, ca.sin(half) / half)
+    return quat_to_matrix_sym(ca.vertcat(w, 0.5 * s * v[0], 0.5 * s * v[1], 0.5 * s * v[2]))
