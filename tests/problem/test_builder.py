@@ -66,17 +66,17 @@ def test_problem_is_inspectable(chain5):
         assert b.goal is g
         assert problem.p0[b.p_slice.start] == g.weight
         np.testing.assert_array_equal(problem.p0[b.p_slice][1:], g.values())
-    # constraint rows: the plane's one equation, the box's six one-sided rows
-    assert problem.n_g == 7 and problem.has_constraints
-    assert [b.g_slice for b in problem.blocks] == [None, None, slice(0, 1), slice(1, 7)]
-    np.testing.assert_array_equal(problem.lbg, [-1e-4] + [-1e-4] * 6)
-    np.testing.assert_array_equal(problem.ubg, [1e-4] + [np.inf] * 6)
+    # constraint rows: the plane's one band, the box's distance within the tolerance (one norm row)
+    assert problem.n_g == 2 and problem.has_constraints
+    assert [b.g_slice for b in problem.blocks] == [None, None, slice(0, 1), slice(1, 2)]
+    np.testing.assert_array_equal(problem.lbg, [-1e-4, -np.inf])
+    np.testing.assert_array_equal(problem.ubg, [1e-4, 0.0])
     np.testing.assert_array_equal(problem.lbx, chain5.lower)
     np.testing.assert_array_equal(problem.ubx, chain5.upper)
     assert 0 < problem.build_time <= wall
     text = problem.describe()
     for part in ("chain-5", "5 variables", "position:tip", "posture", "hard plane:mid", "hard box:tip",
-                 "7 constraint rows", "29 parameters"):
+                 "2 constraint rows", "29 parameters"):
         assert part in text
 
 
@@ -105,12 +105,25 @@ def test_one_sided_hard_goals_become_inequalities(chain5):
     n = np.array([0.0, 0.6, 0.8])
     a = np.array([0.1, 0.0, -0.2])
     lo, hi = p - [0.1, 0.2, 0.3], p + [0.3, 0.2, 0.1]
-    problem = build_problem(chain5, constraints=[HalfSpaceGoal("tip", tuple(a), tuple(n)),
-                                                 BoxRegionGoal("tip", tuple(lo), tuple(hi))], hard_tolerance=1e-3)
+    goals = [HalfSpaceGoal("tip", tuple(a), tuple(n)), BoxRegionGoal("tip", tuple(lo), tuple(hi))]
+    problem = build_problem(chain5, constraints=goals)  # hard_tolerance 0: the box's six rows
     g = np.asarray(problem.g_fn(q, problem.p0)).ravel()
     np.testing.assert_allclose(g, np.concatenate([[n @ (p - a)], p - lo, hi - p]), atol=1e-14)
-    np.testing.assert_array_equal(problem.lbg, [-np.inf] + [-1e-3] * 6)
-    np.testing.assert_array_equal(problem.ubg, [1e-3] + [np.inf] * 6)
+    np.testing.assert_array_equal(problem.lbg, [-np.inf] + [0.0] * 6)
+    np.testing.assert_array_equal(problem.ubg, [0.0] + [np.inf] * 6)
+    # with a tolerance the box is its distance within it: one row (d² − tol²)/(2 tol) <= 0, d the
+    # distance of the site from the box (here inside: d = 0; moved out by (0.05, -0.02, 0) below)
+    tol = 1e-3
+    problem = build_problem(chain5, constraints=goals, hard_tolerance=tol)
+    np.testing.assert_array_equal(problem.lbg, [-np.inf, -np.inf])
+    np.testing.assert_array_equal(problem.ubg, [tol, 0.0])
+    g = np.asarray(problem.g_fn(q, problem.p0)).ravel()
+    np.testing.assert_allclose(g, [n @ (p - a), -tol / 2], atol=1e-14)
+    # a box 0.05 short of the site in x and 0.02 beyond it in y: distance² = 0.05² + 0.02²
+    shifted = BoxRegionGoal("tip", tuple(lo + [-0.35, 0.22, 0.0]), tuple(hi - [0.35, 0.0, 0.0]))
+    moved = build_problem(chain5, constraints=[goals[0], shifted], hard_tolerance=tol)
+    g = np.asarray(moved.g_fn(q, moved.p0)).ravel()
+    np.testing.assert_allclose(g[1], (0.05 ** 2 + 0.02 ** 2 - tol ** 2) / (2 * tol), rtol=1e-9)
 
 
 # ---- Functions against finite differences ----------------------------------------------------

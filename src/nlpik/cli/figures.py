@@ -33,6 +33,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("figures", help="list the built-in figures (DoF, joints, sites)",
                        description="List the built-in figures with DoF, joint count and site names.")
     p.add_argument("--json", action="store_true", help="print JSON instead of a table")
+    add_figure_options(p, mimic=False)
     p.set_defaults(func=cmd_figures)
 
     p = sub.add_parser(
@@ -54,6 +55,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--site", action="append", default=[], metavar="S",
                    help="only these sites (repeatable, or comma separated)")
     p.add_argument("--json", action="store_true", help="print JSON instead of a table")
+    add_figure_options(p)
     p.set_defaults(func=cmd_fk)
 
     p = sub.add_parser("demo", help="pose the humanoid, print end effectors, save a stick-figure PNG",
@@ -61,18 +63,42 @@ def register(sub: argparse._SubParsersAction) -> None:
                                    "effector of some sites and save a 3D stick-figure PNG.")
     p.add_argument("--out", type=Path, default=Path("reports/demo"), metavar="DIR",
                    help="directory for the PNG (default: reports/demo)")
+    add_figure_options(p, mimic=False)
     p.set_defaults(func=cmd_demo)
 
 
+def add_figure_options(p: argparse.ArgumentParser, mimic: bool = True) -> None:
+    """The options of every command that loads a figure: ``--floating`` (and ``--free-mimic``)."""
+    p.add_argument("--floating", action="store_true",
+                   help="put the figure on a free root for whole-body IK: root_xyz (3 translations) and "
+                        "root_rot (a ball joint, 3 rotation-vector coordinates, no gimbal lock); built-in, "
+                        "URDF and TOML figures (a BVH root has its own channels)")
+    if mimic:
+        p.add_argument("--free-mimic", action="store_true",
+                       help="keep a URDF's (or TOML figure's) mimic joints free coordinates instead of "
+                            "following the joint they mimic")
+
+
+def figure_options(args: argparse.Namespace) -> dict:
+    """The :func:`~nlpik.figure.io.load_figure` options of :func:`add_figure_options`' flags."""
+    out: dict = {}
+    if getattr(args, "floating", False):
+        out["floating_base"] = True
+    if getattr(args, "free_mimic", False):
+        out["mimic"] = False
+    return out
+
+
 # ---- figures -------------------------------------------------------------------------------
-def figure_rows() -> list[dict]:
-    """Summaries of the built-in figures; one that cannot be built has ``available: False``."""
+def figure_rows(**options) -> list[dict]:
+    """Summaries of the built-in figures (loaded with ``options``, e.g. ``floating_base=True``);
+    one that cannot be built has ``available: False``."""
     from nlpik.figure.io import load_figure
 
     rows = []
     for name, note in BUILTIN_EXAMPLES:
         try:
-            fig = load_figure(name)
+            fig = load_figure(name, **options)
         except Exception as exc:  # an unfinished loader or missing sample must not hide the rest
             rows.append({"name": name, "note": note, "available": False,
                          "error": f"{type(exc).__name__}: {exc}"})
@@ -82,7 +108,7 @@ def figure_rows() -> list[dict]:
 
 
 def cmd_figures(args: argparse.Namespace) -> int:
-    rows = figure_rows()
+    rows = figure_rows(**figure_options(args))
     if args.json:
         print(json.dumps(rows, indent=2))
         return 0
@@ -170,6 +196,10 @@ def apply_sets(q: np.ndarray, figure, assignments: list[str]) -> np.ndarray:
                               if figure.dof else f"--set {item!r}: figure {figure.name!r} has no coordinates")
         if name in figure.dof_index:
             idx = [figure.dof_index[name]]
+        elif name in figure.mimics:
+            k = figure.mimics[name][0]
+            raise FigureError(f"--set {item!r}: joint {name!r} mimics {figure.dof_names[k]!r} and has no coordinate "
+                              f"of its own; set {figure.dof_names[k]!r} (or load the figure with --free-mimic)")
         elif name in figure.joint_index and figure.joint(name).dof > 0:
             sl = figure.dof_slice(name)
             idx = list(range(sl.start, sl.stop))
@@ -188,12 +218,13 @@ def apply_sets(q: np.ndarray, figure, assignments: list[str]) -> np.ndarray:
     return q
 
 
-def load_named_figure(spec: str):
-    """:func:`~nlpik.figure.io.load_figure`, turning a missing loader into a one-line error."""
+def load_named_figure(spec: str, **options):
+    """:func:`~nlpik.figure.io.load_figure` with ``options`` (:func:`figure_options`), turning a
+    missing loader into a one-line error."""
     from nlpik.figure.io import load_figure
 
     try:
-        return load_figure(spec)
+        return load_figure(spec, **options)
     except NlpikError:
         raise
     except (ImportError, OSError) as exc:
@@ -228,7 +259,7 @@ def resolve_q(args: argparse.Namespace, figure) -> np.ndarray:
 
 
 def cmd_fk(args: argparse.Namespace) -> int:
-    figure = load_named_figure(args.figure)
+    figure = load_named_figure(args.figure, **figure_options(args))
     q = resolve_q(args, figure)
     wanted = [s.strip() for item in args.site for s in item.split(",") if s.strip()]
     frames = site_frames(figure, q, wanted or None)
@@ -240,6 +271,9 @@ def cmd_fk(args: argparse.Namespace) -> int:
             "dof_names": list(figure.dof_names),
             "sites": {n: {k: v.tolist() for k, v in f.items()} for n, f in frames.items()},
         }
+        if figure.mimics:  # the full joint vector, mimic joints included
+            doc["full_q"] = figure.expand(q).tolist()
+            doc["full_dof_names"] = list(figure.full_dof_names)
         print(json.dumps(doc, indent=2))
         return 0
     print_fk_table(figure, q, frames)
@@ -262,7 +296,8 @@ def print_fk_table(figure, q: np.ndarray, frames: dict[str, dict]) -> None:
     desc = "rest pose" if moved.size == 0 else (
         f"rest pose except {moved.size} coordinate(s)" if moved.size <= 8 and moved.size < figure.dof
         else "given joint vector")
-    con.print(f"figure {figure.name!r}: {figure.dof} DoF, {len(figure.joints)} joints; q = {desc}")
+    mimic = f" ({len(figure.mimics)} mimic joints follow others)" if figure.mimics else ""
+    con.print(f"figure {figure.name!r}: {figure.dof} DoF, {len(figure.joints)} joints{mimic}; q = {desc}")
     for i in moved[:8] if moved.size <= 8 else []:
         con.print(f"  {figure.dof_names[i]} = {q[i]:+.6g} rad ({math.degrees(q[i]):+.2f} deg)")
     table = Table(caption=escape("rotation R = [x-axis y-axis z-axis] (columns, world frame); "
@@ -305,7 +340,7 @@ def cmd_demo(args: argparse.Namespace) -> int:
 
     from nlpik.reports.figure_plot import plot_figure
 
-    figure = load_named_figure("humanoid")
+    figure = load_named_figure("humanoid", **figure_options(args))
     poses = demo_poses(figure)
     print(f"{figure!r}")
     for pose, q in poses.items():

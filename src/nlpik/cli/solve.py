@@ -18,6 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
+from nlpik.cli.figures import add_figure_options
 from nlpik.errors import FigureError, GoalError, SolverError, choices
 
 Q0_FORMS = "'rest', 'random:SEED' or a comma-separated joint vector v1,v2,..."
@@ -56,6 +57,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--time-limit", type=float, metavar="S", help="wall-clock limit per solve [s]")
     p.add_argument("--history", action="store_true", help="with --json: include the per-iteration history")
     p.add_argument("--json", action="store_true", help="print JSON instead of tables")
+    add_figure_options(p)
     p.set_defaults(func=cmd_solve)
 
 
@@ -170,7 +172,7 @@ def resolve_q0(text: str, figure) -> tuple[np.ndarray, str]:
 
 # ---- solve ---------------------------------------------------------------------------------
 def cmd_solve(args: argparse.Namespace) -> int:
-    from nlpik.cli.figures import load_named_figure
+    from nlpik.cli.figures import figure_options, load_named_figure
     from nlpik.goals.spec import goal_to_dict
     from nlpik.problem.builder import build_problem
     from nlpik.solvers import get_solver, resolve_settings, solve
@@ -182,7 +184,7 @@ def cmd_solve(args: argparse.Namespace) -> int:
         settings["max_iter"] = args.max_iter
     if args.time_limit is not None:
         settings["time_limit"] = args.time_limit
-    figure = load_named_figure(args.figure)
+    figure = load_named_figure(args.figure, **figure_options(args))
     soft, hard = read_goals(args)
     ok, why = cls.available()
     if not ok:
@@ -245,8 +247,8 @@ def print_solve(figure, problem, result, goals: list[dict], q0_desc: str, build_
     for m in measures:
         errs.add_column(escape(f"{m} [{ERROR_UNITS[m]}]"), justify="right")
     errs.add_column("met")
-    for g, e in zip(goals, result.goal_errors or [{}] * len(goals)):
-        met = all(v <= problem.tolerances.get(k, math.inf) for k, v in e.items()) if e else False
+    met_all = problem.met(q) if np.all(np.isfinite(q)) else [False] * len(goals)
+    for g, e, met in zip(goals, result.goal_errors or [{}] * len(goals), met_all):
         errs.add_row(escape(g["name"]), "hard" if g["hard"] else "soft", f"{g['weight']:g}",
                      *[f"{e[m]:.3e}" if m in e else "-" for m in measures], "yes" if met else "[red]no[/red]")
     con.print(errs)

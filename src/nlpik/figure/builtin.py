@@ -221,8 +221,10 @@ def builtin_figure(spec: str, **params) -> Figure:
         else:
             raise FigureError(f"figure {base!r} takes no size suffix; got {spec!r}")
     floating = params.pop("floating_base", False)
-    if not isinstance(floating, bool):
-        raise FigureError(f"floating_base must be true or false; got {floating!r}")
+    mimic = params.pop("mimic", True)  # no built-in figure has mimic joints: either value is the same
+    for key, value in (("floating_base", floating), ("mimic", mimic)):
+        if not isinstance(value, bool):
+            raise FigureError(f"{key} must be true or false; got {value!r}")
     if floating and base in ("humanoid", "humanoid-hands"):
         params["floating_base"] = True
     try:

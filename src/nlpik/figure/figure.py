@@ -257,6 +257,19 @@ class Figure:
         return f"Figure({self.name!r}, dof={self.dof}, joints={len(self.joints)}, sites={len(self.sites)})"
 
 
+def with_free_mimic_joints(figure: Figure) -> Figure:
+    """``figure`` with every mimic joint made a free coordinate of its own (the couplings are
+    kept in ``meta["mimic"]``); the figure itself when it has none."""
+    if not figure.mimics:
+        return figure
+    import dataclasses
+
+    coupled = {j.name: j.mimic for j in figure.joints if j.mimic}
+    meta = {**figure.meta, "mimic": {**figure.meta.get("mimic", {}), **coupled}}
+    joints = tuple(dataclasses.replace(j, mimic=None) if j.mimic else j for j in figure.joints)
+    return Figure(figure.name, joints, figure.sites, meta=meta)
+
+
 def _resolve_mimic(figure: str, joints: tuple[Joint, ...]) -> dict[str, tuple[str, float, float]]:
     """Mimic joint → (the free joint it follows, multiplier, offset), composing chains
     (a joint that mimics a mimic joint); raises on an unknown or unsuitable source or a cycle."""

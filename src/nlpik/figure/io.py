@@ -6,7 +6,7 @@ from importlib import resources
 from pathlib import Path
 
 from nlpik.errors import FigureError, FileFormatError, choices, did_you_mean
-from nlpik.figure.figure import Figure
+from nlpik.figure.figure import Figure, with_free_mimic_joints
 
 FILE_FORMATS = {".urdf": "URDF", ".bvh": "BVH", ".toml": "nlpik TOML"}
 
@@ -22,7 +22,7 @@ def sample_path(name: str) -> Path:
 
 #: Keyword options a figure file takes, by format (built-ins take their builder's parameters).
 FILE_OPTIONS: dict[str, tuple[str, ...]] = {".urdf": ("floating_base", "mimic"), ".bvh": (),
-                                            ".toml": ("floating_base",)}
+                                            ".toml": ("floating_base", "mimic")}
 
 
 def load_figure(spec: str | Path, **params) -> Figure:
@@ -30,7 +30,7 @@ def load_figure(spec: str | Path, **params) -> Figure:
 
     ``params`` go to the built-in builder; ``floating_base=True`` puts a built-in, URDF or TOML
     figure on a free root (:func:`~nlpik.figure.floating.with_floating_base`), and ``mimic=False``
-    keeps a URDF's mimic joints free.  A BVH root already carries its own position and rotation
+    keeps a URDF's or TOML figure's mimic joints free.  A BVH root already carries its own position and rotation
     channels, so a BVH file takes no options.  For a BVH file only the figure is returned; use
     :func:`nlpik.figure.bvh.load_bvh` for the motion frames too.
     """
@@ -59,6 +59,8 @@ def load_figure(spec: str | Path, **params) -> Figure:
         from nlpik.figure.toml_format import load_figure_toml
 
         figure = load_figure_toml(path)
+        if params.get("mimic") is False:
+            figure = with_free_mimic_joints(figure)
         if params.get("floating_base"):
             from nlpik.figure.floating import with_floating_base
 

@@ -83,7 +83,12 @@ class Goal(ABC):
         and joints q."""
 
     def constraint(self, ctx: GoalContext, v, tol: float) -> tuple[ca.SX, np.ndarray, np.ndarray]:
-        """Hard form: (g, lbg, ubg) with lbg ≤ g ≤ ubg.  Default: every residual entry in [−tol, tol]."""
+        """Hard form: (g, lbg, ubg) with lbg ≤ g ≤ ubg.  Default: every residual entry in [−tol, tol].
+
+        A hard goal is judged met when its rows are within the ``constraint`` tolerance of these
+        bounds (:meth:`~nlpik.problem.Problem.assess`), so the rows should say what the goal's
+        error measure means: a distance is a norm, not a box of ±tol per component
+        (:func:`norm_within`)."""
         r = self.residual(ctx, v)
         n = r.shape[0]
         return r, np.full(n, -tol), np.full(n, tol)
@@ -218,6 +223,17 @@ def check_site(goal: str, site) -> str:
     if not isinstance(site, str) or not site:
         raise GoalError(f"{goal}: site must be a site name; got {site!r}")
     return site
+
+
+def norm_within(r, tol: float) -> tuple[ca.SX, np.ndarray, np.ndarray]:
+    """Rows for |r| ≤ tol: with tol > 0 one row (|r|² − tol²)/(2 tol) ≤ 0 — smooth (constant
+    Hessian I/tol, no square root at r = 0) and in r's units, its violation |r| − tol to first
+    order; with tol = 0 the equalities r = 0 (the squared row would have a zero gradient there).
+    A box of ±tol per component would allow |r| up to √(dim r)·tol."""
+    if tol > 0:
+        return (ca.sumsqr(r) - tol * tol) / (2.0 * tol), np.array([-np.inf]), np.array([0.0])
+    n = r.shape[0]
+    return r, np.zeros(n), np.zeros(n)
 
 
 def safe_norm(v, eps: float = 1e-12):

@@ -10,7 +10,7 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from nlpik.goals.base import Goal, check_site, check_unit, check_vec, check_weight
+from nlpik.goals.base import Goal, check_site, check_unit, check_vec, check_weight, norm_within
 from nlpik.goals.registry import register_goal
 
 
@@ -43,12 +43,16 @@ class LineGoal(Goal):
         return d - u * ca.dot(u, d)
 
     def constraint(self, ctx, v, tol):
-        """Two rows e₁·(p − a), e₂·(p − a) in [−tol, tol], with (e₁, e₂) perpendicular to u: the
-        residual's three rows as equalities are redundant (always perpendicular to u, rank 2)."""
+        """The distance from the line within tol: with tol > 0 one norm row
+        (:func:`~nlpik.goals.base.norm_within`); with tol = 0 the two equalities e₁·(p − a) =
+        e₂·(p − a) = 0, with (e₁, e₂) perpendicular to u (the residual's three rows as equalities
+        are redundant: always perpendicular to u, rank 2)."""
+        if tol > 0:
+            return norm_within(self.residual(ctx, v), tol)
         _, p = ctx.frame(self.site)
         d = p - v[0:3]
         e1, e2 = _perpendicular_pair_sym(v[3:6])
-        return ca.vertcat(ca.dot(e1, d), ca.dot(e2, d)), np.full(2, -tol), np.full(2, tol)
+        return ca.vertcat(ca.dot(e1, d), ca.dot(e2, d)), np.zeros(2), np.zeros(2)
 
     def errors(self, R, p, q):
         d = p - np.asarray(self.point)

@@ -13,7 +13,7 @@ import casadi as ca
 import numpy as np
 
 from nlpik.errors import GoalError
-from nlpik.goals.base import Goal, check_site, check_vec
+from nlpik.goals.base import Goal, check_site, check_vec, norm_within
 from nlpik.goals.orientation import (
     MIN_ORIENTATION_BAND,
     axes_from,
@@ -67,10 +67,13 @@ class PoseGoal(Goal):
         return ca.vertcat(v[0:3] - p, orientation_residual(R, v[3:6], v[6:9], v[9], v[10]))
 
     def constraint(self, ctx, v, tol):
-        """Position rows in ±tol, orientation rows in ±max(tol, MIN_ORIENTATION_BAND) (they are redundant)."""
-        r = self.residual(ctx, v)
+        """|p_goal − p| ≤ tol (:func:`~nlpik.goals.base.norm_within`), orientation rows in
+        ±max(tol, MIN_ORIENTATION_BAND) (they are redundant)."""
+        R, p = ctx.frame(self.site)
+        gp, lo, hi = norm_within(v[0:3] - p, tol)
         band = max(tol, MIN_ORIENTATION_BAND)
-        return r, np.concatenate([np.full(3, -tol), np.full(6, -band)]), np.concatenate([np.full(3, tol), np.full(6, band)])
+        rows = ca.vertcat(gp, orientation_residual(R, v[3:6], v[6:9], v[9], v[10]))
+        return rows, np.concatenate([lo, np.full(6, -band)]), np.concatenate([hi, np.full(6, band)])
 
     @cached_property
     def _goal_matrix(self) -> np.ndarray:

@@ -6,7 +6,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from nlpik.goals.base import Goal, check_site, check_vec, check_weight
+from nlpik.goals.base import Goal, check_site, check_vec, check_weight, norm_within
 from nlpik.goals.registry import register_goal
 
 
@@ -33,6 +33,10 @@ class PositionGoal(Goal):
     def residual(self, ctx, v):
         _, p = ctx.frame(self.site)
         return v[0:3] - p
+
+    def constraint(self, ctx, v, tol):
+        """|p_goal − p| ≤ tol (:func:`~nlpik.goals.base.norm_within`): the error the judge measures."""
+        return norm_within(self.residual(ctx, v), tol)
 
     def errors(self, R, p, q):
         return {"position": float(np.linalg.norm(np.asarray(self.target) - p))}

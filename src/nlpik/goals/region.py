@@ -4,7 +4,9 @@
 * Axis-aligned box [lo, hi]: r = max(0, lo − p) + max(0, p − hi) per axis.
 
 max(0, s)² has a continuous gradient, so P = |r|² is C¹.  As hard goals they become the
-inequalities n·(p − a) ≤ 0 and lo ≤ p ≤ hi.
+inequalities n·(p − a) ≤ tol and, for the box, lo ≤ p ≤ hi (tol = 0) or its distance |r| ≤ tol
+(tol > 0, one C¹ row :func:`~nlpik.goals.base.norm_within`; per-axis bands of ±tol would allow
+a distance of √3·tol).
 """
 
 from __future__ import annotations
@@ -15,7 +17,7 @@ import casadi as ca
 import numpy as np
 
 from nlpik.errors import GoalError
-from nlpik.goals.base import Goal, check_site, check_vec, check_weight
+from nlpik.goals.base import Goal, check_site, check_vec, check_weight, norm_within
 from nlpik.goals.plane import PointNormalGoal
 from nlpik.goals.registry import register_goal
 
@@ -89,8 +91,10 @@ class BoxRegionGoal(Goal):
         return ca.fmax(0, v[0:3] - p) + ca.fmax(0, p - v[3:6])
 
     def constraint(self, ctx, v, tol):
+        if tol > 0:
+            return norm_within(self.residual(ctx, v), tol)
         _, p = ctx.frame(self.site)
-        return ca.vertcat(p - v[0:3], v[3:6] - p), np.full(6, -tol), np.full(6, np.inf)
+        return ca.vertcat(p - v[0:3], v[3:6] - p), np.zeros(6), np.full(6, np.inf)
 
     def errors(self, R, p, q):
         out = np.maximum(0, np.asarray(self.lower) - p) + np.maximum(0, p - np.asarray(self.upper))

@@ -39,12 +39,17 @@ def build_problem(
     Args:
         figure: the figure whose joint vector is the decision variable.
         goals: soft goals, each adding wᵢ|rᵢ|² to the objective.
-        constraints: hard goals: r = 0 within ±``hard_tolerance`` (one-sided for regions).
+        constraints: hard goals: met within ``hard_tolerance`` (:meth:`Goal.constraint
+            <nlpik.goals.base.Goal.constraint>`: a position or distance as one norm row
+            |r| ≤ hard_tolerance, r = 0 for 0; one-sided for regions); a hard goal is judged met
+            by these rows (:meth:`Problem.assess <nlpik.problem.problem.Problem.assess>`).
         linear: lb ≤ Aθ ≤ ub rows, checked for feasibility with the limits here.
         tolerances: success tolerances by measure (position [m], orientation [rad], aim [rad],
             distance [m], and constraint: the largest allowed limit or row violation); defaults
             :data:`nlpik.measures.DEFAULT_TOLERANCES`.
-        limits: impose the joint limits as bounds.
+        limits: impose the joint limits as bounds.  With ``limits=False`` the problem has no
+            bounds, and its success test ignores the figure's limits too: it judges the problem
+            that was posed (check ``figure.lower``/``upper`` yourself if the pose must be valid).
         jit: JIT-compile the CasADi Functions with the system C compiler.
     """
     t0 = time.perf_counter()

@@ -267,23 +267,49 @@ class Problem:
                ) -> tuple[list[dict[str, float]], dict[str, float], bool]:
         """(goal errors, violations, success) at joints q, each computed once.
 
-        Success: every goal's errors within the tolerance of their measure and no limit or
-        constraint broken by more than the ``constraint`` tolerance (:mod:`nlpik.measures`;
-        ``tolerances`` overrides the problem's) — judged on recomputed FK, never on a solver's
-        own flag.
+        Success: every soft goal's errors within the tolerance of their measure, and no joint
+        limit, linear row or hard-goal row violated by more than the ``constraint`` tolerance
+        (:mod:`nlpik.measures`; ``tolerances`` overrides the problem's) — judged on recomputed FK,
+        never on a solver's own flag.  A hard goal is judged by its constraint rows, which say
+        what its error means (a position within ``hard_tolerance`` is |r| ≤ hard_tolerance, one
+        norm row), so a solve that meets the constraint is a success and one that misses it by
+        more than the constraint tolerance is not; its errors are still reported.  The limits
+        judged are the problem's bounds: a problem built with ``limits=False`` has none, and its
+        success ignores the figure's limits as its solvers did.
         """
         errors = self.goal_errors(q, p)
         viol = self.violations(q, p)
         tol = {**self.tolerances, **(tolerances or {})}
-        ok = all(val <= tol.get(key, np.inf) for errs in errors for key, val in errs.items())
-        # the hard rows' bounds already include ±hard_tolerance: violations are measured beyond them
+        ok = all(_within(errs, tol) for errs, b in zip(errors, self.blocks) if not b.hard)
+        # the hard rows' bounds already include the hard tolerance: violations are measured beyond them
         ctol = tol["constraint"]
         ok = ok and all(v <= ctol for v in viol.values())
         return errors, viol, bool(ok)
 
+    def met(self, q, p: np.ndarray | None = None, tolerances: dict | None = None) -> list[bool]:
+        """Per goal (block order): a soft goal is met when its errors are within tolerance, a hard
+        goal when its rows are within the constraint tolerance of their bounds (see :meth:`assess`)."""
+        q = self.figure.check_q(q)
+        tol = {**self.tolerances, **(tolerances or {})}
+        errors = self.goal_errors(q, p)
+        g = self.fast("g_fn")(q, self.p0 if p is None else p)[0].ravel() if self.n_g else np.zeros(0)
+        viol = np.maximum(0.0, np.maximum(self.lbg - g, g - self.ubg))
+        out = []
+        for errs, b in zip(errors, self.blocks):
+            if b.hard:
+                out.append(bool(viol[b.g_slice].max(initial=0.0) <= tol["constraint"]))
+            else:
+                out.append(_within(errs, tol))
+        return out
+
     def success(self, q, p: np.ndarray | None = None, tolerances: dict | None = None) -> bool:
         """True when every goal's errors are within tolerance and no limit or constraint is broken."""
         return self.assess(q, p, tolerances)[2]
+
+
+def _within(errors: dict[str, float], tol: dict[str, float]) -> bool:
+    """Every error within the tolerance of its measure."""
+    return all(val <= tol.get(key, np.inf) for key, val in errors.items())
 
 
 def pack_blocks(blocks: tuple[GoalBlock, ...], soft, hard) -> np.ndarray:
