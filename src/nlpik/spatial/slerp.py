@@ -6,8 +6,9 @@ for unit quaternions p and q separated by angle Ω (cos Ω = p·q).  q and −q 
 so q is flipped when p·q < 0 to take the shorter arc; as Ω → 0 the formula becomes 0/0 and
 normalised linear interpolation (its limit) is used.  As Ω → π (q ≈ −p, only with
 ``shortest=False``) it becomes 0/0 too, and the great circle through p and q is then fixed by the
-part of q orthogonal to p; for q = −p exactly, where every great circle through p passes −p, the
-path is p·exp(πu i): a full turn about the body x axis, the same rotation at both ends.
+part of q orthogonal to p; for q = −p (to round-off: |q − (p·q)p| < 1e-10), where every great
+circle through p passes −p, the path is p·exp(πu i): a full turn about the body x axis, the same
+rotation at both ends.
 """
 
 from __future__ import annotations
@@ -26,6 +27,7 @@ from nlpik.spatial.quaternion import (
 
 _NLERP_BELOW = 1e-6  # Ω [rad] below which sin Ω is too small to divide by
 _HALF_TURN_WITHIN = 1e-6  # π − Ω [rad] within which the circle is taken from q's orthogonal part
+_ORTHOGONAL_LOST = 1e-10  # |q − (p·q)p| below which that part is round-off, not a direction
 
 
 def slerp(p: ArrayLike, q: ArrayLike, u: ArrayLike, shortest: bool = True) -> Array:
@@ -53,13 +55,15 @@ def slerp(p: ArrayLike, q: ArrayLike, u: ArrayLike, shortest: bool = True) -> Ar
 
 def _half_turn(p: Array, q: Array, dot: Array, u: Array) -> Array:
     """cos(Ωu) p + sin(Ωu) r with r the unit part of q orthogonal to p and Ω = atan2(|q⊥|, p·q):
-    the seed's formula rewritten so that nothing divides by sin Ω ≈ 0.  Where q⊥ vanishes (q = −p)
-    r = p·(0, 1, 0, 0) = (−x, w, z, −y), orthogonal to p."""
+    the seed's formula rewritten so that nothing divides by sin Ω ≈ 0.  Where q⊥ is lost in
+    round-off (|q⊥| < 1e-10, q = −p to 1e-10, its direction noise) r = p·(0, 1, 0, 0) =
+    (−x, w, z, −y), orthogonal to p; the path then ends within |q⊥| of q."""
     perp = q - dot * p
     s = np.linalg.norm(perp, axis=-1, keepdims=True)
     w, x, y, z = p[..., :1], p[..., 1:2], p[..., 2:3], p[..., 3:4]
     fixed = np.concatenate([-x, w, z, -y], axis=-1)
-    r = np.where(s > 1e-300, perp / np.where(s > 1e-300, s, 1.0), fixed)
+    kept = s > _ORTHOGONAL_LOST
+    r = np.where(kept, perp / np.where(kept, s, 1.0), fixed)
     omega = np.arctan2(s, dot)
     return np.cos(omega * u) * p + np.sin(omega * u) * r
 

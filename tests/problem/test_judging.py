@@ -1,0 +1,90 @@
+"""The success test agrees with the constraints: hard goals within their tolerance are a norm,
+judged on both sides of the boundary; a problem built without limits is judged without them."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from nlpik.goals import BoxRegionGoal, LineGoal, PoseGoal, PositionGoal, PostureGoal
+from nlpik.kinematics import kinematics
+from nlpik.problem import build_problem
+from nlpik.solvers import solve
+
+TOL = 1e-3  # the hard tolerance and the position tolerance alike
+CTOL = 1e-6  # the constraint tolerance (default)
+DIAGONAL = np.ones(3) / np.sqrt(3)
+
+
+def _tip(fig, q):
+    T = kinematics(fig).pose(q, "tip")
+    return T[:3, :3], T[:3, 3]
+
+
+@pytest.mark.parametrize("distance, met", [
+    (0.0, True),
+    (TOL * (1 - 1e-9), True),  # just inside
+    (TOL + 0.5 * CTOL, True),  # outside by less than the constraint tolerance
+    (TOL + 2 * CTOL, False),  # outside by more
+    (1.5 * TOL, False),  # inside the old box of ±TOL per component (0.87·TOL each), not within TOL
+])
+def test_hard_position_within_tolerance_is_a_distance_on_both_sides_of_the_boundary(chain5, distance, met):
+    q = chain5.random_q(3)
+    _, p = _tip(chain5, q)
+    goal = PositionGoal("tip", tuple(p + distance * DIAGONAL))
+    problem = build_problem(chain5, constraints=[goal], hard_tolerance=TOL, tolerances={"position": TOL})
+    errors, viol, success = problem.assess(q)
+    assert errors[0]["position"] == pytest.approx(distance, abs=1e-15)
+    # the row's violation is (d² − tol²)/(2 tol) beyond 0: d − tol to first order, in metres
+    assert viol["hard"] == pytest.approx(max(0.0, (distance ** 2 - TOL ** 2) / (2 * TOL)), rel=1e-9, abs=1e-18)
+    assert success is met and problem.met(q) == [met]
+
+
+@pytest.mark.parametrize("make", [
+    lambda p, R, d: PoseGoal("tip", tuple(p + d * DIAGONAL), tuple(R[:, 0]), tuple(R[:, 1])),
+    lambda p, R, d: LineGoal("tip", tuple(p + d * DIAGONAL), tuple(np.cross(DIAGONAL, [0.0, 0.0, 1.0]))),
+    lambda p, R, d: BoxRegionGoal("tip", tuple(p + d * DIAGONAL), tuple(p + d * DIAGONAL + 0.1)),
+])
+def test_every_distance_goal_is_judged_by_its_norm(chain5, make):
+    q = chain5.random_q(4)
+    R, p = _tip(chain5, q)
+    for d, met in ((0.999 * TOL, True), (1.2 * TOL, False)):
+        problem = build_problem(chain5, constraints=[make(p, R, d)], hard_tolerance=TOL)
+        assert problem.assess(q)[2] is met, d
+
+
+def test_a_solve_on_the_boundary_of_a_hard_position_is_judged_met(chain7):
+    # A posture goal (a preference, judged by no measure) pulls toward a pose whose tip is 5 cm
+    # from the hard target: the solution sits on the sphere |r| = TOL, where a box constraint
+    # would have let the error reach √3·TOL.
+    kin = kinematics(chain7)
+    q_away = chain7.random_q(5)
+    away = kin.pose(q_away, "tip")[:3, 3]
+    q_goal = q_away + 0.05 * (np.arange(7) % 2 - 0.5)
+    target = kin.pose(q_goal, "tip")[:3, 3]
+    assert np.linalg.norm(target - away) > 10 * TOL
+    problem = build_problem(chain7, [PostureGoal(tuple(q_away), 1.0, 100.0)],
+                            constraints=[PositionGoal("tip", tuple(target))], hard_tolerance=TOL,
+                            tolerances={"position": TOL})
+    result = solve(problem, "ipopt", q0=q_goal)
+    error = np.linalg.norm(kin.pose(result.q, "tip")[:3, 3] - target)
+    assert error == pytest.approx(TOL, rel=1e-4)  # on the boundary
+    assert result.success and result.violations["hard"] <= CTOL
+
+
+def test_without_limits_success_ignores_the_figures_limits(chain5):
+    # q beyond joint 0's upper limit meets the goal: judged a success only where limits are off
+    q = chain5.rest.copy()
+    q[0] = chain5.upper[0] + 0.3
+    _, p = _tip(chain5, q)
+    goals = [PositionGoal("tip", tuple(p))]
+    unlimited = build_problem(chain5, goals, limits=False)
+    limited = build_problem(chain5, goals)
+    assert unlimited.assess(q)[1]["bounds"] == 0.0 and unlimited.success(q)
+    assert limited.assess(q)[1]["bounds"] == pytest.approx(0.3) and not limited.success(q)
+    # and a solve that needs to leave the limits succeeds only without them
+    posture = PostureGoal(tuple(q), 1.0, 1.0)  # pull every joint to q
+    free = solve(build_problem(chain5, [posture, *goals], limits=False), "ipopt")
+    held = solve(build_problem(chain5, [posture, *goals]), "ipopt")
+    assert free.success and free.q[0] > chain5.upper[0]
+    assert held.q[0] <= chain5.upper[0] + CTOL
