@@ -33,13 +33,27 @@ def _error(capsys, argv) -> str:
 
 def test_fk_floating_turns_the_whole_figure_with_the_root(capsys):
     v = [0.0, 0.0, np.pi / 2]
-    doc = _json(capsys, ["fk", "chain-2", "--floating", "--set", "root_rot=0,0,90deg", "--set",
-                         "root_xyz=0.1,0.2,0.3", "--json"])
+    doc = _json(
+        capsys,
+        [
+            "fk",
+            "chain-2",
+            "--floating",
+            "--set",
+            "root_rot=0,0,90deg",
+            "--set",
+            "root_xyz=0.1,0.2,0.3",
+            "--json",
+        ],
+    )
     assert doc["figure"] == "chain-2-floating" and doc["dof"] == 8
-    assert doc["dof_names"][:6] == [f"root_xyz[{i}]" for i in range(3)] + [f"root_rot[{i}]" for i in range(3)]
+    assert doc["dof_names"][:6] == [f"root_xyz[{i}]" for i in range(3)] + [
+        f"root_rot[{i}]" for i in range(3)
+    ]
     R = Rotation.from_rotvec(v).as_matrix()
-    np.testing.assert_allclose(doc["sites"]["tip"]["position"], np.array([0.1, 0.2, 0.3]) + R @ [1.0, 0, 0],
-                               atol=1e-12)
+    np.testing.assert_allclose(
+        doc["sites"]["tip"]["position"], np.array([0.1, 0.2, 0.3]) + R @ [1.0, 0, 0], atol=1e-12
+    )
     np.testing.assert_allclose(doc["sites"]["base"]["rotation"], R, atol=1e-12)
 
 
@@ -50,10 +64,23 @@ def test_figures_floating_lists_six_more_dof(capsys):
 
 
 def test_solve_floating_humanoid_moves_the_pelvis_to_reach(capsys):
-    doc = _json(capsys, ["solve", "humanoid", "--floating", "--goal", "position:pelvis:0.3,0.2,0.9",
-                         "--goal", "position:left_hand:0.6,0.5,1.2", "--json"])
+    doc = _json(
+        capsys,
+        [
+            "solve",
+            "humanoid",
+            "--floating",
+            "--goal",
+            "position:pelvis:0.3,0.2,0.9",
+            "--goal",
+            "position:left_hand:0.6,0.5,1.2",
+            "--json",
+        ],
+    )
     assert doc["success"] and doc["dof"] == 56
-    assert np.linalg.norm(np.array(doc["q"][:3]) - [0.3, 0.2, -0.1]) < 1e-3  # root_xyz sits at z = 1 at rest
+    assert (
+        np.linalg.norm(np.array(doc["q"][:3]) - [0.3, 0.2, -0.1]) < 1e-3
+    )  # root_xyz sits at z = 1 at rest
 
 
 def test_mimic_joints_follow_or_stay_free_from_the_command_line(capsys, tmp_path):

@@ -1,5 +1,7 @@
-"""Real robot descriptions: a joint and a link of the same name, and mimic joints, each checked
-against an independent FK of the URDF written here with numpy and scipy."""
+"""Real robot descriptions: a joint and a link of the same name, and mimic joints.
+
+Each is checked against an independent FK of the URDF written here with numpy and scipy.
+"""
 
 from __future__ import annotations
 
@@ -19,7 +21,8 @@ QUADRUPED = """<robot name="quad">
   <link name="FL_hip"/><link name="FL_thigh"/><link name="FL_calf"/><link name="FL_foot"/>
   <link name="RR_hip"/><link name="RR_thigh"/>
   <joint name="FL_hip" type="revolute"><parent link="trunk"/><child link="FL_hip"/>
-    <origin xyz="0.18 0.05 0" rpy="0 0 0"/><axis xyz="1 0 0"/><limit lower="-0.8" upper="0.8"/></joint>
+    <origin xyz="0.18 0.05 0" rpy="0 0 0"/><axis xyz="1 0 0"/>
+    <limit lower="-0.8" upper="0.8"/></joint>
   <joint name="FL_thigh" type="revolute"><parent link="FL_hip"/><child link="FL_thigh"/>
     <origin xyz="0 0.08 0" rpy="0.1 0 0"/><axis xyz="0 1 0"/><limit lower="-1" upper="3.5"/></joint>
   <joint name="FL_calf" type="revolute"><parent link="FL_thigh"/><child link="FL_calf"/>
@@ -34,7 +37,7 @@ QUADRUPED = """<robot name="quad">
 
 
 def _T(xyz=(0, 0, 0), rpy=(0, 0, 0), rotvec=None) -> np.ndarray:
-    """Homogeneous transform: translation, then URDF fixed-axis roll-pitch-yaw (or a rotation vector)."""
+    """Homogeneous transform: translation, then URDF fixed-axis rpy (or a rotation vector)."""
     T = np.eye(4)
     R = Rotation.from_rotvec(rotvec) if rotvec is not None else Rotation.from_euler("xyz", rpy)
     T[:3, :3] = R.as_matrix()
@@ -128,8 +131,13 @@ def gripper_frames(wrist: float, knuckle: float) -> dict[str, np.ndarray]:
 def test_mimic_joints_follow_their_source_inside_the_one_fk():
     fig = load_urdf(GRIPPER)
     assert fig.dof == 2 and fig.dof_names == ("wrist", "left_knuckle")
-    assert fig.full_dof == 5 and set(fig.full_dof_names) == {"wrist", "left_knuckle", "right_knuckle",
-                                                             "left_tip", "slider"}
+    assert fig.full_dof == 5 and set(fig.full_dof_names) == {
+        "wrist",
+        "left_knuckle",
+        "right_knuckle",
+        "left_tip",
+        "slider",
+    }
     # the knuckle's limits [0, 0.8] meet right_knuckle's (−0.7 <= −θ <= 0: θ in [0, 0.7]),
     # left_tip's (−1 <= −θ/2 + 0.1 <= 1: θ in [−1.8, 2.2]) and the slider's (θ in [−0.2, 0.8])
     np.testing.assert_allclose(fig.lower, [-3, 0.0])
@@ -140,8 +148,13 @@ def test_mimic_joints_follow_their_source_inside_the_one_fk():
         for link, T in frames.items():
             np.testing.assert_allclose(kin.pose(q, link), T, atol=1e-12, err_msg=link)
         full = fig.expand(q)
-        expected = {"wrist": q[0], "left_knuckle": q[1], "right_knuckle": -q[1], "left_tip": -0.5 * q[1] + 0.1,
-                    "slider": 0.05 * q[1] + 0.01}
+        expected = {
+            "wrist": q[0],
+            "left_knuckle": q[1],
+            "right_knuckle": -q[1],
+            "left_tip": -0.5 * q[1] + 0.1,
+            "slider": 0.05 * q[1] + 0.01,
+        }
         for name, value in expected.items():
             assert full[fig.full_slice(name)][0] == pytest.approx(value, abs=1e-15)
 
@@ -153,14 +166,21 @@ def test_mimic_jacobian_is_the_chain_rule_through_the_coupling():
     h = 1e-6
     for site in ("left_tip", "slider", "right_tip"):
         J = kin.jacobian(q, site)
-        fd = np.column_stack([(kin.end_effector(q + h * e, site) - kin.end_effector(q - h * e, site)) / (2 * h)
-                              for e in np.eye(2)])
+        fd = np.column_stack(
+            [
+                (kin.end_effector(q + h * e, site) - kin.end_effector(q - h * e, site)) / (2 * h)
+                for e in np.eye(2)
+            ]
+        )
         np.testing.assert_allclose(J, fd, atol=1e-8, err_msg=site)
+
     # the tip's position depends on the knuckle through both left_knuckle and left_tip
     def tip(k):
         return gripper_frames(0.4, k)["left_tip"][:3, 3]
 
-    np.testing.assert_allclose(kin.jacobian(q, "left_tip")[:3, 1], (tip(0.3 + h) - tip(0.3 - h)) / (2 * h), atol=1e-8)
+    np.testing.assert_allclose(
+        kin.jacobian(q, "left_tip")[:3, 1], (tip(0.3 + h) - tip(0.3 - h)) / (2 * h), atol=1e-8
+    )
 
 
 def test_mimic_can_be_kept_free_and_round_trips_through_toml(tmp_path):
@@ -175,20 +195,27 @@ def test_mimic_can_be_kept_free_and_round_trips_through_toml(tmp_path):
     assert back.joints == coupled.joints
     np.testing.assert_array_equal(back.lower, coupled.lower)
     q = np.array([-0.2, 0.55])
-    np.testing.assert_allclose(kinematics(back).sites(q)[0], kinematics(coupled).sites(q)[0], atol=0)
+    np.testing.assert_allclose(
+        kinematics(back).sites(q)[0], kinematics(coupled).sites(q)[0], atol=0
+    )
     assert load_figure(path, mimic=False).dof == 5
 
 
-@pytest.mark.parametrize("body, needles", [
-    ('<mimic joint="nope"/>', ["joint 'b'", "<mimic joint=\"nope\">", "names no joint", "'a'"]),
-    ('<mimic joint="fixed_one"/>', ["joint 'b'", "'fixed_one' is a fixed joint"]),
-    ('<mimic joint="a" multiplier="x"/>', ["joint 'b'", "<mimic>", "multiplier=\"x\""]),
-])
+@pytest.mark.parametrize(
+    "body, needles",
+    [
+        ('<mimic joint="nope"/>', ["joint 'b'", '<mimic joint="nope">', "names no joint", "'a'"]),
+        ('<mimic joint="fixed_one"/>', ["joint 'b'", "'fixed_one' is a fixed joint"]),
+        ('<mimic joint="a" multiplier="x"/>', ["joint 'b'", "<mimic>", 'multiplier="x"']),
+    ],
+)
 def test_bad_mimic_tags_name_the_joint_and_the_problem(body, needles):
     text = f"""<robot name="r"><link name="l0"/><link name="l1"/><link name="l2"/><link name="l3"/>
-      <joint name="a" type="revolute"><parent link="l0"/><child link="l1"/><limit lower="-1" upper="1"/></joint>
+      <joint name="a" type="revolute"><parent link="l0"/><child link="l1"/>
+        <limit lower="-1" upper="1"/></joint>
       <joint name="fixed_one" type="fixed"><parent link="l0"/><child link="l3"/></joint>
-      <joint name="b" type="revolute"><parent link="l0"/><child link="l2"/><limit lower="-1" upper="1"/>{body}</joint>
+      <joint name="b" type="revolute"><parent link="l0"/><child link="l2"/>
+        <limit lower="-1" upper="1"/>{body}</joint>
     </robot>"""
     with pytest.raises(FileFormatError) as info:
         load_urdf(text)
@@ -202,7 +229,9 @@ def test_mimic_cycles_and_infeasible_couplings_are_refused():
     with pytest.raises(FigureError, match="cycle: a -> b -> a"):
         Figure("f", (a, b))
     src = Joint("s", None, lower=0.0, upper=1.0)
-    out = Joint("m", None, lower=5.0, upper=6.0, mimic=("s", 1.0, 0.0))  # 5 <= θ <= 6 and 0 <= θ <= 1
+    out = Joint(
+        "m", None, lower=5.0, upper=6.0, mimic=("s", 1.0, 0.0)
+    )  # 5 <= θ <= 6 and 0 <= θ <= 1
     with pytest.raises(FigureError, match="no joint vector is feasible"):
         Figure("f", (src, out))
     with pytest.raises(FigureError, match="only a one-axis revolute or prismatic joint can mimic"):
@@ -217,7 +246,9 @@ def test_geometric_baselines_refuse_mimic_joints_with_a_clear_message():
     from nlpik.solvers import solve
 
     fig = load_urdf(GRIPPER)
-    target = gripper_frames(0.7, 0.45)["left_tip"][:3, 3]  # reachable: the tip at wrist 0.7, knuckle 0.45
+    target = gripper_frames(0.7, 0.45)["left_tip"][
+        :3, 3
+    ]  # reachable: the tip at wrist 0.7, knuckle 0.45
     problem = build_problem(fig, [PositionGoal("left_tip", tuple(target))])
     result = solve(problem, "ccd")
     assert result.status.value == "error"

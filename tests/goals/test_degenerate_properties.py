@@ -1,7 +1,9 @@
-"""Degenerate cases, as properties: antipodal and near-identical orientations, an aim target at the
-eye, zero-length and parallel axes, a fully stretched (singular) chain, targets at the edge of
-reach — the objective, its gradient and Hessian stay finite, and so do the errors (which match
-closed forms where there is one)."""
+"""Degenerate cases, as properties: objective, gradient, Hessian and errors stay finite.
+
+Antipodal and near-identical orientations, an aim target at the eye, zero-length and parallel axes,
+a fully stretched (singular) chain, targets at the edge of reach — the objective, its gradient and
+Hessian stay finite, and so do the errors (which match closed forms where there is one).
+"""
 
 from __future__ import annotations
 
@@ -23,11 +25,16 @@ from nlpik.solvers import solve
 
 SETTINGS = settings(max_examples=20, deadline=None)
 _f = st.floats(-1.0, 1.0, allow_nan=False, allow_infinity=False)
-directions = st.tuples(_f, _f, _f).filter(lambda v: np.linalg.norm(v) > 0.1).map(
-    lambda v: np.asarray(v) / np.linalg.norm(v))
+directions = (
+    st.tuples(_f, _f, _f)
+    .filter(lambda v: np.linalg.norm(v) > 0.1)
+    .map(lambda v: np.asarray(v) / np.linalg.norm(v))
+)
 seeds = st.integers(0, 10_000)
 #: angles between a site's frame and its target: identical, round-off apart, tiny, near and at π
-DEGENERATE_ANGLES = st.sampled_from([0.0, 1e-15, 1e-12, 1e-8, 1e-4, math.pi - 1e-8, math.pi - 1e-12, math.pi])
+DEGENERATE_ANGLES = st.sampled_from(
+    [0.0, 1e-15, 1e-12, 1e-8, 1e-4, math.pi - 1e-8, math.pi - 1e-12, math.pi]
+)
 
 
 @functools.cache
@@ -40,11 +47,13 @@ def _problem(kind: str):
     """One built problem per goal structure; the properties vary its targets through pack()."""
     fig = _chain()
     R, p = np.eye(3), np.zeros(3)
-    goal = {"pose": PoseGoal("tip", (0.5, 0, 0), tuple(R[:, 0]), tuple(R[:, 1])),
-            "orientation": OrientationGoal("tip", tuple(R[:, 0]), tuple(R[:, 1])),
-            "aim": AimGoal("tip", (2.0, 0.0, 0.0)),
-            "position": PositionGoal("tip", tuple(p)),
-            "line": LineGoal("tip", (0.0, 0.0, 0.0), (1.0, 0.0, 0.0))}[kind]
+    goal = {
+        "pose": PoseGoal("tip", (0.5, 0, 0), tuple(R[:, 0]), tuple(R[:, 1])),
+        "orientation": OrientationGoal("tip", tuple(R[:, 0]), tuple(R[:, 1])),
+        "aim": AimGoal("tip", (2.0, 0.0, 0.0)),
+        "position": PositionGoal("tip", tuple(p)),
+        "line": LineGoal("tip", (0.0, 0.0, 0.0), (1.0, 0.0, 0.0)),
+    }[kind]
     return build_problem(fig, [goal])
 
 
@@ -63,13 +72,17 @@ def _turned(R: np.ndarray, axis: np.ndarray, angle: float) -> np.ndarray:
 
 @SETTINGS
 @given(seeds, directions, DEGENERATE_ANGLES)
-def test_orientation_targets_identical_or_antipodal_stay_finite_and_measure_the_angle(seed, axis, angle):
+def test_orientation_targets_identical_or_antipodal_stay_finite_and_measure_the_angle(
+    seed, axis, angle
+):
     fig = _chain()
     q = fig.random_q(seed)
     T = kinematics(fig).pose(q, "tip")
     Rg = _turned(T[:3, :3], axis, angle)
-    for kind, goal in (("orientation", OrientationGoal("tip", tuple(Rg[:, 0]), tuple(Rg[:, 1]))),
-                       ("pose", PoseGoal("tip", tuple(T[:3, 3]), tuple(Rg[:, 0]), tuple(Rg[:, 1])))):
+    for kind, goal in (
+        ("orientation", OrientationGoal("tip", tuple(Rg[:, 0]), tuple(Rg[:, 1]))),
+        ("pose", PoseGoal("tip", tuple(T[:3, 3]), tuple(Rg[:, 0]), tuple(Rg[:, 1]))),
+    ):
         problem = _problem(kind)
         errors = _assert_finite_everywhere(problem, q, problem.pack([goal]))
         # the goal's axes were rounded to unit length: the angle is known to ~1e-15
@@ -95,7 +108,9 @@ def test_aim_along_or_against_the_axis_is_zero_or_pi(seed, sign, distance):
     q = fig.random_q(seed)
     T = kinematics(fig).pose(q, "tip")
     problem = _problem("aim")
-    goal = AimGoal("tip", tuple(T[:3, 3] + sign * distance * T[:3, 0]))  # the site's x axis, or opposite
+    goal = AimGoal(
+        "tip", tuple(T[:3, 3] + sign * distance * T[:3, 0])
+    )  # the site's x axis, or opposite
     errors = _assert_finite_everywhere(problem, q, problem.pack([goal]))
     assert errors[0]["aim"] == pytest.approx(0.0 if sign > 0 else math.pi, abs=1e-7)
 
@@ -103,15 +118,25 @@ def test_aim_along_or_against_the_axis_is_zero_or_pi(seed, sign, distance):
 @SETTINGS
 @given(st.sampled_from([0.0, 1e-12, 1e-6, 1.0 - 1e-12, 1.0, 1.0 + 1e-9, 2.0]), directions)
 def test_a_stretched_chain_and_targets_at_the_edge_of_reach_stay_finite(reach_fraction, direction):
-    fig = _chain()  # length 1: at q = 0 straight along x, every hinge axis perpendicular to it (singular)
+    fig = (
+        _chain()
+    )  # length 1: at q = 0 straight along x, every hinge axis perpendicular to it (singular)
     kin = kinematics(fig)
     q = np.zeros(fig.dof)
     J = kin.jacobian(q, "tip")[:3]
     assert np.linalg.matrix_rank(J, tol=1e-10) == 2  # no motion along the chain: singular
     for kind in ("position", "line"):
         problem = _problem(kind)
-        target = reach_fraction * np.array([1.0, 0.0, 0.0]) if kind == "position" else reach_fraction * direction
-        goal = PositionGoal("tip", tuple(target)) if kind == "position" else LineGoal("tip", tuple(target), tuple(direction))
+        target = (
+            reach_fraction * np.array([1.0, 0.0, 0.0])
+            if kind == "position"
+            else reach_fraction * direction
+        )
+        goal = (
+            PositionGoal("tip", tuple(target))
+            if kind == "position"
+            else LineGoal("tip", tuple(target), tuple(direction))
+        )
         p = problem.pack([goal])
         _assert_finite_everywhere(problem, q, p)
         edge = fig.random_q(int(1e6 * reach_fraction) % 1000)
@@ -133,8 +158,10 @@ def test_solves_from_the_singular_stretched_pose_return_finite_joints(solver, di
 @SETTINGS
 @given(directions, st.integers(-8, 3), st.floats(-math.pi, math.pi))
 def test_axes_of_any_nonzero_length_are_normalised_and_zero_ones_refused(axis, exponent, angle):
-    scaled = axis * 10.0 ** exponent
-    fig = Figure("a", (Joint("j", None, "revolute", (tuple(scaled),)),), (Site("s", "j", (0.3, -0.2, 0.5)),))
+    scaled = axis * 10.0**exponent
+    fig = Figure(
+        "a", (Joint("j", None, "revolute", (tuple(scaled),)),), (Site("s", "j", (0.3, -0.2, 0.5)),)
+    )
     R = kinematics(fig).pose([angle], "s")[:3, :3]
     np.testing.assert_allclose(R, Rotation.from_rotvec(axis * angle).as_matrix(), atol=1e-14)
     with pytest.raises(FigureError, match="axis 0 is zero"):
@@ -147,12 +174,17 @@ def test_axes_of_any_nonzero_length_are_normalised_and_zero_ones_refused(axis, e
 @given(seeds, directions)
 def test_parallel_axes_are_rank_deficient_but_finite(seed, target_direction):
     # two hinges about the same z axis at the same point, then a link: their columns are equal
-    fig = Figure("parallel", (revolute("a", None, "zz"), revolute("b", "a", "y", xyz=(0.5, 0, 0))),
-                 (Site("tip", "b", (0.4, 0.0, 0.0)),))
+    fig = Figure(
+        "parallel",
+        (revolute("a", None, "zz"), revolute("b", "a", "y", xyz=(0.5, 0, 0))),
+        (Site("tip", "b", (0.4, 0.0, 0.0)),),
+    )
     q = fig.random_q(seed)
     J = kinematics(fig).jacobian(q, "tip")
     np.testing.assert_allclose(J[:, 0], J[:, 1], atol=1e-14)
-    problem = build_problem(fig, [PoseGoal.from_quat("tip", tuple(0.6 * target_direction), (1, 0, 0, 0))])
+    problem = build_problem(
+        fig, [PoseGoal.from_quat("tip", tuple(0.6 * target_direction), (1, 0, 0, 0))]
+    )
     _assert_finite_everywhere(problem, q, problem.p0)
     result = solve(problem, "dls", {"max_iter": 30}, q0=q)
     assert np.all(np.isfinite(result.q))

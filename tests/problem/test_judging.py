@@ -1,5 +1,8 @@
-"""The success test agrees with the constraints: hard goals within their tolerance are a norm,
-judged on both sides of the boundary; a problem built without limits is judged without them."""
+"""The success test agrees with the constraints.
+
+Hard goals within their tolerance are a norm, judged on both sides of the boundary; a problem built
+without limits is judged without them.
+"""
 
 from __future__ import annotations
 
@@ -21,30 +24,49 @@ def _tip(fig, q):
     return T[:3, :3], T[:3, 3]
 
 
-@pytest.mark.parametrize("distance, met", [
-    (0.0, True),
-    (TOL * (1 - 1e-9), True),  # just inside
-    (TOL + 0.5 * CTOL, True),  # outside by less than the constraint tolerance
-    (TOL + 2 * CTOL, False),  # outside by more
-    (1.5 * TOL, False),  # inside the old box of ±TOL per component (0.87·TOL each), not within TOL
-])
-def test_hard_position_within_tolerance_is_a_distance_on_both_sides_of_the_boundary(chain5, distance, met):
+@pytest.mark.parametrize(
+    "distance, met",
+    [
+        (0.0, True),
+        (TOL * (1 - 1e-9), True),  # just inside
+        (TOL + 0.5 * CTOL, True),  # outside by less than the constraint tolerance
+        (TOL + 2 * CTOL, False),  # outside by more
+        (
+            1.5 * TOL,
+            False,
+        ),  # inside the old box of ±TOL per component (0.87·TOL each), not within TOL
+    ],
+)
+def test_hard_position_within_tolerance_is_a_distance_on_both_sides_of_the_boundary(
+    chain5, distance, met
+):
     q = chain5.random_q(3)
     _, p = _tip(chain5, q)
     goal = PositionGoal("tip", tuple(p + distance * DIAGONAL))
-    problem = build_problem(chain5, constraints=[goal], hard_tolerance=TOL, tolerances={"position": TOL})
+    problem = build_problem(
+        chain5, constraints=[goal], hard_tolerance=TOL, tolerances={"position": TOL}
+    )
     errors, viol, success = problem.assess(q)
     assert errors[0]["position"] == pytest.approx(distance, abs=1e-15)
     # the row's violation is (d² − tol²)/(2 tol) beyond 0: d − tol to first order, in metres
-    assert viol["hard"] == pytest.approx(max(0.0, (distance ** 2 - TOL ** 2) / (2 * TOL)), rel=1e-9, abs=1e-18)
+    assert viol["hard"] == pytest.approx(
+        max(0.0, (distance**2 - TOL**2) / (2 * TOL)), rel=1e-9, abs=1e-18
+    )
     assert success is met and problem.met(q) == [met]
 
 
-@pytest.mark.parametrize("make", [
-    lambda p, R, d: PoseGoal("tip", tuple(p + d * DIAGONAL), tuple(R[:, 0]), tuple(R[:, 1])),
-    lambda p, R, d: LineGoal("tip", tuple(p + d * DIAGONAL), tuple(np.cross(DIAGONAL, [0.0, 0.0, 1.0]))),
-    lambda p, R, d: BoxRegionGoal("tip", tuple(p + d * DIAGONAL), tuple(p + d * DIAGONAL + 0.1)),
-])
+@pytest.mark.parametrize(
+    "make",
+    [
+        lambda p, R, d: PoseGoal("tip", tuple(p + d * DIAGONAL), tuple(R[:, 0]), tuple(R[:, 1])),
+        lambda p, R, d: LineGoal(
+            "tip", tuple(p + d * DIAGONAL), tuple(np.cross(DIAGONAL, [0.0, 0.0, 1.0]))
+        ),
+        lambda p, R, d: BoxRegionGoal(
+            "tip", tuple(p + d * DIAGONAL), tuple(p + d * DIAGONAL + 0.1)
+        ),
+    ],
+)
 def test_every_distance_goal_is_judged_by_its_norm(chain5, make):
     q = chain5.random_q(4)
     R, p = _tip(chain5, q)
@@ -63,9 +85,13 @@ def test_a_solve_on_the_boundary_of_a_hard_position_is_judged_met(chain7):
     q_goal = q_away + 0.05 * (np.arange(7) % 2 - 0.5)
     target = kin.pose(q_goal, "tip")[:3, 3]
     assert np.linalg.norm(target - away) > 10 * TOL
-    problem = build_problem(chain7, [PostureGoal(tuple(q_away), 1.0, 100.0)],
-                            constraints=[PositionGoal("tip", tuple(target))], hard_tolerance=TOL,
-                            tolerances={"position": TOL})
+    problem = build_problem(
+        chain7,
+        [PostureGoal(tuple(q_away), 1.0, 100.0)],
+        constraints=[PositionGoal("tip", tuple(target))],
+        hard_tolerance=TOL,
+        tolerances={"position": TOL},
+    )
     result = solve(problem, "ipopt", q0=q_goal)
     error = np.linalg.norm(kin.pose(result.q, "tip")[:3, 3] - target)
     assert error == pytest.approx(TOL, rel=1e-4)  # on the boundary

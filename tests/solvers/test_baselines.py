@@ -101,7 +101,8 @@ def _check_axes(fig):
         q2 = q.copy()
         ja.turn(q2, k, d)  # q2[k] += d, or for a ball joint the rotation vector of the turn
         if not ja.ball[k]:
-            assert np.array_equal(q2[np.arange(fig.dof) != k], q[np.arange(fig.dof) != k]) and q2[k] == q[k] + d
+            others = np.arange(fig.dof) != k
+            assert np.array_equal(q2[others], q[others]) and q2[k] == q[k] + d
         P2, _ = kin.sites(q2)  # the one FK, evaluated independently of JointAxes
         L2, _ = kin.links(q2)
         _, _, W2, _ = ja(q2)

@@ -1,5 +1,7 @@
-"""Slerp at Ω → π and the angle between nearly equal or nearly opposite rotations, against closed
-forms and scipy."""
+"""Slerp at Ω → π and the angle between nearly equal or nearly opposite rotations.
+
+Against closed forms and scipy.
+"""
 
 from __future__ import annotations
 
@@ -15,16 +17,25 @@ from nlpik.spatial import rotation_angle_between, slerp
 
 SETTINGS = settings(max_examples=40, deadline=None)
 _f = st.floats(-1.0, 1.0, allow_nan=False, allow_infinity=False)
-unit_quats = st.tuples(_f, _f, _f, _f).filter(lambda v: np.linalg.norm(v) > 0.1).map(
-    lambda v: np.asarray(v) / np.linalg.norm(v))
-axes = st.tuples(_f, _f, _f).filter(lambda v: np.linalg.norm(v) > 0.1).map(lambda v: np.asarray(v) / np.linalg.norm(v))
+unit_quats = (
+    st.tuples(_f, _f, _f, _f)
+    .filter(lambda v: np.linalg.norm(v) > 0.1)
+    .map(lambda v: np.asarray(v) / np.linalg.norm(v))
+)
+axes = (
+    st.tuples(_f, _f, _f)
+    .filter(lambda v: np.linalg.norm(v) > 0.1)
+    .map(lambda v: np.asarray(v) / np.linalg.norm(v))
+)
 
 
 def compose(p, axis, angle) -> np.ndarray:
-    """p ⊗ (cos(angle/2), sin(angle/2) axis), by scipy (independent of the code under test)."""
+    """P ⊗ (cos(angle/2), sin(angle/2) axis), by scipy (independent of the code under test)."""
     r = Rotation.from_quat(p, scalar_first=True) * Rotation.from_rotvec(np.asarray(axis) * angle)
     q = r.as_quat(scalar_first=True)
-    return q if np.dot(q, p) >= 0 else -q  # the sign on p's hemisphere, so angle <= π stays angle/2 on S³
+    return (
+        q if np.dot(q, p) >= 0 else -q
+    )  # the sign on p's hemisphere, so angle <= π stays angle/2 on S³
 
 
 def sphere_angle(a, b) -> float:
@@ -46,16 +57,21 @@ def test_slerp_to_the_antipode_is_a_unit_great_circle_half_turn(p):
     np.testing.assert_allclose([sphere_angle(p, o) for o in out], np.pi * u, atol=1e-12)
     r = out[5]  # the quarter point is orthogonal to p and spans the plane with it
     np.testing.assert_allclose(np.dot(r, p), 0.0, atol=1e-14)
-    np.testing.assert_allclose(out, np.outer(np.cos(np.pi * u), p) + np.outer(np.sin(np.pi * u), r), atol=1e-13)
+    np.testing.assert_allclose(
+        out, np.outer(np.cos(np.pi * u), p) + np.outer(np.sin(np.pi * u), r), atol=1e-13
+    )
 
 
 @SETTINGS
 @given(unit_quats, st.floats(0.0, 1.0))
 def test_slerp_to_the_antipode_turns_once_about_the_body_x_axis_like_scipy(p, u):
     out = slerp(p, -p, u, shortest=False)
-    expected = Rotation.from_quat(p, scalar_first=True) * Rotation.from_rotvec([2 * np.pi * u, 0.0, 0.0])
-    np.testing.assert_allclose(Rotation.from_quat(out, scalar_first=True).as_matrix(), expected.as_matrix(),
-                               atol=1e-12)
+    expected = Rotation.from_quat(p, scalar_first=True) * Rotation.from_rotvec(
+        [2 * np.pi * u, 0.0, 0.0]
+    )
+    np.testing.assert_allclose(
+        Rotation.from_quat(out, scalar_first=True).as_matrix(), expected.as_matrix(), atol=1e-12
+    )
 
 
 @SETTINGS
@@ -73,8 +89,9 @@ def test_slerp_near_the_antipode_is_finite_unit_and_uniform(p, axis, eps):
     # and the shortest path from p to q is the tiny turn itself (scipy's Slerp)
     short = slerp(p, q, 0.5)
     expected = Rotation.from_quat(p, scalar_first=True) * Rotation.from_rotvec(axis * eps / 2)
-    np.testing.assert_allclose(Rotation.from_quat(short, scalar_first=True).as_matrix(), expected.as_matrix(),
-                               atol=1e-12)
+    np.testing.assert_allclose(
+        Rotation.from_quat(short, scalar_first=True).as_matrix(), expected.as_matrix(), atol=1e-12
+    )
 
 
 # ---- the angle between two rotations ---------------------------------------------------------
@@ -99,7 +116,9 @@ def test_rotation_angle_between_is_exact_near_a_half_turn(delta):
         axis = rng.normal(size=3)
         q = compose(p, axis / np.linalg.norm(axis), math.pi - delta)
         assert abs(rotation_angle_between(p, q) - (math.pi - delta)) <= 2e-15
-        assert abs(rotation_angle_between(p, -q) - (math.pi - delta)) <= 2e-15  # q and −q: one rotation
+        assert (
+            abs(rotation_angle_between(p, -q) - (math.pi - delta)) <= 2e-15
+        )  # q and −q: one rotation
 
 
 @SETTINGS

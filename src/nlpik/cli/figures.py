@@ -70,13 +70,14 @@ def register(sub: argparse._SubParsersAction) -> None:
 def add_figure_options(p: argparse.ArgumentParser, mimic: bool = True) -> None:
     """The options of every command that loads a figure: ``--floating`` (and ``--free-mimic``)."""
     p.add_argument("--floating", action="store_true",
-                   help="put the figure on a free root for whole-body IK: root_xyz (3 translations) and "
-                        "root_rot (a ball joint, 3 rotation-vector coordinates, no gimbal lock); built-in, "
-                        "URDF and TOML figures (a BVH root has its own channels)")
+                   help="put the figure on a free root for whole-body IK: root_xyz (3 "
+                        "translations) and root_rot (a ball joint, 3 rotation-vector coordinates, "
+                        "no gimbal lock); built-in, URDF and TOML figures (a BVH root has its own "
+                        "channels)")
     if mimic:
         p.add_argument("--free-mimic", action="store_true",
-                       help="keep a URDF's (or TOML figure's) mimic joints free coordinates instead of "
-                            "following the joint they mimic")
+                       help="keep a URDF's (or TOML figure's) mimic joints free coordinates "
+                            "instead of following the joint they mimic")
 
 
 def figure_options(args: argparse.Namespace) -> dict:
@@ -91,8 +92,10 @@ def figure_options(args: argparse.Namespace) -> dict:
 
 # ---- figures -------------------------------------------------------------------------------
 def figure_rows(**options) -> list[dict]:
-    """Summaries of the built-in figures (loaded with ``options``, e.g. ``floating_base=True``);
-    one that cannot be built has ``available: False``."""
+    """Summaries of the built-in figures, loaded with ``options`` (``floating_base=True``).
+
+    One that cannot be built has ``available: False``.
+    """
     from nlpik.figure.io import load_figure
 
     rows = []
@@ -198,8 +201,10 @@ def apply_sets(q: np.ndarray, figure, assignments: list[str]) -> np.ndarray:
             idx = [figure.dof_index[name]]
         elif name in figure.mimics:
             k = figure.mimics[name][0]
-            raise FigureError(f"--set {item!r}: joint {name!r} mimics {figure.dof_names[k]!r} and has no coordinate "
-                              f"of its own; set {figure.dof_names[k]!r} (or load the figure with --free-mimic)")
+            source = figure.dof_names[k]
+            raise FigureError(f"--set {item!r}: joint {name!r} mimics {source!r} and has no "
+                              f"coordinate of its own; set {source!r} (or load the figure with "
+                              "--free-mimic)")
         elif name in figure.joint_index and figure.joint(name).dof > 0:
             sl = figure.dof_slice(name)
             idx = list(range(sl.start, sl.stop))
@@ -219,8 +224,10 @@ def apply_sets(q: np.ndarray, figure, assignments: list[str]) -> np.ndarray:
 
 
 def load_named_figure(spec: str, **options):
-    """:func:`~nlpik.figure.io.load_figure` with ``options`` (:func:`figure_options`), turning a
-    missing loader into a one-line error."""
+    """:func:`~nlpik.figure.io.load_figure` with ``options`` (:func:`figure_options`).
+
+    A missing loader becomes a one-line error.
+    """
     from nlpik.figure.io import load_figure
 
     try:
@@ -297,7 +304,8 @@ def print_fk_table(figure, q: np.ndarray, frames: dict[str, dict]) -> None:
         f"rest pose except {moved.size} coordinate(s)" if moved.size <= 8 and moved.size < figure.dof
         else "given joint vector")
     mimic = f" ({len(figure.mimics)} mimic joints follow others)" if figure.mimics else ""
-    con.print(f"figure {figure.name!r}: {figure.dof} DoF, {len(figure.joints)} joints{mimic}; q = {desc}")
+    con.print(f"figure {figure.name!r}: {figure.dof} DoF, {len(figure.joints)} joints{mimic}; "
+              f"q = {desc}")
     for i in moved[:8] if moved.size <= 8 else []:
         con.print(f"  {figure.dof_names[i]} = {q[i]:+.6g} rad ({math.degrees(q[i]):+.2f} deg)")
     table = Table(caption=escape("rotation R = [x-axis y-axis z-axis] (columns, world frame); "

@@ -248,7 +248,7 @@ def print_solve(figure, problem, result, goals: list[dict], q0_desc: str, build_
         errs.add_column(escape(f"{m} [{ERROR_UNITS[m]}]"), justify="right")
     errs.add_column("met")
     met_all = problem.met(q) if np.all(np.isfinite(q)) else [False] * len(goals)
-    for g, e, met in zip(goals, result.goal_errors or [{}] * len(goals), met_all):
+    for g, e, met in zip(goals, result.goal_errors or [{}] * len(goals), met_all, strict=True):
         errs.add_row(escape(g["name"]), "hard" if g["hard"] else "soft", f"{g['weight']:g}",
                      *[f"{e[m]:.3e}" if m in e else "-" for m in measures], "yes" if met else "[red]no[/red]")
     con.print(errs)

@@ -221,7 +221,7 @@ def builtin_figure(spec: str, **params) -> Figure:
         else:
             raise FigureError(f"figure {base!r} takes no size suffix; got {spec!r}")
     floating = params.pop("floating_base", False)
-    mimic = params.pop("mimic", True)  # no built-in figure has mimic joints: either value is the same
+    mimic = params.pop("mimic", True)  # no built-in figure has mimic joints: either value does
     for key, value in (("floating_base", floating), ("mimic", mimic)):
         if not isinstance(value, bool):
             raise FigureError(f"{key} must be true or false; got {value!r}")

@@ -31,7 +31,7 @@ from nlpik.spatial.rotation_vector import (
 
 
 def joint_rotation(joint: Joint, coords) -> np.ndarray:
-    """The rotation (3, 3) the joint's ``coords`` (its :attr:`~Joint.dof` values) make in its frame."""
+    """The rotation (3, 3) that a joint's ``coords`` (its :attr:`~Joint.dof` values) make."""
     c = np.asarray(coords, dtype=float).reshape(-1)
     if c.shape != (joint.dof,):
         raise FigureError(f"joint {joint.name!r} has {joint.dof} coordinate(s); got {c.size}")
@@ -39,7 +39,7 @@ def joint_rotation(joint: Joint, coords) -> np.ndarray:
         return rotvec_to_matrix(c)
     R = np.eye(3)
     if joint.type == "revolute":
-        for axis, angle in zip(joint.axes, c):
+        for axis, angle in zip(joint.axes, c, strict=True):
             R = R @ axis_angle_matrix(axis, float(angle))
     return R
 
@@ -56,10 +56,12 @@ def ball_coordinates(R, near=None) -> np.ndarray:
 
 
 def ball_turn(v, axis: int, angle: float) -> np.ndarray:
-    """The coordinates (3,) of ball joint coordinates ``v`` turned by ``angle`` [rad] about axis
-    ``axis`` (0, 1, 2: x, y, z) of the joint frame before its motion: exp([v']×) =
+    """Ball joint coordinates (3,) ``v`` turned by ``angle`` [rad] about one joint-frame axis.
+
+    ``axis`` (0, 1, 2: x, y, z) is an axis of the joint frame before its motion: exp([v']×) =
     Rot(e_axis, angle) exp([v]×), with |v'| ≤ π.  The joint's world axes are fixed to its parent,
-    so turning about one of them leaves the other two where they were."""
+    so turning about one of them leaves the other two where they were.
+    """
     e = np.zeros(3)
     e[axis] = 1.0
     q = quat_multiply(quat_from_axis_angle(e, angle), rotvec_to_quat(np.asarray(v, dtype=float)))

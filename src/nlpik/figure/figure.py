@@ -45,7 +45,8 @@ class Figure:
             for item in items:
                 if item.name in seen:
                     raise FigureError(f"figure {self.name!r}: duplicate {kind} name {item.name!r}; "
-                                      f"{kind} names must be unique (a joint and a site may share one)")
+                                      f"{kind} names must be unique (a joint and a site may "
+                                      "share one)")
                 seen.add(item.name)
         names = {j.name for j in joints}
         for j in joints:
@@ -63,7 +64,7 @@ class Figure:
         object.__setattr__(self, "joints", _topological(self.name, joints))
         object.__setattr__(self, "sites", sites)
         if any(j.mimic for j in self.joints):
-            _ = self._limits  # resolves the mimic joints: raises on a bad source, a cycle or no room
+            _ = self._limits  # resolves the mimic joints: raises on a bad source, cycle, no room
 
     # ---- structure -------------------------------------------------------------------------
     @cached_property
@@ -108,8 +109,11 @@ class Figure:
     # ---- mimic joints: the full joint vector ----------------------------------------------
     @cached_property
     def mimics(self) -> dict[str, tuple[int, float, float]]:
-        """Mimic joint name → (index in θ of the coordinate it follows, multiplier, offset),
-        resolved through chains of mimic joints; empty without mimic joints."""
+        """Mimic joint name → (index in θ of the coordinate it follows, multiplier, offset).
+
+        Chains of mimic joints are resolved to the free coordinate at their end; empty without
+        mimic joints.
+        """
         resolved = _resolve_mimic(self.name, self.joints)
         return {name: (self.dof_slice(src).start, a, b) for name, (src, a, b) in resolved.items()}
 
@@ -147,7 +151,7 @@ class Figure:
         return E, c
 
     def expand(self, q) -> np.ndarray:
-        """The full joint vector φ = E θ + c of joint vector(s) ``q`` (..., dof) → (..., full_dof)."""
+        """The full joint vector φ = E θ + c of ``q``: (..., dof) → (..., full_dof)."""
         q = self.check_q(q)
         if not self.mimics:
             return q.copy()
@@ -177,8 +181,10 @@ class Figure:
         return {k: tuple(v) for k, v in out.items()}
 
     def chain_to(self, name: str) -> tuple[str, ...]:
-        """Joint names from the root down to ``name``: a site's parent joint, or a joint (a name
-        that is both a site's and a joint's is taken as the site)."""
+        """Joint names from the root down to ``name``: a site's parent joint, or a joint.
+
+        A name that is both a site's and a joint's is taken as the site.
+        """
         parent = self.site(name).parent if name in self.site_index else self.joint(name).name
         path = []
         while parent is not None:
@@ -199,8 +205,10 @@ class Figure:
 
     @cached_property
     def rest(self) -> np.ndarray:
-        """Rest pose θ₀, shape (dof,): the free joints' rest values (with mimic joints, clipped
-        into the limits they imply)."""
+        """Rest pose θ₀, shape (dof,): the free joints' rest values.
+
+        With mimic joints they are clipped into the limits those imply.
+        """
         r = np.array([x for j in self.joints if not j.mimic for x in j.rest], dtype=float)
         return np.clip(r, self.lower, self.upper) if self.mimics else r
 
@@ -213,17 +221,17 @@ class Figure:
             mlo, mhi = j.lower[0], j.upper[0]
             if a == 0.0:
                 if not mlo <= b <= mhi:
-                    raise FigureError(f"figure {self.name!r}: mimic joint {name!r} is held at its offset {b}, "
-                                      f"outside its limits [{mlo}, {mhi}]")
+                    raise FigureError(f"figure {self.name!r}: mimic joint {name!r} is held at its "
+                                      f"offset {b}, outside its limits [{mlo}, {mhi}]")
                 continue
             with np.errstate(invalid="ignore"):
                 ends = sorted(((mlo - b) / a, (mhi - b) / a))
             lo[k], hi[k] = max(lo[k], ends[0]), min(hi[k], ends[1])
             if lo[k] > hi[k]:
                 raise FigureError(
-                    f"figure {self.name!r}: mimic joint {name!r} ({a:g} × {self.dof_names[k]} + {b:g}) "
-                    f"cannot stay within its limits [{mlo}, {mhi}] while {self.dof_names[k]} stays within "
-                    f"its own: no joint vector is feasible")
+                    f"figure {self.name!r}: mimic joint {name!r} ({a:g} × {self.dof_names[k]} "
+                    f"+ {b:g}) cannot stay within its limits [{mlo}, {mhi}] while "
+                    f"{self.dof_names[k]} stays within its own: no joint vector is feasible")
         return lo, hi
 
     def check_q(self, q, what: str = "q") -> np.ndarray:
@@ -258,8 +266,10 @@ class Figure:
 
 
 def with_free_mimic_joints(figure: Figure) -> Figure:
-    """``figure`` with every mimic joint made a free coordinate of its own (the couplings are
-    kept in ``meta["mimic"]``); the figure itself when it has none."""
+    """``figure`` with every mimic joint made a free coordinate of its own.
+
+    The couplings are kept in ``meta["mimic"]``; a figure without mimic joints comes back as is.
+    """
     if not figure.mimics:
         return figure
     import dataclasses
@@ -271,8 +281,11 @@ def with_free_mimic_joints(figure: Figure) -> Figure:
 
 
 def _resolve_mimic(figure: str, joints: tuple[Joint, ...]) -> dict[str, tuple[str, float, float]]:
-    """Mimic joint → (the free joint it follows, multiplier, offset), composing chains
-    (a joint that mimics a mimic joint); raises on an unknown or unsuitable source or a cycle."""
+    """Mimic joint → (the free joint it follows, multiplier, offset).
+
+    Chains (a joint that mimics a mimic joint) are composed; raises on an unknown or unsuitable
+    source or a cycle.
+    """
     by_name = {j.name: j for j in joints}
     out: dict[str, tuple[str, float, float]] = {}
     for j in joints:
@@ -282,14 +295,17 @@ def _resolve_mimic(figure: str, joints: tuple[Joint, ...]) -> dict[str, tuple[st
         while cur.mimic is not None:
             src, m, o = cur.mimic
             if src not in by_name:
-                raise FigureError(f"figure {figure!r}: joint {cur.name!r} mimics unknown joint {src!r}; valid: "
-                                  f"{choices(sorted(n for n, k in by_name.items() if k.dof == 1 and n != cur.name))}")
+                valid = sorted(n for n, k in by_name.items() if k.dof == 1 and n != cur.name)
+                raise FigureError(f"figure {figure!r}: joint {cur.name!r} mimics unknown joint "
+                                  f"{src!r}; valid: {choices(valid)}")
             if src in seen:
-                raise FigureError(f"figure {figure!r}: mimic joints form a cycle: {' -> '.join(seen + [src])}")
+                raise FigureError(f"figure {figure!r}: mimic joints form a cycle: "
+                                  f"{' -> '.join(seen + [src])}")
             source = by_name[src]
             if source.dof != 1:
-                raise FigureError(f"figure {figure!r}: joint {cur.name!r} mimics {src!r}, a {source.type} joint "
-                                  f"with {source.dof} coordinates; a mimic source has exactly one")
+                raise FigureError(f"figure {figure!r}: joint {cur.name!r} mimics {src!r}, a "
+                                  f"{source.type} joint with {source.dof} coordinates; a mimic "
+                                  "source has exactly one")
             a, b = a * m, a * o + b
             seen.append(src)
             cur = source

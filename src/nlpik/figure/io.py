@@ -30,9 +30,9 @@ def load_figure(spec: str | Path, **params) -> Figure:
 
     ``params`` go to the built-in builder; ``floating_base=True`` puts a built-in, URDF or TOML
     figure on a free root (:func:`~nlpik.figure.floating.with_floating_base`), and ``mimic=False``
-    keeps a URDF's or TOML figure's mimic joints free.  A BVH root already carries its own position and rotation
-    channels, so a BVH file takes no options.  For a BVH file only the figure is returned; use
-    :func:`nlpik.figure.bvh.load_bvh` for the motion frames too.
+    keeps a URDF's or TOML figure's mimic joints free.  A BVH root already carries its own
+    position and rotation channels, so a BVH file takes no options.  For a BVH file only the
+    figure is returned; use :func:`nlpik.figure.bvh.load_bvh` for the motion frames too.
     """
     path = Path(spec)
     suffix = path.suffix.lower()
@@ -45,7 +45,8 @@ def load_figure(spec: str | Path, **params) -> Figure:
                                   + ("; a BVH root carries its own position and rotation channels"
                                      if suffix == ".bvh" and key == "floating_base" else ""))
             if not isinstance(params[key], bool):
-                raise FigureError(f"{path}: option {key} must be true or false; got {params[key]!r}")
+                raise FigureError(f"{path}: option {key} must be true or false; "
+                                  f"got {params[key]!r}")
         if not path.exists():
             raise FileFormatError(f"{path}: no such {FILE_FORMATS[suffix]} file")
         if suffix == ".urdf":

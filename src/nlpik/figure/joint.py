@@ -28,7 +28,8 @@ from nlpik.errors import FigureError
 JointType = Literal["revolute", "prismatic", "ball", "fixed"]
 JOINT_TYPES: tuple[str, ...] = ("revolute", "prismatic", "ball", "fixed")
 #: The axes of a ball joint: its rotation vector's components in the joint frame.
-BALL_AXES: tuple[tuple[float, float, float], ...] = ((1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (0.0, 0.0, 1.0))
+BALL_AXES: tuple[tuple[float, float, float], ...] = ((1.0, 0.0, 0.0), (0.0, 1.0, 0.0),
+                                                    (0.0, 0.0, 1.0))
 #: Default per-component limit [rad] of a ball joint's rotation vector.
 BALL_LIMIT = math.pi
 
@@ -104,11 +105,12 @@ class Joint:
         if self.type not in JOINT_TYPES:
             raise FigureError(f"{where}: unknown type {self.type!r}; valid types: {', '.join(JOINT_TYPES)}")
         if self.type == "ball":
-            axes_given = np.asarray(self.axes, dtype=float).reshape(-1, 3) if len(self.axes) else np.zeros((0, 3))
-            if len(axes_given) and not (np.array_equal(axes_given, [[0.0, 0.0, 1.0]])
-                                        or np.array_equal(axes_given, np.eye(3))):
-                raise FigureError(f"{where}: a ball joint takes no axes (its coordinates are a rotation "
-                                  "vector in the joint frame); orient the joint with origin_quat instead")
+            given = np.asarray(self.axes, dtype=float).reshape(-1, 3) if len(self.axes) else None
+            if given is not None and not (np.array_equal(given, [[0.0, 0.0, 1.0]])
+                                          or np.array_equal(given, np.eye(3))):
+                raise FigureError(f"{where}: a ball joint takes no axes (its coordinates are a "
+                                  "rotation vector in the joint frame); orient the joint with "
+                                  "origin_quat instead")
             object.__setattr__(self, "axes", BALL_AXES)
             if self.lower is None:
                 object.__setattr__(self, "lower", (-BALL_LIMIT,) * 3)
@@ -152,11 +154,13 @@ class Joint:
             if not np.isfinite(r) or not lo <= r <= hi:
                 raise FigureError(f"{where}: rest value {r} on axis {i} is outside [{lo}, {hi}]")
         if self.type == "ball":
-            corner = math.hypot(*(max(abs(lo), abs(hi)) for lo, hi in zip(lower, upper)))
+            far = [max(abs(lo), abs(hi)) for lo, hi in zip(lower, upper, strict=True)]
+            corner = math.hypot(*far)
             if not corner < 2 * math.pi:
-                raise FigureError(f"{where}: a ball joint's limits must keep its rotation vector inside "
-                                  f"|v| < 2π, where it is regular; the farthest corner of the box has |v| = "
-                                  f"{corner:.4g} (±π per component, the default, holds every rotation)")
+                raise FigureError(f"{where}: a ball joint's limits must keep its rotation "
+                                  "vector inside |v| < 2π, where it is regular; the farthest "
+                                  f"corner of the box has |v| = {corner:.4g} (±π per component, "
+                                  "the default, holds every rotation)")
         object.__setattr__(self, "lower", lower)
         object.__setattr__(self, "upper", upper)
         object.__setattr__(self, "rest", rest)
@@ -165,8 +169,10 @@ class Joint:
 
     @property
     def dof(self) -> int:
-        """Number of coordinates of its motion (axes); a mimic joint's one is not free (see
-        :attr:`~nlpik.figure.figure.Figure.dof`)."""
+        """Number of coordinates of its motion (axes).
+
+        A mimic joint's one is not free (see :attr:`~nlpik.figure.figure.Figure.dof`).
+        """
         return len(self.axes)
 
     @property
@@ -181,18 +187,21 @@ def _mimic(joint: Joint, where: str) -> tuple[str, float, float]:
     """A checked ``(source, multiplier, offset)``."""
     m = joint.mimic
     if not (isinstance(m, (tuple, list)) and len(m) == 3 and isinstance(m[0], str) and m[0]):
-        raise FigureError(f"{where}: mimic must be (source joint name, multiplier, offset); got {m!r}")
+        raise FigureError(f"{where}: mimic must be (source joint name, multiplier, offset); "
+                          f"got {m!r}")
     if joint.type not in ("revolute", "prismatic") or joint.dof != 1:
-        raise FigureError(f"{where}: only a one-axis revolute or prismatic joint can mimic another; "
-                          f"this is a {joint.dof}-axis {joint.type} joint")
+        raise FigureError(f"{where}: only a one-axis revolute or prismatic joint can mimic "
+                          f"another; this is a {joint.dof}-axis {joint.type} joint")
     if m[0] == joint.name:
         raise FigureError(f"{where}: a joint cannot mimic itself")
     try:
         factor, offset = float(m[1]), float(m[2])
     except (TypeError, ValueError):
-        raise FigureError(f"{where}: mimic multiplier and offset must be numbers; got {m[1]!r}, {m[2]!r}") from None
+        raise FigureError(f"{where}: mimic multiplier and offset must be numbers; "
+                          f"got {m[1]!r}, {m[2]!r}") from None
     if not (math.isfinite(factor) and math.isfinite(offset)):
-        raise FigureError(f"{where}: mimic multiplier and offset must be finite; got {factor}, {offset}")
+        raise FigureError(f"{where}: mimic multiplier and offset must be finite; "
+                          f"got {factor}, {offset}")
     return (m[0], factor, offset)
 
 
@@ -233,8 +242,10 @@ def prismatic(name: str, parent: str | None, axes="z", xyz=(0, 0, 0), quat=(1, 0
 
 def ball(name: str, parent: str | None, xyz=(0, 0, 0), quat=(1, 0, 0, 0), lower=None, upper=None,
          rest=None) -> Joint:
-    """A ball joint: three coordinates, the rotation vector v of R = exp([v]×) in its joint frame
-    (limits per component, default ±π)."""
+    """A ball joint: three coordinates, the rotation vector v of R = exp([v]×).
+
+    v is in the joint frame; limits are per component, default ±π.
+    """
     return Joint(name, parent, "ball", (), xyz, quat, lower, upper, rest)
 
 

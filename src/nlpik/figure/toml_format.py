@@ -33,9 +33,9 @@ On reading, only ``name`` is required for a joint (``type`` defaults to revolute
 z, ``xyz``/``quat`` to the identity, limits to none, ±π per component for a ball joint) and a
 single number may stand for a one-axis ``lower``/``upper``/``rest``.  A ball joint has three
 coordinates, the rotation vector of its turn in the joint frame, and no ``axes`` key; ``mimic``
-makes a one-axis joint follow another (``multiplier`` defaults to 1, ``offset`` to 0).  Errors name the file and the key path
-(``joint[3].axes``) and say what is valid.  Floats are written with ``repr``, so values read
-back bit for bit.
+makes a one-axis joint follow another (``multiplier`` defaults to 1, ``offset`` to 0).  Errors
+name the file and the key path (``joint[3].axes``) and say what is valid.  Floats are written
+with ``repr``, so values read back bit for bit.
 """
 
 from __future__ import annotations
@@ -88,7 +88,8 @@ def figure_to_toml(figure: Figure) -> str:
             out += [f"lower = {_floats(j.lower)}", f"upper = {_floats(j.upper)}", f"rest = {_floats(j.rest)}"]
         if j.mimic is not None:
             src, factor, offset = j.mimic
-            out.append(f"mimic = {{ joint = {_str(src)}, multiplier = {_float(factor)}, offset = {_float(offset)} }}")
+            out.append(f"mimic = {{ joint = {_str(src)}, multiplier = {_float(factor)}, "
+                       f"offset = {_float(offset)} }}")
     for s in figure.sites:
         out += ["", "[[site]]", f"name = {_str(s.name)}"]
         if s.parent is not None:
@@ -199,8 +200,9 @@ def _joint(entry: dict, where: str, key: str) -> Joint:
     axes: tuple = ()
     if jtype == "ball":
         if "axes" in entry:
-            raise FileFormatError(f"{where}: {key}.axes: a ball joint has no axes (its coordinates are a rotation "
-                                  "vector in the joint frame); remove the key and orient the joint with quat")
+            raise FileFormatError(f"{where}: {key}.axes: a ball joint has no axes (its coordinates "
+                                  "are a rotation vector in the joint frame); remove the key and "
+                                  "orient the joint with quat")
         axes = ((1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (0.0, 0.0, 1.0))
     elif jtype != "fixed":
         raw = entry.get("axes", "z")
@@ -231,7 +233,8 @@ def _joint(entry: dict, where: str, key: str) -> Joint:
             limits[lim] = _numbers(entry, lim, k, where, key, None, finite=lim == "rest")
     mimic = _mimic(entry, where, key)
     try:
-        return Joint(name, parent, jtype, axes, xyz, quat, limits["lower"], limits["upper"], limits["rest"], mimic)
+        return Joint(name, parent, jtype, axes, xyz, quat, limits["lower"], limits["upper"],
+                     limits["rest"], mimic)
     except FigureError as exc:
         raise FileFormatError(f"{where}: {key}: {exc}") from None
 
@@ -243,8 +246,8 @@ def _mimic(entry: dict, where: str, key: str) -> tuple[str, float, float] | None
     table = entry["mimic"]
     at = f"{key}.mimic"
     if not isinstance(table, dict):
-        raise FileFormatError(f"{where}: {at} must be a table {{ joint = \"...\", multiplier = 1.0, offset = 0.0 }}; "
-                              f"got {table!r}")
+        raise FileFormatError(f"{where}: {at} must be a table {{ joint = \"...\", "
+                              f"multiplier = 1.0, offset = 0.0 }}; got {table!r}")
     _known(table, _MIMIC_KEYS, where, at)
     source = _string(table, "joint", where, at)
     numbers = []

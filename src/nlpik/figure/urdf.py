@@ -157,18 +157,20 @@ def _build(robot: Element, name: str, where: str, honour_mimic: bool) -> Figure:
         raise FileFormatError(f"{where}: {exc}") from None
 
 
-def _checked_mimic(spec: dict, by_name: dict[str, dict], where: str) -> tuple[str, float, float] | None:
-    """The ``(source, multiplier, offset)`` a joint follows, or an error naming the joint and its tag."""
+def _checked_mimic(spec: dict, by_name: dict[str, dict],
+                   where: str) -> tuple[str, float, float] | None:
+    """The ``(source, multiplier, offset)`` a joint follows, or an error naming it and its tag."""
     at = f"{where}: joint {spec['name']!r}: <mimic joint=\"{spec['mimic'][0]}\">"
     if spec["type"] == "fixed":
         return None  # a fixed joint has no coordinate to couple; the tag changes nothing
     source = spec["mimic"][0]
     if source not in by_name:
         hint = did_you_mean(source, by_name)
-        raise FileFormatError(f"{at} names no joint of the robot{hint}; valid: "
-                              f"{choices(sorted(n for n, p in by_name.items() if p['type'] != 'fixed'))}")
+        moving = sorted(n for n, p in by_name.items() if p["type"] != "fixed")
+        raise FileFormatError(f"{at} names no joint of the robot{hint}; valid: {choices(moving)}")
     if by_name[source]["type"] == "fixed":
-        raise FileFormatError(f"{at}: {source!r} is a fixed joint, which has no coordinate to follow")
+        raise FileFormatError(f"{at}: {source!r} is a fixed joint, which has no coordinate "
+                              "to follow")
     return spec["mimic"]
 
 

@@ -83,12 +83,14 @@ class Goal(ABC):
         and joints q."""
 
     def constraint(self, ctx: GoalContext, v, tol: float) -> tuple[ca.SX, np.ndarray, np.ndarray]:
-        """Hard form: (g, lbg, ubg) with lbg ≤ g ≤ ubg.  Default: every residual entry in [−tol, tol].
+        """Hard form: (g, lbg, ubg) with lbg ≤ g ≤ ubg.
 
-        A hard goal is judged met when its rows are within the ``constraint`` tolerance of these
-        bounds (:meth:`~nlpik.problem.Problem.assess`), so the rows should say what the goal's
-        error measure means: a distance is a norm, not a box of ±tol per component
-        (:func:`norm_within`)."""
+        Default: every residual entry in [−tol, tol].  A hard goal is judged met when its rows
+        are within the ``constraint`` tolerance of these bounds
+        (:meth:`~nlpik.problem.Problem.assess`), so the rows should say what the goal's error
+        measure means: a distance is a norm, not a box of ±tol per component
+        (:func:`norm_within`).
+        """
         r = self.residual(ctx, v)
         n = r.shape[0]
         return r, np.full(n, -tol), np.full(n, tol)
@@ -226,10 +228,13 @@ def check_site(goal: str, site) -> str:
 
 
 def norm_within(r, tol: float) -> tuple[ca.SX, np.ndarray, np.ndarray]:
-    """Rows for |r| ≤ tol: with tol > 0 one row (|r|² − tol²)/(2 tol) ≤ 0 — smooth (constant
-    Hessian I/tol, no square root at r = 0) and in r's units, its violation |r| − tol to first
-    order; with tol = 0 the equalities r = 0 (the squared row would have a zero gradient there).
-    A box of ±tol per component would allow |r| up to √(dim r)·tol."""
+    """Constraint rows (g, lbg, ubg) for |r| ≤ tol.
+
+    With tol > 0 one row (|r|² − tol²)/(2 tol) ≤ 0: smooth (constant Hessian I/tol, no square
+    root at r = 0) and in r's units, its violation |r| − tol to first order.  With tol = 0 the
+    equalities r = 0 (the squared row would have a zero gradient there).  A box of ±tol per
+    component would allow |r| up to √(dim r)·tol.
+    """
     if tol > 0:
         return (ca.sumsqr(r) - tol * tol) / (2.0 * tol), np.array([-np.inf]), np.array([0.0])
     n = r.shape[0]

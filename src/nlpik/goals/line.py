@@ -43,10 +43,12 @@ class LineGoal(Goal):
         return d - u * ca.dot(u, d)
 
     def constraint(self, ctx, v, tol):
-        """The distance from the line within tol: with tol > 0 one norm row
-        (:func:`~nlpik.goals.base.norm_within`); with tol = 0 the two equalities e₁·(p − a) =
-        e₂·(p − a) = 0, with (e₁, e₂) perpendicular to u (the residual's three rows as equalities
-        are redundant: always perpendicular to u, rank 2)."""
+        """The distance from the line within tol.
+
+        With tol > 0 one norm row (:func:`~nlpik.goals.base.norm_within`); with tol = 0 the two
+        equalities e₁·(p − a) = e₂·(p − a) = 0, with (e₁, e₂) perpendicular to u (the residual's
+        three rows as equalities are redundant: always perpendicular to u, rank 2).
+        """
         if tol > 0:
             return norm_within(self.residual(ctx, v), tol)
         _, p = ctx.frame(self.site)

@@ -16,8 +16,8 @@ from nlpik.errors import GoalError
 from nlpik.goals.base import Goal, check_site, check_vec, norm_within
 from nlpik.goals.orientation import (
     MIN_ORIENTATION_BAND,
-    axes_from,
     angle_to,
+    axes_from,
     goal_matrix,
     orientation_residual,
     set_orientation_fields,
@@ -67,8 +67,11 @@ class PoseGoal(Goal):
         return ca.vertcat(v[0:3] - p, orientation_residual(R, v[3:6], v[6:9], v[9], v[10]))
 
     def constraint(self, ctx, v, tol):
-        """|p_goal − p| ≤ tol (:func:`~nlpik.goals.base.norm_within`), orientation rows in
-        ±max(tol, MIN_ORIENTATION_BAND) (they are redundant)."""
+        """|p_goal − p| ≤ tol and the orientation rows in ±max(tol, MIN_ORIENTATION_BAND).
+
+        The position is one norm row (:func:`~nlpik.goals.base.norm_within`); the six orientation
+        rows are redundant, so they are bands.
+        """
         R, p = ctx.frame(self.site)
         gp, lo, hi = norm_within(v[0:3] - p, tol)
         band = max(tol, MIN_ORIENTATION_BAND)

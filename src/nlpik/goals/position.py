@@ -35,7 +35,7 @@ class PositionGoal(Goal):
         return v[0:3] - p
 
     def constraint(self, ctx, v, tol):
-        """|p_goal − p| ≤ tol (:func:`~nlpik.goals.base.norm_within`): the error the judge measures."""
+        """|p_goal − p| ≤ tol (:func:`~nlpik.goals.base.norm_within`): the error judged."""
         return norm_within(self.residual(ctx, v), tol)
 
     def errors(self, R, p, q):

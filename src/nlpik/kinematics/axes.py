@@ -63,10 +63,13 @@ class JointAxes:
         return [a.copy() for a in self.fn(q)]
 
     def turn(self, q, k: int, angle: float) -> None:
-        """Change ``q`` (a list or array, in place) so that everything coordinate k carries turns
-        by ``angle`` [rad] about (O_k, W_k) — or, for a prismatic k, slides by ``angle`` [m] along
-        W_k: q[k] += angle, except for a ball joint, whose three coordinates become
-        log(Rot(e, angle) exp(v)) (:func:`~nlpik.figure.coordinates.ball_turn`)."""
+        """Turn (or slide) what coordinate k carries by ``angle``, changing ``q`` in place.
+
+        Everything k carries turns by ``angle`` [rad] about (O_k, W_k) — or, for a prismatic k,
+        slides by ``angle`` [m] along W_k: q[k] += angle, except for a ball joint, whose three
+        coordinates become log(Rot(e, angle) exp(v)) (:func:`~nlpik.figure.coordinates.ball_turn`).
+        ``q`` is a list or an array.
+        """
         if not self.ball[k]:
             q[k] += angle
             return
@@ -82,12 +85,13 @@ def build_joint_axes(kin: Kinematics) -> JointAxes:
     builds it once)."""
     figure = kin.figure
     if figure.mimics:
-        pairs = ", ".join(f"{m} follows {figure.dof_names[k]}" for m, (k, _, _) in list(figure.mimics.items())[:4])
+        coupled = list(figure.mimics.items())[:4]
+        pairs = ", ".join(f"{m} follows {figure.dof_names[k]}" for m, (k, _, _) in coupled)
         raise FigureError(
-            f"figure {figure.name!r} couples coordinates through mimic joints ({pairs}): one coordinate "
-            "moves several joints, so it has no single axis to turn about, and the geometric baselines "
-            "(ccd, fabrik) cannot take it; load it with its mimic joints free (load_urdf(..., "
-            "mimic=False), nlpik --free-mimic) or use a gradient-based back end")
+            f"figure {figure.name!r} couples coordinates through mimic joints ({pairs}): one "
+            "coordinate moves several joints, so it has no single axis to turn about, and the "
+            "geometric baselines (ccd, fabrik) cannot take it; load it with its mimic joints free "
+            "(load_urdf(..., mimic=False), nlpik --free-mimic) or use a gradient-based back end")
     q = kin.q
     L, O, W = [], [], []
     revolute, owner, is_ball, ball_axis = [], [], [], []
@@ -125,7 +129,9 @@ def build_joint_axes(kin: Kinematics) -> JointAxes:
     for k in range(figure.dof):
         ji = owner[k]
         carried = desc[ji] | {ji}
-        later_own = [] if is_ball[k] else [i for i in range(k + 1, figure.dof) if dof_owner[i] == ji]
+        # a ball joint's axes are fixed to its parent: its own turns do not move them
+        later_own = [] if is_ball[k] else [i for i in range(k + 1, figure.dof)
+                                           if dof_owner[i] == ji]
         below = [i for i in range(figure.dof) if dof_owner[i] in desc[ji]]
         links = sorted(desc[ji] | ({ji} if not revolute[k] else set()))
         moves_links.append(np.array(links, dtype=int))

@@ -33,8 +33,10 @@ from nlpik.spatial.symbolic import axis_angle_matrix_sym, rotvec_matrix_sym
 
 @dataclass(frozen=True)
 class Frames:
-    """Symbolic world frames: ``links[name] = (R, p)`` and ``sites[name] = (R, p)``;
-    ``before[name] = (R, p)`` is a joint's frame before its own motion (parent · T_parent_joint)."""
+    """Symbolic world frames: ``links[name] = (R, p)`` and ``sites[name] = (R, p)``.
+
+    ``before[name] = (R, p)`` is a joint's frame before its own motion (parent · T_parent_joint).
+    """
 
     links: dict
     sites: dict
@@ -83,8 +85,10 @@ def forward_frames(figure: Figure, q) -> Frames:
 
 
 def expand_sym(figure: Figure, q):
-    """The full joint vector φ (full_dof, 1) of a symbolic θ: θ's entries, with each mimic joint's
-    coordinate multiplier · θ_source + offset in its place."""
+    """The full joint vector φ (full_dof, 1) of a symbolic θ.
+
+    θ's entries, with each mimic joint's coordinate multiplier · θ_source + offset in its place.
+    """
     out = []
     for j in figure.joints:
         if j.name in figure.mimics:

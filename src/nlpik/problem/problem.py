@@ -280,22 +280,27 @@ class Problem:
         errors = self.goal_errors(q, p)
         viol = self.violations(q, p)
         tol = {**self.tolerances, **(tolerances or {})}
-        ok = all(_within(errs, tol) for errs, b in zip(errors, self.blocks) if not b.hard)
-        # the hard rows' bounds already include the hard tolerance: violations are measured beyond them
+        ok = all(_within(errs, tol) for errs, b in zip(errors, self.blocks, strict=True)
+                 if not b.hard)
+        # the hard rows' bounds already include the hard tolerance: violations are beyond them
         ctol = tol["constraint"]
         ok = ok and all(v <= ctol for v in viol.values())
         return errors, viol, bool(ok)
 
     def met(self, q, p: np.ndarray | None = None, tolerances: dict | None = None) -> list[bool]:
-        """Per goal (block order): a soft goal is met when its errors are within tolerance, a hard
-        goal when its rows are within the constraint tolerance of their bounds (see :meth:`assess`)."""
+        """Per goal (block order), whether it is met.
+
+        A soft goal is met when its errors are within tolerance, a hard goal when its rows are
+        within the constraint tolerance of their bounds (see :meth:`assess`).
+        """
         q = self.figure.check_q(q)
         tol = {**self.tolerances, **(tolerances or {})}
         errors = self.goal_errors(q, p)
-        g = self.fast("g_fn")(q, self.p0 if p is None else p)[0].ravel() if self.n_g else np.zeros(0)
+        p = self.p0 if p is None else p
+        g = self.fast("g_fn")(q, p)[0].ravel() if self.n_g else np.zeros(0)
         viol = np.maximum(0.0, np.maximum(self.lbg - g, g - self.ubg))
         out = []
-        for errs, b in zip(errors, self.blocks):
+        for errs, b in zip(errors, self.blocks, strict=True):
             if b.hard:
                 out.append(bool(viol[b.g_slice].max(initial=0.0) <= tol["constraint"]))
             else:

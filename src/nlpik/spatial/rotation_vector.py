@@ -16,7 +16,13 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from nlpik.errors import SpatialError
-from nlpik.spatial.quaternion import Array, as_quat, quat_from_matrix, quat_normalize, quat_to_matrix
+from nlpik.spatial.quaternion import (
+    Array,
+    as_quat,
+    quat_from_matrix,
+    quat_normalize,
+    quat_to_matrix,
+)
 
 _SMALL = 1e-8  # |sin θ/2| below which the log uses its limit 2/w (the next term is O(θ²) ~ 1e-16)
 
@@ -24,7 +30,8 @@ _SMALL = 1e-8  # |sin θ/2| below which the log uses its limit 2/w (the next ter
 def _vectors(v: ArrayLike) -> Array:
     a = np.asarray(v, dtype=float)
     if a.shape[-1:] != (3,):
-        raise SpatialError(f"a rotation vector array must have last axis of length 3; got shape {a.shape}")
+        raise SpatialError("a rotation vector array must have last axis of length 3; "
+                           f"got shape {a.shape}")
     return a
 
 

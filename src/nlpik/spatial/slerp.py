@@ -54,10 +54,13 @@ def slerp(p: ArrayLike, q: ArrayLike, u: ArrayLike, shortest: bool = True) -> Ar
 
 
 def _half_turn(p: Array, q: Array, dot: Array, u: Array) -> Array:
-    """cos(Ωu) p + sin(Ωu) r with r the unit part of q orthogonal to p and Ω = atan2(|q⊥|, p·q):
-    the seed's formula rewritten so that nothing divides by sin Ω ≈ 0.  Where q⊥ is lost in
-    round-off (|q⊥| < 1e-10, q = −p to 1e-10, its direction noise) r = p·(0, 1, 0, 0) =
-    (−x, w, z, −y), orthogonal to p; the path then ends within |q⊥| of q."""
+    """Slerp near Ω = π: cos(Ωu) p + sin(Ωu) r, nothing divided by sin Ω ≈ 0.
+
+    r is the unit part of q orthogonal to p and Ω = atan2(|q⊥|, p·q): the seed's formula
+    rewritten.  Where q⊥ is lost in round-off (|q⊥| < 1e-10: q = −p to 1e-10, its direction
+    noise) r = p·(0, 1, 0, 0) = (−x, w, z, −y), orthogonal to p; the path then ends within |q⊥|
+    of q.
+    """
     perp = q - dot * p
     s = np.linalg.norm(perp, axis=-1, keepdims=True)
     w, x, y, z = p[..., :1], p[..., 1:2], p[..., 2:3], p[..., 3:4]
