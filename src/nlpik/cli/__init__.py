@@ -11,6 +11,15 @@ import nlpik
 from nlpik.cli import figures, report, run, solve
 from nlpik.errors import NlpikError
 
+#: Exit codes of every subcommand (``nlpik --help`` lists them).
+EXIT_CODES = {
+    0: "success",
+    1: "the command ran but its goals were not met (nlpik solve)",
+    2: "bad input or usage: one line names the file, the place (key path, element or line) and the cause",
+    3: "a file or directory could not be read or written (the operating system's reason)",
+    130: "interrupted (Ctrl-C); finished cases of a run are kept (nlpik run --resume)",
+}
+
 # Modules that contribute subcommands, in the order ``nlpik --help`` lists them.
 COMMAND_MODULES = (
     figures,  # figures, fk, demo
@@ -25,6 +34,7 @@ def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="nlpik",
         description="Inverse kinematics as nonlinear programming (after Zhao & Badler 1994).",
+        epilog="exit codes: " + "; ".join(f"{code} {what}" for code, what in EXIT_CODES.items()),
     )
     parser.add_argument("--version", action="version", version=f"nlpik {nlpik.__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
@@ -45,6 +55,10 @@ def main(argv: list[str] | None = None) -> int:
     except NlpikError as exc:
         print(f"nlpik {args.command}: error: {exc}", file=sys.stderr)
         return 2
+    except OSError as exc:
+        where = f"{exc.filename}: " if exc.filename else ""
+        print(f"nlpik {args.command}: error: {where}{exc.strerror or exc}", file=sys.stderr)
+        return 3
     except KeyboardInterrupt:
         print(f"nlpik {args.command}: interrupted", file=sys.stderr)
         return 130

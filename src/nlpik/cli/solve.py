@@ -131,13 +131,14 @@ def parse_settings(items: list[str], cls) -> dict:
     return out
 
 
-def read_goals(args: argparse.Namespace) -> tuple[list, list]:
-    """(soft goals, hard goals) from ``--goal`` specs and the ``--goals`` file."""
+def read_goals(args: argparse.Namespace, figure=None) -> tuple[list, list]:
+    """(soft goals, hard goals) from ``--goal`` specs and the ``--goals`` file (checked against
+    ``figure`` when given)."""
     from nlpik.goals.spec import goals_from_toml, parse_goal
 
     soft, hard = [], []
     if args.goals is not None:
-        s, h = goals_from_toml(args.goals)
+        s, h = goals_from_toml(args.goals, figure)
         soft += s
         hard += h
     for spec in args.goal:
@@ -183,7 +184,7 @@ def cmd_solve(args: argparse.Namespace) -> int:
     if args.time_limit is not None:
         settings["time_limit"] = args.time_limit
     figure = load_named_figure(args.figure)
-    soft, hard = read_goals(args)
+    soft, hard = read_goals(args, figure)
     ok, why = cls.available()
     if not ok:
         raise SolverError(f"solver {cls.name!r} is not available here: {why}")

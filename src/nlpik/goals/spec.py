@@ -69,8 +69,10 @@ def goal_to_dict(goal: Goal, hard: bool = False) -> dict:
     return d
 
 
-def goals_from_toml(path: str | Path) -> tuple[list[Goal], list[Goal]]:
-    """(soft goals, hard goals) from the ``[[goal]]`` tables of a TOML file."""
+def goals_from_toml(path: str | Path, figure=None) -> tuple[list[Goal], list[Goal]]:
+    """(soft goals, hard goals) from the ``[[goal]]`` tables of a TOML file; with a ``figure``,
+    each goal is also checked against it (:meth:`~nlpik.goals.base.Goal.check`), the error naming
+    the file and the table."""
     path = Path(path)
     try:
         data = tomllib.loads(path.read_text())
@@ -81,7 +83,13 @@ def goals_from_toml(path: str | Path) -> tuple[list[Goal], list[Goal]]:
         raise GoalError(f"{path}: no [[goal]] tables found")
     soft, hard = [], []
     for i, t in enumerate(tables):
-        g, h = goal_from_dict(t, where=f"{path}: goal[{i}]")
+        where = f"{path}: goal[{i}]"
+        g, h = goal_from_dict(t, where=where)
+        if figure is not None:
+            try:
+                g.check(figure)
+            except GoalError as exc:
+                raise GoalError(f"{where}: {exc}") from None
         (hard if h else soft).append(g)
     return soft, hard
 
