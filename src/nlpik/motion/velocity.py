@@ -48,15 +48,18 @@ class VelocityCurve:
     keys: tuple[tuple[float, float], ...] = ()
 
     def fraction(self, tau) -> np.ndarray:
-        """σ(τ) for τ of any shape, τ clipped to [0, 1]."""
+        """σ(τ) for τ of any shape, τ clipped to [0, 1]; exactly 0 at τ = 0 and 1 at τ = 1."""
         tau = np.clip(np.asarray(tau, dtype=float), 0.0, 1.0)
         if self.kind == "constant":
             return tau.copy()
         if self.kind in ("sine", "smoothstep"):
-            return self._eased(tau, derivative=False)
-        if self.kind == "trapezoid":
-            return self._trapezoid(tau, derivative=False)
-        return np.clip(self._pchip(tau), 0.0, 1.0)
+            out = self._eased(tau, derivative=False)
+        elif self.kind == "trapezoid":
+            out = self._trapezoid(tau, derivative=False)
+        else:
+            out = self._pchip(tau)
+        out = np.clip(out, 0.0, 1.0)
+        return np.where(tau == 0.0, 0.0, np.where(tau == 1.0, 1.0, out))
 
     def rate(self, tau) -> np.ndarray:
         """σ'(τ) = dσ/dτ (speed relative to the average speed L / T)."""

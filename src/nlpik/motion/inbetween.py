@@ -1,0 +1,133 @@
+"""Inbetweening a keyframed figure, joint by joint.
+
+For frame times t, with κ(t) the key parameter (the velocity curve easing each segment between
+consecutive key times, :func:`~nlpik.motion.orientation.key_parameter`):
+
+* a 3-DoF revolute joint (axes a₁ ⊥ a₂ ⊥ a₃, every ball joint of the built-in and BVH figures):
+  its rotation R(a₁, θ₁) R(a₂, θ₂) R(a₃, θ₃) at each key is a quaternion; the inbetween is
+  ``squad`` (default, C¹) or ``slerp`` of those at κ, converted back to the joint's angles nearest
+  the previous frame's (:mod:`nlpik.motion.joint_rotation`) — not a per-angle lerp;
+* every other coordinate (1- and 2-DoF revolute joints, prismatic joints, and 3-axis joints whose
+  axes are not orthogonal in that sense) by a cubic through the key values in warped time
+  t_i + σ(…)(t_{i+1} − t_i): ``natural`` (natural cubic spline, default), ``pchip`` (monotone
+  between keys, no overshoot) or ``linear`` (for comparison);
+* frames at key times are the key poses exactly; before the first key and after the last the
+  pose is held.
+
+Limits: an inbetween outside a joint's limits is clamped to them and reported per frame (how many
+coordinates, by how much at most).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.interpolate import CubicSpline, PchipInterpolator
+
+from nlpik.errors import choices
+from nlpik.motion.errors import MotionError
+from nlpik.motion.joint_rotation import davenport_ok, joint_quat, track_angles
+from nlpik.motion.keyframes import KeyframeSet
+from nlpik.motion.orientation import ROTATION_METHODS, interpolate_keys, key_parameter
+from nlpik.motion.velocity import VelocityCurve
+
+SCALAR_METHODS: tuple[str, ...] = ("natural", "pchip", "linear")
+
+
+@dataclass(frozen=True, eq=False)
+class Inbetweens:
+    """Frames of a keyframed figure and what was done to get them.
+
+    Attributes:
+        frames: ``(N, dof)`` joint vectors [rad, m], within the limits.
+        clamped: ``(N,)`` how many coordinates were clamped to their limits in each frame.
+        clamp_amount: ``(N,)`` the largest clamp in each frame [rad or m] (0 where none).
+        clamped_coordinates: names of the coordinates clamped somewhere.
+        methods: joint name → how it was inbetweened (``squad``, ``slerp``, ``natural``, ...).
+        notes: sentences for the clip summary (fallbacks, clamps).
+    """
+
+    frames: np.ndarray
+    clamped: np.ndarray
+    clamp_amount: np.ndarray
+    clamped_coordinates: tuple[str, ...]
+    methods: dict
+    notes: tuple[str, ...]
+
+
+def _scalar(times: np.ndarray, values: np.ndarray, tw: np.ndarray, method: str) -> np.ndarray:
+    if len(times) == 1:
+        return np.broadcast_to(values[0], (len(tw),) + values.shape[1:]).copy()
+    if method == "linear" or len(times) == 2:
+        return np.stack([np.interp(tw, times, values[:, c]) for c in range(values.shape[1])], axis=1)
+    if method == "pchip":
+        return PchipInterpolator(times, values)(tw)
+    return CubicSpline(times, values, bc_type="natural")(tw)
+
+
+def inbetween(keys: KeyframeSet, times, velocity: VelocityCurve, rotation: str = "squad",
+              scalar: str = "natural", skip=()) -> Inbetweens:
+    """Frames at ``times`` [s] from ``keys``; joints named in ``skip`` are left at the first key
+    (the caller drives them, e.g. a root along a path).
+
+    Raises:
+        MotionError: an unknown rotation or scalar method.
+    """
+    if rotation not in ROTATION_METHODS:
+        raise MotionError(f"inbetween.rotation: unknown method {rotation!r}; valid: {choices(ROTATION_METHODS)}")
+    if scalar not in SCALAR_METHODS:
+        raise MotionError(f"inbetween.scalar: unknown method {scalar!r}; valid: {choices(SCALAR_METHODS)}")
+    fig = keys.figure
+    t = np.asarray(times, dtype=float)
+    kt = keys.times
+    kappa = key_parameter(kt, t, velocity)
+    if len(kt) > 1:
+        i = np.clip(np.floor(kappa).astype(int), 0, len(kt) - 2)
+        tw = kt[i] + (kappa - i) * (kt[i + 1] - kt[i])
+    else:
+        tw = np.full_like(t, kt[0])
+    frames = np.tile(keys.poses[0], (len(t), 1))
+    methods: dict[str, str] = {}
+    notes: list[str] = []
+    fallback = []
+    for j in fig.joints:
+        if j.dof == 0 or j.name in skip:
+            continue
+        sl = fig.dof_slice(j.name)
+        Qk = keys.poses[:, sl]
+        if j.type == "revolute" and j.dof == 3 and davenport_ok(j.axes):
+            q = interpolate_keys(joint_quat(j.axes, Qk), kappa, rotation)
+            frames[:, sl] = track_angles(j.axes, q, Qk[0])
+            methods[j.name] = rotation
+        else:
+            frames[:, sl] = _scalar(kt, Qk, tw, scalar)
+            methods[j.name] = scalar
+            if j.type == "revolute" and j.dof == 3:
+                fallback.append(j.name)
+    if fallback:
+        notes.append(f"3-axis joints with non-orthogonal axes interpolated per coordinate ({scalar}): "
+                     + ", ".join(fallback))
+    # keys exactly at their times (the skipped joints are the caller's)
+    cols = np.ones(fig.dof, bool)
+    for name in skip:
+        cols[fig.dof_slice(name)] = False
+    for k, tk in enumerate(kt):
+        hit = np.flatnonzero(t == tk)
+        if hit.size:
+            frames[np.ix_(hit, np.flatnonzero(cols))] = keys.poses[k][cols]
+    return clamp(fig, frames, methods, notes)
+
+
+def clamp(fig, frames: np.ndarray, methods: dict, notes: list[str]) -> Inbetweens:
+    """Clamp ``frames`` to the figure's limits and record where (see :class:`Inbetweens`)."""
+    lo, hi = fig.lower, fig.upper
+    clipped = np.clip(frames, lo, hi)
+    amount = np.abs(clipped - frames)
+    hit = amount > 0
+    names = tuple(n for n, h in zip(fig.dof_names, hit.any(axis=0)) if h)
+    if names:
+        n = int(hit.any(axis=1).sum())
+        notes = notes + [f"{n} frame(s) clamped to the joint limits (largest {amount.max():.3g} rad or m): "
+                         + ", ".join(names[:8]) + (" ..." if len(names) > 8 else "")]
+    return Inbetweens(clipped, hit.sum(axis=1), amount.max(axis=1, initial=0.0), names, methods, tuple(notes))
