@@ -27,7 +27,7 @@ from scipy.interpolate import CubicSpline, PchipInterpolator
 
 from nlpik.errors import choices
 from nlpik.motion.errors import MotionError
-from nlpik.motion.joint_rotation import davenport_ok, joint_quat, track_angles
+from nlpik.motion.joint_rotation import angles_near, davenport_ok, joint_quat
 from nlpik.motion.keyframes import KeyframeSet
 from nlpik.motion.orientation import ROTATION_METHODS, interpolate_keys, key_parameter
 from nlpik.motion.velocity import VelocityCurve
@@ -66,6 +66,50 @@ def _scalar(times: np.ndarray, values: np.ndarray, tw: np.ndarray, method: str) 
     return CubicSpline(times, values, bc_type="natural")(tw)
 
 
+def _runs(held: np.ndarray) -> list[tuple[int, int]]:
+    """Maximal stretches of keys [a, b] joined by moving (not held) segments."""
+    runs, a = [], None
+    for i, h in enumerate(held):
+        if not h and a is None:
+            a = i
+        if h and a is not None:
+            runs.append((a, i))
+            a = None
+    if a is not None:
+        runs.append((a, len(held)))
+    return runs
+
+
+def _joint(j, Qk: np.ndarray, kt: np.ndarray, kappa: np.ndarray, tw: np.ndarray, seg: np.ndarray,
+           rotation: str | None, scalar: str) -> np.ndarray:
+    """One joint's coordinates ``(N, dof)``: held segments still, each moving stretch of keys by
+    squad/slerp (``rotation``, ball joints) or the scalar cubic."""
+    n = len(kappa)
+    if len(kt) == 1:
+        return np.tile(Qk[0], (n, 1))
+    held = np.all(Qk[1:] == Qk[:-1], axis=1)  # segment i keeps the joint still
+    still = held[seg]
+    quats = np.zeros((n, 4))
+    out = np.tile(Qk[0], (n, 1)).astype(float)
+    for a, b in _runs(held):
+        m = (kappa >= a) & (kappa <= b) & ~still
+        if not m.any():
+            continue
+        if rotation is not None:
+            quats[m] = interpolate_keys(joint_quat(j.axes, Qk[a:b + 1]), kappa[m] - a, rotation)
+        else:
+            out[m] = _scalar(kt[a:b + 1], Qk[a:b + 1], tw[m], scalar)
+    out[still] = Qk[seg[still]]
+    if rotation is None:
+        return out
+    prev = Qk[0]
+    for k in range(n):  # back to angles, each nearest the previous frame's
+        if not still[k]:
+            out[k] = angles_near(j.axes, quats[k], prev)
+        prev = out[k]
+    return out
+
+
 def inbetween(keys: KeyframeSet, times, velocity: VelocityCurve, rotation: str = "squad",
               scalar: str = "natural", skip=()) -> Inbetweens:
     """Frames at ``times`` [s] from ``keys``; joints named in ``skip`` are left at the first key
@@ -91,20 +135,17 @@ def inbetween(keys: KeyframeSet, times, velocity: VelocityCurve, rotation: str =
     methods: dict[str, str] = {}
     notes: list[str] = []
     fallback = []
+    seg = np.clip(np.floor(kappa).astype(int), 0, max(len(kt) - 2, 0))
     for j in fig.joints:
         if j.dof == 0 or j.name in skip:
             continue
         sl = fig.dof_slice(j.name)
         Qk = keys.poses[:, sl]
-        if j.type == "revolute" and j.dof == 3 and davenport_ok(j.axes):
-            q = interpolate_keys(joint_quat(j.axes, Qk), kappa, rotation)
-            frames[:, sl] = track_angles(j.axes, q, Qk[0])
-            methods[j.name] = rotation
-        else:
-            frames[:, sl] = _scalar(kt, Qk, tw, scalar)
-            methods[j.name] = scalar
-            if j.type == "revolute" and j.dof == 3:
-                fallback.append(j.name)
+        ball = j.type == "revolute" and j.dof == 3 and davenport_ok(j.axes)
+        frames[:, sl] = _joint(j, Qk, kt, kappa, tw, seg, rotation if ball else None, scalar)
+        methods[j.name] = rotation if ball else scalar
+        if j.type == "revolute" and j.dof == 3 and not ball:
+            fallback.append(j.name)
     if fallback:
         notes.append(f"3-axis joints with non-orthogonal axes interpolated per coordinate ({scalar}): "
                      + ", ".join(fallback))
