@@ -80,7 +80,7 @@ def resolve_keyframes(figure: Figure, keys, base=None, units: str = "rad",
     order = np.argsort(times, kind="stable")
     for a, b in zip(order[:-1], order[1:]):
         if times[a] == times[b]:
-            raise MotionError(f"{what}[{b}].time: {times[b]:g} s repeats {what}[{a}].time; "
+            raise MotionError(f"{what}[{b}].time: {times[b]:g} s repeats keyframes[{a}].time; "
                               "each keyframe needs its own time")
     scale = np.where([j.type == "revolute" for j in figure.joints for _ in range(j.dof)],
                      np.pi / 180.0 if units == "deg" else 1.0, 1.0)
