@@ -30,7 +30,7 @@ study-%: $(STAMP)
 		$(BIN)/nlpik run experiments/$*/config.toml --out runs/$* --report reports/$*; \
 	fi
 
-STUDIES := comparison scaling unreachable constraints direct_manipulation arm_protocol
+STUDIES := comparison scaling unreachable constraints direct_manipulation arm_protocol motion
 
 ## Every shipped study (reports/NAME/ for each); long: see each experiments/NAME/README.md.
 studies: $(addprefix study-,$(STUDIES))
