@@ -25,23 +25,42 @@ def plot_arclength(df: pd.DataFrame, out: Path) -> str:
     paths = list(dict.fromkeys(df.path))
     fig = Figure(figsize=(11, 4.2), layout="constrained")
     axes = fig.subplots(1, len(paths), sharey=True)
-    for ax, name in zip(axes, paths):
+    for ax, name in zip(axes, paths, strict=False):
         sub = df[df.path == name]
         for order, g in sub[sub.method.str.startswith("fixed")].groupby("order"):
-            ax.plot(g.evaluations, np.maximum(g.rel_error, 1e-17), "o-", ms=3, label=f"{order}-point rule, 1…64 parts")
+            ax.plot(
+                g.evaluations,
+                np.maximum(g.rel_error, 1e-17),
+                "o-",
+                ms=3,
+                label=f"{order}-point rule, 1…64 parts",
+            )
         a = sub[sub.method.str.startswith("adaptive")]
-        ax.plot(a.evaluations, np.maximum(a.rel_error, 1e-17), "s--", color="black", ms=5,
-                label="adaptive 5-point (tol 1e-4…1e-12)")
+        ax.plot(
+            a.evaluations,
+            np.maximum(a.rel_error, 1e-17),
+            "s--",
+            color="black",
+            ms=5,
+            label="adaptive 5-point (tol 1e-4…1e-12)",
+        )
         for r in a.itertuples():
-            ax.annotate(f"{r.tol:.0e}", (r.evaluations, max(r.rel_error, 1e-17)), fontsize=6,
-                        xytext=(3, 3), textcoords="offset points")
+            ax.annotate(
+                f"{r.tol:.0e}",
+                (r.evaluations, max(r.rel_error, 1e-17)),
+                fontsize=6,
+                xytext=(3, 3),
+                textcoords="offset points",
+            )
         _log_axes(ax)
         ax.axhline(1e-9, color="0.5", lw=0.8, ls=":")
         ax.set_title(name, fontsize=10)
         ax.set_xlabel("|Q'(u)| evaluations")
     axes[0].set_ylabel("relative error of the length (1e-17 = exact)")
     axes[-1].legend(fontsize=7, loc="upper right")
-    fig.suptitle("Arc length by Gauss–Legendre quadrature: accuracy against cost (dotted: 1e-9)", fontsize=11)
+    fig.suptitle(
+        "Arc length by Gauss–Legendre quadrature: accuracy against cost (dotted: 1e-9)", fontsize=11
+    )
     fig.savefig(out / "arclength.png", dpi=100)
     return "arclength.png"
 
@@ -50,20 +69,32 @@ def plot_speed(df: pd.DataFrame, out: Path) -> str:
     vels = list(dict.fromkeys(df.velocity))
     fig = Figure(figsize=(11, 3.8), layout="constrained")
     axes = fig.subplots(1, len(vels), sharey=True)
-    style = {"arc length (the seed's steps)": ("tab:blue", "-"), "naive u = sigma(t/T)": ("tab:orange", "-")}
-    for ax, v in zip(axes, vels):
+    style = {
+        "arc length (the seed's steps)": ("tab:blue", "-"),
+        "naive u = sigma(t/T)": ("tab:orange", "-"),
+    }
+    for ax, v in zip(axes, vels, strict=False):
         sub = df[df.velocity == v]
         for timing, g in sub.groupby("timing", sort=False):
             c, ls = style[timing]
             ax.plot(g.t, g.speed, ls, color=c, label=timing)
         g = sub[sub.timing == sub.timing.iloc[0]]
-        ax.plot(g.t, g.intended, "--", color="black", lw=1, label="velocity curve V (mean over each frame)")
+        ax.plot(
+            g.t,
+            g.intended,
+            "--",
+            color="black",
+            lw=1,
+            label="velocity curve V (mean over each frame)",
+        )
         ax.set_title(f"velocity curve: {v}", fontsize=10)
         ax.set_xlabel("time [s]")
         ax.grid(True, alpha=0.3)
     axes[0].set_ylabel("speed along the path [m/s]")
     axes[0].legend(fontsize=8)
-    fig.suptitle("A point along a Catmull–Rom path with unequal segments, 4 s, 120 frames", fontsize=11)
+    fig.suptitle(
+        "A point along a Catmull–Rom path with unequal segments, 4 s, 120 frames", fontsize=11
+    )
     fig.savefig(out / "speed.png", dpi=100)
     return "speed.png"
 
@@ -71,8 +102,12 @@ def plot_speed(df: pd.DataFrame, out: Path) -> str:
 def plot_orientation(df: pd.DataFrame, out: Path) -> str:
     fig = Figure(figsize=(11, 3.8), layout="constrained")
     a1, a2 = fig.subplots(1, 2)
-    colors = {"matrix lerp (comparison)": "tab:red", "Euler lerp ZYX (comparison)": "tab:orange",
-              "slerp": "tab:blue", "squad": "tab:green"}
+    colors = {
+        "matrix lerp (comparison)": "tab:red",
+        "Euler lerp ZYX (comparison)": "tab:orange",
+        "slerp": "tab:blue",
+        "squad": "tab:green",
+    }
     for name, g in df.groupby("method", sort=False):
         a1.plot(g.t, g.det, color=colors[name], label=name)
         a2.plot(g.t, g.angular_speed, color=colors[name], label=name)
@@ -93,8 +128,11 @@ def plot_ik(df: pd.DataFrame, out: Path) -> str:
     fig = Figure(figsize=(2.6 * len(solvers), 7.0), layout="constrained")
     axes = fig.subplots(3, len(solvers), sharex=True, sharey="row", squeeze=False)
     fig.set_size_inches(2.4 * len(solvers), 7.0)
-    metrics = [("jump", "joint jump to previous frame [rad]", 1.0, 1e-5), ("iterations", "iterations", 1.0, 0.5),
-               ("solve_time", "solve time [ms]", 1e3, 1e-2)]
+    metrics = [
+        ("jump", "joint jump to previous frame [rad]", 1.0, 1e-5),
+        ("iterations", "iterations", 1.0, 0.5),
+        ("solve_time", "solve time [ms]", 1e3, 1e-2),
+    ]
     for j, solver in enumerate(solvers):
         for i, (col, label, scale, floor) in enumerate(metrics):
             ax = axes[i, j]
@@ -114,8 +152,11 @@ def plot_ik(df: pd.DataFrame, out: Path) -> str:
             if i == 2:
                 ax.set_xlabel("time [s]")
     axes[0, 0].legend(fontsize=8)
-    fig.suptitle("reach clip (hand along a figure-eight, feet planted, eyes on the hand): warm starts from "
-                 "the previous frame vs cold starts from the start pose; × = frame not solved", fontsize=10)
+    fig.suptitle(
+        "reach clip (hand along a figure-eight, feet planted, eyes on the hand): warm starts from "
+        "the previous frame vs cold starts from the start pose; × = frame not solved",
+        fontsize=10,
+    )
     fig.savefig(out / "ik_warm_cold.png", dpi=100)
     return "ik_warm_cold.png"
 
@@ -144,7 +185,7 @@ def plot_filmstrip(name: str, config: Path, out: Path, n: int = 6) -> str:
         for i in trail:
             ax.plot(*S[:, i].T, color="0.6", lw=0.7)
             ax.plot(*S[f, i][:, None], "o", color="tab:orange", ms=3)
-        for d, m in zip("xyz", c):
+        for d, m in zip("xyz", c, strict=False):
             getattr(ax, f"set_{d}lim")(m - half, m + half)
         ax.set_box_aspect((1, 1, 1))
         ax.view_init(cfg.video.elev, cfg.video.azim)
@@ -159,44 +200,77 @@ def plot_filmstrip(name: str, config: Path, out: Path, n: int = 6) -> str:
 
 def _tables(arc, speed, orient, ik) -> dict[str, str]:
     out = {}
-    rows = ["| path | rule | parts per piece | evaluations | relative error |", "|---|---|---:|---:|---:|"]
+    rows = [
+        "| path | rule | parts per piece | evaluations | relative error |",
+        "|---|---|---:|---:|---:|",
+    ]
     for r in arc[arc.method != "inverse u(s), default table"].itertuples():
-        if r.method.startswith("fixed") and (r.subdivisions not in (1, 4, 16) or r.order not in (2, 5, 8)):
+        if r.method.startswith("fixed") and (
+            r.subdivisions not in (1, 4, 16) or r.order not in (2, 5, 8)
+        ):
             continue
-        parts = r.subdivisions if r.method.startswith("fixed") else f"{r.subdivisions} intervals (tol {r.tol:.0e})"
+        parts = (
+            r.subdivisions
+            if r.method.startswith("fixed")
+            else f"{r.subdivisions} intervals (tol {r.tol:.0e})"
+        )
         rows.append(f"| {r.path} | {r.method} | {parts} | {r.evaluations} | {r.rel_error:.2e} |")
     out["arc"] = "\n".join(rows)
     first = {}
     for (path, order), g in arc[arc.method.str.startswith("fixed")].groupby(["path", "order"]):
         ok = g[g.rel_error <= 1e-9]
         first[(path, order)] = int(ok.evaluations.min()) if len(ok) else None
-    rows = ["| path | " + " | ".join(f"{n} points" for n in (2, 3, 4, 5, 8)) + " |", "|---|" + "---:|" * 5]
+    rows = [
+        "| path | " + " | ".join(f"{n} points" for n in (2, 3, 4, 5, 8)) + " |",
+        "|---|" + "---:|" * 5,
+    ]
     for path in dict.fromkeys(arc.path):
-        rows.append(f"| {path} | " + " | ".join(str(first.get((path, n)) or "> 64 parts") for n in (2, 3, 4, 5, 8)) + " |")
+        rows.append(
+            f"| {path} | "
+            + " | ".join(str(first.get((path, n)) or "> 64 parts") for n in (2, 3, 4, 5, 8))
+            + " |"
+        )
     out["arc_cost"] = "\n".join(rows)
-    rows = ["| velocity curve | timing | speed / intended: min | max | max relative deviation |",
-            "|---|---|---:|---:|---:|"]
+    rows = [
+        "| velocity curve | timing | speed / intended: min | max | max relative deviation |",
+        "|---|---|---:|---:|---:|",
+    ]
     for (v, timing), g in speed.groupby(["velocity", "timing"], sort=False):
         ratio = g.speed / g.intended
         keep = g.intended > 0.05 * g.mean_speed  # at standstill the ratio means nothing
-        rows.append(f"| {v} | {timing} | {ratio[keep].min():.6f} | {ratio[keep].max():.6f} | "
-                    f"{np.max(np.abs(g.speed - g.intended)) / g.mean_speed.iloc[0]:.2e} |")
+        rows.append(
+            f"| {v} | {timing} | {ratio[keep].min():.6f} | {ratio[keep].max():.6f} | "
+            f"{np.max(np.abs(g.speed - g.intended)) / g.mean_speed.iloc[0]:.2e} |"
+        )
     out["speed"] = "\n".join(rows)
-    rows = ["| method | det min | det max | angular speed min [rad/s] | max [rad/s] | max/min in 0–1 s | jump at t = 1 s [rad/s] |",
-            "|---|---:|---:|---:|---:|---:|---:|"]
+    rows = [
+        "| method | det min | det max | angular speed min [rad/s] | max [rad/s] | max/min in 0–1 s "
+        "| jump at t = 1 s [rad/s] |",
+        "|---|---:|---:|---:|---:|---:|---:|",
+    ]
     for name, g in orient.groupby("method", sort=False):
         first_seg = g[(g.t > 0.02) & (g.t < 0.98)].angular_speed
         before = g[g.t < 1].angular_speed.iloc[-1]
         after = g[g.t > 1].angular_speed.iloc[0]
-        rows.append(f"| {name} | {g.det.min():.4f} | {g.det.max():.4f} | {g.angular_speed.min():.3f} | "
-                    f"{g.angular_speed.max():.3f} | {first_seg.max() / first_seg.min():.3f} | {abs(after - before):.3f} |")
+        rows.append(
+            f"| {name} | {g.det.min():.4f} | {g.det.max():.4f} | {g.angular_speed.min():.3f} | "
+            f"{g.angular_speed.max():.3f} | {first_seg.max() / first_seg.min():.3f} | "
+            f"{abs(after - before):.3f} |"
+        )
     out["orient"] = "\n".join(rows)
-    rows = ["| back end | start | solved | median iterations | median time [ms] | p90 time [ms] | max jump [rad] | "
-            "jumps > 0.05 rad | max position error [m] |", "|---|---|---:|---:|---:|---:|---:|---:|---:|"]
+    rows = [
+        "| back end | start | solved | median iterations | median time [ms] | p90 time [ms] "
+        "| max jump [rad] | "
+        "jumps > 0.05 rad | max position error [m] |",
+        "|---|---|---:|---:|---:|---:|---:|---:|---:|",
+    ]
     for (solver, mode), g in ik.groupby(["solver", "mode"], sort=False):
-        rows.append(f"| {solver} | {mode} | {int(g.ok.sum())}/{len(g)} | {g.iterations.median():.0f} | "
-                    f"{1e3 * g.solve_time.median():.2f} | {1e3 * g.solve_time.quantile(0.9):.2f} | {g.jump.max():.3f} | "
-                    f"{int((g.jump > 0.05).sum())} | {g.error_position.max():.1e} |")
+        rows.append(
+            f"| {solver} | {mode} | {int(g.ok.sum())}/{len(g)} | {g.iterations.median():.0f} | "
+            f"{1e3 * g.solve_time.median():.2f} | {1e3 * g.solve_time.quantile(0.9):.2f} | "
+            f"{g.jump.max():.3f} | "
+            f"{int((g.jump > 0.05).sum())} | {g.error_position.max():.1e} |"
+        )
     out["ik"] = "\n".join(rows)
     return out
 
@@ -206,19 +280,30 @@ def write_report(out: Path, meta: dict) -> None:
     root = out.parents[1]
     arc, speed = pd.read_csv(out / "arclength.csv"), pd.read_csv(out / "speed.csv")
     orient, ik = pd.read_csv(out / "orientation.csv"), pd.read_csv(out / "ik_frames.csv")
-    images = {"arc": plot_arclength(arc, out), "speed": plot_speed(speed, out),
-              "orient": plot_orientation(orient, out), "ik": plot_ik(ik, out)}
-    strips = [plot_filmstrip(n, root / "configs" / f"motion_{n}.toml", out) for n in ("keyframes", "reach", "snake")]
+    images = {
+        "arc": plot_arclength(arc, out),
+        "speed": plot_speed(speed, out),
+        "orient": plot_orientation(orient, out),
+        "ik": plot_ik(ik, out),
+    }
+    strips = [
+        plot_filmstrip(n, root / "configs" / f"motion_{n}.toml", out)
+        for n in ("keyframes", "reach", "snake")
+    ]
     t = _tables(arc, speed, orient, ik)
     inv = arc[arc.method == "inverse u(s), default table"].rel_error.iloc[0]
     m = meta
     text = f"""# Motion: arc length, timing along a path, orientation inbetweening, IK-driven clips
 
-Command: `{m['command']}` (`make study-motion`; `--report-only` redraws from the CSVs here). Run of
-{m['finished']}, git {str(m['git_commit'])[:10]}{' (dirty)' if m['git_dirty'] else ''}; {m['machine']['cpu']},
-{m['machine']['nproc']} cores **shared with other sessions** (load average {m['load_before']:.2f} before,
-{m['load_after']:.2f} after), serial; python {m['versions'].get('python')}, numpy {m['versions'].get('numpy')},
-scipy {m['versions'].get('scipy')}, casadi {m['versions'].get('casadi')}; wall time {m['wall_time']:.0f} s.
+Command: `{m["command"]}` (`make study-motion`; `--report-only` redraws from the CSVs here). Run of
+{m["finished"]}, git {str(m["git_commit"])[:10]}{" (dirty)" if m["git_dirty"] else ""};
+{m["machine"]["cpu"]},
+{m["machine"]["nproc"]} cores **shared with other sessions** (load average {m["load_before"]:.2f}
+before,
+{m["load_after"]:.2f} after), serial; python {m["versions"].get("python")}, numpy
+{m["versions"].get("numpy")},
+scipy {m["versions"].get("scipy")}, casadi {m["versions"].get("casadi")}; wall time
+{m["wall_time"]:.0f} s.
 Times are of a shared machine: read the medians and the ratios.
 
 Raw data beside this file: `arclength.csv`, `speed.csv`, `orientation.csv`, `ik_frames.csv`, and the
@@ -237,7 +322,7 @@ number below is computed from them by `experiments/motion/report.py`.
 
 ## 1. Arc length: accuracy against cost
 
-![arc length]({images['arc']})
+![arc length]({images["arc"]})
 
 The length of the parabola Q(u) = (u, u², 0) (closed form √5/2 + asinh(2)/4) and of a centripetal
 Catmull–Rom path through six points (five cubic pieces; reference: scipy `quad` at 1e-13) by one
@@ -246,14 +331,15 @@ halving an interval until its rule and its halves agree within its share of tol 
 
 |Q'| evaluations needed for a relative error ≤ 1e-9 with a fixed rule:
 
-{t['arc_cost']}
+{t["arc_cost"]}
 
 Some of the rows (all of them in `arclength.csv`):
 
-{t['arc']}
+{t["arc"]}
 
 The adaptive table pays for its own error estimate (every accepted interval costs three rules: the
-whole and its two halves), so a well-chosen fixed rule reaches the same error with fewer evaluations;
+whole and its two halves), so a well-chosen fixed rule reaches the same error with fewer
+evaluations;
 what the table gives is an accuracy it can state for any path without knowing its shape in advance,
 and the (u, s) nodes that u(s) brackets its Newton steps with.
 
@@ -262,38 +348,45 @@ The inverse u(s) on the default table (tol 1e-12) of the Catmull–Rom path: max
 
 ## 2. Speed along the path: the seed's arc-length timing against naive u-timing
 
-![speed]({images['speed']})
+![speed]({images["speed"]})
 
-{t['speed']}
+{t["speed"]}
 
-With arc-length timing the point covers, in every frame, the distance the velocity curve asks for, to
-the accuracy of the arc-length table, under either curve; the naive timing u = σ(t/T) gives each of the five pieces the same time, so the
+With arc-length timing the point covers, in every frame, the distance the velocity curve asks for,
+to
+the accuracy of the arc-length table, under either curve; the naive timing u = σ(t/T) gives each of
+the five pieces the same time, so the
 speed jumps at every through-point by the ratio of the pieces' lengths. (The ratios leave out frames
 where the intended speed is below 5 % of the mean: the sine ease starts and ends at rest.)
 
 ## 3. Orientation: matrix lerp and Euler lerp against slerp and squad
 
-![orientation]({images['orient']})
+![orientation]({images["orient"]})
 
-{t['orient']}
+{t["orient"]}
 
-Linearly interpolated matrices are not rotations: the body shrinks (det < 1) between keys. Euler-angle
+Linearly interpolated matrices are not rotations: the body shrinks (det < 1) between keys.
+Euler-angle
 lerp keeps det = 1 but turns unevenly. Slerp turns at constant angular velocity within a segment and
 jumps at the key; squad is C¹ (no jump at t = 1 s). Matrix and Euler lerp are there as labelled
 comparisons only (`matrix_lerp`, `euler_lerp` in `nlpik.motion.orientation`).
 
 ## 4. IK-driven clip: warm against cold starts
 
-![ik]({images['ik']})
+![ik]({images["ik"]})
 
-{t['ik']}
+{t["ik"]}
 
 The shipped `reach` clip (configs/motion_reach.toml: 56-DoF floating humanoid, 121 frames at 30 fps,
 right hand along a 0.36 × 0.24 m figure-eight with sine ease-in/out, both feet held as 9D poses, the
-eyes aimed at the hand). Warm: each frame starts from the previous frame's solution; cold: every frame
-from the start pose (`ik.warm = false`). "ipopt warm_start" also sets IPOPT's `warm_start` option (barrier
-started at μ = 1e-8): with the default barrier (μ = 0.1) IPOPT moves away from the previous frame's pose
-before converging, so its warm frames still jump and its cold frames land on a different posture of the
+eyes aimed at the hand). Warm: each frame starts from the previous frame's solution; cold: every
+frame
+from the start pose (`ik.warm = false`). "ipopt warm_start" also sets IPOPT's `warm_start` option
+(barrier
+started at μ = 1e-8): with the default barrier (μ = 0.1) IPOPT moves away from the previous frame's
+pose
+before converging, so its warm frames still jump and its cold frames land on a different posture of
+the
 redundant figure in most frames. Solve times exclude building the problem and preparing the back end
 (once per clip). A jump is max |θₖ − θₖ₋₁| over the joints between consecutive frames.
 """

@@ -54,10 +54,17 @@ ROOT = HERE.parents[1]
 OUT = ROOT / "reports" / "motion"
 #: (label, back end, extra settings, modes): IPOPT also with its warm_start option (the barrier
 #: started at mu = 1e-8 instead of 0.1, so it stays near the previous frame's solution).
-SOLVERS = [("sqp-gauss-newton", "sqp-gauss-newton", "", ("warm", "cold")), ("dls", "dls", "", ("warm", "cold")),
-           ("ipopt", "ipopt", "", ("warm", "cold")), ("ipopt warm_start", "ipopt", ", warm_start = true", ("warm",)),
-           ("zhao-badler", "zhao-badler", "", ("warm", "cold")), ("nlopt-lbfgs", "nlopt-lbfgs", "", ("warm", "cold"))]
-CR_POINTS = np.array([[0, 0, 0], [2.0, 0, 0], [2.2, 0.3, 0], [1.5, 1.2, 0.5], [0, 1.0, 1.0], [-0.3, 0.2, 0.8]])
+SOLVERS = [
+    ("sqp-gauss-newton", "sqp-gauss-newton", "", ("warm", "cold")),
+    ("dls", "dls", "", ("warm", "cold")),
+    ("ipopt", "ipopt", "", ("warm", "cold")),
+    ("ipopt warm_start", "ipopt", ", warm_start = true", ("warm",)),
+    ("zhao-badler", "zhao-badler", "", ("warm", "cold")),
+    ("nlopt-lbfgs", "nlopt-lbfgs", "", ("warm", "cold")),
+]
+CR_POINTS = np.array(
+    [[0, 0, 0], [2.0, 0, 0], [2.2, 0.3, 0], [1.5, 1.2, 0.5], [0, 1.0, 1.0], [-0.3, 0.2, 0.8]]
+)
 
 
 class Parabola:
@@ -67,6 +74,7 @@ class Parabola:
     length = np.sqrt(5) / 2 + np.arcsinh(2) / 4
 
     def derivative(self, u):
+        """dQ/du = (1, 2u, 0), shape ``u.shape + (3,)``."""
         u = np.asarray(u, dtype=float)
         return np.stack([np.ones_like(u), 2 * u, np.zeros_like(u)], -1)
 
@@ -75,35 +83,74 @@ def _quad_length(path, a=None, b=None) -> float:
     a = path.breaks[0] if a is None else a
     b = path.breaks[-1] if b is None else b
     pts = [p for p in path.breaks if a < p < b]
-    return quad(lambda x: np.linalg.norm(path.derivative(x)), a, b, epsabs=1e-13, epsrel=1e-13, limit=500,
-                points=pts or None)[0]
+    return quad(
+        lambda x: np.linalg.norm(path.derivative(x)),
+        a,
+        b,
+        epsabs=1e-13,
+        epsrel=1e-13,
+        limit=500,
+        points=pts or None,
+    )[0]
 
 
 # ---- 1. arc length ---------------------------------------------------------------------------
 def arclength_study() -> pd.DataFrame:
     cr = motion_path("catmull-rom", CR_POINTS)
-    paths = {"parabola (closed form)": (Parabola(), Parabola.length),
-             "Catmull-Rom, 5 pieces (quad reference)": (cr, _quad_length(cr))}
+    paths = {
+        "parabola (closed form)": (Parabola(), Parabola.length),
+        "Catmull-Rom, 5 pieces (quad reference)": (cr, _quad_length(cr)),
+    }
     rows = []
     for name, (path, ref) in paths.items():
         for n in (2, 3, 4, 5, 8):
             for m in (1, 2, 4, 8, 16, 32, 64):
                 length, evals = fixed_rule_length(path, n, m)
-                rows.append({"path": name, "method": f"fixed, {n} points", "order": n, "subdivisions": m,
-                             "tol": np.nan, "evaluations": evals, "length": length, "reference": ref,
-                             "rel_error": abs(length - ref) / ref})
+                rows.append(
+                    {
+                        "path": name,
+                        "method": f"fixed, {n} points",
+                        "order": n,
+                        "subdivisions": m,
+                        "tol": np.nan,
+                        "evaluations": evals,
+                        "length": length,
+                        "reference": ref,
+                        "rel_error": abs(length - ref) / ref,
+                    }
+                )
         for tol in (1e-4, 1e-6, 1e-8, 1e-10, 1e-12):
             t = arc_length_table(path, tol=tol)
-            rows.append({"path": name, "method": "adaptive, 5 points", "order": 5, "subdivisions": len(t.u) - 1,
-                         "tol": tol, "evaluations": t.evaluations, "length": t.length, "reference": ref,
-                         "rel_error": abs(t.length - ref) / ref})
+            rows.append(
+                {
+                    "path": name,
+                    "method": "adaptive, 5 points",
+                    "order": 5,
+                    "subdivisions": len(t.u) - 1,
+                    "tol": tol,
+                    "evaluations": t.evaluations,
+                    "length": t.length,
+                    "reference": ref,
+                    "rel_error": abs(t.length - ref) / ref,
+                }
+            )
         if name.startswith("Catmull"):  # the inverse u(s) on the default table
             t = arc_length_table(path)
             s = np.linspace(0, t.length, 10001)
             inv = np.max(np.abs(t.distance(t.parameter(s)) - s)) / t.length
-            rows.append({"path": name, "method": "inverse u(s), default table", "order": 5,
-                         "subdivisions": len(t.u) - 1, "tol": 1e-12, "evaluations": t.evaluations,
-                         "length": t.length, "reference": ref, "rel_error": inv})
+            rows.append(
+                {
+                    "path": name,
+                    "method": "inverse u(s), default table",
+                    "order": 5,
+                    "subdivisions": len(t.u) - 1,
+                    "tol": 1e-12,
+                    "evaluations": t.evaluations,
+                    "length": t.length,
+                    "reference": ref,
+                    "rel_error": inv,
+                }
+            )
     return pd.DataFrame(rows)
 
 
@@ -112,15 +159,31 @@ def speed_study() -> pd.DataFrame:
     path = motion_path("catmull-rom", CR_POINTS)
     rows = []
     t = frame_times(4.0, 30)
-    for vname, v in (("constant", velocity_curve("constant")), ("sine in-out", velocity_curve("sine"))):
+    for vname, v in (
+        ("constant", velocity_curve("constant")),
+        ("sine in-out", velocity_curve("sine")),
+    ):
         m = path_motion(path, v, 4.0)
         mid = 0.5 * (t[1:] + t[:-1])
-        for timing, u in (("arc length (the seed's steps)", m.parameter(t)), ("naive u = sigma(t/T)", m.naive_parameter(t))):
-            ds = np.array([_quad_length(path, a, b) for a, b in zip(u[:-1], u[1:])])
-            intended = np.diff(m.distance(t)) / np.diff(t)  # the velocity curve's mean over each frame
+        for timing, u in (
+            ("arc length (the seed's steps)", m.parameter(t)),
+            ("naive u = sigma(t/T)", m.naive_parameter(t)),
+        ):
+            ds = np.array([_quad_length(path, a, b) for a, b in zip(u[:-1], u[1:], strict=False)])
+            intended = np.diff(m.distance(t)) / np.diff(
+                t
+            )  # the velocity curve's mean over each frame
             for k in range(len(mid)):
-                rows.append({"velocity": vname, "timing": timing, "t": mid[k], "speed": ds[k] / np.diff(t)[k],
-                             "intended": intended[k], "mean_speed": m.length / 4.0})
+                rows.append(
+                    {
+                        "velocity": vname,
+                        "timing": timing,
+                        "t": mid[k],
+                        "speed": ds[k] / np.diff(t)[k],
+                        "intended": intended[k],
+                        "mean_speed": m.length / 4.0,
+                    }
+                )
     return pd.DataFrame(rows)
 
 
@@ -132,18 +195,26 @@ def orientation_study() -> pd.DataFrame:
     n = 400
     t = np.linspace(0, 2.0, n + 1)  # two seconds, one key per second
     kappa = t.copy()
-    methods = {"matrix lerp (comparison)": matrix_lerp(keys, kappa),
-               "Euler lerp ZYX (comparison)": quat_to_matrix(euler_lerp(keys, kappa)),
-               "slerp": quat_to_matrix(interpolate_keys(keys, kappa, "slerp")),
-               "squad": quat_to_matrix(interpolate_keys(keys, kappa, "squad"))}
+    methods = {
+        "matrix lerp (comparison)": matrix_lerp(keys, kappa),
+        "Euler lerp ZYX (comparison)": quat_to_matrix(euler_lerp(keys, kappa)),
+        "slerp": quat_to_matrix(interpolate_keys(keys, kappa, "slerp")),
+        "squad": quat_to_matrix(interpolate_keys(keys, kappa, "squad")),
+    }
     rows = []
     dt = t[1] - t[0]
     for name, R in methods.items():
         det = np.linalg.det(R)
         w = angular_speed(R, dt)
         for k in range(n):
-            rows.append({"method": name, "t": 0.5 * (t[k] + t[k + 1]), "det": 0.5 * (det[k] + det[k + 1]),
-                         "angular_speed": w[k]})
+            rows.append(
+                {
+                    "method": name,
+                    "t": 0.5 * (t[k] + t[k + 1]),
+                    "det": 0.5 * (det[k] + det[k + 1]),
+                    "angular_speed": w[k],
+                }
+            )
     return pd.DataFrame(rows)
 
 
@@ -155,7 +226,11 @@ def ik_study(frames: int | None) -> pd.DataFrame:
         for mode, warm in (("warm", "true"), ("cold", "false")):
             if mode not in modes:
                 continue
-            sets = [f'ik.solver="{solver}"', f"ik.warm={warm}", f"ik.settings={{max_iter = 100{extra}}}"]
+            sets = [
+                f'ik.solver="{solver}"',
+                f"ik.warm={warm}",
+                f"ik.settings={{max_iter = 100{extra}}}",
+            ]
             if frames:
                 sets.append(f"motion.fps={frames / 4.0}")
             cfg = load_motion_config(base, sets)
@@ -163,19 +238,39 @@ def ik_study(frames: int | None) -> pd.DataFrame:
             clip = animate(cfg)
             wall = time.perf_counter() - t0
             d = clip.diagnostics
-            print(f"  {label:20s} {mode}: {wall:5.1f} s, {int(d['ok'].sum())}/{clip.n_frames} solved", flush=True)
+            print(
+                f"  {label:20s} {mode}: {wall:5.1f} s, {int(d['ok'].sum())}/{clip.n_frames} solved",
+                flush=True,
+            )
             for k in range(clip.n_frames):
-                rows.append({"solver": label, "backend": solver, "mode": mode, "frame": k, "t": clip.times[k], "ok": bool(d["ok"][k]),
-                             "status": d["status"][k], "iterations": int(d["iterations"][k]),
-                             "solve_time": float(d["solve_time"][k]), "jump": float(d["jump"][k]),
-                             "error_position": float(d.get("error_position", np.full(clip.n_frames, np.nan))[k])})
+                rows.append(
+                    {
+                        "solver": label,
+                        "backend": solver,
+                        "mode": mode,
+                        "frame": k,
+                        "t": clip.times[k],
+                        "ok": bool(d["ok"][k]),
+                        "status": d["status"][k],
+                        "iterations": int(d["iterations"][k]),
+                        "solve_time": float(d["solve_time"][k]),
+                        "jump": float(d["jump"][k]),
+                        "error_position": float(
+                            d.get("error_position", np.full(clip.n_frames, np.nan))[k]
+                        ),
+                    }
+                )
     return pd.DataFrame(rows)
 
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--frames", type=int, default=None, help="frames per IK clip (default: the config's 121)")
-    ap.add_argument("--report-only", action="store_true", help="redraw from the CSVs in reports/motion")
+    ap.add_argument(
+        "--frames", type=int, default=None, help="frames per IK clip (default: the config's 121)"
+    )
+    ap.add_argument(
+        "--report-only", action="store_true", help="redraw from the CSVs in reports/motion"
+    )
     args = ap.parse_args(argv)
     from report import write_report  # experiments/motion/report.py
 
@@ -194,12 +289,22 @@ def main(argv=None) -> int:
         print("IK-driven clips ...", flush=True)
         ik_study(args.frames).to_csv(OUT / "ik_frames.csv", index=False)
         for name in ("keyframes", "reach", "snake"):  # clips for the filmstrips
-            animate(load_motion_config(ROOT / "configs" / f"motion_{name}.toml")).write_frames(OUT / f"clip_{name}.csv")
+            animate(load_motion_config(ROOT / "configs" / f"motion_{name}.toml")).write_frames(
+                OUT / f"clip_{name}.csv"
+            )
         commit, dirty = metadata.git_commit(ROOT)
-        meta = {"finished": metadata.now(), "git_commit": commit, "git_dirty": dirty, "machine": metadata.machine(),
-                "versions": metadata.versions(), "wall_time": time.perf_counter() - t0,
-                "load_before": load0, "load_after": os.getloadavg()[0],
-                "command": "python experiments/motion/run.py" + (f" --frames {args.frames}" if args.frames else "")}
+        meta = {
+            "finished": metadata.now(),
+            "git_commit": commit,
+            "git_dirty": dirty,
+            "machine": metadata.machine(),
+            "versions": metadata.versions(),
+            "wall_time": time.perf_counter() - t0,
+            "load_before": load0,
+            "load_after": os.getloadavg()[0],
+            "command": "python experiments/motion/run.py"
+            + (f" --frames {args.frames}" if args.frames else ""),
+        }
         (OUT / "meta.json").write_text(json.dumps(meta, indent=1, default=str) + "\n")
     write_report(OUT, meta)
     print(f"wrote {OUT / 'README.md'}")

@@ -11,16 +11,44 @@ from nlpik.cli import main
 from nlpik.figure.bvh import load_bvh
 from nlpik.motion.clip import read_frames
 
-SHORT = ["--set", "motion.duration=0.4", "--set", "motion.fps=10", "--set", "video.size=[96, 80]", "--quiet"]
+SHORT = [
+    "--set",
+    "motion.duration=0.4",
+    "--set",
+    "motion.fps=10",
+    "--set",
+    "video.size=[96, 80]",
+    "--quiet",
+]
 
 
-@pytest.mark.parametrize("name,short,n", [
-    ("keyframes", ["--set", "motion.fps=2", "--set", "video.size=[96, 80]", "--quiet"], 9),  # keys span 4 s
-    ("reach", SHORT, 5), ("snake", SHORT, 5)])
+@pytest.mark.parametrize(
+    "name,short,n",
+    [
+        (
+            "keyframes",
+            ["--set", "motion.fps=2", "--set", "video.size=[96, 80]", "--quiet"],
+            9,
+        ),  # keys span 4 s
+        ("reach", SHORT, 5),
+        ("snake", SHORT, 5),
+    ],
+)
 def test_shipped_configs_run_short(tmp_path, capsys, name, short, n):
     out = tmp_path / f"{name}.gif"
-    rc = main(["animate", name, "-o", str(out), "--bvh", str(tmp_path / "c.bvh"),
-               "--frames", str(tmp_path / "f.parquet"), *short])
+    rc = main(
+        [
+            "animate",
+            name,
+            "-o",
+            str(out),
+            "--bvh",
+            str(tmp_path / "c.bvh"),
+            "--frames",
+            str(tmp_path / "f.parquet"),
+            *short,
+        ]
+    )
     text = capsys.readouterr().out
     assert rc == 0, text
     assert f"{n} frames" in text and "largest joint jump" in text and out.stat().st_size > 0
@@ -39,7 +67,9 @@ def test_no_config_runs_the_default_and_fps_overrides(tmp_path, capsys):
     assert np.allclose(read_frames(tmp_path / "f.csv")["time"], [0, 0.2, 0.4])
 
 
-@pytest.mark.skipif(importlib.util.find_spec("imageio_ffmpeg") is None, reason="imageio-ffmpeg not installed")
+@pytest.mark.skipif(
+    importlib.util.find_spec("imageio_ffmpeg") is None, reason="imageio-ffmpeg not installed"
+)
 def test_mp4_is_written(tmp_path):
     import imageio.v2 as imageio
 
@@ -65,20 +95,25 @@ kind = "position"
 site = "tip"
 path = { kind = "linear", points = [[0.6, 0.3, 0.0], [3.0, 0.3, 0.0]] }
 """)
-    rc = main(["animate", str(cfg), "--no-video", "--frames", str(tmp_path / "f.parquet"), "--quiet"])
+    rc = main(
+        ["animate", str(cfg), "--no-video", "--frames", str(tmp_path / "f.parquet"), "--quiet"]
+    )
     text = capsys.readouterr().out
     assert rc == 1 and "IK FAILED on" in text
     table = read_frames(tmp_path / "f.parquet")
     assert not table["ok"].iloc[-1] and table["ok"].iloc[0]
 
 
-@pytest.mark.parametrize("args,needle", [
-    (["-o", "x.avi"], "unknown video format '.avi'"),
-    (["--bvh", "x.txt"], "must end in .bvh"),
-    (["--frames", "x.xlsx"], "unknown table format"),
-    (["--fps", "-1"], "--fps: must be a positive"),
-    (["nosuch"], "no such motion config file; shipped motion configs: keyframes, reach, snake"),
-])
+@pytest.mark.parametrize(
+    "args,needle",
+    [
+        (["-o", "x.avi"], "unknown video format '.avi'"),
+        (["--bvh", "x.txt"], "must end in .bvh"),
+        (["--frames", "x.xlsx"], "unknown table format"),
+        (["--fps", "-1"], "--fps: must be a positive"),
+        (["nosuch"], "no such motion config file; shipped motion configs: keyframes, reach, snake"),
+    ],
+)
 def test_bad_arguments_exit_2_with_one_line(capsys, args, needle):
     argv = ["animate", *(args if args[0] == "nosuch" else ["snake", *args]), "--quiet"]
     assert main(argv) == 2

@@ -1,5 +1,8 @@
-"""Arc length against closed forms (line, circle, helix, parabola) and a high-resolution scipy
-quadrature; the inverse u(s) to 1e-9 of the length."""
+"""Arc length against closed forms and a reference; the inverse u(s).
+
+Arc length against closed forms (line, circle, helix, parabola) and a high-resolution scipy
+quadrature; the inverse u(s) to 1e-9 of the length.
+"""
 
 from __future__ import annotations
 
@@ -15,21 +18,25 @@ from nlpik.motion.paths import motion_path
 class Curve:
     """A parametric test curve Q(u), u in [0, 1], with an analytic derivative."""
 
-    def __init__(self, f, df, pieces=1):
+    def __init__(self, f, df, pieces=1):  # noqa: D107
         self.f, self.df = f, df
         self.breaks = np.linspace(0, 1, pieces + 1)
 
-    def value(self, u):
+    def value(self, u):  # noqa: D102
         return self.f(np.asarray(u, dtype=float))
 
-    def derivative(self, u):
+    def derivative(self, u):  # noqa: D102
         return self.df(np.asarray(u, dtype=float))
 
 
 def helix(r, c, turns):
     w = 2 * np.pi * turns
-    return Curve(lambda u: np.stack([r * np.cos(w * u), r * np.sin(w * u), c * u], -1),
-                 lambda u: np.stack([-r * w * np.sin(w * u), r * w * np.cos(w * u), c * np.ones_like(u)], -1))
+    return Curve(
+        lambda u: np.stack([r * np.cos(w * u), r * np.sin(w * u), c * u], -1),
+        lambda u: np.stack(
+            [-r * w * np.sin(w * u), r * w * np.cos(w * u), c * np.ones_like(u)], -1
+        ),
+    )
 
 
 def test_line_length_is_the_sum_of_its_segments():
@@ -50,7 +57,9 @@ def test_circle_and_helix_lengths_are_closed_form():
 
 def test_parabola_length_is_closed_form():
     # Q(u) = (u, u^2, 0): L = [u sqrt(1 + 4u^2)/2 + asinh(2u)/4] from 0 to 1
-    par = Curve(lambda u: np.stack([u, u * u, 0 * u], -1), lambda u: np.stack([1 + 0 * u, 2 * u, 0 * u], -1))
+    par = Curve(
+        lambda u: np.stack([u, u * u, 0 * u], -1), lambda u: np.stack([1 + 0 * u, 2 * u, 0 * u], -1)
+    )
     exact = np.sqrt(5) / 2 + np.arcsinh(2) / 4
     t = arc_length_table(par)
     assert t.length == pytest.approx(exact, rel=1e-13)
@@ -61,11 +70,30 @@ def test_parabola_length_is_closed_form():
 
 @pytest.mark.parametrize("kind", ["catmull-rom", "natural", "bspline", "bezier"])
 def test_spline_length_matches_high_resolution_quadrature_and_inverts_to_1e9(kind):
-    P = np.array([[0, 0, 0], [1, 0.2, 0], [1.5, 1, 0.3], [0.5, 1.6, 0.8], [-0.4, 1, 1], [0, 0, 0.4], [0.3, -0.5, 0]])
+    P = np.array(
+        [
+            [0, 0, 0],
+            [1, 0.2, 0],
+            [1.5, 1, 0.3],
+            [0.5, 1.6, 0.8],
+            [-0.4, 1, 1],
+            [0, 0, 0.4],
+            [0.3, -0.5, 0],
+        ]
+    )
     path = motion_path(kind, P)
     table = arc_length_table(path)
-    ref = sum(quad(lambda x: np.linalg.norm(path.derivative(x)), a, b, epsabs=1e-13, epsrel=1e-13, limit=500)[0]
-              for a, b in zip(path.breaks[:-1], path.breaks[1:]))
+    ref = sum(
+        quad(
+            lambda x: np.linalg.norm(path.derivative(x)),
+            a,
+            b,
+            epsabs=1e-13,
+            epsrel=1e-13,
+            limit=500,
+        )[0]
+        for a, b in zip(path.breaks[:-1], path.breaks[1:], strict=False)
+    )
     assert table.length == pytest.approx(ref, rel=1e-12)
     s = np.linspace(0, table.length, 2001)
     u = table.parameter(s)
@@ -73,7 +101,14 @@ def test_spline_length_matches_high_resolution_quadrature_and_inverts_to_1e9(kin
     assert np.max(np.abs(table.distance(u) - s)) <= 1e-9 * table.length
     # and against the independent quadrature at a few points
     for uk in u[::400]:
-        ref_s = quad(lambda x: np.linalg.norm(path.derivative(x)), 0, uk, epsabs=1e-13, limit=500, points=path.breaks)[0]
+        ref_s = quad(
+            lambda x: np.linalg.norm(path.derivative(x)),
+            0,
+            uk,
+            epsabs=1e-13,
+            limit=500,
+            points=path.breaks,
+        )[0]
         assert table.distance(uk) == pytest.approx(ref_s, abs=1e-10)
 
 

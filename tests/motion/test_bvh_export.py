@@ -21,7 +21,9 @@ def test_a_bvh_figure_round_trips_exactly(tmp_path):
     assert back.frame_time == pytest.approx(clip.frame_time, rel=1e-15)
 
 
-@pytest.mark.parametrize("fig", [humanoid(), humanoid(root="floating"), chain(12)], ids=lambda f: f.name)
+@pytest.mark.parametrize(
+    "fig", [humanoid(), humanoid(root="floating"), chain(12)], ids=lambda f: f.name
+)
 def test_builtin_figures_round_trip_by_name(tmp_path, fig):
     Q = fig.random_q(3, n=6)
     back = load_bvh(write_bvh(fig, Q, 1 / 24, tmp_path / "f.bvh"))

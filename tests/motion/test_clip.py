@@ -16,8 +16,12 @@ def clip():
     fig = chain(5)
     t = np.arange(12) / 24
     Q = 0.4 * np.sin(np.outer(t, np.arange(1, 6)))
-    diag = {"ok": np.array([True] * 11 + [False]), "status": np.array(["success"] * 11 + ["max_iter"]),
-            "iterations": np.arange(12.0), "solve_time": np.full(12, 1e-3)}
+    diag = {
+        "ok": np.array([True] * 11 + [False]),
+        "status": np.array(["success"] * 11 + ["max_iter"]),
+        "iterations": np.arange(12.0),
+        "solve_time": np.full(12, 1e-3),
+    }
     return Clip("c", fig, t, Q, diag)
 
 
@@ -43,7 +47,9 @@ def test_summary_counts_failed_frames_and_the_largest_jump():
 def test_bvh_through_the_clip(tmp_path):
     c = clip()
     back = load_bvh(c.write_bvh(tmp_path / "c.bvh"))
-    assert np.max(np.abs(back.frames - c.frames)) < 1e-9 and back.frame_time == pytest.approx(1 / 24)
+    assert np.max(np.abs(back.frames - c.frames)) < 1e-9 and back.frame_time == pytest.approx(
+        1 / 24
+    )
 
 
 def test_bad_clips_and_formats():

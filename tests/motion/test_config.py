@@ -1,5 +1,8 @@
-"""Motion configs: the shipped ones load (and equal their embedded copies); bad input gives one
-line naming the file, the key path and what is valid."""
+"""Motion configs: shipped ones load, bad input is one line.
+
+Motion configs: the shipped ones load (and equal their embedded copies); bad input gives one
+line naming the file, the key path and what is valid.
+"""
 
 from __future__ import annotations
 
@@ -62,31 +65,55 @@ def test_a_keyframed_and_an_ik_config(tmp_path):
     assert k.mode == "keyframes" and len(k.keyframes.times) == 2
     assert k.keyframes.poses[1, k.figure.dof_index["right_elbow"]] == pytest.approx(np.radians(-60))
     i = load(tmp_path, IK)
-    assert i.mode == "ik" and i.ik.solver == "dls" and i.ik.tracks[0].motion.path.kind == "catmull-rom"
+    assert (
+        i.mode == "ik" and i.ik.solver == "dls" and i.ik.tracks[0].motion.path.kind == "catmull-rom"
+    )
 
 
 BAD = [
     # (edit of the text, expected pieces of the message)
-    (KEYED + '[velocity]\nkind = "keys"\nkeys = [[0.2, 0.5], [0.6, 0.3]]\n',
-     ["velocity.keys[1]", "decreases", "must not decrease"]),
-    (IK.replace("[0.8, 0.3, 0.1], [0.6, 0.5, 0.2]", "[1, 0, 0], [1, 0, 0]"),
-     ["ik.goals[0].path", "zero-length path"]),
+    (
+        KEYED + '[velocity]\nkind = "keys"\nkeys = [[0.2, 0.5], [0.6, 0.3]]\n',
+        ["velocity.keys[1]", "decreases", "must not decrease"],
+    ),
+    (
+        IK.replace("[0.8, 0.3, 0.1], [0.6, 0.5, 0.2]", "[1, 0, 0], [1, 0, 0]"),
+        ["ik.goals[0].path", "zero-length path"],
+    ),
     (KEYED.replace("time = 1.0", "time = 0.0"), ["keyframes[1].time", "repeats keyframes[0].time"]),
-    (KEYED.replace('pose = "rest"', "values = [0, 0, 0]"),
-     ["keyframes[0].values", "has 3 numbers", "has 50 joint coordinates"]),
-    (KEYED.replace("right_elbow = -60", "right_elbw = -60"),
-     ["keyframes[1].joints.right_elbw", "did you mean 'right_elbow'", "valid joints"]),
+    (
+        KEYED.replace('pose = "rest"', "values = [0, 0, 0]"),
+        ["keyframes[0].values", "has 3 numbers", "has 50 joint coordinates"],
+    ),
+    (
+        KEYED.replace("right_elbow = -60", "right_elbw = -60"),
+        ["keyframes[1].joints.right_elbw", "did you mean 'right_elbow'", "valid joints"],
+    ),
     (KEYED.replace("duration = 2.0", "duration = -2.0"), ["motion.duration", "must be > 0"]),
     (KEYED.replace("fps = 10", "fps = -5"), ["motion.fps", "must be > 0"]),
-    (KEYED.replace("fps = 10", "fsp = 10"), ["motion.fsp", "unknown key (did you mean 'fps'?)", "valid keys"]),
-    (KEYED + '[inbetween]\nrotation = "lerp"\n', ["inbetween.rotation", "must be one of 'squad', 'slerp'"]),
+    (
+        KEYED.replace("fps = 10", "fsp = 10"),
+        ["motion.fsp", "unknown key (did you mean 'fps'?)", "valid keys"],
+    ),
+    (
+        KEYED + '[inbetween]\nrotation = "lerp"\n',
+        ["inbetween.rotation", "must be one of 'squad', 'slerp'"],
+    ),
     (KEYED.replace("time = 1.0", "time = 3.0"), ["keyframes[1].time", "after the clip's end"]),
-    (KEYED + '[root]\npath = { kind = "linear", points = [[0, 0, 0], [1, 0, 0]] }\n',
-     ["root.path", "no root translation coordinates", "BVH figures", "root = \"floating\""]),
+    (
+        KEYED + '[root]\npath = { kind = "linear", points = [[0, 0, 0], [1, 0, 0]] }\n',
+        ["root.path", "no root translation coordinates", "BVH figures", 'root = "floating"'],
+    ),
     (IK.replace('solver = "dls"', 'solver = "dsl"'), ["ik.solver", "unknown solver 'dsl'"]),
-    (IK.replace('site = "tip"', 'site = "tpi"'), ["ik.goals[0].site", "no site 'tpi'", "valid sites"]),
-    (IK.replace('kind = "catmull-rom"', 'kind = "spline"'), ["ik.goals[0].path.kind", "must be one of"]),
-    (IK + "[[keyframes]]\ntime = 0\npose = \"rest\"\n", ["either [[keyframes]]", "or [ik]"]),
+    (
+        IK.replace('site = "tip"', 'site = "tpi"'),
+        ["ik.goals[0].site", "no site 'tpi'", "valid sites"],
+    ),
+    (
+        IK.replace('kind = "catmull-rom"', 'kind = "spline"'),
+        ["ik.goals[0].path.kind", "must be one of"],
+    ),
+    (IK + '[[keyframes]]\ntime = 0\npose = "rest"\n', ["either [[keyframes]]", "or [ik]"]),
 ]
 
 
@@ -110,7 +137,7 @@ def test_a_root_path_drives_a_bvh_figure(tmp_path):
 duration = 1.0
 fps = 20
 [figure]
-file = "{sample_path('walk.bvh')}"
+file = "{sample_path("walk.bvh")}"
 [[keyframes]]
 time = 0.0
 joints = {{ LeftArm = [0, 0, -30] }}

@@ -26,7 +26,12 @@ def test_rmf_is_orthonormal_tangent_first_and_does_not_twist():
     # angular velocity between frames: its component along the tangent is the twist
     rel = np.einsum("nji,njk->nik", F[:-1], F[1:])  # in the body frame
     twist = 0.5 * (rel[:, 2, 1] - rel[:, 1, 2])  # about the body's first axis (the tangent)
-    turn = np.linalg.norm(np.stack([rel[:, 0, 2] - rel[:, 2, 0], rel[:, 1, 0] - rel[:, 0, 1]], 1), axis=1) / 2
+    turn = (
+        np.linalg.norm(
+            np.stack([rel[:, 0, 2] - rel[:, 2, 0], rel[:, 1, 0] - rel[:, 0, 1]], 1), axis=1
+        )
+        / 2
+    )
     assert np.max(np.abs(twist / turn)) < 1e-3
     # the up frame on the same helix does twist (about 0.3 rad per rad of turn)
     G = path_frames(path, u, method="up")
@@ -43,7 +48,9 @@ def test_rmf_of_a_planar_curve_keeps_the_plane_normal():
 def test_up_frame_keeps_up_and_refuses_a_vertical_tangent():
     P = np.array([[0, 0, 0], [1, 1, 0.2], [2, 0, 0.4], [3, 1, 0.1]], float)
     F = path_frames(motion_path("catmull-rom", P), np.linspace(0, 1, 30), method="up")
-    assert np.allclose(np.einsum("nij,j->ni", F, [0, 0, 1])[:, 2], 0.0, atol=1e-12)  # up in the (t, n) plane
+    assert np.allclose(
+        np.einsum("nij,j->ni", F, [0, 0, 1])[:, 2], 0.0, atol=1e-12
+    )  # up in the (t, n) plane
     vertical = motion_path("linear", [[0, 0, 0], [0, 0, 1]])
     with pytest.raises(MotionError, match="parallel to up"):
         path_frames(vertical, [0.0, 0.5], method="up")

@@ -29,15 +29,19 @@ def test_tip_follows_its_path_with_warm_starts():
     assert res.diagnostics["ok"].all()
     tip0 = kinematics(FIG).sites(FIG.rest)[0][FIG.site_index["tip"]]
     P, _ = kinematics(FIG).sites(res.frames)
-    assert np.max(np.linalg.norm(P[:, FIG.site_index["tip"]] - (tip0 + m.position(t)), axis=1)) < 1e-3
+    assert (
+        np.max(np.linalg.norm(P[:, FIG.site_index["tip"]] - (tip0 + m.position(t)), axis=1)) < 1e-3
+    )
     assert np.max(np.abs(np.diff(res.frames, axis=0))) < 0.3
 
 
 def test_hold_and_follow_targets():
     m = motion([[0.5, 0.3, 0.2], [0.4, 0.5, 0.1]])
-    tracks = [GoalTrack("tip", "path", "position", "tip", motion=m),
-              GoalTrack("mid", "hold", "position", "mid"),
-              GoalTrack("look", "follow", "aim", "base", follow="tip", offset=(0.0, 0.0, 1.0))]
+    tracks = [
+        GoalTrack("tip", "path", "position", "tip", motion=m),
+        GoalTrack("mid", "hold", "position", "mid"),
+        GoalTrack("look", "follow", "aim", "base", follow="tip", offset=(0.0, 0.0, 1.0)),
+    ]
     t = frame_times(1.0, 4)
     q0 = FIG.random_q(1) * 0.2
     soft, _ = goals_per_frame(FIG, tracks, t, q0)
@@ -61,12 +65,15 @@ def test_failing_frames_are_flagged_not_hidden():
     assert res.diagnostics["error_position"][-1] > 1.0
 
 
-@pytest.mark.parametrize("track,needle", [
-    (GoalTrack("a", "path", "aim", "tip"), "a path goal is one of 'position', 'pose'"),
-    (GoalTrack("a", "hold", "position", "hand"), "no site 'hand'"),
-    (GoalTrack("a", "follow", "aim", "tip", follow="nobody"), "no other goal named 'nobody'"),
-    (GoalTrack("a", "drag", "position", "tip"), "unknown mode 'drag'"),
-])
+@pytest.mark.parametrize(
+    "track,needle",
+    [
+        (GoalTrack("a", "path", "aim", "tip"), "a path goal is one of 'position', 'pose'"),
+        (GoalTrack("a", "hold", "position", "hand"), "no site 'hand'"),
+        (GoalTrack("a", "follow", "aim", "tip", follow="nobody"), "no other goal named 'nobody'"),
+        (GoalTrack("a", "drag", "position", "tip"), "unknown mode 'drag'"),
+    ],
+)
 def test_bad_tracks_are_refused(track, needle):
     with pytest.raises(MotionError, match=needle.replace("(", r"\(").replace("'", "'")):
         check_tracks(FIG, [track])

@@ -1,5 +1,8 @@
-"""Keyframed figures: keys hit exactly, holds, ball joints through slerp of their rotation (checked
-against scipy on FK), scalars by the cubic, limits clamped and reported, bad keys refused."""
+"""Keyframed figures: keys, holds, ball joints, scalars, limits, errors.
+
+Keys hit exactly, holds, ball joints through slerp of their rotation (checked
+against scipy on FK), scalars by the cubic, limits clamped and reported, bad keys refused.
+"""
 
 from __future__ import annotations
 
@@ -17,10 +20,15 @@ from nlpik.motion.trajectory import frame_times
 from nlpik.motion.velocity import velocity_curve
 
 FIG = humanoid()
-KEYS = [Keyframe(0.0, joints=(("right_shoulder", [0, -40, -30]), ("right_elbow", -30))),
-        Keyframe(1.0, joints=(("right_shoulder", [-30, -70, -60]), ("right_elbow", -90), ("neck", [10, 5, -20]))),
-        Keyframe(2.0, joints=(("right_elbow", -45),)),
-        Keyframe(3.0, joints=(("right_shoulder", [0, -20, 10]), ("right_elbow", -10)))]
+KEYS = [
+    Keyframe(0.0, joints=(("right_shoulder", [0, -40, -30]), ("right_elbow", -30))),
+    Keyframe(
+        1.0,
+        joints=(("right_shoulder", [-30, -70, -60]), ("right_elbow", -90), ("neck", [10, 5, -20])),
+    ),
+    Keyframe(2.0, joints=(("right_elbow", -45),)),
+    Keyframe(3.0, joints=(("right_shoulder", [0, -20, 10]), ("right_elbow", -10))),
+]
 
 
 def keys(units="deg"):
@@ -28,7 +36,7 @@ def keys(units="deg"):
 
 
 def local_rotation(q, joint):
-    """The joint's rotation relative to its parent link, from FK (independent of the inbetweener)."""
+    """The joint's rotation relative to its parent link, from FK (not from the inbetweener)."""
     kin = kinematics(FIG)
     _, R = kin.links(q)
     i, p = FIG.joint_index[joint], FIG.joint_index[FIG.joint(joint).parent]
@@ -40,7 +48,7 @@ def test_keys_are_hit_exactly_at_their_times(rotation):
     k = keys()
     t = frame_times(3.0, 30)
     ib = inbetween(k, t, velocity_curve("sine"), rotation)
-    for tk, q in zip(k.times, k.poses):
+    for tk, q in zip(k.times, k.poses, strict=False):
         assert np.array_equal(ib.frames[np.isclose(t, tk, atol=0)][0], q)
 
 
@@ -80,9 +88,16 @@ def test_scalar_joints_follow_the_natural_cubic_in_eased_time():
 
 def test_inbetweens_beyond_the_limits_are_clamped_and_reported():
     # the elbow's upper limit is 0: a natural cubic through -5, -140, -5 deg overshoots above 0
-    k = resolve_keyframes(FIG, [Keyframe(0, joints=(("right_elbow", -5),)), Keyframe(1, joints=(("right_elbow", -140),)),
-                                Keyframe(2, joints=(("right_elbow", -5),)), Keyframe(2.2, joints=(("right_elbow", -100),))],
-                          units="deg")
+    k = resolve_keyframes(
+        FIG,
+        [
+            Keyframe(0, joints=(("right_elbow", -5),)),
+            Keyframe(1, joints=(("right_elbow", -140),)),
+            Keyframe(2, joints=(("right_elbow", -5),)),
+            Keyframe(2.2, joints=(("right_elbow", -100),)),
+        ],
+        units="deg",
+    )
     ib = inbetween(k, frame_times(2.2, 50), velocity_curve("constant"))
     i = FIG.dof_index["right_elbow"]
     assert ib.clamped.sum() > 0 and "right_elbow" in ib.clamped_coordinates
@@ -90,16 +105,37 @@ def test_inbetweens_beyond_the_limits_are_clamped_and_reported():
     assert any("clamped" in n for n in ib.notes)
 
 
-@pytest.mark.parametrize("key,needle", [
-    ([Keyframe(0.0, values=(0.0,) * 49)], "keyframes[0].values: has 49 numbers; figure 'humanoid' has 50"),
-    ([Keyframe(0.0, joints=(("rigth_elbow", -10),))], "no joint 'rigth_elbow' (did you mean 'right_elbow'?)"),
-    ([Keyframe(0.0, joints=(("right_shoulder", [1, 2]),))], "takes 3 numbers"),
-    ([Keyframe(1.0, joints=(("neck", [0, 0, 0]),)), Keyframe(1.0, joints=(("head", [0, 0, 0]),))],
-     "keyframes[1].time: 1 s repeats keyframes[0].time"),
-    ([Keyframe(0.0, joints=(("right_elbow", 30),))], "outside the joint's limits [-150, 0] deg"),
-    ([], "at least one keyframe"),
-])
+@pytest.mark.parametrize(
+    "key,needle",
+    [
+        (
+            [Keyframe(0.0, values=(0.0,) * 49)],
+            "keyframes[0].values: has 49 numbers; figure 'humanoid' has 50",
+        ),
+        (
+            [Keyframe(0.0, joints=(("rigth_elbow", -10),))],
+            "no joint 'rigth_elbow' (did you mean 'right_elbow'?)",
+        ),
+        ([Keyframe(0.0, joints=(("right_shoulder", [1, 2]),))], "takes 3 numbers"),
+        (
+            [
+                Keyframe(1.0, joints=(("neck", [0, 0, 0]),)),
+                Keyframe(1.0, joints=(("head", [0, 0, 0]),)),
+            ],
+            "keyframes[1].time: 1 s repeats keyframes[0].time",
+        ),
+        (
+            [Keyframe(0.0, joints=(("right_elbow", 30),))],
+            "outside the joint's limits [-150, 0] deg",
+        ),
+        ([], "at least one keyframe"),
+    ],
+)
 def test_bad_keyframes_are_one_line_errors(key, needle):
     with pytest.raises(MotionError) as e:
         resolve_keyframes(FIG, key, units="deg", what="wave.toml: keyframes")
-    assert needle in str(e.value) and str(e.value).startswith("wave.toml: keyframes") and "\n" not in str(e.value)
+    assert (
+        needle in str(e.value)
+        and str(e.value).startswith("wave.toml: keyframes")
+        and "\n" not in str(e.value)
+    )

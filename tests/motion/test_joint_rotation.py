@@ -5,10 +5,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from nlpik.figure import Figure, revolute
+from nlpik.figure import Figure, humanoid, revolute
 from nlpik.figure.bvh import load_bvh
 from nlpik.figure.io import sample_path
-from nlpik.figure import humanoid
 from nlpik.kinematics import kinematics
 from nlpik.motion.joint_rotation import angles_near, davenport_ok, joint_quat, track_angles
 from nlpik.spatial import quat_to_matrix
@@ -43,8 +42,14 @@ def test_every_three_axis_joint_of_the_builtin_and_bvh_figures_converts():
 
 def test_tracking_a_full_turn_neither_wraps_nor_flips():
     axes = np.eye(3)[[2, 0, 1]]  # zxy, a BVH order
-    theta = np.stack([np.linspace(0, 4 * np.pi, 400), 0.3 * np.sin(np.linspace(0, 6, 400)),
-                      np.linspace(0, -3 * np.pi, 400)], 1)
+    theta = np.stack(
+        [
+            np.linspace(0, 4 * np.pi, 400),
+            0.3 * np.sin(np.linspace(0, 6, 400)),
+            np.linspace(0, -3 * np.pi, 400),
+        ],
+        1,
+    )
     got = track_angles(axes, joint_quat(axes, theta), theta[0])
     assert np.allclose(got, theta, atol=1e-9)
 

@@ -1,5 +1,8 @@
-"""Orientation inbetweening: slerp against scipy's Slerp and at constant angular velocity,
-degenerate inputs, squad through its keys and C1, the labelled comparisons."""
+"""Orientation inbetweening: slerp, squad and the comparisons.
+
+Orientation inbetweening: slerp against scipy's Slerp and at constant angular velocity,
+degenerate inputs, squad through its keys and C1, the labelled comparisons.
+"""
 
 from __future__ import annotations
 
@@ -46,8 +49,12 @@ def test_slerp_near_identical_and_antipodal_inputs_stay_finite_and_unit(eps):
     u = np.linspace(0, 1, 11)
     for a, b in ((p, q), (p, -q)):  # -q: the same rotation, antipodal quaternion
         out = slerp(a, b, u)
-        assert np.all(np.isfinite(out)) and np.allclose(np.linalg.norm(out, axis=1), 1.0, atol=1e-15)
-        assert np.allclose(rot(out).magnitude() * 0 + (rot(out) * rot(p).inv()).magnitude(), u * eps, atol=1e-9)
+        assert np.all(np.isfinite(out)) and np.allclose(
+            np.linalg.norm(out, axis=1), 1.0, atol=1e-15
+        )
+        assert np.allclose(
+            rot(out).magnitude() * 0 + (rot(out) * rot(p).inv()).magnitude(), u * eps, atol=1e-9
+        )
 
 
 def test_slerp_half_turn_is_finite_and_unit():
@@ -60,7 +67,9 @@ def test_slerp_half_turn_is_finite_and_unit():
 
 def test_squad_passes_through_its_keys_and_is_c1():
     keys = wxyz(Rotation.random(5, random_state=7))
-    assert np.allclose(np.abs(np.sum(interpolate_keys(keys, np.arange(5.0)) * keys, axis=1)), 1.0, atol=1e-12)
+    assert np.allclose(
+        np.abs(np.sum(interpolate_keys(keys, np.arange(5.0)) * keys, axis=1)), 1.0, atol=1e-12
+    )
     h = 1e-6
     for k in (1, 2, 3):  # angular velocity just before and just after each interior key
         a = rot(squad(keys, np.array([k - 2 * h, k - h])))

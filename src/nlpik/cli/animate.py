@@ -1,4 +1,6 @@
-"""``nlpik animate CONFIG.toml -o OUT.mp4|OUT.gif [--bvh OUT.bvh] [--frames OUT.parquet] [--fps N]``.
+"""``nlpik animate``: a motion config to video, BVH and a frames table.
+
+``nlpik animate CONFIG.toml -o OUT.mp4|OUT.gif [--bvh OUT.bvh] [--frames OUT.parquet] [--fps N]``
 
 Builds the clip of a motion config (keyframed or IK-driven, see docs/motion.md) with a progress
 bar over the frames, writes the requested outputs and prints a summary: frames, IK successes
@@ -25,24 +27,50 @@ DEFAULT = "reach"
 def register(sub: argparse._SubParsersAction) -> None:
     """Add the ``animate`` subcommand."""
     p = sub.add_parser(
-        "animate", help="animate a figure from a motion config (keyframes or IK along paths) to video/BVH",
-        description="Inbetween keyframes along motion paths with velocity curves, or solve IK per frame with "
-                    "goals moving along paths, and write the clip as video (MP4/GIF), BVH and a Parquet/CSV "
-                    "table of joint frames. Without CONFIG the embedded 'reach' config runs; 'keyframes', "
-                    "'reach' and 'snake' name the shipped configs. Exit code 1 when some frame's IK failed.",
+        "animate",
+        help="animate a figure from a motion config (keyframes or IK along paths) to video/BVH",
+        description="Inbetween keyframes along motion paths with velocity curves, or solve IK per "
+        "frame with "
+        "goals moving along paths, and write the clip as video (MP4/GIF), BVH and a Parquet/CSV "
+        "table of joint frames. Without CONFIG the embedded 'reach' config runs; 'keyframes', "
+        "'reach' and 'snake' name the shipped configs. Exit code 1 when some frame's IK failed.",
     )
-    p.add_argument("config", nargs="?", metavar="CONFIG",
-                   help=f"a motion .toml config, or a shipped one: {', '.join(BUNDLED)} (default {DEFAULT})")
-    p.add_argument("-o", "--out", type=Path, metavar="OUT.mp4|OUT.gif",
-                   help="the video to write (default runs/motion/<name>.gif)")
+    p.add_argument(
+        "config",
+        nargs="?",
+        metavar="CONFIG",
+        help=f"a motion .toml config, or a shipped one: {', '.join(BUNDLED)} (default {DEFAULT})",
+    )
+    p.add_argument(
+        "-o",
+        "--out",
+        type=Path,
+        metavar="OUT.mp4|OUT.gif",
+        help="the video to write (default runs/motion/<name>.gif)",
+    )
     p.add_argument("--no-video", action="store_true", help="write no video")
     p.add_argument("--bvh", type=Path, metavar="OUT.bvh", help="also write the clip as BVH")
-    p.add_argument("--frames", type=Path, metavar="OUT.parquet|OUT.csv",
-                   help="also write the joint frames and per-frame diagnostics as a table")
-    p.add_argument("--fps", type=float, metavar="N", help="frames per second (default: the config's motion.fps)")
-    p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", dest="overrides",
-                   help="override a config value by dotted key path, e.g. motion.duration=2 or ik.solver=dls "
-                        "(value parsed as TOML); repeatable")
+    p.add_argument(
+        "--frames",
+        type=Path,
+        metavar="OUT.parquet|OUT.csv",
+        help="also write the joint frames and per-frame diagnostics as a table",
+    )
+    p.add_argument(
+        "--fps",
+        type=float,
+        metavar="N",
+        help="frames per second (default: the config's motion.fps)",
+    )
+    p.add_argument(
+        "--set",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        dest="overrides",
+        help="override a config value by dotted key path, e.g. motion.duration=2 or ik.solver=dls "
+        "(value parsed as TOML); repeatable",
+    )
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=cmd_animate)
 
@@ -69,18 +97,25 @@ def _outputs(args: argparse.Namespace, name: str) -> Path | None:
 
     video = None if args.no_video else (args.out or Path("runs") / "motion" / f"{name}.gif")
     if video is not None and video.suffix.lower() not in VIDEO_FORMATS:
-        raise ConfigError(f"-o {video}: unknown video format {video.suffix!r}; valid: {', '.join(VIDEO_FORMATS)}")
+        raise ConfigError(
+            f"-o {video}: unknown video format {video.suffix!r}; valid: {', '.join(VIDEO_FORMATS)}"
+        )
     if args.bvh is not None and args.bvh.suffix.lower() != ".bvh":
         raise ConfigError(f"--bvh {args.bvh}: the file must end in .bvh")
     if args.frames is not None and args.frames.suffix.lower() not in FRAME_FORMATS:
-        raise ConfigError(f"--frames {args.frames}: unknown table format {args.frames.suffix!r}; valid: "
-                          f"{', '.join(FRAME_FORMATS)}")
+        raise ConfigError(
+            f"--frames {args.frames}: unknown table format {args.frames.suffix!r}; valid: "
+            f"{', '.join(FRAME_FORMATS)}"
+        )
     if args.fps is not None and not args.fps > 0:
-        raise ConfigError(f"--fps: must be a positive number of frames per second; got {args.fps:g}")
+        raise ConfigError(
+            f"--fps: must be a positive number of frames per second; got {args.fps:g}"
+        )
     return video
 
 
 def cmd_animate(args: argparse.Namespace) -> int:
+    """Run ``nlpik animate``: 0 when every frame is as asked, 1 when some IK frame failed."""
     from rich.console import Console
     from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 
@@ -92,8 +127,15 @@ def cmd_animate(args: argparse.Namespace) -> int:
     console = Console(stderr=True, width=None if sys.stderr.isatty() else 120)
     t0 = time.perf_counter()
     kind = "IK" if config.mode == "ik" else "inbetweening"
-    with Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
-                  console=console, disable=args.quiet, transient=False) as bar:
+    with Progress(
+        TextColumn("{task.description}"),
+        BarColumn(),
+        MofNCompleteColumn(),
+        TimeElapsedColumn(),
+        console=console,
+        disable=args.quiet,
+        transient=False,
+    ) as bar:
         task = bar.add_task(f"{config.name}: {kind}", total=None)
 
         def progress(k, n, result):
@@ -107,7 +149,9 @@ def cmd_animate(args: argparse.Namespace) -> int:
 
         v = config.video
         tv = time.perf_counter()
-        write_clip_video(clip, video, fps=args.fps, size=v.size, elev=v.elev, azim=v.azim, trail=v.trail)
+        write_clip_video(
+            clip, video, fps=args.fps, size=v.size, elev=v.elev, azim=v.azim, trail=v.trail
+        )
         written.append(f"video {video} ({time.perf_counter() - tv:.1f} s to render)")
     if args.bvh is not None:
         written.append(f"BVH {clip.write_bvh(args.bvh)}")
@@ -124,17 +168,29 @@ def cmd_animate(args: argparse.Namespace) -> int:
 
 def summary_text(s: dict, mode: str, wall: float) -> str:
     """The printed summary of a clip's :meth:`~nlpik.motion.clip.Clip.summary`."""
-    lines = [f"{s['name']}: {s['frames']} frames of {s['figure']} ({s['dof']} DoF), {s['duration']:g} s at "
-             f"{s['fps']:.3g} fps; made in {wall:.2f} s ({1e3 * wall / s['frames']:.2f} ms per frame)"]
+    lines = [
+        f"{s['name']}: {s['frames']} frames of {s['figure']} ({s['dof']} DoF), "
+        f"{s['duration']:g} s at "
+        f"{s['fps']:.3g} fps; made in {wall:.2f} s ({1e3 * wall / s['frames']:.2f} ms per frame)"
+    ]
     if mode == "ik":
         failed = s["failed_frames"]
-        lines.append(f"IK: {s['ik_successes']}/{s['frames']} frames solved; median {s['median_iterations']:g} "
-                     f"iterations, {1e3 * s['median_solve_time']:.2f} ms per solve (total "
-                     f"{s['total_solve_time']:.2f} s)")
+        lines.append(
+            f"IK: {s['ik_successes']}/{s['frames']} frames solved; "
+            f"median {s['median_iterations']:g} "
+            f"iterations, {1e3 * s['median_solve_time']:.2f} ms per solve (total "
+            f"{s['total_solve_time']:.2f} s)"
+        )
         if failed:
             shown = ", ".join(map(str, failed[:20])) + (" ..." if len(failed) > 20 else "")
             lines.append(f"IK FAILED on {len(failed)} frame(s): {shown}")
     else:
-        lines.append(f"clamped to joint limits: {s['clamped_frames']} frame(s), largest {s['largest_clamp']:.3g}")
-    lines.append(f"largest joint jump between frames: {s['largest_jump']:.3g} rad or m (frame {s['largest_jump_frame']})")
+        lines.append(
+            f"clamped to joint limits: {s['clamped_frames']} frame(s), "
+            f"largest {s['largest_clamp']:.3g}"
+        )
+    lines.append(
+        f"largest joint jump between frames: {s['largest_jump']:.3g} rad or m "
+        f"(frame {s['largest_jump_frame']})"
+    )
     return "\n".join(lines)

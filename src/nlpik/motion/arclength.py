@@ -108,8 +108,9 @@ class ArcLengthTable:
         return u.reshape(shape)
 
 
-def arc_length_table(path, tol: float = 1e-12, order: int = 5, max_depth: int = 40,
-                     min_intervals: int = 1) -> ArcLengthTable:
+def arc_length_table(
+    path, tol: float = 1e-12, order: int = 5, max_depth: int = 40, min_intervals: int = 1
+) -> ArcLengthTable:
     """Build the adaptive (u, s) table of ``path`` (anything with ``breaks`` and ``derivative``).
 
     Args:
@@ -129,9 +130,17 @@ def arc_length_table(path, tol: float = 1e-12, order: int = 5, max_depth: int = 
         raise MotionError(f"arc length: tol must be a positive number; got {tol!r}")
     nodes, weights = np.polynomial.legendre.leggauss(int(order))
     breaks = np.asarray(path.breaks, dtype=float)
-    edges = np.unique(np.concatenate([np.linspace(a, b, min_intervals + 1)
-                                      for a, b in zip(breaks[:-1], breaks[1:])]))
-    probe = ArcLengthTable(path, edges, np.zeros_like(edges), int(order), float(tol), 0, nodes, weights)
+    edges = np.unique(
+        np.concatenate(
+            [
+                np.linspace(a, b, min_intervals + 1)
+                for a, b in zip(breaks[:-1], breaks[1:], strict=False)
+            ]
+        )
+    )
+    probe = ArcLengthTable(
+        path, edges, np.zeros_like(edges), int(order), float(tol), 0, nodes, weights
+    )
     evals = 0
     first = probe._rule(edges[:-1], edges[1:])
     evals += first.size * order
@@ -141,7 +150,10 @@ def arc_length_table(path, tol: float = 1e-12, order: int = 5, max_depth: int = 
     width = edges[-1] - edges[0]
     # depth-first refinement with an explicit stack (intervals kept in order)
     u_out, ds_out = [edges[0]], []
-    stack = [(a, b, w, 0) for a, b, w in zip(edges[:-1][::-1], edges[1:][::-1], first[::-1])]
+    stack = [
+        (a, b, w, 0)
+        for a, b, w in zip(edges[:-1][::-1], edges[1:][::-1], first[::-1], strict=False)
+    ]
     while stack:
         a, b, whole, depth = stack.pop()
         m = 0.5 * (a + b)
@@ -152,8 +164,10 @@ def arc_length_table(path, tol: float = 1e-12, order: int = 5, max_depth: int = 
             ds_out += [halves[0], halves[1]]
             continue
         if depth >= max_depth:
-            raise MotionError(f"arc length: no convergence on u in [{a:.6g}, {b:.6g}] after {max_depth} "
-                              "halvings; the path may have a cusp there (raise tol or remove the cusp)")
+            raise MotionError(
+                f"arc length: no convergence on u in [{a:.6g}, {b:.6g}] after {max_depth} "
+                "halvings; the path may have a cusp there (raise tol or remove the cusp)"
+            )
         stack.append((m, b, halves[1], depth + 1))
         stack.append((a, m, halves[0], depth + 1))
     u = np.array(u_out)
@@ -162,12 +176,21 @@ def arc_length_table(path, tol: float = 1e-12, order: int = 5, max_depth: int = 
 
 
 def fixed_rule_length(path, order: int, subdivisions: int) -> tuple[float, int]:
-    """Length by one ``order``-point Gauss–Legendre rule on each of ``subdivisions`` equal parts
-    of every piece (no adaptivity): (length [m], |Q'| evaluations).  For accuracy-vs-cost studies."""
+    """Length by one fixed Gauss–Legendre rule: (length [m], |Q'| evaluations).
+
+    One ``order``-point rule on each of ``subdivisions`` equal parts of every piece, no
+    adaptivity; for accuracy-against-cost studies.
+    """
     nodes, weights = np.polynomial.legendre.leggauss(int(order))
     breaks = np.asarray(path.breaks, dtype=float)
-    edges = np.unique(np.concatenate([np.linspace(a, b, subdivisions + 1)
-                                      for a, b in zip(breaks[:-1], breaks[1:])]))
+    edges = np.unique(
+        np.concatenate(
+            [
+                np.linspace(a, b, subdivisions + 1)
+                for a, b in zip(breaks[:-1], breaks[1:], strict=False)
+            ]
+        )
+    )
     a, b = edges[:-1], edges[1:]
     half = 0.5 * (b - a)
     x = (0.5 * (a + b))[:, None] + half[:, None] * nodes

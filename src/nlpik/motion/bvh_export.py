@@ -40,16 +40,21 @@ def _letters(j: Joint) -> list[str]:
     for a in j.axes:
         key = tuple(float(round(v, 15)) for v in a)
         if key not in _LETTER:
-            raise MotionError(f"BVH export: joint {j.name!r} turns about {list(a)}; BVH channels are about "
-                              "the positive x, y or z axis only")
+            raise MotionError(
+                f"BVH export: joint {j.name!r} turns about {list(a)}; BVH channels are about "
+                "the positive x, y or z axis only"
+            )
         out.append(_LETTER[key])
     return out
 
 
 def _check_origin(j: Joint) -> None:
     if np.max(np.abs(np.asarray(j.origin_quat) - np.array([1.0, 0.0, 0.0, 0.0]))) > 1e-12:
-        raise MotionError(f"BVH export: joint {j.name!r} has a rotated origin (origin_quat {list(j.origin_quat)}); "
-                          "BVH offsets are translations only")
+        raise MotionError(
+            f"BVH export: joint {j.name!r} has a rotated origin "
+            f"(origin_quat {list(j.origin_quat)}); "
+            "BVH offsets are translations only"
+        )
 
 
 def _merged(figure: Figure) -> dict[str, str]:
@@ -57,10 +62,19 @@ def _merged(figure: Figure) -> dict[str, str]:
     out = {}
     for j in figure.joints:
         kids = figure.children.get(j.name, ())
-        if (j.type == "prismatic" and j.name.endswith("_position") and len(kids) == 1
-                and kids[0] == j.name[: -len("_position")]):
+        if (
+            j.type == "prismatic"
+            and j.name.endswith("_position")
+            and len(kids) == 1
+            and kids[0] == j.name[: -len("_position")]
+        ):
             k = figure.joint(kids[0])
-            at_origin = np.allclose(k.origin_xyz, 0.0, atol=0.0) and k.origin_quat == (1.0, 0.0, 0.0, 0.0)
+            at_origin = np.allclose(k.origin_xyz, 0.0, atol=0.0) and k.origin_quat == (
+                1.0,
+                0.0,
+                0.0,
+                0.0,
+            )
             if k.type == "revolute" and at_origin:
                 out[j.name] = k.name
     return out
@@ -74,9 +88,13 @@ def bvh_text(figure: Figure, frames, frame_time: float, scale: float = 0.01) -> 
     """
     frames = figure.check_q(np.atleast_2d(np.asarray(frames, dtype=float)), "BVH export: frames")
     if not (np.isfinite(frame_time) and frame_time > 0):
-        raise MotionError(f"BVH export: frame_time must be a positive number of seconds; got {frame_time!r}")
+        raise MotionError(
+            f"BVH export: frame_time must be a positive number of seconds; got {frame_time!r}"
+        )
     if not (np.isfinite(scale) and scale > 0):
-        raise MotionError(f"BVH export: scale must be a positive number (metres per file unit); got {scale!r}")
+        raise MotionError(
+            f"BVH export: scale must be a positive number (metres per file unit); got {scale!r}"
+        )
     merged = _merged(figure)
     inner = set(merged.values())
     sites: dict[str, list] = {}
@@ -110,8 +128,14 @@ def bvh_text(figure: Figure, frames, frame_time: float, scale: float = 0.01) -> 
             lines.append(f"{pad}\tCHANNELS {len(chans)} " + " ".join(chans))
         last = chain[-1].name
         for s in sites.get(last, []):
-            lines.extend([f"{pad}\tEnd Site", pad + "\t{",
-                          f"{pad}\t\tOFFSET " + " ".join(_num(v / scale) for v in s.xyz), pad + "\t}"])
+            lines.extend(
+                [
+                    f"{pad}\tEnd Site",
+                    pad + "\t{",
+                    f"{pad}\t\tOFFSET " + " ".join(_num(v / scale) for v in s.xyz),
+                    pad + "\t}",
+                ]
+            )
         for child in figure.children.get(last, ()):
             if child not in inner:
                 write(figure.joint(child), depth + 1)
@@ -128,7 +152,9 @@ def bvh_text(figure: Figure, frames, frame_time: float, scale: float = 0.01) -> 
     return "\n".join(lines) + "\n"
 
 
-def write_bvh(figure: Figure, frames, frame_time: float, path: str | Path, scale: float = 0.01) -> Path:
+def write_bvh(
+    figure: Figure, frames, frame_time: float, path: str | Path, scale: float = 0.01
+) -> Path:
     """Write :func:`bvh_text` to ``path``; returns the path."""
     path = Path(path)
     text = bvh_text(figure, frames, frame_time, scale)

@@ -51,21 +51,29 @@ class Clip:
     notes: tuple[str, ...] = ()
     meta: dict = field(default_factory=dict)
 
-    def __post_init__(self) -> None:
+    def __post_init__(self) -> None:  # noqa: D105 (checks and normalises the fields)
         t = np.asarray(self.times, dtype=float)
         q = self.figure.check_q(np.asarray(self.frames, dtype=float), f"clip {self.name!r}: frames")
         if q.ndim != 2 or len(q) != len(t) or len(t) == 0:
-            raise MotionError(f"clip {self.name!r}: need one frame per time; got {q.shape} frames for {t.shape} times")
+            raise MotionError(
+                f"clip {self.name!r}: need one frame per time; "
+                f"got {q.shape} frames for {t.shape} times"
+            )
         if np.any(np.diff(t) <= 0):
             raise MotionError(f"clip {self.name!r}: frame times must increase")
         object.__setattr__(self, "times", t)
         object.__setattr__(self, "frames", q)
-        jump = np.concatenate([[0.0], np.max(np.abs(np.diff(q, axis=0)), axis=1, initial=0.0)]) if len(q) > 1 \
+        jump = (
+            np.concatenate([[0.0], np.max(np.abs(np.diff(q, axis=0)), axis=1, initial=0.0)])
+            if len(q) > 1
             else np.zeros(1)
+        )
         diag = {"jump": jump, **{k: np.asarray(v) for k, v in self.diagnostics.items()}}
         for k, v in diag.items():
             if v.shape != t.shape:
-                raise MotionError(f"clip {self.name!r}: diagnostic {k!r} has shape {v.shape}; need {t.shape}")
+                raise MotionError(
+                    f"clip {self.name!r}: diagnostic {k!r} has shape {v.shape}; need {t.shape}"
+                )
         object.__setattr__(self, "diagnostics", diag)
 
     @property
@@ -94,8 +102,10 @@ class Clip:
         cols = {"frame": np.arange(self.n_frames), "time": self.times}
         clash = [n for n in self.figure.dof_names if n in cols or n in self.diagnostics]
         if clash:
-            raise MotionError(f"clip {self.name!r}: joint coordinate name(s) {clash} clash with the table's "
-                              "frame/time/diagnostic columns")
+            raise MotionError(
+                f"clip {self.name!r}: joint coordinate name(s) {clash} clash with the table's "
+                "frame/time/diagnostic columns"
+            )
         cols.update({n: self.frames[:, i] for i, n in enumerate(self.figure.dof_names)})
         cols.update(self.diagnostics)
         return pd.DataFrame(cols)
@@ -105,7 +115,9 @@ class Clip:
         path = Path(path)
         suffix = path.suffix.lower()
         if suffix not in FRAME_FORMATS:
-            raise MotionError(f"{path}: unknown frames format {path.suffix!r}; valid: {', '.join(FRAME_FORMATS)}")
+            raise MotionError(
+                f"{path}: unknown frames format {path.suffix!r}; valid: {', '.join(FRAME_FORMATS)}"
+            )
         path.parent.mkdir(parents=True, exist_ok=True)
         table = self.frame_table()
         if suffix == ".csv":
@@ -123,17 +135,30 @@ class Clip:
     def summary(self) -> dict:
         """Frames, IK successes, failed frames, largest joint jump, time per frame, clamps."""
         d = self.diagnostics
-        out = {"name": self.name, "figure": self.figure.name, "dof": self.figure.dof, "frames": self.n_frames,
-               "duration": self.duration, "fps": self.fps,
-               "largest_jump": float(d["jump"].max()), "largest_jump_frame": int(d["jump"].argmax())}
+        out = {
+            "name": self.name,
+            "figure": self.figure.name,
+            "dof": self.figure.dof,
+            "frames": self.n_frames,
+            "duration": self.duration,
+            "fps": self.fps,
+            "largest_jump": float(d["jump"].max()),
+            "largest_jump_frame": int(d["jump"].argmax()),
+        }
         if "status" in d:
             ok = d["ok"].astype(bool)
-            out.update(ik_successes=int(ok.sum()), failed_frames=self.failed_frames.tolist(),
-                       median_solve_time=float(np.median(d["solve_time"])),
-                       total_solve_time=float(np.sum(d["solve_time"])),
-                       median_iterations=float(np.median(d["iterations"])))
+            out.update(
+                ik_successes=int(ok.sum()),
+                failed_frames=self.failed_frames.tolist(),
+                median_solve_time=float(np.median(d["solve_time"])),
+                total_solve_time=float(np.sum(d["solve_time"])),
+                median_iterations=float(np.median(d["iterations"])),
+            )
         if "clamped" in d:
-            out.update(clamped_frames=int((d["clamped"] > 0).sum()), largest_clamp=float(d["clamp_amount"].max()))
+            out.update(
+                clamped_frames=int((d["clamped"] > 0).sum()),
+                largest_clamp=float(d["clamp_amount"].max()),
+            )
         return out
 
 

@@ -77,7 +77,9 @@ def load_motion_config(path: str | Path, overrides=(), text: str | None = None) 
         try:
             text = path.read_text()
         except OSError as exc:
-            raise ConfigError(f"{path}: cannot read the motion config: {exc.strerror or exc}") from None
+            raise ConfigError(
+                f"{path}: cannot read the motion config: {exc.strerror or exc}"
+            ) from None
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
@@ -94,9 +96,15 @@ def load_motion_config(path: str | Path, overrides=(), text: str | None = None) 
 
 def _validate(src: Source, path: Path, text: str, data: dict) -> MotionConfig:
     top = Table(src, data, "", TOP_KEYS)
-    m = Table(src, data.get("motion", {}), "motion", ("name", "description", "duration", "fps", "units"))
-    name = m.get("name", "str", path.stem, lambda v: None if v.strip() and "/" not in v else
-                 "must be a non-empty name without '/'")
+    m = Table(
+        src, data.get("motion", {}), "motion", ("name", "description", "duration", "fps", "units")
+    )
+    name = m.get(
+        "name",
+        "str",
+        path.stem,
+        lambda v: None if v.strip() and "/" not in v else "must be a non-empty name without '/'",
+    )
     duration = m.get("duration", "float", 4.0, positive)
     fps = m.get("fps", "float", 30.0, positive)
     units = m.get("units", "str", "deg", one_of(ANGLE_UNITS))
@@ -107,16 +115,33 @@ def _validate(src: Source, path: Path, text: str, data: dict) -> MotionConfig:
     scalar = ib.get("scalar", "str", "natural", one_of(SCALAR_METHODS))
     has_keys, has_ik = "keyframes" in data, "ik" in data
     if has_keys == has_ik:
-        raise top.error(None, "give either [[keyframes]] (keyframed motion, optionally with [root]) or [ik] "
-                              "(IK-driven motion)" + (", not both" if has_keys else ""))
+        raise top.error(
+            None,
+            "give either [[keyframes]] (keyframed motion, optionally with [root]) or [ik] "
+            "(IK-driven motion)" + (", not both" if has_keys else ""),
+        )
     video = video_spec(src, data.get("video", {}), figure)
-    common = dict(path=str(path), text=text, name=name, description=m.get("description", "str", ""),
-                  figure=figure, duration=duration, fps=fps, units=units, velocity=velocity,
-                  rotation=rotation, scalar=scalar, video=video)
+    common = dict(
+        path=str(path),
+        text=text,
+        name=name,
+        description=m.get("description", "str", ""),
+        figure=figure,
+        duration=duration,
+        fps=fps,
+        units=units,
+        velocity=velocity,
+        rotation=rotation,
+        scalar=scalar,
+        video=video,
+    )
     if has_ik:
         if "root" in data:
-            raise top.error("root", "[root] drives keyframed motion; in IK-driven motion move goals along "
-                                    "paths ([[ik.goals]] with path = {...})")
+            raise top.error(
+                "root",
+                "[root] drives keyframed motion; in IK-driven motion move goals along "
+                "paths ([[ik.goals]] with path = {...})",
+            )
         ik = ik_spec(src, data["ik"], figure, duration, velocity, units)
         return MotionConfig(mode="ik", ik=ik, **common)
     keys = _keyframes(src, top.get("keyframes", "list"), figure, duration, units)
@@ -130,11 +155,15 @@ def _figure(src: Source, data, base: Path) -> Figure:
     from nlpik.figure.io import load_figure
 
     if data is None:
-        raise src.error("figure", "missing [figure] table; give name = \"humanoid\" (a built-in) or "
-                                  "file = \"<path>.bvh\"")
+        raise src.error(
+            "figure",
+            'missing [figure] table; give name = "humanoid" (a built-in) or file = "<path>.bvh"',
+        )
     t = Table(src, data, "figure", ("name", "file", "params"))
     if ("name" in t) == ("file" in t):
-        raise t.error(None, "give either name = \"<built-in>\" (e.g. \"chain-30\", \"humanoid\") or file = \"<path>\"")
+        raise t.error(
+            None, 'give either name = "<built-in>" (e.g. "chain-30", "humanoid") or file = "<path>"'
+        )
     key = "name" if "name" in t else "file"
     spec = t.get(key, "str")
     source = spec if key == "name" else str((base / spec).resolve())
@@ -146,7 +175,9 @@ def _figure(src: Source, data, base: Path) -> Figure:
         raise t.error(key, f"cannot read {source}: {exc}") from None
 
 
-def _keyframes(src: Source, tables: list, figure: Figure, duration: float, units: str) -> KeyframeSet:
+def _keyframes(
+    src: Source, tables: list, figure: Figure, duration: float, units: str
+) -> KeyframeSet:
     if not tables:
         raise src.error("keyframes", "give at least one [[keyframes]] table")
     keys = []
@@ -157,11 +188,16 @@ def _keyframes(src: Source, tables: list, figure: Figure, duration: float, units
         t = Table(src, data, where, ("time", "values", "joints", "pose"))
         time = t.get("time", "float", check=lambda v: None if v >= 0 else "must be >= 0 [s]")
         if time > duration + 1e-9:
-            raise t.error("time", f"{time:g} s is after the clip's end (motion.duration = {duration:g} s)")
+            raise t.error(
+                "time", f"{time:g} s is after the clip's end (motion.duration = {duration:g} s)"
+            )
         given = [k for k in ("values", "joints", "pose") if k in t]
         if len(given) != 1:
-            raise t.error(None, "give one of values = [...] (every coordinate), joints = {name = value, ...} "
-                                "(the rest held) or pose = \"rest\"")
+            raise t.error(
+                None,
+                "give one of values = [...] (every coordinate), joints = {name = value, ...} "
+                '(the rest held) or pose = "rest"',
+            )
         if "pose" in t:
             t.get("pose", "str", check=one_of(("rest",)))
             keys.append(Keyframe(time, values=tuple(figure.rest * _to_units(figure, units))))
@@ -170,7 +206,9 @@ def _keyframes(src: Source, tables: list, figure: Figure, duration: float, units
         else:
             joints = t.get("joints", "table")
             if not joints:
-                raise t.error("joints", "name at least one joint, e.g. joints = { right_elbow = -90 }")
+                raise t.error(
+                    "joints", "name at least one joint, e.g. joints = { right_elbow = -90 }"
+                )
             keys.append(Keyframe(time, joints=tuple(joints.items())))
     return resolve_keyframes(figure, keys, units=units, what=f"{src.file}: keyframes")
 
@@ -178,7 +216,9 @@ def _keyframes(src: Source, tables: list, figure: Figure, duration: float, units
 def _to_units(figure: Figure, units: str) -> np.ndarray:
     """Factors from radians to ``units`` per coordinate (prismatic coordinates stay metres)."""
     f = 180.0 / np.pi if units == "deg" else 1.0
-    return np.array([f if j.type == "revolute" else 1.0 for j in figure.joints for _ in range(j.dof)])
+    return np.array(
+        [f if j.type == "revolute" else 1.0 for j in figure.joints for _ in range(j.dof)]
+    )
 
 
 __all__ = ["MotionConfig", "load_motion_config", "path_motion_of", "velocity_of"]

@@ -6,4 +6,4 @@ from nlpik.errors import NlpikError
 
 
 class MotionError(NlpikError, ValueError):
-    """Bad motion input; the message names the item (or config key), what is wrong and what is valid."""
+    """Bad motion input; the message names the item or key, what is wrong and what is valid."""

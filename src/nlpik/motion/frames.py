@@ -26,8 +26,10 @@ FRAME_METHODS: tuple[str, ...] = ("rmf", "up")
 def _unit(v: np.ndarray, what: str) -> np.ndarray:
     n = np.linalg.norm(v, axis=-1, keepdims=True)
     if np.any(n < 1e-12):
-        raise MotionError(f"{what}: the path's tangent vanishes (a cusp or a repeated point); "
-                          "frames need a non-zero tangent")
+        raise MotionError(
+            f"{what}: the path's tangent vanishes (a cusp or a repeated point); "
+            "frames need a non-zero tangent"
+        )
     return v / n
 
 
@@ -64,14 +66,19 @@ def path_frames(path, u, method: str = "rmf", up=(0.0, 0.0, 1.0), substeps: int 
         t = _unit(path.derivative(u), "frames")
         b = np.cross(t, up)
         if np.any(np.linalg.norm(b, axis=-1) < 1e-9):
-            raise MotionError("frames: the tangent is parallel to up somewhere; the 'up' frame is undefined "
-                              "there (use method 'rmf')")
+            raise MotionError(
+                "frames: the tangent is parallel to up somewhere; the 'up' frame is undefined "
+                "there (use method 'rmf')"
+            )
         b = b / np.linalg.norm(b, axis=-1, keepdims=True)
         n = np.cross(b, t)
         return np.stack([t, n, b], axis=-1)
     # RMF: reflect along a fine grid that contains every requested u
     k = max(int(substeps), 0) + 1
-    fine = np.concatenate([np.linspace(a, b, k, endpoint=False) for a, b in zip(u[:-1], u[1:])] + [u[-1:]])
+    fine = np.concatenate(
+        [np.linspace(a, b, k, endpoint=False) for a, b in zip(u[:-1], u[1:], strict=False)]
+        + [u[-1:]]
+    )
     x = path.value(fine)
     t = _unit(path.derivative(fine), "frames")
     r = np.empty_like(t)

@@ -38,8 +38,12 @@ from nlpik.problem import build_problem
 from nlpik.solvers import solve
 
 TRACK_MODES: tuple[str, ...] = ("path", "hold", "follow", "fixed")
-_KINDS = {"path": ("position", "pose"), "hold": ("position", "orientation", "pose"),
-          "follow": ("aim", "position"), "fixed": None}
+_KINDS = {
+    "path": ("position", "pose"),
+    "hold": ("position", "orientation", "pose"),
+    "follow": ("aim", "position"),
+    "fixed": None,
+}
 
 
 @dataclass(frozen=True, eq=False)
@@ -85,23 +89,33 @@ def check_tracks(figure: Figure, tracks: list[GoalTrack], what: str = "ik.goals"
             raise MotionError(f"{where}: unknown mode {t.mode!r}; valid: {choices(TRACK_MODES)}")
         kinds = _KINDS[t.mode]
         if kinds is not None and t.kind not in kinds:
-            raise MotionError(f"{where}.kind: a {t.mode} goal is one of {choices(kinds)}; got {t.kind!r}")
+            raise MotionError(
+                f"{where}.kind: a {t.mode} goal is one of {choices(kinds)}; got {t.kind!r}"
+            )
         if t.site not in figure.site_index:
             close = difflib.get_close_matches(t.site, list(figure.site_index), n=1)
             hint = f" (did you mean {close[0]!r}?)" if close else ""
-            raise MotionError(f"{where}.site: figure {figure.name!r} has no site {t.site!r}{hint}; "
-                              f"valid sites: {choices(figure.site_index)}")
+            raise MotionError(
+                f"{where}.site: figure {figure.name!r} has no site {t.site!r}{hint}; "
+                f"valid sites: {choices(figure.site_index)}"
+            )
         if t.mode == "follow":
             if t.follow not in names or t.follow == t.name:
-                raise MotionError(f"{where}.follow: no other goal named {t.follow!r}; valid: "
-                                  f"{choices([n for n in names if n != t.name])}")
+                raise MotionError(
+                    f"{where}.follow: no other goal named {t.follow!r}; valid: "
+                    f"{choices([n for n in names if n != t.name])}"
+                )
             if next(o for o in tracks if o.name == t.follow).mode == "follow":
-                raise MotionError(f"{where}.follow: {t.follow!r} follows another goal itself; follow a path, "
-                                  "hold or fixed goal")
+                raise MotionError(
+                    f"{where}.follow: {t.follow!r} follows another goal itself; follow a path, "
+                    "hold or fixed goal"
+                )
     seen = set()
     for i, n in enumerate(names):
         if n in seen:
-            raise MotionError(f"{what}[{i}].name: {n!r} is used twice; give the goals distinct names")
+            raise MotionError(
+                f"{what}[{i}].name: {n!r} is used twice; give the goals distinct names"
+            )
         seen.add(n)
 
 
@@ -127,7 +141,9 @@ def goals_per_frame(figure: Figure, tracks: list[GoalTrack], times, q_start) -> 
         x0, y0 = tuple(R0[:, 0]), tuple(R0[:, 1])
         if t.mode == "follow":
             if t.follow not in target:
-                raise MotionError(f"ik.goals: {t.name!r} follows {t.follow!r}, which has no target point")
+                raise MotionError(
+                    f"ik.goals: {t.name!r} follows {t.follow!r}, which has no target point"
+                )
             tg = target[t.follow] + np.asarray(t.offset)
         else:
             tg = target.get(t.name)
@@ -156,15 +172,32 @@ class MotionSolve:
     setup_time: float
 
 
-def solve_motion(figure: Figure, soft: list, hard: list, q_start, solver: str = "ipopt",
-                 settings: dict | None = None, warm: bool = True, tolerances: dict | None = None,
-                 progress: Callable[[int, object], None] | None = None) -> MotionSolve:
-    """Solve every frame's goals (see the module docstring); ``progress(k, result)`` after frame k."""
+def solve_motion(
+    figure: Figure,
+    soft: list,
+    hard: list,
+    q_start,
+    solver: str = "ipopt",
+    settings: dict | None = None,
+    warm: bool = True,
+    tolerances: dict | None = None,
+    progress: Callable[[int, object], None] | None = None,
+) -> MotionSolve:
+    """Solve every frame's goals (module docstring); ``progress(k, result)`` after frame k."""
     q_start = figure.check_q(q_start, "start pose").astype(float)
     problem = build_problem(figure, soft[0], hard[0], tolerances=tolerances)
     n = len(soft)
-    cols = {k: np.zeros(n) for k in ("iterations", "solve_time", "objective",
-                                     "error_position", "error_orientation", "error_aim")}
+    cols = {
+        k: np.zeros(n)
+        for k in (
+            "iterations",
+            "solve_time",
+            "objective",
+            "error_position",
+            "error_orientation",
+            "error_aim",
+        )
+    }
     ok = np.zeros(n, bool)
     status = np.empty(n, dtype=object)
     frames = np.empty((n, figure.dof))

@@ -60,7 +60,9 @@ def _scalar(times: np.ndarray, values: np.ndarray, tw: np.ndarray, method: str) 
     if len(times) == 1:
         return np.broadcast_to(values[0], (len(tw),) + values.shape[1:]).copy()
     if method == "linear" or len(times) == 2:
-        return np.stack([np.interp(tw, times, values[:, c]) for c in range(values.shape[1])], axis=1)
+        return np.stack(
+            [np.interp(tw, times, values[:, c]) for c in range(values.shape[1])], axis=1
+        )
     if method == "pchip":
         return PchipInterpolator(times, values)(tw)
     return CubicSpline(times, values, bc_type="natural")(tw)
@@ -80,10 +82,21 @@ def _runs(held: np.ndarray) -> list[tuple[int, int]]:
     return runs
 
 
-def _joint(j, Qk: np.ndarray, kt: np.ndarray, kappa: np.ndarray, tw: np.ndarray, seg: np.ndarray,
-           rotation: str | None, scalar: str) -> np.ndarray:
-    """One joint's coordinates ``(N, dof)``: held segments still, each moving stretch of keys by
-    squad/slerp (``rotation``, ball joints) or the scalar cubic."""
+def _joint(
+    j,
+    Qk: np.ndarray,
+    kt: np.ndarray,
+    kappa: np.ndarray,
+    tw: np.ndarray,
+    seg: np.ndarray,
+    rotation: str | None,
+    scalar: str,
+) -> np.ndarray:
+    """One joint's coordinates ``(N, dof)``.
+
+    Held segments stay still; each moving stretch of keys goes by squad/slerp (``rotation``, ball
+    joints) or by the scalar cubic.
+    """
     n = len(kappa)
     if len(kt) == 1:
         return np.tile(Qk[0], (n, 1))
@@ -96,9 +109,9 @@ def _joint(j, Qk: np.ndarray, kt: np.ndarray, kappa: np.ndarray, tw: np.ndarray,
         if not m.any():
             continue
         if rotation is not None:
-            quats[m] = interpolate_keys(joint_quat(j.axes, Qk[a:b + 1]), kappa[m] - a, rotation)
+            quats[m] = interpolate_keys(joint_quat(j.axes, Qk[a : b + 1]), kappa[m] - a, rotation)
         else:
-            out[m] = _scalar(kt[a:b + 1], Qk[a:b + 1], tw[m], scalar)
+            out[m] = _scalar(kt[a : b + 1], Qk[a : b + 1], tw[m], scalar)
     out[still] = Qk[seg[still]]
     if rotation is None:
         return out
@@ -110,18 +123,30 @@ def _joint(j, Qk: np.ndarray, kt: np.ndarray, kappa: np.ndarray, tw: np.ndarray,
     return out
 
 
-def inbetween(keys: KeyframeSet, times, velocity: VelocityCurve, rotation: str = "squad",
-              scalar: str = "natural", skip=()) -> Inbetweens:
-    """Frames at ``times`` [s] from ``keys``; joints named in ``skip`` are left at the first key
-    (the caller drives them, e.g. a root along a path).
+def inbetween(
+    keys: KeyframeSet,
+    times,
+    velocity: VelocityCurve,
+    rotation: str = "squad",
+    scalar: str = "natural",
+    skip=(),
+) -> Inbetweens:
+    """Frames at ``times`` [s] from ``keys``.
+
+    Joints named in ``skip`` are left at the first key (the caller drives them, e.g. a root along
+    a path).
 
     Raises:
         MotionError: an unknown rotation or scalar method.
     """
     if rotation not in ROTATION_METHODS:
-        raise MotionError(f"inbetween.rotation: unknown method {rotation!r}; valid: {choices(ROTATION_METHODS)}")
+        raise MotionError(
+            f"inbetween.rotation: unknown method {rotation!r}; valid: {choices(ROTATION_METHODS)}"
+        )
     if scalar not in SCALAR_METHODS:
-        raise MotionError(f"inbetween.scalar: unknown method {scalar!r}; valid: {choices(SCALAR_METHODS)}")
+        raise MotionError(
+            f"inbetween.scalar: unknown method {scalar!r}; valid: {choices(SCALAR_METHODS)}"
+        )
     fig = keys.figure
     t = np.asarray(times, dtype=float)
     kt = keys.times
@@ -147,8 +172,10 @@ def inbetween(keys: KeyframeSet, times, velocity: VelocityCurve, rotation: str =
         if j.type == "revolute" and j.dof == 3 and not ball:
             fallback.append(j.name)
     if fallback:
-        notes.append(f"3-axis joints with non-orthogonal axes interpolated per coordinate ({scalar}): "
-                     + ", ".join(fallback))
+        notes.append(
+            f"3-axis joints with non-orthogonal axes interpolated per coordinate ({scalar}): "
+            + ", ".join(fallback)
+        )
     # keys exactly at their times (the skipped joints are the caller's)
     cols = np.ones(fig.dof, bool)
     for name in skip:
@@ -166,9 +193,14 @@ def clamp(fig, frames: np.ndarray, methods: dict, notes: list[str]) -> Inbetween
     clipped = np.clip(frames, lo, hi)
     amount = np.abs(clipped - frames)
     hit = amount > 0
-    names = tuple(n for n, h in zip(fig.dof_names, hit.any(axis=0)) if h)
+    names = tuple(n for n, h in zip(fig.dof_names, hit.any(axis=0), strict=False) if h)
     if names:
         n = int(hit.any(axis=1).sum())
-        notes = notes + [f"{n} frame(s) clamped to the joint limits (largest {amount.max():.3g} rad or m): "
-                         + ", ".join(names[:8]) + (" ..." if len(names) > 8 else "")]
-    return Inbetweens(clipped, hit.sum(axis=1), amount.max(axis=1, initial=0.0), names, methods, tuple(notes))
+        notes = notes + [
+            f"{n} frame(s) clamped to the joint limits (largest {amount.max():.3g} rad or m): "
+            + ", ".join(names[:8])
+            + (" ..." if len(names) > 8 else "")
+        ]
+    return Inbetweens(
+        clipped, hit.sum(axis=1), amount.max(axis=1, initial=0.0), names, methods, tuple(notes)
+    )

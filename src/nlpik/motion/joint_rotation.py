@@ -31,7 +31,7 @@ _LOCK = 1e-7  # [rad] a₁ and the turned a₃ closer than this count as locked 
 
 
 def joint_quat(axes, angles) -> np.ndarray:
-    """q = q(a₁, θ₁) q(a₂, θ₂) … for angles ``(..., k)`` [rad]; result ``(..., 4)`` (w, x, y, z)."""
+    """Q = q(a₁, θ₁) q(a₂, θ₂) … for angles ``(..., k)`` [rad]; result ``(..., 4)`` (w, x, y, z)."""
     axes = np.asarray(axes, dtype=float)
     angles = np.asarray(angles, dtype=float)
     q = quat_from_axis_angle(axes[0], angles[..., 0])
@@ -59,7 +59,7 @@ def _to_scipy(q: np.ndarray) -> Rotation:
 
 
 def principal_angles(axes, q) -> np.ndarray:
-    """scipy's principal Davenport angles ``(..., 3)`` of quaternion(s) q for intrinsic ``axes``."""
+    """Scipy's principal Davenport angles ``(..., 3)`` of quaternion(s) q for intrinsic ``axes``."""
     axes = np.asarray(axes, dtype=float)
     axes = axes / np.linalg.norm(axes, axis=1, keepdims=True)
     with warnings.catch_warnings():
@@ -78,7 +78,9 @@ def angles_near(axes, q, previous) -> np.ndarray:
     q = np.asarray(q, dtype=float)
     prev = np.asarray(previous, dtype=float)
     base = principal_angles(axes, q)
-    half_turns = quat_multiply(quat_from_axis_angle(axes[0], np.pi), quat_from_axis_angle(axes[2], np.pi))
+    half_turns = quat_multiply(
+        quat_from_axis_angle(axes[0], np.pi), quat_from_axis_angle(axes[2], np.pi)
+    )
     phi = float(_angle_about(half_turns, axes[1]))
     other = np.array([base[0] + np.pi, phi - base[1], base[2] + np.pi])
     best, best_cost = None, np.inf
@@ -106,8 +108,10 @@ def _locked(axes: np.ndarray, q: np.ndarray, theta: np.ndarray, prev: np.ndarray
 
 
 def track_angles(axes, quats, start) -> np.ndarray:
-    """Angles ``(N, 3)`` of a sequence of quaternions ``(N, 4)``, each nearest the previous frame's
-    (the first nearest ``start``)."""
+    """Angles ``(N, 3)`` of quaternions ``(N, 4)``, each set nearest the previous frame's.
+
+    The first is nearest ``start``.
+    """
     out = np.empty((len(quats), 3))
     prev = np.asarray(start, dtype=float)
     for i, q in enumerate(np.asarray(quats, dtype=float)):

@@ -53,8 +53,9 @@ def _hint(name: str, valid) -> str:
     return f" (did you mean {close[0]!r}?)" if close else ""
 
 
-def resolve_keyframes(figure: Figure, keys, base=None, units: str = "rad",
-                      what: str = "keyframes") -> KeyframeSet:
+def resolve_keyframes(
+    figure: Figure, keys, base=None, units: str = "rad", what: str = "keyframes"
+) -> KeyframeSet:
     """Check ``keys`` (a sequence of :class:`Keyframe`) and fill in the held joints.
 
     Args:
@@ -76,28 +77,43 @@ def resolve_keyframes(figure: Figure, keys, base=None, units: str = "rad",
     times = np.array([float(k.time) for k in keys])
     for i, t in enumerate(times):
         if not np.isfinite(t) or t < 0:
-            raise MotionError(f"{what}[{i}].time: must be a finite time >= 0 [s]; got {keys[i].time!r}")
+            raise MotionError(
+                f"{what}[{i}].time: must be a finite time >= 0 [s]; got {keys[i].time!r}"
+            )
     order = np.argsort(times, kind="stable")
-    for a, b in zip(order[:-1], order[1:]):
+    for a, b in zip(order[:-1], order[1:], strict=False):
         if times[a] == times[b]:
-            raise MotionError(f"{what}[{b}].time: {times[b]:g} s repeats keyframes[{a}].time; "
-                              "each keyframe needs its own time")
-    scale = np.where([j.type == "revolute" for j in figure.joints for _ in range(j.dof)],
-                     np.pi / 180.0 if units == "deg" else 1.0, 1.0)
-    prev = figure.rest.copy() if base is None else figure.check_q(base, f"{what}: base pose").astype(float)
+            raise MotionError(
+                f"{what}[{b}].time: {times[b]:g} s repeats keyframes[{a}].time; "
+                "each keyframe needs its own time"
+            )
+    scale = np.where(
+        [j.type == "revolute" for j in figure.joints for _ in range(j.dof)],
+        np.pi / 180.0 if units == "deg" else 1.0,
+        1.0,
+    )
+    prev = (
+        figure.rest.copy()
+        if base is None
+        else figure.check_q(base, f"{what}: base pose").astype(float)
+    )
     poses, named = [], []
     for i in order:
         k = keys[i]
         where = f"{what}[{i}]"
         if (k.values is None) == (not k.joints):
-            raise MotionError(f"{where}: give either values = [...] ({figure.dof} numbers, every joint) or "
-                              "joints = {name = value, ...} (the rest held), not both or neither")
+            raise MotionError(
+                f"{where}: give either values = [...] ({figure.dof} numbers, every joint) or "
+                "joints = {name = value, ...} (the rest held), not both or neither"
+            )
         q = prev.copy()
         if k.values is not None:
             v = np.asarray(k.values, dtype=float).ravel()
             if v.size != figure.dof:
-                raise MotionError(f"{where}.values: has {v.size} numbers; figure {figure.name!r} has "
-                                  f"{figure.dof} joint coordinates ({', '.join(figure.dof_names[:6])}, ...)")
+                raise MotionError(
+                    f"{where}.values: has {v.size} numbers; figure {figure.name!r} has "
+                    f"{figure.dof} joint coordinates ({', '.join(figure.dof_names[:6])}, ...)"
+                )
             if not np.all(np.isfinite(v)):
                 raise MotionError(f"{where}.values: must be finite")
             q = v * scale
@@ -127,15 +143,23 @@ def _set(figure: Figure, q: np.ndarray, name: str, value, scale: np.ndarray, whe
         joint = next(j for j in figure.joints if name in j.dof_names)
     else:
         valid = [j.name for j in figure.joints if j.dof]
-        raise MotionError(f"{where}: figure {figure.name!r} has no joint {name!r}{_hint(name, valid)}; "
-                          f"valid joints: {choices(valid)}")
+        raise MotionError(
+            f"{where}: figure {figure.name!r} has no joint {name!r}{_hint(name, valid)}; "
+            f"valid joints: {choices(valid)}"
+        )
     n = sl.stop - sl.start
     try:
         v = np.asarray(value, dtype=float).ravel()
     except (TypeError, ValueError):
-        raise MotionError(f"{where}: must be a number or an array of {n} numbers; got {value!r}") from None
+        raise MotionError(
+            f"{where}: must be a number or an array of {n} numbers; got {value!r}"
+        ) from None
     if v.size != n:
-        what = "a number" if n == 1 else f"{n} numbers (one per axis: {', '.join(figure.dof_names[sl])})"
+        what = (
+            "a number"
+            if n == 1
+            else f"{n} numbers (one per axis: {', '.join(figure.dof_names[sl])})"
+        )
         raise MotionError(f"{where}: joint {joint.name!r} takes {what}; got {v.size}")
     if not np.all(np.isfinite(v)):
         raise MotionError(f"{where}: must be finite; got {v.tolist()}")
@@ -156,5 +180,7 @@ def _check_limits(figure: Figure, q: np.ndarray, key: Keyframe, where: str, unit
     f = 180.0 / np.pi if deg else 1.0
     unit = "deg" if deg else ("rad" if joint.type == "revolute" else "m")
     key_path = f"{where}.values" if key.values is not None else f"{where}.joints.{joint.name}"
-    raise MotionError(f"{key_path}: {name} = {q[i] * f:.6g} {unit} is outside the joint's limits "
-                      f"[{figure.lower[i] * f:.6g}, {figure.upper[i] * f:.6g}] {unit}")
+    raise MotionError(
+        f"{key_path}: {name} = {q[i] * f:.6g} {unit} is outside the joint's limits "
+        f"[{figure.lower[i] * f:.6g}, {figure.upper[i] * f:.6g}] {unit}"
+    )

@@ -46,7 +46,9 @@ def interpolate_keys(quats, kappa, method: str = "squad") -> np.ndarray:
         MotionError: an unknown method.
     """
     if method not in ROTATION_METHODS:
-        raise MotionError(f"rotation: unknown method {method!r}; valid: {choices(ROTATION_METHODS)}")
+        raise MotionError(
+            f"rotation: unknown method {method!r}; valid: {choices(ROTATION_METHODS)}"
+        )
     q = consistent_signs(quats)
     kappa = np.clip(np.asarray(kappa, dtype=float), 0.0, len(q) - 1)
     if len(q) == 1:
@@ -58,7 +60,9 @@ def interpolate_keys(quats, kappa, method: str = "squad") -> np.ndarray:
 
 
 def key_parameter(key_times, t, velocity: VelocityCurve) -> np.ndarray:
-    """κ at times ``t`` for keys at increasing ``key_times`` (K,): κ = i + σ((t − t_i)/(t_{i+1} − t_i)).
+    """κ at times ``t`` for keys at increasing ``key_times`` (K,).
+
+    κ = i + σ((t − t_i)/(t_{i+1} − t_i)) on segment i.
 
     Times before the first key give 0, after the last K − 1.
     """
@@ -72,8 +76,11 @@ def key_parameter(key_times, t, velocity: VelocityCurve) -> np.ndarray:
 
 
 def key_parameter_on_path(path, u, n_keys: int) -> np.ndarray:
-    """κ at path parameters u for keys at the path's through-points (its breaks when it has
-    ``n_keys`` of them, else ``n_keys`` evenly spaced parameters)."""
+    """κ at path parameters u for keys at the path's through-points.
+
+    The keys sit at the path's breaks when it has ``n_keys`` of them, else at ``n_keys`` evenly
+    spaced parameters.
+    """
     b = np.asarray(path.breaks, dtype=float)
     if len(b) != n_keys:
         b = np.linspace(b[0], b[-1], n_keys)
@@ -81,7 +88,7 @@ def key_parameter_on_path(path, u, n_keys: int) -> np.ndarray:
 
 
 def matrix_lerp(quats, kappa) -> np.ndarray:
-    """(comparison) Entry-wise linear interpolation of the keys' rotation matrices, ``(..., 3, 3)``."""
+    """(comparison) Entry-wise lerp of the keys' rotation matrices, ``(..., 3, 3)``."""
     R = quat_to_matrix(quat_normalize(np.asarray(quats, dtype=float)))
     kappa = np.clip(np.asarray(kappa, dtype=float), 0.0, len(R) - 1)
     i = np.clip(np.floor(kappa).astype(int), 0, max(len(R) - 2, 0))
@@ -92,8 +99,10 @@ def matrix_lerp(quats, kappa) -> np.ndarray:
 
 
 def euler_lerp(quats, kappa, seq: str = "ZYX") -> np.ndarray:
-    """(comparison) Linear interpolation of the keys' Euler angles (scipy sequence ``seq``,
-    upper case intrinsic), as quaternions ``(..., 4)``; angles are unwrapped between keys."""
+    """(comparison) Linear interpolation of the keys' Euler angles, as quaternions ``(..., 4)``.
+
+    ``seq`` is a scipy sequence (upper case: intrinsic); angles are unwrapped between keys.
+    """
     q = quat_normalize(np.asarray(quats, dtype=float))
     ang = Rotation.from_quat(np.concatenate([q[:, 1:], q[:, :1]], axis=1)).as_euler(seq)
     ang = np.unwrap(ang, axis=0)

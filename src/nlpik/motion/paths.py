@@ -10,7 +10,8 @@ Kinds (scipy.interpolate underneath):
 * ``catmull-rom`` — a C¹ cubic through the points; knot spacing |P_{i+1} − P_i|^α with α = 0.5
   (``centripetal``, the default: no cusps or self-intersections within a segment), 0
   (``uniform``) or 1 (``chordal``).  The tangent at P_i is the derivative of the Barry–Goldman
-  pyramid, m_i = (P_i − P_{i−1})/Δ_{i−1} − (P_{i+1} − P_{i−1})/(Δ_{i−1} + Δ_i) + (P_{i+1} − P_i)/Δ_i,
+  pyramid, m_i = (P_i − P_{i−1})/Δ_{i−1} − (P_{i+1} − P_{i−1})/(Δ_{i−1} + Δ_i)
+  + (P_{i+1} − P_i)/Δ_i,
   and the segments are ``CubicHermiteSpline`` pieces.  Open ends use the reflected phantom points
   2P_0 − P_1 and 2P_{n−1} − P_{n−2}.
 * ``bezier`` — piecewise cubic Bézier from 3m + 1 control points [P_0, C, C, P_1, C, C, P_2, ...]
@@ -94,7 +95,9 @@ def _points(points, what: str, minimum: int) -> np.ndarray:
     if not np.all(np.isfinite(P)):
         raise MotionError(f"{what} must be finite")
     if np.max(np.ptp(P, axis=0)) <= 1e-12:
-        raise MotionError(f"{what}: every point is the same, a zero-length path; give points that differ")
+        raise MotionError(
+            f"{what}: every point is the same, a zero-length path; give points that differ"
+        )
     return P
 
 
@@ -104,13 +107,16 @@ def _knots(P: np.ndarray, alpha: float, what: str) -> np.ndarray:
     bad = np.flatnonzero(d <= 1e-12)
     if bad.size:
         i = int(bad[0])
-        raise MotionError(f"{what}: points {i} and {i + 1} coincide (a zero-length segment); "
-                          "remove the repeated point")
-    return np.concatenate([[0.0], np.cumsum(d ** alpha)])
+        raise MotionError(
+            f"{what}: points {i} and {i + 1} coincide (a zero-length segment); "
+            "remove the repeated point"
+        )
+    return np.concatenate([[0.0], np.cumsum(d**alpha)])
 
 
-def motion_path(kind: str, points, parameterization: str | None = None, closed: bool = False,
-                what: str = "path") -> MotionPath:
+def motion_path(
+    kind: str, points, parameterization: str | None = None, closed: bool = False, what: str = "path"
+) -> MotionPath:
     """A :class:`MotionPath` of ``kind`` (see the module docstring) through/around ``points``.
 
     Args:
@@ -126,21 +132,29 @@ def motion_path(kind: str, points, parameterization: str | None = None, closed: 
     if kind not in PATH_KINDS:
         raise MotionError(f"{what}: unknown path kind {kind!r}; valid: {choices(PATH_KINDS)}")
     if closed and kind not in _CLOSABLE:
-        raise MotionError(f"{what}: a {kind} path cannot be closed; closed paths: {choices(_CLOSABLE)}")
+        raise MotionError(
+            f"{what}: a {kind} path cannot be closed; closed paths: {choices(_CLOSABLE)}"
+        )
     if kind in ("bezier", "bspline"):
         if parameterization not in (None, ""):
-            raise MotionError(f"{what}: parameterization applies to linear, catmull-rom and natural paths, "
-                              f"not {kind}")
+            raise MotionError(
+                f"{what}: parameterization applies to linear, catmull-rom and natural paths, "
+                f"not {kind}"
+            )
         param = ""
     else:
         param = parameterization or _DEFAULT_PARAM[kind]
         if param not in PARAMETERIZATIONS:
-            raise MotionError(f"{what}: unknown parameterization {param!r}; valid: {choices(PARAMETERIZATIONS)}")
+            raise MotionError(
+                f"{what}: unknown parameterization {param!r}; valid: {choices(PARAMETERIZATIONS)}"
+            )
     if kind == "bezier":
         P = _points(points, what, 4)
         if (len(P) - 1) % 3:
-            raise MotionError(f"{what}: a cubic Bézier path needs 3m + 1 control points "
-                              f"(4, 7, 10, ...); got {len(P)}")
+            raise MotionError(
+                f"{what}: a cubic Bézier path needs 3m + 1 control points "
+                f"(4, 7, 10, ...); got {len(P)}"
+            )
         curve = _bezier(P)
     elif kind == "bspline":
         P = _points(points, what, 3 if closed else 4)
@@ -150,8 +164,10 @@ def motion_path(kind: str, points, parameterization: str | None = None, closed: 
         alpha = PARAMETERIZATIONS[param]
         Q = np.vstack([P, P[:1]]) if closed else P
         if closed and np.linalg.norm(P[-1] - P[0]) <= 1e-12:
-            raise MotionError(f"{what}: a closed path returns to its first point by itself; "
-                              "do not repeat the first point at the end")
+            raise MotionError(
+                f"{what}: a closed path returns to its first point by itself; "
+                "do not repeat the first point at the end"
+            )
         t = _knots(Q, alpha, what)
         if kind == "linear":
             curve = make_interp_spline(t / t[-1], Q, k=1)
@@ -164,8 +180,7 @@ def motion_path(kind: str, points, parameterization: str | None = None, closed: 
 
 
 def _catmull_rom(P: np.ndarray, t: np.ndarray, alpha: float, closed: bool) -> CubicHermiteSpline:
-    """Non-uniform Catmull–Rom as Hermite segments; ``t`` are the knots of P (closed: of P + P_0)."""
-    n = len(P)
+    """Non-uniform Catmull–Rom as Hermite segments; ``t``: knots of P (closed: of P + P_0)."""
     if closed:
         prev_pts = np.roll(P, 1, axis=0)
         next_pts = np.roll(P, -1, axis=0)

@@ -23,13 +23,20 @@ from nlpik.motion.joint_rotation import davenport_ok, joint_quat, track_angles
 from nlpik.motion.trajectory import PathMotion
 from nlpik.spatial import quat_from_matrix, quat_multiply, quat_to_matrix
 
-TAKES_ROOT_PATH = ("BVH figures (e.g. Hips_position)", "humanoid with params root = \"floating\" (root_xyz)",
-                   "any figure whose root joint is prismatic with 3 axes")
+TAKES_ROOT_PATH = (
+    "BVH figures (e.g. Hips_position)",
+    'humanoid with params root = "floating" (root_xyz)',
+    "any figure whose root joint is prismatic with 3 axes",
+)
 
 
 def _is_translation_root(j: Joint) -> bool:
-    return (j.parent is None and j.type == "prismatic" and j.dof == 3
-            and abs(np.linalg.det(np.asarray(j.axes))) > 1e-9)
+    return (
+        j.parent is None
+        and j.type == "prismatic"
+        and j.dof == 3
+        and abs(np.linalg.det(np.asarray(j.axes))) > 1e-9
+    )
 
 
 def root_translation_joint(figure: Figure, name: str | None = None, what: str = "root") -> Joint:
@@ -43,16 +50,22 @@ def root_translation_joint(figure: Figure, name: str | None = None, what: str = 
     if name is not None:
         j = figure.joint(name) if name in figure.joint_index else None
         if j is None or not _is_translation_root(j):
-            raise MotionError(f"{what}.joint: {name!r} is not a root translation joint of {figure.name!r} "
-                              f"(a prismatic joint with 3 independent axes attached to the world); "
-                              f"candidates: {[r.name for r in roots] or 'none'}")
+            raise MotionError(
+                f"{what}.joint: {name!r} is not a root translation joint of {figure.name!r} "
+                f"(a prismatic joint with 3 independent axes attached to the world); "
+                f"candidates: {[r.name for r in roots] or 'none'}"
+            )
         return j
     if not roots:
-        raise MotionError(f"{what}.path: figure {figure.name!r} has no root translation coordinates, so it "
-                          f"cannot follow a root path; figures that can: {'; '.join(TAKES_ROOT_PATH)}")
+        raise MotionError(
+            f"{what}.path: figure {figure.name!r} has no root translation coordinates, so it "
+            f"cannot follow a root path; figures that can: {'; '.join(TAKES_ROOT_PATH)}"
+        )
     if len(roots) > 1:
-        raise MotionError(f"{what}: figure {figure.name!r} has several root translation joints "
-                          f"{[r.name for r in roots]}; name one with joint = \"...\"")
+        raise MotionError(
+            f"{what}: figure {figure.name!r} has several root translation joints "
+            f'{[r.name for r in roots]}; name one with joint = "..."'
+        )
     return roots[0]
 
 
@@ -83,22 +96,31 @@ def rotation_joint_below(figure: Figure, root: Joint, what: str = "root") -> Joi
     kids = [figure.joint(n) for n in figure.children.get(root.name, ())]
     rot = [j for j in kids if j.type == "revolute" and j.dof == 3]
     if not rot:
-        raise MotionError(f"{what}.follow: {root.name!r} has no revolute 3-DoF child joint to turn with the "
-                          f"path; set follow = false")
+        raise MotionError(
+            f"{what}.follow: {root.name!r} has no revolute 3-DoF child joint to turn with the "
+            f"path; set follow = false"
+        )
     if not davenport_ok(rot[0].axes):
-        raise MotionError(f"{what}.follow: joint {rot[0].name!r} has non-orthogonal axes; its angles cannot be "
-                          "recovered from a rotation; set follow = false")
+        raise MotionError(
+            f"{what}.follow: joint {rot[0].name!r} has non-orthogonal axes; its angles cannot be "
+            "recovered from a rotation; set follow = false"
+        )
     return rot[0]
 
 
-def follow_angles(figure: Figure, root: Joint, joint: Joint, motion: PathMotion, times,
-                  keyed: np.ndarray) -> np.ndarray:
-    """Angles ``(N, 3)`` of ``joint`` turning with the path's RMF relative to t = 0, composed with
-    its keyed angles ``keyed`` (N, 3)."""
+def follow_angles(
+    figure: Figure, root: Joint, joint: Joint, motion: PathMotion, times, keyed: np.ndarray
+) -> np.ndarray:
+    """Angles ``(N, 3)`` of ``joint`` turning with the path's RMF relative to t = 0.
+
+    The turn is composed with the joint's keyed angles ``keyed`` (N, 3).
+    """
     u = motion.parameter(np.asarray(times, dtype=float))
     F = path_frames(motion.path, np.maximum.accumulate(u))
     turn = quat_from_matrix(F @ F[0].T)  # world turn since the start
-    C = quat_multiply(np.asarray(root.origin_quat), np.asarray(joint.origin_quat))  # parent frame of the joint
+    C = quat_multiply(
+        np.asarray(root.origin_quat), np.asarray(joint.origin_quat)
+    )  # parent frame of the joint
     Cinv = C * np.array([1.0, -1.0, -1.0, -1.0])
     local = quat_multiply(quat_multiply(Cinv, turn), C)
     q = quat_multiply(local, joint_quat(joint.axes, keyed))

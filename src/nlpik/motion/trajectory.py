@@ -1,4 +1,6 @@
-"""The seed's inbetweening along a path: for a frame at time t,
+"""The seed's inbetweening along a path.
+
+For a frame at time t,
 
 1. find the distance s travelled at t from the velocity curve V: s = L σ(t / T);
 2. measure s along the motion path Q(u) to find u (the arc-length table's u(s));
@@ -57,7 +59,11 @@ class PathMotion:
 
     def speed(self, t) -> np.ndarray:
         """The intended speed ds/dt = (L / T) σ'(t / T) [m/s]."""
-        return self.length / self.duration * self.velocity.rate(np.asarray(t, dtype=float) / self.duration)
+        return (
+            self.length
+            / self.duration
+            * self.velocity.rate(np.asarray(t, dtype=float) / self.duration)
+        )
 
     def tangent(self, t) -> np.ndarray:
         """Unit tangent dQ/du / |dQ/du| at time t, shape ``t.shape + (3,)``."""
@@ -65,33 +71,47 @@ class PathMotion:
         return d / np.linalg.norm(d, axis=-1, keepdims=True)
 
     def naive_parameter(self, t) -> np.ndarray:
-        """The comparison without arc length: u = σ(t / T) mapped onto the path's parameter range."""
+        """The comparison without arc length: u = σ(t / T) on the path's parameter range."""
         b = self.path.breaks
-        return b[0] + (b[-1] - b[0]) * self.velocity.fraction(np.asarray(t, dtype=float) / self.duration)
+        return b[0] + (b[-1] - b[0]) * self.velocity.fraction(
+            np.asarray(t, dtype=float) / self.duration
+        )
 
 
-def path_motion(path: MotionPath, velocity: VelocityCurve, duration: float, tol: float = 1e-12,
-                what: str = "path") -> PathMotion:
+def path_motion(
+    path: MotionPath,
+    velocity: VelocityCurve,
+    duration: float,
+    tol: float = 1e-12,
+    what: str = "path",
+) -> PathMotion:
     """A :class:`PathMotion`; builds the arc-length table to relative tolerance ``tol``.
 
     Raises:
         MotionError: a non-positive or non-finite duration.
     """
     if not (np.isfinite(duration) and duration > 0):
-        raise MotionError(f"{what}: duration must be a positive number of seconds; got {duration!r}")
+        raise MotionError(
+            f"{what}: duration must be a positive number of seconds; got {duration!r}"
+        )
     return PathMotion(path, velocity, float(duration), arc_length_table(path, tol=tol))
 
 
 def frame_times(duration: float, fps: float, what: str = "motion") -> np.ndarray:
-    """Times of the frames of a clip [s]: 0, 1/fps, ... up to ``duration`` (included when it falls
-    on a frame, within 1e-9 s).
+    """Times of the frames of a clip [s].
+
+    0, 1/fps, ... up to ``duration`` (included when it falls on a frame, within 1e-9 s).
 
     Raises:
         MotionError: a non-positive duration or fps.
     """
     if not (np.isfinite(duration) and duration > 0):
-        raise MotionError(f"{what}.duration: must be a positive number of seconds; got {duration!r}")
+        raise MotionError(
+            f"{what}.duration: must be a positive number of seconds; got {duration!r}"
+        )
     if not (np.isfinite(fps) and fps > 0):
-        raise MotionError(f"{what}.fps: must be a positive number of frames per second; got {fps!r}")
+        raise MotionError(
+            f"{what}.fps: must be a positive number of frames per second; got {fps!r}"
+        )
     n = int(np.floor(duration * fps + 1e-9)) + 1
     return np.arange(n) / float(fps)

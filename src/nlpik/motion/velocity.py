@@ -75,7 +75,9 @@ class VelocityCurve:
     # ---- kinds -----------------------------------------------------------------------------
     def _in_out(self, x: np.ndarray, derivative: bool) -> np.ndarray:
         if self.kind == "sine":
-            return 0.5 * np.pi * np.sin(np.pi * x) if derivative else 0.5 * (1.0 - np.cos(np.pi * x))
+            return (
+                0.5 * np.pi * np.sin(np.pi * x) if derivative else 0.5 * (1.0 - np.cos(np.pi * x))
+            )
         return 6.0 * x * (1.0 - x) if derivative else x * x * (3.0 - 2.0 * x)
 
     def _eased(self, tau: np.ndarray, derivative: bool) -> np.ndarray:
@@ -120,8 +122,14 @@ class VelocityCurve:
         return self.kind
 
 
-def velocity_curve(kind: str = "constant", ease: str = "in-out", accelerate: float = 0.25,
-                   decelerate: float = 0.25, keys=None, what: str = "velocity") -> VelocityCurve:
+def velocity_curve(
+    kind: str = "constant",
+    ease: str = "in-out",
+    accelerate: float = 0.25,
+    decelerate: float = 0.25,
+    keys=None,
+    what: str = "velocity",
+) -> VelocityCurve:
     """A checked :class:`VelocityCurve`; ``what`` names it in errors (a config key path).
 
     Raises:
@@ -129,7 +137,9 @@ def velocity_curve(kind: str = "constant", ease: str = "in-out", accelerate: flo
             keys that are out of range, not increasing in τ, or decreasing in σ.
     """
     if kind not in VELOCITY_KINDS:
-        raise MotionError(f"{what}.kind: unknown velocity curve {kind!r}; valid: {choices(VELOCITY_KINDS)}")
+        raise MotionError(
+            f"{what}.kind: unknown velocity curve {kind!r}; valid: {choices(VELOCITY_KINDS)}"
+        )
     if ease not in EASES:
         raise MotionError(f"{what}.ease: unknown ease {ease!r}; valid: {choices(EASES)}")
     if kind == "trapezoid":
@@ -137,8 +147,10 @@ def velocity_curve(kind: str = "constant", ease: str = "in-out", accelerate: flo
             if not (np.isfinite(x) and 0.0 <= x <= 1.0):
                 raise MotionError(f"{what}.{name}: must be a time fraction in [0, 1]; got {x!r}")
         if accelerate + decelerate > 1.0 + 1e-12:
-            raise MotionError(f"{what}: accelerate + decelerate = {accelerate + decelerate:g} > 1; "
-                              "the two phases must fit in the clip (their sum at most 1)")
+            raise MotionError(
+                f"{what}: accelerate + decelerate = {accelerate + decelerate:g} > 1; "
+                "the two phases must fit in the clip (their sum at most 1)"
+            )
         return VelocityCurve("trapezoid", ease, float(accelerate), float(decelerate))
     if kind == "keys":
         return VelocityCurve("keys", ease, keys=_keys(keys, what))
@@ -150,27 +162,38 @@ def _keys(keys, what: str) -> tuple[tuple[float, float], ...]:
     try:
         k = np.asarray(keys, dtype=float)
     except (TypeError, ValueError):
-        raise MotionError(f"{where}: must be an array of [t, s] pairs (time and distance fractions); "
-                          f"got {keys!r}") from None
+        raise MotionError(
+            f"{where}: must be an array of [t, s] pairs (time and distance fractions); got {keys!r}"
+        ) from None
     if k.ndim != 2 or k.shape[1] != 2 or len(k) < 1:
-        raise MotionError(f"{where}: must be an array of [t, s] pairs (time and distance fractions); "
-                          f"got shape {k.shape}")
+        raise MotionError(
+            f"{where}: must be an array of [t, s] pairs (time and distance fractions); "
+            f"got shape {k.shape}"
+        )
     for i, (t, s) in enumerate(k):
         if not (np.isfinite(t) and 0.0 <= t <= 1.0 and np.isfinite(s) and 0.0 <= s <= 1.0):
-            raise MotionError(f"{where}[{i}]: [{t:g}, {s:g}] is out of range; t (fraction of the duration) "
-                              "and s (fraction of the path) must lie in [0, 1]")
+            raise MotionError(
+                f"{where}[{i}]: [{t:g}, {s:g}] is out of range; t (fraction of the duration) "
+                "and s (fraction of the path) must lie in [0, 1]"
+            )
     for i in range(1, len(k)):
         if k[i, 0] <= k[i - 1, 0]:
-            raise MotionError(f"{where}[{i}]: t = {k[i, 0]:g} does not increase after {k[i - 1, 0]:g} "
-                              f"(keys[{i - 1}]); key times must increase strictly (no duplicates)")
+            raise MotionError(
+                f"{where}[{i}]: t = {k[i, 0]:g} does not increase after {k[i - 1, 0]:g} "
+                f"(keys[{i - 1}]); key times must increase strictly (no duplicates)"
+            )
         if k[i, 1] < k[i - 1, 1]:
-            raise MotionError(f"{where}[{i}]: s = {k[i, 1]:g} decreases after {k[i - 1, 1]:g} "
-                              f"(keys[{i - 1}]); distance keys must not decrease (no moving backwards)")
+            raise MotionError(
+                f"{where}[{i}]: s = {k[i, 1]:g} decreases after {k[i - 1, 1]:g} "
+                f"(keys[{i - 1}]); distance keys must not decrease (no moving backwards)"
+            )
     if k[0, 0] == 0.0 and k[0, 1] != 0.0:
         raise MotionError(f"{where}[0]: at t = 0 the distance must be s = 0; got {k[0, 1]:g}")
     if k[-1, 0] == 1.0 and k[-1, 1] != 1.0:
-        raise MotionError(f"{where}[{len(k) - 1}]: at t = 1 the distance must be s = 1 (the clip covers "
-                          f"the path in its duration); got {k[-1, 1]:g}")
+        raise MotionError(
+            f"{where}[{len(k) - 1}]: at t = 1 the distance must be s = 1 (the clip covers "
+            f"the path in its duration); got {k[-1, 1]:g}"
+        )
     rows = [tuple(r) for r in k.tolist()]
     if rows[0][0] > 0.0:
         rows.insert(0, (0.0, 0.0))
