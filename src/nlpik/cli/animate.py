@@ -15,6 +15,7 @@ from __future__ import annotations
 import argparse
 import sys
 import time
+from contextlib import nullcontext
 from importlib import resources
 from pathlib import Path
 
@@ -149,9 +150,11 @@ def cmd_animate(args: argparse.Namespace) -> int:
 
         v = config.video
         tv = time.perf_counter()
-        write_clip_video(
-            clip, video, fps=args.fps, size=v.size, elev=v.elev, azim=v.azim, trail=v.trail
-        )
+        busy = f"rendering {clip.n_frames} frames to {video} ..."
+        with nullcontext() if args.quiet else console.status(busy):
+            write_clip_video(
+                clip, video, fps=args.fps, size=v.size, elev=v.elev, azim=v.azim, trail=v.trail
+            )
         written.append(f"video {video} ({time.perf_counter() - tv:.1f} s to render)")
     if args.bvh is not None:
         written.append(f"BVH {clip.write_bvh(args.bvh)}")
