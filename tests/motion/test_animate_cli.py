@@ -60,10 +60,23 @@ def test_shipped_configs_run_short(tmp_path, capsys, name, short, n):
         assert f"IK: {n}/{n} frames solved" in text
 
 
-def test_no_config_runs_the_default_and_fps_overrides(tmp_path, capsys):
-    rc = main(["animate", "--no-video", "--frames", str(tmp_path / "f.csv"), "--fps", "5", *SHORT])
+def test_no_config_runs_the_default_and_fps_and_solver_override(tmp_path, capsys):
+    rc = main(
+        [
+            "animate",
+            "--no-video",
+            "--frames",
+            str(tmp_path / "f.csv"),
+            "--fps",
+            "5",
+            "--solver",
+            "dls",
+            *SHORT,
+        ]
+    )
     assert rc == 0
-    assert "reach: 3 frames" in capsys.readouterr().out
+    out = capsys.readouterr().out
+    assert "reach: 3 frames" in out and "solved by dls" in out
     assert np.allclose(read_frames(tmp_path / "f.csv")["time"], [0, 0.2, 0.4])
 
 

@@ -153,6 +153,16 @@ path = {{ kind = "catmull-rom", points = [[0, 0, 0], [0.5, 0, 0.5], [1.0, 0, 0]]
     start = root_position(joint, cfg.keyframes.poses[0][sl])
     got = root_position(joint, clip.frames[:, sl])
     assert np.allclose(got, start + cfg.root.motion.position(clip.times), atol=1e-12)
-    # follow: the hips turn with the path (about the BVH's up axis y here)
-    hips = clip.frames[:, cfg.figure.dof_slice("Hips")]
-    assert np.ptp(hips, axis=0).max() > 0.5
+    # follow: the hips turn with the path; for this path in the x-z plane (the BVH's y is up) the
+    # turn since t = 0 is a rotation about y by the change of the tangent's heading atan2(tx, tz)
+    from nlpik.kinematics import kinematics
+
+    _, R = kinematics(cfg.figure).links(clip.frames)
+    Rh = R[:, cfg.figure.joint_index["Hips"]]
+    tangent = cfg.root.motion.tangent(clip.times)
+    heading = np.arctan2(tangent[:, 0], tangent[:, 2])
+    for k in range(clip.n_frames):
+        a = heading[k] - heading[0]
+        Ry = np.array([[np.cos(a), 0, np.sin(a)], [0, 1, 0], [-np.sin(a), 0, np.cos(a)]])
+        assert np.allclose(Rh[k] @ Rh[0].T, Ry, atol=1e-6)
+    assert np.ptp(heading) > 1.0

@@ -64,6 +64,11 @@ def register(sub: argparse._SubParsersAction) -> None:
         help="frames per second (default: the config's motion.fps)",
     )
     p.add_argument(
+        "--solver",
+        metavar="NAME",
+        help="IK back end for an IK-driven config (overrides ik.solver; see 'nlpik solvers')",
+    )
+    p.add_argument(
         "--set",
         action="append",
         default=[],
@@ -123,7 +128,12 @@ def cmd_animate(args: argparse.Namespace) -> int:
     from nlpik.motion.animate import animate
     from nlpik.motion.config import load_motion_config
 
-    config = load_motion_config(motion_config_path(args.config), args.overrides)
+    path = motion_config_path(args.config)
+    config = load_motion_config(path, args.overrides)
+    if args.solver is not None:
+        if config.mode != "ik":
+            raise ConfigError(f"--solver applies to IK-driven configs (with [ik]); {path} is keyframed")
+        config = load_motion_config(path, [*args.overrides, f'ik.solver="{args.solver}"'])
     video = _outputs(args, config.name)
     console = Console(stderr=True, width=None if sys.stderr.isatty() else 120)
     t0 = time.perf_counter()
