@@ -132,7 +132,9 @@ def cmd_animate(args: argparse.Namespace) -> int:
     config = load_motion_config(path, args.overrides)
     if args.solver is not None:
         if config.mode != "ik":
-            raise ConfigError(f"--solver applies to IK-driven configs (with [ik]); {path} is keyframed")
+            raise ConfigError(
+                f"--solver applies to IK-driven configs (with [ik]); {path} is keyframed"
+            )
         config = load_motion_config(path, [*args.overrides, f'ik.solver="{args.solver}"'])
     video = _outputs(args, config.name)
     console = Console(stderr=True, width=None if sys.stderr.isatty() else 120)

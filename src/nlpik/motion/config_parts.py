@@ -208,9 +208,12 @@ def ik_spec(
     solver = t.get("solver", "str", "ipopt")
     try:
         cls = get_solver(solver)
+    except NlpikError as exc:
+        raise t.error("solver", str(exc)) from None
+    try:
         settings = resolve_settings(cls, {"history": False, **t.get("settings", "table", {})})
     except NlpikError as exc:
-        raise t.error("solver" if "settings" not in t else "settings", str(exc)) from None
+        raise t.error("settings", str(exc)) from None
     ok, why = cls.available()
     if not ok:
         raise t.error("solver", f"{solver!r} is not available here: {why}")
