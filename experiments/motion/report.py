@@ -6,6 +6,7 @@ Every number in the README is computed here from those CSVs (``python experiment
 
 from __future__ import annotations
 
+import textwrap
 from pathlib import Path
 
 import numpy as np
@@ -293,18 +294,21 @@ def write_report(out: Path, meta: dict) -> None:
     t = _tables(arc, speed, orient, ik)
     inv = arc[arc.method == "inverse u(s), default table"].rel_error.iloc[0]
     m = meta
+    v = m["versions"]
+    header = textwrap.fill(
+        f"Command: `{m['command']}` (`make study-motion`; `--report-only` redraws from the CSVs "
+        f"here). Run of {m['finished']}, git {str(m['git_commit'])[:10]}"
+        f"{' (dirty)' if m['git_dirty'] else ''}; {m['machine']['cpu']}, {m['machine']['nproc']} "
+        f"cores **shared with other sessions** (load average {m['load_before']:.2f} before, "
+        f"{m['load_after']:.2f} after), serial; python {v.get('python')}, numpy {v.get('numpy')}, "
+        f"scipy {v.get('scipy')}, casadi {v.get('casadi')}; wall time {m['wall_time']:.0f} s. "
+        "Times are of a shared machine: read the medians and the ratios.",
+        100,
+        break_on_hyphens=False,
+    )
     text = f"""# Motion: arc length, timing along a path, orientation inbetweening, IK-driven clips
 
-Command: `{m["command"]}` (`make study-motion`; `--report-only` redraws from the CSVs here). Run of
-{m["finished"]}, git {str(m["git_commit"])[:10]}{" (dirty)" if m["git_dirty"] else ""};
-{m["machine"]["cpu"]},
-{m["machine"]["nproc"]} cores **shared with other sessions** (load average {m["load_before"]:.2f}
-before,
-{m["load_after"]:.2f} after), serial; python {m["versions"].get("python")}, numpy
-{m["versions"].get("numpy")},
-scipy {m["versions"].get("scipy")}, casadi {m["versions"].get("casadi")}; wall time
-{m["wall_time"]:.0f} s.
-Times are of a shared machine: read the medians and the ratios.
+{header}
 
 Raw data beside this file: `arclength.csv`, `speed.csv`, `orientation.csv`, `ik_frames.csv`, and the
 frames of the three shipped clips (`clip_keyframes.csv`, `clip_reach.csv`, `clip_snake.csv`); every

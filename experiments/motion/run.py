@@ -280,6 +280,7 @@ def main(argv=None) -> int:
     else:
         t0 = time.perf_counter()
         load0 = os.getloadavg()[0]
+        commit, dirty = metadata.git_commit(ROOT)  # before this run rewrites reports/motion
         print("arc length ...", flush=True)
         arclength_study().to_csv(OUT / "arclength.csv", index=False)
         print("speed along the path ...", flush=True)
@@ -292,7 +293,6 @@ def main(argv=None) -> int:
             animate(load_motion_config(ROOT / "configs" / f"motion_{name}.toml")).write_frames(
                 OUT / f"clip_{name}.csv"
             )
-        commit, dirty = metadata.git_commit(ROOT)
         meta = {
             "finished": metadata.now(),
             "git_commit": commit,
