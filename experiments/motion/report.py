@@ -23,6 +23,7 @@ def _log_axes(ax):
 
 
 def plot_arclength(df: pd.DataFrame, out: Path) -> str:
+    """Relative length error against |Q'| evaluations, one panel per path."""
     paths = list(dict.fromkeys(df.path))
     fig = Figure(figsize=(11, 4.2), layout="constrained")
     axes = fig.subplots(1, len(paths), sharey=True)
@@ -67,6 +68,7 @@ def plot_arclength(df: pd.DataFrame, out: Path) -> str:
 
 
 def plot_speed(df: pd.DataFrame, out: Path) -> str:
+    """Speed along the path over time: arc-length against naive timing."""
     vels = list(dict.fromkeys(df.velocity))
     fig = Figure(figsize=(11, 3.8), layout="constrained")
     axes = fig.subplots(1, len(vels), sharey=True)
@@ -101,6 +103,7 @@ def plot_speed(df: pd.DataFrame, out: Path) -> str:
 
 
 def plot_orientation(df: pd.DataFrame, out: Path) -> str:
+    """Det and angular speed of the four orientation inbetweens."""
     fig = Figure(figsize=(11, 3.8), layout="constrained")
     a1, a2 = fig.subplots(1, 2)
     colors = {
@@ -125,6 +128,7 @@ def plot_orientation(df: pd.DataFrame, out: Path) -> str:
 
 
 def plot_ik(df: pd.DataFrame, out: Path) -> str:
+    """Per-frame jump, iterations and solve time, warm against cold, one column per back end."""
     solvers = list(dict.fromkeys(df.solver))
     fig = Figure(figsize=(2.6 * len(solvers), 7.0), layout="constrained")
     axes = fig.subplots(3, len(solvers), sharex=True, sharey="row", squeeze=False)
@@ -163,6 +167,7 @@ def plot_ik(df: pd.DataFrame, out: Path) -> str:
 
 
 def plot_filmstrip(name: str, config: Path, out: Path, n: int = 6) -> str:
+    """Six frames of a shipped clip from its frames CSV."""
     from nlpik.kinematics import kinematics
     from nlpik.motion.config import load_motion_config
 

@@ -96,6 +96,7 @@ def _quad_length(path, a=None, b=None) -> float:
 
 # ---- 1. arc length ---------------------------------------------------------------------------
 def arclength_study() -> pd.DataFrame:
+    """Part 1: fixed rules and the adaptive table against the references."""
     cr = motion_path("catmull-rom", CR_POINTS)
     paths = {
         "parabola (closed form)": (Parabola(), Parabola.length),
@@ -156,6 +157,7 @@ def arclength_study() -> pd.DataFrame:
 
 # ---- 2. speed along the path -----------------------------------------------------------------
 def speed_study() -> pd.DataFrame:
+    """Part 2: speed between frames, arc-length against naive timing."""
     path = motion_path("catmull-rom", CR_POINTS)
     rows = []
     t = frame_times(4.0, 30)
@@ -189,6 +191,7 @@ def speed_study() -> pd.DataFrame:
 
 # ---- 3. orientation ----------------------------------------------------------------------------
 def orientation_study() -> pd.DataFrame:
+    """Part 3: det and angular speed under four orientation inbetweens."""
     keys_r = Rotation.from_euler("ZYX", [[0, 0, 0], [150, 40, 20], [200, -30, 120]], degrees=True)
     xyzw = keys_r.as_quat()
     keys = np.concatenate([xyzw[:, 3:], xyzw[:, :3]], axis=1)
@@ -220,6 +223,7 @@ def orientation_study() -> pd.DataFrame:
 
 # ---- 4. IK-driven clip: warm vs cold ---------------------------------------------------------
 def ik_study(frames: int | None) -> pd.DataFrame:
+    """Part 4: the reach clip per back end, warm and cold."""
     rows = []
     base = ROOT / "configs" / "motion_reach.toml"
     for label, solver, extra, modes in SOLVERS:
@@ -264,6 +268,7 @@ def ik_study(frames: int | None) -> pd.DataFrame:
 
 
 def main(argv=None) -> int:
+    """Run the four parts (or only redraw) and write reports/motion."""
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument(
         "--frames", type=int, default=None, help="frames per IK clip (default: the config's 121)"
