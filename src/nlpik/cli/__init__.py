@@ -8,13 +8,13 @@ import argparse
 import sys
 
 import nlpik
-from nlpik.cli import figures, report, run, solve
+from nlpik.cli import animate, figures, report, run, solve
 from nlpik.errors import NlpikError
 
 #: Exit codes of every subcommand (``nlpik --help`` lists them).
 EXIT_CODES = {
     0: "success",
-    1: "the command ran but its goals were not met (nlpik solve)",
+    1: "the command ran but its goals were not met (nlpik solve; nlpik animate: a frame's IK failed)",
     2: "bad input or usage: one line names the file, the place (key path, element or line) and the cause",
     3: "a file or directory could not be read or written (the operating system's reason)",
     130: "interrupted (Ctrl-C); finished cases of a run are kept (nlpik run --resume)",
@@ -26,6 +26,7 @@ COMMAND_MODULES = (
     solve,  # solvers, solve
     run,  # run, show
     report,  # report
+    animate,  # animate
 )
 
 
