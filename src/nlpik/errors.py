@@ -34,6 +34,11 @@ class SolverError(NlpikError, RuntimeError):
     """A solver back end is unknown, unavailable, or failed in strict mode."""
 
 
+class MotionError(NlpikError, ValueError):
+    """Bad motion input (paths, velocity curves, keyframes, clips, motion configs); the message
+    names the item or key, what is wrong and what is valid."""
+
+
 class ConfigError(NlpikError, ValueError):
     """An experiment config is malformed; the message names the file and key path."""
 

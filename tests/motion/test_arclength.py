@@ -11,7 +11,7 @@ import pytest
 from scipy.integrate import quad
 
 from nlpik.motion.arclength import arc_length_table, fixed_rule_length
-from nlpik.motion.errors import MotionError
+from nlpik.errors import MotionError
 from nlpik.motion.paths import motion_path
 
 

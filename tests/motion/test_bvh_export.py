@@ -10,7 +10,7 @@ from nlpik.figure.bvh import load_bvh
 from nlpik.figure.io import sample_path
 from nlpik.kinematics import kinematics
 from nlpik.motion.bvh_export import write_bvh
-from nlpik.motion.errors import MotionError
+from nlpik.errors import MotionError
 
 
 def test_a_bvh_figure_round_trips_exactly(tmp_path):

@@ -9,7 +9,7 @@ import pytest
 from nlpik.figure import chain
 from nlpik.figure.bvh import load_bvh
 from nlpik.motion.clip import Clip, read_frames
-from nlpik.motion.errors import MotionError
+from nlpik.errors import MotionError
 
 
 def clip():

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from nlpik.motion.errors import MotionError
+from nlpik.errors import MotionError
 from nlpik.motion.frames import path_frames
 from nlpik.motion.paths import motion_path
 

@@ -13,7 +13,7 @@ from scipy.spatial.transform import Rotation, Slerp
 
 from nlpik.figure import humanoid
 from nlpik.kinematics import kinematics
-from nlpik.motion.errors import MotionError
+from nlpik.errors import MotionError
 from nlpik.motion.inbetween import inbetween
 from nlpik.motion.keyframes import Keyframe, resolve_keyframes
 from nlpik.motion.trajectory import frame_times

@@ -9,7 +9,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from nlpik.motion.errors import MotionError
+from nlpik.errors import MotionError
 from nlpik.motion.paths import PATH_KINDS, motion_path
 
 PTS = np.array(

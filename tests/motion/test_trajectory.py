@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 from scipy.integrate import quad
 
-from nlpik.motion.errors import MotionError
+from nlpik.errors import MotionError
 from nlpik.motion.paths import motion_path
 from nlpik.motion.trajectory import frame_times, path_motion
 from nlpik.motion.velocity import velocity_curve

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from nlpik.motion.errors import MotionError
+from nlpik.errors import MotionError
 from nlpik.motion.velocity import velocity_curve
 
 CURVES = [

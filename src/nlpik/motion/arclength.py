@@ -21,7 +21,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from nlpik.motion.errors import MotionError
+from nlpik.errors import MotionError
 
 
 @dataclass(frozen=True, eq=False)

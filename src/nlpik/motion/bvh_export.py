@@ -26,7 +26,7 @@ import numpy as np
 
 from nlpik.figure.figure import Figure
 from nlpik.figure.joint import Joint
-from nlpik.motion.errors import MotionError
+from nlpik.errors import MotionError
 
 _LETTER = {(1.0, 0.0, 0.0): "X", (0.0, 1.0, 0.0): "Y", (0.0, 0.0, 1.0): "Z"}
 

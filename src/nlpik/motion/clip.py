@@ -24,7 +24,7 @@ import numpy as np
 import pandas as pd
 
 from nlpik.figure.figure import Figure
-from nlpik.motion.errors import MotionError
+from nlpik.errors import MotionError
 
 FRAME_FORMATS = (".parquet", ".csv")
 

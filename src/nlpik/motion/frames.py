@@ -18,7 +18,7 @@ from __future__ import annotations
 import numpy as np
 
 from nlpik.errors import choices
-from nlpik.motion.errors import MotionError
+from nlpik.errors import MotionError
 
 FRAME_METHODS: tuple[str, ...] = ("rmf", "up")
 

@@ -32,7 +32,7 @@ from nlpik.errors import choices
 from nlpik.figure.figure import Figure
 from nlpik.goals import AimGoal, Goal, OrientationGoal, PoseGoal, PositionGoal
 from nlpik.kinematics import kinematics
-from nlpik.motion.errors import MotionError
+from nlpik.errors import MotionError
 from nlpik.motion.trajectory import PathMotion
 from nlpik.problem import build_problem
 from nlpik.solvers import solve

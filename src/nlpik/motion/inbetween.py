@@ -26,7 +26,7 @@ import numpy as np
 from scipy.interpolate import CubicSpline, PchipInterpolator
 
 from nlpik.errors import choices
-from nlpik.motion.errors import MotionError
+from nlpik.errors import MotionError
 from nlpik.motion.joint_rotation import angles_near, davenport_ok, joint_quat
 from nlpik.motion.keyframes import KeyframeSet
 from nlpik.motion.orientation import ROTATION_METHODS, interpolate_keys, key_parameter

@@ -17,7 +17,7 @@ import numpy as np
 
 from nlpik.errors import choices
 from nlpik.figure.figure import Figure
-from nlpik.motion.errors import MotionError
+from nlpik.errors import MotionError
 
 ANGLE_UNITS: tuple[str, ...] = ("rad", "deg")
 

@@ -22,7 +22,7 @@ import numpy as np
 from scipy.spatial.transform import Rotation
 
 from nlpik.errors import choices
-from nlpik.motion.errors import MotionError
+from nlpik.errors import MotionError
 from nlpik.motion.velocity import VelocityCurve
 from nlpik.spatial import quat_normalize, quat_to_matrix, slerp, squad
 

@@ -17,7 +17,7 @@ import numpy as np
 
 from nlpik.figure.figure import Figure
 from nlpik.figure.joint import Joint
-from nlpik.motion.errors import MotionError
+from nlpik.errors import MotionError
 from nlpik.motion.frames import path_frames
 from nlpik.motion.joint_rotation import davenport_ok, joint_quat, track_angles
 from nlpik.motion.trajectory import PathMotion

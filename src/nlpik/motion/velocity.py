@@ -24,7 +24,7 @@ import numpy as np
 from scipy.interpolate import PchipInterpolator
 
 from nlpik.errors import choices
-from nlpik.motion.errors import MotionError
+from nlpik.errors import MotionError
 
 VELOCITY_KINDS: tuple[str, ...] = ("constant", "sine", "smoothstep", "trapezoid", "keys")
 EASES: tuple[str, ...] = ("in-out", "in", "out")

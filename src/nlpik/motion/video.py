@@ -12,7 +12,7 @@ from pathlib import Path
 
 import numpy as np
 
-from nlpik.motion.errors import MotionError
+from nlpik.errors import MotionError
 
 VIDEO_FORMATS = (".mp4", ".gif")
 
