@@ -1,7 +1,7 @@
 """No module reaches into another's private names: in the package and the studies, an
-``_underscore`` attribute is only read on ``self``, ``cls`` or ``super()`` (or on a third-party
-module, such as ``argparse._SubParsersAction``), and nothing imports an ``_underscore`` name from
-an nlpik module."""
+``_underscore`` attribute is only read on ``self``, ``cls`` or ``super()``, where the module itself
+defines that name (a method or attribute of its own classes), or on a third-party module (such as
+``argparse._SubParsersAction``); and nothing imports an ``_underscore`` name from an nlpik module."""
 
 from __future__ import annotations
 
@@ -22,6 +22,14 @@ def offences(path: Path) -> list[str]:
     """``file:line: what`` for every use of another module's private name in ``path``."""
     tree = ast.parse(path.read_text(), str(path))
     external = set()  # names bound to third-party modules or objects
+    own = set()  # private names this module defines (methods, class attributes, self._x = ...)
+    for node in ast.walk(tree):
+        if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef, ast.ClassDef)):
+            own.add(node.name)
+        elif isinstance(node, ast.Attribute) and isinstance(node.ctx, ast.Store):
+            own.add(node.attr)
+        elif isinstance(node, ast.Name) and isinstance(node.ctx, ast.Store):
+            own.add(node.id)
     out = []
     for node in ast.walk(tree):
         if isinstance(node, ast.Import):
@@ -35,7 +43,7 @@ def offences(path: Path) -> list[str]:
                 out += [f"{path.relative_to(ROOT)}:{node.lineno}: imports {a.name} from {node.module}"
                         for a in node.names if _private(a.name)]
     for node in ast.walk(tree):
-        if isinstance(node, ast.Attribute) and _private(node.attr):
+        if isinstance(node, ast.Attribute) and _private(node.attr) and node.attr not in own:
             base = node.value
             if isinstance(base, ast.Name) and base.id in {"self", "cls"} | external:
                 continue
