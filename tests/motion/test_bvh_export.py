@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from scipy.spatial.transform import Rotation
 
 from nlpik.figure import chain, humanoid, octopus
 from nlpik.figure.bvh import load_bvh
@@ -28,12 +29,22 @@ def test_builtin_figures_round_trip_by_name(tmp_path, fig):
     Q = fig.random_q(3, n=6)
     back = load_bvh(write_bvh(fig, Q, 1 / 24, tmp_path / "f.bvh"))
     g = back.figure
+    balls = [j for j in fig.joints if j.type == "ball"]
     for j in fig.joints:  # same joints (BVH keeps no limits; the importer orders them depth first)
         h = g.joint(j.name)
-        assert (h.parent, h.type, h.axes) == (j.parent, j.type, j.axes)
+        if j.type == "ball":  # written as Z, X, Y rotation channels: a revolute ZXY joint
+            assert (h.parent, h.type, h.axes) == (j.parent, "revolute", ((0, 0, 1), (1, 0, 0), (0, 1, 0)))
+        else:
+            assert (h.parent, h.type, h.axes) == (j.parent, j.type, j.axes)
         assert np.allclose(h.origin_xyz, j.origin_xyz, atol=1e-12)
-    cols = [g.dof_index[n] for n in fig.dof_names]
-    assert np.max(np.abs(back.frames[:, cols] - Q)) < 1e-9
+    rest = [n for n in fig.dof_names if not any(n.startswith(b.name + "[") for b in balls)]
+    cols = [g.dof_index[n] for n in rest]
+    assert np.max(np.abs(back.frames[:, cols] - Q[:, [fig.dof_index[n] for n in rest]])) < 1e-9
+    for b in balls:  # the Euler angles read back make the rotation of the rotation vector
+        sl, hs = fig.dof_slice(b.name), g.dof_slice(b.name)
+        for q, e in zip(Q[:, sl], back.frames[:, hs], strict=True):
+            R = Rotation.from_euler("ZXY", e).as_matrix()
+            assert np.max(np.abs(R - Rotation.from_rotvec(q).as_matrix())) < 1e-9
     P1, R1 = kinematics(fig).links(Q)
     P2, R2 = kinematics(g).links(back.frames)
     rows = [g.joint_index[j.name] for j in fig.joints]

@@ -102,6 +102,11 @@ class Figure:
         return tuple(n for j in self.joints if not j.mimic for n in j.dof_names)
 
     @cached_property
+    def dof_joints(self) -> tuple[Joint, ...]:
+        """The joint each entry of θ belongs to (length :attr:`dof`)."""
+        return tuple(j for j in self.joints if not j.mimic for _ in range(j.dof))
+
+    @cached_property
     def dof_index(self) -> dict[str, int]:
         """Coordinate name (see :attr:`Joint.dof_names`) → index in θ."""
         return {n: i for i, n in enumerate(self.dof_names)}

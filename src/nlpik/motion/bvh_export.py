@@ -5,7 +5,11 @@ back gives the same joints, link frames and frames within 1e-9.
 
 * Each nlpik joint becomes one BVH joint (``ROOT`` for joints attached to the world) with its
   origin as OFFSET and one channel per axis in axis order: ``Xposition``… for prismatic,
-  ``Xrotation``… for revolute joints, none for fixed joints.  A prismatic joint ``N_position``
+  ``Xrotation``… for revolute joints, none for fixed joints.  A ball joint (rotation-vector
+  coordinates) is written as ``Zrotation Xrotation Yrotation`` with the Euler angles of its
+  rotation, each frame's nearest the previous frame's (it reads back as a revolute ZXY joint
+  with the same link frames); a mimic joint gets its own channels, with its computed values
+  (it reads back as a free joint).  A prismatic joint ``N_position``
   whose one child is the revolute joint ``N`` at its origin (what the importer makes of a BVH
   joint with position and rotation channels) is written back as that one BVH joint.
 * Sites become ``End Site`` blocks of their link (the importer names them ``<joint>_end``,
@@ -24,11 +28,16 @@ from pathlib import Path
 
 import numpy as np
 
+from nlpik.figure.coordinates import joint_rotation
 from nlpik.figure.figure import Figure
 from nlpik.figure.joint import Joint
 from nlpik.errors import MotionError
+from nlpik.motion.joint_rotation import principal_angles, track_angles
+from nlpik.spatial import quat_from_matrix
 
 _LETTER = {(1.0, 0.0, 0.0): "X", (0.0, 1.0, 0.0): "Y", (0.0, 0.0, 1.0): "Z"}
+_BALL_CHANNELS = "ZXY"  # the usual BVH rotation order, for ball joints
+_BALL_AXES = np.array([[0.0, 0.0, 1.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]])
 
 
 def _num(x: float) -> str:
@@ -36,6 +45,8 @@ def _num(x: float) -> str:
 
 
 def _letters(j: Joint) -> list[str]:
+    if j.type == "ball":
+        return list(_BALL_CHANNELS)
     out = []
     for a in j.axes:
         key = tuple(float(round(v, 15)) for v in a)
@@ -97,6 +108,16 @@ def bvh_text(figure: Figure, frames, frame_time: float, scale: float = 0.01) -> 
         )
     merged = _merged(figure)
     inner = set(merged.values())
+    values = figure.expand(frames)  # one column per axis of every joint, mimic joints included
+    euler: dict[str, int] = {}  # ball joint → its first column among the Euler angles appended
+    blocks = [values]
+    for j in figure.joints:
+        if j.type == "ball":
+            sl = figure.full_slice(j.name)
+            quats = quat_from_matrix(np.stack([joint_rotation(j, v) for v in values[:, sl]]))
+            euler[j.name] = sum(b.shape[1] for b in blocks)
+            blocks.append(track_angles(_BALL_AXES, quats, principal_angles(_BALL_AXES, quats[0])))
+    values = np.hstack(blocks)
     sites: dict[str, list] = {}
     for s in figure.sites:
         if s.parent is None:
@@ -120,7 +141,7 @@ def bvh_text(figure: Figure, frames, frame_time: float, scale: float = 0.01) -> 
         for part in chain:
             kind = "position" if part.type == "prismatic" else "rotation"
             factor = 1.0 / scale if kind == "position" else 180.0 / np.pi
-            start = figure.dof_slice(part.name).start
+            start = euler.get(part.name, figure.full_slice(part.name).start)
             for k, letter in enumerate(_letters(part) if part.dof else []):
                 chans.append(f"{letter}{kind}")
                 columns.append((start + k, factor))
@@ -147,7 +168,7 @@ def bvh_text(figure: Figure, frames, frame_time: float, scale: float = 0.01) -> 
     lines += ["MOTION", f"Frames: {len(frames)}", f"Frame Time: {_num(frame_time)}"]
     idx = np.array([c[0] for c in columns], dtype=int)
     fac = np.array([c[1] for c in columns])
-    for q in frames:
+    for q in values:
         lines.append(" ".join(_num(v) for v in q[idx] * fac) if idx.size else "")
     return "\n".join(lines) + "\n"
 

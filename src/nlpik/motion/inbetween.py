@@ -6,7 +6,10 @@ consecutive key times, :func:`~nlpik.motion.orientation.key_parameter`):
 * a 3-DoF revolute joint (axes a₁ ⊥ a₂ ⊥ a₃, every ball joint of the built-in and BVH figures):
   its rotation R(a₁, θ₁) R(a₂, θ₂) R(a₃, θ₃) at each key is a quaternion; the inbetween is
   ``squad`` (default, C¹) or ``slerp`` of those at κ, converted back to the joint's angles nearest
-  the previous frame's (:mod:`nlpik.motion.joint_rotation`) — not a per-angle lerp;
+  the previous frame's (:mod:`nlpik.motion.joint_rotation`) — not a per-angle lerp; a ``ball``
+  joint (rotation-vector coordinates) likewise, back through
+  :func:`~nlpik.figure.coordinates.ball_coordinates` nearest the previous frame's vector (the
+  principal one where that would leave the joint's limits);
 * every other coordinate (1- and 2-DoF revolute joints, prismatic joints, and 3-axis joints whose
   axes are not orthogonal in that sense) by a cubic through the key values in warped time
   t_i + σ(…)(t_{i+1} − t_i): ``natural`` (natural cubic spline, default), ``pchip`` (monotone
@@ -27,10 +30,12 @@ from scipy.interpolate import CubicSpline, PchipInterpolator
 
 from nlpik.errors import choices
 from nlpik.errors import MotionError
+from nlpik.figure.coordinates import ball_coordinates
 from nlpik.motion.joint_rotation import angles_near, davenport_ok, joint_quat
 from nlpik.motion.keyframes import KeyframeSet
 from nlpik.motion.orientation import ROTATION_METHODS, interpolate_keys, key_parameter
 from nlpik.motion.velocity import VelocityCurve
+from nlpik.spatial import quat_to_matrix, rotvec_to_quat
 
 SCALAR_METHODS: tuple[str, ...] = ("natural", "pchip", "linear")
 
@@ -109,7 +114,9 @@ def _joint(
         if not m.any():
             continue
         if rotation is not None:
-            quats[m] = interpolate_keys(joint_quat(j.axes, Qk[a : b + 1]), kappa[m] - a, rotation)
+            key_quats = (rotvec_to_quat(Qk[a : b + 1]) if j.type == "ball"
+                         else joint_quat(j.axes, Qk[a : b + 1]))
+            quats[m] = interpolate_keys(key_quats, kappa[m] - a, rotation)
         else:
             out[m] = _scalar(kt[a : b + 1], Qk[a : b + 1], tw[m], scalar)
     out[still] = Qk[seg[still]]
@@ -118,9 +125,20 @@ def _joint(
     prev = Qk[0]
     for k in range(n):  # back to angles, each nearest the previous frame's
         if not still[k]:
-            out[k] = angles_near(j.axes, quats[k], prev)
+            out[k] = _back(j, quats[k], prev)
         prev = out[k]
     return out
+
+
+def _back(j, q: np.ndarray, prev: np.ndarray) -> np.ndarray:
+    """Joint ``j``'s coordinates of rotation ``q`` nearest ``prev``."""
+    if j.type != "ball":
+        return angles_near(j.axes, q, prev)
+    R = quat_to_matrix(q)
+    v = ball_coordinates(R, near=prev)
+    if np.any(v < np.asarray(j.lower)) or np.any(v > np.asarray(j.upper)):
+        v = ball_coordinates(R)  # |v| <= π: inside the default box
+    return v
 
 
 def inbetween(
@@ -166,7 +184,7 @@ def inbetween(
             continue
         sl = fig.dof_slice(j.name)
         Qk = keys.poses[:, sl]
-        ball = j.type == "revolute" and j.dof == 3 and davenport_ok(j.axes)
+        ball = j.type == "ball" or (j.type == "revolute" and j.dof == 3 and davenport_ok(j.axes))
         frames[:, sl] = _joint(j, Qk, kt, kappa, tw, seg, rotation if ball else None, scalar)
         methods[j.name] = rotation if ball else scalar
         if j.type == "revolute" and j.dof == 3 and not ball:

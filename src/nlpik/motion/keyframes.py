@@ -88,7 +88,7 @@ def resolve_keyframes(
                 "each keyframe needs its own time"
             )
     scale = np.where(
-        [j.type == "revolute" for j in figure.joints for _ in range(j.dof)],
+        [j.type in ("revolute", "ball") for j in figure.dof_joints],
         np.pi / 180.0 if units == "deg" else 1.0,
         1.0,
     )
@@ -117,7 +117,7 @@ def resolve_keyframes(
             if not np.all(np.isfinite(v)):
                 raise MotionError(f"{where}.values: must be finite")
             q = v * scale
-            names = frozenset(j.name for j in figure.joints if j.dof)
+            names = frozenset(j.name for j in figure.joints if j.dof and not j.mimic)
         else:
             names = set()
             for name, value in k.joints:
@@ -137,6 +137,9 @@ def _set(figure: Figure, q: np.ndarray, name: str, value, scale: np.ndarray, whe
         sl = figure.dof_slice(name)
         if joint.dof == 0:
             raise MotionError(f"{where}: joint {name!r} is fixed (no coordinates to key)")
+        if joint.mimic:
+            raise MotionError(f"{where}: joint {name!r} mimics {joint.mimic[0]!r} (no coordinate "
+                              f"of its own); key {joint.mimic[0]!r}")
     elif name in figure.dof_index:
         i = figure.dof_index[name]
         sl = slice(i, i + 1)
@@ -176,9 +179,10 @@ def _check_limits(figure: Figure, q: np.ndarray, key: Keyframe, where: str, unit
     i = int(bad[0])
     name = figure.dof_names[i]
     joint = next(j for j in figure.joints if name in j.dof_names)
-    deg = units == "deg" and joint.type == "revolute"
+    turns = joint.type in ("revolute", "ball")
+    deg = units == "deg" and turns
     f = 180.0 / np.pi if deg else 1.0
-    unit = "deg" if deg else ("rad" if joint.type == "revolute" else "m")
+    unit = "deg" if deg else ("rad" if turns else "m")
     key_path = f"{where}.values" if key.values is not None else f"{where}.joints.{joint.name}"
     raise MotionError(
         f"{key_path}: {name} = {q[i] * f:.6g} {unit} is outside the joint's limits "

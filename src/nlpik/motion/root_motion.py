@@ -5,8 +5,8 @@ attached to the world (a BVH figure's ``Hips_position``, the floating humanoid's
 Its link origin is p = o + R₀ A θ (o, R₀ the joint's origin, A its axes as columns), so the
 coordinates for a path point p are θ = (R₀ A)⁻¹ (p − o).
 
-With ``follow`` the root also turns with the path: the revolute 3-DoF joint right below the root
-translation gets the rotation F(t) F(0)ᵀ composed with its keyed rotation, F the path's
+With ``follow`` the root also turns with the path: the revolute 3-DoF joint (or the ball joint,
+as on the floating humanoid) right below the root translation gets the rotation F(t) F(0)ᵀ composed with its keyed rotation, F the path's
 rotation-minimising frame (:mod:`nlpik.motion.frames`), so the body keeps its keyed heading
 relative to the path's direction and does not roll.
 """
@@ -21,7 +21,8 @@ from nlpik.errors import MotionError
 from nlpik.motion.frames import path_frames
 from nlpik.motion.joint_rotation import davenport_ok, joint_quat, track_angles
 from nlpik.motion.trajectory import PathMotion
-from nlpik.spatial import quat_from_matrix, quat_multiply, quat_to_matrix
+from nlpik.figure.coordinates import ball_coordinates
+from nlpik.spatial import quat_from_matrix, quat_multiply, quat_to_matrix, rotvec_to_quat
 
 TAKES_ROOT_PATH = (
     "BVH figures (e.g. Hips_position)",
@@ -88,19 +89,19 @@ def root_position(joint: Joint, coords) -> np.ndarray:
 
 
 def rotation_joint_below(figure: Figure, root: Joint, what: str = "root") -> Joint:
-    """The revolute 3-DoF joint right below ``root`` that ``follow`` turns.
+    """The revolute 3-DoF or ball joint right below ``root`` that ``follow`` turns.
 
     Raises:
         MotionError: there is none, or its axes cannot be converted back (not a₁ ⊥ a₂ ⊥ a₃).
     """
     kids = [figure.joint(n) for n in figure.children.get(root.name, ())]
-    rot = [j for j in kids if j.type == "revolute" and j.dof == 3]
+    rot = [j for j in kids if j.type == "ball" or (j.type == "revolute" and j.dof == 3)]
     if not rot:
         raise MotionError(
             f"{what}.follow: {root.name!r} has no revolute 3-DoF child joint to turn with the "
             f"path; set follow = false"
         )
-    if not davenport_ok(rot[0].axes):
+    if rot[0].type == "revolute" and not davenport_ok(rot[0].axes):
         raise MotionError(
             f"{what}.follow: joint {rot[0].name!r} has non-orthogonal axes; its angles cannot be "
             "recovered from a rotation; set follow = false"
@@ -123,5 +124,11 @@ def follow_angles(
     )  # parent frame of the joint
     Cinv = C * np.array([1.0, -1.0, -1.0, -1.0])
     local = quat_multiply(quat_multiply(Cinv, turn), C)
+    if joint.type == "ball":
+        q = quat_multiply(local, rotvec_to_quat(keyed))
+        out, prev = np.empty((len(q), 3)), keyed[0]
+        for i, qi in enumerate(q):  # each nearest the previous frame's vector
+            prev = out[i] = ball_coordinates(quat_to_matrix(qi), near=prev)
+        return out
     q = quat_multiply(local, joint_quat(joint.axes, keyed))
     return track_angles(joint.axes, q, keyed[0])
