@@ -33,7 +33,7 @@ from nlpik.figure.urdf import load_urdf
 from nlpik.goals import PoseGoal, PositionGoal
 from nlpik.kinematics.fk import kinematics
 from nlpik.problem.builder import build_problem
-from nlpik.solvers import solve
+from nlpik.solvers import get_solver, solve, solver_names
 from nlpik.spatial import rotvec_nearest
 
 ARM = """<robot name="arm"><link name="base"/><link name="l1"/><link name="tool"/>
@@ -327,3 +327,26 @@ def test_geometric_baselines_turn_a_floating_base(solver):
     result = solve(problem, solver, {"max_iter": 500})
     assert result.success, (result.status, result.goal_errors)
     assert np.all(result.q[3:6] >= -np.pi) and np.all(result.q[3:6] <= np.pi)
+
+
+def _floating_chain_problem():
+    fig = load_figure("chain-3", floating_base=True)
+    kin = kinematics(fig)
+    q_goal = fig.random_q(1)
+    q_goal[:3] = [0.3, -0.2, 0.1]
+    goals = [PositionGoal(s, tuple(kin.pose(q_goal, s)[:3, 3])) for s in ("tip", "base")]
+    return build_problem(fig, goals)
+
+
+FLOATING = _floating_chain_problem()
+SOLVES_IT = {"ipopt", "sqpmethod", "sqp-gauss-newton", "fatrop", "nlopt-slsqp", "nlopt-lbfgs",
+             "zhao-badler", "dls", "ccd", "fabrik", "restarts"}
+
+
+@pytest.mark.parametrize("solver", sorted(n for n in solver_names() if get_solver(n).available()[0]))
+def test_every_back_end_takes_a_floating_base(solver):
+    result = solve(FLOATING, solver, {"max_iter": 500, "time_limit": 5.0})
+    assert result.status.value != "error", result.message
+    assert np.all(np.isfinite(result.q))
+    if solver in SOLVES_IT:
+        assert result.success, (result.status, result.goal_errors)
