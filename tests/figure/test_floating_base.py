@@ -343,7 +343,10 @@ SOLVES_IT = {"ipopt", "sqpmethod", "sqp-gauss-newton", "fatrop", "nlopt-slsqp", 
              "zhao-badler", "dls", "ccd", "fabrik", "restarts"}
 
 
-@pytest.mark.parametrize("solver", sorted(n for n in solver_names() if get_solver(n).available()[0]))
+AVAILABLE = sorted(n for n in solver_names() if get_solver(n).available()[0])
+
+
+@pytest.mark.parametrize("solver", AVAILABLE)
 def test_every_back_end_takes_a_floating_base(solver):
     result = solve(FLOATING, solver, {"max_iter": 500, "time_limit": 5.0})
     assert result.status.value != "error", result.message
