@@ -4,10 +4,11 @@ from __future__ import annotations
 
 from nlpik.figure.builtin import BUILTIN_FIGURES, builtin_figure, chain, humanoid, octopus, panda
 from nlpik.figure.coordinates import ball_coordinates, ball_turn, joint_rotation
-from nlpik.figure.figure import Figure, with_free_mimic_joints
+from nlpik.figure.figure import Figure
 from nlpik.figure.floating import with_floating_base
 from nlpik.figure.io import load_figure, sample_path, save_figure
 from nlpik.figure.joint import Joint, Site, ball, fixed, prismatic, revolute
+from nlpik.figure.mimic import with_free_mimic_joints
 
 __all__ = [
     "BUILTIN_FIGURES",

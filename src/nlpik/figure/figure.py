@@ -9,6 +9,7 @@ import numpy as np
 
 from nlpik.errors import FigureError, choices
 from nlpik.figure.joint import Joint, Site
+from nlpik.figure.mimic import limits_with_mimic, resolve_mimic
 
 
 @dataclass(frozen=True)
@@ -119,7 +120,7 @@ class Figure:
         Chains of mimic joints are resolved to the free coordinate at their end; empty without
         mimic joints.
         """
-        resolved = _resolve_mimic(self.name, self.joints)
+        resolved = resolve_mimic(self.name, self.joints)
         return {name: (self.dof_slice(src).start, a, b) for name, (src, a, b) in resolved.items()}
 
     @property
@@ -221,23 +222,7 @@ class Figure:
     def _limits(self) -> tuple[np.ndarray, np.ndarray]:
         lo = np.array([x for j in self.joints if not j.mimic for x in j.lower], dtype=float)
         hi = np.array([x for j in self.joints if not j.mimic for x in j.upper], dtype=float)
-        for name, (k, a, b) in self.mimics.items():
-            j = self.joint(name)
-            mlo, mhi = j.lower[0], j.upper[0]
-            if a == 0.0:
-                if not mlo <= b <= mhi:
-                    raise FigureError(f"figure {self.name!r}: mimic joint {name!r} is held at its "
-                                      f"offset {b}, outside its limits [{mlo}, {mhi}]")
-                continue
-            with np.errstate(invalid="ignore"):
-                ends = sorted(((mlo - b) / a, (mhi - b) / a))
-            lo[k], hi[k] = max(lo[k], ends[0]), min(hi[k], ends[1])
-            if lo[k] > hi[k]:
-                raise FigureError(
-                    f"figure {self.name!r}: mimic joint {name!r} ({a:g} × {self.dof_names[k]} "
-                    f"+ {b:g}) cannot stay within its limits [{mlo}, {mhi}] while "
-                    f"{self.dof_names[k]} stays within its own: no joint vector is feasible")
-        return lo, hi
+        return limits_with_mimic(self.name, lo, hi, self.mimics, self.joint, self.dof_names)
 
     def check_q(self, q, what: str = "q") -> np.ndarray:
         """``q`` as a float vector of length :attr:`dof`, or a clear error."""
@@ -268,54 +253,6 @@ class Figure:
 
     def __repr__(self) -> str:
         return f"Figure({self.name!r}, dof={self.dof}, joints={len(self.joints)}, sites={len(self.sites)})"
-
-
-def with_free_mimic_joints(figure: Figure) -> Figure:
-    """``figure`` with every mimic joint made a free coordinate of its own.
-
-    The couplings are kept in ``meta["mimic"]``; a figure without mimic joints comes back as is.
-    """
-    if not figure.mimics:
-        return figure
-    import dataclasses
-
-    coupled = {j.name: j.mimic for j in figure.joints if j.mimic}
-    meta = {**figure.meta, "mimic": {**figure.meta.get("mimic", {}), **coupled}}
-    joints = tuple(dataclasses.replace(j, mimic=None) if j.mimic else j for j in figure.joints)
-    return Figure(figure.name, joints, figure.sites, meta=meta)
-
-
-def _resolve_mimic(figure: str, joints: tuple[Joint, ...]) -> dict[str, tuple[str, float, float]]:
-    """Mimic joint → (the free joint it follows, multiplier, offset).
-
-    Chains (a joint that mimics a mimic joint) are composed; raises on an unknown or unsuitable
-    source or a cycle.
-    """
-    by_name = {j.name: j for j in joints}
-    out: dict[str, tuple[str, float, float]] = {}
-    for j in joints:
-        if j.mimic is None:
-            continue
-        a, b, seen, cur = 1.0, 0.0, [j.name], j
-        while cur.mimic is not None:
-            src, m, o = cur.mimic
-            if src not in by_name:
-                valid = sorted(n for n, k in by_name.items() if k.dof == 1 and n != cur.name)
-                raise FigureError(f"figure {figure!r}: joint {cur.name!r} mimics unknown joint "
-                                  f"{src!r}; valid: {choices(valid)}")
-            if src in seen:
-                raise FigureError(f"figure {figure!r}: mimic joints form a cycle: "
-                                  f"{' -> '.join(seen + [src])}")
-            source = by_name[src]
-            if source.dof != 1:
-                raise FigureError(f"figure {figure!r}: joint {cur.name!r} mimics {src!r}, a "
-                                  f"{source.type} joint with {source.dof} coordinates; a mimic "
-                                  "source has exactly one")
-            a, b = a * m, a * o + b
-            seen.append(src)
-            cur = source
-        out[j.name] = (cur.name, a, b)
-    return out
 
 
 def _topological(figure: str, joints: tuple[Joint, ...]) -> tuple[Joint, ...]:

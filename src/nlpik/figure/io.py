@@ -6,7 +6,8 @@ from importlib import resources
 from pathlib import Path
 
 from nlpik.errors import FigureError, FileFormatError, choices, did_you_mean
-from nlpik.figure.figure import Figure, with_free_mimic_joints
+from nlpik.figure.figure import Figure
+from nlpik.figure.mimic import with_free_mimic_joints
 
 FILE_FORMATS = {".urdf": "URDF", ".bvh": "BVH", ".toml": "nlpik TOML"}
 
