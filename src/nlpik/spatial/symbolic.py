@@ -48,8 +48,8 @@ def quat_to_matrix_sym(q):
     )
 
 
-#: θ² [rad²] below which :func:`rotvec_matrix_sym` uses the Taylor series of cos(θ/2) and
-#: sin(θ/2)/(θ/2) in θ²: five terms leave an error below 1e-20 there, and above it the closed
+#: θ² [rad²] below which :func:`rotvec_matrix_sym` uses the Taylor series of sin θ/θ and
+#: (1 − cos θ)/θ² in θ²: five terms leave an error below 1e-17 there, and above it the closed
 #: forms and their first two derivatives lose no more than ~1e-13 to cancellation.
 ROTVEC_SERIES_BELOW = 1e-2
 
@@ -57,19 +57,27 @@ ROTVEC_SERIES_BELOW = 1e-2
 def rotvec_matrix_sym(v):
     """R = exp([v]×) of a symbolic rotation vector v (3×1), branch-free and smooth at v = 0.
 
-    Through the unit quaternion (cos(θ/2), ½ sinc(θ/2) v), θ² = v·v: both are analytic functions
-    of t = θ², written as their Taylor series below :data:`ROTVEC_SERIES_BELOW` and in closed form
-    above, where the closed form is evaluated at a safe substitute t (never √0), so the value,
-    gradient and Hessian are finite everywhere (the ``where`` trick, with ``casadi.if_else``).
+    Rodrigues' formula R = I + a [v]× + b [v]×², [v]×² = v vᵀ − θ² I, with a = sin θ/θ and
+    b = (1 − cos θ)/θ², both analytic in t = θ² = v·v: written as their Taylor series below
+    :data:`ROTVEC_SERIES_BELOW` and in closed form above, where the closed form is evaluated at a
+    safe substitute t (never √0), so the value, gradient and Hessian are finite everywhere (the
+    ``where`` trick, with ``casadi.if_else``).
     """
     t = ca.sumsqr(v)
     small = t < ROTVEC_SERIES_BELOW
     safe = ca.if_else(small, ROTVEC_SERIES_BELOW, t)
-    half = ca.sqrt(safe) / 2
-    # cos(θ/2) = Σ (−t/4)^k / (2k)!,   sin(θ/2)/(θ/2) = Σ (−t/4)^k / (2k + 1)!
-    x = -t / 4
-    cos_series = 1 + x * (1 / 2 + x * (1 / 24 + x * (1 / 720 + x / 40320)))
-    sinc_series = 1 + x * (1 / 6 + x * (1 / 120 + x * (1 / 5040 + x / 362880)))
-    w = ca.if_else(small, cos_series, ca.cos(half))
-    s = ca.if_else(small, sinc_series, ca.sin(half) / half)
-    return quat_to_matrix_sym(ca.vertcat(w, 0.5 * s * v[0], 0.5 * s * v[1], 0.5 * s * v[2]))
+    theta = ca.sqrt(safe)
+    x = -t
+    # a = Σ (−t)^k / (2k + 1)!,   b = Σ (−t)^k / (2k + 2)!
+    a_series = 1 + x * (1 / 6 + x * (1 / 120 + x * (1 / 5040 + x / 362880)))
+    b_series = 1 / 2 + x * (1 / 24 + x * (1 / 720 + x * (1 / 40320 + x / 3628800)))
+    a = ca.if_else(small, a_series, ca.sin(theta) / theta)
+    b = ca.if_else(small, b_series, (1 - ca.cos(theta)) / safe)
+    x0, x1, x2 = v[0], v[1], v[2]
+    bxy, bxz, byz = b * x0 * x1, b * x0 * x2, b * x1 * x2
+    ax, ay, az = a * x0, a * x1, a * x2
+    return ca.vertcat(
+        ca.horzcat(1 + b * (x0 * x0 - t), bxy - az, bxz + ay),
+        ca.horzcat(bxy + az, 1 + b * (x1 * x1 - t), byz - ax),
+        ca.horzcat(bxz - ay, byz + ax, 1 + b * (x2 * x2 - t)),
+    )
