@@ -27,6 +27,7 @@ COMMON_SETTINGS: dict[str, Any] = {
     "time_limit": None,  # wall-clock limit [s] per solve, None for none
     "tol": 1e-10,  # the back end's own convergence tolerance (objective/step scale)
     "history": True,  # record per-iteration history
+    "history_q": False,  # also keep each iterate's joint vector in History.q
     "strict": False,  # raise instead of returning an ERROR status
 }
 
@@ -283,12 +284,13 @@ def judge(problem: Problem, solver: str, raw: RawResult, p: np.ndarray, st: dict
         solver=solver, q=q, status=status, success=success, raw_status=raw.raw_status, message=raw.message,
         iterations=int(raw.iterations), n_f=int(raw.n_f), n_grad=int(raw.n_grad), solve_time=solve_time,
         setup_time=setup_time, objective=objective, goal_errors=errors, violations=viol,
-        history=_history(problem, recorder, p), settings={k: v for k, v in st.items()},
+        history=_history(problem, recorder, p, bool(st.get("history_q"))), settings={k: v for k, v in st.items()},
     )
 
 
-def _history(problem: Problem, rec: Recorder, p: np.ndarray) -> History:
-    """Goal errors and violations of every recorded iterate, computed after the solve."""
+def _history(problem: Problem, rec: Recorder, p: np.ndarray, keep_q: bool = False) -> History:
+    """Goal errors and violations of every recorded iterate, computed after the solve (and the
+    iterates themselves as ``q`` when ``keep_q``)."""
     if not rec.xs:
         return History()
     n = len(rec.xs)
@@ -310,4 +312,5 @@ def _history(problem: Problem, rec: Recorder, p: np.ndarray) -> History:
         violation=viol,
         errors=errors,
         extra={k: np.array(v) for k, v in rec.extra.items()},
+        q=np.array(rec.xs) if keep_q else None,
     )

@@ -27,7 +27,10 @@ class History:
     ``elapsed`` [s] since the solve started; ``objective`` f; ``violation`` the largest bound or
     constraint violation; ``errors`` maps an error measure (position [m], orientation [rad], ...)
     to its largest value over the goals at each iteration; ``extra`` holds back-end specific
-    series (IPOPT's dual infeasibility and barrier parameter, for example).
+    series (IPOPT's dual infeasibility and barrier parameter, for example).  ``q`` is the joint
+    vector of each iterate, shape (n, dof) [rad or m], kept only when the solve was asked for it
+    with the setting ``history_q=True`` (else None: n × dof numbers per solve add up in sweeps);
+    ``nlpik render --iterations`` draws it.
     """
 
     iteration: np.ndarray = field(default_factory=lambda: np.zeros(0, int))
@@ -36,6 +39,7 @@ class History:
     violation: np.ndarray = field(default_factory=lambda: np.zeros(0))
     errors: dict[str, np.ndarray] = field(default_factory=dict)
     extra: dict[str, np.ndarray] = field(default_factory=dict)
+    q: np.ndarray | None = None
 
     def __len__(self) -> int:
         return int(self.iteration.size)

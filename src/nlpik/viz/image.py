@@ -1,0 +1,139 @@
+"""Images of a posed figure with its goals: :class:`Renderer` and :func:`render_image`.
+
+A :class:`Renderer` owns one off-screen ``pyvista.Plotter`` with a
+:class:`~nlpik.viz.scene.FigureScene`, optional :class:`~nlpik.viz.goals.GoalMarkers` and a
+fixed camera that frames every pose it is told about (so the frames of a video do not jump).
+:meth:`Renderer.frame` returns one RGB image as a ``(height, width, 3)`` uint8 array.
+"""
+
+from __future__ import annotations
+
+import io
+from pathlib import Path
+
+import numpy as np
+
+from nlpik.figure.figure import Figure
+from nlpik.viz.backend import VizError, check_size, plotter, require_rendering
+from nlpik.viz.camera import CameraPose, frame_points, up_axis
+from nlpik.viz.goals import GoalMarkers, goal_pairs, handle_point
+from nlpik.viz.scene import FigureScene, figure_points
+
+
+class Renderer:
+    """An off-screen view of ``figure``; use as a context manager or call :meth:`close`.
+
+    Args:
+        figure: the figure to draw.
+        size: (width, height) [px].
+        goals: goals or (goal, hard) pairs to draw (their kinds are fixed; targets may change
+            per frame).
+        poses: joint vectors (dof,) or (N, dof) the camera must frame (default: the rest pose);
+            the goals' points are framed too.
+        tolerances: success tolerances per error measure, for met / missed.
+        labels: write the goals' errors beside them.
+        off_screen: False opens a window (needs a display; see ``nlpik drag``).
+    """
+
+    def __init__(self, figure: Figure, size=(640, 480), goals=None, poses=None,
+                 tolerances: dict | None = None, labels: bool = True, off_screen: bool = True) -> None:
+        if not isinstance(figure, Figure):
+            raise VizError(f"Renderer needs a Figure; got {type(figure).__name__}")
+        self.size = check_size(size)
+        if off_screen:
+            require_rendering()
+        self.figure = figure
+        self.plotter = plotter(self.size, off_screen=off_screen)
+        self.up = up_axis(figure)
+        qs = figure.rest if poses is None else np.atleast_2d(np.asarray(poses, dtype=float))
+        pts = figure_points(figure, qs)
+        self.pairs = goal_pairs(goals)
+        handles = [h for h in (handle_point(g) for g, _ in self.pairs) if h is not None]
+        framed = np.concatenate([pts, np.array(handles)]) if handles else pts
+        self.scene = FigureScene(figure, self.plotter, self.up, extent_points=framed)
+        self.markers = (GoalMarkers(self.plotter, figure, self.pairs, self.scene.size, tolerances, labels)
+                        if self.pairs else None)
+        self.camera = frame_points(framed, self.up, self.size[0] / self.size[1])
+        self.set_camera(self.camera)
+        font = max(7, self.size[1] // 48)
+        self._caption = self.plotter.add_text(" ", position="upper_left", font_size=font, color="black",
+                                              name="caption")
+        self.status: list[tuple[dict, bool]] = []
+
+    def set_camera(self, pose: CameraPose) -> None:
+        """Use camera ``pose`` from now on."""
+        self.camera = pose
+        self.plotter.camera_position = [pose.position, pose.focal_point, pose.view_up]
+        self.plotter.camera.view_angle = pose.view_angle
+        self.plotter.renderer.ResetCameraClippingRange()
+
+    def draw(self, q, goals=None, caption: str | None = None) -> None:
+        """Pose the figure at ``q`` (dof,) and the goal markers (new targets: ``goals``)."""
+        self.scene.update(q)
+        if self.markers is not None:
+            self.status = self.markers.update(self.scene.q, goals)
+        self._caption.SetText(2, caption or " ")  # 2: upper left corner
+        self.plotter.renderer.ResetCameraClippingRange()
+
+    def image(self) -> np.ndarray:
+        """The current view as (height, width, 3) uint8 RGB."""
+        img = self.plotter.screenshot(return_img=True)
+        return np.ascontiguousarray(img[..., :3])
+
+    def frame(self, q, goals=None, caption: str | None = None) -> np.ndarray:
+        """:meth:`draw` then :meth:`image`."""
+        self.draw(q, goals, caption)
+        return self.image()
+
+    def close(self) -> None:
+        """Release the render window."""
+        self.plotter.close()
+
+    def __enter__(self) -> Renderer:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+
+def render_image(figure: Figure, q=None, goals=None, size=(640, 480), caption: str | None = None,
+                 tolerances: dict | None = None, labels: bool = True) -> np.ndarray:
+    """One RGB frame of ``figure`` at ``q`` (default: rest) with ``goals``: (height, width, 3) uint8."""
+    q = figure.rest if q is None else figure.check_q(q)
+    with Renderer(figure, size, goals, poses=q, tolerances=tolerances, labels=labels) as r:
+        return r.frame(q, caption=caption)
+
+
+def render_pair(figure: Figure, q_left, q_right, goals=None, size=(1280, 480),
+                captions: tuple[str, str] = ("start", "result"), tolerances: dict | None = None) -> np.ndarray:
+    """Two panels side by side (each half of ``size``'s width), one camera framing both poses:
+    ``figure`` at ``q_left`` and at ``q_right`` with the same goals.  (height, width, 3) uint8."""
+    w, h = check_size(size)
+    qs = np.stack([figure.check_q(q_left), figure.check_q(q_right)])
+    halves = (w // 2, w - w // 2)
+    panels = []
+    for q, width, caption in zip(qs, halves, captions):
+        with Renderer(figure, (width, h), goals, poses=qs, tolerances=tolerances) as r:
+            panels.append(r.frame(q, caption=caption))
+    out = np.concatenate(panels, axis=1)
+    out[:, halves[0] - 1:halves[0] + 1] = 160  # a thin grey divider
+    return out
+
+
+def png_bytes(image: np.ndarray) -> bytes:
+    """PNG file contents of an RGB image (through matplotlib, a core dependency)."""
+    import matplotlib.image
+
+    buf = io.BytesIO()
+    matplotlib.image.imsave(buf, np.asarray(image, dtype=np.uint8), format="png")
+    return buf.getvalue()
+
+
+def save_png(image: np.ndarray, path: str | Path) -> Path:
+    """Write ``image`` to ``path`` (a ``.png``); the folder is created if needed."""
+    path = Path(path)
+    if path.suffix.lower() != ".png":
+        raise VizError(f"{path}: images are written as .png; got {path.suffix or 'no suffix'!r}")
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_bytes(png_bytes(image))
+    return path
