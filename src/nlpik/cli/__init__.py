@@ -17,6 +17,7 @@ _COMMAND_MODULES = (
     "nlpik.cli.solve",  # solvers, solve
     "nlpik.cli.run",  # run, show
     "nlpik.cli.report",  # report
+    "nlpik.cli.render",  # render, drag
 )
 
 

@@ -126,9 +126,12 @@ def parse_q_list(text: str, figure) -> np.ndarray:
 
 
 def load_q_file(path: Path, figure) -> np.ndarray:
-    """The joint vector stored in a ``.npy`` or text file (commas or whitespace)."""
+    """The joint vector stored in a ``.npy`` or text file (commas or whitespace), or under the key
+    ``q`` of a ``.json``/``.toml`` file (as ``nlpik drag`` saves a pose)."""
     if not path.exists():
         raise FigureError(f"--q-file {path}: no such file")
+    if path.suffix.lower() in (".json", ".toml"):
+        return check_joint_vector(_q_from_document(path, figure), figure, f"--q-file {path}")
     try:
         if path.suffix.lower() == ".npy":
             a = np.load(path, allow_pickle=False)
@@ -145,6 +148,27 @@ def load_q_file(path: Path, figure) -> np.ndarray:
             raise FigureError(f"--q-file {path}: holds {a.shape[0]} rows (shape {a.shape}); fk takes one joint vector")
         a = a.reshape(-1)
     return check_joint_vector(a, figure, f"--q-file {path}")
+
+
+def _q_from_document(path: Path, figure) -> np.ndarray:
+    """``q`` of a JSON/TOML pose file; its ``dof_names``, if present, must be the figure's."""
+    import tomllib
+
+    try:
+        text = path.read_text()
+        doc = json.loads(text) if path.suffix.lower() == ".json" else tomllib.loads(text)
+    except (OSError, ValueError) as exc:  # TOMLDecodeError and JSONDecodeError are ValueErrors
+        raise FigureError(f"--q-file {path}: cannot read: {exc}") from None
+    if not isinstance(doc, dict) or "q" not in doc:
+        raise FigureError(f"--q-file {path}: expected a table with a key 'q' (a list of {figure.dof} numbers)")
+    names = doc.get("dof_names")
+    if names is not None and list(names) != list(figure.dof_names):
+        raise FigureError(f"--q-file {path}: dof_names do not match figure {figure.name!r} "
+                          f"(saved for {doc.get('figure', 'another figure')!r}?)")
+    try:
+        return np.asarray(doc["q"], dtype=float).reshape(-1)
+    except (TypeError, ValueError):
+        raise FigureError(f"--q-file {path}: 'q' must be a list of numbers") from None
 
 
 def check_joint_vector(q: np.ndarray, figure, what: str) -> np.ndarray:

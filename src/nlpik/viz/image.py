@@ -33,10 +33,12 @@ class Renderer:
         tolerances: success tolerances per error measure, for met / missed.
         labels: write the goals' errors beside them.
         off_screen: False opens a window (needs a display; see ``nlpik drag``).
+        ground: draw the ground grid.
     """
 
     def __init__(self, figure: Figure, size=(640, 480), goals=None, poses=None,
-                 tolerances: dict | None = None, labels: bool = True, off_screen: bool = True) -> None:
+                 tolerances: dict | None = None, labels: bool = True, off_screen: bool = True,
+                 ground: bool = True) -> None:
         if not isinstance(figure, Figure):
             raise VizError(f"Renderer needs a Figure; got {type(figure).__name__}")
         self.size = check_size(size)
@@ -50,7 +52,7 @@ class Renderer:
         self.pairs = goal_pairs(goals)
         handles = [h for h in (handle_point(g) for g, _ in self.pairs) if h is not None]
         framed = np.concatenate([pts, np.array(handles)]) if handles else pts
-        self.scene = FigureScene(figure, self.plotter, self.up, extent_points=framed)
+        self.scene = FigureScene(figure, self.plotter, self.up, extent_points=framed, ground=ground)
         self.markers = (GoalMarkers(self.plotter, figure, self.pairs, self.scene.size, tolerances, labels)
                         if self.pairs else None)
         self.camera = frame_points(framed, self.up, self.size[0] / self.size[1])
@@ -58,6 +60,8 @@ class Renderer:
         font = max(7, self.size[1] // 48)
         self._caption = self.plotter.add_text(" ", position="upper_left", font_size=font, color="black",
                                               name="caption")
+        self._caption.SetMaximumFontSize(font)  # one size whatever the text's length
+        self._caption.SetMinimumFontSize(font)
         self.status: list[tuple[dict, bool]] = []
 
     def set_camera(self, pose: CameraPose) -> None:
@@ -77,6 +81,7 @@ class Renderer:
 
     def image(self) -> np.ndarray:
         """The current view as (height, width, 3) uint8 RGB."""
+        self.plotter.render()  # screenshot() alone may return the previous frame
         img = self.plotter.screenshot(return_img=True)
         return np.ascontiguousarray(img[..., :3])
 
@@ -97,10 +102,11 @@ class Renderer:
 
 
 def render_image(figure: Figure, q=None, goals=None, size=(640, 480), caption: str | None = None,
-                 tolerances: dict | None = None, labels: bool = True) -> np.ndarray:
-    """One RGB frame of ``figure`` at ``q`` (default: rest) with ``goals``: (height, width, 3) uint8."""
+                 tolerances: dict | None = None, labels: bool = True, ground: bool = True) -> np.ndarray:
+    """One RGB frame of ``figure`` at ``q`` (default: rest) with ``goals``: (height, width, 3) uint8
+    (see :class:`Renderer` for the arguments)."""
     q = figure.rest if q is None else figure.check_q(q)
-    with Renderer(figure, size, goals, poses=q, tolerances=tolerances, labels=labels) as r:
+    with Renderer(figure, size, goals, poses=q, tolerances=tolerances, labels=labels, ground=ground) as r:
         return r.frame(q, caption=caption)
 
 
