@@ -34,8 +34,8 @@ def limit_nearness(figure: Figure, q: np.ndarray) -> np.ndarray:
     """Per joint: 0 at the middle of its range, 1 at a limit (max over its axes), shape (J,)."""
     lo, hi = figure.lower, figure.upper
     finite = np.isfinite(lo) & np.isfinite(hi) & (hi > lo)
-    half = np.where(finite, (hi - lo) / 2, 1.0)
-    mid = np.where(finite, (hi + lo) / 2, 0.0)
+    lo, hi = np.where(finite, lo, -1.0), np.where(finite, hi, 1.0)  # no inf - inf below
+    half, mid = (hi - lo) / 2, (hi + lo) / 2
     t = np.where(finite, np.clip(np.abs(q - mid) / half, 0.0, 1.0), 0.0)
     out = np.zeros(len(figure.joints))
     k = 0
