@@ -46,10 +46,12 @@ def pyvista():
 
 
 def plotter(size: tuple[int, int], off_screen: bool = True):
-    """A ``pyvista.Plotter`` of ``size`` (width, height) [px] on a white background."""
+    """A ``pyvista.Plotter`` of ``size`` (width, height) [px] on a white background, lit by one
+    headlight (software rendering pays per light and pixel: pyvista's five-light kit is slower)."""
     pv = pyvista()
     width, height = check_size(size)
-    pl = pv.Plotter(off_screen=off_screen, window_size=(width, height))
+    pl = pv.Plotter(off_screen=off_screen, window_size=(width, height), lighting="none")
+    pl.add_light(pv.Light(light_type="headlight"))
     pl.set_background("white")
     return pl
 

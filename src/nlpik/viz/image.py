@@ -34,11 +34,13 @@ class Renderer:
         labels: write the goals' errors beside them.
         off_screen: False opens a window (needs a display; see ``nlpik drag``).
         ground: draw the ground grid.
+        anti_aliasing: smooth edges (8× multisampling; off for speed: software rendering off
+            screen costs about 2.5× as much with it).
     """
 
     def __init__(self, figure: Figure, size=(640, 480), goals=None, poses=None,
                  tolerances: dict | None = None, labels: bool = True, off_screen: bool = True,
-                 ground: bool = True) -> None:
+                 ground: bool = True, anti_aliasing: bool = True) -> None:
         if not isinstance(figure, Figure):
             raise VizError(f"Renderer needs a Figure; got {type(figure).__name__}")
         self.size = check_size(size)
@@ -46,6 +48,8 @@ class Renderer:
             require_rendering()
         self.figure = figure
         self.plotter = plotter(self.size, off_screen=off_screen)
+        if not anti_aliasing:
+            self.plotter.disable_anti_aliasing()
         self.up = up_axis(figure)
         qs = figure.rest if poses is None else np.atleast_2d(np.asarray(poses, dtype=float))
         pts = figure_points(figure, qs)
@@ -57,7 +61,7 @@ class Renderer:
                         if self.pairs else None)
         self.camera = frame_points(framed, self.up, self.size[0] / self.size[1])
         self.set_camera(self.camera)
-        font = max(7, self.size[1] // 48)
+        font = max(9, self.size[1] // 28)
         self._caption = self.plotter.add_text(" ", position="upper_left", font_size=font, color="black",
                                               name="caption")
         self._caption.SetMaximumFontSize(font)  # one size whatever the text's length
@@ -79,9 +83,13 @@ class Renderer:
         self._caption.SetText(2, caption or " ")  # 2: upper left corner
         self.plotter.renderer.ResetCameraClippingRange()
 
+    def render(self) -> None:
+        """Render the current state into the window (off screen: into its buffer)."""
+        self.plotter.ren_win.Render()  # Plotter.render() does nothing before a first show/screenshot
+
     def image(self) -> np.ndarray:
         """The current view as (height, width, 3) uint8 RGB."""
-        self.plotter.render()  # screenshot() alone may return the previous frame
+        self.render()  # screenshot() alone may return the previous frame
         img = self.plotter.screenshot(return_img=True)
         return np.ascontiguousarray(img[..., :3])
 

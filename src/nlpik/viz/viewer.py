@@ -43,7 +43,7 @@ class DragView:
         s = self.session
         self.renderer.draw(s.q, s.pairs, caption=s.status_text() + f"\nselected: goal {self.selected + 1}")
         if render:
-            self.renderer.plotter.render()
+            self.renderer.render()
 
     def on_handle(self, point, index: int, render: bool = True):
         """Goal ``index``'s handle moved to ``point`` [m]: re-solve and redraw."""
@@ -83,7 +83,7 @@ def run_drag_window(session: DragSession, size=(1100, 800), save_path: str | Pat
         raise VizError("nlpik drag needs a display (DISPLAY/WAYLAND_DISPLAY is not set); "
                        "use 'nlpik render' for pictures without one")
     renderer = Renderer(session.figure, size, session.pairs, poses=session.q, off_screen=False,
-                        tolerances=session.tolerances)
+                        tolerances=session.tolerances, anti_aliasing=False)  # speed over smooth edges
     view = DragView(session, renderer, save_path)
     pl = renderer.plotter
     handles = session.handles()

@@ -1,0 +1,168 @@
+"""Drag rate: events per second of ``nlpik drag``'s callback (re-solve + redraw), off screen.
+
+Run from the repository root (``make study-drag_rate``)::
+
+    python experiments/drag_rate/run.py              # 200 events per back end
+    python experiments/drag_rate/run.py --events 50  # a quicker look
+
+The humanoid (50 DoF) with five goals, as in experiments/direct_manipulation: the right hand's
+9D pose is dragged around a 0.2 m circle in the frontal plane while the left hand and both feet
+hold their poses and the eyes aim at a point.  Every event is what the window's sphere-widget
+callback does, :meth:`nlpik.viz.viewer.DragView.on_handle`: move the handle, re-solve warm-started
+from the current pose within the 20 ms budget, pose the meshes and goal markers, render the
+frame (off screen, EGL; without multisampling, as the drag window draws; one run with 8× MSAA,
+as images are drawn).  ``readback`` events also read the pixels back (what an image or video
+frame costs on top).  Each back end is prepared, and one frame rendered, before the timed events.
+
+Writes ``reports/drag_rate/events.csv`` (one row per event: times in ms, success, goal errors)
+and ``reports/drag_rate/README.md`` (medians and events per second computed from that file).
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from nlpik.experiments import metadata
+from nlpik.figure import builtin_figure
+from nlpik.goals import AimGoal, PoseGoal
+from nlpik.kinematics import kinematics
+from nlpik.viz.drag import DragSession
+from nlpik.viz.image import Renderer
+from nlpik.viz.viewer import DragView
+
+ROOT = Path(__file__).resolve().parents[2]
+OUT = ROOT / "reports" / "drag_rate"
+BUDGET = 0.020  # [s] per re-solve, nlpik drag's default
+#: (back end, window size, anti-aliasing, read the pixels back)
+RUNS = [("dls", (640, 480), False, False), ("dls", (640, 480), True, False), ("dls", (1100, 800), False, False),
+        ("dls", (640, 480), False, True), ("sqp-gauss-newton", (640, 480), False, False),
+        ("ipopt", (640, 480), False, False), ("zhao-badler", (640, 480), False, False),
+        ("nlopt-lbfgs", (640, 480), False, False)]
+
+
+def goals_and_path(n: int):
+    """The five goals at a base pose and the ``n`` handle positions of the dragged hand."""
+    from nlpik.problem import build_problem
+    from nlpik.solvers import solve
+
+    fig = builtin_figure("humanoid")
+    kin = kinematics(fig)
+    s = fig.site_index
+
+    def pose_at(site, q):
+        P, R = kin.sites(q)
+        return PoseGoal(site, tuple(P[s[site]]), tuple(R[s[site]][:, 0]), tuple(R[s[site]][:, 1]))
+
+    hold = [pose_at("left_hand", fig.rest), pose_at("left_foot", fig.rest), pose_at("right_foot", fig.rest),
+            AimGoal("eyes", (2.0, 0.0, 1.7))]
+    from nlpik.goals import PositionGoal
+
+    base = solve(build_problem(fig, [PositionGoal("right_hand", (0.35, -0.25, 1.15))] + hold), "ipopt")
+    if not base.success:
+        raise RuntimeError(f"base pose not found: {base.status}")
+    hand = pose_at("right_hand", base.q)
+    centre = np.asarray(hand.target) - 0.2 * np.array([0.0, 1.0, 0.0])
+    phi = 2 * np.pi * np.arange(1, n + 1) / n
+    path = centre + 0.2 * np.stack([np.zeros(n), np.cos(phi), np.sin(phi)], axis=1)
+    return fig, [hand] + hold, base.q, path
+
+
+def run(solver: str, size, aa: bool, readback: bool, fig, goals, q_base, path) -> list[dict]:
+    session = DragSession(fig, goals, solver=solver, budget=BUDGET, q0=q_base)
+    session.resolve()  # prepares the back end (setup is not an event)
+    rows = []
+    with Renderer(fig, size, session.pairs, poses=np.stack([fig.rest, q_base]), anti_aliasing=aa) as r:
+        view = DragView(session, r)
+        view.redraw()
+        r.image()
+        for k, point in enumerate(path):
+            t0 = time.perf_counter()
+            result = view.on_handle(point, 0)
+            if readback:
+                r.image()
+            total = time.perf_counter() - t0
+            rows.append({"solver": solver, "size": f"{size[0]}x{size[1]}", "msaa": aa, "readback": readback, "event": k,
+                         "total_ms": total * 1e3, "resolve_ms": session.wall_time * 1e3,
+                         "solve_ms": result.solve_time * 1e3, "redraw_ms": (total - session.wall_time) * 1e3,
+                         "iterations": result.iterations, "success": bool(result.success),
+                         "err_position": result.max_error("position"),
+                         "err_orientation": result.max_error("orientation")})
+    return rows
+
+
+def report(df: pd.DataFrame, meta: dict) -> str:
+    """The README from the events table (every number is a statistic of events.csv)."""
+    g = df.groupby(["solver", "size", "msaa", "readback"], sort=False)
+    lines = ["| back end | window [px] | 8× MSAA | pixels read back | events/s (median) | events/s (overall) | "
+             "median total [ms] | p90 total [ms] | median re-solve [ms] | median redraw [ms] | solved |",
+             "|---|---|---|---|---:|---:|---:|---:|---:|---:|---:|"]
+    for (solver, size, aa, rb), t in g:
+        lines.append(f"| {solver} | {size} | {'yes' if aa else 'no'} | {'yes' if rb else 'no'} | "
+                     f"{1e3 / t.total_ms.median():.0f} | "
+                     f"{len(t) / (t.total_ms.sum() / 1e3):.0f} | {t.total_ms.median():.1f} | "
+                     f"{t.total_ms.quantile(0.9):.1f} | {t.resolve_ms.median():.1f} | "
+                     f"{t.redraw_ms.median():.1f} | {int(t.success.sum())} / {len(t)} |")
+    m = meta["machine"]
+    return "\n".join([
+        "# Drag rate: events per second of nlpik drag's callback, off screen",
+        "",
+        "Each event is what the window's handle callback does (`DragView.on_handle`): set the dragged "
+        "goal's target, re-solve warm-started from the current pose within a 20 ms budget, pose the "
+        "meshes and markers, render the frame off screen (EGL, Mesa llvmpipe: software rendering). "
+        "The humanoid (50 DoF) with five goals: the right hand's 9D pose dragged around a 0.2 m "
+        f"circle in {meta['events']} steps while the left hand and feet hold their poses and the eyes "
+        "aim. *Median* events/s is 1 / the median event time; *overall* is events / their summed time. "
+        "*Redraw* is the event time less the re-solve (posing, markers, render; with read-back also "
+        "copying the pixels out). Aim: ≥ 30 events/s.",
+        "",
+        *lines,
+        "",
+        f"Command: `python experiments/drag_rate/run.py --events {meta['events']}` at commit "
+        f"`{meta['commit']}`{' (with uncommitted changes)' if meta['dirty'] else ''}, {meta['date']}. "
+        f"Raw data: [events.csv](events.csv) (one row per event).",
+        "",
+        f"Machine: {m['cpu']}, {m['nproc']} cores, {m['memory_gb']} GB, {m['platform']}; **shared with "
+        f"other sessions** (load average {m['loadavg']} at the start), serial, one process. Python "
+        f"{meta['versions']['python']}, casadi {meta['versions']['casadi']}, pyvista {meta['pyvista']}, "
+        f"VTK {meta['vtk']}.",
+        "",
+    ])
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--events", type=int, default=200, help="handle moves per back end (default 200)")
+    args = ap.parse_args(argv)
+    import pyvista
+    import vtk
+
+    fig, goals, q_base, path = goals_and_path(args.events)
+    commit, dirty = metadata.git_commit(ROOT)
+    meta = {"events": args.events, "commit": (commit or "unknown")[:10], "dirty": dirty, "date": metadata.now(),
+            "machine": metadata.machine(), "versions": metadata.versions(), "pyvista": pyvista.__version__,
+            "vtk": vtk.vtkVersion.GetVTKVersion()}
+    rows = []
+    for solver, size, aa, readback in RUNS:
+        t = time.perf_counter()
+        rows += run(solver, size, aa, readback, fig, goals, q_base, path)
+        done = pd.DataFrame(rows[-args.events:])
+        print(f"{solver:>18} {size[0]}x{size[1]} msaa={aa!s:5} readback={readback!s:5}: {1e3 / done.total_ms.median():6.0f} "
+              f"events/s (median {done.total_ms.median():.1f} ms), {time.perf_counter() - t:.1f} s", flush=True)
+    df = pd.DataFrame(rows)
+    OUT.mkdir(parents=True, exist_ok=True)
+    df.to_csv(OUT / "events.csv", index=False, float_format="%.6g")
+    (OUT / "README.md").write_text(report(df, meta), encoding="utf-8")
+    print(f"wrote {OUT / 'events.csv'} and {OUT / 'README.md'}")
+    return 0
+
+
+if __name__ == "__main__":
+    os.environ.setdefault("MPLBACKEND", "Agg")
+    sys.exit(main())
