@@ -26,13 +26,16 @@ def report(tmp_path_factory):
 def test_writes_readme_html_and_every_referenced_image(report):
     _, out, md, _ = report
     refs = re.findall(r"!\[[^\]]*\]\(([^)]+)\)", md)
-    assert {"success.png", "times.png", "profile.png", "scaling.png", "convergence-chain-7.png"} == set(refs)
+    plots = {"success.png", "times.png", "profile.png", "scaling.png", "convergence-chain-7.png"}
+    figures = {"figure-chain-7.png", "figure-chain-14.png"}  # rendered figures: PNG only
+    assert plots | figures == set(refs)
     assert "Convergence is drawn for 1 of 2 figures" in md
     for ref in refs:
         assert (out / ref).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    for ref in plots:
         assert (out / ref).with_suffix(".svg").read_text().lstrip().startswith("<?xml")
     svg_refs = re.findall(r"\[SVG\]\(([^)]+)\)", md)
-    assert sorted(svg_refs) == sorted(r.replace(".png", ".svg") for r in refs)
+    assert sorted(svg_refs) == sorted(r.replace(".png", ".svg") for r in plots)
 
 
 def test_svg_false_writes_and_links_no_svg(report):
@@ -48,7 +51,7 @@ def test_html_embeds_the_same_pngs_as_data_uris(report):
     _, out, md, html = report
     assert "data:image/png;base64," in html
     blobs = re.findall(r'src="data:image/png;base64,([A-Za-z0-9+/=]+)"', html)
-    assert len(blobs) == 5
+    assert len(blobs) == 5 + 2  # plots + rendered figures
     on_disk = {(out / name).read_bytes() for name in re.findall(r"!\[[^\]]*\]\(([^)]+)\)", md)}
     assert {base64.b64decode(b) for b in blobs} == on_disk
     assert 'src="' not in html.replace('src="data:', "")  # nothing loaded from outside

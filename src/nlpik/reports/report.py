@@ -113,9 +113,20 @@ def build_blocks(data: RunData, *, shift: float = 0.010, failures: str = "time_l
                            run_summary(data.meta, str(data.path))]
     blocks += [Note(n) for n in data.notes]
     blocks += setup_blocks(data.meta, res)
+    blocks += figure_section(data)
     blocks += result_blocks(res, shift, failures)
     blocks += plot_blocks(data, dpi, shift, max_convergence_figures)
     return blocks
+
+
+def figure_section(data: RunData) -> list[Block]:
+    """Each figure rendered at rest and at a solved pose (:func:`nlpik.viz.figure_blocks`), or a
+    note saying why not."""
+    try:
+        from nlpik.viz.report_figures import figure_blocks
+    except ImportError as exc:  # pyvista missing: the rest of the report does not need it
+        return [Heading(2, "Figures"), Note(f"The figures are not drawn: {exc}.")]
+    return figure_blocks(data)
 
 
 # ---- result tables ---------------------------------------------------------------------------
