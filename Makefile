@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: quickstart test install clean studies
+.PHONY: quickstart test install clean studies system-deps
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -12,14 +12,29 @@ $(STAMP): pyproject.toml
 	$(BIN)/pip install --quiet -e '.[dask,media,test]'
 	touch $(STAMP)
 
-install: $(STAMP)
+install: $(STAMP) system-deps
+
+## Debian/Ubuntu packages that off-screen rendering (VTK through EGL, Mesa's software driver)
+## needs; installed only when missing, with apt-get as root. Elsewhere: a one-line note (README).
+RENDER_DEBS := libegl1 libegl-mesa0 libgl1-mesa-dri
+system-deps:
+	@command -v dpkg-query >/dev/null || exit 0; \
+	missing=$$(for p in $(RENDER_DEBS); do \
+		dpkg-query -W -f='$${Status}' $$p 2>/dev/null | grep -q 'ok installed' || echo $$p; done); \
+	[ -z "$$missing" ] && exit 0; \
+	if [ "$$(id -u)" = 0 ] && command -v apt-get >/dev/null; then \
+		echo "installing for off-screen rendering: $$missing"; \
+		apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends $$missing; \
+	else \
+		echo "note: off-screen rendering needs $$missing (sudo apt-get install $$missing); rendering tests skip without them"; \
+	fi
 
 ## The main job: run the embedded default config and write its report.
-quickstart: $(STAMP)
+quickstart: $(STAMP) system-deps
 	$(BIN)/nlpik run --out runs/quickstart --report reports/quickstart
 
 ## The whole test suite.
-test: $(STAMP)
+test: $(STAMP) system-deps
 	$(BIN)/python -m pytest
 
 ## One study: experiments/NAME/run.py if it exists, else its config.toml through nlpik run.
@@ -30,7 +45,7 @@ study-%: $(STAMP)
 		$(BIN)/nlpik run experiments/$*/config.toml --out runs/$* --report reports/$*; \
 	fi
 
-STUDIES := comparison scaling unreachable constraints direct_manipulation arm_protocol
+STUDIES := comparison scaling unreachable constraints direct_manipulation arm_protocol drag_rate
 
 ## Every shipped study (reports/NAME/ for each); long: see each experiments/NAME/README.md.
 studies: $(addprefix study-,$(STUDIES))

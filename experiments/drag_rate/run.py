@@ -12,7 +12,9 @@ callback does, :meth:`nlpik.viz.viewer.DragView.on_handle`: move the handle, re-
 from the current pose within the 20 ms budget, pose the meshes and goal markers, render the
 frame (off screen, EGL; without multisampling, as the drag window draws; one run with 8× MSAA,
 as images are drawn).  ``readback`` events also read the pixels back (what an image or video
-frame costs on top).  Each back end is prepared, and one frame rendered, before the timed events.
+frame costs on top).  Each back end is prepared, and one frame rendered, before the timed events;
+the configurations take turns event by event, so a change in the shared machine's load falls on
+all of them alike.
 
 Writes ``reports/drag_rate/events.csv`` (one row per event: times in ms, success, goal errors)
 and ``reports/drag_rate/README.md`` (medians and events per second computed from that file).
@@ -41,10 +43,16 @@ ROOT = Path(__file__).resolve().parents[2]
 OUT = ROOT / "reports" / "drag_rate"
 BUDGET = 0.020  # [s] per re-solve, nlpik drag's default
 #: (back end, window size, anti-aliasing, read the pixels back)
-RUNS = [("dls", (640, 480), False, False), ("dls", (640, 480), True, False), ("dls", (1100, 800), False, False),
-        ("dls", (640, 480), False, True), ("sqp-gauss-newton", (640, 480), False, False),
-        ("ipopt", (640, 480), False, False), ("zhao-badler", (640, 480), False, False),
-        ("nlopt-lbfgs", (640, 480), False, False)]
+RUNS = [
+    ("dls", (640, 480), False, False),
+    ("dls", (640, 480), True, False),
+    ("dls", (800, 600), False, False),
+    ("dls", (640, 480), False, True),
+    ("sqp-gauss-newton", (640, 480), False, False),
+    ("ipopt", (640, 480), False, False),
+    ("zhao-badler", (640, 480), False, False),
+    ("nlopt-lbfgs", (640, 480), False, False),
+]
 
 
 def goals_and_path(n: int):
@@ -60,11 +68,17 @@ def goals_and_path(n: int):
         P, R = kin.sites(q)
         return PoseGoal(site, tuple(P[s[site]]), tuple(R[s[site]][:, 0]), tuple(R[s[site]][:, 1]))
 
-    hold = [pose_at("left_hand", fig.rest), pose_at("left_foot", fig.rest), pose_at("right_foot", fig.rest),
-            AimGoal("eyes", (2.0, 0.0, 1.7))]
+    hold = [
+        pose_at("left_hand", fig.rest),
+        pose_at("left_foot", fig.rest),
+        pose_at("right_foot", fig.rest),
+        AimGoal("eyes", (2.0, 0.0, 1.7)),
+    ]
     from nlpik.goals import PositionGoal
 
-    base = solve(build_problem(fig, [PositionGoal("right_hand", (0.35, -0.25, 1.15))] + hold), "ipopt")
+    base = solve(
+        build_problem(fig, [PositionGoal("right_hand", (0.35, -0.25, 1.15))] + hold), "ipopt"
+    )
     if not base.success:
         raise RuntimeError(f"base pose not found: {base.status}")
     hand = pose_at("right_hand", base.q)
@@ -74,88 +88,145 @@ def goals_and_path(n: int):
     return fig, [hand] + hold, base.q, path
 
 
-def run(solver: str, size, aa: bool, readback: bool, fig, goals, q_base, path) -> list[dict]:
-    session = DragSession(fig, goals, solver=solver, budget=BUDGET, q0=q_base)
-    session.resolve()  # prepares the back end (setup is not an event)
-    rows = []
-    with Renderer(fig, size, session.pairs, poses=np.stack([fig.rest, q_base]), anti_aliasing=aa) as r:
-        view = DragView(session, r)
-        view.redraw()
-        r.image()
-        for k, point in enumerate(path):
-            t0 = time.perf_counter()
-            result = view.on_handle(point, 0)
-            if readback:
-                r.image()
-            total = time.perf_counter() - t0
-            rows.append({"solver": solver, "size": f"{size[0]}x{size[1]}", "msaa": aa, "readback": readback, "event": k,
-                         "total_ms": total * 1e3, "resolve_ms": session.wall_time * 1e3,
-                         "solve_ms": result.solve_time * 1e3, "redraw_ms": (total - session.wall_time) * 1e3,
-                         "iterations": result.iterations, "success": bool(result.success),
-                         "err_position": result.max_error("position"),
-                         "err_orientation": result.max_error("orientation")})
-    return rows
+class Run:
+    """One configuration: a session and an off-screen renderer, ready for events."""
+
+    def __init__(self, solver: str, size, aa: bool, readback: bool, fig, goals, q_base) -> None:
+        self.key = {
+            "solver": solver,
+            "size": f"{size[0]}x{size[1]}",
+            "msaa": aa,
+            "readback": readback,
+        }
+        self.session = DragSession(fig, goals, solver=solver, budget=BUDGET, q0=q_base)
+        self.session.resolve()  # prepares the back end (setup is not an event)
+        self.renderer = Renderer(
+            fig, size, self.session.pairs, poses=np.stack([fig.rest, q_base]), anti_aliasing=aa
+        )
+        self.view = DragView(self.session, self.renderer)
+        self.view.redraw()
+        self.renderer.image()
+
+    def event(self, k: int, point) -> dict:
+        """Move the handle to ``point`` as the window would; the event's row of times."""
+        t0 = time.perf_counter()
+        result = self.view.on_handle(point, 0)
+        if self.key["readback"]:
+            self.renderer.image()
+        total = time.perf_counter() - t0
+        wall = self.session.wall_time
+        return {
+            **self.key,
+            "event": k,
+            "total_ms": total * 1e3,
+            "resolve_ms": wall * 1e3,
+            "solve_ms": result.solve_time * 1e3,
+            "redraw_ms": (total - wall) * 1e3,
+            "iterations": result.iterations,
+            "success": bool(result.success),
+            "err_position": result.max_error("position"),
+            "err_orientation": result.max_error("orientation"),
+        }
+
+
+INTRO = (
+    "Each event is what the window's handle callback does (`DragView.on_handle`): set the "
+    "dragged goal's target, re-solve warm-started from the current pose within a 20 ms budget, "
+    "pose the meshes and markers, render the frame off screen (EGL, Mesa llvmpipe: software "
+    "rendering). The humanoid (50 DoF) with five goals: the right hand's 9D pose dragged around "
+    "a 0.2 m circle in {events} steps while the left hand and feet hold their poses and the eyes "
+    "aim. *Median* events/s is 1 / the median event time; *overall* is events / their summed "
+    "time. *Redraw* is the event time less the re-solve (posing, markers, render; with read-back "
+    "also copying the pixels out). The configurations take turns event by event. Aim: at least "
+    "30 events/s. Setup: [experiments/drag_rate](../../experiments/drag_rate/README.md)."
+)
+HEADER = (
+    "| back end | window [px] | 8× MSAA | pixels read back | events/s (median) | "
+    "events/s (overall) | median total [ms] | p90 total [ms] | median re-solve [ms] | "
+    "median redraw [ms] | solved |"
+)
 
 
 def report(df: pd.DataFrame, meta: dict) -> str:
     """The README from the events table (every number is a statistic of events.csv)."""
     g = df.groupby(["solver", "size", "msaa", "readback"], sort=False)
-    lines = ["| back end | window [px] | 8× MSAA | pixels read back | events/s (median) | events/s (overall) | "
-             "median total [ms] | p90 total [ms] | median re-solve [ms] | median redraw [ms] | solved |",
-             "|---|---|---|---|---:|---:|---:|---:|---:|---:|---:|"]
+    lines = [HEADER, "|---|---|---|---|---:|---:|---:|---:|---:|---:|---:|"]
     for (solver, size, aa, rb), t in g:
-        lines.append(f"| {solver} | {size} | {'yes' if aa else 'no'} | {'yes' if rb else 'no'} | "
-                     f"{1e3 / t.total_ms.median():.0f} | "
-                     f"{len(t) / (t.total_ms.sum() / 1e3):.0f} | {t.total_ms.median():.1f} | "
-                     f"{t.total_ms.quantile(0.9):.1f} | {t.resolve_ms.median():.1f} | "
-                     f"{t.redraw_ms.median():.1f} | {int(t.success.sum())} / {len(t)} |")
-    m = meta["machine"]
-    return "\n".join([
-        "# Drag rate: events per second of nlpik drag's callback, off screen",
-        "",
-        "Each event is what the window's handle callback does (`DragView.on_handle`): set the dragged "
-        "goal's target, re-solve warm-started from the current pose within a 20 ms budget, pose the "
-        "meshes and markers, render the frame off screen (EGL, Mesa llvmpipe: software rendering). "
-        "The humanoid (50 DoF) with five goals: the right hand's 9D pose dragged around a 0.2 m "
-        f"circle in {meta['events']} steps while the left hand and feet hold their poses and the eyes "
-        "aim. *Median* events/s is 1 / the median event time; *overall* is events / their summed time. "
-        "*Redraw* is the event time less the re-solve (posing, markers, render; with read-back also "
-        "copying the pixels out). Aim: ≥ 30 events/s.",
-        "",
-        *lines,
-        "",
-        f"Command: `python experiments/drag_rate/run.py --events {meta['events']}` at commit "
-        f"`{meta['commit']}`{' (with uncommitted changes)' if meta['dirty'] else ''}, {meta['date']}. "
-        f"Raw data: [events.csv](events.csv) (one row per event).",
-        "",
-        f"Machine: {m['cpu']}, {m['nproc']} cores, {m['memory_gb']} GB, {m['platform']}; **shared with "
-        f"other sessions** (load average {m['loadavg']} at the start), serial, one process. Python "
-        f"{meta['versions']['python']}, casadi {meta['versions']['casadi']}, pyvista {meta['pyvista']}, "
-        f"VTK {meta['vtk']}.",
-        "",
-    ])
+        lines.append(
+            f"| {solver} | {size} | {'yes' if aa else 'no'} | {'yes' if rb else 'no'} | "
+            f"{1e3 / t.total_ms.median():.0f} | "
+            f"{len(t) / (t.total_ms.sum() / 1e3):.0f} | {t.total_ms.median():.1f} | "
+            f"{t.total_ms.quantile(0.9):.1f} | {t.resolve_ms.median():.1f} | "
+            f"{t.redraw_ms.median():.1f} | {int(t.success.sum())} / {len(t)} |"
+        )
+    base = df[(df.solver == "dls") & (df["size"] == "640x480") & ~df.msaa & ~df.readback]
+    share = base.redraw_ms.median() / base.total_ms.median()
+    per_solver = df[(df["size"] == "640x480") & ~df.msaa & ~df.readback].groupby("solver")
+    lo, hi = per_solver.resolve_ms.median().min(), per_solver.resolve_ms.median().max()
+    m, v = meta["machine"], meta["versions"]
+    dirty = " (with uncommitted changes)" if meta["dirty"] else ""
+    return "\n".join(
+        [
+            "# Drag rate: events per second of nlpik drag's callback, off screen",
+            "",
+            INTRO.format(events=meta["events"]),
+            "",
+            *lines,
+            "",
+            f"Reading: with dls at 640×480 the redraw is {share:.0%} of an event's median time; "
+            f"the median re-solve of the back ends ranges from {lo:.1f} to {hi:.1f} ms, so the "
+            "frame rate is mostly set by software rasterisation, which grows with the pixel "
+            "count and with multisampling (no GPU was available to measure).",
+            "",
+            f"Command: `python experiments/drag_rate/run.py --events {meta['events']}` at commit "
+            f"`{meta['commit']}`{dirty}, {meta['date']}. "
+            "Raw data: [events.csv](events.csv) (one row per event).",
+            "",
+            f"Machine: {m['cpu']}, {m['nproc']} cores, {m['memory_gb']} GB, {m['platform']}; "
+            f"**shared with other sessions** (load average {m['loadavg']} at the start), serial, "
+            f"one process. Python {v['python']}, casadi {v['casadi']}, pyvista {meta['pyvista']}, "
+            f"VTK {meta['vtk']}.",
+            "",
+        ]
+    )
 
 
 def main(argv=None) -> int:
+    """Run every configuration on the same handle path; write events.csv and the README."""
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("--events", type=int, default=200, help="handle moves per back end (default 200)")
+    ap.add_argument(
+        "--events", type=int, default=200, help="handle moves per back end (default 200)"
+    )
     args = ap.parse_args(argv)
     import pyvista
     import vtk
 
     fig, goals, q_base, path = goals_and_path(args.events)
     commit, dirty = metadata.git_commit(ROOT)
-    meta = {"events": args.events, "commit": (commit or "unknown")[:10], "dirty": dirty, "date": metadata.now(),
-            "machine": metadata.machine(), "versions": metadata.versions(), "pyvista": pyvista.__version__,
-            "vtk": vtk.vtkVersion.GetVTKVersion()}
+    meta = {
+        "events": args.events,
+        "commit": (commit or "unknown")[:10],
+        "dirty": dirty,
+        "date": metadata.now(),
+        "machine": metadata.machine(),
+        "versions": metadata.versions(),
+        "pyvista": pyvista.__version__,
+        "vtk": vtk.vtkVersion.GetVTKVersion(),
+    }
+    runs = [Run(*r, fig, goals, q_base) for r in RUNS]
     rows = []
-    for solver, size, aa, readback in RUNS:
-        t = time.perf_counter()
-        rows += run(solver, size, aa, readback, fig, goals, q_base, path)
-        done = pd.DataFrame(rows[-args.events:])
-        print(f"{solver:>18} {size[0]}x{size[1]} msaa={aa!s:5} readback={readback!s:5}: {1e3 / done.total_ms.median():6.0f} "
-              f"events/s (median {done.total_ms.median():.1f} ms), {time.perf_counter() - t:.1f} s", flush=True)
+    t = time.perf_counter()
+    for k, point in enumerate(path):  # interleaved: the machine's load falls on every run alike
+        rows += [r.event(k, point) for r in runs]
+    for r in runs:
+        r.renderer.close()
     df = pd.DataFrame(rows)
+    print(f"{len(rows)} events in {time.perf_counter() - t:.1f} s")
+    for key, g in df.groupby(["solver", "size", "msaa", "readback"], sort=False):
+        print(
+            f"{' '.join(map(str, key)):>36}: {1e3 / g.total_ms.median():4.0f} events/s "
+            f"(median {g.total_ms.median():.1f} ms, re-solve {g.resolve_ms.median():.1f} ms)"
+        )
     OUT.mkdir(parents=True, exist_ok=True)
     df.to_csv(OUT / "events.csv", index=False, float_format="%.6g")
     (OUT / "README.md").write_text(report(df, meta), encoding="utf-8")

@@ -46,10 +46,11 @@ def test_run_then_report(tmp_path, capsys):
     html = (out / "report.html").read_text()
     refs = re.findall(r"!\[[^\]]*\]\(([^)]+)\)", md)
     plots = {"success.png", "times.png", "profile.png", "convergence-chain-3.png"}
-    assert plots | {"figure-chain-3.png"} == set(refs)  # the figure rendered (tests/viz check the picture)
+    assert plots | {"figure-chain-3.png"} == set(refs)  # the figure rendered (tests/viz check it)
     assert "the goals of" not in md  # they were regenerated from the config and drawn
     assert "No scaling with degrees of freedom plot: the run has a single DoF (3)" in md
-    assert all((out / r).stat().st_size > 1000 and (out / r).with_suffix(".svg").exists() for r in plots)
+    assert all((out / r).stat().st_size > 1000 and (out / r).with_suffix(".svg").exists()
+               for r in plots)
     assert html.count("data:image/png;base64,") == len(refs)
     # the tolerance the config set, and the status counts of the real results
     assert "| tip | 0.002 | 0.01 | 0.01 | 0.001 | 0 |" in md

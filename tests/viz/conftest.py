@@ -1,5 +1,6 @@
 """Shared helpers of the rendering tests: skip when this machine cannot render off screen, and
-project world points to pixels with the VTK camera's own view/projection matrices."""
+project world points to pixels with the VTK camera's own view/projection matrices.
+"""
 
 from __future__ import annotations
 
@@ -21,7 +22,8 @@ def _needs_rendering():
 
 def project(renderer, points) -> np.ndarray:
     """Pixel (column, row) of world points (n, 3) through ``renderer``'s camera, computed from
-    VTK's composite projection matrix (view and perspective) — not from nlpik's camera code."""
+    VTK's composite projection matrix (view and perspective) — not from nlpik's camera code.
+    """
     w, h = renderer.size
     cam = renderer.plotter.renderer.GetActiveCamera()
     m = cam.GetCompositeProjectionTransformMatrix(w / h, -1, 1)

@@ -1,5 +1,6 @@
 """Direct manipulation off screen: handle moves give poses that meet the moved goal (judged by
-FK), keys switch hard/soft and back end, reset and save; the view's callbacks redraw."""
+FK), keys switch hard/soft and back end, reset and save; the view's callbacks redraw.
+"""
 
 from __future__ import annotations
 
@@ -36,8 +37,11 @@ def test_moving_a_handle_gives_a_pose_that_meets_the_goal():
 
 def test_the_view_callbacks_redraw_what_the_session_holds():
     fig = builtin_figure("chain-7")
-    session = DragSession(fig, [PositionGoal("tip", (0.6, 0.3, 0.2)), PositionGoal("mid", (0.3, 0.1, 0.1))],
-                          budget=0.5)
+    session = DragSession(
+        fig,
+        [PositionGoal("tip", (0.6, 0.3, 0.2)), PositionGoal("mid", (0.3, 0.1, 0.1))],
+        budget=0.5,
+    )
     session.resolve()
     with Renderer(fig, SIZE, session.pairs, poses=session.q) as r:
         view = DragView(session, r)
@@ -45,7 +49,9 @@ def test_the_view_callbacks_redraw_what_the_session_holds():
         before = r.image()
         view.on_handle((0.35, 0.45, 0.2), 0)
         after = r.image()
-        assert view.selected == 0 and np.linalg.norm(_tip(fig, session.q) - (0.35, 0.45, 0.2)) < 1e-3
+        assert (
+            view.selected == 0 and np.linalg.norm(_tip(fig, session.q) - (0.35, 0.45, 0.2)) < 1e-3
+        )
         assert np.any(before != after)
         assert "goal 2" in view.on_key("2") and view.selected == 1
         view.on_key("r")
@@ -82,12 +88,24 @@ def test_a_saved_pose_is_read_back_by_fk(tmp_path, capsys):
 
 
 def test_with_handle_moves_every_kind_rigidly():
-    from nlpik.goals import AimGoal, BoxRegionGoal, HalfSpaceGoal, LineGoal, OrientationGoal, PlaneGoal
+    from nlpik.goals import (
+        AimGoal,
+        BoxRegionGoal,
+        HalfSpaceGoal,
+        LineGoal,
+        OrientationGoal,
+        PlaneGoal,
+    )
 
-    goals = [PositionGoal("tip", (1, 2, 3)), PoseGoal.from_quat("tip", (1, 2, 3), (1, 0, 0, 0)),
-             AimGoal("tip", (1, 2, 3)), LineGoal("tip", (1, 2, 3), (0, 0, 1)),
-             PlaneGoal("tip", (1, 2, 3), (0, 1, 0)), HalfSpaceGoal("tip", (1, 2, 3), (0, 1, 0)),
-             BoxRegionGoal("tip", (0, 1, 2), (2, 3, 4))]
+    goals = [
+        PositionGoal("tip", (1, 2, 3)),
+        PoseGoal.from_quat("tip", (1, 2, 3), (1, 0, 0, 0)),
+        AimGoal("tip", (1, 2, 3)),
+        LineGoal("tip", (1, 2, 3), (0, 0, 1)),
+        PlaneGoal("tip", (1, 2, 3), (0, 1, 0)),
+        HalfSpaceGoal("tip", (1, 2, 3), (0, 1, 0)),
+        BoxRegionGoal("tip", (0, 1, 2), (2, 3, 4)),
+    ]
     for g in goals:
         moved = with_handle(g, (4, 5, 6))
         np.testing.assert_allclose(handle_point(moved), (4, 5, 6))

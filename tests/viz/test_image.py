@@ -1,5 +1,6 @@
 """Images: the figure fills a plausible part of the frame, poses change the picture, goal markers
-land where their targets project through the camera, BVH figures stand upright."""
+land where their targets project through the camera, BVH figures stand upright.
+"""
 
 from __future__ import annotations
 
@@ -15,8 +16,14 @@ from nlpik.viz.goals import MET_COLOR, MISSED_COLOR
 from nlpik.viz.image import Renderer, render_image, render_pair
 from nlpik.viz.scene import figure_points
 
-FIGURES = ["chain-7", "humanoid", "octopus-4x5", "panda", str(sample_path("walk.bvh")),
-           str(sample_path("two_link.urdf"))]
+FIGURES = [
+    "chain-7",
+    "humanoid",
+    "octopus-4x5",
+    "panda",
+    str(sample_path("walk.bvh")),
+    str(sample_path("two_link.urdf")),
+]
 
 
 @pytest.mark.parametrize("spec", FIGURES)
@@ -59,7 +66,7 @@ def test_a_position_goal_marker_lands_where_its_target_projects_missed_then_met(
     for q, color in ((fig.rest, MISSED_COLOR), (q_met, MET_COLOR)):
         with Renderer(fig, SIZE, [goal], poses=np.stack([fig.rest, q_met]), labels=False) as r:
             img = r.frame(q)
-            (col, row), = project(r, [target])
+            ((col, row),) = project(r, [target])
         pixel = img[int(row), int(col)].astype(int)
         np.testing.assert_allclose(pixel, np.array(color) * 255, atol=12)
         # and the marker is small: a point well away from it shows no marker colour

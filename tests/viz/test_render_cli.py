@@ -17,7 +17,21 @@ def _png(path):
 
 def test_render_a_pose_to_png(tmp_path, capsys):
     out = tmp_path / "a.png"
-    assert main(["render", "humanoid", "--set", "left_shoulder[1]=80deg", "-o", str(out), "--size", "160x120"]) == 0
+    assert (
+        main(
+            [
+                "render",
+                "humanoid",
+                "--set",
+                "left_shoulder[1]=80deg",
+                "-o",
+                str(out),
+                "--size",
+                "160x120",
+            ]
+        )
+        == 0
+    )
     img = _png(out)
     assert img.shape == (120, 160, 3) and foreground(img).mean() > 0.01
     rest = tmp_path / "rest.png"
@@ -27,8 +41,23 @@ def test_render_a_pose_to_png(tmp_path, capsys):
 
 def test_render_with_goals_solves_and_shows_start_and_result(tmp_path, capsys):
     out = tmp_path / "solve.png"
-    assert main(["render", "chain-7", "--goal", "position:tip:0.3,0.5,0.2", "--solver", "dls",
-                 "-o", str(out), "--size", "320x120"]) == 0
+    assert (
+        main(
+            [
+                "render",
+                "chain-7",
+                "--goal",
+                "position:tip:0.3,0.5,0.2",
+                "--solver",
+                "dls",
+                "-o",
+                str(out),
+                "--size",
+                "320x120",
+            ]
+        )
+        == 0
+    )
     assert "dls: success" in capsys.readouterr().out
     img = _png(out)
     assert img.shape == (120, 320, 3)
@@ -37,8 +66,24 @@ def test_render_with_goals_solves_and_shows_start_and_result(tmp_path, capsys):
 
 def test_render_iterations_writes_a_video_of_the_solve(tmp_path, capsys):
     out = tmp_path / "solve.gif"
-    assert main(["render", "chain-7", "--goal", "position:tip:0.3,0.5,0.2", "--solver", "dls",
-                 "--iterations", "-o", str(out), "--size", "320x120"]) == 0
+    assert (
+        main(
+            [
+                "render",
+                "chain-7",
+                "--goal",
+                "position:tip:0.3,0.5,0.2",
+                "--solver",
+                "dls",
+                "--iterations",
+                "-o",
+                str(out),
+                "--size",
+                "320x120",
+            ]
+        )
+        == 0
+    )
     frames = imageio.mimread(out)
     assert len(frames) >= 2 and np.asarray(frames[0]).shape[:2] == (120, 320)
 
@@ -48,8 +93,14 @@ def test_render_errors_are_one_line(tmp_path, capsys):
         (["render", "chain-7", "-o", str(tmp_path / "x.mp4")], "--iterations"),
         (["render", "chain-7", "--iterations", "-o", str(tmp_path / "x.gif")], "give goals"),
         (["render", "chain-7", "-o", str(tmp_path / "x.png"), "--size", "big"], "WIDTHxHEIGHT"),
-        (["render", "chain-7", "--set", "j9=1", "-o", str(tmp_path / "x.png")], "no coordinate 'j9'"),
-        (["render", "chain-7", "--goal", "position:nose:0,0,0", "-o", str(tmp_path / "x.png")], "no site 'nose'"),
+        (
+            ["render", "chain-7", "--set", "j9=1", "-o", str(tmp_path / "x.png")],
+            "no coordinate 'j9'",
+        ),
+        (
+            ["render", "chain-7", "--goal", "position:nose:0,0,0", "-o", str(tmp_path / "x.png")],
+            "no site 'nose'",
+        ),
     ]
     for argv, text in cases:
         assert main(argv) == 2, argv

@@ -1,5 +1,6 @@
 """Videos read back with imageio: frame count, size, moving content; the solve video's iterates
-(History.q) checked against recomputed FK."""
+(History.q) checked against recomputed FK.
+"""
 
 from __future__ import annotations
 
@@ -27,9 +28,15 @@ def _frames(fig, n):
 def test_a_video_has_the_expected_frame_count_and_size(tmp_path, suffix):
     fig = builtin_figure("chain-7")
     frames = _frames(fig, 6)
-    path = write_video(fig, frames, tmp_path / f"clip{suffix}", fps=12, size=(160, 120),
-                       goals=[PositionGoal("tip", (0.4, 0.4, 0.3))],
-                       captions=[f"frame {i}" for i in range(6)])
+    path = write_video(
+        fig,
+        frames,
+        tmp_path / f"clip{suffix}",
+        fps=12,
+        size=(160, 120),
+        goals=[PositionGoal("tip", (0.4, 0.4, 0.3))],
+        captions=[f"frame {i}" for i in range(6)],
+    )
     back = [np.asarray(f)[..., :3] for f in imageio.mimread(path, memtest=False)]
     assert len(back) == 6
     assert all(f.shape == (120, 160, 3) for f in back)
@@ -83,7 +90,9 @@ def test_solve_video_has_one_frame_per_iterate_with_the_curve_beside(tmp_path):
     fig = builtin_figure("chain-7")
     problem = build_problem(fig, [PositionGoal("tip", (0.3, 0.5, 0.2))])
     res = solve(problem, "dls", {"history_q": True})
-    path = write_solve_video(fig, res.history, problem.goals_at(), tmp_path / "solve.gif", size=(320, 120))
+    path = write_solve_video(
+        fig, res.history, problem.goals_at(), tmp_path / "solve.gif", size=(320, 120)
+    )
     back = [np.asarray(f)[..., :3] for f in imageio.mimread(path)]
     assert len(back) == len(res.history) and back[0].shape == (120, 320, 3)
     # the right half is the objective plot: its current-iterate dot moves between frames

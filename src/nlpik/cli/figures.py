@@ -2,7 +2,7 @@
 
 ``figures`` lists the built-in figures; ``fk FIGURE`` prints every site's world position,
 rotation and 9D end effector e = (p, x̂, ŷ) at a joint vector (the rest pose unless told
-otherwise); ``demo`` poses the humanoid and saves a stick-figure PNG.
+otherwise); ``demo`` poses the humanoid and renders the rest and a waving pose side by side.
 """
 
 from __future__ import annotations
@@ -56,9 +56,10 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--json", action="store_true", help="print JSON instead of a table")
     p.set_defaults(func=cmd_fk)
 
-    p = sub.add_parser("demo", help="pose the humanoid, print end effectors, save a stick-figure PNG",
-                       description="Build the humanoid, run FK at a few poses, print the 9D end "
-                                   "effector of some sites and save a 3D stick-figure PNG.")
+    p = sub.add_parser("demo", help="pose the humanoid, print end effectors, render the poses",
+                       description="Build the humanoid, run FK at the rest pose and a wave, print "
+                                   "the 9D end effector of some sites and render both poses side "
+                                   "by side (off screen, pyvista).")
     p.add_argument("--out", type=Path, default=Path("reports/demo"), metavar="DIR",
                    help="directory for the PNG (default: reports/demo)")
     p.set_defaults(func=cmd_demo)
@@ -160,7 +161,8 @@ def _q_from_document(path: Path, figure) -> np.ndarray:
     except (OSError, ValueError) as exc:  # TOMLDecodeError and JSONDecodeError are ValueErrors
         raise FigureError(f"--q-file {path}: cannot read: {exc}") from None
     if not isinstance(doc, dict) or "q" not in doc:
-        raise FigureError(f"--q-file {path}: expected a table with a key 'q' (a list of {figure.dof} numbers)")
+        raise FigureError(f"--q-file {path}: expected a table with a key 'q' "
+                          f"(a list of {figure.dof} numbers)")
     names = doc.get("dof_names")
     if names is not None and list(names) != list(figure.dof_names):
         raise FigureError(f"--q-file {path}: dof_names do not match figure {figure.name!r} "
@@ -322,12 +324,7 @@ def demo_poses(figure) -> dict[str, np.ndarray]:
 
 
 def cmd_demo(args: argparse.Namespace) -> int:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    from nlpik.reports.figure_plot import plot_figure
+    from nlpik.viz.image import render_pair, save_png
 
     figure = load_named_figure("humanoid")
     poses = demo_poses(figure)
@@ -339,13 +336,8 @@ def cmd_demo(args: argparse.Namespace) -> int:
             e = f["e9"]
             print(f"  {n:<11} p={_vec(e[:3])}  x={_vec(e[3:6])}  y={_vec(e[6:])}")
     args.out.mkdir(parents=True, exist_ok=True)
-    fig = plt.figure(figsize=(10, 5.5))
-    for k, (pose, q) in enumerate(poses.items()):
-        ax = fig.add_subplot(1, len(poses), k + 1, projection="3d")
-        plot_figure(figure, q, ax=ax, label_sites=DEMO_SITES, title=f"{figure.name}: {pose}")
-    fig.tight_layout()
     path = args.out / "humanoid_poses.png"
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    print(f"\nwrote {path}")
+    save_png(render_pair(figure, poses["rest"], poses["wave"], size=(1100, 550),
+                         captions=(f"{figure.name}: rest", f"{figure.name}: wave")), path)
+    print(f"\nwrote {path} (rendered off screen; 'nlpik render' draws any figure, pose and goals)")
     return 0

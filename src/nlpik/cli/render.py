@@ -14,52 +14,105 @@ from pathlib import Path
 
 from nlpik.errors import NlpikError
 
-GOAL_FORMS = ("position:SITE:x,y,z  orientation:SITE:qw,qx,qy,qz  pose:SITE:x,y,z:qw,qx,qy,qz  "
-              "aim:SITE:x,y,z  line:SITE:p:d  plane:SITE:p:n  halfspace:SITE:p:n  box:SITE:lo:hi "
-              "(append @W for a weight, ! for a hard goal)")
+GOAL_FORMS = (
+    "position:SITE:x,y,z  orientation:SITE:qw,qx,qy,qz  pose:SITE:x,y,z:qw,qx,qy,qz  "
+    "aim:SITE:x,y,z  line:SITE:p:d  plane:SITE:p:n  halfspace:SITE:p:n  box:SITE:lo:hi "
+    "(append @W for a weight, ! for a hard goal)"
+)
 
 
 def _pose_args(p: argparse.ArgumentParser) -> None:
-    p.add_argument("figure", metavar="FIGURE", help="built-in name (chain-7, humanoid, ...) or a .urdf/.bvh/.toml file")
+    p.add_argument(
+        "figure",
+        metavar="FIGURE",
+        help="built-in name (chain-7, humanoid, ...) or a .urdf/.bvh/.toml file",
+    )
     src = p.add_mutually_exclusive_group()
-    src.add_argument("--q", metavar="V1,V2,...", help="the joint vector (write --q=-0.5,... for a leading minus)")
-    src.add_argument("--q-file", metavar="FILE", type=Path, help="joint vector from .npy, text, .json or .toml")
-    p.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
-                   help="set one coordinate (a 'deg' suffix converts degrees); repeatable")
-    p.add_argument("--goal", action="append", default=[], metavar="SPEC", help=f"an inline goal: {GOAL_FORMS}")
-    p.add_argument("--goals", type=Path, metavar="FILE.toml", help="goals from the [[goal]] tables of a TOML file")
+    src.add_argument(
+        "--q", metavar="V1,V2,...", help="the joint vector (write --q=-0.5,... for a leading minus)"
+    )
+    src.add_argument(
+        "--q-file", metavar="FILE", type=Path, help="joint vector from .npy, text, .json or .toml"
+    )
+    p.add_argument(
+        "--set",
+        action="append",
+        default=[],
+        metavar="NAME=VALUE",
+        help="set one coordinate (a 'deg' suffix converts degrees); repeatable",
+    )
+    p.add_argument(
+        "--goal", action="append", default=[], metavar="SPEC", help=f"an inline goal: {GOAL_FORMS}"
+    )
+    p.add_argument(
+        "--goals",
+        type=Path,
+        metavar="FILE.toml",
+        help="goals from the [[goal]] tables of a TOML file",
+    )
     p.add_argument("--solver", default=None, metavar="NAME", help="back end (see 'nlpik solvers')")
-    p.add_argument("--setting", action="append", default=[], metavar="KEY=VALUE",
-                   help="a solver setting, as for 'nlpik solve --set' (repeatable)")
+    p.add_argument(
+        "--setting",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="a solver setting, as for 'nlpik solve --set' (repeatable)",
+    )
     p.add_argument("--size", default=None, metavar="WxH", help="image or window size in pixels")
 
 
 def register(sub: argparse._SubParsersAction) -> None:
     """Add the ``render`` and ``drag`` subcommands."""
     p = sub.add_parser(
-        "render", help="render a figure (and a solve) to PNG, or a solve's iterates to MP4/GIF",
-        description="Render FIGURE off screen at a pose (the rest pose unless --q/--q-file/--set). With "
-                    "goals, solve IK from that pose and draw start and result side by side with the goal "
-                    "markers (green met, magenta missed, errors beside). With --iterations, write a video "
-                    "(.mp4 or .gif) of the solve's iterates beside its objective curve.")
+        "render",
+        help="render a figure (and a solve) to PNG, or a solve's iterates to MP4/GIF",
+        description="Render FIGURE off screen at a pose (the rest pose unless --q/--q-file/--set). "
+        "With goals, solve IK from that pose and draw start and result side by side with the goal "
+        "markers (green met, magenta missed, errors beside). With --iterations, write a video "
+        "(.mp4 or .gif) of the solve's iterates beside its objective curve.",
+    )
     _pose_args(p)
-    p.add_argument("-o", "--out", required=True, type=Path, metavar="OUT",
-                   help="output: .png, or .mp4/.gif with --iterations")
-    p.add_argument("--iterations", action="store_true", help="a video of the solve's iterates (needs goals)")
-    p.add_argument("--fps", type=float, default=8.0, help="frames per second of --iterations (default 8)")
+    p.add_argument(
+        "-o",
+        "--out",
+        required=True,
+        type=Path,
+        metavar="OUT",
+        help="output: .png, or .mp4/.gif with --iterations",
+    )
+    p.add_argument(
+        "--iterations", action="store_true", help="a video of the solve's iterates (needs goals)"
+    )
+    p.add_argument(
+        "--fps", type=float, default=8.0, help="frames per second of --iterations (default 8)"
+    )
     p.add_argument("--max-iter", type=int, metavar="N", help="iteration cap (the max_iter setting)")
     p.set_defaults(func=cmd_render)
 
     p = sub.add_parser(
-        "drag", help="drag goals in a window; IK follows (needs a display)",
-        description="Open an interactive window with a draggable handle on each goal. Moving a handle "
-                    "re-solves IK warm-started from the current pose within the time budget and redraws. "
-                    "Keys: 1-9 select a goal, h hard/soft, n next back end, r reset, k keep (save) the pose "
-                    "to --save, q quit. Without a display it says so and exits with status 2.")
+        "drag",
+        help="drag goals in a window; IK follows (needs a display)",
+        description="Open an interactive window with a draggable handle on each goal. Moving a "
+        "handle re-solves IK warm-started from the current pose within the time budget and "
+        "redraws. "
+        "Keys: 1-9 select a goal, h hard/soft, n next back end, r reset, k keep (save) the pose "
+        "to --save, q quit. Without a display it says so and exits with status 2.",
+    )
     _pose_args(p)
-    p.add_argument("--budget-ms", type=float, default=20.0, help="time budget of one re-solve [ms] (default 20)")
-    p.add_argument("--save", type=Path, default=Path("pose.toml"), metavar="FILE",
-                   help="where k saves the pose: .toml or .json, read by 'nlpik fk --q-file' (default pose.toml)")
+    p.add_argument(
+        "--budget-ms",
+        type=float,
+        default=20.0,
+        help="time budget of one re-solve [ms] (default 20)",
+    )
+    p.add_argument(
+        "--save",
+        type=Path,
+        default=Path("pose.toml"),
+        metavar="FILE",
+        help="where k saves the pose: .toml or .json, read by 'nlpik fk --q-file' "
+        "(default pose.toml)",
+    )
     p.set_defaults(func=cmd_drag)
 
 
@@ -95,14 +148,21 @@ def _goals(args: argparse.Namespace) -> list:
 
 
 def cmd_render(args: argparse.Namespace) -> int:
+    """``nlpik render``: a PNG of a pose, of a solve's start and result, or a solve video."""
     from nlpik.cli.figures import load_named_figure, resolve_q
     from nlpik.viz.backend import VizError
 
     suffix = args.out.suffix.lower()
     want = (".mp4", ".gif") if args.iterations else (".png",)
     if suffix not in want:
-        hint = "" if args.iterations or suffix not in (".mp4", ".gif") else " (a video is made with --iterations)"
-        raise VizError(f"-o {args.out}: expected {' or '.join(want)}; got {suffix or 'no suffix'!r}{hint}")
+        hint = (
+            ""
+            if args.iterations or suffix not in (".mp4", ".gif")
+            else " (a video is made with --iterations)"
+        )
+        raise VizError(
+            f"-o {args.out}: expected {' or '.join(want)}; got {suffix or 'no suffix'!r}{hint}"
+        )
     figure = load_named_figure(args.figure)
     q = resolve_q(args, figure)
     pairs = _goals(args)
@@ -111,7 +171,10 @@ def cmd_render(args: argparse.Namespace) -> int:
     if not pairs:
         from nlpik.viz.image import render_image, save_png
 
-        save_png(render_image(figure, q, size=parse_size(args.size, (640, 480)), caption=figure.name), args.out)
+        save_png(
+            render_image(figure, q, size=parse_size(args.size, (640, 480)), caption=figure.name),
+            args.out,
+        )
         print(f"wrote {args.out}")
         return 0
     return _render_solve(args, figure, q, pairs)
@@ -125,35 +188,59 @@ def _render_solve(args: argparse.Namespace, figure, q0, pairs) -> int:
     solver = args.solver or "ipopt"
     settings = _settings(args, solver)
     settings["history_q"] = bool(args.iterations)
-    problem = build_problem(figure, [g for g, h in pairs if not h], constraints=[g for g, h in pairs if h])
+    problem = build_problem(
+        figure, [g for g, h in pairs if not h], constraints=[g for g, h in pairs if h]
+    )
     cls = get_solver(solver)
     check_takes(cls(), problem, resolve_settings(cls, settings))
     result = solve(problem, solver, settings, q0=q0)
     goals = problem.goals_at()
-    line = (f"{solver}: {result.status.value} in {result.iterations} iterations, "
-            f"{result.solve_time * 1e3:.1f} ms, objective {result.objective:.3g}")
+    line = (
+        f"{solver}: {result.status.value} in {result.iterations} iterations, "
+        f"{result.solve_time * 1e3:.1f} ms, objective {result.objective:.3g}"
+    )
     print(line)
     if args.iterations:
         from nlpik.viz.video import write_solve_video
 
-        write_solve_video(figure, result.history, goals, args.out, fps=args.fps,
-                          size=parse_size(args.size, (960, 480)), tolerances=problem.tolerances,
-                          title=f"{solver}  ")
+        write_solve_video(
+            figure,
+            result.history,
+            goals,
+            args.out,
+            fps=args.fps,
+            size=parse_size(args.size, (960, 480)),
+            tolerances=problem.tolerances,
+            title=f"{solver}  ",
+        )
     else:
         from nlpik.viz.image import render_pair, save_png
 
-        save_png(render_pair(figure, q0, result.q, goals, parse_size(args.size, (1280, 480)),
-                             captions=("start", f"result: {line}"), tolerances=problem.tolerances), args.out)
+        save_png(
+            render_pair(
+                figure,
+                q0,
+                result.q,
+                goals,
+                parse_size(args.size, (1280, 480)),
+                captions=("start", f"result: {line}"),
+                tolerances=problem.tolerances,
+            ),
+            args.out,
+        )
     print(f"wrote {args.out}")
     return 0
 
 
 def cmd_drag(args: argparse.Namespace) -> int:
+    """``nlpik drag``: the interactive window (needs a display)."""
     from nlpik.viz.backend import VizError, has_display
 
     if not has_display():  # before anything is built: say it at once
-        raise VizError("nlpik drag needs a display (DISPLAY/WAYLAND_DISPLAY is not set); "
-                       "use 'nlpik render' for pictures without one")
+        raise VizError(
+            "nlpik drag needs a display (DISPLAY/WAYLAND_DISPLAY is not set); "
+            "use 'nlpik render' for pictures without one"
+        )
     from nlpik.cli.figures import load_named_figure, resolve_q
     from nlpik.viz.drag import DragSession
     from nlpik.viz.viewer import KEYS, run_drag_window
@@ -163,9 +250,15 @@ def cmd_drag(args: argparse.Namespace) -> int:
     figure = load_named_figure(args.figure)
     q = resolve_q(args, figure)
     solver = args.solver or "dls"
-    session = DragSession(figure, _goals(args), solver=solver, budget=args.budget_ms / 1e3, q0=q,
-                          settings=_settings(args, solver))
+    session = DragSession(
+        figure,
+        _goals(args),
+        solver=solver,
+        budget=args.budget_ms / 1e3,
+        q0=q,
+        settings=_settings(args, solver),
+    )
     session.resolve()
     print("keys: " + "; ".join(f"{k} {v}" for k, v in KEYS.items()))
-    run_drag_window(session, parse_size(args.size, (1100, 800)), args.save)
+    run_drag_window(session, parse_size(args.size, (800, 600)), args.save)
     return 0

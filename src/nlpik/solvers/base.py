@@ -284,7 +284,8 @@ def judge(problem: Problem, solver: str, raw: RawResult, p: np.ndarray, st: dict
         solver=solver, q=q, status=status, success=success, raw_status=raw.raw_status, message=raw.message,
         iterations=int(raw.iterations), n_f=int(raw.n_f), n_grad=int(raw.n_grad), solve_time=solve_time,
         setup_time=setup_time, objective=objective, goal_errors=errors, violations=viol,
-        history=_history(problem, recorder, p, bool(st.get("history_q"))), settings={k: v for k, v in st.items()},
+        history=_history(problem, recorder, p, bool(st.get("history_q"))),
+        settings={k: v for k, v in st.items()},
     )
 
 

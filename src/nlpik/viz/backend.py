@@ -46,8 +46,10 @@ def pyvista():
 
 
 def plotter(size: tuple[int, int], off_screen: bool = True):
-    """A ``pyvista.Plotter`` of ``size`` (width, height) [px] on a white background, lit by one
-    headlight (software rendering pays per light and pixel: pyvista's five-light kit is slower)."""
+    """A ``pyvista.Plotter`` of ``size`` (width, height) [px]: white background, one headlight.
+
+    Software rendering pays per light and pixel: pyvista's five-light kit is slower.
+    """
     pv = pyvista()
     width, height = check_size(size)
     pl = pv.Plotter(off_screen=off_screen, window_size=(width, height), lighting="none")
@@ -81,8 +83,10 @@ def rendering_problem() -> str | None:
     except VizError as exc:
         return str(exc)
     except Exception as exc:  # noqa: BLE001 - any VTK failure means "cannot render here"
-        return (f"off-screen rendering failed ({type(exc).__name__}: {exc}); on Debian/Ubuntu install "
-                f"{' '.join(EGL_PACKAGES)} (see the README's rendering section)")
+        return (
+            f"off-screen rendering failed ({type(exc).__name__}: {exc}); on Debian/Ubuntu install "
+            f"{' '.join(EGL_PACKAGES)} (see the README's rendering section)"
+        )
     if img is None or img.size == 0:
         return f"off-screen rendering produced no image; install {' '.join(EGL_PACKAGES)}"
     return None

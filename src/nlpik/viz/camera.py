@@ -45,8 +45,10 @@ def basis(up: str) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
 
 @dataclass(frozen=True)
 class CameraPose:
-    """A perspective camera: ``position``, ``focal_point`` [m], ``view_up`` (unit) and the
-    vertical ``view_angle`` [deg]."""
+    """A perspective camera.
+
+    ``position``, ``focal_point`` [m], ``view_up`` (unit) and the vertical ``view_angle`` [deg].
+    """
 
     position: tuple[float, float, float]
     focal_point: tuple[float, float, float]
@@ -61,8 +63,15 @@ class CameraPose:
         camera.SetViewAngle(self.view_angle)
 
 
-def frame_points(points: np.ndarray, up: str, aspect: float, azimuth: float = -35.0,
-                 elevation: float = 15.0, view_angle: float = 30.0, margin: float = 1.15) -> CameraPose:
+def frame_points(
+    points: np.ndarray,
+    up: str,
+    aspect: float,
+    azimuth: float = -35.0,
+    elevation: float = 15.0,
+    view_angle: float = 30.0,
+    margin: float = 1.15,
+) -> CameraPose:
     """A camera that sees every point of ``points`` (shape (n, 3) [m]).
 
     Args:
@@ -96,5 +105,7 @@ def ground_level(points: np.ndarray, up: str) -> float:
     pts = np.asarray(points, dtype=float).reshape(-1, 3)
     k = "xyz".index(up)
     heights = pts[:, k][np.isfinite(pts[:, k])]
-    extent = float(np.ptp(pts[np.all(np.isfinite(pts), axis=1)], axis=0).max()) if len(heights) else 1.0
+    extent = (
+        float(np.ptp(pts[np.all(np.isfinite(pts), axis=1)], axis=0).max()) if len(heights) else 1.0
+    )
     return float(heights.min()) - 0.01 * max(extent, 0.1) if len(heights) else 0.0

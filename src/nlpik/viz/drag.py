@@ -49,12 +49,23 @@ class DragSession:
         tolerances: success tolerances per error measure (met / missed).
     """
 
-    def __init__(self, figure: Figure, goals, solver: str = "dls", budget: float = 0.02, q0=None,
-                 settings: dict | None = None, solvers=DRAG_SOLVERS, tolerances: dict | None = None) -> None:
+    def __init__(
+        self,
+        figure: Figure,
+        goals,
+        solver: str = "dls",
+        budget: float = 0.02,
+        q0=None,
+        settings: dict | None = None,
+        solvers=DRAG_SOLVERS,
+        tolerances: dict | None = None,
+    ) -> None:
         self.figure = figure
         self.initial = goal_pairs(goals)
         if not self.initial:
-            raise GoalError("nlpik drag needs at least one goal, e.g. --goal position:right_hand:0.3,-0.3,1.2")
+            raise GoalError(
+                "nlpik drag needs at least one goal, e.g. --goal position:right_hand:0.3,-0.3,1.2"
+            )
         if not (isinstance(budget, (int, float)) and budget > 0):
             raise VizError(f"budget must be a positive number of seconds; got {budget!r}")
         get_solver(solver)  # unknown name: the error lists the valid ones
@@ -78,7 +89,9 @@ class DragSession:
         if key not in self._problems:
             soft = [g for g, h in self.pairs if not h]
             hard = [g for g, h in self.pairs if h]
-            self._problems[key] = build_problem(self.figure, soft, constraints=hard, tolerances=self.tolerances)
+            self._problems[key] = build_problem(
+                self.figure, soft, constraints=hard, tolerances=self.tolerances
+            )
         return self._problems[key]
 
     def _settings(self, name: str) -> dict:
@@ -131,8 +144,11 @@ class DragSession:
         return result
 
     def toggle_hard(self, index: int) -> bool:
-        """Switch goal ``index`` between soft and hard; returns whether it is now hard.  A back end
-        that does not take the new problem is replaced by the first in :attr:`solvers` that does."""
+        """Switch goal ``index`` between soft and hard; returns whether it is now hard.
+
+        A back end that does not take the new problem is replaced by the first in
+        :attr:`solvers` that does.
+        """
         goal, hard = self.pairs[self._index(index)]
         self.pairs[index] = (goal, not hard)
         self.message = f"{goal.name} is now {'hard' if not hard else 'soft'}"
@@ -144,11 +160,13 @@ class DragSession:
                     break
             else:
                 self.pairs[index] = (goal, hard)
-                self.message = f"no back end of {choices(self.solvers)} takes {goal.name} as a hard goal"
+                self.message = (
+                    f"no back end of {choices(self.solvers)} takes {goal.name} as a hard goal"
+                )
         return self.pairs[index][1]
 
     def next_solver(self) -> str:
-        """Switch to the next back end in :attr:`solvers` that takes the problem; returns its name."""
+        """Switch to the next back end in :attr:`solvers` that takes the problem; return it."""
         names = list(self.solvers)
         start = names.index(self.solver) if self.solver in names else -1
         for k in range(1, len(names) + 1):
@@ -167,19 +185,29 @@ class DragSession:
         self.message = "reset"
 
     def save_pose(self, path: str | Path) -> Path:
-        """Write the current pose as TOML or JSON (by suffix): ``figure``, ``dof_names``, ``q``
-        — what ``nlpik fk FIGURE --q-file PATH`` reads."""
+        """Write the current pose as TOML or JSON (by suffix); returns the path.
+
+        Keys ``figure``, ``dof_names``, ``q``: what ``nlpik fk FIGURE --q-file PATH`` reads.
+        """
         path = Path(path)
         if path.suffix.lower() not in POSE_SUFFIXES:
-            raise VizError(f"{path}: a pose is saved as .toml or .json; got {path.suffix or 'no suffix'!r}")
+            raise VizError(
+                f"{path}: a pose is saved as .toml or .json; got {path.suffix or 'no suffix'!r}"
+            )
         path.parent.mkdir(parents=True, exist_ok=True)
-        doc = {"figure": self.figure.name, "dof_names": list(self.figure.dof_names), "q": self.q.tolist()}
+        doc = {
+            "figure": self.figure.name,
+            "dof_names": list(self.figure.dof_names),
+            "q": self.q.tolist(),
+        }
         if path.suffix.lower() == ".json":
             path.write_text(json.dumps(doc, indent=2) + "\n")
         else:
-            path.write_text(f"figure = {json.dumps(doc['figure'])}\n"
-                            f"dof_names = {json.dumps(doc['dof_names'])}\n"
-                            f"q = [{', '.join(repr(float(x)) for x in self.q)}]\n")
+            path.write_text(
+                f"figure = {json.dumps(doc['figure'])}\n"
+                f"dof_names = {json.dumps(doc['dof_names'])}\n"
+                f"q = [{', '.join(repr(float(x)) for x in self.q)}]\n"
+            )
         self.message = f"saved {path}"
         return path
 
@@ -187,16 +215,24 @@ class DragSession:
         """Back end, solve time and each goal's errors (met or not), for the window's corner."""
         lines = [f"back end {self.solver}, budget {self.budget * 1e3:.0f} ms"]
         if self.last is not None:
-            lines[0] += f"; last solve {self.last.solve_time * 1e3:.1f} ms, {self.last.status.value}"
+            lines[0] += (
+                f"; last solve {self.last.solve_time * 1e3:.1f} ms, {self.last.status.value}"
+            )
         problem = self.problem()
-        errors = problem.goal_errors(self.q, problem.pack([g for g, h in self.pairs if not h],
-                                                          [g for g, h in self.pairs if h]))
-        order = [i for i, (_, h) in enumerate(self.pairs) if not h] + [i for i, (_, h) in enumerate(self.pairs) if h]
-        by_index = dict(zip(order, errors))
+        errors = problem.goal_errors(
+            self.q,
+            problem.pack([g for g, h in self.pairs if not h], [g for g, h in self.pairs if h]),
+        )
+        order = [i for i, (_, h) in enumerate(self.pairs) if not h] + [
+            i for i, (_, h) in enumerate(self.pairs) if h
+        ]
+        by_index = dict(zip(order, errors, strict=True))
         for i, (g, h) in enumerate(self.pairs):
             e = by_index[i]
             mark = "ok " if is_met(e, problem.tolerances) else "-- "
-            lines.append(f"{i + 1} {mark}{'hard ' if h else ''}{g.name}: {format_errors(e) or 'posture'}")
+            lines.append(
+                f"{i + 1} {mark}{'hard ' if h else ''}{g.name}: {format_errors(e) or 'posture'}"
+            )
         if self.message:
             lines.append(self.message)
         return "\n".join(lines)

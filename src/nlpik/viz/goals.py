@@ -49,10 +49,16 @@ def format_errors(errors: dict[str, float]) -> str:
     for key, v in errors.items():
         if key in ("position", "distance"):
             mm = v * 1e3
-            parts.append(f"{'pos' if key == 'position' else 'dist'} " + (f"{mm:.3g} mm" if mm >= 1e-3 else "< 0.001 mm"))
+            parts.append(
+                f"{'pos' if key == 'position' else 'dist'} "
+                + (f"{mm:.3g} mm" if mm >= 1e-3 else "< 0.001 mm")
+            )
         else:
             deg = math.degrees(v)
-            parts.append(f"{'rot' if key == 'orientation' else 'aim'} " + (f"{deg:.3g}°" if deg >= 1e-3 else "< 0.001°"))
+            parts.append(
+                f"{'rot' if key == 'orientation' else 'aim'} "
+                + (f"{deg:.3g}°" if deg >= 1e-3 else "< 0.001°")
+            )
     return ", ".join(parts)
 
 
@@ -106,13 +112,22 @@ class GoalMarkers:
         labels: write each goal's errors beside it.
     """
 
-    def __init__(self, plotter, figure, goals, size: float, tolerances: dict | None = None,
-                 labels: bool = True) -> None:
+    def __init__(
+        self,
+        plotter,
+        figure,
+        goals,
+        size: float,
+        tolerances: dict | None = None,
+        labels: bool = True,
+    ) -> None:
         self.plotter, self.figure = plotter, figure
         self.pairs = goal_pairs(goals)
         self.size, self.tolerances, self.labels = float(size), tolerances, labels
         self.r = 0.022 * self.size
-        self._sphere = np.asarray(pyvista().Sphere(radius=1.0, theta_resolution=16, phi_resolution=12).points)
+        self._sphere = np.asarray(
+            pyvista().Sphere(radius=1.0, theta_resolution=16, phi_resolution=12).points
+        )
         # markers are posed by overwriting points: every sphere part starts as this template
         self.parts: list[list[_Part]] = [self._make(i, g) for i, (g, _) in enumerate(self.pairs)]
         self.texts = [self._text() for _ in self.pairs] if labels else []
@@ -121,7 +136,9 @@ class GoalMarkers:
     # ---- building ----------------------------------------------------------------------------
     def _add(self, name: str, kind: str, mesh, status: bool = True, **kw) -> _Part:
         kw.setdefault("lighting", False)
-        actor = self.plotter.add_mesh(mesh, name=name, color=MET_COLOR if status else GAZE_COLOR, **kw)
+        actor = self.plotter.add_mesh(
+            mesh, name=name, color=MET_COLOR if status else GAZE_COLOR, **kw
+        )
         return _Part(mesh, actor, kind, status)
 
     def _make(self, i: int, goal: Goal) -> list[_Part]:
@@ -129,7 +146,12 @@ class GoalMarkers:
         sph = pv.Sphere(radius=1.0, theta_resolution=16, phi_resolution=12)
         sphere = lambda tag: self._add(f"goal{i}-{tag}", "sphere", sph.copy(), True)  # noqa: E731
         lines = lambda tag, n, status=True, width=3: self._add(  # noqa: E731
-            f"goal{i}-{tag}", "lines", pv.PolyData(np.zeros((2 * n, 3)), lines=_segments(n)), status, line_width=width)
+            f"goal{i}-{tag}",
+            "lines",
+            pv.PolyData(np.zeros((2 * n, 3)), lines=_segments(n)),
+            status,
+            line_width=width,
+        )
         k = goal.kind
         if k == "position":
             return [sphere("target"), lines("error", 1)]
@@ -143,16 +165,21 @@ class GoalMarkers:
             return [sphere("point"), lines("line", 1), lines("error", 1, width=2)]
         if k in ("plane", "halfspace"):
             quad = pv.PolyData(np.zeros((4, 3)), faces=[4, 0, 1, 2, 3])
-            parts = [sphere("point"), self._add(f"goal{i}-plane", "quad", quad, True, opacity=0.35),
-                     lines("error", 1, width=2)]
+            parts = [
+                sphere("point"),
+                self._add(f"goal{i}-plane", "quad", quad, True, opacity=0.35),
+                lines("error", 1, width=2),
+            ]
             if k == "halfspace":
                 parts.append(lines("normal", 1, width=4))
             return parts
         if k == "box":
             box = pv.PolyData(np.zeros((8, 3)), faces=_BOX_FACES)
-            return [self._add(f"goal{i}-edges", "box", box, True, style="wireframe", line_width=3),
-                    self._add(f"goal{i}-fill", "box", box.copy(), True, opacity=0.12),
-                    lines("error", 1, width=2)]
+            return [
+                self._add(f"goal{i}-edges", "box", box, True, style="wireframe", line_width=3),
+                self._add(f"goal{i}-fill", "box", box.copy(), True, opacity=0.12),
+                lines("error", 1, width=2),
+            ]
         return []  # posture
 
     def _text(self):
@@ -169,8 +196,10 @@ class GoalMarkers:
 
     # ---- posing ------------------------------------------------------------------------------
     def update(self, q, goals=None) -> list[tuple[dict, bool]]:
-        """Place the markers for joint vector ``q`` (and new targets ``goals`` of the same kinds);
-        returns (errors, met) per goal."""
+        """Place the markers for joint vector ``q``; returns (errors, met) per goal.
+
+        ``goals``, if given, are new targets of the same kinds in the same order.
+        """
         from nlpik.kinematics.fk import kinematics
 
         if goals is not None:
@@ -250,15 +279,27 @@ class GoalMarkers:
             e1, e2 = _perp(n)
             h = 0.25 * L
             _set(parts[0], a + 0.6 * r * self._sphere)
-            _set(parts[1], np.stack([foot + h * (s1 * e1 + s2 * e2) for s1, s2 in ((-1, -1), (1, -1), (1, 1), (-1, 1))]))
+            _set(
+                parts[1],
+                np.stack(
+                    [
+                        foot + h * (s1 * e1 + s2 * e2)
+                        for s1, s2 in ((-1, -1), (1, -1), (1, 1), (-1, 1))
+                    ]
+                ),
+            )
             _set(parts[2], np.stack([p, foot]))
             if k == "halfspace":
                 _set(parts[3], np.stack([foot, foot + 0.12 * L * n]))
             return foot
         if k == "box":
             lo, hi = np.asarray(goal.lower), np.asarray(goal.upper)
-            corners = np.array([[(lo, hi)[b >> 0 & 1][0], (lo, hi)[b >> 1 & 1][1], (lo, hi)[b >> 2 & 1][2]]
-                                for b in range(8)])
+            corners = np.array(
+                [
+                    [(lo, hi)[b >> 0 & 1][0], (lo, hi)[b >> 1 & 1][1], (lo, hi)[b >> 2 & 1][2]]
+                    for b in range(8)
+                ]
+            )
             _set(parts[0], corners)
             _set(parts[1], corners)
             _set(parts[2], np.stack([p, np.clip(p, lo, hi)]))
@@ -267,7 +308,9 @@ class GoalMarkers:
 
 
 # Box corners are numbered by bits (x, y, z) = (b & 1, b >> 1 & 1, b >> 2 & 1).
-_BOX_FACES = np.array([4, 0, 1, 3, 2, 4, 4, 5, 7, 6, 4, 0, 1, 5, 4, 4, 2, 3, 7, 6, 4, 0, 2, 6, 4, 4, 1, 3, 7, 5])
+_BOX_FACES = np.array(
+    [4, 0, 1, 3, 2, 4, 4, 5, 7, 6, 4, 0, 1, 5, 4, 4, 2, 3, 7, 6, 4, 0, 2, 6, 4, 4, 1, 3, 7, 5]
+)
 
 
 def _segments(n: int) -> np.ndarray:

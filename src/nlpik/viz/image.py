@@ -38,9 +38,18 @@ class Renderer:
             screen costs about 2.5× as much with it).
     """
 
-    def __init__(self, figure: Figure, size=(640, 480), goals=None, poses=None,
-                 tolerances: dict | None = None, labels: bool = True, off_screen: bool = True,
-                 ground: bool = True, anti_aliasing: bool = True) -> None:
+    def __init__(
+        self,
+        figure: Figure,
+        size=(640, 480),
+        goals=None,
+        poses=None,
+        tolerances: dict | None = None,
+        labels: bool = True,
+        off_screen: bool = True,
+        ground: bool = True,
+        anti_aliasing: bool = True,
+    ) -> None:
         if not isinstance(figure, Figure):
             raise VizError(f"Renderer needs a Figure; got {type(figure).__name__}")
         self.size = check_size(size)
@@ -57,13 +66,17 @@ class Renderer:
         handles = [h for h in (handle_point(g) for g, _ in self.pairs) if h is not None]
         framed = np.concatenate([pts, np.array(handles)]) if handles else pts
         self.scene = FigureScene(figure, self.plotter, self.up, extent_points=framed, ground=ground)
-        self.markers = (GoalMarkers(self.plotter, figure, self.pairs, self.scene.size, tolerances, labels)
-                        if self.pairs else None)
+        self.markers = (
+            GoalMarkers(self.plotter, figure, self.pairs, self.scene.size, tolerances, labels)
+            if self.pairs
+            else None
+        )
         self.camera = frame_points(framed, self.up, self.size[0] / self.size[1])
         self.set_camera(self.camera)
         font = max(9, self.size[1] // 28)
-        self._caption = self.plotter.add_text(" ", position="upper_left", font_size=font, color="black",
-                                              name="caption")
+        self._caption = self.plotter.add_text(
+            " ", position="upper_left", font_size=font, color="black", name="caption"
+        )
         self._caption.SetMaximumFontSize(font)  # one size whatever the text's length
         self._caption.SetMinimumFontSize(font)
         self.status: list[tuple[dict, bool]] = []
@@ -85,7 +98,8 @@ class Renderer:
 
     def render(self) -> None:
         """Render the current state into the window (off screen: into its buffer)."""
-        self.plotter.ren_win.Render()  # Plotter.render() does nothing before a first show/screenshot
+        # Plotter.render() does nothing before a first show or screenshot
+        self.plotter.ren_win.Render()
 
     def image(self) -> np.ndarray:
         """The current view as (height, width, 3) uint8 RGB."""
@@ -109,28 +123,50 @@ class Renderer:
         self.close()
 
 
-def render_image(figure: Figure, q=None, goals=None, size=(640, 480), caption: str | None = None,
-                 tolerances: dict | None = None, labels: bool = True, ground: bool = True) -> np.ndarray:
-    """One RGB frame of ``figure`` at ``q`` (default: rest) with ``goals``: (height, width, 3) uint8
-    (see :class:`Renderer` for the arguments)."""
+def render_image(
+    figure: Figure,
+    q=None,
+    goals=None,
+    size=(640, 480),
+    caption: str | None = None,
+    tolerances: dict | None = None,
+    labels: bool = True,
+    ground: bool = True,
+) -> np.ndarray:
+    """One RGB frame of ``figure`` at ``q`` (default: rest) with ``goals``.
+
+    Returns (height, width, 3) uint8; see :class:`Renderer` for the arguments.
+    """
     q = figure.rest if q is None else figure.check_q(q)
-    with Renderer(figure, size, goals, poses=q, tolerances=tolerances, labels=labels, ground=ground) as r:
+    with Renderer(
+        figure, size, goals, poses=q, tolerances=tolerances, labels=labels, ground=ground
+    ) as r:
         return r.frame(q, caption=caption)
 
 
-def render_pair(figure: Figure, q_left, q_right, goals=None, size=(1280, 480),
-                captions: tuple[str, str] = ("start", "result"), tolerances: dict | None = None) -> np.ndarray:
-    """Two panels side by side (each half of ``size``'s width), one camera framing both poses:
-    ``figure`` at ``q_left`` and at ``q_right`` with the same goals.  (height, width, 3) uint8."""
+def render_pair(
+    figure: Figure,
+    q_left,
+    q_right,
+    goals=None,
+    size=(1280, 480),
+    captions: tuple[str, str] = ("start", "result"),
+    tolerances: dict | None = None,
+) -> np.ndarray:
+    """Two panels side by side: ``figure`` at ``q_left`` and at ``q_right``, the same goals.
+
+    Each panel is half of ``size``'s width; one camera frames both poses.  Returns
+    (height, width, 3) uint8.
+    """
     w, h = check_size(size)
     qs = np.stack([figure.check_q(q_left), figure.check_q(q_right)])
     halves = (w // 2, w - w // 2)
     panels = []
-    for q, width, caption in zip(qs, halves, captions):
+    for q, width, caption in zip(qs, halves, captions, strict=True):
         with Renderer(figure, (width, h), goals, poses=qs, tolerances=tolerances) as r:
             panels.append(r.frame(q, caption=caption))
     out = np.concatenate(panels, axis=1)
-    out[:, halves[0] - 1:halves[0] + 1] = 160  # a thin grey divider
+    out[:, halves[0] - 1 : halves[0] + 1] = 160  # a thin grey divider
     return out
 
 

@@ -22,8 +22,10 @@ SIZE = (960, 360)
 
 
 def figure_blocks(data, size=SIZE) -> list[Block]:
-    """Blocks for ``data`` (a :class:`~nlpik.reports.run_data.RunData`): a heading, then one
-    image (or a note) per figure."""
+    """A heading, then one image (or a note) per figure of ``data``.
+
+    ``data`` is a :class:`~nlpik.reports.run_data.RunData`.
+    """
     from nlpik.reports.plots.base import figure_order
     from nlpik.viz.backend import rendering_problem
 
@@ -35,10 +37,14 @@ def figure_blocks(data, size=SIZE) -> list[Block]:
     labels = list(figure_order(res))
     if len(labels) > MAX_FIGURES:
         blocks.append(Note(f"{MAX_FIGURES} of {len(labels)} figures are drawn."))
-        labels = labels[:MAX_FIGURES // 2] + labels[len(labels) - MAX_FIGURES // 2:]
-    blocks.append(Paragraph("Each figure at its rest pose (left) and at a solved pose (right) with that "
-                            "case's goals: green met, magenta missed, the errors beside; joints are "
-                            "grey in mid-range, orange near and red at a limit."))
+        labels = labels[: MAX_FIGURES // 2] + labels[len(labels) - MAX_FIGURES // 2 :]
+    blocks.append(
+        Paragraph(
+            "Each figure at its rest pose (left) and at a solved pose (right) with that "
+            "case's goals: green met, magenta missed, the errors beside; joints are "
+            "grey in mid-range, orange near and red at a limit."
+        )
+    )
     cases = _CaseIndex(data.meta)
     for label in labels:
         try:
@@ -65,10 +71,14 @@ def _figure_block(label: str, rows, meta: dict, cases: _CaseIndex, size) -> list
             notes.append(Note(f"{label}: the goals of {row['case_id']} are not drawn: {why}."))
     img = render_pair(figure, figure.rest, q, goals, size, captions=("rest pose", what))
     slug = "".join(c if c.isalnum() else "-" for c in label)
-    caption = (f"{label} ({figure.dof} DoF): rest pose and {what}"
-               + (f" (case `{row['case_id']}`)." if row is not None else "."))
-    return [Heading(3, f"Figure: {label}"), Image(f"figure-{slug}", f"{label} rendered", png_bytes(img), caption),
-            *notes]
+    caption = f"{label} ({figure.dof} DoF): rest pose and {what}" + (
+        f" (case `{row['case_id']}`)." if row is not None else "."
+    )
+    return [
+        Heading(3, f"Figure: {label}"),
+        Image(f"figure-{slug}", f"{label} rendered", png_bytes(img), caption),
+        *notes,
+    ]
 
 
 def _load(label: str, meta: dict):
@@ -84,7 +94,9 @@ def _pick(rows):
     """The first successful row by case id with a joint vector, else the lowest objective."""
     if "q" not in rows.columns:
         return None
-    ok = rows[rows["q"].map(lambda v: v is not None and len(v) > 0 and bool(np.all(np.isfinite(v))))]
+    ok = rows[
+        rows["q"].map(lambda v: v is not None and len(v) > 0 and bool(np.all(np.isfinite(v))))
+    ]
     if ok.empty:
         return None
     solved = ok[ok["success"].astype(bool)]

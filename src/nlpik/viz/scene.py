@@ -27,7 +27,9 @@ GROUND_COLOR = (0.80, 0.80, 0.80)
 AXIS_COLORS = np.array([(0.85, 0.15, 0.15), (0.15, 0.60, 0.15), (0.15, 0.30, 0.90)])
 #: Limit nearness t in [0, 1] -> joint colour (piecewise linear between these knots).
 _NEAR_T = np.array([0.0, 0.6, 0.9, 1.0])
-_NEAR_RGB = np.array([(0.82, 0.82, 0.82), (0.82, 0.82, 0.82), (1.0, 0.62, 0.10), (0.85, 0.05, 0.05)])
+_NEAR_RGB = np.array(
+    [(0.82, 0.82, 0.82), (0.82, 0.82, 0.82), (1.0, 0.62, 0.10), (0.85, 0.05, 0.05)]
+)
 
 
 def limit_nearness(figure: Figure, q: np.ndarray) -> np.ndarray:
@@ -41,7 +43,7 @@ def limit_nearness(figure: Figure, q: np.ndarray) -> np.ndarray:
     k = 0
     for i, j in enumerate(figure.joints):
         if j.dof:
-            out[i] = t[k:k + j.dof].max()
+            out[i] = t[k : k + j.dof].max()
         k += j.dof
     return out
 
@@ -53,8 +55,10 @@ def nearness_colors(t: np.ndarray) -> np.ndarray:
 
 
 def figure_points(figure: Figure, qs) -> np.ndarray:
-    """Every link origin and site position over the joint vectors ``qs`` ((dof,) or (N, dof)),
-    shape (M, 3) [m]: what a camera must frame."""
+    """Every link origin and site position over the joint vectors ``qs``: what a camera frames.
+
+    ``qs`` is (dof,) or (N, dof); returns shape (M, 3) [m].
+    """
     kin = kinematics(figure)
     qs = np.atleast_2d(np.asarray(qs, dtype=float))
     out = []
@@ -66,8 +70,10 @@ def figure_points(figure: Figure, qs) -> np.ndarray:
 
 
 def perpendicular_pair(d: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Unit vectors e1, e2 with (e1, e2, d) orthonormal, for unit rows d of shape (n, 3)
-    (Duff et al., "Building an orthonormal basis, revisited", JCGT 2017)."""
+    """Unit vectors e1, e2 with (e1, e2, d) orthonormal, for unit rows d of shape (n, 3).
+
+    Duff et al., "Building an orthonormal basis, revisited", JCGT 2017.
+    """
     s = np.where(d[:, 2] >= 0, 1.0, -1.0)
     a = -1.0 / (s + d[:, 2])
     b = d[:, 0] * d[:, 1] * a
@@ -89,11 +95,14 @@ class _Instanced:
         i = 0
         while i < len(faces):
             k = faces[i]
-            offs[i + 1:i + 1 + k] = 1
+            offs[i + 1 : i + 1 + k] = 1
             i += k + 1
-        all_faces = np.concatenate([faces + offs * (c * m) for c in range(n)]) if n else np.zeros(0, int)
-        self.mesh = pv.PolyData(np.zeros((max(n, 1) * m, 3)) if n else np.zeros((m, 3)),
-                                faces=all_faces if n else None)
+        all_faces = (
+            np.concatenate([faces + offs * (c * m) for c in range(n)]) if n else np.zeros(0, int)
+        )
+        self.mesh = pv.PolyData(
+            np.zeros((max(n, 1) * m, 3)) if n else np.zeros((m, 3)), faces=all_faces if n else None
+        )
         self.n, self.m = n, m
         self.mesh.point_data["rgb"] = np.zeros((self.mesh.n_points, 3), dtype=np.uint8)
 
@@ -101,7 +110,9 @@ class _Instanced:
         """New points (n·m, 3) and optionally one colour per copy (n, 3) in [0, 1]."""
         self.mesh.points = np.ascontiguousarray(points.reshape(-1, 3))
         if rgb is not None:
-            self.mesh.point_data["rgb"] = np.repeat((np.asarray(rgb) * 255).astype(np.uint8), self.m, axis=0)
+            self.mesh.point_data["rgb"] = np.repeat(
+                (np.asarray(rgb) * 255).astype(np.uint8), self.m, axis=0
+            )
 
 
 class FigureScene:
@@ -116,38 +127,60 @@ class FigureScene:
         ground: draw the ground grid.
     """
 
-    def __init__(self, figure: Figure, plotter, up: str, extent_points: np.ndarray | None = None,
-                 ground: bool = True) -> None:
+    def __init__(
+        self,
+        figure: Figure,
+        plotter,
+        up: str,
+        extent_points: np.ndarray | None = None,
+        ground: bool = True,
+    ) -> None:
         pv = pyvista()
         self.figure, self.plotter, self.up = figure, plotter, up
         self.kin = kinematics(figure)
-        pts = figure_points(figure, figure.rest) if extent_points is None else np.asarray(extent_points)
+        pts = (
+            figure_points(figure, figure.rest)
+            if extent_points is None
+            else np.asarray(extent_points)
+        )
         self.size = max(float(np.ptp(pts, axis=0).max()), 0.1)
         self.link_radius = 0.010 * self.size
         self.joint_radius = 0.018 * self.size
         self.site_length = 0.06 * self.size
-        self.parents = np.array([figure.joint_index[j.parent] if j.parent is not None else -1
-                                 for j in figure.joints])
+        self.parents = np.array(
+            [figure.joint_index[j.parent] if j.parent is not None else -1 for j in figure.joints]
+        )
         self.link_ids = np.flatnonzero(self.parents >= 0)
         tube = _tube_template(12)
         self.links = _Instanced(tube[0], tube[1], len(self.link_ids))
         sphere = pv.Sphere(radius=1.0, theta_resolution=14, phi_resolution=10)
-        self.joints = _Instanced(np.asarray(sphere.points), np.asarray(sphere.faces), len(figure.joints))
+        self.joints = _Instanced(
+            np.asarray(sphere.points), np.asarray(sphere.faces), len(figure.joints)
+        )
         if len(self.link_ids):
-            plotter.add_mesh(self.links.mesh, color=LINK_COLOR, smooth_shading=True, name="links",
-                             specular=0.3)
-        plotter.add_mesh(self.joints.mesh, scalars="rgb", rgb=True, smooth_shading=True, name="joints")
+            plotter.add_mesh(
+                self.links.mesh, color=LINK_COLOR, smooth_shading=True, name="links", specular=0.3
+            )
+        plotter.add_mesh(
+            self.joints.mesh, scalars="rgb", rgb=True, smooth_shading=True, name="joints"
+        )
         self.sites_mesh = None
         if figure.sites:
             n = len(figure.sites)
             lines = np.concatenate([[2, 2 * i, 2 * i + 1] for i in range(3 * n)])
             self.sites_mesh = pv.PolyData(np.zeros((6 * n, 3)), lines=lines)
             self.sites_mesh.cell_data["rgb"] = (np.tile(AXIS_COLORS, (n, 1)) * 255).astype(np.uint8)
-            plotter.add_mesh(self.sites_mesh, scalars="rgb", rgb=True, line_width=2, lighting=False,
-                             name="sites")
+            plotter.add_mesh(
+                self.sites_mesh, scalars="rgb", rgb=True, line_width=2, lighting=False, name="sites"
+            )
         if ground:
-            plotter.add_mesh(ground_grid(pts, up), color=GROUND_COLOR, line_width=1, lighting=False,
-                             name="ground")
+            plotter.add_mesh(
+                ground_grid(pts, up),
+                color=GROUND_COLOR,
+                line_width=1,
+                lighting=False,
+                name="ground",
+            )
         self.q: np.ndarray | None = None
 
     def update(self, q) -> None:
@@ -181,8 +214,12 @@ def ground_grid(points: np.ndarray, up: str, lines: int = 11):
     ticks = np.arange(-n, n + 1) * step
     ends = []
     for t in ticks:
-        ends += [c + t * fwd - n * step * left, c + t * fwd + n * step * left,
-                 c + t * left - n * step * fwd, c + t * left + n * step * fwd]
+        ends += [
+            c + t * fwd - n * step * left,
+            c + t * fwd + n * step * left,
+            c + t * left - n * step * fwd,
+            c + t * left + n * step * fwd,
+        ]
     ends = np.array(ends)
     cells = np.concatenate([[2, 2 * i, 2 * i + 1] for i in range(len(ends) // 2)])
     return pv.PolyData(ends, lines=cells)
@@ -202,7 +239,9 @@ def _tube_template(sides: int) -> tuple[np.ndarray, np.ndarray]:
     phi = 2 * np.pi * np.arange(sides) / sides
     ring = np.stack([np.cos(phi), np.sin(phi)], axis=1)
     pts = np.concatenate([np.c_[ring, np.zeros(sides)], np.c_[ring, np.ones(sides)]])
-    faces = np.concatenate([[4, i, (i + 1) % sides, sides + (i + 1) % sides, sides + i] for i in range(sides)])
+    faces = np.concatenate(
+        [[4, i, (i + 1) % sides, sides + (i + 1) % sides, sides + i] for i in range(sides)]
+    )
     return pts, faces
 
 
@@ -212,5 +251,8 @@ def _tube_points(t: np.ndarray, a: np.ndarray, b: np.ndarray, radius: float) -> 
     length = np.linalg.norm(v, axis=1)
     d = np.where(length[:, None] > 1e-12, v / np.maximum(length, 1e-12)[:, None], [0.0, 0.0, 1.0])
     e1, e2 = perpendicular_pair(d)
-    return (a[:, None, :] + radius * (t[None, :, 0:1] * e1[:, None, :] + t[None, :, 1:2] * e2[:, None, :])
-            + t[None, :, 2:3] * v[:, None, :])
+    return (
+        a[:, None, :]
+        + radius * (t[None, :, 0:1] * e1[:, None, :] + t[None, :, 1:2] * e2[:, None, :])
+        + t[None, :, 2:3] * v[:, None, :]
+    )

@@ -20,8 +20,17 @@ from nlpik.viz.image import Renderer
 VIDEO_SUFFIXES = (".mp4", ".gif")
 
 
-def write_video(figure: Figure, frames, path: str | Path, fps: float = 30, size=(640, 480),
-                goals=None, captions=None, tolerances: dict | None = None, panel=None) -> Path:
+def write_video(
+    figure: Figure,
+    frames,
+    path: str | Path,
+    fps: float = 30,
+    size=(640, 480),
+    goals=None,
+    captions=None,
+    tolerances: dict | None = None,
+    panel=None,
+) -> Path:
     """Render ``frames`` (N, dof) joint vectors [rad or m] of ``figure`` into ``path``.
 
     Args:
@@ -50,18 +59,29 @@ def write_video(figure: Figure, frames, path: str | Path, fps: float = 30, size=
         raise VizError(f"fps must be a positive number; got {fps!r}")
     q = np.asarray(frames, dtype=float)
     if q.ndim != 2 or q.shape[1] != figure.dof or q.shape[0] < 1:
-        raise VizError(f"frames must be an (N, {figure.dof}) array for figure {figure.name!r}; got shape {q.shape}")
+        raise VizError(
+            f"frames must be an (N, {figure.dof}) array for figure {figure.name!r}; "
+            f"got shape {q.shape}"
+        )
     figure.check_q(q, "frames")
     n = q.shape[0]
     per_frame = _per_frame_goals(goals, n)
     if captions is not None and (isinstance(captions, str) or len(captions) != n):
-        raise VizError(f"captions must be a list of {n} strings (one per frame); got "
-                       f"{'a string' if isinstance(captions, str) else len(captions)}")
+        raise VizError(
+            f"captions must be a list of {n} strings (one per frame); got "
+            f"{'a string' if isinstance(captions, str) else len(captions)}"
+        )
     writer = _writer(path, fps)
     try:
-        with Renderer(figure, (w, h), per_frame[0] if per_frame else None, poses=q, tolerances=tolerances) as r:
+        with Renderer(
+            figure, (w, h), per_frame[0] if per_frame else None, poses=q, tolerances=tolerances
+        ) as r:
             for i in range(n):
-                img = r.frame(q[i], per_frame[i] if per_frame else None, captions[i] if captions is not None else None)
+                img = r.frame(
+                    q[i],
+                    per_frame[i] if per_frame else None,
+                    captions[i] if captions is not None else None,
+                )
                 if panel is not None:
                     img = np.concatenate([img, panel(i)], axis=1)
                 writer.append_data(img)
@@ -75,11 +95,16 @@ def _per_frame_goals(goals, n: int) -> list | None:
     if goals is None or len(goals) == 0:
         return None
     first = goals[0]
-    shared = isinstance(first, Goal) or (isinstance(first, tuple) and len(first) == 2 and isinstance(first[0], Goal))
+    shared = isinstance(first, Goal) or (
+        isinstance(first, tuple) and len(first) == 2 and isinstance(first[0], Goal)
+    )
     if shared:
         return [goals] * n
     if len(goals) != n:
-        raise VizError(f"goals: give one list for all frames or one list per frame ({n}); got {len(goals)} lists")
+        raise VizError(
+            f"goals: give one list for all frames or one list per frame ({n}); "
+            f"got {len(goals)} lists"
+        )
     return list(goals)
 
 
@@ -94,14 +119,20 @@ def _writer(path: Path, fps: float):
     try:
         import imageio_ffmpeg  # noqa: F401 - the MP4 writer's ffmpeg binary
     except ImportError:
-        raise VizError(f"{path}: MP4 needs imageio-ffmpeg (pip install 'nlpik[media]'); a .gif needs only imageio") from None
-    return imageio.get_writer(path, fps=fps, codec="libx264", quality=7, macro_block_size=2,
-                              ffmpeg_log_level="error")
+        raise VizError(
+            f"{path}: MP4 needs imageio-ffmpeg (pip install 'nlpik[media]'); "
+            "a .gif needs only imageio"
+        ) from None
+    return imageio.get_writer(
+        path, fps=fps, codec="libx264", quality=7, macro_block_size=2, ffmpeg_log_level="error"
+    )
 
 
 def objective_panel(objective, size, current_color: str = "#d62d9c"):
-    """``callable(i) -> image``: the objective curve against iteration with iterate ``i`` marked,
-    (height, width, 3) uint8 for ``size`` = (width, height) [px] (matplotlib, Agg)."""
+    """``callable(i) -> image``: the objective curve against iteration, iterate ``i`` marked.
+
+    Images are (height, width, 3) uint8 for ``size`` = (width, height) [px] (matplotlib, Agg).
+    """
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure as MplFigure
 
@@ -131,17 +162,29 @@ def objective_panel(objective, size, current_color: str = "#d62d9c"):
     return draw
 
 
-def write_solve_video(figure: Figure, history, goals, path: str | Path, fps: float = 10,
-                      size=(640, 480), tolerances: dict | None = None, title: str = "") -> Path:
-    """The iterates of a solve as a video: the figure with its goals, and the objective curve
-    beside it with the current iterate marked (each half of ``size``'s width).
+def write_solve_video(
+    figure: Figure,
+    history,
+    goals,
+    path: str | Path,
+    fps: float = 10,
+    size=(640, 480),
+    tolerances: dict | None = None,
+    title: str = "",
+) -> Path:
+    """The iterates of a solve as a video, the objective curve beside them.
+
+    Left the figure with its goals, right the objective curve with the current iterate marked
+    (each half of ``size``'s width).
 
     ``history`` is a :class:`~nlpik.solvers.result.History` whose ``q`` holds the iterates (solve
     with the setting ``history_q=True``).
     """
     q = getattr(history, "q", None)
     if q is None or len(q) == 0:
-        raise VizError("the solve's history holds no iterates; solve with settings {'history_q': True}")
+        raise VizError(
+            "the solve's history holds no iterates; solve with settings {'history_q': True}"
+        )
     w, h = check_size(size)
     if Path(path).suffix.lower() == ".mp4" and (w % 2 or h % 2):
         raise VizError(f"{path}: MP4 needs an even width and height; got {w}x{h}")
@@ -152,6 +195,15 @@ def write_solve_video(figure: Figure, history, goals, path: str | Path, fps: flo
         raise VizError("the solve's history holds no finite iterate")
     f = np.asarray(history.objective, dtype=float)[keep]
     its = np.asarray(history.iteration)[keep]
-    captions = [f"{title}iteration {int(k)}  f = {v:.3g}" for k, v in zip(its, f)]
-    return write_video(figure, q[keep], path, fps, (left, h), goals, captions, tolerances,
-                       panel=objective_panel(f, (w - left, h)))
+    captions = [f"{title}iteration {int(k)}  f = {v:.3g}" for k, v in zip(its, f, strict=True)]
+    return write_video(
+        figure,
+        q[keep],
+        path,
+        fps,
+        (left, h),
+        goals,
+        captions,
+        tolerances,
+        panel=objective_panel(f, (w - left, h)),
+    )

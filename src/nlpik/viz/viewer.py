@@ -19,8 +19,14 @@ from nlpik.viz.backend import VizError, has_display
 from nlpik.viz.drag import DragSession
 from nlpik.viz.image import Renderer
 
-KEYS = {"h": "hard/soft for the selected goal", "n": "next back end", "r": "reset pose and goals",
-        "k": "keep: save the pose", "1-9": "select a goal", "q": "quit"}
+KEYS = {
+    "h": "hard/soft for the selected goal",
+    "n": "next back end",
+    "r": "reset pose and goals",
+    "k": "keep: save the pose",
+    "1-9": "select a goal",
+    "q": "quit",
+}
 
 
 class DragView:
@@ -32,7 +38,9 @@ class DragView:
         save_path: where ``k`` saves the pose (.toml or .json).
     """
 
-    def __init__(self, session: DragSession, renderer: Renderer, save_path: str | Path = "pose.toml") -> None:
+    def __init__(
+        self, session: DragSession, renderer: Renderer, save_path: str | Path = "pose.toml"
+    ) -> None:
         self.session, self.renderer = session, renderer
         self.save_path = Path(save_path)
         self.selected = session.handles()[0][0] if session.handles() else 0
@@ -41,7 +49,9 @@ class DragView:
     def redraw(self, render: bool = True) -> None:
         """Draw the session's pose and goals; ``render`` pushes the frame to the window."""
         s = self.session
-        self.renderer.draw(s.q, s.pairs, caption=s.status_text() + f"\nselected: goal {self.selected + 1}")
+        self.renderer.draw(
+            s.q, s.pairs, caption=s.status_text() + f"\nselected: goal {self.selected + 1}"
+        )
         if render:
             self.renderer.render()
 
@@ -77,24 +87,40 @@ class DragView:
         return s.message
 
 
-def run_drag_window(session: DragSession, size=(1100, 800), save_path: str | Path = "pose.toml") -> None:
+def run_drag_window(
+    session: DragSession, size=(800, 600), save_path: str | Path = "pose.toml"
+) -> None:
     """Open the interactive window (blocks until it is closed); needs a display."""
     if not has_display():
-        raise VizError("nlpik drag needs a display (DISPLAY/WAYLAND_DISPLAY is not set); "
-                       "use 'nlpik render' for pictures without one")
-    renderer = Renderer(session.figure, size, session.pairs, poses=session.q, off_screen=False,
-                        tolerances=session.tolerances, anti_aliasing=False)  # speed over smooth edges
+        raise VizError(
+            "nlpik drag needs a display (DISPLAY/WAYLAND_DISPLAY is not set); "
+            "use 'nlpik render' for pictures without one"
+        )
+    renderer = Renderer(
+        session.figure,
+        size,
+        session.pairs,
+        poses=session.q,
+        off_screen=False,
+        tolerances=session.tolerances,
+        anti_aliasing=False,
+    )  # speed over smooth edges
     view = DragView(session, renderer, save_path)
     pl = renderer.plotter
     handles = session.handles()
     if handles:
         indices = [i for i, _ in handles]
-        widgets = pl.add_sphere_widget(lambda point, k: view.on_handle(point, indices[k]),
-                                       center=np.array([h for _, h in handles]), radius=1.2 * renderer.markers.r,
-                                       color="orange", selected_color="yellow", test_callback=False,
-                                       interaction_event="always")
+        widgets = pl.add_sphere_widget(
+            lambda point, k: view.on_handle(point, indices[k]),
+            center=np.array([h for _, h in handles]),
+            radius=1.2 * renderer.markers.r,
+            color="orange",
+            selected_color="yellow",
+            test_callback=False,
+            interaction_event="always",
+        )
         widgets = widgets if isinstance(widgets, list) else [widgets]
-        view.widgets = dict(zip(indices, widgets))
+        view.widgets = dict(zip(indices, widgets, strict=True))
     for key in ("h", "n", "r", "k", *map(str, range(1, 10))):
         pl.add_key_event(key, lambda k=key: view.on_key(k))
     view.redraw(render=False)
