@@ -131,3 +131,11 @@ def test_bad_drag_input_names_the_problem():
         DragSession(fig, [])
     with pytest.raises(SolverError, match="unknown solver"):
         DragSession(fig, [PositionGoal("tip", (0.5, 0.3, 0.2))], solver="nope")
+
+
+def test_error_labels_read_in_sensible_units():
+    from nlpik.viz.goals import format_errors
+
+    assert format_errors({"position": 1.28}) == "pos 1.28 m"
+    assert format_errors({"position": 0.0023, "orientation": 0.5}) == "pos 2.3 mm, rot 28.6°"
+    assert format_errors({"distance": 1e-9, "aim": 1e-9}) == "dist < 0.001 mm, aim < 0.001°"

@@ -106,3 +106,12 @@ def test_render_errors_are_one_line(tmp_path, capsys):
         assert main(argv) == 2, argv
         err = capsys.readouterr().err.strip()
         assert text in err and len(err.splitlines()) == 1, err
+
+
+def test_demo_renders_the_two_poses_side_by_side(tmp_path, capsys):
+    assert main(["demo", "--out", str(tmp_path)]) == 0
+    img = _png(tmp_path / "humanoid_poses.png")
+    h, w, _ = img.shape
+    left, right = img[:, : w // 2 - 2], img[:, w // 2 + 2 :]
+    assert foreground(left).mean() > 0.01 and foreground(right).mean() > 0.01
+    assert np.any(left[:, : right.shape[1]] != right[:, : left.shape[1]])  # rest and wave differ

@@ -51,7 +51,7 @@ def format_errors(errors: dict[str, float]) -> str:
             mm = v * 1e3
             parts.append(
                 f"{'pos' if key == 'position' else 'dist'} "
-                + (f"{mm:.3g} mm" if mm >= 1e-3 else "< 0.001 mm")
+                + (f"{v:.3g} m" if mm >= 1e3 else f"{mm:.3g} mm" if mm >= 1e-3 else "< 0.001 mm")
             )
         else:
             deg = math.degrees(v)
