@@ -107,3 +107,55 @@ def test_render_image_rejects_bad_sizes_and_poses():
         render_image(fig, size=(10, 10))
     with pytest.raises(FigureError, match="3 entries"):
         render_image(fig, q=[0.0, 1.0])
+
+
+def _colour_pixels(img, color, tol=12):
+    return int(np.all(np.abs(img.astype(int) - np.array(color) * 255) <= tol, axis=-1).sum())
+
+
+def test_every_goal_kind_is_drawn_in_the_colour_of_its_state():
+    from nlpik.goals import (
+        AimGoal,
+        BoxRegionGoal,
+        HalfSpaceGoal,
+        LineGoal,
+        OrientationGoal,
+        PlaneGoal,
+        PoseGoal,
+    )
+
+    fig = builtin_figure("chain-7")
+    P, R = kinematics(fig).sites(fig.rest)
+    tip, rot = P[fig.site_index["tip"]], R[fig.site_index["tip"]]
+    # each kind twice: missed at the rest pose, and met there (built from the rest pose's tip)
+    cases = [
+        (
+            PoseGoal.from_quat("tip", (0.3, 0.5, 0.3), (1, 0, 0, 0)),
+            PoseGoal("tip", tuple(tip), tuple(rot[:, 0]), tuple(rot[:, 1])),
+        ),
+        (
+            OrientationGoal.from_quat("tip", (0.7071, 0.7071, 0, 0)),
+            OrientationGoal("tip", tuple(rot[:, 0]), tuple(rot[:, 1])),
+        ),
+        (AimGoal("tip", (0.0, 0.8, 0.3)), AimGoal("tip", (1.6, 0.0, 0.0))),
+        (LineGoal("tip", (0.3, 0.5, 0.0), (0, 0, 1)), LineGoal("tip", tuple(tip), (0, 0, 1))),
+        (PlaneGoal("tip", (0.0, 0.0, 0.3), (0, 0, 1)), PlaneGoal("tip", tuple(tip), (0, 0, 1))),
+        (
+            HalfSpaceGoal("tip", (0.5, 0.0, 0.0), (1, 0, 0)),
+            HalfSpaceGoal("tip", (1.5, 0.0, 0.0), (1, 0, 0)),
+        ),
+        (
+            BoxRegionGoal("tip", (0.2, 0.3, 0.1), (0.4, 0.5, 0.3)),
+            BoxRegionGoal("tip", (0.9, -0.1, -0.1), (1.1, 0.1, 0.1)),
+        ),
+    ]
+    for missed, met in cases:
+        for goal, want, other in (
+            (missed, MISSED_COLOR, MET_COLOR),
+            (met, MET_COLOR, MISSED_COLOR),
+        ):
+            img = render_image(fig, goals=[goal], size=SIZE, labels=False)
+            assert _colour_pixels(img, want) >= 3, f"{goal.name}: no {want} pixels"
+            assert _colour_pixels(img, other) == 0, (
+                f"{goal.name}: drawn in the wrong state's colour"
+            )
