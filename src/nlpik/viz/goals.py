@@ -131,6 +131,7 @@ class GoalMarkers:
         # markers are posed by overwriting points: every sphere part starts as this template
         self.parts: list[list[_Part]] = [self._make(i, g) for i, (g, _) in enumerate(self.pairs)]
         self.texts = [self._text() for _ in self.pairs] if labels else []
+        self._colors: list[tuple | None] = [None] * len(self.pairs)
         self.status: list[tuple[dict, bool]] = []
 
     # ---- building ----------------------------------------------------------------------------
@@ -183,15 +184,17 @@ class GoalMarkers:
         return []  # posture
 
     def _text(self):
-        from vtkmodules.vtkRenderingCore import vtkBillboardTextActor3D
+        """A 2D text overlay anchored at a world point (cheaper to draw than a 3D billboard)."""
+        from vtkmodules.vtkRenderingCore import vtkTextActor
 
-        actor = vtkBillboardTextActor3D()
+        actor = vtkTextActor()
+        actor.GetPositionCoordinate().SetCoordinateSystemToWorld()
         prop = actor.GetTextProperty()
         prop.SetFontSize(max(10, int(self.plotter.window_size[1] / 36)))
         prop.SetColor(0.1, 0.1, 0.1)
         prop.SetJustificationToLeft()
         prop.SetVerticalJustificationToCentered()
-        self.plotter.renderer.AddActor(actor)
+        self.plotter.renderer.AddViewProp(actor)
         return actor
 
     # ---- posing ------------------------------------------------------------------------------
@@ -209,6 +212,7 @@ class GoalMarkers:
             self.pairs = pairs
         q = self.figure.check_q(q)
         SP, SR = kinematics(self.figure).sites(q)
+        right = self._screen_right()
         self.status = []
         for i, (goal, hard) in enumerate(self.pairs):
             site = getattr(goal, "site", None)
@@ -222,16 +226,19 @@ class GoalMarkers:
             self.status.append((errors, met))
             anchor = self._place(goal, self.parts[i], R, p)
             color = MET_COLOR if met else MISSED_COLOR
-            for part in self.parts[i]:
-                if part.status_colored:
-                    part.actor.prop.color = color
+            if self._colors[i] != color:  # pyvista's colour setter is slow: set on change
+                self._colors[i] = color
+                for part in self.parts[i]:
+                    if part.status_colored:
+                        part.actor.GetProperty().SetColor(*color)
             if self.texts:
                 text = self.texts[i]
-                label = format_errors(errors)
-                text.SetInput(("hard " if hard else "") + (label or goal.kind))
+                label = ("hard " if hard else "") + (format_errors(errors) or goal.kind)
+                if text.GetInput() != label:  # re-rasterised only when it changes
+                    text.SetInput(label)
                 text.SetVisibility(anchor is not None and bool(errors))
                 if anchor is not None:
-                    text.SetPosition(*(anchor + 2.5 * self.r * self._screen_right()))
+                    text.GetPositionCoordinate().SetValue(*(anchor + 2.5 * self.r * right))
         return self.status
 
     def _screen_right(self) -> np.ndarray:

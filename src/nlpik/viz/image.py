@@ -77,6 +77,7 @@ class Renderer:
         self._caption = self.plotter.add_text(
             " ", position="upper_left", font_size=font, color="black", name="caption"
         )
+        self._caption_text = " "
         self._caption.SetMaximumFontSize(font)  # one size whatever the text's length
         self._caption.SetMinimumFontSize(font)
         self.status: list[tuple[dict, bool]] = []
@@ -86,15 +87,21 @@ class Renderer:
         self.camera = pose
         self.plotter.camera_position = [pose.position, pose.focal_point, pose.view_up]
         self.plotter.camera.view_angle = pose.view_angle
-        self.plotter.renderer.ResetCameraClippingRange()
+        # A fixed clipping range around everything framed (a line goal runs one scene size
+        # beyond it): no per-frame bounds computation, which costs a pipeline update.
+        d = float(np.linalg.norm(np.subtract(pose.position, pose.focal_point)))
+        reach = 3.0 * self.scene.size
+        self.plotter.camera.clipping_range = (max(d - reach, 1e-3 * d), d + reach)
 
     def draw(self, q, goals=None, caption: str | None = None) -> None:
         """Pose the figure at ``q`` (dof,) and the goal markers (new targets: ``goals``)."""
         self.scene.update(q)
         if self.markers is not None:
             self.status = self.markers.update(self.scene.q, goals)
-        self._caption.SetText(2, caption or " ")  # 2: upper left corner
-        self.plotter.renderer.ResetCameraClippingRange()
+        text = caption or " "
+        if text != self._caption_text:  # re-rasterised only when it changes
+            self._caption.SetText(2, text)  # 2: upper left corner
+            self._caption_text = text
 
     def render(self) -> None:
         """Render the current state into the window (off screen: into its buffer)."""

@@ -106,9 +106,16 @@ class _Instanced:
         self.n, self.m = n, m
         self.mesh.point_data["rgb"] = np.zeros((self.mesh.n_points, 3), dtype=np.uint8)
 
-    def set(self, points: np.ndarray, rgb: np.ndarray | None = None) -> None:
-        """New points (n·m, 3) and optionally one colour per copy (n, 3) in [0, 1]."""
+    def set(self, points: np.ndarray, rgb: np.ndarray | None = None, normals=None) -> None:
+        """New points (n·m, 3), optionally one colour per copy (n, 3) in [0, 1] and point normals.
+
+        Normals are given, not computed by a filter: smooth shading then costs no pipeline
+        update per frame.
+        """
         self.mesh.points = np.ascontiguousarray(points.reshape(-1, 3))
+        if normals is not None:
+            self.mesh.point_data.set_array(np.ascontiguousarray(normals.reshape(-1, 3)), "Normals")
+            self.mesh.point_data.active_normals_name = "Normals"
         if rgb is not None:
             self.mesh.point_data["rgb"] = np.repeat(
                 (np.asarray(rgb) * 255).astype(np.uint8), self.m, axis=0
@@ -158,12 +165,8 @@ class FigureScene:
             np.asarray(sphere.points), np.asarray(sphere.faces), len(figure.joints)
         )
         if len(self.link_ids):
-            plotter.add_mesh(
-                self.links.mesh, color=LINK_COLOR, smooth_shading=True, name="links", specular=0.3
-            )
-        plotter.add_mesh(
-            self.joints.mesh, scalars="rgb", rgb=True, smooth_shading=True, name="joints"
-        )
+            plotter.add_mesh(self.links.mesh, color=LINK_COLOR, name="links", specular=0.3)
+        plotter.add_mesh(self.joints.mesh, scalars="rgb", rgb=True, name="joints")
         self.sites_mesh = None
         if figure.sites:
             n = len(figure.sites)
@@ -189,9 +192,15 @@ class FigureScene:
         P, _ = self.kin.links(q)
         if len(self.link_ids):
             a, b = P[self.parents[self.link_ids]], P[self.link_ids]
-            self.links.set(_tube_points(self.links.t, a, b, self.link_radius))
+            points, normals = _tube_points(self.links.t, a, b, self.link_radius)
+            self.links.set(points, normals=normals)
         rgb = nearness_colors(limit_nearness(self.figure, q))
-        self.joints.set(P[:, None, :] + self.joint_radius * self.joints.t[None], rgb)
+        unit = self.joints.t[None]  # a unit sphere's points are its normals
+        self.joints.set(
+            P[:, None, :] + self.joint_radius * unit,
+            rgb,
+            np.broadcast_to(unit, (len(P), *self.joints.t.shape)),
+        )
         if self.sites_mesh is not None:
             SP, SR = self.kin.sites(q)
             tips = SP[:, None, :] + self.site_length * SR.transpose(0, 2, 1)  # (S, 3 axes, 3)
@@ -245,14 +254,12 @@ def _tube_template(sides: int) -> tuple[np.ndarray, np.ndarray]:
     return pts, faces
 
 
-def _tube_points(t: np.ndarray, a: np.ndarray, b: np.ndarray, radius: float) -> np.ndarray:
-    """Template ``t`` placed between each pair of rows of ``a`` and ``b`` (n, 3): (n, m, 3)."""
+def _tube_points(t: np.ndarray, a: np.ndarray, b: np.ndarray, radius: float):
+    """Template ``t`` placed between each pair of rows of ``a`` and ``b`` (n, 3): points and
+    outward normals, each (n, m, 3)."""
     v = b - a
     length = np.linalg.norm(v, axis=1)
     d = np.where(length[:, None] > 1e-12, v / np.maximum(length, 1e-12)[:, None], [0.0, 0.0, 1.0])
     e1, e2 = perpendicular_pair(d)
-    return (
-        a[:, None, :]
-        + radius * (t[None, :, 0:1] * e1[:, None, :] + t[None, :, 1:2] * e2[:, None, :])
-        + t[None, :, 2:3] * v[:, None, :]
-    )
+    radial = t[None, :, 0:1] * e1[:, None, :] + t[None, :, 1:2] * e2[:, None, :]
+    return a[:, None, :] + radius * radial + t[None, :, 2:3] * v[:, None, :], radial
