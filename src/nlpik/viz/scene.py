@@ -255,8 +255,10 @@ def _tube_template(sides: int) -> tuple[np.ndarray, np.ndarray]:
 
 
 def _tube_points(t: np.ndarray, a: np.ndarray, b: np.ndarray, radius: float):
-    """Template ``t`` placed between each pair of rows of ``a`` and ``b`` (n, 3): points and
-    outward normals, each (n, m, 3)."""
+    """Template ``t`` placed between each pair of rows of ``a`` and ``b`` (n, 3).
+
+    Returns the points and the outward normals, each (n, m, 3).
+    """
     v = b - a
     length = np.linalg.norm(v, axis=1)
     d = np.where(length[:, None] > 1e-12, v / np.maximum(length, 1e-12)[:, None], [0.0, 0.0, 1.0])
