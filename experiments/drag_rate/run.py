@@ -13,8 +13,8 @@ from the current pose within the 20 ms budget, pose the meshes and goal markers,
 frame (off screen, EGL; without multisampling, as the drag window draws; one run with 8× MSAA,
 as images are drawn).  ``readback`` events also read the pixels back (what an image or video
 frame costs on top).  Each back end is prepared, and one frame rendered, before the timed events;
-the configurations take turns event by event, so a change in the shared machine's load falls on
-all of them alike.
+the configurations take turns in blocks of 20 events, so a change in the shared machine's load
+falls on all of them alike.
 
 Writes ``reports/drag_rate/events.csv`` (one row per event: times in ms, success, goal errors)
 and ``reports/drag_rate/README.md`` (medians and events per second computed from that file).
@@ -42,6 +42,7 @@ from nlpik.viz.viewer import DragView
 ROOT = Path(__file__).resolve().parents[2]
 OUT = ROOT / "reports" / "drag_rate"
 BUDGET = 0.020  # [s] per re-solve, nlpik drag's default
+BLOCK = 20  # events per turn of each configuration
 #: (back end, window size, anti-aliasing, read the pixels back)
 RUNS = [
     ("dls", (640, 480), False, False),
@@ -137,8 +138,8 @@ INTRO = (
     "a 0.2 m circle in {events} steps while the left hand and feet hold their poses and the eyes "
     "aim. *Median* events/s is 1 / the median event time; *overall* is events / their summed "
     "time. *Redraw* is the event time less the re-solve (posing, markers, render; with read-back "
-    "also copying the pixels out). The configurations take turns event by event. Aim: at least "
-    "30 events/s. Setup: [experiments/drag_rate](../../experiments/drag_rate/README.md)."
+    "also copying the pixels out). The configurations take turns in blocks of 20 events. Aim: "
+    "at least 30 events/s. Setup: [experiments/drag_rate](../../experiments/drag_rate/README.md)."
 )
 HEADER = (
     "| back end | window [px] | 8× MSAA | pixels read back | events/s (median) | "
@@ -183,7 +184,8 @@ def report(df: pd.DataFrame, meta: dict) -> str:
             "Raw data: [events.csv](events.csv) (one row per event).",
             "",
             f"Machine: {m['cpu']}, {m['nproc']} cores, {m['memory_gb']} GB, {m['platform']}; "
-            f"**shared with other sessions** (load average {m['loadavg']} at the start), serial, "
+            f"**shared with other sessions** (load average {m['loadavg']} at the start, "
+            f"{meta['loadavg_end']} at the end), serial, "
             f"one process. Python {v['python']}, casadi {v['casadi']}, pyvista {meta['pyvista']}, "
             f"VTK {meta['vtk']}.",
             "",
@@ -216,11 +218,15 @@ def main(argv=None) -> int:
     runs = [Run(*r, fig, goals, q_base) for r in RUNS]
     rows = []
     t = time.perf_counter()
-    for k, point in enumerate(path):  # interleaved: the machine's load falls on every run alike
-        rows += [r.event(k, point) for r in runs]
+    # Interleaved in blocks: a change of the shared machine's load falls on every run alike,
+    # while each block keeps one GL context current (switching contexts per event costs time).
+    for start in range(0, len(path), BLOCK):
+        for r in runs:
+            rows += [r.event(k, path[k]) for k in range(start, min(start + BLOCK, len(path)))]
     for r in runs:
         r.renderer.close()
     df = pd.DataFrame(rows)
+    meta["loadavg_end"] = [round(x, 2) for x in os.getloadavg()]
     print(f"{len(rows)} events in {time.perf_counter() - t:.1f} s")
     for key, g in df.groupby(["solver", "size", "msaa", "readback"], sort=False):
         print(
