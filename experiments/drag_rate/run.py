@@ -16,13 +16,15 @@ frame costs on top).  Each back end is prepared, and one frame rendered, before 
 the configurations take turns in blocks of 20 events, so a change in the shared machine's load
 falls on all of them alike.
 
-Writes ``reports/drag_rate/events.csv`` (one row per event: times in ms, success, goal errors)
-and ``reports/drag_rate/README.md`` (medians and events per second computed from that file).
+Writes ``reports/drag_rate/events.csv`` (one row per event: times in ms, success, goal errors),
+``meta.json`` (commit, machine, versions, load) and ``README.md`` (medians and events per second
+computed from those; ``--report-only`` rewrites it from them).
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import os
 import sys
 import time
@@ -163,7 +165,8 @@ def report(df: pd.DataFrame, meta: dict) -> str:
     base = df[(df.solver == "dls") & (df["size"] == "640x480") & ~df.msaa & ~df.readback]
     share = base.redraw_ms.median() / base.total_ms.median()
     per_solver = df[(df["size"] == "640x480") & ~df.msaa & ~df.readback].groupby("solver")
-    lo, hi = per_solver.resolve_ms.median().min(), per_solver.resolve_ms.median().max()
+    med = per_solver.resolve_ms.median()
+    lo, hi, lo_name, hi_name = med.min(), med.max(), med.idxmin(), med.idxmax()
     m, v = meta["machine"], meta["versions"]
     dirty = " (with uncommitted changes)" if meta["dirty"] else ""
     return "\n".join(
@@ -174,10 +177,11 @@ def report(df: pd.DataFrame, meta: dict) -> str:
             "",
             *lines,
             "",
-            f"Reading: with dls at 640×480 the redraw is {share:.0%} of an event's median time; "
-            f"the median re-solve of the back ends ranges from {lo:.1f} to {hi:.1f} ms, so the "
-            "frame rate is mostly set by software rasterisation, which grows with the pixel "
-            "count and with multisampling (no GPU was available to measure).",
+            f"Reading: with dls at 640×480 the redraw is {share:.0%} of an event's median time. "
+            f"Median re-solves range from {lo:.1f} ms ({lo_name}) to {hi:.1f} ms ({hi_name}): "
+            "for the fast warm-started back ends the rate is set by software rasterisation, "
+            "which grows with the pixel count and with multisampling (no GPU was available to "
+            "measure); IPOPT's re-solve overruns the 20 ms budget.",
             "",
             f"Command: `python experiments/drag_rate/run.py --events {meta['events']}` at commit "
             f"`{meta['commit']}`{dirty}, {meta['date']}. "
@@ -197,9 +201,21 @@ def main(argv=None) -> int:
     """Run every configuration on the same handle path; write events.csv and the README."""
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument(
+        "--report-only",
+        action="store_true",
+        help="rewrite the README from events.csv and meta.json",
+    )
+    ap.add_argument(
         "--events", type=int, default=200, help="handle moves per back end (default 200)"
     )
     args = ap.parse_args(argv)
+    if args.report_only:
+        meta = json.loads((OUT / "meta.json").read_text())
+        (OUT / "README.md").write_text(
+            report(pd.read_csv(OUT / "events.csv"), meta), encoding="utf-8"
+        )
+        print(f"wrote {OUT / 'README.md'}")
+        return 0
     import pyvista
     import vtk
 
@@ -235,6 +251,7 @@ def main(argv=None) -> int:
         )
     OUT.mkdir(parents=True, exist_ok=True)
     df.to_csv(OUT / "events.csv", index=False, float_format="%.6g")
+    (OUT / "meta.json").write_text(json.dumps(meta, indent=2) + "\n")
     (OUT / "README.md").write_text(report(df, meta), encoding="utf-8")
     print(f"wrote {OUT / 'events.csv'} and {OUT / 'README.md'}")
     return 0
