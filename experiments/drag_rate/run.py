@@ -138,27 +138,30 @@ INTRO = (
     "pose the meshes and markers, render the frame off screen (EGL, Mesa llvmpipe: software "
     "rendering). The humanoid (50 DoF) with five goals: the right hand's 9D pose dragged around "
     "a 0.2 m circle in {events} steps while the left hand and feet hold their poses and the eyes "
-    "aim. *Median* events/s is 1 / the median event time; *overall* is events / their summed "
-    "time. *Redraw* is the event time less the re-solve (posing, markers, render; with read-back "
-    "also copying the pixels out). The configurations take turns in blocks of 20 events. Aim: "
-    "at least 30 events/s. Setup: [experiments/drag_rate](../../experiments/drag_rate/README.md)."
+    "aim. *Median* events/s is 1 / the median event time, *p10* 1 / its 10th percentile (the "
+    "events least slowed by the other sessions on the machine); *overall* is events / their "
+    "summed time. *Redraw* is the event time less the re-solve (posing, markers, render; with "
+    "read-back also copying the pixels out). The configurations take turns in blocks of 20 "
+    "events. Aim: at least 30 events/s. Setup: "
+    "[experiments/drag_rate](../../experiments/drag_rate/README.md)."
 )
 HEADER = (
     "| back end | window [px] | 8× MSAA | pixels read back | events/s (median) | "
-    "events/s (overall) | median total [ms] | p90 total [ms] | median re-solve [ms] | "
-    "median redraw [ms] | solved |"
+    "events/s (p10) | events/s (overall) | median total [ms] | p10 total [ms] | "
+    "p90 total [ms] | median re-solve [ms] | median redraw [ms] | solved |"
 )
 
 
 def report(df: pd.DataFrame, meta: dict) -> str:
     """The README from the events table (every number is a statistic of events.csv)."""
     g = df.groupby(["solver", "size", "msaa", "readback"], sort=False)
-    lines = [HEADER, "|---|---|---|---|---:|---:|---:|---:|---:|---:|---:|"]
+    lines = [HEADER, "|---|---|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
     for (solver, size, aa, rb), t in g:
         lines.append(
             f"| {solver} | {size} | {'yes' if aa else 'no'} | {'yes' if rb else 'no'} | "
-            f"{1e3 / t.total_ms.median():.0f} | "
+            f"{1e3 / t.total_ms.median():.0f} | {1e3 / t.total_ms.quantile(0.1):.0f} | "
             f"{len(t) / (t.total_ms.sum() / 1e3):.0f} | {t.total_ms.median():.1f} | "
+            f"{t.total_ms.quantile(0.1):.1f} | "
             f"{t.total_ms.quantile(0.9):.1f} | {t.resolve_ms.median():.1f} | "
             f"{t.redraw_ms.median():.1f} | {int(t.success.sum())} / {len(t)} |"
         )
