@@ -8,7 +8,7 @@ import argparse
 import sys
 
 import nlpik
-from nlpik.cli import animate, figures, report, run, solve
+from nlpik.cli import animate, figures, render, report, run, solve
 from nlpik.errors import NlpikError
 
 #: Exit codes of every subcommand (``nlpik --help`` lists them).
@@ -27,6 +27,7 @@ COMMAND_MODULES = (
     run,  # run, show
     report,  # report
     animate,  # animate
+    render,  # render, drag
 )
 
 

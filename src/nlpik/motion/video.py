@@ -1,9 +1,10 @@
-"""Render a clip to MP4 or GIF: a matplotlib stick figure per frame, written with imageio.
+"""Render a clip to MP4 or GIF through :mod:`nlpik.viz` (pyvista, off screen), written with imageio.
 
-One line per link (parent joint origin → joint origin), the sites as dots, and optionally the
-trail of chosen sites over the clip.  The camera and the axes box are fixed over the whole clip
-(the box holds every frame), so the figure moves in a still scene.  Needs the ``media`` extra:
-imageio (GIF through Pillow) and imageio-ffmpeg for MP4.
+The figure is drawn as in ``nlpik render`` (tubes, limit-coloured joints, site triads, ground),
+with the trails of chosen sites over the whole clip as polylines, a caption per frame (clip,
+time, frame, and a red "IK FAILED" / "clamped" flag where the frame is not as asked), and one
+camera for the whole clip that frames every frame.  Needs the ``media`` extra: imageio (GIF
+through Pillow) and imageio-ffmpeg for MP4.
 """
 
 from __future__ import annotations
@@ -12,75 +13,19 @@ from pathlib import Path
 
 import numpy as np
 
-from nlpik.errors import MotionError
+from nlpik.errors import MotionError, NlpikError
 
 VIDEO_FORMATS = (".mp4", ".gif")
 
 
-def _frames_rgb(
-    clip, size: tuple[int, int], elev: float, azim: float, trail: tuple[str, ...], dpi: int = 100
-):
-    """Yield one ``(h, w, 3)`` uint8 image per frame."""
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
-    from matplotlib.figure import Figure as MplFigure
-
-    from nlpik.kinematics import kinematics
-
-    fig = clip.figure
-    kin = kinematics(fig)
-    P, _ = kin.links(clip.frames)  # (N, J, 3)
-    S, _ = kin.sites(clip.frames) if fig.sites else (np.zeros((clip.n_frames, 0, 3)), None)
-    pts = np.concatenate([P.reshape(-1, 3), S.reshape(-1, 3)])
-    lo, hi = pts.min(axis=0), pts.max(axis=0)
-    centre, half = (lo + hi) / 2, max(float((hi - lo).max()) / 2, 1e-3) * 1.05
-    w, h = size
-    mfig = MplFigure(figsize=(w / dpi, h / dpi), dpi=dpi)
-    canvas = FigureCanvasAgg(mfig)
-    ax = mfig.add_axes((0, 0, 1, 0.94), projection="3d")
-    for i, c in enumerate(centre):
-        getattr(ax, "set_" + "xyz"[i] + "lim")(c - half, c + half)
-    ax.set_box_aspect((1, 1, 1))
-    ax.view_init(elev=elev, azim=azim)
-    ax.set_xlabel("x [m]", fontsize=7)
-    ax.set_ylabel("y [m]", fontsize=7)
-    ax.set_zlabel("z [m]", fontsize=7)
-    ax.tick_params(labelsize=6)
-    pairs = [
-        (fig.joint_index[j.parent], i) for i, j in enumerate(fig.joints) if j.parent is not None
-    ]
-    links = [
-        ax.plot([], [], [], "-", color="tab:blue", lw=2, solid_capstyle="round")[0] for _ in pairs
-    ]
-    dots = ax.plot([], [], [], "o", color="tab:red", ms=2.5, ls="")[0]
-    trails = {s: fig.site_index[s] for s in trail}
-    for i in trails.values():
-        ax.plot(*S[:, i].T, "-", color="0.6", lw=0.8)
-    marks = [ax.plot([], [], [], "o", color="tab:orange", ms=4)[0] for _ in trails]
-    title = mfig.suptitle("", fontsize=9)
+def _captions(clip) -> list[str]:
     ok = clip.diagnostics.get("ok")
-    for k in range(clip.n_frames):
-        for line, (a, b) in zip(links, pairs, strict=False):
-            seg = P[k, [a, b]]
-            line.set_data_3d(seg[:, 0], seg[:, 1], seg[:, 2])
-        if S.shape[1]:
-            dots.set_data_3d(S[k, :, 0], S[k, :, 1], S[k, :, 2])
-        for mark, i in zip(marks, trails.values(), strict=False):
-            mark.set_data_3d(S[k, i, :1], S[k, i, 1:2], S[k, i, 2:3])
-        flag = (
-            ""
-            if ok is None or ok[k]
-            else "   IK FAILED"
-            if "status" in clip.diagnostics
-            else "   clamped"
-        )
-        title.set_text(
-            f"{clip.name} · {fig.name} · t = {clip.times[k]:.2f} s · "
-            f"frame {k + 1}/{clip.n_frames}{flag}"
-        )
-        title.set_color("tab:red" if flag else "black")
-        canvas.draw()
-        img = np.asarray(canvas.buffer_rgba())[..., :3]
-        yield np.ascontiguousarray(img)
+    flag = "IK FAILED" if "status" in clip.diagnostics else "clamped"
+    return [
+        f"{clip.name} · {clip.figure.name} · t = {clip.times[k]:.2f} s · frame {k + 1}/{clip.n_frames}"
+        + ("" if ok is None or ok[k] else f"   {flag}")
+        for k in range(clip.n_frames)
+    ]
 
 
 def write_clip_video(
@@ -99,13 +44,15 @@ def write_clip_video(
         clip: a :class:`~nlpik.motion.clip.Clip`.
         path: ``.mp4`` or ``.gif``.
         fps: playback rate [frames/s]; default the clip's own.
-        size: (width, height) [px]; MP4 rounds each up to a multiple of 16.
-        elev: camera elevation [deg].
-        azim: camera azimuth [deg].
+        size: (width, height) [px]; MP4 rounds each up to an even number.
+        elev: camera elevation above the horizontal [deg].
+        azim: camera azimuth about the figure's up axis from its front [deg] (negative: from its
+            right).
         trail: site names whose paths over the clip are drawn.
 
     Raises:
-        MotionError: an unknown suffix, a bad size or fps, or a missing imageio / imageio-ffmpeg.
+        MotionError: an unknown suffix, a bad size, fps or trail site, a missing imageio /
+        imageio-ffmpeg, or a machine that cannot render off screen.
     """
     path = Path(path)
     suffix = path.suffix.lower()
@@ -119,37 +66,35 @@ def write_clip_video(
     w, h = (int(v) for v in size)
     if w < 16 or h < 16:
         raise MotionError(f"video: size must be at least 16 x 16 pixels; got {size!r}")
+    if suffix == ".mp4":
+        w, h = w + w % 2, h + h % 2
+    fig = clip.figure
+    for s in trail:
+        fig.site(s)  # an unknown site: the error lists the valid ones
     try:
-        import imageio.v2 as imageio
-    except ImportError:
-        raise MotionError("writing video needs imageio: pip install 'nlpik[media]'") from None
-    if suffix == ".mp4":
+        import pyvista
+
+        from nlpik.kinematics import kinematics
+        from nlpik.viz.camera import frame_points
+        from nlpik.viz.image import Renderer
+        from nlpik.viz.scene import figure_points
+        from nlpik.viz.video import video_writer
+
+        writer = video_writer(path, rate)
         try:
-            import imageio_ffmpeg  # noqa: F401
-        except ImportError:
-            raise MotionError(
-                "writing MP4 needs imageio-ffmpeg: pip install 'nlpik[media]' (or write a .gif)"
-            ) from None
-        w, h = 16 * -(-w // 16), 16 * -(-h // 16)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    frames = _frames_rgb(clip, (w, h), elev, azim, tuple(trail))
-    if suffix == ".mp4":
-        with imageio.get_writer(
-            path,
-            format="FFMPEG",
-            mode="I",
-            fps=rate,
-            codec="libx264",
-            quality=7,
-            macro_block_size=16,
-            ffmpeg_log_level="error",
-        ) as writer:
-            for img in frames:
-                writer.append_data(img)
-    else:
-        with imageio.get_writer(
-            path, format="GIF", mode="I", duration=round(1000.0 / rate), loop=0
-        ) as writer:
-            for img in frames:
-                writer.append_data(img)
+            with Renderer(fig, (w, h), poses=clip.frames) as r:
+                r.set_camera(frame_points(figure_points(fig, clip.frames), r.up, w / h, azim, elev))
+                if trail:
+                    S, _ = kinematics(fig).sites(clip.frames)  # (N, S, 3)
+                    for s in trail:
+                        line = pyvista.lines_from_points(S[:, fig.site_index[s]])
+                        r.plotter.add_mesh(line, color="#7f7f7f", line_width=2)
+                for q, caption in zip(clip.frames, _captions(clip), strict=True):
+                    writer.append_data(r.frame(q, caption=caption))
+        finally:
+            writer.close()
+    except NlpikError as exc:
+        if isinstance(exc, MotionError):
+            raise
+        raise MotionError(f"{path}: {exc}") from None
     return path
