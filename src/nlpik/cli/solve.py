@@ -45,7 +45,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--goal", action="append", default=[], metavar="SPEC",
                    help="an inline goal, e.g. pose:right_hand:0.3,-0.2,1.1:1,0,0,0 (repeatable)")
     p.add_argument("--goals", type=Path, metavar="FILE.toml", help="goals from the [[goal]] tables of a TOML file")
-    p.add_argument("--solver", default="ipopt", metavar="NAME", help="back end (default: ipopt; see 'nlpik solvers')")
+    p.add_argument("--solver", default="auto", metavar="NAME",
+                   help="back end (default: auto, which picks the compiled fast path or IPOPT; see 'nlpik solvers')")
     p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                    help="a solver setting; VALUE is read as JSON or TOML (1e-8, true, null, \"text\"), else "
                         "as plain text; KEY.SUB=VALUE sets one entry of a table setting such as "

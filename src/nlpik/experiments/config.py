@@ -10,7 +10,8 @@
                             indices), linear (rows by coordinate name), equal (coordinate groups),
                             tolerances, hard_tolerance
     [starts]                kinds = ["rest", "random", "given"], seeds (one random start each), q
-    [[solvers]]             name, settings (a list value is a sweep), label
+    [[solvers]]             name (default "auto"), settings (a list value is a sweep), label;
+                            no [[solvers]] at all runs auto alone
 
 List-valued figure params and solver settings expand to a cartesian product (a setting whose
 default is itself a list sweeps only over a list of lists).  Every error names the file, the key
@@ -80,7 +81,8 @@ def _validate(src: Source, path: Path, text: str, overrides: tuple[str, ...], da
                       for i, t in enumerate(_array(top, "goal_sets")))
     unique(src, [(join("goal_sets", i), g.name) for i, g in enumerate(goal_sets)], "goal set name")
     starts = _starts(src, data.get("starts", {}), figures)
-    solvers = _solvers(src, _array(top, "solvers"), experiment)
+    # no [[solvers]] table: the default back end, auto
+    solvers = _solvers(src, _array(top, "solvers") if "solvers" in data else [{"name": "auto"}], experiment)
     return Config(str(path), text, overrides, data, experiment, figures, goal_sets, starts, solvers)
 
 

@@ -19,7 +19,7 @@ def solvers(src: Source, tables: list, experiment: ExperimentSpec) -> tuple[Solv
     out: list[tuple[str, SolverSpec]] = []
     for i, data in enumerate(tables):
         t = Table(src, data, join("solvers", i), ("name", "settings", "label"))
-        name = t.get("name", "str")
+        name = t.get("name", "str", "auto")
         if name not in solver_names():
             raise t.error("name", f"unknown solver {name!r}; registered solvers: {choices(solver_names(), limit=60)}")
         cls = get_solver(name)

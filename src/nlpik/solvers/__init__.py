@@ -31,6 +31,8 @@ _BACKEND_MODULES = (
     "nlpik.solvers.ccd",
     "nlpik.solvers.fabrik",
     "nlpik.solvers.restarts",
+    "nlpik.solvers.fastpath.backend",
+    "nlpik.solvers.auto",
 )
 _loaded = False
 

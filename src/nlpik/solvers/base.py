@@ -206,9 +206,10 @@ def _freeze(v):
     return v
 
 
-def solve(problem: Problem, solver: str = "ipopt", settings: dict | None = None,
+def solve(problem: Problem, solver: str = "auto", settings: dict | None = None,
           q0: np.ndarray | None = None, p: np.ndarray | None = None) -> SolveResult:
-    """Solve ``problem`` with back end ``solver`` from ``q0`` (default: the rest pose) for parameters
+    """Solve ``problem`` with back end ``solver`` (default ``auto``: the compiled fast path for soft
+    goals and limits, IPOPT with restarts otherwise) from ``q0`` (default: the rest pose) for parameters
     ``p`` (default: the goals it was built with; see :meth:`Problem.pack`).
 
     A back end that does not take the problem (:func:`check_takes`) or that raises returns an

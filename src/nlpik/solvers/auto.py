@@ -1,0 +1,113 @@
+"""``auto``: the default back end — for each problem the fastest reliable path it can take.
+
+The choice, made once per problem when it is prepared:
+
+- **soft goals and joint limits only** (no hard goals, no linear rows): ``fastpath``, the
+  compiled Levenberg–Marquardt with active-set limits and random restarts;
+- **anything else** (hard goals, linear rows): ``restarts`` around ``ipopt`` (the ``nlp``
+  setting), IPOPT from q0 and then from seeded random starts while the budget lasts.
+
+``time_limit`` is the wall-clock budget of the whole solve, restarts included; when it is None
+the budget is ``budget`` (1 s).  Settings for the chosen back end go in ``fast_settings`` or
+``nlp_settings``; ``restarts = false`` makes one attempt from q0.
+
+What it chose is recorded in the result: ``raw_status`` is ``"<chosen>/<its raw status>"``
+(``"fastpath/certified"``, ``"ipopt/Solve_Succeeded"``), ``message`` starts with
+``"auto: <chosen> (<why>)"``, and ``result.settings["chosen"]`` names the back end that ran,
+``result.settings["chosen_settings"]`` the settings it ran with.
+"""
+
+from __future__ import annotations
+
+from typing import Any, ClassVar
+
+from nlpik.errors import SolverError
+from nlpik.solvers.base import Solver, get_solver, register, resolve_settings
+from nlpik.solvers.result import RawResult, Recorder
+
+#: NLP back ends auto may hand constrained problems to.
+NLP_CHOICES = ("ipopt", "ipopt-lbfgs", "sqp-gauss-newton", "fatrop", "nlopt-slsqp")
+
+
+def _frozen(v):
+    """``v`` with dicts and lists as sorted tuples (hashable, for the prepare key)."""
+    if isinstance(v, dict):
+        return tuple(sorted((k, _frozen(x)) for k, x in v.items()))
+    if isinstance(v, (list, tuple)):
+        return tuple(_frozen(x) for x in v)
+    return v
+
+
+def choose(problem) -> tuple[str, str]:
+    """(back end, why) for ``problem``: ``fastpath`` for soft goals and limits, else the NLP."""
+    if problem.hard_goals:
+        return "nlp", f"{len(problem.hard_goals)} hard goals"
+    if problem.linear is not None and problem.linear.m:
+        return "nlp", f"{problem.linear.m} linear rows"
+    return "fastpath", "soft goals and joint limits"
+
+
+@register
+class AutoSolver(Solver):
+    """Picks and configures a back end per problem: the compiled fast path or an NLP solver."""
+
+    name = "auto"
+    description = "default: compiled fast path (soft goals + limits) or IPOPT (hard goals, linear rows), with restarts"
+    family = "wrapper"
+    handles_constraints = True
+    settings: ClassVar[dict[str, Any]] = {
+        "budget": 1.0,  # wall-clock budget [s] of the whole solve when time_limit is None
+        "restarts": True,  # random restarts within the budget
+        "seed": 0,  # seed of the random starts
+        "nlp": "ipopt",  # back end for hard goals and linear rows
+        "fast_settings": {},  # settings of fastpath
+        "nlp_settings": {},  # settings of the NLP back end
+        "max_iter": 1_000_000,  # iterations summed over all attempts
+    }
+
+    def prepare_key(self, st):
+        return (st["budget"], st["time_limit"], st["restarts"], st["seed"], st["nlp"], _frozen(st["fast_settings"]),
+                _frozen(st["nlp_settings"]), st["history"], st["max_iter"], st["tol"])
+
+    def _plan(self, problem, st) -> tuple[str, str, str, dict]:
+        """(chosen name, why, back end to run, its settings)."""
+        if st["nlp"] not in NLP_CHOICES:
+            raise SolverError(f"solver 'auto': nlp must be one of {NLP_CHOICES}; got {st['nlp']!r}")
+        for key in ("fast_settings", "nlp_settings"):
+            if not isinstance(st[key], dict):
+                raise SolverError(f"solver 'auto': {key} must be a table of settings; got {type(st[key]).__name__}")
+        if not (isinstance(st["budget"], (int, float)) and st["budget"] > 0):
+            raise SolverError(f"solver 'auto': budget must be a positive number of seconds; got {st['budget']!r}")
+        budget = float(st["budget"] if st["time_limit"] is None else st["time_limit"])
+        route, why = choose(problem)
+        common = {"history": st["history"], "max_iter": st["max_iter"]}
+        if route == "fastpath":
+            sub = {**common, "restarts": st["restarts"], "seed": st["seed"], **st["fast_settings"],
+                   "time_limit": budget}
+            return "fastpath", why, "fastpath", sub
+        nlp = st["nlp"]
+        inner = {"tol": st["tol"], **st["nlp_settings"]}
+        if not st["restarts"]:
+            return nlp, why, nlp, {**inner, "history": st["history"], "time_limit": budget}
+        inner.setdefault("max_iter", 200)
+        return nlp, why, "restarts", {"inner": nlp, "inner_settings": inner, "budget": budget, "seed": st["seed"],
+                                      "time_limit": budget, "history": st["history"]}
+
+    def prepare(self, problem, st):
+        chosen, why, runner, sub = self._plan(problem, st)
+        cls = get_solver(runner)
+        ok, reason = cls.available()
+        if not ok:
+            raise SolverError(f"solver 'auto': the chosen back end {runner!r} is not available here: {reason}")
+        sub = resolve_settings(cls, sub)
+        backend = cls()
+        return chosen, why, backend, sub, backend.prepare(problem, sub)
+
+    def run(self, problem, prepared, q0, p, st, recorder: Recorder) -> RawResult:
+        chosen, why, backend, sub, inner = prepared
+        raw = backend.run(problem, inner, q0, p, sub, recorder)
+        st["chosen"] = chosen
+        st["chosen_settings"] = sub
+        raw.raw_status = f"{chosen}/{raw.raw_status}"
+        raw.message = f"auto: {chosen} ({why}); {raw.message}"
+        return raw

@@ -1,0 +1,189 @@
+"""``fastpath``: the compiled Levenberg–Marquardt loop with the joint limits as an active set,
+early exit on a residual certificate of success, and seeded random restarts within the budget.
+
+One solve: the first attempt starts at q0, the next ones at seeded uniform random joint vectors
+within the limits (unlimited axes ±π, :meth:`~nlpik.figure.figure.Figure.random_q`; drawn once
+per seed and kept).  An attempt runs compiled chunks of ``chunk`` iterations
+(:mod:`~nlpik.solvers.fastpath.loop`) until the certificate says every goal is met
+(:mod:`~nlpik.solvers.fastpath.certificate`), it stalls, or ``attempt_iter`` iterations are
+spent; between chunks the wall clock is checked against ``time_limit``, the budget of the whole
+solve.  The best attempt is returned (certified, else the lowest f).  Goal kinds without a
+certificate are judged in Python after each attempt (``Problem.success``), slower.
+
+Per solve, outside the compiled calls, the back end writes p and the settings into one
+preallocated parameter vector and swaps two preallocated state buffers between chunks: nothing
+is allocated per iteration.  With ``history`` on it runs one iteration per call and records each
+iterate (slower; benchmarks switch it off).
+
+It takes soft goals and joint limits; hard goals and linear rows are refused (``auto`` sends
+those problems to an NLP back end).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from typing import Any, ClassVar
+
+import numpy as np
+
+from nlpik.errors import SolverError
+from nlpik.solvers.base import Solver, register
+from nlpik.solvers.fastpath.build import CompiledLoop, compiled_loop
+from nlpik.solvers.fastpath.certificate import MEASURES
+from nlpik.solvers.fastpath.step import MET, OPTIONS, RUNNING
+from nlpik.solvers.result import RawResult, Recorder, Status
+
+_POSITIVE = ("lam0", "lam_up", "lam_down", "lam_min", "lam_max", "max_step")
+
+
+class Prepared:
+    """The compiled loop of one problem with its call buffers (reused by every solve)."""
+
+    def __init__(self, problem, loop: CompiledLoop) -> None:
+        self.loop = loop
+        self.problem = problem
+        self.P = np.zeros(loop.n_par)
+        n = loop.n
+        self.P[loop.n_p:loop.n_p + n] = problem.lbx
+        self.P[loop.n_p + n:loop.n_p + 2 * n] = problem.ubx
+        t0 = loop.n_p + 2 * n
+        self.P[t0:t0 + len(MEASURES)] = [problem.tolerances.get(k, math.inf) for k in MEASURES]
+        self.opt = slice(t0 + len(MEASURES), t0 + len(MEASURES) + len(OPTIONS))
+        self.q0 = np.zeros(n)
+        self.A, self.B = np.zeros(loop.n_x), np.zeros(loop.n_x)
+        self.start = self._bind(loop.start, self.q0, self.A)
+        self.run_ab = self._bind(loop.run, self.A, self.B)
+        self.run_ba = self._bind(loop.run, self.B, self.A)
+        self.one_ab = self._bind(loop.one, self.A, self.B)
+        self.one_ba = self._bind(loop.one, self.B, self.A)
+        self.starts: dict[int, np.ndarray] = {}
+
+    def _bind(self, fn, x_in: np.ndarray, x_out: np.ndarray):
+        buf, ev = fn.buffer()
+        buf.set_arg(0, memoryview(x_in))
+        buf.set_arg(1, memoryview(self.P))
+        buf.set_res(0, memoryview(x_out))
+        return buf, ev  # keep buf alive with its evaluator
+
+    def random_starts(self, seed: int, count: int) -> np.ndarray:
+        """At least ``count`` seeded random joint vectors (rows), drawn once per seed."""
+        table = self.starts.get(seed)
+        if table is None or table.shape[0] < count:
+            rng = np.random.default_rng(seed)
+            size = max(count, 64 if table is None else 2 * table.shape[0])
+            table = np.array([self.problem.figure.random_q(rng) for _ in range(size)])
+            self.starts[seed] = table
+        return table
+
+
+@register
+class FastPathSolver(Solver):
+    """Compiled Levenberg–Marquardt with active-set limits, certified early exit and restarts."""
+
+    name = "fastpath"
+    description = ("compiled Levenberg-Marquardt (generated C, cached on disk), joint limits as an active set, "
+                   "random restarts within time_limit")
+    family = "compiled"
+    handles_constraints = False
+    settings: ClassVar[dict[str, Any]] = {
+        "restarts": True,  # random restarts after the first attempt until success or the budget
+        "max_restarts": 10_000,  # random starts after the first attempt
+        "attempt_iter": 30,  # iterations per attempt (the first one too)
+        "seed": 0,  # seed of the random starts
+        "max_iter": 1_000_000,  # iterations summed over all attempts
+        "lam0": 0.1,  # initial damping λ [residual² units]
+        "lam_up": 4.0,  # λ × this after a rejected step
+        "lam_down": 3.0,  # λ / this after an accepted step
+        "lam_min": 1e-9,
+        "lam_max": 1e8,  # an attempt stalls when λ exceeds this
+        "max_step": 1.0,  # cap on ‖Δθ‖∞ per step [rad or m]
+        "xtol": 1e-14,  # an attempt stalls at a step below this [rad or m]
+        "passes": 2,  # 1: project the damped step; 2: re-solve on the face it hits (compiled in)
+        "chunk": 10,  # iterations per compiled call (compiled in)
+        "compile": True,  # generate C and build it with the C compiler (False: CasADi's VM)
+    }
+
+    def prepare_key(self, st):
+        return (st["passes"], st["chunk"], st["compile"])
+
+    def prepare(self, problem, st):
+        for k in ("passes", "chunk", "attempt_iter", "max_restarts"):
+            v = st[k]
+            low = 0 if k == "max_restarts" else 1
+            if not (isinstance(v, (int, np.integer)) and not isinstance(v, bool) and v >= low):
+                raise SolverError(f"solver 'fastpath': {k} must be an integer >= {low}; got {v!r}")
+        for k in _POSITIVE:
+            v = st[k]
+            if not (isinstance(v, (int, float)) and not isinstance(v, bool) and v > 0 and math.isfinite(v)):
+                raise SolverError(f"solver 'fastpath': {k} must be a positive number; got {v!r}")
+        return Prepared(problem, compiled_loop(problem, int(st["passes"]), int(st["chunk"]), bool(st["compile"])))
+
+    def run(self, problem, prepared: Prepared, q0, p, st, recorder: Recorder) -> RawResult:
+        pr = prepared
+        loop = pr.loop
+        P = pr.P
+        P[:loop.n_p] = p
+        P[pr.opt] = [st[k] for k in OPTIONS]
+        t0 = recorder.t0
+        tl = st["time_limit"]
+        deadline = math.inf if tl is None else t0 + float(tl)
+        history = recorder.enabled
+        attempts_max = 1 + (int(st["max_restarts"]) if st["restarts"] else 0)
+        attempt_iter, iter_cap = int(st["attempt_iter"]), int(st["max_iter"])
+        per_call = 1 if history else loop.chunk
+        calls = (pr.one_ab, pr.one_ba) if history else (pr.run_ab, pr.run_ba)
+        si, n = loop.status_index, loop.n
+        starts = None
+        best_q, best_f, best_ok = None, math.inf, False
+        iterations = attempts = 0
+        reason = "max_restarts"
+        clock = time.perf_counter
+        for attempt in range(attempts_max):
+            if attempt:
+                if clock() > deadline:
+                    reason = "time_limit"
+                    break
+                if starts is None or attempt > starts.shape[0]:
+                    starts = pr.random_starts(int(st["seed"]), attempt)
+                pr.q0[:] = starts[attempt - 1]
+            else:
+                pr.q0[:] = q0
+            pr.start[1]()
+            attempts += 1
+            X = pr.A
+            if history:
+                recorder.record(X[:n], float(X[n:n + loop.m] @ X[n:n + loop.m]), restart=attempt)
+            budget = min(attempt_iter, iter_cap - iterations)
+            k = 0
+            while X[si] == RUNNING and k * per_call < budget:
+                calls[k & 1][1]()
+                X = pr.B if k & 1 == 0 else pr.A
+                k += 1
+                if history:
+                    r = X[n:n + loop.m]
+                    recorder.record(X[:n], float(r @ r), restart=attempt)
+                if clock() > deadline:
+                    break
+            iterations += int(X[-1])
+            r = X[n:n + loop.m]
+            f = float(r @ r)
+            ok = X[si] == MET if loop.certified else problem.success(X[:n], p)
+            if best_q is None or (ok and not best_ok) or (ok == best_ok and f < best_f):
+                best_q, best_f, best_ok = X[:n].copy(), f, bool(ok)
+            if ok:
+                reason = "certified" if loop.certified else "success"
+                break
+            if iterations >= iter_cap:
+                reason = "max_iter"
+                break
+            if clock() > deadline:
+                reason = "time_limit"
+                break
+        status = {"certified": Status.SUCCESS, "success": Status.SUCCESS, "time_limit": Status.TIME_LIMIT,
+                  "max_iter": Status.MAX_ITER}.get(reason, Status.LOCAL_MINIMUM)
+        how = "compiled" if loop.compiled else "CasADi VM"
+        return RawResult(q=best_q, status=status, raw_status=reason, iterations=iterations,
+                         n_f=iterations + attempts, n_grad=iterations + attempts,
+                         message=f"{reason}: {attempts} attempts ({attempts - 1} restarts), {iterations} "
+                                 f"iterations, {how}")

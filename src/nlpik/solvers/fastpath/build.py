@@ -1,0 +1,71 @@
+"""Build (or load from the disk cache) the compiled functions of one problem's fast path.
+
+:func:`compiled_loop` returns a :class:`CompiledLoop`: ``start(θ₀, P) -> X``, ``run(X, P) -> X``
+(``chunk`` iterations, early exit) and ``one(X, P) -> X`` (a single iteration, for recorded
+histories), with the sizes needed to read X.  On a cache hit nothing symbolic is built beyond
+the hash of the problem's residual.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import casadi as ca
+
+from nlpik.problem.builder import Problem
+from nlpik.solvers.fastpath import cache, certificate, loop, step
+
+
+@dataclass(frozen=True)
+class CompiledLoop:
+    """The functions and the sizes of X = [θ (n), r (m), nonzeros of J, λ, status, iterations]."""
+
+    start: ca.Function
+    run: ca.Function
+    one: ca.Function
+    n: int
+    m: int
+    n_x: int
+    n_par: int
+    n_p: int
+    chunk: int
+    certified: bool
+    compiled: bool
+    key: str
+
+    @property
+    def status_index(self) -> int:
+        """Index of the status entry of X."""
+        return self.n_x - 2
+
+
+def _key(problem: Problem, passes: int, chunk: int) -> str:
+    res = ca.Function("r", [problem.x, problem.p], [problem.residual]).serialize()
+    kinds = ",".join(f"{b.goal.kind}{'!' if b.hard else ''}" for b in problem.blocks)
+    src = cache.source_digest(step, loop, certificate, cache)
+    return cache.artefact_key(res, kinds, src, f"passes={passes}", f"chunk={chunk}")
+
+
+def compiled_loop(problem: Problem, passes: int = 2, chunk: int = 10, compile: bool = True) -> CompiledLoop:
+    """The fast path's functions for ``problem`` (see the module docstring).
+
+    ``compile=False`` keeps them in CasADi's virtual machine (no compiler, no cache).
+    """
+    key = _key(problem, passes, chunk)
+    names = ["start", "run_chunk", "run_one"]
+    fns = cache.load("fastpath", key, names) if compile else None
+    certified = certificate.certificate(problem, ca.SX.sym("r", problem.residual.shape[0]), problem.p,
+                                        ca.SX.sym("tol", len(certificate.MEASURES))) is not None
+    compiled = fns is not None
+    if fns is None:
+        init, stp, lay = step.build_step(problem, passes)
+        start, run = loop.build_loop(init, stp, lay, chunk)
+        _, one = loop.build_loop(init, stp, lay, 1)
+        one = ca.Function("run_one", one.mx_in(), one.call(one.mx_in()), ["X", "P"], ["X_next"])
+        fns = [start, run, one]
+        if compile:
+            fns, compiled = cache.compile_functions("fastpath", key, fns)
+    start, run, one = fns
+    n, m = problem.dof, int(problem.residual.shape[0])
+    return CompiledLoop(start, run, one, n, m, int(start.nnz_out(0)), int(start.nnz_in(1)), int(problem.p.shape[0]),
+                        chunk, certified, compiled, key)

@@ -1,0 +1,203 @@
+"""One Levenberg–Marquardt step on the stacked soft residual, with the joint limits as an active
+set, written in CasADi symbols so that the whole iteration compiles to C.
+
+With r(θ) the stacked residual (f = |r|²), J = ∂r/∂θ and g = Jᵀr, one step from θ within the
+limits [l, u]:
+
+1. **Active set.** A coordinate is held when it sits on a limit and the gradient pushes it out:
+   θᵢ ≤ lᵢ with gᵢ > 0, or θᵢ ≥ uᵢ with gᵢ < 0.  Every other coordinate is free — a coordinate on
+   a limit whose gradient points inward is *released* and moves off it.
+2. **Damped step on the free set.** d = −(J_Fᵀ J_F + λI)⁻¹ J_Fᵀ r over the free columns J_F
+   (through the smaller of the two normal systems: −J_Fᵀ(J_F J_Fᵀ + λI)⁻¹ r when rows < columns),
+   held coordinates fixed; ‖d‖∞ capped at ``max_step``.
+3. **Projection with re-solve.** Free coordinates the step would carry past a limit stop on it
+   (their displacement fixed at the limit), and the step of the remaining free coordinates is
+   solved again for the residual r + J_B d_B those displacements leave (``passes`` − 1 times):
+   the step is the subspace minimiser on the new face, not the clipped full step.
+4. **Accept or reject.** The trial point is taken if it lowers f; then λ ← max(λ/``down``,
+   ``lam_min``), else λ ← λ·``up``.
+
+The state the compiled loop carries is one vector (see :class:`Layout`): θ, r(θ), J(θ), λ, a
+status (0 running, 1 goals met by the certificate, 2 stalled: λ beyond ``lam_max`` or a step
+below ``xtol``) and the iteration count.  The settings are inputs, not constants, so one
+compiled artefact serves every setting.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import casadi as ca
+
+from nlpik.problem.builder import Problem
+from nlpik.solvers.fastpath.certificate import MEASURES, certificate
+
+#: The numeric settings the compiled functions take, in this order.
+OPTIONS: tuple[str, ...] = ("lam0", "lam_up", "lam_down", "lam_min", "lam_max", "max_step", "xtol")
+
+RUNNING, MET, STALLED = 0, 1, 2
+
+
+@dataclass(frozen=True)
+class Layout:
+    """Where things sit in the state vector X and the parameter vector P.
+
+    X = [θ (n), r (m), the nonzeros of J (column-major), λ, status, iterations];
+    P = [p (n_p), lower (n), upper (n), tolerances (4, :data:`MEASURES`), options (:data:`OPTIONS`)].
+    """
+
+    n: int
+    m: int
+    n_p: int
+    jac: ca.Sparsity  # of J = ∂r/∂θ (m×n)
+
+    @property
+    def nnz(self) -> int:
+        """Structural nonzeros of J."""
+        return int(self.jac.nnz())
+
+    @property
+    def n_x(self) -> int:
+        """Length of X."""
+        return self.n + self.m + self.nnz + 3
+
+    @property
+    def n_par(self) -> int:
+        """Length of P."""
+        return self.n_p + 2 * self.n + len(MEASURES) + len(OPTIONS)
+
+    def split_x(self, X):
+        """(θ, r, J, λ, status, iterations) views of X (symbolic or numeric)."""
+        n, m, k = self.n, self.m, self.n + self.m + self.nnz
+        q, r, nz = X[0:n], X[n:n + m], X[n + m:k]
+        J = ca.SX(self.jac, nz) if isinstance(X, ca.SX) else nz
+        return q, r, J, X[k], X[k + 1], X[k + 2]
+
+    @property
+    def status_index(self) -> int:
+        """Index of the status entry of X."""
+        return self.n + self.m + self.nnz + 1
+
+    def split_p(self, P):
+        """(p, lower, upper, tolerances, options) of P."""
+        a = self.n_p
+        b = a + self.n
+        c = b + self.n
+        d = c + len(MEASURES)
+        return P[0:a], P[a:b], P[b:c], P[c:d], P[d:d + len(OPTIONS)]
+
+
+def layout(problem: Problem, jac: ca.Sparsity) -> Layout:
+    """The :class:`Layout` of ``problem``'s compiled loop, J of sparsity ``jac``."""
+    return Layout(problem.dof, int(problem.residual.shape[0]), int(problem.p.shape[0]), jac)
+
+
+def _dot(pairs) -> ca.SX:
+    """Σ a·b over the pairs, leaving out products with a structural or constant zero."""
+    out = ca.SX(0)
+    for a, b in pairs:
+        if not (a.is_zero() or b.is_zero()):
+            out = out + a * b
+    return out
+
+
+def gram(M: ca.SX) -> list[list[ca.SX]]:
+    """The lower triangle of M Mᵀ as nested lists (entry [i][j] for j ≤ i), from sparse rows:
+    only products of structural nonzeros are formed (a tree's Jacobian is sparse)."""
+    rows = [M[i, :] for i in range(M.shape[0])]
+    return [[ca.mtimes(rows[i], rows[j].T) for j in range(i + 1)] for i in range(len(rows))]
+
+
+def cholesky_solve(A: list[list[ca.SX]], b: ca.SX) -> ca.SX:
+    """x with A x = b for a symmetric positive definite A given by its lower triangle (k×k), by
+    an unrolled Cholesky factorisation A = L Lᵀ and two triangular solves (k³/6 multiply-adds at
+    most; structural zeros of A and of L are skipped)."""
+    k = len(A)
+    L = [[ca.SX(0)] * k for _ in range(k)]
+    for j in range(k):
+        L[j][j] = ca.sqrt(A[j][j] - _dot((L[j][t], L[j][t]) for t in range(j)))
+        inv = 1 / L[j][j]
+        for i in range(j + 1, k):
+            s = A[i][j] - _dot((L[i][t], L[j][t]) for t in range(j))
+            L[i][j] = ca.SX(0) if s.is_zero() else s * inv
+    y = [None] * k
+    for i in range(k):
+        y[i] = (b[i] - _dot((L[i][t], y[t]) for t in range(i))) / L[i][i]
+    x = [None] * k
+    for i in reversed(range(k)):
+        x[i] = (y[i] - _dot((L[t][i], x[t]) for t in range(i + 1, k))) / L[i][i]
+    return ca.vertcat(*x)
+
+
+def damped_step(J: ca.SX, r: ca.SX, free: ca.SX, lam: ca.SX) -> ca.SX:
+    """−(J_Fᵀ J_F + λI)⁻¹ J_Fᵀ r over the columns where ``free`` is 1 (0 elsewhere); J may be
+    sparse, and the smaller normal system is solved."""
+    m, n = J.shape
+    JF = J * ca.repmat(free.T, m, 1)
+    if m < n:
+        A = gram(JF)
+        for i in range(m):
+            A[i][i] = A[i][i] + lam
+        return -ca.mtimes(JF.T, cholesky_solve(A, r))
+    A = gram(JF.T)
+    for i in range(n):
+        A[i][i] = A[i][i] + lam
+    return -cholesky_solve(A, ca.mtimes(JF.T, r))
+
+
+def build_step(problem: Problem, passes: int = 2) -> tuple[ca.Function, ca.Function, Layout]:
+    """(init, step, layout): ``init(θ₀, P) -> X`` (θ₀ clipped into the limits, r and J there, λ₀)
+    and ``step(X, P) -> X`` (one iteration as in the module docstring), both SX Functions."""
+    x, p_sym = problem.x, problem.p
+    jac = ca.jacobian(problem.residual, x)
+    lay = layout(problem, jac.sparsity())
+    n = lay.n
+    rj = ca.Function("rj", [x, p_sym], [problem.residual, jac])
+    P = ca.SX.sym("P", lay.n_par)
+    p, lo, hi, tol, opt = lay.split_p(P)
+    o = dict(zip(OPTIONS, ca.vertsplit(opt)))
+    cert_r, tol_s = ca.SX.sym("r", lay.m), ca.SX.sym("tol", len(MEASURES))
+    cert = certificate(problem, cert_r, p_sym, tol_s)
+    cert_fn = None if cert is None else ca.Function("cert", [cert_r, p_sym, tol_s], [cert])
+
+    def met(r):
+        return ca.SX(0) if cert_fn is None else cert_fn(r, p, tol)
+
+    # init
+    q0 = ca.SX.sym("q0", n)
+    qc = ca.fmin(ca.fmax(q0, lo), hi)
+    r0, J0 = rj(qc, p)
+    X0 = ca.vertcat(qc, r0, J0.nz[:], o["lam0"], ca.if_else(met(r0), MET, RUNNING), 0)
+    init = ca.Function("init", [q0, P], [X0], ["q0", "P"], ["X0"])
+
+    # step
+    X = ca.SX.sym("X", lay.n_x)
+    q, r, J, lam, _, its = lay.split_x(X)
+    g = ca.mtimes(J.T, r)
+    held = ca.logic_or(ca.logic_and(q <= lo, g > 0), ca.logic_and(q >= hi, g < 0))
+    free = 1 - held
+    d = damped_step(J, r, free, lam)
+    big = ca.mmax(ca.fabs(d))
+    d = d * ca.fmin(1, o["max_step"] / ca.fmax(big, 1e-300))
+    for _ in range(passes - 1):
+        target = q + d
+        out = free * ca.logic_or(target < lo, target > hi)
+        d_fixed = out * (ca.fmin(ca.fmax(target, lo), hi) - q)
+        free2 = free * (1 - out)
+        d2 = damped_step(J, r + ca.mtimes(J, d_fixed), free2, lam)
+        big2 = ca.mmax(ca.fabs(d2))
+        d = d_fixed + d2 * ca.fmin(1, o["max_step"] / ca.fmax(big2, 1e-300))
+    q_try = ca.fmin(ca.fmax(q + d, lo), hi)
+    r_try, J_try = rj(q_try, p)
+    f, f_try = ca.sumsqr(r), ca.sumsqr(r_try)
+    accept = f_try < f
+    step = ca.mmax(ca.fabs(q_try - q))
+    lam_new = ca.if_else(accept, ca.fmax(lam / o["lam_down"], o["lam_min"]), lam * o["lam_up"])
+    q_new = ca.if_else(accept, q_try, q)
+    r_new = ca.if_else(accept, r_try, r)
+    J_new = ca.if_else(accept, J_try.nz[:], J.nz[:])
+    stalled = ca.logic_or(lam_new > o["lam_max"], step < o["xtol"])
+    status = ca.if_else(ca.logic_and(accept, met(r_try)), MET, ca.if_else(stalled, STALLED, RUNNING))
+    X_new = ca.vertcat(q_new, r_new, J_new, lam_new, status, its + 1)
+    step_fn = ca.Function("step", [X, P], [X_new], ["X", "P"], ["X_next"])
+    return init, step_fn, lay

@@ -1,0 +1,55 @@
+"""``auto``: what it chooses, that the choice is recorded, that the result is right (FK
+recomputed here) and that ``time_limit`` bounds the whole solve."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from nlpik.figure.builtin import chain
+from nlpik.goals import PositionGoal
+from nlpik.kinematics.fk import kinematics
+from nlpik.problem.builder import build_problem
+from nlpik.problem.linear import LinearConstraints
+from nlpik.solvers import solve
+from nlpik.solvers.auto import choose
+
+FIG = chain(4, axes="zy")
+TARGET = (0.5, 0.3, 0.2)
+
+
+def _tip(q):
+    return kinematics(FIG).pose(q, "tip")[:3, 3]
+
+
+def test_soft_goals_go_to_the_fast_path():
+    pr = build_problem(FIG, [PositionGoal("tip", TARGET)])
+    assert choose(pr)[0] == "fastpath"
+    res = solve(pr, settings={"history": False})  # auto is the default
+    assert res.solver == "auto" and res.success
+    assert res.raw_status.startswith("fastpath/") and res.message.startswith("auto: fastpath")
+    assert res.settings["chosen"] == "fastpath"
+    assert np.linalg.norm(_tip(res.q) - TARGET) <= 1e-3
+
+
+def test_hard_goals_and_linear_rows_go_to_ipopt():
+    hard = build_problem(FIG, [], constraints=[PositionGoal("tip", TARGET)])
+    res = solve(hard, "auto", {"history": False, "time_limit": 2.0})
+    assert res.settings["chosen"] == "ipopt" and res.raw_status.startswith("ipopt/")
+    assert res.success and np.linalg.norm(_tip(res.q) - TARGET) <= 1e-3
+    lin = LinearConstraints(np.array([[1.0, 0.0, -1.0, 0.0]]), np.zeros(1), np.zeros(1), ("j0=j2",))
+    pr = build_problem(FIG, [PositionGoal("tip", TARGET)], linear=lin)
+    assert choose(pr) == ("nlp", "1 linear rows")
+    res = solve(pr, "auto", {"history": False, "time_limit": 2.0})
+    assert res.settings["chosen"] == "ipopt"
+    assert abs(res.q[0] - res.q[2]) <= 1e-6
+
+
+def test_time_limit_is_the_budget_of_the_whole_solve():
+    # out of reach: every attempt fails, so only the budget ends the restarts
+    far = build_problem(FIG, [PositionGoal("tip", (3.0, 0.0, 0.0))])
+    res = solve(far, "auto", {"history": False, "time_limit": 0.05})
+    assert not res.success
+    assert 0.05 <= res.solve_time < 0.05 + 0.05
+    assert "restarts" in res.message and res.status.value == "time_limit"
+    res = solve(far, "auto", {"history": False, "time_limit": 0.05, "restarts": False})
+    assert "1 attempts" in res.message and res.solve_time < 0.05

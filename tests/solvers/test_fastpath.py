@@ -1,0 +1,214 @@
+"""The compiled fast path against independent answers.
+
+- planar two-link arms: closed-form inverse kinematics (law of cosines) and FK written here;
+- a target out of reach of the limits: the answer on the bound from geometry, and the KKT signs
+  of a finite-difference gradient of the closed-form objective there;
+- one step against a Gauss–Newton step from a finite-difference Jacobian, with and without a
+  held coordinate;
+- the certificate never claims a pose that scipy's rotations and the FK say is out of tolerance;
+- the disk cache (a second build compiles nothing; a changed structure misses) and the
+  fallback to CasADi's virtual machine when there is no C compiler.
+"""
+
+from __future__ import annotations
+
+import math
+import warnings
+
+import casadi as ca
+import numpy as np
+import pytest
+from finite_differences import central_gradient, central_jacobian
+from scipy.spatial.transform import Rotation
+
+from nlpik.figure.builtin import chain, panda
+from nlpik.goals import PoseGoal, PositionGoal
+from nlpik.kinematics.fk import kinematics
+from nlpik.problem.builder import build_problem
+from nlpik.problem.generators import random_reachable_goals
+from nlpik.solvers import solve
+from nlpik.solvers.fastpath import build, cache, certificate, step
+
+QUIET = {"history": False}
+
+
+@pytest.fixture()
+def cache_dir(tmp_path, monkeypatch):
+    monkeypatch.setenv("NLPIK_CACHE_DIR", str(tmp_path))
+    return tmp_path / "compiled"
+
+
+def planar_tip(theta: np.ndarray, link: float = 0.5) -> np.ndarray:
+    """Tip of the planar two-link chain (links ``link`` along x, joints about z), written here."""
+    a, b = theta
+    return np.array([link * (math.cos(a) + math.cos(a + b)), link * (math.sin(a) + math.sin(a + b)), 0.0])
+
+
+def test_planar_two_link_matches_the_closed_form():
+    fig = chain(2, axes="z", limit=3.0)
+    pr = build_problem(fig, [PositionGoal("tip", (0.6, 0.3, 0.0))], tolerances={"position": 1e-9})
+    rng = np.random.default_rng(3)
+    for _ in range(5):
+        target = np.array([*rng.uniform(-0.6, 0.6, 2), 0.0])
+        p = pr.pack([PositionGoal("tip", tuple(target))])
+        res = solve(pr, "fastpath", QUIET, q0=np.array([0.3, 0.4]), p=p)
+        assert res.success
+        d = np.linalg.norm(target[:2])
+        # law of cosines: cos θ₂ = (d² − 2·0.25) / (2·0.25); θ₁ = atan2(y, x) − θ₂/2
+        th2 = math.acos((d * d - 0.5) / 0.5)
+        closed = [np.array([math.atan2(target[1], target[0]) - s * th2 / 2, s * th2]) for s in (1, -1)]
+        err = min(np.linalg.norm(np.angle(np.exp(1j * (res.q - c)))) for c in closed)
+        assert err < 1e-7
+        assert np.linalg.norm(planar_tip(res.q) - target) <= 1e-9
+
+
+def test_start_on_a_limit_is_released():
+    # joint 1 starts on its lower limit; the solution bends it the other way
+    fig = chain(2, axes="z", limit=1.5)
+    target = planar_tip(np.array([0.2, 1.2]))
+    pr = build_problem(fig, [PositionGoal("tip", tuple(target))], tolerances={"position": 1e-8})
+    res = solve(pr, "fastpath", {**QUIET, "restarts": False, "attempt_iter": 100}, q0=np.array([0.0, -1.5]))
+    assert res.success, res.message
+    assert np.linalg.norm(planar_tip(res.q) - target) <= 1e-8
+
+
+def test_bound_active_solution_satisfies_kkt():
+    # joints limited to ±0.5: a target 0.57 m from the base needs a bend of 2·acos(0.57) ≈ 1.9 rad,
+    # so the nearest reachable point has the bend on its limit and the arm pointing at the target
+    fig = chain(2, axes="z", limit=0.5)
+    target = np.array([0.55, 0.15, 0.0])
+    pr = build_problem(fig, [PositionGoal("tip", tuple(target))])
+    res = solve(pr, "fastpath", {**QUIET, "restarts": False, "attempt_iter": 200}, q0=np.array([0.1, 0.1]))
+    assert not res.success
+    q = res.q
+    assert abs(q[1]) == pytest.approx(0.5, abs=1e-12)
+    assert q[0] == pytest.approx(math.atan2(target[1], target[0]) - q[1] / 2, abs=1e-6)
+    f = lambda th: float(np.sum((planar_tip(th) - target) ** 2))
+    g = central_gradient(f, q)
+    assert abs(g[0]) < 1e-6  # free coordinate: stationary
+    # on the upper limit the gradient points up (descent would leave the box), on the lower one down
+    assert g[1] * np.sign(q[1]) < -1e-3
+
+
+def _step_problem():
+    fig = chain(4, axes="zy", limit=3.0)
+    goals, q_star = random_reachable_goals(fig, ["pose:tip"], 5)
+    return build_problem(fig, goals), q_star
+
+
+def _one_step(pr, q, lo, hi, lam):
+    init, stp, lay = step.build_step(pr, passes=1)
+    opts = dict(lam0=lam, lam_up=4.0, lam_down=1.0, lam_min=lam, lam_max=1e30, max_step=1e9, xtol=0.0)
+    P = np.concatenate([pr.p0, lo, hi, [1e-12] * len(certificate.MEASURES), [opts[k] for k in step.OPTIONS]])
+    X0 = np.asarray(init(q, P)).ravel()
+    X1 = np.asarray(stp(X0, P)).ravel()
+    return X1[:pr.dof]
+
+
+def test_step_is_the_damped_gauss_newton_step_of_a_finite_difference_jacobian():
+    pr, q_star = _step_problem()
+    rfun = ca.Function("r", [pr.x, pr.p], [pr.residual])
+    q = q_star + np.array([0.05, -0.04, 0.03, 0.05])  # near the solution: the step is accepted
+    r = lambda th: np.asarray(rfun(th, pr.p0)).ravel()
+    J = central_jacobian(r, q)
+    lam = 1e-3
+    lo, hi = np.full(4, -3.0), np.full(4, 3.0)
+    expected = q - np.linalg.solve(J.T @ J + lam * np.eye(4), J.T @ r(q))
+    np.testing.assert_allclose(_one_step(pr, q, lo, hi, lam), expected, atol=1e-7)
+    # coordinate 2 on a limit with the gradient pushing it outward: held, the others re-solved
+    g = J.T @ r(q)
+    if g[2] < 0:
+        hi[2] = q[2]
+    else:
+        lo[2] = q[2]
+    free = [0, 1, 3]
+    Jf = J[:, free]
+    expected = q.copy()
+    expected[free] -= np.linalg.solve(Jf.T @ Jf + lam * np.eye(3), Jf.T @ r(q))
+    got = _one_step(pr, q, lo, hi, lam)
+    np.testing.assert_allclose(got, expected, atol=1e-7)
+    assert got[2] == q[2]
+
+
+def test_certificate_implies_the_judges_tolerances():
+    fig = panda()
+    goals, q_star = random_reachable_goals(fig, ["pose:panda_hand_tcp"], 11)
+    tol = {"position": 1e-4, "orientation": 1e-3}
+    pr = build_problem(fig, goals, tolerances=tol)
+    r_sym, tol_sym = ca.SX.sym("r", pr.residual.shape[0]), ca.SX.sym("tol", 4)
+    cert = ca.Function("c", [r_sym, pr.p, tol_sym], [certificate.certificate(pr, r_sym, pr.p, tol_sym)])
+    rfun = ca.Function("r", [pr.x, pr.p], [pr.residual])
+    tolv = [pr.tolerances[m] for m in certificate.MEASURES]
+    kin = kinematics(fig)
+    T_goal = kin.pose(q_star, "panda_hand_tcp")
+    rng = np.random.default_rng(0)
+    certified = 0
+    for scale in np.geomspace(1e-6, 1e-2, 200):
+        q = q_star + rng.normal(scale=scale, size=fig.dof)
+        ok = bool(cert(rfun(q, pr.p0), pr.p0, tolv))
+        T = kin.pose(q, "panda_hand_tcp")
+        pos = np.linalg.norm(T[:3, 3] - T_goal[:3, 3])
+        ang = (Rotation.from_matrix(T_goal[:3, :3]).inv() * Rotation.from_matrix(T[:3, :3])).magnitude()
+        if ok:
+            certified += 1
+            assert pos <= tol["position"] and ang <= tol["orientation"]
+    assert 20 < certified < 200  # both sides of the tolerance were sampled
+
+
+def test_second_build_loads_from_disk_and_a_changed_structure_misses(cache_dir, monkeypatch):
+    fig = chain(3, axes="zy")
+    pr = build_problem(fig, [PositionGoal("tip", (0.5, 0.2, 0.1))])
+    first = build.compiled_loop(pr)
+    assert first.compiled
+    files = sorted(cache_dir.glob("*.so"))
+    assert len(files) == 1
+    # a second build of the same structure (new problem object, other targets) compiles nothing
+    monkeypatch.setattr(step, "build_step", lambda *a, **k: pytest.fail("rebuilt a cached artefact"))
+    pr2 = build_problem(fig, [PositionGoal("tip", (0.1, 0.4, 0.2))])
+    again = build.compiled_loop(pr2)
+    assert again.compiled and again.key == first.key
+    res = solve(pr2, "fastpath", QUIET)
+    assert res.success
+    monkeypatch.undo()
+    monkeypatch.setenv("NLPIK_CACHE_DIR", str(cache_dir.parent))
+    # another goal kind on the same figure: another artefact
+    pr3 = build_problem(fig, [PoseGoal.from_quat("tip", (0.5, 0.2, 0.1), (1, 0, 0, 0))])
+    other = build.compiled_loop(pr3)
+    assert other.key != first.key
+    assert len(sorted(cache_dir.glob("*.so"))) == 2
+
+
+def test_without_a_compiler_it_runs_in_the_vm_and_says_so_once(cache_dir, monkeypatch):
+    monkeypatch.setenv("CC", "nlpik-no-such-compiler")
+    monkeypatch.setattr(cache, "_warned", set())
+    fig = chain(3, axes="zy")
+    target = (0.4, 0.3, 0.1)
+    pr = build_problem(fig, [PositionGoal("tip", target)])
+    with pytest.warns(RuntimeWarning, match="virtual machine"):
+        res = solve(pr, "fastpath", QUIET)
+    assert res.success and "CasADi VM" in res.message
+    tip = kinematics(fig).pose(res.q, "tip")[:3, 3]
+    assert np.linalg.norm(tip - target) <= 1e-3
+    assert not list(cache_dir.glob("*.so"))
+    pr2 = build_problem(fig, [PoseGoal.from_quat("tip", target, (1, 0, 0, 0))])
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        solve(pr2, "fastpath", QUIET)  # no second warning
+
+
+def test_history_and_counts():
+    fig = chain(3, axes="zy")
+    pr = build_problem(fig, [PositionGoal("tip", (0.4, 0.3, 0.1))])
+    res = solve(pr, "fastpath", {"history": True})
+    assert res.success
+    assert len(res.history) == res.iterations + 1  # the start, then every iteration
+    assert np.all(np.diff(res.history.objective) <= 0)  # LM accepts only decreasing steps
+
+
+def test_refuses_hard_goals_and_bad_settings():
+    fig = chain(3, axes="zy")
+    goal = PositionGoal("tip", (0.4, 0.3, 0.1))
+    res = solve(build_problem(fig, [], constraints=[goal]), "fastpath", QUIET)
+    assert res.status.value == "error" and "soft goals and joint limits" in res.message
+    res = solve(build_problem(fig, [goal]), "fastpath", {**QUIET, "max_step": -1.0})
+    assert res.status.value == "error" and "max_step" in res.message
