@@ -69,7 +69,8 @@ def test_solve_position_goal_reaches_a_reachable_target(capsys):
     target, _ = chain3_tip(Q_STAR)
     rc, doc = run(capsys, ["solve", "chain-3", "--goal", f"position:tip:{vec(target)}", "--json"])
     assert rc == 0 and doc["success"] and doc["status"] == "success"
-    assert doc["solver"] == "ipopt" and doc["dof_names"] == ["j0", "j1", "j2"]
+    assert doc["solver"] == "auto" and doc["raw_status"].startswith("fastpath/")  # the default back end
+    assert doc["dof_names"] == ["j0", "j1", "j2"]
     assert doc["goals"][0]["name"] == "position:tip" and doc["goals"][0]["hard"] is False
     assert doc["iterations"] > 0 and doc["solve_time"] > 0 and doc["setup_time"] >= 0
     p, _ = chain3_tip(doc["q"])
@@ -93,7 +94,8 @@ def test_solve_pose_goal_given_as_quaternion(capsys):
 
 def test_hard_goal_and_settings_from_the_command_line(capsys):
     target, _ = chain3_tip(Q_STAR)
-    rc, doc = run(capsys, ["solve", "chain-3", "--goal", f"position:tip:{vec(target)}!", "--set", "tol=1e-9",
+    rc, doc = run(capsys, ["solve", "chain-3", "--goal", f"position:tip:{vec(target)}!", "--solver", "ipopt",
+                           "--set", "tol=1e-9",
                            "--set", "options.mu_strategy=adaptive", "--max-iter", "80", "--json"])
     assert rc == 0 and doc["success"]
     assert doc["goals"][0]["hard"] is True

@@ -130,7 +130,10 @@ def test_more_errors(tmp_path):
     assert "unknown key" in _error(tmp_path, text + "\n[reports]\nx = 1\n")
     msg = _error(tmp_path, text + '\n[starts]\nkinds = ["rest", "lucky"]\n')
     assert "starts.kinds[1]: unknown start kind 'lucky'" in msg and "'random'" in msg
-    msg = _error(tmp_path, text.split("[[solvers]]")[0])
+    path = tmp_path / "no_solvers.toml"
+    path.write_text(text.split("[[solvers]]")[0])
+    assert [s.name for s in load_config(path).solvers] == ["auto"]  # no [[solvers]]: the default back end
+    msg = _error(tmp_path, "solvers = []\n" + text.split("[[solvers]]")[0])
     assert "give at least one [[solvers]] table" in msg
     assert "not valid TOML" in _error(tmp_path, text + "\n[[figures]\n")
     msg = _error(tmp_path, text + '\n[starts]\nkinds = ["given"]\nq = [0, 0]\n')

@@ -66,7 +66,8 @@ class AutoSolver(Solver):
     }
 
     def prepare_key(self, st):
-        return (st["budget"], st["time_limit"], st["restarts"], st["seed"], st["nlp"], _frozen(st["fast_settings"]),
+        # time_limit is left out: the fast path takes it per solve, the NLP route re-prepares per budget
+        return (st["budget"], st["restarts"], st["seed"], st["nlp"], _frozen(st["fast_settings"]),
                 _frozen(st["nlp_settings"]), st["history"], st["max_iter"], st["tol"])
 
     def _plan(self, problem, st) -> tuple[str, str, str, dict]:
@@ -94,17 +95,26 @@ class AutoSolver(Solver):
                                       "time_limit": budget, "history": st["history"]}
 
     def prepare(self, problem, st):
+        return {}  # per budget: (chosen, why, backend, settings, its prepared state)
+
+    def _route(self, problem, prepared: dict, st):
         chosen, why, runner, sub = self._plan(problem, st)
-        cls = get_solver(runner)
-        ok, reason = cls.available()
-        if not ok:
-            raise SolverError(f"solver 'auto': the chosen back end {runner!r} is not available here: {reason}")
-        sub = resolve_settings(cls, sub)
-        backend = cls()
-        return chosen, why, backend, sub, backend.prepare(problem, sub)
+        key = None if runner == "fastpath" else sub["time_limit"]  # IPOPT fixes its wall time when prepared
+        if key not in prepared:
+            cls = get_solver(runner)
+            ok, reason = cls.available()
+            if not ok:
+                raise SolverError(f"solver 'auto': the chosen back end {runner!r} is not available here: {reason}")
+            backend = cls()
+            resolved = resolve_settings(cls, sub)
+            prepared[key] = (chosen, why, backend, resolved, backend.prepare(problem, resolved))
+        chosen, why, backend, resolved, inner = prepared[key]
+        if runner == "fastpath":
+            resolved = {**resolved, "time_limit": sub["time_limit"]}
+        return chosen, why, backend, resolved, inner
 
     def run(self, problem, prepared, q0, p, st, recorder: Recorder) -> RawResult:
-        chosen, why, backend, sub, inner = prepared
+        chosen, why, backend, sub, inner = self._route(problem, prepared, st)
         raw = backend.run(problem, inner, q0, p, sub, recorder)
         st["chosen"] = chosen
         st["chosen_settings"] = sub
