@@ -80,6 +80,10 @@ def micro_timings() -> dict:
         "clip_numpy": _per_call(lambda: np.clip(x, pr.lbx, pr.ubx)),
         "assess": _per_call(lambda: pr.assess(x, p), 500),
     }
+    solve(pr, "fastpath", {"history": False})  # the compiled artefact: built or loaded here
+    out["fastpath_attempt"] = float(np.median([solve(pr, "fastpath", {"history": False, "restarts": False,
+                                                                      "attempt_iter": 10}).solve_time
+                                               for _ in range(200)]))
     st = {"max_iter": 0, "history": False}
     solve(pr, "ipopt", st)
     out["ipopt_zero_iterations"] = float(np.median([solve(pr, "ipopt", st).solve_time for _ in range(50)]))
@@ -100,6 +104,14 @@ def group_of(label: str) -> str:
     return "restarts, 5 ms" if label.startswith("restarts") else "single shot from rest, 5 ms"
 
 
+def _budget(settings: str) -> float:
+    """The wall-clock budget of a restarts entry: the wrapper's ``budget``, else its time_limit
+    (fastpath and auto restart inside one solve within time_limit)."""
+    st = json.loads(settings)
+    return float(st["budget"] if "budget" in st and st.get("time_limit") is None else
+                 min(x for x in (st.get("budget"), st.get("time_limit")) if x is not None))
+
+
 def summary(df: pd.DataFrame) -> pd.DataFrame:
     from nlpik.reports.stats import wilson_interval
 
@@ -116,7 +128,7 @@ def summary(df: pd.DataFrame) -> pd.DataFrame:
             "t_max": float(t.max()), "t_median_solved": float(np.median(t[ok])) if ok.any() else np.nan,
             # over the budget by more than 10 %: deadlines are checked between iterations, so a small
             # overshoot (one iteration) is expected; more means a slow iteration or a preempted process
-            "over_budget": int((t > 1.1 * (BUDGET if single else float(json.loads(g.settings.iloc[0])["budget"]))).sum()),
+            "over_budget": int((t > 1.1 * (BUDGET if single else _budget(g.settings.iloc[0]))).sum()),
             "attempts_median": float(g.attempts.median()) if not single else np.nan,
             "attempts_max": float(g.attempts.max()) if not single else np.nan,
             "iterations_median": float(np.median(its)),
@@ -152,6 +164,7 @@ def micro_md(m: dict) -> str:
         "clip_numpy": "np.clip of q into the limits",
         "assess": "judging a point (FK, errors, violations: Problem.assess)",
         "ipopt_zero_iterations": "one IPOPT call with max_iter = 0 (set-up of a solve, through solve())",
+        "fastpath_attempt": "one fastpath attempt from rest, at most 10 compiled iterations (back end time)",
     }
     lines = ["| piece | time [µs] |", "|---|---:|"]
     lines += [f"| {names[k]} | {1e6 * v:.1f} |" for k, v in m.items()]

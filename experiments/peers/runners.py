@@ -17,6 +17,7 @@ from __future__ import annotations
 import math
 import tempfile
 import time
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -36,6 +37,10 @@ class Runner:
     def setup(self, model) -> None:
         """Load the model (untimed)."""
         self.model = model
+
+    def load(self, targets) -> None:
+        """Take the next target poses (untimed: the caller's representation of a target)."""
+        self.targets = targets
 
     def solve(self, targets, q0, deadline):  # pragma: no cover - abstract
         """(q in nlpik order, iterations)."""
@@ -61,10 +66,13 @@ class PinocchioClik(Runner):
         self.lo, self.hi = self.m.lowerPositionLimit.copy(), self.m.upperPositionLimit.copy()
         self.eps = 0.5 * min(model.tol_pos, model.tol_rot)
 
+    def load(self, targets):
+        self.oMdes = [self.pin.SE3(T[:3, :3], T[:3, 3]) for T in targets]
+
     def solve(self, targets, q0, deadline):
         pin = self.pin
         m, d = self.m, self.d
-        oMdes = [pin.SE3(T[:3, :3], T[:3, 3]) for T in targets]
+        oMdes = self.oMdes
         q = np.zeros(m.nq)
         q[self.idx] = q0
         k = len(self.fids)
@@ -106,13 +114,15 @@ class Pink(Runner):
         self.tasks = [FrameTask(f, position_cost=1.0, orientation_cost=1.0) for f in model.frames]
         self.fids = [self.m.getFrameId(f) for f in model.frames]
 
+    def load(self, targets):
+        for task, T in zip(self.tasks, targets):
+            task.set_target(self.pin.SE3(T[:3, :3], T[:3, 3]))
+
     def solve(self, targets, q0, deadline):
-        pin, pink = self.pin, self.pink
+        pink = self.pink
         q = np.zeros(self.m.nq)
         q[self.idx] = q0
         conf = pink.Configuration(self.m, self.d, q)
-        for task, T in zip(self.tasks, targets):
-            task.set_target(pin.SE3(T[:3, :3], T[:3, 3]))
         it = 0
         for it in range(1, self.it_max + 1):
             if self.model.met(conf.q[self.idx]) or time.perf_counter() > deadline:
@@ -142,13 +152,15 @@ class Mink(Runner):
         self.tasks = [mink.FrameTask(f, "body", position_cost=1.0, orientation_cost=1.0) for f in model.frames]
         self.limits = [mink.ConfigurationLimit(self.m)]
 
+    def load(self, targets):
+        for task, T in zip(self.tasks, targets):
+            task.set_target(self.mink.SE3.from_matrix(T))
+
     def solve(self, targets, q0, deadline):
         mink = self.mink
         q = np.zeros(self.m.nq)
         q[self.adr] = q0
         self.conf.update(q)
-        for task, T in zip(self.tasks, targets):
-            task.set_target(mink.SE3.from_matrix(T))
         it = 0
         for it in range(1, self.it_max + 1):
             if self.model.met(self.conf.q[self.adr]) or time.perf_counter() > deadline:
@@ -170,12 +182,13 @@ class Ikpy(Runner):
         from ikpy.chain import Chain
 
         super().setup(model)
-        with tempfile.TemporaryDirectory() as tmp:
+        with tempfile.TemporaryDirectory() as tmp, warnings.catch_warnings():
+            warnings.simplefilter("ignore")  # ikpy warns that the fixed links are active in its default mask
             path = Path(tmp) / "model.urdf"
             path.write_text(model.urdf)
             chain = Chain.from_urdf_file(str(path), base_elements=["world"], symbolic=False)
         names = [lk.name for lk in chain.links]
-        mask = [lk.joint_type in ("revolute", "prismatic") for lk in chain.links]
+        mask = [n in set(model.joint_names) for n in names]
         with tempfile.TemporaryDirectory() as tmp:
             path = Path(tmp) / "model.urdf"
             path.write_text(model.urdf)
@@ -247,10 +260,12 @@ class CasadiIpopt(Runner):
         self.solver = ca.nlpsol("peers_direct", "ipopt", pr.nlp(), opts)
         self.pr = pr
 
+    def load(self, targets):
+        self.p = self.model.pack(targets)
+
     def solve(self, targets, q0, deadline):
         pr = self.pr
-        p = self.model.pack(targets)
-        sol = self.solver(x0=q0, p=p, lbx=pr.lbx, ubx=pr.ubx, lbg=pr.lbg, ubg=pr.ubg)
+        sol = self.solver(x0=q0, p=self.p, lbx=pr.lbx, ubx=pr.ubx, lbg=pr.lbg, ubg=pr.ubg)
         return np.asarray(sol["x"]).ravel(), int(self.solver.stats().get("iter_count", 0))
 
 
@@ -269,12 +284,15 @@ class Nlpik(Runner):
         self._solve(model.problem, self.solver, st)  # prepare: build or load the compiled artefacts
         self.last = None
 
+    def load(self, targets):
+        self.p = self.model.pack(targets)
+
     def solve(self, targets, q0, deadline):
         remaining = max(deadline - time.perf_counter(), 1e-4)
         st = {"history": False, **self.settings}
         if self.solver != "ipopt":
             st["time_limit"] = remaining
-        res = self._solve(self.model.problem, self.solver, st, q0=q0, p=self.model.pack(targets))
+        res = self._solve(self.model.problem, self.solver, st, q0=q0, p=self.p)
         self.last = res
         return res.q, res.iterations
 

@@ -180,7 +180,7 @@ def test_second_build_loads_from_disk_and_a_changed_structure_misses(cache_dir, 
 
 def test_without_a_compiler_it_runs_in_the_vm_and_says_so_once(cache_dir, monkeypatch):
     monkeypatch.setenv("CC", "nlpik-no-such-compiler")
-    monkeypatch.setattr(cache, "_warned", set())
+    cache.forget_warnings()
     fig = chain(3, axes="zy")
     target = (0.4, 0.3, 0.1)
     pr = build_problem(fig, [PositionGoal("tip", target)])

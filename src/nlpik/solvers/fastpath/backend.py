@@ -101,7 +101,8 @@ class FastPathSolver(Solver):
         "xtol": 1e-14,  # an attempt stalls at a step below this [rad or m]
         "passes": 2,  # 1: project the damped step; 2: re-solve on the face it hits (compiled in)
         "chunk": 10,  # iterations per compiled call (compiled in)
-        "compile": True,  # generate C and build it with the C compiler (False: CasADi's VM)
+        # generate C and build it (cached on disk); "always": whatever its size; False: CasADi's VM
+        "compile": True,
     }
 
     def prepare_key(self, st):
@@ -113,11 +114,13 @@ class FastPathSolver(Solver):
             low = 0 if k == "max_restarts" else 1
             if not (isinstance(v, (int, np.integer)) and not isinstance(v, bool) and v >= low):
                 raise SolverError(f"solver 'fastpath': {k} must be an integer >= {low}; got {v!r}")
+        if st["compile"] not in (True, False, "always"):
+            raise SolverError(f"solver 'fastpath': compile must be true, false or \"always\"; got {st['compile']!r}")
         for k in _POSITIVE:
             v = st[k]
             if not (isinstance(v, (int, float)) and not isinstance(v, bool) and v > 0 and math.isfinite(v)):
                 raise SolverError(f"solver 'fastpath': {k} must be a positive number; got {v!r}")
-        return Prepared(problem, compiled_loop(problem, int(st["passes"]), int(st["chunk"]), bool(st["compile"])))
+        return Prepared(problem, compiled_loop(problem, int(st["passes"]), int(st["chunk"]), st["compile"]))
 
     def run(self, problem, prepared: Prepared, q0, p, st, recorder: Recorder) -> RawResult:
         pr = prepared

@@ -15,6 +15,12 @@ import casadi as ca
 from nlpik.problem.builder import Problem
 from nlpik.solvers.fastpath import cache, certificate, loop, step
 
+#: Steps of more CasADi instructions than this are not compiled unless asked (``compile="always"``):
+#: gcc -O2 took 2 s for the Panda's step (4 k instructions), 21–33 s for the 50-DoF humanoid with
+#: five pose goals (68 k) and 45 s for a chain of 100 (52 k), and more than 12 minutes for a chain of
+#: 1000 (520 k; 19 MB of C).  Above the limit the loop runs in CasADi's virtual machine.
+MAX_COMPILE_INSTRUCTIONS = 100_000
+
 
 @dataclass(frozen=True)
 class CompiledLoop:
@@ -46,10 +52,12 @@ def _key(problem: Problem, passes: int, chunk: int) -> str:
     return cache.artefact_key(res, kinds, src, f"passes={passes}", f"chunk={chunk}")
 
 
-def compiled_loop(problem: Problem, passes: int = 2, chunk: int = 10, compile: bool = True) -> CompiledLoop:
+def compiled_loop(problem: Problem, passes: int = 2, chunk: int = 10, compile: bool | str = True) -> CompiledLoop:
     """The fast path's functions for ``problem`` (see the module docstring).
 
-    ``compile=False`` keeps them in CasADi's virtual machine (no compiler, no cache).
+    ``compile=True`` loads the cached library or builds it when the step has at most
+    :data:`MAX_COMPILE_INSTRUCTIONS` instructions (else the VM, with a warning once);
+    ``"always"`` builds it whatever its size; ``False`` keeps CasADi's virtual machine.
     """
     key = _key(problem, passes, chunk)
     names = ["start", "run_chunk", "run_one"]
@@ -63,7 +71,11 @@ def compiled_loop(problem: Problem, passes: int = 2, chunk: int = 10, compile: b
         _, one = loop.build_loop(init, stp, lay, 1)
         one = ca.Function("run_one", one.mx_in(), one.call(one.mx_in()), ["X", "P"], ["X_next"])
         fns = [start, run, one]
-        if compile:
+        size = stp.n_instructions()
+        if compile is True and size > MAX_COMPILE_INSTRUCTIONS:
+            cache.warn_once(f"its step has {size} instructions, more than the {MAX_COMPILE_INSTRUCTIONS} compiled "
+                            "without asking (gcc takes minutes); set compile = \"always\" to build it once (cached)")
+        elif compile:
             fns, compiled = cache.compile_functions("fastpath", key, fns)
     start, run, one = fns
     n, m = problem.dof, int(problem.residual.shape[0])

@@ -96,7 +96,7 @@ def compile_functions(prefix: str, key: str, functions: list[ca.Function]) -> tu
         return hit, True
     cc = find_compiler()
     if cc is None:
-        _warn_once("no C compiler found ($CC, cc, gcc)")
+        warn_once("no C compiler found ($CC, cc, gcc); install gcc or set $CC for full speed")
         return functions, False
     path = library_path(prefix, key)
     try:
@@ -111,26 +111,31 @@ def compile_functions(prefix: str, key: str, functions: list[ca.Function]) -> tu
             proc = subprocess.run([cc, *FLAGS, "-o", str(out), str(Path(tmp) / (stem + ".c")), "-lm"],
                                   capture_output=True, text=True)
             if proc.returncode != 0:
-                _warn_once(f"{cc} failed ({proc.stderr.strip().splitlines()[-1] if proc.stderr.strip() else proc.returncode})")
+                warn_once(f"{cc} failed ({proc.stderr.strip().splitlines()[-1] if proc.stderr.strip() else proc.returncode})")
                 return functions, False
             part = path.with_name(f".{path.name}.{os.getpid()}.part")
             shutil.copyfile(out, part)
             os.replace(part, path)
     except OSError as exc:
-        _warn_once(f"cannot compile or write {path} ({exc})")
+        warn_once(f"cannot compile or write {path} ({exc})")
         return functions, False
     loaded = load(prefix, key, names)
     if loaded is None:
-        _warn_once(f"cannot load {path}")
+        warn_once(f"cannot load {path}")
         return functions, False
     return loaded, True
 
 
-def _warn_once(why: str) -> None:
+def forget_warnings() -> None:
+    """Let every reason be warned about again (for tests)."""
+    _warned.clear()
+
+
+def warn_once(why: str) -> None:
+    """Say once per process (warning and log) that the fast path runs in the VM, and why."""
     if why in _warned:
         return
     _warned.add(why)
-    msg = (f"nlpik: the compiled fast path runs in CasADi's virtual machine, several times slower: {why}. "
-           "Install a C compiler (gcc) or set $CC for full speed.")
+    msg = f"nlpik: the compiled fast path runs in CasADi's virtual machine, several times slower: {why}."
     log.warning(msg)
     warnings.warn(msg, RuntimeWarning, stacklevel=3)
