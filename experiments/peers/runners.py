@@ -176,7 +176,7 @@ class Ikpy(Runner):
 
     name = "ikpy"
     single_goal_only = True
-    max_dof = 100
+    max_dof = 10  # chain-100: 10–21 s per solve in three probes (all solved), too slow for 200 targets
 
     def setup(self, model):
         from ikpy.chain import Chain

@@ -48,7 +48,7 @@ class CompiledLoop:
 def _key(problem: Problem, passes: int, chunk: int) -> str:
     res = ca.Function("r", [problem.x, problem.p], [problem.residual]).serialize()
     kinds = ",".join(f"{b.goal.kind}{'!' if b.hard else ''}" for b in problem.blocks)
-    src = cache.source_digest(step, loop, certificate, cache)
+    src = cache.source_digest(step, loop, certificate)
     return cache.artefact_key(res, kinds, src, f"passes={passes}", f"chunk={chunk}")
 
 
