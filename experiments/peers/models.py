@@ -44,6 +44,7 @@ class Model:
     joint_names: list[str] = field(init=False)
 
     def __post_init__(self) -> None:
+        """Export the URDF, draw the targets, build nlpik's problem, check the two FKs agree."""
         import pinocchio as pin
 
         self.figure = builtin_figure(self.figure_spec)
@@ -54,12 +55,17 @@ class Model:
         self.idx = np.array([self.pm.joints[self.pm.getJointId(n)].idx_q for n in self.joint_names])
         self.fids = [self.pm.getFrameId(f) for f in self.frames]
         self.lo, self.hi = self.figure.lower, self.figure.upper
-        self.start = np.where(np.isfinite(self.lo) & np.isfinite(self.hi), (self.lo + self.hi) / 2, 0.0)
+        self.start = np.where(
+            np.isfinite(self.lo) & np.isfinite(self.hi), (self.lo + self.hi) / 2, 0.0
+        )
         self.targets, self.q_true = self._targets()
         self.goal_T = None
-        goals = [PoseGoal.from_matrix(f, T) for f, T in zip(self.frames, self.targets[0])]
-        self.problem = build_problem(self.figure, goals,
-                                     tolerances={"position": self.tol_pos, "orientation": self.tol_rot})
+        goals = [
+            PoseGoal.from_matrix(f, T) for f, T in zip(self.frames, self.targets[0], strict=True)
+        ]
+        self.problem = build_problem(
+            self.figure, goals, tolerances={"position": self.tol_pos, "orientation": self.tol_rot}
+        )
         self._check_fk()
 
     def _targets(self):
@@ -73,16 +79,20 @@ class Model:
         return out, qs
 
     def _check_fk(self) -> None:
-        """nlpik's FK and pinocchio's (from the exported URDF) agree: the same kinematics."""
+        """Nlpik's FK and pinocchio's (from the exported URDF) agree: the same kinematics."""
         kin = kinematics(self.figure)
         for q in self.q_true[:5]:
-            for f, T in zip(self.frames, self.fk(q)):
+            for f, T in zip(self.frames, self.fk(q), strict=True):
                 if not np.allclose(T, kin.pose(q, f), atol=1e-9):
-                    raise RuntimeError(f"{self.name}: the URDF's FK differs from nlpik's at frame {f}")
+                    raise RuntimeError(
+                        f"{self.name}: the URDF's FK differs from nlpik's at frame {f}"
+                    )
 
     def pack(self, targets) -> np.ndarray:
-        """nlpik's parameter vector for these target poses."""
-        return self.problem.pack([PoseGoal.from_matrix(f, T) for f, T in zip(self.frames, targets)])
+        """Nlpik's parameter vector for these target poses."""
+        return self.problem.pack(
+            [PoseGoal.from_matrix(f, T) for f, T in zip(self.frames, targets, strict=True)]
+        )
 
     def fk(self, q: np.ndarray) -> list[np.ndarray]:
         """World poses (4×4) of the goal frames at nlpik-ordered joints q, by pinocchio."""
@@ -98,7 +108,7 @@ class Model:
         if q.shape != self.lo.shape or not np.all(np.isfinite(q)):
             return math.inf, math.inf, math.inf
         pe = re = 0.0
-        for T, G in zip(self.fk(q), targets):
+        for T, G in zip(self.fk(q), targets, strict=True):
             pe = max(pe, float(np.linalg.norm(T[:3, 3] - G[:3, 3])))
             re = max(re, _angle(G[:3, :3].T @ T[:3, :3]))
         viol = float(max(0.0, np.max(self.lo - q), np.max(q - self.hi)))
@@ -115,7 +125,9 @@ class Model:
 
 
 def _angle(R: np.ndarray) -> float:
-    s = 0.5 * math.sqrt((R[2, 1] - R[1, 2]) ** 2 + (R[0, 2] - R[2, 0]) ** 2 + (R[1, 0] - R[0, 1]) ** 2)
+    s = 0.5 * math.sqrt(
+        (R[2, 1] - R[1, 2]) ** 2 + (R[0, 2] - R[2, 0]) ** 2 + (R[1, 0] - R[0, 1]) ** 2
+    )
     return math.atan2(s, (R[0, 0] + R[1, 1] + R[2, 2] - 1.0) / 2.0)
 
 

@@ -10,20 +10,40 @@ import pandas as pd
 
 #: The issue's targets: (model, protocol, runner, rate ≥, median ≤ [ms]).
 TARGETS = [
-    ("panda-1e-5", "restarts", "nlpik-auto", 0.999, 0.1, "Panda, restarts within 5 ms, tolerance 1e-5"),
+    (
+        "panda-1e-5",
+        "restarts",
+        "nlpik-auto",
+        0.999,
+        0.1,
+        "Panda, restarts within 5 ms, tolerance 1e-5",
+    ),
     ("panda", "one-start", "nlpik-fastpath-1start", 0.90, 0.5, "Panda, one start, no restarts"),
     ("humanoid", "restarts", "nlpik-auto", 0.95, 3.0, "humanoid (50 DoF), five pose goals, 20 ms"),
     ("chain-100", "one-start", "nlpik-fastpath-1start", 1.0, 0.2, "chain of 100, one start"),
-    ("chain-1000", "one-start", "nlpik-fastpath-1start", 0.0, 2.0, "chain of 1000, pose goal, one start"),
+    (
+        "chain-1000",
+        "one-start",
+        "nlpik-fastpath-1start",
+        0.0,
+        2.0,
+        "chain of 1000, pose goal, one start",
+    ),
 ]
 
 
 def summary(df: pd.DataFrame) -> pd.DataFrame:
     """Solve rate, median and p90 time (failures included) and median iterations per group."""
     g = df.groupby(["model", "protocol", "runner"], sort=False)
-    out = g.agg(n=("success", "size"), solved=("success", "sum"), median_ms=("time", "median"),
-                p90_ms=("time", lambda t: np.percentile(t, 90)), iterations=("iterations", "median"),
-                attempts=("attempts", "median"), setup_s=("setup_time", "first")).reset_index()
+    out = g.agg(
+        n=("success", "size"),
+        solved=("success", "sum"),
+        median_ms=("time", "median"),
+        p90_ms=("time", lambda t: np.percentile(t, 90)),
+        iterations=("iterations", "median"),
+        attempts=("attempts", "median"),
+        setup_s=("setup_time", "first"),
+    ).reset_index()
     out["rate"] = out["solved"] / out["n"]
     out["median_ms"] *= 1e3
     out["p90_ms"] *= 1e3
@@ -43,7 +63,9 @@ def plot(df: pd.DataFrame, path: Path) -> None:
     protocols = ["one-start", "restarts"]
     runners = list(dict.fromkeys(df["runner"]))
     colours = {r: plt.cm.tab10(i % 10) for i, r in enumerate(runners)}
-    fig, axes = plt.subplots(2, len(models), figsize=(3.4 * len(models), 6.4), sharey=True, squeeze=False)
+    fig, axes = plt.subplots(
+        2, len(models), figsize=(3.4 * len(models), 6.4), sharey=True, squeeze=False
+    )
     t = np.geomspace(1e-5, 1.0, 400)
     for j, m in enumerate(models):
         for i, pr in enumerate(protocols):
@@ -55,8 +77,14 @@ def plot(df: pd.DataFrame, path: Path) -> None:
                     continue
                 times = np.sort(s.loc[s.success, "time"].to_numpy())
                 frac = np.searchsorted(times, t, side="right") / len(s)
-                ax.step(t * 1e3, frac, where="post", color=colours[r], lw=2.2 if r.startswith("nlpik") else 1.2,
-                        label=r)
+                ax.step(
+                    t * 1e3,
+                    frac,
+                    where="post",
+                    color=colours[r],
+                    lw=2.2 if r.startswith("nlpik") else 1.2,
+                    label=r,
+                )
             ax.set_xscale("log")
             ax.set_xlim(1e-2, 1e3)
             ax.grid(alpha=0.3)
@@ -66,7 +94,9 @@ def plot(df: pd.DataFrame, path: Path) -> None:
             if j == 0:
                 ax.set_ylabel("solved within t")
     handles = [plt.Line2D([], [], color=colours[r], lw=2) for r in runners]
-    fig.legend(handles, runners, loc="lower center", ncol=min(len(runners), 5), fontsize=8, frameon=False)
+    fig.legend(
+        handles, runners, loc="lower center", ncol=min(len(runners), 5), fontsize=8, frameon=False
+    )
     fig.tight_layout(rect=(0, 0.08, 1, 1))
     fig.savefig(path, dpi=110)
     plt.close(fig)
@@ -90,8 +120,22 @@ def write_report(out: Path) -> None:
         "protocol × library × target); `python experiments/peers/report.py` is not needed — "
         "`run.py --report-only` redraws it.",
         "",
-        "Versions: " + ", ".join(f"{k} {info[k]}" for k in ("casadi", "pin", "pin-pink", "mink", "mujoco", "ikpy",
-                                                             "drake", "daqp", "numpy", "python")),
+        "Versions: "
+        + ", ".join(
+            f"{k} {info[k]}"
+            for k in (
+                "casadi",
+                "pin",
+                "pin-pink",
+                "mink",
+                "mujoco",
+                "ikpy",
+                "drake",
+                "daqp",
+                "numpy",
+                "python",
+            )
+        ),
         "",
         "Protocol (`experiments/peers/models.py`): per model 200 random reachable 6D targets (50 for "
         "chain-1000) from held-out seeds, the same fixed start for everyone (the middle of every joint's "
@@ -115,25 +159,39 @@ def write_report(out: Path) -> None:
             continue
         r = row.iloc[0]
         ok = r.rate >= rate and r.median_ms <= med
-        lines.append(f"| {text}: ≥ {rate:.1%}, median ≤ {med} ms | {int(r.solved)}/{int(r.n)} ({r.rate:.1%}), "
-                     f"median {r.median_ms:.3f} ms (back end {r.backend_median_ms:.3f} ms) | {'yes' if ok else '**no**'} |")
+        lines.append(
+            f"| {text}: ≥ {rate:.1%}, median ≤ {med} ms | {int(r.solved)}/{int(r.n)} ({r.rate:.1%}), "
+            f"median {r.median_ms:.3f} ms (back end {r.backend_median_ms:.3f} ms) | {'yes' if ok else '**no**'} |"
+        )
     ip = df[(df.protocol == "one-start") & df.runner.isin(["nlpik-ipopt", "casadi-ipopt"])]
     if not ip.empty:
-        lines += ["", "IPOPT through nlpik against IPOPT called directly on the same NLP (one start, same "
-                  "options, pairwise per target, median of the ratio of wall times):", ""]
+        lines += [
+            "",
+            "IPOPT through nlpik against IPOPT called directly on the same NLP (one start, same "
+            "options, pairwise per target, median of the ratio of wall times):",
+            "",
+        ]
         for m, g in ip.groupby("model", sort=False):
             a = g[g.runner == "nlpik-ipopt"].set_index("target")["time"]
             b = g[g.runner == "casadi-ipopt"].set_index("target")["time"]
             ratio = (a / b).dropna()
-            lines.append(f"- {m}: nlpik / direct = {ratio.median():.3f} (median over {ratio.size} targets; "
-                         f"medians {a.median() * 1e3:.2f} ms and {b.median() * 1e3:.2f} ms)")
-    lines += ["", "## Every library, every model", "",
-              "| model | protocol | library | solved | median [ms] | p90 [ms] | iterations | attempts | setup [s] |",
-              "|---|---|---|---|---:|---:|---:|---:|---:|"]
+            lines.append(
+                f"- {m}: nlpik / direct = {ratio.median():.3f} (median over {ratio.size} targets; "
+                f"medians {a.median() * 1e3:.2f} ms and {b.median() * 1e3:.2f} ms)"
+            )
+    lines += [
+        "",
+        "## Every library, every model",
+        "",
+        "| model | protocol | library | solved | median [ms] | p90 [ms] | iterations | attempts | setup [s] |",
+        "|---|---|---|---|---:|---:|---:|---:|---:|",
+    ]
     for r in s.itertuples():
         name = f"**{r.runner}**" if r.runner.startswith("nlpik") else r.runner
-        lines.append(f"| {r.model} | {r.protocol} | {name} | {int(r.solved)}/{int(r.n)} ({r.rate:.1%}) | "
-                     f"{r.median_ms:.3f} | {r.p90_ms:.3f} | {r.iterations:.0f} | {r.attempts:.0f} | {r.setup_s:.2f} |")
+        lines.append(
+            f"| {r.model} | {r.protocol} | {name} | {int(r.solved)}/{int(r.n)} ({r.rate:.1%}) | "
+            f"{r.median_ms:.3f} | {r.p90_ms:.3f} | {r.iterations:.0f} | {r.attempts:.0f} | {r.setup_s:.2f} |"
+        )
     (out / "README.md").write_text("\n".join(lines) + "\n")
 
 

@@ -1,5 +1,6 @@
-"""The race: nlpik and the peer IK libraries on the same models, targets, start, caps and success
-test, side by side in one run.
+"""The race: nlpik and the peer IK libraries side by side in one run.
+
+Same models, targets, start, caps and success test for every library.
 
     pip install -e '.[peers]'                 # ikpy, pinocchio, pink, mink (+ mujoco, daqp), drake
     python experiments/peers/run.py           # all models, 200 targets each (chain-1000: 50)
@@ -44,12 +45,30 @@ OUT = ROOT / "reports" / "peers"
 #: Runners that are not run on a model of more DoF (their solve cannot be interrupted and takes
 #: seconds to minutes there: IPOPT's exact-Hessian setup, SNOPT's dense problem, ikpy's scipy).
 MAX_DOF = {"drake": 100, "casadi-ipopt": 100, "nlpik-ipopt": 100}
-ONE_START = ("nlpik-fastpath-1start", "nlpik-ipopt", "casadi-ipopt", "pinocchio-clik", "pink", "mink", "ikpy",
-             "drake")
-RESTARTS = ("nlpik-auto", "nlpik-ipopt", "casadi-ipopt", "pinocchio-clik", "pink", "mink", "ikpy", "drake")
+ONE_START = (
+    "nlpik-fastpath-1start",
+    "nlpik-ipopt",
+    "casadi-ipopt",
+    "pinocchio-clik",
+    "pink",
+    "mink",
+    "ikpy",
+    "drake",
+)
+RESTARTS = (
+    "nlpik-auto",
+    "nlpik-ipopt",
+    "casadi-ipopt",
+    "pinocchio-clik",
+    "pink",
+    "mink",
+    "ikpy",
+    "drake",
+)
 
 
 def one_target(model, runner, protocol: str, k: int) -> dict:
+    """Solve target ``k`` of ``model`` with ``runner`` under ``protocol``: one result row."""
     targets = model.targets[k]
     model.goal_T = targets
     rng = np.random.default_rng(1000 + k)
@@ -62,19 +81,45 @@ def one_target(model, runner, protocol: str, k: int) -> dict:
         runner.settings = {"time_limit": budget}
     q0 = model.start
     ok = False
+    error = ""
     while True:
-        q, it = runner.solve(targets, q0, deadline)
+        try:
+            q, it = runner.solve(targets, q0, deadline)
+        except Exception as exc:  # noqa: BLE001 - a library that raises fails this attempt (pink's infeasible QP)
+            q, it, error = (
+                np.full(model.figure.dof, np.nan),
+                0,
+                f"{type(exc).__name__}: {exc}"[:200],
+            )
         attempts += 1
         iters += int(it)
         ok = model.check(q, targets)
-        if ok or protocol == "one-start" or runner.name == "nlpik-auto" or time.perf_counter() > deadline:
+        if (
+            ok
+            or protocol == "one-start"
+            or runner.name == "nlpik-auto"
+            or time.perf_counter() > deadline
+        ):
             break
         q0 = model.figure.random_q(rng)
     elapsed = time.perf_counter() - t0
     pe, re, viol = model.errors(q, targets)
-    row = {"model": model.name, "protocol": protocol, "runner": runner.name, "target": k, "success": bool(ok),
-           "time": elapsed, "iterations": iters, "attempts": attempts, "position_error": pe,
-           "rotation_error": re, "limit_violation": viol, "dof": model.figure.dof, "goals": len(model.frames)}
+    row = {
+        "model": model.name,
+        "protocol": protocol,
+        "runner": runner.name,
+        "target": k,
+        "success": bool(ok),
+        "time": elapsed,
+        "iterations": iters,
+        "attempts": attempts,
+        "position_error": pe,
+        "rotation_error": re,
+        "limit_violation": viol,
+        "dof": model.figure.dof,
+        "goals": len(model.frames),
+        "error": error,
+    }
     last = getattr(runner, "last", None)
     if last is not None:
         row["backend_time"] = last.solve_time
@@ -85,6 +130,8 @@ def one_target(model, runner, protocol: str, k: int) -> dict:
 
 
 def machine() -> dict:
+    """Commit, CPU, load and library versions of this run."""
+
     def out(cmd):
         try:
             return subprocess.run(cmd, capture_output=True, text=True, cwd=ROOT).stdout.strip()
@@ -93,26 +140,52 @@ def machine() -> dict:
 
     import casadi
 
-    cpu = next((ln.split(":", 1)[1].strip() for ln in Path("/proc/cpuinfo").read_text().splitlines()
-                if ln.startswith("model name")), platform.processor())
-    versions = {"casadi": casadi.__version__, "numpy": np.__version__, "python": platform.python_version()}
-    for mod, dist in (("pinocchio", "pin"), ("pink", "pin-pink"), ("mink", "mink"), ("mujoco", "mujoco"),
-                      ("ikpy", "ikpy"), ("pydrake", "drake"), ("daqp", "daqp")):
+    cpu = next(
+        (
+            ln.split(":", 1)[1].strip()
+            for ln in Path("/proc/cpuinfo").read_text().splitlines()
+            if ln.startswith("model name")
+        ),
+        platform.processor(),
+    )
+    versions = {
+        "casadi": casadi.__version__,
+        "numpy": np.__version__,
+        "python": platform.python_version(),
+    }
+    for _mod, dist in (
+        ("pinocchio", "pin"),
+        ("pink", "pin-pink"),
+        ("mink", "mink"),
+        ("mujoco", "mujoco"),
+        ("ikpy", "ikpy"),
+        ("pydrake", "drake"),
+        ("daqp", "daqp"),
+    ):
         try:
             from importlib.metadata import version
 
             versions[dist] = version(dist)
         except Exception:  # noqa: BLE001
             versions[dist] = "absent"
-    return {"commit": out(["git", "rev-parse", "HEAD"]), "dirty": bool(out(["git", "status", "--porcelain", "-uno"])),
-            "cpu": cpu, "nproc": os.cpu_count(), "load_before": os.getloadavg()[0], "date": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()),
-            **versions}
+    return {
+        "commit": out(["git", "rev-parse", "HEAD"]),
+        "dirty": bool(out(["git", "status", "--porcelain", "-uno"])),
+        "cpu": cpu,
+        "nproc": os.cpu_count(),
+        "load_before": os.getloadavg()[0],
+        "date": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()),
+        **versions,
+    }
 
 
 def main(argv=None) -> int:
+    """Run the race (or redraw its report) and write reports/peers."""
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="20 targets per model")
-    ap.add_argument("--report-only", action="store_true", help="redraw from reports/peers/results.csv")
+    ap.add_argument(
+        "--report-only", action="store_true", help="redraw from reports/peers/results.csv"
+    )
     ap.add_argument("--models", nargs="*", help="only these models")
     ap.add_argument("--runners", nargs="*", help="only these runners")
     args = ap.parse_args(argv)
@@ -124,6 +197,7 @@ def main(argv=None) -> int:
     rows = []
     t_run = time.perf_counter()
     for model in models(args.quick, args.models):
+        chosen = []
         for runner in runners():
             if args.runners and runner.name not in args.runners:
                 continue
@@ -131,18 +205,23 @@ def main(argv=None) -> int:
                 continue
             t = time.perf_counter()
             runner.setup(model)
-            setup = time.perf_counter() - t
-            for protocol, members in (("one-start", ONE_START), ("restarts", RESTARTS)):
-                if runner.name not in members:
-                    continue
-                print(f"{model.name:11s} {protocol:9s} {runner.name:22s}", end=" ", flush=True)
-                got = [one_target(model, runner, protocol, k) for k in range(len(model.targets))]
-                for r in got:
-                    r["setup_time"] = setup
-                rows += got
-                ok = sum(r["success"] for r in got)
-                med = np.median([r["time"] for r in got]) * 1e3
-                print(f"{ok}/{len(got)}  median {med:.3f} ms", flush=True)
+            chosen.append((runner, time.perf_counter() - t))
+        for protocol, members in (("one-start", ONE_START), ("restarts", RESTARTS)):
+            group = [(r, s) for r, s in chosen if r.name in members]
+            # interleaved: every library on target k before any on target k + 1, so that a change
+            # of load on the shared machine hits all of them alike
+            got: dict[str, list[dict]] = {r.name: [] for r, _ in group}
+            for k in range(len(model.targets)):
+                for runner, setup in group:
+                    row = one_target(model, runner, protocol, k)
+                    row["setup_time"] = setup
+                    got[runner.name].append(row)
+            for name, rs in got.items():
+                rows += rs
+                ok = sum(r["success"] for r in rs)
+                med = np.median([r["time"] for r in rs]) * 1e3
+                print(f"{model.name:11s} {protocol:9s} {name:22s} {ok}/{len(rs)}  median {med:.3f} ms",
+                      flush=True)
     info["load_after"] = os.getloadavg()[0]
     info["run_seconds"] = time.perf_counter() - t_run
     df = pd.DataFrame(rows)

@@ -21,8 +21,10 @@ from nlpik.figure.figure import Figure
 from nlpik.spatial.quaternion import quat_to_matrix
 
 ROOT = "world"
-INERTIAL = ('<inertial><mass value="0.1"/><origin xyz="0 0 0"/>'
-            '<inertia ixx="1e-3" iyy="1e-3" izz="1e-3" ixy="0" ixz="0" iyz="0"/></inertial>')
+INERTIAL = (
+    '<inertial><mass value="0.1"/><origin xyz="0 0 0"/>'
+    '<inertia ixx="1e-3" iyy="1e-3" izz="1e-3" ixy="0" ixz="0" iyz="0"/></inertial>'
+)
 
 
 def rpy(R: np.ndarray) -> tuple[float, float, float]:
@@ -39,8 +41,12 @@ def _origin(xyz, quat) -> str:
 
 
 def _joint(name, kind, parent, child, origin, axis=None, lo=None, hi=None) -> str:
-    out = [f"<joint name={quoteattr(name)} type=\"{kind}\">", f"<parent link={quoteattr(parent)}/>",
-           f"<child link={quoteattr(child)}/>", origin]
+    out = [
+        f'<joint name={quoteattr(name)} type="{kind}">',
+        f"<parent link={quoteattr(parent)}/>",
+        f"<child link={quoteattr(child)}/>",
+        origin,
+    ]
     if axis is not None:
         out.append('<axis xyz="{} {} {}"/>'.format(*(repr(float(a)) for a in axis)))
         out.append(f'<limit lower="{lo!r}" upper="{hi!r}" effort="100" velocity="10"/>')
@@ -69,8 +75,18 @@ def export(figure: Figure) -> tuple[str, list[str]]:
             if not (math.isfinite(lo) and math.isfinite(hi)):
                 lo, hi = -math.pi, math.pi  # URDF continuous joints are (cos, sin) in pinocchio
             links.append(child)
-            joints.append(_joint(jname, j.type, parent, child, origin if i == 0 else _origin((0, 0, 0), identity),
-                                 axis, lo, hi))
+            joints.append(
+                _joint(
+                    jname,
+                    j.type,
+                    parent,
+                    child,
+                    origin if i == 0 else _origin((0, 0, 0), identity),
+                    axis,
+                    lo,
+                    hi,
+                )
+            )
             names.append(jname)
             parent = child
         link_of[j.name] = j.name
@@ -80,9 +96,13 @@ def export(figure: Figure) -> tuple[str, list[str]]:
         parent = ROOT if s.parent is None else link_of[s.parent]
         links.append(s.name)
         joints.append(_joint(f"{s.name}__site", "fixed", parent, s.name, _origin(s.xyz, s.quat)))
-    body = [f'<robot name={quoteattr(figure.name)}>',
-            '<mujoco><compiler fusestatic="false" discardvisual="true" balanceinertia="true"/></mujoco>']
-    body += [f"<link name={quoteattr(name)}>{INERTIAL if name != ROOT else ''}</link>" for name in links]
+    body = [
+        f"<robot name={quoteattr(figure.name)}>",
+        '<mujoco><compiler fusestatic="false" discardvisual="true" balanceinertia="true"/></mujoco>',
+    ]
+    body += [
+        f"<link name={quoteattr(name)}>{INERTIAL if name != ROOT else ''}</link>" for name in links
+    ]
     body += joints
     body.append("</robot>")
     return "\n".join(body) + "\n", names

@@ -1,5 +1,6 @@
 """``auto``: what it chooses, that the choice is recorded, that the result is right (FK
-recomputed here) and that ``time_limit`` bounds the whole solve."""
+recomputed here) and that ``time_limit`` bounds the whole solve.
+"""
 
 from __future__ import annotations
 

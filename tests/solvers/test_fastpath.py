@@ -41,7 +41,9 @@ def cache_dir(tmp_path, monkeypatch):
 def planar_tip(theta: np.ndarray, link: float = 0.5) -> np.ndarray:
     """Tip of the planar two-link chain (links ``link`` along x, joints about z), written here."""
     a, b = theta
-    return np.array([link * (math.cos(a) + math.cos(a + b)), link * (math.sin(a) + math.sin(a + b)), 0.0])
+    return np.array(
+        [link * (math.cos(a) + math.cos(a + b)), link * (math.sin(a) + math.sin(a + b)), 0.0]
+    )
 
 
 def test_planar_two_link_matches_the_closed_form():
@@ -56,7 +58,9 @@ def test_planar_two_link_matches_the_closed_form():
         d = np.linalg.norm(target[:2])
         # law of cosines: cos θ₂ = (d² − 2·0.25) / (2·0.25); θ₁ = atan2(y, x) − θ₂/2
         th2 = math.acos((d * d - 0.5) / 0.5)
-        closed = [np.array([math.atan2(target[1], target[0]) - s * th2 / 2, s * th2]) for s in (1, -1)]
+        closed = [
+            np.array([math.atan2(target[1], target[0]) - s * th2 / 2, s * th2]) for s in (1, -1)
+        ]
         err = min(np.linalg.norm(np.angle(np.exp(1j * (res.q - c)))) for c in closed)
         assert err < 1e-7
         assert np.linalg.norm(planar_tip(res.q) - target) <= 1e-9
@@ -67,7 +71,9 @@ def test_start_on_a_limit_is_released():
     fig = chain(2, axes="z", limit=1.5)
     target = planar_tip(np.array([0.2, 1.2]))
     pr = build_problem(fig, [PositionGoal("tip", tuple(target))], tolerances={"position": 1e-8})
-    res = solve(pr, "fastpath", {**QUIET, "restarts": False, "attempt_iter": 100}, q0=np.array([0.0, -1.5]))
+    res = solve(
+        pr, "fastpath", {**QUIET, "restarts": False, "attempt_iter": 100}, q0=np.array([0.0, -1.5])
+    )
     assert res.success, res.message
     assert np.linalg.norm(planar_tip(res.q) - target) <= 1e-8
 
@@ -78,12 +84,17 @@ def test_bound_active_solution_satisfies_kkt():
     fig = chain(2, axes="z", limit=0.5)
     target = np.array([0.55, 0.15, 0.0])
     pr = build_problem(fig, [PositionGoal("tip", tuple(target))])
-    res = solve(pr, "fastpath", {**QUIET, "restarts": False, "attempt_iter": 200}, q0=np.array([0.1, 0.1]))
+    res = solve(
+        pr, "fastpath", {**QUIET, "restarts": False, "attempt_iter": 200}, q0=np.array([0.1, 0.1])
+    )
     assert not res.success
     q = res.q
     assert abs(q[1]) == pytest.approx(0.5, abs=1e-12)
     assert q[0] == pytest.approx(math.atan2(target[1], target[0]) - q[1] / 2, abs=1e-6)
-    f = lambda th: float(np.sum((planar_tip(th) - target) ** 2))
+
+    def f(th):
+        return float(np.sum((planar_tip(th) - target) ** 2))
+
     g = central_gradient(f, q)
     assert abs(g[0]) < 1e-6  # free coordinate: stationary
     # on the upper limit the gradient points up (descent would leave the box), on the lower one down
@@ -98,18 +109,25 @@ def _step_problem():
 
 def _one_step(pr, q, lo, hi, lam):
     init, stp, lay = step.build_step(pr, passes=1)
-    opts = dict(lam0=lam, lam_up=4.0, lam_down=1.0, lam_min=lam, lam_max=1e30, max_step=1e9, xtol=0.0)
-    P = np.concatenate([pr.p0, lo, hi, [1e-12] * len(certificate.MEASURES), [opts[k] for k in step.OPTIONS]])
+    opts = dict(
+        lam0=lam, lam_up=4.0, lam_down=1.0, lam_min=lam, lam_max=1e30, max_step=1e9, xtol=0.0
+    )
+    P = np.concatenate(
+        [pr.p0, lo, hi, [1e-12] * len(certificate.MEASURES), [opts[k] for k in step.OPTIONS]]
+    )
     X0 = np.asarray(init(q, P)).ravel()
     X1 = np.asarray(stp(X0, P)).ravel()
-    return X1[:pr.dof]
+    return X1[: pr.dof]
 
 
 def test_step_is_the_damped_gauss_newton_step_of_a_finite_difference_jacobian():
     pr, q_star = _step_problem()
     rfun = ca.Function("r", [pr.x, pr.p], [pr.residual])
     q = q_star + np.array([0.05, -0.04, 0.03, 0.05])  # near the solution: the step is accepted
-    r = lambda th: np.asarray(rfun(th, pr.p0)).ravel()
+
+    def r(th):
+        return np.asarray(rfun(th, pr.p0)).ravel()
+
     J = central_jacobian(r, q)
     lam = 1e-3
     lo, hi = np.full(4, -3.0), np.full(4, 3.0)
@@ -136,7 +154,9 @@ def test_certificate_implies_the_judges_tolerances():
     tol = {"position": 1e-4, "orientation": 1e-3}
     pr = build_problem(fig, goals, tolerances=tol)
     r_sym, tol_sym = ca.SX.sym("r", pr.residual.shape[0]), ca.SX.sym("tol", 4)
-    cert = ca.Function("c", [r_sym, pr.p, tol_sym], [certificate.certificate(pr, r_sym, pr.p, tol_sym)])
+    cert = ca.Function(
+        "c", [r_sym, pr.p, tol_sym], [certificate.certificate(pr, r_sym, pr.p, tol_sym)]
+    )
     rfun = ca.Function("r", [pr.x, pr.p], [pr.residual])
     tolv = [pr.tolerances[m] for m in certificate.MEASURES]
     kin = kinematics(fig)
@@ -148,7 +168,9 @@ def test_certificate_implies_the_judges_tolerances():
         ok = bool(cert(rfun(q, pr.p0), pr.p0, tolv))
         T = kin.pose(q, "panda_hand_tcp")
         pos = np.linalg.norm(T[:3, 3] - T_goal[:3, 3])
-        ang = (Rotation.from_matrix(T_goal[:3, :3]).inv() * Rotation.from_matrix(T[:3, :3])).magnitude()
+        ang = (
+            Rotation.from_matrix(T_goal[:3, :3]).inv() * Rotation.from_matrix(T[:3, :3])
+        ).magnitude()
         if ok:
             certified += 1
             assert pos <= tol["position"] and ang <= tol["orientation"]
@@ -163,7 +185,9 @@ def test_second_build_loads_from_disk_and_a_changed_structure_misses(cache_dir, 
     files = sorted(cache_dir.glob("*.so"))
     assert len(files) == 1
     # a second build of the same structure (new problem object, other targets) compiles nothing
-    monkeypatch.setattr(step, "build_step", lambda *a, **k: pytest.fail("rebuilt a cached artefact"))
+    monkeypatch.setattr(
+        step, "build_step", lambda *a, **k: pytest.fail("rebuilt a cached artefact")
+    )
     pr2 = build_problem(fig, [PositionGoal("tip", (0.1, 0.4, 0.2))])
     again = build.compiled_loop(pr2)
     assert again.compiled and again.key == first.key
@@ -184,7 +208,7 @@ def test_without_a_compiler_it_runs_in_the_vm_and_says_so_once(cache_dir, monkey
     fig = chain(3, axes="zy")
     target = (0.4, 0.3, 0.1)
     pr = build_problem(fig, [PositionGoal("tip", target)])
-    with pytest.warns(RuntimeWarning, match="virtual machine"):
+    with pytest.warns(RuntimeWarning, match="CasADi's VM"):
         res = solve(pr, "fastpath", QUIET)
     assert res.success and "CasADi VM" in res.message
     tip = kinematics(fig).pose(res.q, "tip")[:3, 3]

@@ -52,7 +52,10 @@ class AutoSolver(Solver):
     """Picks and configures a back end per problem: the compiled fast path or an NLP solver."""
 
     name = "auto"
-    description = "default: compiled fast path (soft goals + limits) or IPOPT (hard goals, linear rows), with restarts"
+    description = (
+        "default: compiled fast path (soft goals + limits) or IPOPT (hard goals, linear rows), "
+        "with restarts"
+    )
     family = "wrapper"
     handles_constraints = True
     settings: ClassVar[dict[str, Any]] = {
@@ -66,9 +69,20 @@ class AutoSolver(Solver):
     }
 
     def prepare_key(self, st):
-        # time_limit is left out: the fast path takes it per solve, the NLP route re-prepares per budget
-        return (st["budget"], st["restarts"], st["seed"], st["nlp"], _frozen(st["fast_settings"]),
-                _frozen(st["nlp_settings"]), st["history"], st["max_iter"], st["tol"])
+        """Settings that change what is prepared (time_limit is taken per solve)."""
+        # time_limit is left out: the fast path takes it per solve, the NLP route re-prepares
+        # per budget
+        return (
+            st["budget"],
+            st["restarts"],
+            st["seed"],
+            st["nlp"],
+            _frozen(st["fast_settings"]),
+            _frozen(st["nlp_settings"]),
+            st["history"],
+            st["max_iter"],
+            st["tol"],
+        )
 
     def _plan(self, problem, st) -> tuple[str, str, str, dict]:
         """(chosen name, why, back end to run, its settings)."""
@@ -76,35 +90,61 @@ class AutoSolver(Solver):
             raise SolverError(f"solver 'auto': nlp must be one of {NLP_CHOICES}; got {st['nlp']!r}")
         for key in ("fast_settings", "nlp_settings"):
             if not isinstance(st[key], dict):
-                raise SolverError(f"solver 'auto': {key} must be a table of settings; got {type(st[key]).__name__}")
+                raise SolverError(
+                    f"solver 'auto': {key} must be a table of settings; "
+                    f"got {type(st[key]).__name__}"
+                )
         if not (isinstance(st["budget"], (int, float)) and st["budget"] > 0):
-            raise SolverError(f"solver 'auto': budget must be a positive number of seconds; got {st['budget']!r}")
+            raise SolverError(
+                f"solver 'auto': budget must be a positive number of seconds; got {st['budget']!r}"
+            )
         budget = float(st["budget"] if st["time_limit"] is None else st["time_limit"])
         route, why = choose(problem)
         common = {"history": st["history"], "max_iter": st["max_iter"]}
         if route == "fastpath":
-            sub = {**common, "restarts": st["restarts"], "seed": st["seed"], **st["fast_settings"],
-                   "time_limit": budget}
+            sub = {
+                **common,
+                "restarts": st["restarts"],
+                "seed": st["seed"],
+                **st["fast_settings"],
+                "time_limit": budget,
+            }
             return "fastpath", why, "fastpath", sub
         nlp = st["nlp"]
         inner = {"tol": st["tol"], **st["nlp_settings"]}
         if not st["restarts"]:
             return nlp, why, nlp, {**inner, "history": st["history"], "time_limit": budget}
         inner.setdefault("max_iter", 200)
-        return nlp, why, "restarts", {"inner": nlp, "inner_settings": inner, "budget": budget, "seed": st["seed"],
-                                      "time_limit": budget, "history": st["history"]}
+        return (
+            nlp,
+            why,
+            "restarts",
+            {
+                "inner": nlp,
+                "inner_settings": inner,
+                "budget": budget,
+                "seed": st["seed"],
+                "time_limit": budget,
+                "history": st["history"],
+            },
+        )
 
     def prepare(self, problem, st):
+        """An empty per-budget store; the route is prepared on first use."""
         return {}  # per budget: (chosen, why, backend, settings, its prepared state)
 
     def _route(self, problem, prepared: dict, st):
         chosen, why, runner, sub = self._plan(problem, st)
-        key = None if runner == "fastpath" else sub["time_limit"]  # IPOPT fixes its wall time when prepared
+        key = (
+            None if runner == "fastpath" else sub["time_limit"]
+        )  # IPOPT fixes its wall time when prepared
         if key not in prepared:
             cls = get_solver(runner)
             ok, reason = cls.available()
             if not ok:
-                raise SolverError(f"solver 'auto': the chosen back end {runner!r} is not available here: {reason}")
+                raise SolverError(
+                    f"solver 'auto': the chosen back end {runner!r} is not available here: {reason}"
+                )
             backend = cls()
             resolved = resolve_settings(cls, sub)
             prepared[key] = (chosen, why, backend, resolved, backend.prepare(problem, resolved))
@@ -114,6 +154,7 @@ class AutoSolver(Solver):
         return chosen, why, backend, resolved, inner
 
     def run(self, problem, prepared, q0, p, st, recorder: Recorder) -> RawResult:
+        """Run the chosen back end; record the choice in the result."""
         chosen, why, backend, sub, inner = self._route(problem, prepared, st)
         raw = backend.run(problem, inner, q0, p, sub, recorder)
         st["chosen"] = chosen

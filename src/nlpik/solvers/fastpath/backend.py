@@ -1,5 +1,7 @@
-"""``fastpath``: the compiled Levenberg–Marquardt loop with the joint limits as an active set,
-early exit on a residual certificate of success, and seeded random restarts within the budget.
+"""``fastpath``: compiled Levenberg–Marquardt with active-set limits, certified exit, restarts.
+
+The compiled loop keeps the joint limits as an active set, exits early on a residual certificate
+of success, and restarts from seeded random joints within the budget.
 
 One solve: the first attempt starts at q0, the next ones at seeded uniform random joint vectors
 within the limits (unlimited axes ±π, :meth:`~nlpik.figure.figure.Figure.random_q`; drawn once
@@ -41,14 +43,15 @@ class Prepared:
     """The compiled loop of one problem with its call buffers (reused by every solve)."""
 
     def __init__(self, problem, loop: CompiledLoop) -> None:
+        """Bind the buffers."""
         self.loop = loop
         self.problem = problem
         self.P = np.zeros(loop.n_par)
         n = loop.n
-        self.P[loop.n_p:loop.n_p + n] = problem.lbx
-        self.P[loop.n_p + n:loop.n_p + 2 * n] = problem.ubx
+        self.P[loop.n_p : loop.n_p + n] = problem.lbx
+        self.P[loop.n_p + n : loop.n_p + 2 * n] = problem.ubx
         t0 = loop.n_p + 2 * n
-        self.P[t0:t0 + len(MEASURES)] = [problem.tolerances.get(k, math.inf) for k in MEASURES]
+        self.P[t0 : t0 + len(MEASURES)] = [problem.tolerances.get(k, math.inf) for k in MEASURES]
         self.opt = slice(t0 + len(MEASURES), t0 + len(MEASURES) + len(OPTIONS))
         self.q0 = np.zeros(n)
         self.A, self.B = np.zeros(loop.n_x), np.zeros(loop.n_x)
@@ -58,6 +61,17 @@ class Prepared:
         self.one_ab = self._bind(loop.one, self.A, self.B)
         self.one_ba = self._bind(loop.one, self.B, self.A)
         self.starts: dict[int, np.ndarray] = {}
+        # where the orientation scales (c_x, c_y) of the soft pose and orientation goals sit in p
+        at = {"pose": (10, 11), "orientation": (7, 8)}
+        self.scales = np.array(
+            [
+                b.p_slice.start + i
+                for b in problem.blocks
+                if not b.hard
+                for i in at.get(b.goal.kind, ())
+            ],
+            dtype=int,
+        )
 
     def _bind(self, fn, x_in: np.ndarray, x_out: np.ndarray):
         buf, ev = fn.buffer()
@@ -82,8 +96,11 @@ class FastPathSolver(Solver):
     """Compiled Levenberg–Marquardt with active-set limits, certified early exit and restarts."""
 
     name = "fastpath"
-    description = ("compiled Levenberg-Marquardt (generated C, cached on disk), joint limits as an active set, "
-                   "random restarts within time_limit")
+    description = (
+        "compiled Levenberg-Marquardt (generated C, cached on disk), joint limits as an active "
+        "set, "
+        "random restarts within time_limit"
+    )
     family = "compiled"
     handles_constraints = False
     settings: ClassVar[dict[str, Any]] = {
@@ -99,6 +116,9 @@ class FastPathSolver(Solver):
         "lam_max": 1e8,  # an attempt stalls when λ exceeds this
         "max_step": 1.0,  # cap on ‖Δθ‖∞ per step [rad or m]
         "xtol": 1e-14,  # an attempt stalls at a step below this [rad or m]
+        # continuation: each attempt first runs with the orientation scales of pose and orientation
+        # goals times this (position first), then, if that stalls uncertified, with the goals' own
+        "orientation_first": 0.5,
         "passes": 2,  # 1: project the damped step; 2: re-solve on the face it hits (compiled in)
         "chunk": 10,  # iterations per compiled call (compiled in)
         # generate C and build it (cached on disk); "always": whatever its size; False: CasADi's VM
@@ -106,27 +126,43 @@ class FastPathSolver(Solver):
     }
 
     def prepare_key(self, st):
+        """Settings that change the compiled artefact (its cache key)."""
         return (st["passes"], st["chunk"], st["compile"])
 
     def prepare(self, problem, st):
+        """Check the settings and build or load the compiled loop (setup time)."""
         for k in ("passes", "chunk", "attempt_iter", "max_restarts"):
             v = st[k]
             low = 0 if k == "max_restarts" else 1
             if not (isinstance(v, (int, np.integer)) and not isinstance(v, bool) and v >= low):
                 raise SolverError(f"solver 'fastpath': {k} must be an integer >= {low}; got {v!r}")
         if st["compile"] not in (True, False, "always"):
-            raise SolverError(f"solver 'fastpath': compile must be true, false or \"always\"; got {st['compile']!r}")
+            raise SolverError(
+                "solver 'fastpath': compile must be true, false or \"always\"; "
+                f"got {st['compile']!r}"
+            )
+        w = st["orientation_first"]
+        if not (isinstance(w, (int, float)) and not isinstance(w, bool) and 0 < w <= 1):
+            raise SolverError(f"solver 'fastpath': orientation_first must be in (0, 1]; got {w!r}")
         for k in _POSITIVE:
             v = st[k]
-            if not (isinstance(v, (int, float)) and not isinstance(v, bool) and v > 0 and math.isfinite(v)):
+            if not (
+                isinstance(v, (int, float))
+                and not isinstance(v, bool)
+                and v > 0
+                and math.isfinite(v)
+            ):
                 raise SolverError(f"solver 'fastpath': {k} must be a positive number; got {v!r}")
-        return Prepared(problem, compiled_loop(problem, int(st["passes"]), int(st["chunk"]), st["compile"]))
+        return Prepared(
+            problem, compiled_loop(problem, int(st["passes"]), int(st["chunk"]), st["compile"])
+        )
 
     def run(self, problem, prepared: Prepared, q0, p, st, recorder: Recorder) -> RawResult:
+        """Run the attempts within the budget; return the best point."""
         pr = prepared
         loop = pr.loop
         P = pr.P
-        P[:loop.n_p] = p
+        P[: loop.n_p] = p
         P[pr.opt] = [st[k] for k in OPTIONS]
         t0 = recorder.t0
         tl = st["time_limit"]
@@ -142,6 +178,9 @@ class FastPathSolver(Solver):
         iterations = attempts = 0
         reason = "max_restarts"
         clock = time.perf_counter
+        weight = float(st["orientation_first"])
+        scaled = pr.scales.size > 0 and weight != 1.0
+        phases = (0, 1) if scaled else (1,)
         for attempt in range(attempts_max):
             if attempt:
                 if clock() > deadline:
@@ -152,24 +191,33 @@ class FastPathSolver(Solver):
                 pr.q0[:] = starts[attempt - 1]
             else:
                 pr.q0[:] = q0
-            pr.start[1]()
             attempts += 1
-            X = pr.A
-            if history:
-                recorder.record(X[:n], float(X[n:n + loop.m] @ X[n:n + loop.m]), restart=attempt)
-            budget = min(attempt_iter, iter_cap - iterations)
-            k = 0
-            while X[si] == RUNNING and k * per_call < budget:
-                calls[k & 1][1]()
-                X = pr.B if k & 1 == 0 else pr.A
-                k += 1
+            for phase in phases:
+                if (
+                    scaled
+                ):  # phase 0: orientation scales × orientation_first; phase 1: the goals' own
+                    P[pr.scales] = p[pr.scales] * (weight if phase == 0 else 1.0)
+                pr.start[1]()
+                X = pr.A
                 if history:
-                    r = X[n:n + loop.m]
+                    r = X[n : n + loop.m]
                     recorder.record(X[:n], float(r @ r), restart=attempt)
-                if clock() > deadline:
+                budget = min(attempt_iter, iter_cap - iterations)
+                k = 0
+                while X[si] == RUNNING and k * per_call < budget:
+                    calls[k & 1][1]()
+                    X = pr.B if k & 1 == 0 else pr.A
+                    k += 1
+                    if history:
+                        r = X[n : n + loop.m]
+                        recorder.record(X[:n], float(r @ r), restart=attempt)
+                    if clock() > deadline:
+                        break
+                iterations += int(X[-1])
+                if X[si] == MET or clock() > deadline or iterations >= iter_cap:
                     break
-            iterations += int(X[-1])
-            r = X[n:n + loop.m]
+                pr.q0[:] = X[:n]  # phase 1 goes on from where phase 0 stalled
+            r = X[n : n + loop.m]
             f = float(r @ r)
             ok = X[si] == MET if loop.certified else problem.success(X[:n], p)
             if best_q is None or (ok and not best_ok) or (ok == best_ok and f < best_f):
@@ -183,10 +231,20 @@ class FastPathSolver(Solver):
             if clock() > deadline:
                 reason = "time_limit"
                 break
-        status = {"certified": Status.SUCCESS, "success": Status.SUCCESS, "time_limit": Status.TIME_LIMIT,
-                  "max_iter": Status.MAX_ITER}.get(reason, Status.LOCAL_MINIMUM)
+        status = {
+            "certified": Status.SUCCESS,
+            "success": Status.SUCCESS,
+            "time_limit": Status.TIME_LIMIT,
+            "max_iter": Status.MAX_ITER,
+        }.get(reason, Status.LOCAL_MINIMUM)
         how = "compiled" if loop.compiled else "CasADi VM"
-        return RawResult(q=best_q, status=status, raw_status=reason, iterations=iterations,
-                         n_f=iterations + attempts, n_grad=iterations + attempts,
-                         message=f"{reason}: {attempts} attempts ({attempts - 1} restarts), {iterations} "
-                                 f"iterations, {how}")
+        return RawResult(
+            q=best_q,
+            status=status,
+            raw_status=reason,
+            iterations=iterations,
+            n_f=iterations + attempts,
+            n_grad=iterations + attempts,
+            message=f"{reason}: {attempts} attempts ({attempts - 1} restarts), {iterations} "
+            f"iterations, {how}",
+        )

@@ -16,9 +16,9 @@ from nlpik.problem.builder import Problem
 from nlpik.solvers.fastpath import cache, certificate, loop, step
 
 #: Steps of more CasADi instructions than this are not compiled unless asked (``compile="always"``):
-#: gcc -O2 took 2 s for the Panda's step (4 k instructions), 21–33 s for the 50-DoF humanoid with
-#: five pose goals (68 k) and 45 s for a chain of 100 (52 k), and more than 12 minutes for a chain of
-#: 1000 (520 k; 19 MB of C).  Above the limit the loop runs in CasADi's virtual machine.
+#: gcc -O2 took 2 s for the Panda's step (4 k instructions), 21–33 s for the 50-DoF humanoid
+#: with five pose goals (68 k) and 45 s for a chain of 100 (52 k), and more than 12 minutes for
+#: a chain of 1000 (520 k; 19 MB of C).  Above the limit the loop runs in CasADi's VM.
 MAX_COMPILE_INSTRUCTIONS = 100_000
 
 
@@ -52,7 +52,9 @@ def _key(problem: Problem, passes: int, chunk: int) -> str:
     return cache.artefact_key(res, kinds, src, f"passes={passes}", f"chunk={chunk}")
 
 
-def compiled_loop(problem: Problem, passes: int = 2, chunk: int = 10, compile: bool | str = True) -> CompiledLoop:
+def compiled_loop(
+    problem: Problem, passes: int = 2, chunk: int = 10, compile: bool | str = True
+) -> CompiledLoop:
     """The fast path's functions for ``problem`` (see the module docstring).
 
     ``compile=True`` loads the cached library or builds it when the step has at most
@@ -62,8 +64,15 @@ def compiled_loop(problem: Problem, passes: int = 2, chunk: int = 10, compile: b
     key = _key(problem, passes, chunk)
     names = ["start", "run_chunk", "run_one"]
     fns = cache.load("fastpath", key, names) if compile else None
-    certified = certificate.certificate(problem, ca.SX.sym("r", problem.residual.shape[0]), problem.p,
-                                        ca.SX.sym("tol", len(certificate.MEASURES))) is not None
+    certified = (
+        certificate.certificate(
+            problem,
+            ca.SX.sym("r", problem.residual.shape[0]),
+            problem.p,
+            ca.SX.sym("tol", len(certificate.MEASURES)),
+        )
+        is not None
+    )
     compiled = fns is not None
     if fns is None:
         init, stp, lay = step.build_step(problem, passes)
@@ -73,11 +82,26 @@ def compiled_loop(problem: Problem, passes: int = 2, chunk: int = 10, compile: b
         fns = [start, run, one]
         size = stp.n_instructions()
         if compile is True and size > MAX_COMPILE_INSTRUCTIONS:
-            cache.warn_once(f"its step has {size} instructions, more than the {MAX_COMPILE_INSTRUCTIONS} compiled "
-                            "without asking (gcc takes minutes); set compile = \"always\" to build it once (cached)")
+            cache.warn_once(
+                f"its step has {size} instructions, more than the {MAX_COMPILE_INSTRUCTIONS} "
+                "compiled without asking (gcc takes minutes); set compile = \"always\" to build "
+                "it once (cached)"
+            )
         elif compile:
             fns, compiled = cache.compile_functions("fastpath", key, fns)
     start, run, one = fns
     n, m = problem.dof, int(problem.residual.shape[0])
-    return CompiledLoop(start, run, one, n, m, int(start.nnz_out(0)), int(start.nnz_in(1)), int(problem.p.shape[0]),
-                        chunk, certified, compiled, key)
+    return CompiledLoop(
+        start,
+        run,
+        one,
+        n,
+        m,
+        int(start.nnz_out(0)),
+        int(start.nnz_in(1)),
+        int(problem.p.shape[0]),
+        chunk,
+        certified,
+        compiled,
+        key,
+    )

@@ -1,5 +1,7 @@
-"""Compiled artefacts on disk: C code from ``casadi.CodeGenerator``, built with the system C
-compiler into a shared library in the user cache directory, loaded with ``casadi.external``.
+"""Compiled artefacts on disk, keyed by the problem's structure.
+
+C code from ``casadi.CodeGenerator`` is built with the system C compiler into a shared library in
+the user cache directory and loaded with ``casadi.external``.
 
 The library's name is a hash of everything that decides its code (:func:`artefact_key`): the
 serialised residual of the problem (figure, goal kinds and structure — targets and weights are
@@ -87,9 +89,14 @@ def load(prefix: str, key: str, names: list[str]) -> list[ca.Function] | None:
         return None
 
 
-def compile_functions(prefix: str, key: str, functions: list[ca.Function]) -> tuple[list[ca.Function], bool]:
-    """(functions, compiled): the cached compiled form of ``functions`` (built now if missing),
-    or the functions themselves (CasADi's virtual machine) when no C compiler works here."""
+def compile_functions(
+    prefix: str, key: str, functions: list[ca.Function]
+) -> tuple[list[ca.Function], bool]:
+    """The cached compiled form of ``functions``, built now if missing.
+
+    Returns (functions, compiled): the loaded library's functions and True, or the functions
+    themselves (CasADi's virtual machine) and False when no C compiler works here.
+    """
     names = [f.name() for f in functions]
     hit = load(prefix, key, names)
     if hit is not None:
@@ -108,10 +115,15 @@ def compile_functions(prefix: str, key: str, functions: list[ca.Function]) -> tu
                 gen.add(f)
             gen.generate(tmp + os.sep)
             out = Path(tmp) / (stem + ".so")
-            proc = subprocess.run([cc, *FLAGS, "-o", str(out), str(Path(tmp) / (stem + ".c")), "-lm"],
-                                  capture_output=True, text=True)
+            proc = subprocess.run(
+                [cc, *FLAGS, "-o", str(out), str(Path(tmp) / (stem + ".c")), "-lm"],
+                capture_output=True,
+                text=True,
+            )
             if proc.returncode != 0:
-                warn_once(f"{cc} failed ({proc.stderr.strip().splitlines()[-1] if proc.stderr.strip() else proc.returncode})")
+                err = proc.stderr.strip()
+                last = err.splitlines()[-1] if err else proc.returncode
+                warn_once(f"{cc} failed ({last})")
                 return functions, False
             part = path.with_name(f".{path.name}.{os.getpid()}.part")
             shutil.copyfile(out, part)
@@ -136,6 +148,6 @@ def warn_once(why: str) -> None:
     if why in _warned:
         return
     _warned.add(why)
-    msg = f"nlpik: the compiled fast path runs in CasADi's virtual machine, several times slower: {why}."
+    msg = f"nlpik: the compiled fast path runs in CasADi's VM, several times slower: {why}."
     log.warning(msg)
     warnings.warn(msg, RuntimeWarning, stacklevel=3)

@@ -36,8 +36,13 @@ MEASURES: tuple[str, ...] = tuple(ERROR_UNITS)
 #: Relative shrink of every tolerance (round-off between compiled and numpy evaluation).
 MARGIN = 1e-6
 
-_DISTANCE_KINDS = {"position": "position", "line": "distance", "box": "distance",
-                   "plane": "distance", "halfspace": "distance"}
+_DISTANCE_KINDS = {
+    "position": "position",
+    "line": "distance",
+    "box": "distance",
+    "plane": "distance",
+    "halfspace": "distance",
+}
 
 
 def residual_rows(problem: Problem) -> list[int]:
@@ -54,21 +59,24 @@ def residual_rows(problem: Problem) -> list[int]:
 
 
 def certificate(problem: Problem, r: ca.SX, p: ca.SX, tol: ca.SX) -> ca.SX | None:
-    """1 where the residual ``r`` (m×1) at parameters ``p`` proves every soft goal met within the
-    tolerances ``tol`` (one per :data:`MEASURES`), else 0; None when some goal kind cannot be
-    certified from its residual (see the module docstring)."""
+    """The certificate: an SX expression, 1 where every soft goal is proved met, else 0.
+
+    It is 1 where the residual ``r`` (m×1) at parameters ``p`` proves every soft goal met within
+    the tolerances ``tol`` (one per :data:`MEASURES`); None when some goal kind cannot be
+    certified from its residual (see the module docstring).
+    """
     index = {m: i for i, m in enumerate(MEASURES)}
     tau = {m: tol[index[m]] * (1 - MARGIN) for m in MEASURES}
     chord = {m: 2 * ca.sin(tau[m] / 2) for m in ("orientation", "aim")}
     tests = []
     k = 0
     soft = [b for b in problem.blocks if not b.hard]
-    for b, n in zip(soft, residual_rows(problem)):
+    for b, n in zip(soft, residual_rows(problem), strict=True):
         kind = b.goal.kind
-        rb = r[k:k + n]
+        rb = r[k : k + n]
         k += n
         w = p[b.p_slice.start]
-        v = p[b.p_slice.start + 1:b.p_slice.stop]
+        v = p[b.p_slice.start + 1 : b.p_slice.stop]
         if kind == "posture":
             continue
         tests.append(w > 0)
@@ -91,5 +99,5 @@ def certificate(problem: Problem, r: ca.SX, p: ca.SX, tol: ca.SX) -> ca.SX | Non
 
 def _orientation(rb: ca.SX, w: ca.SX, cx: ca.SX, cy: ca.SX, chord: ca.SX) -> list:
     """The orientation test on the six rows (c_x(x_g − x_e), c_y(y_g − y_e)) of weight w."""
-    lhs = cy ** 2 * ca.sumsqr(rb[0:3]) + cx ** 2 * ca.sumsqr(rb[3:6])
-    return [cx > 0, cy > 0, lhs <= w * cx ** 2 * cy ** 2 * chord ** 2]
+    lhs = cy**2 * ca.sumsqr(rb[0:3]) + cx**2 * ca.sumsqr(rb[3:6])
+    return [cx > 0, cy > 0, lhs <= w * cx**2 * cy**2 * chord**2]

@@ -1,5 +1,7 @@
-"""One Levenberg–Marquardt step on the stacked soft residual, with the joint limits as an active
-set, written in CasADi symbols so that the whole iteration compiles to C.
+"""One Levenberg–Marquardt step with the joint limits as an active set, in CasADi symbols.
+
+The step works on the stacked soft residual and is written in symbols so that the whole
+iteration compiles to C.
 
 With r(θ) the stacked residual (f = |r|²), J = ∂r/∂θ and g = Jᵀr, one step from θ within the
 limits [l, u]:
@@ -43,7 +45,8 @@ class Layout:
     """Where things sit in the state vector X and the parameter vector P.
 
     X = [θ (n), r (m), the nonzeros of J (column-major), λ, status, iterations];
-    P = [p (n_p), lower (n), upper (n), tolerances (4, :data:`MEASURES`), options (:data:`OPTIONS`)].
+    P = [p (n_p), lower (n), upper (n), tolerances (4, :data:`MEASURES`),
+    options (:data:`OPTIONS`)].
     """
 
     n: int
@@ -69,7 +72,7 @@ class Layout:
     def split_x(self, X):
         """(θ, r, J, λ, status, iterations) views of X (symbolic or numeric)."""
         n, m, k = self.n, self.m, self.n + self.m + self.nnz
-        q, r, nz = X[0:n], X[n:n + m], X[n + m:k]
+        q, r, nz = X[0:n], X[n : n + m], X[n + m : k]
         J = ca.SX(self.jac, nz) if isinstance(X, ca.SX) else nz
         return q, r, J, X[k], X[k + 1], X[k + 2]
 
@@ -84,7 +87,7 @@ class Layout:
         b = a + self.n
         c = b + self.n
         d = c + len(MEASURES)
-        return P[0:a], P[a:b], P[b:c], P[c:d], P[d:d + len(OPTIONS)]
+        return P[0:a], P[a:b], P[b:c], P[c:d], P[d : d + len(OPTIONS)]
 
 
 def layout(problem: Problem, jac: ca.Sparsity) -> Layout:
@@ -102,16 +105,21 @@ def _dot(pairs) -> ca.SX:
 
 
 def gram(M: ca.SX) -> list[list[ca.SX]]:
-    """The lower triangle of M Mᵀ as nested lists (entry [i][j] for j ≤ i), from sparse rows:
-    only products of structural nonzeros are formed (a tree's Jacobian is sparse)."""
+    """The lower triangle of M Mᵀ as nested lists (entry [i][j] for j ≤ i).
+
+    It is formed from sparse rows: only products of structural nonzeros (a tree's Jacobian is
+    sparse).
+    """
     rows = [M[i, :] for i in range(M.shape[0])]
     return [[ca.mtimes(rows[i], rows[j].T) for j in range(i + 1)] for i in range(len(rows))]
 
 
 def cholesky_solve(A: list[list[ca.SX]], b: ca.SX) -> ca.SX:
-    """x with A x = b for a symmetric positive definite A given by its lower triangle (k×k), by
-    an unrolled Cholesky factorisation A = L Lᵀ and two triangular solves (k³/6 multiply-adds at
-    most; structural zeros of A and of L are skipped)."""
+    """Solve A x = b for a symmetric positive definite A given by its lower triangle (k×k).
+
+    By an unrolled Cholesky factorisation A = L Lᵀ and two triangular solves (k³/6 multiply-adds
+    at most; structural zeros of A and of L are skipped).
+    """
     k = len(A)
     L = [[ca.SX(0)] * k for _ in range(k)]
     for j in range(k):
@@ -130,8 +138,10 @@ def cholesky_solve(A: list[list[ca.SX]], b: ca.SX) -> ca.SX:
 
 
 def damped_step(J: ca.SX, r: ca.SX, free: ca.SX, lam: ca.SX) -> ca.SX:
-    """−(J_Fᵀ J_F + λI)⁻¹ J_Fᵀ r over the columns where ``free`` is 1 (0 elsewhere); J may be
-    sparse, and the smaller normal system is solved."""
+    """The damped step −(J_Fᵀ J_F + λI)⁻¹ J_Fᵀ r over the columns where ``free`` is 1.
+
+    Held columns get 0; J may be sparse, and the smaller normal system is solved.
+    """
     m, n = J.shape
     JF = J * ca.repmat(free.T, m, 1)
     if m < n:
@@ -146,8 +156,11 @@ def damped_step(J: ca.SX, r: ca.SX, free: ca.SX, lam: ca.SX) -> ca.SX:
 
 
 def build_step(problem: Problem, passes: int = 2) -> tuple[ca.Function, ca.Function, Layout]:
-    """(init, step, layout): ``init(θ₀, P) -> X`` (θ₀ clipped into the limits, r and J there, λ₀)
-    and ``step(X, P) -> X`` (one iteration as in the module docstring), both SX Functions."""
+    """The SX Functions (init, step) and the layout.
+
+    ``init(θ₀, P) -> X``: θ₀ clipped into the limits, r and J there, λ₀; ``step(X, P) -> X``:
+    one iteration as in the module docstring.
+    """
     x, p_sym = problem.x, problem.p
     jac = ca.jacobian(problem.residual, x)
     lay = layout(problem, jac.sparsity())
@@ -155,7 +168,7 @@ def build_step(problem: Problem, passes: int = 2) -> tuple[ca.Function, ca.Funct
     rj = ca.Function("rj", [x, p_sym], [problem.residual, jac])
     P = ca.SX.sym("P", lay.n_par)
     p, lo, hi, tol, opt = lay.split_p(P)
-    o = dict(zip(OPTIONS, ca.vertsplit(opt)))
+    o = dict(zip(OPTIONS, ca.vertsplit(opt), strict=True))
     cert_r, tol_s = ca.SX.sym("r", lay.m), ca.SX.sym("tol", len(MEASURES))
     cert = certificate(problem, cert_r, p_sym, tol_s)
     cert_fn = None if cert is None else ca.Function("cert", [cert_r, p_sym, tol_s], [cert])
@@ -197,7 +210,9 @@ def build_step(problem: Problem, passes: int = 2) -> tuple[ca.Function, ca.Funct
     r_new = ca.if_else(accept, r_try, r)
     J_new = ca.if_else(accept, J_try.nz[:], J.nz[:])
     stalled = ca.logic_or(lam_new > o["lam_max"], step < o["xtol"])
-    status = ca.if_else(ca.logic_and(accept, met(r_try)), MET, ca.if_else(stalled, STALLED, RUNNING))
+    status = ca.if_else(
+        ca.logic_and(accept, met(r_try)), MET, ca.if_else(stalled, STALLED, RUNNING)
+    )
     X_new = ca.vertcat(q_new, r_new, J_new, lam_new, status, its + 1)
     step_fn = ca.Function("step", [X, P], [X_new], ["X", "P"], ["X_next"])
     return init, step_fn, lay
