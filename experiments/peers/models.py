@@ -23,6 +23,8 @@ from nlpik.goals import PoseGoal
 from nlpik.kinematics import kinematics
 from nlpik.problem import build_problem
 
+#: Beyond this many DoF the success test uses MuJoCo's FK (pinocchio's Data needs nv³ memory).
+PINOCCHIO_MAX_DOF = 100
 HUMANOID_FRAMES = ("left_hand", "right_hand", "left_foot", "right_foot", "head_top")
 
 
@@ -45,15 +47,26 @@ class Model:
 
     def __post_init__(self) -> None:
         """Export the URDF, draw the targets, build nlpik's problem, check the two FKs agree."""
-        import pinocchio as pin
-
         self.figure = builtin_figure(self.figure_spec)
         self.urdf, self.joint_names = export(self.figure)
-        self.pin = pin
-        self.pm = pin.buildModelFromXML(self.urdf)
-        self.pd = self.pm.createData()
-        self.idx = np.array([self.pm.joints[self.pm.getJointId(n)].idx_q for n in self.joint_names])
-        self.fids = [self.pm.getFrameId(f) for f in self.frames]
+        if self.figure.dof <= PINOCCHIO_MAX_DOF:
+            import pinocchio as pin
+
+            self.pin = pin
+            self.pm = pin.buildModelFromXML(self.urdf)
+            self.pd = self.pm.createData()
+            self.idx = np.array([self.pm.joints[self.pm.getJointId(n)].idx_q for n in self.joint_names])
+            self.fids = [self.pm.getFrameId(f) for f in self.frames]
+        else:  # pinocchio's Data holds nv³ tensors: > 8 GB at 1000 DoF
+            import mujoco
+
+            self.mj = mujoco
+            self.mm = mujoco.MjModel.from_xml_string(self.urdf)
+            self.md = mujoco.MjData(self.mm)
+            obj = mujoco.mjtObj
+            self.adr = np.array([self.mm.jnt_qposadr[mujoco.mj_name2id(self.mm, obj.mjOBJ_JOINT, n)]
+                                 for n in self.joint_names])
+            self.bids = [mujoco.mj_name2id(self.mm, obj.mjOBJ_BODY, f) for f in self.frames]
         self.lo, self.hi = self.figure.lower, self.figure.upper
         self.start = np.where(
             np.isfinite(self.lo) & np.isfinite(self.hi), (self.lo + self.hi) / 2, 0.0
@@ -95,7 +108,18 @@ class Model:
         )
 
     def fk(self, q: np.ndarray) -> list[np.ndarray]:
-        """World poses (4×4) of the goal frames at nlpik-ordered joints q, by pinocchio."""
+        """World poses (4×4) of the goal frames at nlpik-ordered joints q, by pinocchio (MuJoCo
+        beyond :data:`PINOCCHIO_MAX_DOF`)."""
+        if self.figure.dof > PINOCCHIO_MAX_DOF:
+            d = self.md
+            d.qpos[self.adr] = q
+            self.mj.mj_kinematics(self.mm, d)
+            out = []
+            for b in self.bids:
+                T = np.eye(4)
+                T[:3, :3], T[:3, 3] = d.xmat[b].reshape(3, 3), d.xpos[b]
+                out.append(T)
+            return out
         pin = self.pin
         qp = np.zeros(self.pm.nq)
         qp[self.idx] = q

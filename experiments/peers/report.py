@@ -10,25 +10,12 @@ import pandas as pd
 
 #: The issue's targets: (model, protocol, runner, rate ≥, median ≤ [ms]).
 TARGETS = [
-    (
-        "panda-1e-5",
-        "restarts",
-        "nlpik-auto",
-        0.999,
-        0.1,
-        "Panda, restarts within 5 ms, tolerance 1e-5",
-    ),
+    ("panda-1e-5", "restarts", "nlpik-auto", 0.999, 0.1, "Panda, restarts within 5 ms, tol 1e-5"),
     ("panda", "one-start", "nlpik-fastpath-1start", 0.90, 0.5, "Panda, one start, no restarts"),
     ("humanoid", "restarts", "nlpik-auto", 0.95, 3.0, "humanoid (50 DoF), five pose goals, 20 ms"),
+    ("chain-100", "restarts", "nlpik-auto", 1.0, 0.2, "chain of 100, pose goal (auto)"),
     ("chain-100", "one-start", "nlpik-fastpath-1start", 1.0, 0.2, "chain of 100, one start"),
-    (
-        "chain-1000",
-        "one-start",
-        "nlpik-fastpath-1start",
-        0.0,
-        2.0,
-        "chain of 1000, pose goal, one start",
-    ),
+    ("chain-1000", "restarts", "nlpik-auto", 0.0, 2.0, "chain of 1000, pose goal (auto)"),
 ]
 
 

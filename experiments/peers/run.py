@@ -44,7 +44,13 @@ ROOT = HERE.parents[1]
 OUT = ROOT / "reports" / "peers"
 #: Runners that are not run on a model of more DoF (their solve cannot be interrupted and takes
 #: seconds to minutes there: IPOPT's exact-Hessian setup, SNOPT's dense problem, ikpy's scipy).
-MAX_DOF = {"drake": 100, "casadi-ipopt": 100, "nlpik-ipopt": 100}
+MAX_DOF = {
+    "drake": 100,
+    "casadi-ipopt": 100,
+    "nlpik-ipopt": 100,
+    "pinocchio-clik": 100,  # pinocchio's Data holds nv³ tensors: killed at > 8 GB on chain-1000
+    "pink": 100,
+}
 ONE_START = (
     "nlpik-fastpath-1start",
     "nlpik-ipopt",
