@@ -130,8 +130,11 @@ class AutoSolver(Solver):
         )
 
     def prepare(self, problem, st):
-        """An empty per-budget store; the route is prepared on first use."""
-        return {}  # per budget: (chosen, why, backend, settings, its prepared state)
+        """Prepare the chosen route for this budget (setup time); other budgets of the NLP route
+        are prepared when first used."""
+        prepared: dict = {}  # per budget: (chosen, why, backend, settings, its prepared state)
+        self._route(problem, prepared, st)
+        return prepared
 
     def _route(self, problem, prepared: dict, st):
         chosen, why, runner, sub = self._plan(problem, st)
