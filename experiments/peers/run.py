@@ -24,6 +24,7 @@ failures included; nlpik's include ``solve()``'s judge on recomputed FK.  Rows g
 from __future__ import annotations
 
 import argparse
+import logging
 import os
 import platform
 import subprocess
@@ -91,24 +92,18 @@ def one_target(model, runner, protocol: str, k: int) -> dict:
     while True:
         try:
             q, it = runner.solve(targets, q0, deadline)
-        except Exception as exc:  # noqa: BLE001 - a library that raises fails this attempt (pink's infeasible QP)
-            q, it, error = (
-                np.full(model.figure.dof, np.nan),
-                0,
-                f"{type(exc).__name__}: {exc}"[:200],
-            )
+        except Exception as exc:  # noqa: BLE001 - a library that raises fails this attempt
+            q, it, error = np.full(model.figure.dof, np.nan), 0, f"{type(exc).__name__}: {exc}"[:200]
+        t_end = time.perf_counter()  # the time stops with the library's answer
         attempts += 1
         iters += int(it)
+        # the shared test after an attempt decides a restart: counted from the second attempt on
         ok = model.check(q, targets)
-        if (
-            ok
-            or protocol == "one-start"
-            or runner.name == "nlpik-auto"
-            or time.perf_counter() > deadline
-        ):
+        stop = ok or protocol == "one-start" or runner.name == "nlpik-auto"
+        if stop or time.perf_counter() > deadline:
             break
         q0 = model.figure.random_q(rng)
-    elapsed = time.perf_counter() - t0
+    elapsed = t_end - t0
     pe, re, viol = model.errors(q, targets)
     row = {
         "model": model.name,
@@ -199,6 +194,7 @@ def main(argv=None) -> int:
     if args.report_only:
         write_report(OUT)
         return 0
+    logging.getLogger().setLevel(logging.ERROR)  # pink logs every clipped configuration
     info = machine()
     rows = []
     t_run = time.perf_counter()
