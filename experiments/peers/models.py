@@ -55,7 +55,8 @@ class Model:
             self.pin = pin
             self.pm = pin.buildModelFromXML(self.urdf)
             self.pd = self.pm.createData()
-            self.idx = np.array([self.pm.joints[self.pm.getJointId(n)].idx_q for n in self.joint_names])
+            joints = self.pm.joints
+            self.idx = np.array([joints[self.pm.getJointId(n)].idx_q for n in self.joint_names])
             self.fids = [self.pm.getFrameId(f) for f in self.frames]
         else:  # pinocchio's Data holds nv³ tensors: > 8 GB at 1000 DoF
             import mujoco
@@ -108,8 +109,10 @@ class Model:
         )
 
     def fk(self, q: np.ndarray) -> list[np.ndarray]:
-        """World poses (4×4) of the goal frames at nlpik-ordered joints q, by pinocchio (MuJoCo
-        beyond :data:`PINOCCHIO_MAX_DOF`)."""
+        """World poses (4×4) of the goal frames at nlpik-ordered joints q.
+
+        By pinocchio, or by MuJoCo beyond :data:`PINOCCHIO_MAX_DOF`.
+        """
         if self.figure.dof > PINOCCHIO_MAX_DOF:
             d = self.md
             d.qpos[self.adr] = q

@@ -100,9 +100,10 @@ def write_report(out: Path) -> None:
         "# The race: nlpik against the peer IK libraries",
         "",
         "Produced by `python experiments/peers/run.py` at commit "
-        f"`{info['commit'][:12]}`{' (work tree modified)' if info.get('dirty') else ''} on {info['date']}; "
-        f"{info['cpu']}, {info['nproc']} cores, **shared** with other sessions (load average "
-        f"{info['load_before']:.2f} before, {info['load_after']:.2f} after the {info['run_seconds'] / 60:.0f}-minute run). "
+        f"`{info['commit'][:12]}`{' (work tree modified)' if info.get('dirty') else ''} "
+        f"on {info['date']}; {info['cpu']}, {info['nproc']} cores, **shared** with other sessions "
+        f"(load average {info['load_before']:.2f} before, {info['load_after']:.2f} after the "
+        f"run, {info['run_seconds'] / 60:.0f} minutes of perf_counter time). "
         "Every number below is computed from `results.csv` beside this file (one row per model × "
         "protocol × library × target); `python experiments/peers/report.py` is not needed — "
         "`run.py --report-only` redraws it.",
@@ -124,13 +125,15 @@ def write_report(out: Path) -> None:
             )
         ),
         "",
-        "Protocol (`experiments/peers/models.py`): per model 200 random reachable 6D targets (50 for "
-        "chain-1000) from held-out seeds, the same fixed start for everyone (the middle of every joint's "
-        "range), success by **pinocchio's** FK of the returned joints against every goal frame "
-        "(position ≤ 1e-4 m and rotation ≤ 1e-3 rad; `panda-1e-5`: 1e-5 m and 1e-5 rad) with every joint "
-        "within its limits. Times are wall clock around each library's call, failures included "
-        "(nlpik's include `solve()`'s own judge on recomputed FK; `backend_median_ms` is nlpik's "
-        "`result.solve_time`, the back end alone, and drake's SNOPT `Solve` alone).",
+        "Protocol (`experiments/peers/models.py`, `experiments/peers/README.md`): per model 200 "
+        "random reachable 6D targets (50 for chain-1000) from held-out seeds, the same fixed "
+        "start for everyone (the middle of every joint's range), success by **pinocchio's** FK "
+        "(MuJoCo's for chain-1000) of the returned joints against every goal frame (position "
+        "≤ 1e-4 m and rotation ≤ 1e-3 rad; `panda-1e-5`: 1e-5 m and 1e-5 rad) with every joint "
+        "within its limits. Times are wall clock from the call to the library's last answer, "
+        "failures included (nlpik's include `solve()`'s own judge on recomputed FK; the back "
+        "end's median is nlpik's `result.solve_time`, the back end alone, or drake's SNOPT "
+        "`Solve` alone).",
         "",
         "![fraction solved within a time budget](solved_within_t.png)",
         "",
@@ -147,8 +150,9 @@ def write_report(out: Path) -> None:
         r = row.iloc[0]
         ok = r.rate >= rate and r.median_ms <= med
         lines.append(
-            f"| {text}: ≥ {rate:.1%}, median ≤ {med} ms | {int(r.solved)}/{int(r.n)} ({r.rate:.1%}), "
-            f"median {r.median_ms:.3f} ms (back end {r.backend_median_ms:.3f} ms) | {'yes' if ok else '**no**'} |"
+            f"| {text}: ≥ {rate:.1%}, median ≤ {med} ms | {int(r.solved)}/{int(r.n)} "
+            f"({r.rate:.1%}), median {r.median_ms:.3f} ms (back end {r.backend_median_ms:.3f} ms) "
+            f"| {'yes' if ok else '**no**'} |"
         )
     ip = df[(df.protocol == "one-start") & df.runner.isin(["nlpik-ipopt", "casadi-ipopt"])]
     if not ip.empty:
@@ -170,14 +174,17 @@ def write_report(out: Path) -> None:
         "",
         "## Every library, every model",
         "",
-        "| model | protocol | library | solved | median [ms] | p90 [ms] | iterations | attempts | setup [s] |",
-        "|---|---|---|---|---:|---:|---:|---:|---:|",
+        "| model | protocol | library | solved | median [ms] | p90 [ms] | back end median [ms] "
+        "| iterations | attempts | setup [s] |",
+        "|---|---|---|---|---:|---:|---:|---:|---:|---:|",
     ]
     for r in s.itertuples():
         name = f"**{r.runner}**" if r.runner.startswith("nlpik") else r.runner
+        back = "–" if np.isnan(r.backend_median_ms) else f"{r.backend_median_ms:.3f}"
         lines.append(
             f"| {r.model} | {r.protocol} | {name} | {int(r.solved)}/{int(r.n)} ({r.rate:.1%}) | "
-            f"{r.median_ms:.3f} | {r.p90_ms:.3f} | {r.iterations:.0f} | {r.attempts:.0f} | {r.setup_s:.2f} |"
+            f"{r.median_ms:.3f} | {r.p90_ms:.3f} | {back} | {r.iterations:.0f} | "
+            f"{r.attempts:.0f} | {r.setup_s:.2f} |"
         )
     (out / "README.md").write_text("\n".join(lines) + "\n")
 

@@ -93,7 +93,8 @@ def one_target(model, runner, protocol: str, k: int) -> dict:
         try:
             q, it = runner.solve(targets, q0, deadline)
         except Exception as exc:  # noqa: BLE001 - a library that raises fails this attempt
-            q, it, error = np.full(model.figure.dof, np.nan), 0, f"{type(exc).__name__}: {exc}"[:200]
+            error = f"{type(exc).__name__}: {exc}"[:200]
+            q, it = np.full(model.figure.dof, np.nan), 0
         t_end = time.perf_counter()  # the time stops with the library's answer
         attempts += 1
         iters += int(it)
@@ -222,8 +223,10 @@ def main(argv=None) -> int:
                 rows += rs
                 ok = sum(r["success"] for r in rs)
                 med = np.median([r["time"] for r in rs]) * 1e3
-                print(f"{model.name:11s} {protocol:9s} {name:22s} {ok}/{len(rs)}  median {med:.3f} ms",
-                      flush=True)
+                print(
+                    f"{model.name:11s} {protocol:9s} {name:22s} {ok}/{len(rs)} median {med:.3f} ms",
+                    flush=True,
+                )
     info["load_after"] = os.getloadavg()[0]
     info["run_seconds"] = time.perf_counter() - t_run
     df = pd.DataFrame(rows)

@@ -1,4 +1,4 @@
-"""An nlpik figure as a URDF the peer libraries load (pinocchio, pink, ikpy, mink via MuJoCo, drake).
+"""An nlpik figure as a URDF the peer libraries load (pinocchio, pink, ikpy, MuJoCo, drake).
 
 Every nlpik joint of k axes becomes k single-axis URDF joints ``NAME__0 .. NAME__{k-1}`` (one
 axis each, the first carrying the joint's origin, the others at the identity, so the product is
@@ -98,7 +98,8 @@ def export(figure: Figure) -> tuple[str, list[str]]:
         joints.append(_joint(f"{s.name}__site", "fixed", parent, s.name, _origin(s.xyz, s.quat)))
     body = [
         f"<robot name={quoteattr(figure.name)}>",
-        '<mujoco><compiler fusestatic="false" discardvisual="true" balanceinertia="true"/></mujoco>',
+        '<mujoco><compiler fusestatic="false" discardvisual="true" balanceinertia="true"/>'
+        "</mujoco>",
     ]
     body += [
         f"<link name={quoteattr(name)}>{INERTIAL if name != ROOT else ''}</link>" for name in links

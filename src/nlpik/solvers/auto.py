@@ -130,8 +130,10 @@ class AutoSolver(Solver):
         )
 
     def prepare(self, problem, st):
-        """Prepare the chosen route for this budget (setup time); other budgets of the NLP route
-        are prepared when first used."""
+        """Prepare the chosen route for this budget (setup time).
+
+        Other budgets of the NLP route are prepared when first used.
+        """
         prepared: dict = {}  # per budget: (chosen, why, backend, settings, its prepared state)
         self._route(problem, prepared, st)
         return prepared

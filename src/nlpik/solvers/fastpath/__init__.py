@@ -1,8 +1,8 @@
 """The compiled fast path: Levenberg–Marquardt on the soft residual, compiled and cached.
 
 Levenberg–Marquardt on the stacked soft residual with the joint limits as an active set, whole
-iteration loops generated as C and cached on disk, early exit on a residual certificate of success, and random restarts (:mod:`.backend`, registered as
-``fastpath``).
+iteration loops generated as C and cached on disk, early exit on a residual certificate of
+success, and random restarts (:mod:`.backend`, registered as ``fastpath``).
 
 Modules: :mod:`.certificate` (the success test the compiled code evaluates), :mod:`.step` (one
 iteration in CasADi symbols), :mod:`.loop` (chunks of iterations with early exit),
