@@ -16,7 +16,7 @@ Reads ``RUN/results.parquet`` with pandas and writes, into OUT:
 
 The lower bound: a "beyond" position goal on site s with target t is at least
 w (|t − b_s| − r_s)² away, where b_s is the first moving joint of the chain to s and r_s the
-chain's reach from there (``nlpik.problem.generators.reach``: every pose keeps s within r_s of
+chain's reach from there (``nlpik.goals.reach``: every pose keeps s within r_s of
 b_s); a "conflict" pair of position goals (a, w_a), (b, w_b) on one site costs at least
 w_a w_b / (w_a + w_b) |a − b|² (the minimum over every point x of w_a|x − a|² + w_b|x − b|²).
 The bound sums over goals; it is exact for a chain whose straight (beyond) or midpoint (conflict)

@@ -33,6 +33,8 @@ from nlpik.solvers import (  # noqa: E402, F401  (imported to register)
     sqp,
     zhao_badler,
 )
+from nlpik.solvers import auto  # noqa: E402, F401  (after the back ends it chooses among)
+from nlpik.solvers.fastpath import backend as fastpath_backend  # noqa: E402, F401
 
 __all__ = [
     "COMMON_SETTINGS",
