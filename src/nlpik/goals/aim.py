@@ -25,6 +25,8 @@ class AimGoal(Goal):
     weight: float = 1.0
     axis: tuple[float, float, float] = (1.0, 0.0, 0.0)
 
+    value_fields = (("target", 3),)
+
     kind = "aim"
     inline = "aim:SITE:x,y,z"
     template_keys = {"axis": 3}
@@ -38,8 +40,6 @@ class AimGoal(Goal):
     def structure(self):
         return super().structure() + (self.axis,)
 
-    def values(self) -> np.ndarray:
-        return np.array(self.target)
 
     def residual(self, ctx, v):
         R, p = ctx.frame(self.site)
@@ -55,8 +55,6 @@ class AimGoal(Goal):
         # atan2(|a × d|, a·d): accurate near 0 and π, unlike arccos of the cosine
         return {"aim": float(np.arctan2(np.linalg.norm(np.cross(a, d)), a @ d))}
 
-    def with_values(self, values):
-        return AimGoal(self.site, tuple(values[:3]), self.weight, self.axis)
 
     @classmethod
     def reachable(cls, figure, site, R, p, rng, weight=1.0, axis=(1.0, 0.0, 0.0), **options):

@@ -65,13 +65,20 @@ class Goal(ABC):
     table_extras: ClassVar[tuple[str, ...]] = ()
     #: Keys a goal template may hold beside kind, site and weight, with their count of numbers.
     template_keys: ClassVar[dict[str, int]] = {}
+    #: The fields packed into :meth:`values`, in order, with their lengths (what becomes NLP
+    #: parameters; the other fields are part of the goal's structure).
+    value_fields: ClassVar[tuple[tuple[str, int], ...]] = ()
 
     site: ClassVar[str | None]  # a dataclass field in sited kinds, None in the others
 
     # ---- numeric side ----------------------------------------------------------------------
-    @abstractmethod
+    def value_layout(self) -> tuple[tuple[str, int], ...]:
+        """(field, length) of the packed values (default :attr:`value_fields`)."""
+        return self.value_fields
+
     def values(self) -> np.ndarray:
         """The goal's target numbers, packed (what becomes NLP parameters)."""
+        return np.array([x for name, _ in self.value_layout() for x in getattr(self, name)], dtype=float)
 
     @abstractmethod
     def residual(self, ctx: GoalContext, v) -> ca.SX:
@@ -110,9 +117,26 @@ class Goal(ABC):
         """What must match for two goals to share one built problem (kind, site, sizes, constants)."""
         return (self.kind, self.site, self.n_values)
 
+    def _unpacked(self, values) -> dict[str, tuple[float, ...]]:
+        out, k = {}, 0
+        for name, n in self.value_layout():
+            out[name] = tuple(float(x) for x in values[k:k + n])
+            k += n
+        return out
+
     def with_values(self, values: np.ndarray) -> Goal:
-        """A copy with new packed targets (inverse of :meth:`values`)."""
-        raise NotImplementedError(f"{type(self).__name__} cannot be rebuilt from packed values")
+        """A copy with new packed targets (inverse of :meth:`values`), validated like a new goal."""
+        fields_now = {name: getattr(self, name) for name in self.field_names()}
+        return type(self)(**{**fields_now, **self._unpacked(values)})
+
+    def at_values(self, values: np.ndarray, weight: float) -> Goal:
+        """A copy with new packed targets and weight, *not* validated again: for parameters the
+        problem packed itself (:meth:`nlpik.problem.Problem.goals_at`, once per solve)."""
+        new = object.__new__(type(self))
+        new.__dict__.update({name: getattr(self, name) for name in self.field_names()})
+        new.__dict__.update(self._unpacked(values))
+        new.__dict__["weight"] = float(weight)
+        return new
 
     @classmethod
     def takes_site(cls) -> bool:

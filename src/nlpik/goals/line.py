@@ -24,6 +24,8 @@ class LineGoal(Goal):
     direction: tuple[float, float, float]
     weight: float = 1.0
 
+    value_fields = (("point", 3), ("direction", 3))
+
     kind = "line"
     inline = "line:SITE:px,py,pz:dx,dy,dz"
 
@@ -33,8 +35,6 @@ class LineGoal(Goal):
         object.__setattr__(self, "direction", check_unit(self.name, "direction", self.direction))
         object.__setattr__(self, "weight", check_weight(self.name, self.weight))
 
-    def values(self) -> np.ndarray:
-        return np.array(self.point + self.direction)
 
     def residual(self, ctx, v):
         _, p = ctx.frame(self.site)
@@ -61,8 +61,6 @@ class LineGoal(Goal):
         u = np.asarray(self.direction)
         return {"distance": float(np.linalg.norm(d - u * (u @ d)))}
 
-    def with_values(self, values):
-        return LineGoal(self.site, tuple(values[:3]), tuple(values[3:6]), self.weight)
 
     @classmethod
     def reachable(cls, figure, site, R, p, rng, weight=1.0, **options):

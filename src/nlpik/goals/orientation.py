@@ -107,6 +107,8 @@ class OrientationGoal(Goal):
     weight: float = 1.0
     scale: tuple[float, float] = (1.0, 1.0)
 
+    value_fields = (("x_axis", 3), ("y_axis", 3), ("scale", 2))
+
     kind = "orientation"
     inline = "orientation:SITE:qw,qx,qy,qz"
     table_extras = ("quat",)
@@ -122,8 +124,6 @@ class OrientationGoal(Goal):
         x, y = axes_from(f"orientation:{site}", quat=quat)
         return cls(site, x, y, weight, scale)
 
-    def values(self) -> np.ndarray:
-        return np.array(self.x_axis + self.y_axis + self.scale)
 
     def residual(self, ctx, v):
         R, _ = ctx.frame(self.site)
@@ -142,9 +142,6 @@ class OrientationGoal(Goal):
     def _goal_matrix(self) -> np.ndarray:
         return goal_matrix(self.x_axis, self.y_axis)
 
-    def with_values(self, values):
-        v = np.asarray(values, dtype=float)
-        return OrientationGoal(self.site, tuple(v[0:3]), tuple(v[3:6]), self.weight, tuple(v[6:8]))
 
     @classmethod
     def from_inline(cls, site, values, weight):

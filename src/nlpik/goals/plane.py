@@ -23,17 +23,15 @@ class PointNormalGoal(Goal):
     normal: tuple[float, float, float]
     weight: float = 1.0
 
+    value_fields = (("point", 3), ("normal", 3))
+
     def __post_init__(self) -> None:
         object.__setattr__(self, "site", check_site(f"{self.kind} goal", self.site))
         object.__setattr__(self, "point", check_vec(self.name, "point", self.point, 3))
         object.__setattr__(self, "normal", check_unit(self.name, "normal", self.normal))
         object.__setattr__(self, "weight", check_weight(self.name, self.weight))
 
-    def values(self) -> np.ndarray:
-        return np.array(self.point + self.normal)
 
-    def with_values(self, values):
-        return type(self)(self.site, tuple(values[:3]), tuple(values[3:6]), self.weight)
 
     def signed_distance(self, p: np.ndarray) -> float:
         """n·(p − a) [m] at a numeric position."""

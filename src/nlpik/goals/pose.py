@@ -37,6 +37,8 @@ class PoseGoal(Goal):
     weight: float = 1.0
     scale: tuple[float, float] = (0.5, 0.5)
 
+    value_fields = (("target", 3), ("x_axis", 3), ("y_axis", 3), ("scale", 2))
+
     kind = "pose"
     inline = "pose:SITE:x,y,z:qw,qx,qy,qz"
     table_extras = ("quat",)
@@ -59,8 +61,6 @@ class PoseGoal(Goal):
         T = np.asarray(T, dtype=float)
         return cls(site, tuple(T[:3, 3]), tuple(T[:3, 0]), tuple(T[:3, 1]), weight, scale)
 
-    def values(self) -> np.ndarray:
-        return np.array(self.target + self.x_axis + self.y_axis + self.scale)
 
     def residual(self, ctx, v):
         R, p = ctx.frame(self.site)
@@ -88,9 +88,6 @@ class PoseGoal(Goal):
             "orientation": angle_to(self._goal_matrix, R),
         }
 
-    def with_values(self, values):
-        v = np.asarray(values, dtype=float)
-        return PoseGoal(self.site, tuple(v[0:3]), tuple(v[3:6]), tuple(v[6:9]), self.weight, tuple(v[9:11]))
 
     @classmethod
     def from_inline(cls, site, values, weight):

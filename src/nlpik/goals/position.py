@@ -19,6 +19,8 @@ class PositionGoal(Goal):
     target: tuple[float, float, float]
     weight: float = 1.0
 
+    value_fields = (("target", 3),)
+
     kind = "position"
     inline = "position:SITE:x,y,z"
 
@@ -27,8 +29,6 @@ class PositionGoal(Goal):
         object.__setattr__(self, "target", check_vec(self.name, "target", self.target, 3))
         object.__setattr__(self, "weight", check_weight(self.name, self.weight))
 
-    def values(self) -> np.ndarray:
-        return np.array(self.target)
 
     def residual(self, ctx, v):
         _, p = ctx.frame(self.site)
@@ -41,8 +41,6 @@ class PositionGoal(Goal):
     def errors(self, R, p, q):
         return {"position": float(np.linalg.norm(np.asarray(self.target) - p))}
 
-    def with_values(self, values):
-        return PositionGoal(self.site, tuple(values[:3]), self.weight)
 
     @classmethod
     def reachable(cls, figure, site, R, p, rng, weight=1.0, **options):

@@ -29,6 +29,10 @@ class PostureGoal(Goal):
     kind = "posture"
     template_keys = {"stiffness": 1}
 
+    def value_layout(self):
+        n = len(self.reference)
+        return (("reference", n), ("stiffness", n))
+
     @property
     def site(self) -> None:
         """A posture goal reads no site."""
@@ -45,8 +49,6 @@ class PostureGoal(Goal):
         object.__setattr__(self, "stiffness", tuple(map(float, k)))
         object.__setattr__(self, "weight", check_weight(self.name, self.weight))
 
-    def values(self) -> np.ndarray:
-        return np.array(self.reference + self.stiffness)
 
     def residual(self, ctx, v):
         n = len(self.reference)
@@ -57,9 +59,6 @@ class PostureGoal(Goal):
     def errors(self, R, p, q):
         return {}
 
-    def with_values(self, values):
-        n = len(self.reference)
-        return PostureGoal(tuple(values[:n]), tuple(values[n:2 * n]), self.weight)
 
     def check(self, figure):
         if len(self.reference) != figure.dof:

@@ -69,6 +69,8 @@ class BoxRegionGoal(Goal):
     upper: tuple[float, float, float]
     weight: float = 1.0
 
+    value_fields = (("lower", 3), ("upper", 3))
+
     kind = "box"
     inline = "box:SITE:lx,ly,lz:ux,uy,uz"
     template_keys = {"half_size": 1}
@@ -83,8 +85,6 @@ class BoxRegionGoal(Goal):
         object.__setattr__(self, "upper", hi)
         object.__setattr__(self, "weight", check_weight(self.name, self.weight))
 
-    def values(self) -> np.ndarray:
-        return np.array(self.lower + self.upper)
 
     def residual(self, ctx, v):
         _, p = ctx.frame(self.site)
@@ -100,8 +100,6 @@ class BoxRegionGoal(Goal):
         out = np.maximum(0, np.asarray(self.lower) - p) + np.maximum(0, p - np.asarray(self.upper))
         return {"distance": float(np.linalg.norm(out))}
 
-    def with_values(self, values):
-        return BoxRegionGoal(self.site, tuple(values[:3]), tuple(values[3:6]), self.weight)
 
     def anchor(self) -> np.ndarray:
         """The box's centre (for the gap between conflicting regions)."""

@@ -15,7 +15,6 @@ recipe it was built from (figure, goals, constraints, options) and is rebuilt on
 
 from __future__ import annotations
 
-import dataclasses
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from functools import cached_property
@@ -162,15 +161,8 @@ class Problem:
         """(goal, hard) for every block, with the targets and weights held in ``p``."""
         p = self.p0 if p is None else np.asarray(p, dtype=float)
 
-        def make():
-            out = []
-            for b in self.blocks:
-                v = p[b.p_slice]
-                goal = b.goal.with_values(v[1:])
-                if goal.weight != v[0]:
-                    goal = dataclasses.replace(goal, weight=float(v[0]))
-                out.append((goal, b.hard))
-            return out
+        def make():  # p was packed by the problem or checked finite by solve(): not re-validated
+            return [(b.goal.at_values(p[b.p_slice][1:], p[b.p_slice][0]), b.hard) for b in self.blocks]
 
         return self.cache.goals(p, make)
 
