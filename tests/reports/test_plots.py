@@ -221,11 +221,43 @@ def test_times_plot_of_many_solvers_stacks_its_panels(many):
     assert [ax.get_title() for ax in visible] == ["chain-7", "chain-14", "chain-28", "chain-50", "chain-90", "chain-100"]
 
 
-def test_profile_and_convergence_legends_of_many_solvers_are_outside_the_axes(many):
-    for fig in (ProfilePlot().plot(many), ConvergencePlot().plot(synthetic_history(many[many.figure == "chain-7"]))):
-        assert all(ax.get_legend() is None for ax in fig.axes)
-        (legend,) = fig.legends
-        assert len(legend.get_texts()) == 25
+def test_profile_legend_of_many_solvers_is_outside_the_axes(many):
+    fig = ProfilePlot().plot(many)
+    assert all(ax.get_legend() is None for ax in fig.axes)
+    (legend,) = fig.legends
+    assert len(legend.get_texts()) == 25
+
+
+def test_convergence_of_many_solvers_is_one_panel_per_solver_with_the_others_in_grey(many):
+    hist = synthetic_history(many[many.figure == "chain-7"])
+    labels = sorted(hist.solver_label.unique())
+    fig = ConvergencePlot().plot(hist)
+    visible = [ax for ax in fig.axes if ax.get_visible()]
+    assert [ax.get_title().split(" (n=")[0] for ax in visible] == labels
+    for ax, lab in zip(visible, labels):
+        assert ax.get_legend() is None
+        grey = [ln for ln in ax.get_lines() if ln.get_color() == "0.8"]
+        own = [ln for ln in ax.get_lines() if ln.get_color() != "0.8"]
+        assert len(grey) == len(labels) - 1 and len(own) == 1
+        # the highlighted line is this solver's median objective at the end (all solves stopped)
+        final = hist[hist.solver_label == lab].groupby("case_id")["objective"].last()
+        assert own[0].get_ydata()[-1] == pytest.approx(max(final.median(), 1e-16), rel=1e-9)
+
+
+def test_convergence_of_a_few_solvers_keeps_its_legend_off_the_data_and_dashes_wrappers(tmp_path):
+    from report_fixtures import synthetic_results
+
+    solvers = {"ipopt": ("ipopt", 2e-4, 1.5, 0.9, ("max_iter",)),
+               "restarts-ipopt": ("restarts", 2e-4, 1.5, 0.95, ("time_limit",))}
+    hist = synthetic_history(synthetic_results((7,), 6, solvers=solvers))
+    fig = ConvergencePlot().plot(hist)
+    assert all(ax.get_legend() is None for ax in fig.axes)
+    (legend,) = fig.legends
+    ax0 = fig.axes[0]
+    fig.canvas.draw()
+    assert legend.get_window_extent().x0 >= ax0.get_window_extent().x1  # beside, not over, the panels
+    styles = {ln.get_label().split(" (n=")[0]: ln.get_linestyle() for ln in ax0.get_lines()}
+    assert styles == {"ipopt": "-", "restarts-ipopt": "--"}
 
 
 def test_scaling_plot_of_many_solvers_stacks_its_panels_with_the_slopes_beside_them(many):

@@ -36,13 +36,16 @@ from nlpik.reports.plots import (
 from nlpik.reports.plots.base import figure_order, solver_colors
 from nlpik.reports.run_data import ERROR_COLUMNS, VIOLATION_COLUMNS, ReportError, RunData, load_run
 from nlpik.reports.setup_tables import run_summary, setup_blocks
+from nlpik.experiments.problems import with_groups
 from nlpik.reports.tables import (
     build_times,
     error_messages,
     failure_errors,
+    refusals,
     setup_times,
     status_counts,
     summary_table,
+    taken,
 )
 
 FORMATS = ("md", "html")
@@ -120,9 +123,14 @@ def build_blocks(data: RunData, *, shift: float = 0.010, failures: str = "time_l
 
 # ---- result tables ---------------------------------------------------------------------------
 def result_blocks(res: pd.DataFrame, shift: float, failures: str) -> list[Block]:
+    ran = taken(res)
+    refused = len(res) - len(ran)
     blocks: list[Block] = [Heading(2, "Results"),
-                           Paragraph(f"{len(res)} solves: {res['figure'].nunique()} figure(s), "
-                                     f"{res['solver_label'].nunique()} solver label(s).")]
+                           Paragraph(f"{len(ran)} solves: {res['figure'].nunique()} figure(s), "
+                                     f"{res['goal_set'].nunique() if 'goal_set' in res else 1} goal set(s), "
+                                     f"{res['solver_label'].nunique()} solver label(s)"
+                                     + (f"; {refused} case(s) refused (not run, not counted as failures: "
+                                        f"see below)." if refused else "."))]
     head = ["success [%]", "95 % CI [%]", "shifted geom. mean [ms]", "relative [-]", "median time [ms]",
             "median iterations"]
 
@@ -139,13 +147,17 @@ def result_blocks(res: pd.DataFrame, shift: float, failures: str) -> list[Block]
     blocks += [Heading(3, "Per solver"),
                Table(["solver", "solves", *head], rows(overall, ["solver_label"]), caption,
                      numeric=set(range(1, 8)))]
-    if res["figure"].nunique() > 1:
-        by_fig, _ = summary_table(res, ("figure", "solver_label"), shift, failures)
-        order = {f: i for i, f in enumerate(figure_order(res))}
-        by_fig = by_fig.sort_values(["figure", "solver_label"], key=lambda s: s.map(order) if s.name == "figure" else s)
-        blocks += [Heading(3, "Per solver and figure"),
-                   Table(["figure", "solver", "solves", *head], rows(by_fig, ["figure", "solver_label"]),
-                         "As above within each figure; relative is to the fastest solver on that figure.",
+    grouped = with_groups(res)
+    if grouped["group"].nunique() > 1:
+        by_fig, _ = summary_table(grouped, ("group", "solver_label"), shift, failures)
+        order = {f: i for i, f in enumerate(figure_order(grouped, "group"))}
+        by_fig = by_fig.sort_values(["group", "solver_label"], key=lambda s: s.map(order) if s.name == "group" else s)
+        several = (grouped["group"] != grouped["figure"]).any()
+        what = "figure and goal set" if several else "figure"
+        blocks += [Heading(3, f"Per solver and {what}"),
+                   Table([what, "solver", "solves", *head], rows(by_fig, ["group", "solver_label"]),
+                         f"As above within each {what} (figure/goal set where a figure has several goal "
+                         f"sets, which are never pooled); relative is to the fastest solver there.",
                          numeric=set(range(2, 9)))]
     counts = status_counts(res)
     blocks += [Heading(3, "Status counts"),
@@ -153,6 +165,14 @@ def result_blocks(res: pd.DataFrame, shift: float, failures: str) -> list[Block]
                                                    zip(counts.index, counts.to_numpy().tolist())],
                      "Unified status of every solve (success is judged on recomputed FK; the back end's "
                      "own status is kept in `raw_status`).", numeric=set(range(1, counts.shape[1] + 1)))]
+    rf = refusals(res)
+    if len(rf):
+        blocks += [Heading(3, "Refused"),
+                   Table(["solver", "goal set", "cases", "reason"],
+                         [[r.solver_label, r.goal_set, str(r.cases), r.reason] for r in rf.itertuples()],
+                         "Cases whose back end does not take the problem (a goal kind, hard goals or "
+                         "constraint rows it cannot handle), found before anything ran. They are not "
+                         "failures: they are left out of the success rates and times above.", numeric={2})]
     em = error_messages(res)
     if len(em):
         blocks.append(Table(["solver", "status", "solves", "message (first line)"],
@@ -220,18 +240,20 @@ def plot_blocks(data: RunData, dpi: int, shift: float, max_convergence_figures: 
     blocks: list[Block] = [Heading(2, "Plots")]
     for cls in (SuccessPlot, TimesPlot, ProfilePlot, ScalingPlot):
         blocks += plot_block(cls(colors=colors), res, dpi)
-    figures = figure_order(res)
     if hist is None:
         return blocks + plot_block(ConvergencePlot(colors=colors), None, dpi)
-    shown = [f for f in figures if f in set(hist["figure"])] if "figure" in hist.columns else [None]
-    if len(shown) > max_convergence_figures:
-        blocks.append(Note(f"Convergence is drawn for {max_convergence_figures} of {len(shown)} figures "
+    grouped = with_groups(res)
+    hist = with_groups(hist, like=res)
+    groups = [g for g in figure_order(grouped, "group") if g in set(hist["group"])]
+    if len(groups) > max_convergence_figures:
+        blocks.append(Note(f"Convergence is drawn for {max_convergence_figures} of {len(groups)} figures "
                            f"(the smallest and the largest by DoF)."))
         half = max_convergence_figures // 2
-        shown = shown[:max_convergence_figures - half] + shown[len(shown) - half:]
-    for f in shown:
-        sub = hist if f is None else hist[hist["figure"] == f]
-        title = "Convergence" if f is None or len(figures) == 1 else f"Convergence: {f}"
-        slug = "convergence" if f is None else "convergence-" + "".join(c if c.isalnum() else "-" for c in f)
+        groups = groups[:max_convergence_figures - half] + groups[len(groups) - half:]
+    for g in groups:
+        sub = hist[hist["group"] == g]
+        single = grouped["group"].nunique() == 1
+        title = "Convergence" if single else f"Convergence: {g}"
+        slug = "convergence-" + "".join(c if c.isalnum() else "-" for c in g)
         blocks += plot_block(ConvergencePlot(colors=colors, name=slug, title=title), sub, dpi)
     return blocks

@@ -10,8 +10,10 @@ from statistics import NormalDist
 import numpy as np
 import pandas as pd
 
-#: Columns that identify a *problem* (a case without its solver), for performance profiles.
-PROBLEM_KEYS = ("figure", "goal_set", "target", "start", "repetition")
+from nlpik.experiments.problems import PROBLEM_KEYS, check_one_row_per_problem, problem_keys
+
+__all__ = ["PROBLEM_KEYS", "clip_floor", "fit_power_law", "performance_profile", "performance_ratios",
+           "shifted_geometric_mean", "wilson_interval"]
 
 
 def wilson_interval(successes: int, n: int, confidence: float = 0.95) -> tuple[float, float]:
@@ -55,24 +57,26 @@ def shifted_geometric_mean(values, shift: float = 0.010) -> float:
 
 
 def performance_ratios(results: pd.DataFrame, solver_col: str = "solver_label",
-                       time_col: str = "solve_time", problem_keys=PROBLEM_KEYS,
-                       floor: float = 1e-9) -> pd.DataFrame:
+                       time_col: str = "solve_time", floor: float = 1e-9) -> pd.DataFrame:
     """Dolan–Moré performance ratios r[p, s] = t[p, s] / min_s t[p, s].
 
-    A problem is one combination of ``problem_keys`` (the case without its solver).  A failed
-    solve (``success`` false) — and a solver with no row for a problem — counts as t = ∞, so
-    its ratio is ∞; a problem no solver solved has ∞ for every solver.  Times below ``floor``
-    [s] are raised to it so a zero timer reading cannot divide by zero.
+    A problem is a case without its solver (:data:`~nlpik.experiments.problems.PROBLEM_KEYS`:
+    figure, goal set, target, start and its seed, repetition), so each (problem, solver) has one
+    row; two rows that share both are an error, never merged.  A failed solve (``success``
+    false) — and a solver with no row for a problem — counts as t = ∞, so its ratio is ∞; a
+    problem no solver solved has ∞ for every solver.  Times below ``floor`` [s] are raised to it
+    so a zero timer reading cannot divide by zero.
 
     Returns:
-        DataFrame indexed by problem (MultiIndex of ``problem_keys``), one column per solver.
+        DataFrame indexed by problem (MultiIndex of the problem keys), one column per solver.
     """
-    keys = [k for k in problem_keys if k in results.columns]
+    keys = problem_keys(results)
     if not keys:
-        raise ValueError(f"results have none of the problem keys {list(problem_keys)}")
+        raise ValueError(f"results have none of the problem keys {list(PROBLEM_KEYS)}")
+    check_one_row_per_problem(results, solver_col)
     t = results[time_col].astype(float).clip(lower=floor).where(results["success"].astype(bool), np.inf)
     frame = results[keys + [solver_col]].assign(_t=t.to_numpy())
-    table = frame.pivot_table(index=keys, columns=solver_col, values="_t", aggfunc="min", observed=True)
+    table = frame.pivot_table(index=keys, columns=solver_col, values="_t", aggfunc="first", observed=True)
     table = table.fillna(np.inf)
     best = table.min(axis=1)
     with np.errstate(invalid="ignore"):

@@ -2,6 +2,9 @@
 
 Success rates carry Wilson 95 % intervals; times are shifted geometric means with failures
 included (at the time limit, or at their measured time — :func:`effective_times` says which).
+Refused cases (status ``refused``: the back end does not take the problem, so nothing ran) are
+not failures: every rate and time here is over the cases that ran (:func:`taken`), and
+:func:`refusals` lists the refused ones apart.
 """
 
 from __future__ import annotations
@@ -15,10 +18,36 @@ import pandas as pd
 from nlpik.reports.run_data import ERROR_COLUMNS, VIOLATION_COLUMNS
 from nlpik.reports.stats import shifted_geometric_mean, wilson_interval
 
+#: The status of a case whose back end does not take its problem (nothing ran).
+REFUSED = "refused"
 #: Unified statuses in report order (anything else a runner writes is listed after these).
-STATUS_ORDER = ("success", "max_iter", "time_limit", "infeasible", "local_minimum", "error", "timeout")
+STATUS_ORDER = ("success", "max_iter", "time_limit", "infeasible", "local_minimum", "error", "timeout", REFUSED)
 #: How failed solves enter time statistics.
 FAILURE_POLICIES = ("time_limit", "measured")
+
+
+def taken(results: pd.DataFrame) -> pd.DataFrame:
+    """The rows of cases that ran: every status but ``refused``."""
+    if "status" not in results.columns:
+        return results
+    return results[results["status"].astype(str) != REFUSED]
+
+
+def refusals(results: pd.DataFrame) -> pd.DataFrame:
+    """Refused cases per solver_label and goal set, with the back end's reason (its message's
+    first line).  Columns: ``solver_label``, ``goal_set``, ``cases``, ``reason``."""
+    cols = ["solver_label", "goal_set", "cases", "reason"]
+    if "status" not in results.columns:
+        return pd.DataFrame(columns=cols)
+    ref = results[results["status"].astype(str) == REFUSED]
+    if ref.empty:
+        return pd.DataFrame(columns=cols)
+    reason = ref["message"].fillna("").astype(str).str.split("\n").str[0] if "message" in ref else ""
+    goal_set = ref["goal_set"].astype(str) if "goal_set" in ref else "(all)"
+    frame = pd.DataFrame({"solver_label": ref["solver_label"], "goal_set": goal_set, "reason": reason})
+    out = frame.groupby(["solver_label", "goal_set"], sort=True).agg(
+        cases=("reason", "size"), reason=("reason", "first")).reset_index()
+    return out[cols]
 
 
 def settings_of(results: pd.DataFrame) -> pd.Series:
@@ -79,7 +108,9 @@ def effective_times(results: pd.DataFrame, failures: str = "time_limit") -> tupl
 
 
 def success_table(results: pd.DataFrame, by=("solver_label",), confidence: float = 0.95) -> pd.DataFrame:
-    """Per group: ``n``, ``successes``, ``rate`` and the Wilson interval ``ci_low``, ``ci_high``."""
+    """Per group: ``n``, ``successes``, ``rate`` and the Wilson interval ``ci_low``, ``ci_high``,
+    over the cases that ran (refused ones left out: :func:`taken`)."""
+    results = taken(results)
     rows = []
     for key, g in results.groupby(list(by), sort=True):
         key = key if isinstance(key, tuple) else (key,)
@@ -97,6 +128,7 @@ def time_table(results: pd.DataFrame, by=("solver_label",), shift: float = 0.010
     figure when ``by`` has ``figure``), ``median`` [s] of the *measured* times (failures
     included at their measured time), ``n``.
     """
+    results = taken(results)
     t, how = effective_times(results, failures)
     frame = results[list(by)].assign(_t=t, _measured=results["solve_time"].astype(float))
     rows = []
@@ -118,8 +150,9 @@ def summary_table(results: pd.DataFrame, by=("solver_label",), shift: float = 0.
     """Success rates (with Wilson CI) and shifted geometric mean times side by side."""
     s = success_table(results, by)
     t, how = time_table(results, by, shift, failures)
-    it = results.groupby(list(by), sort=True)["iterations"].median().rename("median_iterations") \
-        if "iterations" in results.columns else None
+    ran = taken(results)
+    it = ran.groupby(list(by), sort=True)["iterations"].median().rename("median_iterations") \
+        if "iterations" in ran.columns else None
     out = s.merge(t.drop(columns="n"), on=list(by))
     if it is not None:
         out = out.merge(it.reset_index(), on=list(by))
@@ -161,6 +194,7 @@ def failure_errors(results: pd.DataFrame) -> pd.DataFrame:
 
     Columns present in the results only; a measure no goal had stays NaN.
     """
+    results = taken(results)
     cols = [c for c in (*ERROR_COLUMNS, *VIOLATION_COLUMNS) if c in results.columns]
     failed = results[~results["success"].astype(bool)]
     labels = sorted(results["solver_label"].unique())
@@ -176,6 +210,7 @@ def setup_times(results: pd.DataFrame) -> pd.DataFrame:
 
     Setup (compilation) is reported apart from the solve times, as the design asks.
     """
+    results = taken(results)
     agg = {"solves": ("solve_time", "size"), "median_solve": ("solve_time", "median")}
     if "setup_time" in results.columns:
         agg["total_setup"] = ("setup_time", "sum")

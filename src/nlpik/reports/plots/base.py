@@ -80,12 +80,12 @@ def legend_outside(fig: Figure, ax, title: str, n: int) -> None:
                ncols=2 if n > 16 else 1)
 
 
-def figure_order(df: pd.DataFrame) -> list[str]:
-    """Figure labels ordered by DoF (when known), then by name."""
+def figure_order(df: pd.DataFrame, column: str = "figure") -> list[str]:
+    """Labels of ``column`` (``figure`` or ``group``) ordered by DoF (when known), then by name."""
     if "dof" in df.columns:
-        d = df.groupby("figure")["dof"].min()
+        d = df.groupby(column)["dof"].min()
         return sorted(d.index, key=lambda f: (d[f], f))
-    return sorted(df["figure"].unique())
+    return sorted(df[column].unique())
 
 
 def new_figure(width: float, height: float) -> Figure:

@@ -7,14 +7,16 @@ import pandas as pd
 from matplotlib.figure import Figure
 
 from nlpik.reports.plots.base import LEGEND_WIDTH, Plot, legend_outside, new_figure
-from nlpik.reports.stats import PROBLEM_KEYS, performance_profile, performance_ratios
+from nlpik.experiments.problems import PROBLEM_KEYS, problem_keys
+from nlpik.reports.stats import performance_profile, performance_ratios
 
 
 class ProfilePlot(Plot):
     """ρ_s(τ): the fraction of problems solver s solves within a factor τ of the fastest solver.
 
-    A problem is a case without its solver (figure, goal set, target, start, repetition);
-    failures have ratio ∞, so ρ_s(∞) is solver s's success rate.
+    A problem is a case without its solver (:data:`~nlpik.experiments.problems.PROBLEM_KEYS`:
+    figure, goal set, target, start and its seed, repetition); failures have ratio ∞, so ρ_s(∞)
+    is the share of the problems solver s solved — its success rate when it ran every problem.
     """
 
     name = "profile"
@@ -26,7 +28,7 @@ class ProfilePlot(Plot):
             return reason
         if df["solver_label"].nunique() < 2:
             return "a performance profile compares solvers; this run has only one"
-        if not any(k in df.columns for k in PROBLEM_KEYS):
+        if not problem_keys(df):
             return f"the results have none of the problem keys {list(PROBLEM_KEYS)}"
         if not df["success"].any():
             return "no solve succeeded, so every curve is zero"
@@ -40,7 +42,7 @@ class ProfilePlot(Plot):
         taus = np.unique(np.concatenate([[1.0], finite, [tau_max]]))
         rho = performance_profile(ratios, taus)
         labels = list(ratios.columns)
-        fig = new_figure(6.0 if len(labels) <= 8 else 6.0 + LEGEND_WIDTH, 3.8)
+        fig = new_figure(6.0 + (LEGEND_WIDTH if len(labels) > 8 else 1.6), 3.8)
         ax = fig.add_subplot()
         for lab in labels:
             ax.step(taus, rho[lab].to_numpy(), where="post", color=self.color(lab, labels), label=lab, lw=1.5)
@@ -50,16 +52,14 @@ class ProfilePlot(Plot):
         ax.set_xlabel("τ: solve time relative to the fastest solver on the problem [-]")
         ax.set_ylabel("fraction of problems solved within τ [-]")
         ax.grid(which="both", alpha=0.25)
-        if len(labels) <= 8:
-            ax.legend(fontsize=7, loc="lower right", title="solver")
-        else:  # inside, a long legend covers the curves (and is cut off above the axes)
-            legend_outside(fig, ax, "solver", len(labels))
+        legend_outside(fig, ax, "solver", len(labels))  # inside, a legend covers the curves' ends
         return fig
 
     def caption(self, df: pd.DataFrame) -> str:
         ratios = performance_ratios(df)
         none = int(np.isinf(ratios.to_numpy(float)).all(axis=1).sum())
+        keys = ", ".join(k.replace("_", " ") for k in problem_keys(df))
         return (f"Dolan–Moré profile over {len(ratios)} problems (a problem is a case without its "
-                f"solver: figure, goal set, target, start, repetition). Failures — and a solver "
-                f"missing a problem — count as an infinite ratio, so each curve ends at that "
-                f"solver's success rate; {none} problem(s) no solver solved count against all.")
+                f"solver: {keys}). Failures, refusals and a solver missing a problem count as an "
+                f"infinite ratio, so each curve ends at the share of the problems that solver "
+                f"solved; {none} problem(s) no solver solved count against all.")

@@ -1,4 +1,5 @@
-"""Solve-time distributions per solver and figure: box plots of every solve, failures marked."""
+"""Solve-time distributions per solver and group (figure, or figure/goal set): box plots of every
+solve, failures marked."""
 
 from __future__ import annotations
 
@@ -8,8 +9,9 @@ import numpy as np
 import pandas as pd
 from matplotlib.figure import Figure
 
+from nlpik.experiments.problems import with_groups
 from nlpik.reports.plots.base import Plot, figure_order, log_axis, new_figure
-from nlpik.reports.tables import time_limits
+from nlpik.reports.tables import taken, time_limits
 
 #: Times below this are drawn at it on the log axis [s].
 TIME_FLOOR = 1e-7
@@ -18,7 +20,7 @@ MAX_WIDTH = 16.0
 
 
 class TimesPlot(Plot):
-    """One panel per figure; per solver a box plot of all solve times [s] (failures included),
+    """One panel per group (figure, or figure/goal set where a figure has several); per solver a box plot of all solve times [s] (failures included),
     with each solve as a dot (success) or a red cross (failure); dashed: the time limit."""
 
     name = "times"
@@ -30,7 +32,8 @@ class TimesPlot(Plot):
         self.seed = seed
 
     def plot(self, df: pd.DataFrame) -> Figure:
-        figures = figure_order(df)
+        df = taken(with_groups(df))
+        figures = figure_order(df, "group")
         labels = sorted(df["solver_label"].unique())
         panel = 1.0 + 0.55 * len(labels)  # [in] a panel's width: room for each solver's box
         ncol = max(1, min(3, len(figures), int(MAX_WIDTH // panel)))  # many solvers: fewer columns
@@ -40,7 +43,7 @@ class TimesPlot(Plot):
         rng = np.random.default_rng(self.seed)
         limits = time_limits(df)
         for ax, figure in zip(axes.flat, figures):
-            sub = df[df.figure == figure]
+            sub = df[df.group == figure]
             sub = sub[sub["solve_time"].notna()]  # no solve ran: no time to show (the caption counts them)
             data = [np.maximum(sub.loc[sub.solver_label == lab, "solve_time"].to_numpy(float), TIME_FLOOR)
                     for lab in labels]
@@ -60,7 +63,7 @@ class TimesPlot(Plot):
                 x = pos[i] + rng.uniform(-0.18, 0.18, t.size)
                 ax.plot(x[ok], t[ok], ".", ms=3, color=self.color(lab, labels), alpha=0.7)
                 ax.plot(x[~ok], t[~ok], "x", ms=4, color="tab:red", alpha=0.9)
-            tl = limits[df.figure == figure].dropna()
+            tl = limits[df.group == figure].dropna()
             if len(tl):
                 ax.axhline(tl.max(), ls="--", lw=0.8, color="gray")
             log_axis(ax, "y")
@@ -80,6 +83,7 @@ class TimesPlot(Plot):
         return fig
 
     def caption(self, df: pd.DataFrame) -> str:
+        df = taken(df)
         failed = int((~df["success"]).sum())
         tiny = int((df["solve_time"] < TIME_FLOOR).sum())
         text = (f"Wall-clock time of every solve [s], log scale; boxes span the quartiles of all solves "
