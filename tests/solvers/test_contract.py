@@ -321,7 +321,7 @@ def test_constraints_refused_by_back_ends_that_do_not_take_them(name):
     if runs_on(name, c) or cls.takes.goal_kinds:
         pytest.skip(f"{name} takes linear rows (or not pose goals at all)")
     r = solve(c.problem, name, q0=c.q0)
-    assert r.status == Status.ERROR and not r.success
-    assert "constraint" in r.message
+    assert r.status == Status.REFUSED and not r.success  # a refusal, not a failure of the back end
+    assert "constraint" in r.message and np.isnan(r.solve_time)  # nothing ran
     with pytest.raises(SolverError):
         solve(c.problem, name, {"strict": True}, q0=c.q0)

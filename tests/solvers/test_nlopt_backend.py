@@ -83,10 +83,10 @@ def test_refusals_name_the_rows_and_the_alternatives():
     lin = LinearConstraints.equal_coordinates(fig, [["j1", "j3"]])
     problem = build_problem(fig, goals, linear=lin)
     r = solve(problem, "nlopt-mma")
-    assert r.status == Status.ERROR
+    assert r.status == Status.REFUSED
     assert "equality rows" in r.message and "'j1 = j3'" in r.message and "nlopt-slsqp" in r.message
     r = solve(problem, "nlopt-lbfgs")
-    assert r.status == Status.ERROR
+    assert r.status == Status.REFUSED
     assert "1 linear constraint rows" in r.message and "nlopt-auglag" in r.message
     assert "nlopt-lbfgs" not in r.message.splitlines()[0].split("Use one")[1]
 

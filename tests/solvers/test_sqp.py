@@ -116,7 +116,7 @@ def test_trust_region_projects_an_infeasible_start_and_refuses_hard_goals():
     assert r.n_f >= r.iterations > 0 and r.n_grad > 0
     hard, _ = chain_problem()
     r = solve(hard, "sqp-trust-region")
-    assert r.status == Status.ERROR and "hard goals" in r.message and "sqp-gauss-newton" in r.message
+    assert r.status == Status.REFUSED and "hard goals" in r.message and "sqp-gauss-newton" in r.message
 
 
 def test_fatrop_history_holds_the_start_and_the_end():

@@ -107,12 +107,20 @@ def cmd_run(args: argparse.Namespace) -> int:
     config = _load(args)
     console = _console()
     if args.dry_run:
+        from nlpik.experiments.refusals import find_refusals, refusal_table
+
         cases = expand(config)
+        refused = find_refusals(config)
         try:
             for c in cases:
                 print(c.case_id)
-            console.print(plan_table(cases))
-            print(f"{len(cases)} cases (dry run: nothing was run)")
+            console.print(plan_table(cases, [(r.figure, r.goal_set, r.solver_label) for r in refused]))
+            if refused:
+                console.print(refusal_table(refused))
+            n_refused = sum(1 for c in cases if any(
+                (r.figure, r.goal_set, r.solver_label) == (*c.key, c.solver.label) for r in refused))
+            print(f"{len(cases)} cases" + (f", {n_refused} of them refused (recorded, not run)" if refused else "")
+                  + " (dry run: nothing was run)")
         except BrokenPipeError:  # e.g. piped into head
             sys.stderr.close()
         return 0

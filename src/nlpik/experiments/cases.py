@@ -79,20 +79,23 @@ def case_id(figure: str, goal_set: str, target: int, start: StartSpec, solver_la
     return f"{figure}/{goal_set}/t{target}/{start.token}/{solver_label}/r{repetition}"
 
 
+def expand_problems(config: Config) -> list[ProblemSpec]:
+    """Every figure × applicable goal set of ``config``, in a stable order."""
+    return [ProblemSpec(fig, gs, {**config.experiment.tolerances, **gs.tolerances})
+            for fig in config.figures for gs in config.goal_sets if fig.label in gs.figures]
+
+
 def expand(config: Config) -> list[Case]:
     """Every case of ``config``, grouped by problem (figure × goal set), in a stable order."""
     cases: list[Case] = []
-    for fig in config.figures:
-        for gs in config.goal_sets:
-            if fig.label not in gs.figures:
-                continue
-            spec = ProblemSpec(fig, gs, {**config.experiment.tolerances, **gs.tolerances})
-            for t in range(gs.targets):
-                for start in config.starts:
-                    for solver in config.solvers:
-                        for rep in range(config.experiment.repetitions):
-                            cid = case_id(fig.label, gs.name, t, start, solver.label, rep)
-                            cases.append(Case(cid, len(cases), spec, t, target_seed(gs, t), start, solver, rep))
+    for spec in expand_problems(config):
+        fig, gs = spec.figure, spec.goal_set
+        for t in range(gs.targets):
+            for start in config.starts:
+                for solver in config.solvers:
+                    for rep in range(config.experiment.repetitions):
+                        cid = case_id(fig.label, gs.name, t, start, solver.label, rep)
+                        cases.append(Case(cid, len(cases), spec, t, target_seed(gs, t), start, solver, rep))
     return cases
 
 

@@ -72,7 +72,8 @@ RESULT_COLUMNS: tuple[Column, ...] = (
     _int("n_goals", "number of goals (soft + hard)"),
     *CASE_KEYS[3:],
     _str("status", "unified status: success, max_iter, time_limit, infeasible, local_minimum, "
-                   "error, timeout", "error"),
+                   "error, timeout, refused (the back end does not take the problem: not run, "
+                   "not a failure)", "error"),
     Column("success", pa.bool_(), "judged on recomputed FK", False),
     _str("raw_status", "the back end's own status", ""),
     _str("message", "error message or back-end message (empty when none)", ""),

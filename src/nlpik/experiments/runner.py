@@ -20,8 +20,10 @@ from nlpik.experiments.cases import Case, count_table, expand
 from nlpik.experiments.executors import make_executor
 from nlpik.experiments.process_pool import Budget
 from nlpik.experiments.progress import Progress
+from nlpik.experiments.refusals import find_refusals
 from nlpik.experiments.specs import Config
 from nlpik.experiments.store import ResultStore, write_json
+from nlpik.experiments.worker import failed_row
 
 
 class RunError(NlpikError, RuntimeError):
@@ -41,16 +43,19 @@ class RunOutcome:
     results: pd.DataFrame | None  # the final table (None for a dry run)
 
 
-def plan_table(cases: list[Case]):
-    """A rich Table: cases by figure / goal set / solver, with the total."""
+def plan_table(cases: list[Case], refused=()):
+    """A rich Table: cases by figure / goal set / solver, with the total; pairs in ``refused``
+    ((figure, goal set, solver label) tuples) are marked."""
     from rich.markup import escape
     from rich.table import Table
 
+    refused = set(refused)
     table = Table(title=f"{len(cases)} cases")
-    for col in ("figure", "goal set", "solver", "cases"):
+    for col in ("figure", "goal set", "solver", "cases", *(["note"] if refused else [])):
         table.add_column(col, justify="right" if col == "cases" else "left")
     for fig, gs, solver, n in count_table(cases):
-        table.add_row(escape(fig), escape(gs), escape(solver), str(n))
+        note = ["[yellow]refused (not run)" if (fig, gs, solver) in refused else ""] if refused else []
+        table.add_row(escape(fig), escape(gs), escape(solver), str(n), *note)
     table.add_row("[bold]total", "", "", f"[bold]{len(cases)}")
     return table
 
@@ -139,9 +144,14 @@ def run_experiment(config: Config, out: str | Path | None = None, executor: str 
     exp = config.experiment
     out = Path(out or Path("runs") / exp.name)
     cases = expand(config)
+    refused = {(r.figure, r.goal_set, r.solver_label): r.reason for r in find_refusals(config)}
     old, store = _open_out(out, config, cases, resume)
     finished = store.finished_ids()
     todo = [c for c in cases if c.case_id not in finished]
+    if refused:
+        pairs = "; ".join(f"{s} on {f}/{g}" for f, g, s in refused)
+        print(f"nlpik run: note: {len(refused)} (solver, goal set) pair(s) refused: the back end does not take "
+              f"the problem, so their cases are recorded as 'refused' and not run: {pairs}", file=sys.stderr)
     name = executor or exp.executor
     n_workers = workers if workers is not None else exp.workers
     budget = Budget(exp.time_limit, exp.timeout_factor, exp.timeout_margin, exp.build_timeout)
@@ -154,6 +164,10 @@ def run_experiment(config: Config, out: str | Path | None = None, executor: str 
     n_run = 0
     first = float("nan")
     try:
+        for c in [c for c in todo if (*c.key, c.solver.label) in refused]:
+            store.add(failed_row(c, "runner", "refused", refused[(*c.key, c.solver.label)]), [])
+            bar.advance("refused")  # recorded, not run: not counted in n_run
+        todo = [c for c in todo if (*c.key, c.solver.label) not in refused]
         gen = ex.run(todo) if todo else iter(())
         try:
             for outcome in gen:

@@ -1,4 +1,5 @@
-"""Summaries of a run's results: per solver × figure success rate, solve times, iterations, statuses.
+"""Summaries of a run's results: per solver × figure (× goal set where a figure has several) success
+rate, solve times, iterations, statuses, and the refused cases apart.
 
 Used at the end of ``nlpik run`` and by ``nlpik show RUN_DIR``.
 """
@@ -10,6 +11,7 @@ from pathlib import Path
 import pandas as pd
 
 from nlpik.errors import NlpikError
+from nlpik.experiments.problems import with_groups
 
 
 class RunDirError(NlpikError, ValueError):
@@ -31,8 +33,13 @@ def read_results(run_dir: str | Path) -> tuple[pd.DataFrame, bool]:
 
 
 def summarize(results: pd.DataFrame) -> pd.DataFrame:
-    """One row per (solver_label, figure): cases, success rate, median/p90 solve time [s], median iterations."""
-    g = results.groupby(["solver_label", "figure"], sort=False)
+    """One row per (solver_label, group): cases run, success rate, median/p90 solve time [s], median
+    iterations (over the cases that ran), and ``refused`` (cases not run: the back end does not take
+    the problem).  A group is the figure, or figure/goal set where a figure has several goal sets
+    (:func:`~nlpik.experiments.problems.group_labels`), so those are never pooled."""
+    results = with_groups(results)
+    ran = results[results["status"] != "refused"]
+    g = ran.groupby(["solver_label", "group"], sort=False)
     out = pd.DataFrame({
         "cases": g.size(),
         "success_rate": g["success"].mean(),
@@ -40,7 +47,11 @@ def summarize(results: pd.DataFrame) -> pd.DataFrame:
         "p90_time": g["solve_time"].quantile(0.9),
         "median_iterations": g["iterations"].median(),
     })
-    return out.reset_index().sort_values(["figure", "solver_label"], kind="stable", ignore_index=True)
+    refused = results[results["status"] == "refused"].groupby(["solver_label", "group"], sort=False).size()
+    out = out.join(refused.rename("refused"), how="outer")
+    out["cases"] = out["cases"].fillna(0).astype(int)
+    out["refused"] = out["refused"].fillna(0).astype(int)
+    return out.reset_index().sort_values(["group", "solver_label"], kind="stable", ignore_index=True)
 
 
 #: Status columns in the order ``nlpik show`` prints them (others follow).
@@ -48,8 +59,9 @@ STATUS_ORDER = ("success", "local_minimum", "max_iter", "time_limit", "infeasibl
 
 
 def status_counts(results: pd.DataFrame) -> pd.DataFrame:
-    """Cases per (solver_label, figure) and status, statuses as columns."""
-    counts = results.groupby(["solver_label", "figure", "status"], sort=False).size().unstack(fill_value=0)
+    """Cases per (solver_label, group) and status, statuses as columns."""
+    results = with_groups(results)
+    counts = results.groupby(["solver_label", "group", "status"], sort=False).size().unstack(fill_value=0)
     cols = [c for c in STATUS_ORDER if c in counts.columns] + sorted(c for c in counts.columns if c not in STATUS_ORDER)
     return counts[cols].reset_index()
 
@@ -68,18 +80,26 @@ def summary_table(results: pd.DataFrame, statuses: bool = False, title: str | No
 
     s = summarize(results)
     counts = status_counts(results) if statuses else None
-    status_cols = [c for c in counts.columns if c not in ("solver_label", "figure")] if statuses else []
+    status_cols = [c for c in counts.columns if c not in ("solver_label", "group", "refused")] if statuses else []
+    several = (with_groups(results)["group"] != results["figure"].astype(str)).any()
+    refused = bool(s["refused"].any())
     table = Table(title=escape(title) if title else None)
-    for col, justify in (("solver", "left"), ("figure", "left"), ("cases", "right"), ("success rate", "right"),
-                         ("median ms", "right"), ("p90 ms", "right"), ("median iter", "right")):
+    for col, justify in (("solver", "left"), ("figure/goal set" if several else "figure", "left"),
+                         ("cases", "right"), ("success rate", "right"), ("median ms", "right"), ("p90 ms", "right"),
+                         ("median iter", "right")):
         table.add_column(col, justify=justify)
     for col in status_cols:
         table.add_column(f"n {col}", justify="right")
+    if refused:
+        table.add_column("refused (not run)", justify="right")
     for _, r in s.iterrows():
-        cells = [escape(r.solver_label), escape(r.figure), str(r.cases), f"{100 * r.success_rate:.0f}%", _ms(r.median_time),
+        rate = "-" if pd.isna(r.success_rate) else f"{100 * r.success_rate:.0f}%"
+        cells = [escape(r.solver_label), escape(r.group), str(r.cases), rate, _ms(r.median_time),
                  _ms(r.p90_time), "-" if pd.isna(r.median_iterations) else f"{r.median_iterations:g}"]
         if statuses:
-            row = counts[(counts.solver_label == r.solver_label) & (counts.figure == r.figure)].iloc[0]
+            row = counts[(counts.solver_label == r.solver_label) & (counts.group == r.group)].iloc[0]
             cells += [str(int(row[c])) for c in status_cols]
+        if refused:
+            cells.append(str(int(r.refused)))
         table.add_row(*cells)
     return table

@@ -13,7 +13,6 @@ from __future__ import annotations
 import time
 import traceback
 from abc import ABC, abstractmethod
-from dataclasses import dataclass
 from typing import Any, ClassVar
 
 import numpy as np
@@ -21,6 +20,8 @@ import numpy as np
 from nlpik.errors import SolverError, choices
 from nlpik.problem.problem import Problem
 from nlpik.solvers.result import History, RawResult, Recorder, SolveResult, Status
+from nlpik.solvers.takes import ROWS, Demands, Takes, unmet  # noqa: F401  (ROWS, Takes: re-exported)
+
 
 #: Settings every back end accepts.
 COMMON_SETTINGS: dict[str, Any] = {
@@ -30,33 +31,6 @@ COMMON_SETTINGS: dict[str, Any] = {
     "history": True,  # record per-iteration history
     "strict": False,  # raise instead of returning an ERROR status
 }
-
-
-#: What constraint rows a back end takes beside the joint limits (which every back end takes).
-ROWS: dict[str, str] = {
-    "all": "hard goals and linear rows, equalities and inequalities",
-    "linear": "linear rows (equalities and inequalities), no hard goals",
-    "inequality": "inequality rows only (hard goals or linear), no equalities",
-    "none": "joint limits only: no hard goals, no linear rows",
-}
-
-
-@dataclass(frozen=True)
-class Takes:
-    """What a back end takes: soft ``goal_kinds`` (None: every kind) and constraint ``rows`` (a
-    key of :data:`ROWS`)."""
-
-    goal_kinds: tuple[str, ...] | None = None
-    rows: str = "all"
-
-    def __post_init__(self) -> None:
-        if self.rows not in ROWS:
-            raise SolverError(f"Takes.rows must be one of {choices(ROWS)}; got {self.rows!r}")
-
-    def describe(self) -> str:
-        """What it takes, in words (``nlpik solvers``, refusals)."""
-        kinds = f"goal kinds {choices(self.goal_kinds)} only; " if self.goal_kinds is not None else ""
-        return kinds + ROWS[self.rows]
 
 
 class Solver(ABC):
@@ -146,64 +120,34 @@ def resolve_settings(cls: type[Solver], settings: dict | None) -> dict:
     return merged
 
 
-def _unmet(takes: Takes, problem: Problem) -> tuple[str, str] | None:
-    """(what a back end that takes ``takes`` takes, what of ``problem`` it does not), or None when
-    it takes ``problem``."""
-    kinds = takes.goal_kinds
-    if kinds is not None:
-        bad = [g.name for g in problem.goals if g.kind not in kinds]
-        if bad:
-            return f"goal kinds {choices(kinds)} only", f"goals of other kinds {bad}"
-    if takes.rows == "all" or not problem.has_constraints:
+def refusal(backend: Solver, settings: dict, demands: Demands) -> str | None:
+    """Why ``backend`` (with resolved ``settings``) does not take a problem of ``demands`` — what
+    it takes, what the problem has, and the back ends that take it — or None when it does."""
+    decider, takes = backend.capabilities(settings)
+    missing = unmet(takes, demands)
+    if missing is None:
         return None
-    if takes.rows == "inequality":
-        eq = np.flatnonzero(np.isfinite(problem.lbg) & (problem.lbg == problem.ubg))
-        if eq.size:
-            return "inequality constraints only", f"{eq.size} equality rows ({_row_names(problem, eq)})"
-        return None
-    linear = takes.rows == "linear"
-    has = []
-    if problem.hard_goals:
-        has.append(f"hard goals {[g.name for g in problem.hard_goals]}")
-    if problem.linear is not None and problem.linear.m and not linear:
-        has.append(f"{problem.linear.m} linear constraint rows")
-    if not has:
-        return None
-    return "soft goals and joint limits" + (" and linear constraints" if linear else "") + " only", " and ".join(has)
+    what, has = missing
+    who = repr(backend.name) + (f" (inner {decider!r})" if decider != backend.name else "")
+    return (f"solver {who} takes {what}; this problem has {has}. "
+            f"Use one that takes this problem: {choices(takers(demands), limit=60)}")
 
 
-def _row_names(problem: Problem, rows: np.ndarray) -> str:
-    """Which hard goal or linear row each constraint row belongs to, for messages."""
-    names = []
-    lin = problem.linear_rows
-    for r in rows:
-        name = f"row {r}"
-        for b in problem.blocks:
-            if b.g_slice is not None and b.g_slice.start <= r < b.g_slice.stop:
-                name = f"hard {b.goal.name}"
-        if problem.linear is not None and lin.start <= r < lin.stop:
-            name = f"linear {problem.linear.names[r - lin.start]!r}"
-        if name not in names:
-            names.append(name)
-    return ", ".join(names)
+class Refused(SolverError):
+    """A back end does not take a problem (:func:`check_takes`); :func:`solve` returns ``REFUSED``."""
 
 
 def check_takes(backend: Solver, problem: Problem, settings: dict) -> None:
-    """Raise :class:`SolverError` if ``backend`` (with ``settings``) does not take ``problem``: a
-    goal kind outside its ``goal_kinds``, hard goals or linear rows it does not handle; the
-    message names what it takes and the back ends that take this problem."""
-    decider, takes = backend.capabilities(settings)
-    unmet = _unmet(takes, problem)
-    if unmet is None:
-        return
-    what, has = unmet
-    who = repr(backend.name) + (f" (inner {decider!r})" if decider != backend.name else "")
-    raise SolverError(f"solver {who} takes {what}; this problem has {has}. "
-                      f"Use one that takes this problem: {choices(_takers(problem), limit=60)}")
+    """Raise :class:`Refused` (a :class:`SolverError`) if ``backend`` (with ``settings``) does not
+    take ``problem``: a goal kind outside its ``goal_kinds``, hard goals or linear rows it does not
+    handle; the message names what it takes and the back ends that take this problem."""
+    why = refusal(backend, settings, Demands.of(problem))
+    if why is not None:
+        raise Refused(why)
 
 
-def _takers(problem: Problem) -> list[str]:
-    """Registered back ends that take ``problem`` at their default settings."""
+def takers(demands: Demands) -> list[str]:
+    """Registered back ends that take a problem of ``demands`` at their default settings."""
     out = []
     for name in solver_names():
         cls = _REGISTRY[name]
@@ -211,7 +155,7 @@ def _takers(problem: Problem) -> list[str]:
             _, takes = cls().capabilities(resolve_settings(cls, None))
         except SolverError:  # a wrapper whose default inner is unavailable: not a candidate
             continue
-        if _unmet(takes, problem) is None:
+        if unmet(takes, demands) is None:
             out.append(name)
     return out
 
@@ -230,8 +174,9 @@ def solve(problem: Problem, solver: str = "ipopt", settings: dict | None = None,
     """Solve ``problem`` with back end ``solver`` from ``q0`` (default: the rest pose) for parameters
     ``p`` (default: the goals it was built with; see :meth:`Problem.pack`).
 
-    A back end that does not take the problem (:func:`check_takes`) or that raises returns an
-    ``ERROR`` result with the message, unless ``settings["strict"]`` is true.
+    A back end that does not take the problem (:func:`check_takes`) returns a ``REFUSED`` result,
+    one that raises an ``ERROR`` result, each with the message, unless ``settings["strict"]`` is
+    true.
     """
     cls = get_solver(solver)
     ok, why = cls.available()
@@ -272,8 +217,11 @@ def solve(problem: Problem, solver: str = "ipopt", settings: dict | None = None,
         # No answer came back: q is NaN, so no goal errors or violations are credited to the start
         # pose.  The message's first line names the exception even when its text is empty.
         first = f"{type(exc).__name__}: {exc}" if str(exc).strip() else type(exc).__name__
-        raw = RawResult(np.full(problem.dof, np.nan), Status.ERROR, type(exc).__name__,
-                        message=f"{first}\n{traceback.format_exc(limit=3)}")
+        if isinstance(exc, Refused):  # not a failure of the back end: it was never asked to run
+            raw = RawResult(np.full(problem.dof, np.nan), Status.REFUSED, "refused", message=str(exc))
+        else:
+            raw = RawResult(np.full(problem.dof, np.nan), Status.ERROR, type(exc).__name__,
+                            message=f"{first}\n{traceback.format_exc(limit=3)}")
     return judge(problem, solver, raw, p, st, recorder, setup_time, solve_time)
 
 

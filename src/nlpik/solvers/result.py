@@ -20,6 +20,7 @@ class Status(str, Enum):
     INFEASIBLE = "infeasible"  # the back end reports infeasible constraints
     LOCAL_MINIMUM = "local_minimum"  # the back end stopped (converged/stalled), goals not met
     ERROR = "error"  # the back end raised or crashed
+    REFUSED = "refused"  # the back end does not take the problem (goal kinds, constraint rows): nothing ran
 
 
 @dataclass
