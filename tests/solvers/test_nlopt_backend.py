@@ -11,6 +11,7 @@ import nlopt
 import numpy as np
 import pytest
 
+from nlpik.errors import SolverError
 from nlpik.figure.builtin import chain, humanoid
 from nlpik.kinematics.fk import kinematics
 from nlpik.problem.builder import build_problem
@@ -93,8 +94,10 @@ def test_refusals_name_the_rows_and_the_alternatives():
 
 def test_unknown_local_optimiser_lists_the_valid_ones():
     problem, _, _ = chain_case()
-    r = solve(problem, "nlopt-auglag", {"local": "LD_NEWTON"})
-    assert r.status == Status.ERROR and "LD_LBFGS" in r.message and "LN_COBYLA" in r.message
+    with pytest.raises(SolverError, match="unknown local 'LD_NEWTON'.*'LD_LBFGS'.*'LN_COBYLA'"):
+        solve(problem, "nlopt-auglag", {"local": "LD_NEWTON"})  # bad input: refused before solving
+    with pytest.raises(SolverError, match="did you mean 'LD_LBFGS'"):
+        solve(problem, "nlopt-auglag", {"local": "LD_LBGFS"})
 
 
 def test_time_limit_is_nlopt_maxtime():

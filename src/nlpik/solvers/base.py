@@ -17,7 +17,7 @@ from typing import Any, ClassVar
 
 import numpy as np
 
-from nlpik.errors import SolverError, choices
+from nlpik.errors import SolverError, choices, did_you_mean
 from nlpik.problem.problem import Problem
 from nlpik.solvers.result import History, RawResult, Recorder, SolveResult, Status
 from nlpik.solvers.takes import ROWS, Demands, Takes, unmet  # noqa: F401  (ROWS, Takes: re-exported)
@@ -31,6 +31,14 @@ COMMON_SETTINGS: dict[str, Any] = {
     "history": True,  # record per-iteration history
     "strict": False,  # raise instead of returning an ERROR status
 }
+#: What each common setting means (``nlpik solvers NAME`` prints it).
+COMMON_SETTING_HELP: dict[str, str] = {
+    "max_iter": "iteration cap; the back end stops there (status max_iter when the goals are not met)",
+    "time_limit": "wall-clock limit of the whole solve [s] (every attempt of a wrapper); null for none",
+    "tol": "the back end's own convergence tolerance (on f or the step); success is judged apart, on FK",
+    "history": "record every iterate (objective, goal errors, violations) in the result's history",
+    "strict": "raise instead of returning an ERROR result when the back end fails",
+}
 
 
 class Solver(ABC):
@@ -43,6 +51,13 @@ class Solver(ABC):
     family: ClassVar[str] = ""  # "nlp", "nlopt", "paper", "baseline", "wrapper"
     #: Own settings and their defaults (beside COMMON_SETTINGS).
     settings: ClassVar[dict[str, Any]] = {}
+    #: What each own setting means (subclasses add to their bases'; see :func:`setting_rows`).
+    setting_help: ClassVar[dict[str, str]] = {}
+    #: Old setting names still accepted, and the setting each now is (``resolve_settings`` maps them).
+    aliases: ClassVar[dict[str, str]] = {}
+    #: Settings whose value is one of a few names: setting -> the valid values (checked by
+    #: ``resolve_settings``, with the closest name offered for a misspelt one).
+    setting_choices: ClassVar[dict[str, tuple]] = {}
     #: What it takes (every goal kind, every constraint row unless it says otherwise).
     takes: ClassVar[Takes] = Takes()
 
@@ -90,7 +105,7 @@ def get_solver(name: str) -> type[Solver]:
     """The back end class registered as ``name``; the error lists the valid names."""
     names = solver_names()
     if name not in _REGISTRY:
-        raise SolverError(f"unknown solver {name!r}; valid solvers: {choices(names, limit=60)}")
+        raise SolverError(f"unknown solver {name!r}{did_you_mean(name, names)}; valid solvers: {choices(names, limit=60)}")
     return _REGISTRY[name]
 
 
@@ -105,13 +120,45 @@ def available_solvers() -> list[dict]:
     return out
 
 
+def setting_rows(cls: type[Solver]) -> list[dict]:
+    """Every setting of back end ``cls``: ``key``, ``default``, ``meaning`` and ``origin``
+    (``common`` for :data:`COMMON_SETTINGS`, else ``own``; a back end may set its own default or
+    meaning of a common one), common ones first."""
+    meaning = dict(COMMON_SETTING_HELP)
+    for base in reversed(cls.__mro__):
+        meaning.update(getattr(base, "setting_help", {}) or {})
+    defaults = {**COMMON_SETTINGS, **cls.settings}
+    return [{"key": k, "default": v, "meaning": meaning.get(k, ""),
+             "origin": "common" if k in COMMON_SETTINGS else "own"} for k, v in defaults.items()]
+
+
+def canonical_settings(cls: type[Solver], settings: dict | None) -> dict:
+    """``settings`` with old names (:attr:`Solver.aliases`) replaced by the current ones; giving
+    both an old name and its new one with different values is an error."""
+    out = dict(settings or {})
+    for old, new in cls.aliases.items():
+        if old in out:
+            value = out.pop(old)
+            if new in out and out[new] != value:
+                raise SolverError(f"solver {cls.name!r}: {old!r} is another name for {new!r}; give one of them "
+                                  f"(got {old}={value!r} and {new}={out[new]!r})")
+            out[new] = value
+    return out
+
+
 def resolve_settings(cls: type[Solver], settings: dict | None) -> dict:
     """COMMON_SETTINGS + the back end's defaults + ``settings``; unknown keys are an error."""
     merged = {**COMMON_SETTINGS, **cls.settings}
-    for k, v in (settings or {}).items():
+    for k, v in canonical_settings(cls, settings).items():
         if k not in merged:
-            raise SolverError(f"solver {cls.name!r}: unknown setting {k!r}; valid: {choices(sorted(merged), limit=60)}")
+            raise SolverError(f"solver {cls.name!r}: unknown setting {k!r}{did_you_mean(k, merged)}; "
+                              f"valid: {choices(sorted(merged), limit=60)}")
         merged[k] = v
+    for k, valid in cls.setting_choices.items():
+        if merged.get(k) not in valid:
+            shown = [v for v in valid if v is not None]
+            raise SolverError(f"solver {cls.name!r}: unknown {k} {merged.get(k)!r}{did_you_mean(merged.get(k), shown)}; "
+                              f"valid: {choices(valid)}")
     if not (isinstance(merged["max_iter"], (int, np.integer)) and merged["max_iter"] >= 0):
         raise SolverError(f"solver {cls.name!r}: max_iter must be an integer >= 0; got {merged['max_iter']!r}")
     tl = merged["time_limit"]

@@ -44,6 +44,9 @@ class CCDSolver(Solver):
     settings: ClassVar[dict[str, Any]] = {
         "ftol": 1e-12,  # stop when a sweep lowers f by less than ftol · f
     }
+    setting_help: ClassVar[dict[str, str]] = {
+        "ftol": "stop when a sweep over the joints lowers f by less than ftol · f [-]",
+    }
 
     def prepare(self, problem, st):
         fig = problem.figure

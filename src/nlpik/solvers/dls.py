@@ -57,6 +57,16 @@ class _DLS(Solver):
         "max_step": 0.2,  # cap on ‖Δθ‖∞ per step [rad or m], None for none
         "freeze_limits": True,  # leave coordinates pushed against a limit out of the step
     }
+    setting_help: ClassVar[dict[str, str]] = {
+        "damping": "λ of the damped step (JᵀJ + λ²I)Δθ = −Jᵀr: the initial λ (dls), the constant λ (dls-fixed) [residual units per rad]",
+        "damping_up": "factor λ grows by after a step that does not lower f (dls) [-]",
+        "damping_down": "factor λ shrinks by after a step that lowers f (dls) [-]",
+        "damping_min": "smallest λ (dls)",
+        "damping_max": "largest λ: dls stops when λ would exceed it (no decrease possible)",
+        "xtol": "stop when the accepted step ‖Δθ‖∞ is below this [rad or m]",
+        "max_step": "cap on ‖Δθ‖∞ per step [rad or m]; null for none",
+        "freeze_limits": "leave coordinates pushed against a limit out of the step",
+    }
 
     def prepare(self, problem, st):
         problem.fast("residual_fn")  # build (r, ∂r/∂θ) here, so it counts as setup, not as the first solve

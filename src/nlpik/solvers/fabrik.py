@@ -99,6 +99,11 @@ class FabrikSolver(Solver):
         "ftol": 1e-9,  # relative improvement of the best f that resets the patience count
         "patience": 10,  # iterations without such an improvement before stopping
     }
+    setting_help: ClassVar[dict[str, str]] = {
+        "fit_cycles": "cycles over a multi-axis joint's axes when fitting its angles to the moved chain [-]",
+        "ftol": "relative improvement of the best f that resets the patience count [-]",
+        "patience": "iterations without such an improvement before stopping [-]",
+    }
 
     def prepare(self, problem, st):
         return problem.kinematics.joint_axes(), _Skeleton(problem)

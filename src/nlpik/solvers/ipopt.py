@@ -45,6 +45,10 @@ class _Ipopt(Solver):
         "warm_start": False,  # q0 is near a solution: start the barrier at mu_init = 1e-8
         "options": {},  # passed through as ipopt.<key>
     }
+    setting_help: ClassVar[dict[str, str]] = {
+        "warm_start": "q0 is near a solution: start the barrier at mu_init = 1e-8 instead of IPOPT's 0.1",
+        "options": 'IPOPT options passed through as ipopt.<key> (e.g. {mu_strategy = "adaptive"})',
+    }
 
     def prepare_key(self, st):
         return (st["max_iter"], st["time_limit"], st["tol"], st["history"], st["warm_start"], st["options"])

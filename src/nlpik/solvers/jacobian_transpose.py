@@ -38,6 +38,11 @@ class JacobianTransposeSolver(Solver):
         "max_step": 0.5,  # cap on ‖Δθ‖∞ per step [rad or m], None for none
         "xtol": 1e-12,  # smallest step ‖Δθ‖∞ before stopping
     }
+    setting_help: ClassVar[dict[str, str]] = {
+        "backtracks": "halvings of a step that increases f before giving up on it (0: never) [-]",
+        "max_step": "cap on ‖Δθ‖∞ per step [rad or m]; null for none",
+        "xtol": "stop when the step ‖Δθ‖∞ is below this [rad or m]",
+    }
 
     def prepare(self, problem, st):
         problem.fast("residual_fn")  # build (r, ∂r/∂θ) here, so it counts as setup, not as the first solve

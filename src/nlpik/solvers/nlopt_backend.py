@@ -221,6 +221,17 @@ class _NLopt(Solver):
         "initial_step": None,  # derivative-free: first step [rad or m], None for NLopt's choice
         "constraint_tol": 1e-8,  # NLopt's tolerance on each constraint row
     }
+    setting_help: ClassVar[dict[str, str]] = {
+        "maxeval": "objective evaluations allowed; null: max_iter × evals_per_iter (NLopt counts evaluations, not iterations)",
+        "evals_per_iter": "evaluations counted as one iteration; null: 5 (gradient), dof + 1 (derivative-free), 10 (dof + 1) (MLSL)",
+        "ftol_abs": "stop when f changes by less than this; null: tol",
+        "ftol_rel": "stop when f changes by less than this fraction of |f|; null for none",
+        "xtol_rel": "stop when every coordinate changes by less than this fraction of its value",
+        "xtol_abs": "stop when every coordinate changes by less than this [rad or m]; null for none",
+        "stopval": "stop as soon as f is below this; null for none",
+        "initial_step": "derivative-free: the first step [rad or m]; null for NLopt's choice",
+        "constraint_tol": "NLopt's tolerance on each constraint row",
+    }
 
     @classmethod
     def available(cls) -> tuple[bool, str]:
@@ -320,6 +331,12 @@ class _NLopt(Solver):
 
 class _WithLocal(_NLopt):
     """AUGLAG and MLSL: an outer algorithm around a local optimiser (setting ``local``)."""
+
+    setting_help: ClassVar[dict[str, str]] = {
+        "local": f"the local optimiser, one of {', '.join(LOCAL_ALGORITHMS)}",
+        "local_maxeval": "evaluations allowed per local optimisation; null for no cap of its own",
+    }
+    setting_choices: ClassVar[dict[str, tuple]] = {"local": LOCAL_ALGORITHMS}
 
     def prepare_key(self, st):
         return (st["local"],)  # prepare validates it

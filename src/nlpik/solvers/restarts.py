@@ -3,14 +3,16 @@
 Runs the ``inner`` back end from q0, then from seeded random joint vectors within the limits
 (:meth:`~nlpik.figure.figure.Figure.random_q`; unlimited axes ±π), until an attempt succeeds —
 judged as :func:`~nlpik.solvers.solve` judges, by :meth:`~nlpik.problem.builder.Problem.success`
-on recomputed FK — or the wall-clock ``budget`` [s] or ``max_restarts`` runs out.  The best
+on recomputed FK — or the solve's ``time_limit`` [s] (the wall-clock budget of all attempts, as
+it is the limit of the whole solve for every back end; ``budget`` is an old name for it),
+``max_iter`` (inner iterations over all attempts) or ``max_restarts`` runs out.  The best
 attempt is returned (a success, else the lowest objective).
 
 The inner back end is prepared once per problem (its own prepare cache, kept in this one's) and
 run directly through its ``run`` — no nested :func:`solve`, so no judging overhead per attempt.
 What ``restarts`` takes (goal kinds, constraints) is what its inner back end takes.
-Each attempt gets the remaining budget as its time limit (back ends that fix their time limit
-when prepared, such as IPOPT, keep the one they were prepared with: ``budget`` or the inner
+Each attempt gets the remaining time as its time limit (back ends that fix their time limit
+when prepared, such as IPOPT, keep the one they were prepared with: ``time_limit`` or the inner
 ``time_limit`` if smaller).  The history holds every attempt's iterates, with extra series
 ``restart`` (attempt number, 0 = from q0); ``message`` reports the attempt count.
 ``max_iter`` caps the inner iterations summed over the attempts (back ends that fix their
@@ -40,16 +42,24 @@ class RestartsSolver(Solver):
     settings: ClassVar[dict[str, Any]] = {
         "inner": "dls",  # the back end to restart
         "inner_settings": {},  # its settings
-        "budget": 1.0,  # wall-clock budget for all attempts [s]
         "max_restarts": 100,  # random starts after the first attempt
         "seed": 0,  # seed of the random starts
         # max_iter caps the inner iterations summed over all attempts (each attempt is also
-        # capped by inner_settings.max_iter); by default the budget, not this, ends the search.
+        # capped by inner_settings.max_iter); by default time_limit or max_restarts ends the search.
         "max_iter": 1_000_000,
+    }
+    #: ``budget`` was the wall-clock budget of all attempts beside ``time_limit``: one setting now.
+    aliases: ClassVar[dict[str, str]] = {"budget": "time_limit"}
+    setting_help: ClassVar[dict[str, str]] = {
+        "inner": "the back end to restart (any registered one but restarts)",
+        "inner_settings": "the inner back end's settings (its max_iter caps each attempt)",
+        "max_restarts": "random starts after the first attempt [-]",
+        "seed": "seed of the random starts [-]",
+        "max_iter": "inner iterations summed over all attempts (each attempt is also capped by inner_settings.max_iter)",
     }
 
     def prepare_key(self, st):
-        return (st["inner"], freeze(st["inner_settings"]), st["budget"], st["time_limit"])
+        return (st["inner"], freeze(st["inner_settings"]), st["time_limit"])
 
     def capabilities(self, st: dict):
         cls = self._inner_class(st)
@@ -70,14 +80,12 @@ class RestartsSolver(Solver):
                               f"got {type(st['inner_settings']).__name__}")
         cls = self._inner_class(st)
         ist = resolve_settings(cls, st["inner_settings"])
-        limit = min(x for x in (st["budget"], st["time_limit"], ist["time_limit"]) if x is not None)
-        ist["time_limit"] = float(limit)
+        limits = [x for x in (st["time_limit"], ist["time_limit"]) if x is not None]
+        ist["time_limit"] = float(min(limits)) if limits else None
         ist["history"] = bool(st["history"])
         return cls, ist
 
     def prepare(self, problem, st):
-        if not (isinstance(st["budget"], (int, float)) and st["budget"] > 0):
-            raise SolverError(f"restarts: budget must be a positive number of seconds; got {st['budget']!r}")
         if not (isinstance(st["max_restarts"], (int, np.integer)) and st["max_restarts"] >= 0):
             raise SolverError(f"restarts: max_restarts must be an integer >= 0; got {st['max_restarts']!r}")
         cls, ist = self._inner_settings(st)
@@ -87,8 +95,7 @@ class RestartsSolver(Solver):
     def run(self, problem, prepared, q0, p, st, recorder: Recorder) -> RawResult:
         inner, inner_prep, ist = prepared
         rng = np.random.default_rng(st["seed"])
-        budget = float(st["budget"]) if st["time_limit"] is None else min(float(st["budget"]), float(st["time_limit"]))
-        t_end = time.perf_counter() + budget
+        t_end = time.perf_counter() + (float("inf") if st["time_limit"] is None else float(st["time_limit"]))
         f_fn = problem.fast("f_fn")
         best: tuple | None = None  # (success, f, q)
         iterations = n_f = n_grad = 0
@@ -99,14 +106,15 @@ class RestartsSolver(Solver):
                 start = problem.figure.random_q(rng)
             remaining = t_end - time.perf_counter()
             if attempt and remaining <= 0:
-                status, raw = Status.TIME_LIMIT, "budget"
+                status, raw = Status.TIME_LIMIT, "time_limit"
                 break
             iters_left = int(st["max_iter"]) - iterations
             if iters_left <= 0:
                 status, raw = Status.MAX_ITER, "max_iter"
                 break
             sub = recorder.child()
-            attempt_st = {**ist, "time_limit": max(min(ist["time_limit"], remaining), 1e-6),
+            limit = remaining if ist["time_limit"] is None else min(ist["time_limit"], remaining)
+            attempt_st = {**ist, "time_limit": None if limit == float("inf") else max(limit, 1e-6),
                           "max_iter": min(int(ist["max_iter"]), iters_left)}
             res = inner.run(problem, inner_prep, start, p, attempt_st, sub)
             attempts += 1
@@ -126,7 +134,7 @@ class RestartsSolver(Solver):
                 break
         else:
             if time.perf_counter() > t_end:
-                status, raw = Status.TIME_LIMIT, "budget"
+                status, raw = Status.TIME_LIMIT, "time_limit"
         q_best = best[2] if best is not None else np.asarray(q0, dtype=float)
         return RawResult(q=q_best, status=status, raw_status=raw, iterations=iterations, n_f=n_f, n_grad=n_grad,
                          message=f"{raw}: {attempts} attempts ({attempts - 1} restarts) of {st['inner']!r}")

@@ -160,6 +160,16 @@ class _CasadiSqp(Solver):
         "qpsol": "qrqp",  # QP solver, one of QP_SOLVERS
         "options": {},  # passed to nlpsol as they are (plugin options, e.g. {"max_iter_ls": 5})
     }
+    setting_help: ClassVar[dict[str, str]] = {
+        "hessian": 'Hessian of the QPs: "exact" (Lagrangian), "gauss-newton" (damped 2JᵀJ) or "limited-memory" (BFGS)',
+        "convexify": 'how an indefinite exact Hessian is made convex (CasADi convexify_strategy): "eigen-clip", "eigen-reflect", "regularize" or null',
+        "convexify_margin": "smallest eigenvalue after convexification",
+        "damping": "Gauss–Newton: the Levenberg–Marquardt term proportional to f [-]",
+        "damping_min": "Gauss–Newton: the constant floor of the damping",
+        "qpsol": 'QP solver: "qrqp", "osqp", "qpoases", "daqp", "highs" or "proxqp"',
+        "options": "options passed to CasADi's nlpsol as they are (plugin options, e.g. {max_iter_ls = 5})",
+    }
+    setting_choices: ClassVar[dict[str, tuple]] = {"hessian": HESSIANS, "convexify": CONVEXIFY, "qpsol": QP_SOLVERS}
     #: Whether the plugin prints to (Python's) stdout regardless of its print options.
     chatty = False
 
@@ -303,6 +313,10 @@ class FatropSolver(Solver):
     settings: ClassVar[dict[str, Any]] = {
         "warm_start": False,  # start the barrier at mu_init = 1e-8 (for q0 near a solution)
         "options": {},  # passed to fatrop as they are (e.g. {"mu_init": 1e-3})
+    }
+    setting_help: ClassVar[dict[str, str]] = {
+        "warm_start": "start the barrier at mu_init = 1e-8 (for q0 near a solution)",
+        "options": "fatrop options passed as they are (e.g. {mu_init = 1e-3})",
     }
 
     def prepare_key(self, st):

@@ -133,6 +133,16 @@ class ZhaoBadlerSolver(Solver):
         "first_step": 0.1,  # largest ‖Δθ‖∞ of a trial step while H is still the identity [rad or m]
         "max_step": 0.5,  # largest ‖Δθ‖∞ of any trial step [rad or m], None for none
     }
+    setting_help: ClassVar[dict[str, str]] = {
+        "gtol": "stop at a KKT point: stationarity ‖g − Nᵀλ‖∞ below this",
+        "xtol": "stop when the step ‖Δθ‖∞ is below this [rad or m]",
+        "armijo": "sufficient-decrease constant c₁ of the line search [-]",
+        "max_backtracks": "step halvings of the line search before it fails [-]",
+        "release_ratio": "drop an active row once ‖g − Nᵀλ‖∞ ≤ ratio · |λⱼ| (inf: as soon as λⱼ has the wrong sign) [-]",
+        "active_tol": "a limit or linear row is active at the start when its slack is below this",
+        "first_step": "largest ‖Δθ‖∞ of a trial step while the BFGS matrix is still the identity [rad or m]",
+        "max_step": "largest ‖Δθ‖∞ of any trial step [rad or m]; null for none",
+    }
 
     def prepare(self, problem: Problem, st: dict):
         has_rows = problem.linear is not None and problem.linear.m > 0
