@@ -144,7 +144,7 @@ def test_overrides_by_dotted_path(tmp_path):
                              "solvers[0].settings.tol=1e-6", "experiment.name=renamed"])
     assert cfg.experiment.time_limit == 2.0 and cfg.experiment.name == "renamed"
     assert cfg.goal_sets[0].targets == 5
-    assert cfg.solvers[2].settings["max_iter"] == 50 and base.solvers[2].settings["max_iter"] == 200
+    assert cfg.solvers[2].settings["max_iter"] == 50 and base.solvers[2].settings["max_iter"] == 1000  # the experiment's cap
     assert {s.settings["tol"] for s in cfg.solvers[:2]} == {1e-6}
     assert len(expand(cfg)) == 5 * 3 and len(expand(base)) == 3 * 3
     assert cfg.overrides[0] == "experiment.time_limit=2"

@@ -25,10 +25,12 @@ Q0_FORMS = "'rest', 'random:SEED' or a comma-separated joint vector v1,v2,..."
 
 def register(sub: argparse._SubParsersAction) -> None:
     """Add the ``solvers`` and ``solve`` subcommands."""
-    p = sub.add_parser("solvers", help="list the solver back ends and whether they are available here",
+    p = sub.add_parser("solvers", help="list the solver back ends, or one back end's settings",
                        description="List every registered solver back end with its family, whether it "
                                    "handles hard goals and linear constraints, the goal kinds it is "
-                                   "restricted to (if any), and whether it is available here.")
+                                   "restricted to (if any), and whether it is available here. With NAME: "
+                                   "that back end's settings, each with its default and meaning.")
+    p.add_argument("name", nargs="?", metavar="NAME", help="a back end: list its settings (e.g. nlpik solvers ipopt)")
     p.add_argument("--json", action="store_true", help="print JSON instead of a table")
     p.set_defaults(func=cmd_solvers)
 
@@ -75,7 +77,48 @@ def solver_rows() -> list[dict]:
     return rows
 
 
+def solver_settings(name: str) -> dict:
+    """One back end: name, family, description, what it takes, availability and its settings
+    (key, default, meaning, origin) as JSON-ready values."""
+    from nlpik.solvers import get_solver
+    from nlpik.solvers.base import setting_rows
+
+    cls = get_solver(name)  # unknown: the error offers the closest name and lists the valid ones
+    ok, why = cls.available()
+    return {"name": cls.name, "family": cls.family, "description": cls.description, "takes": cls.takes.describe(),
+            "available": ok, "reason": why, "aliases": dict(cls.aliases),
+            "settings": [{**r, "default": _jsonable(r["default"])} for r in setting_rows(cls)]}
+
+
+def cmd_solver_settings(args: argparse.Namespace) -> int:
+    doc = solver_settings(args.name)
+    if args.json:
+        print(json.dumps(doc, indent=2))
+        return 0
+    from rich.markup import escape
+    from rich.table import Table
+
+    con = _console()
+    avail = "available" if doc["available"] else f"[red]not available[/red] ({escape(doc['reason'])})"
+    con.print(f"[bold]{escape(doc['name'])}[/bold] ({escape(doc['family'] or '-')}): {escape(doc['description'])}; {avail}")
+    con.print(f"takes: {escape(doc['takes'])}")
+    table = Table(title=f"settings of {escape(doc['name'])}",
+                  caption=escape("set with nlpik solve --set KEY=VALUE, or settings = {KEY = VALUE} in a config's "
+                                 "[[solvers]] entry (a list sweeps); in an experiment, max_iter and time_limit come "
+                                 "from [experiment] unless the entry sets them")
+                  + "".join(escape(f"; {old!r} is accepted as an old name for {new!r}")
+                            for old, new in doc["aliases"].items()))
+    for col in ("setting", "default", "", "meaning"):
+        table.add_column(col, no_wrap=col in ("setting", "default"), overflow="fold")
+    for r in doc["settings"]:
+        table.add_row(escape(r["key"]), escape(json.dumps(r["default"])), r["origin"], escape(r["meaning"] or "-"))
+    con.print(table)
+    return 0
+
+
 def cmd_solvers(args: argparse.Namespace) -> int:
+    if args.name is not None:
+        return cmd_solver_settings(args)
     rows = solver_rows()
     if args.json:
         print(json.dumps(rows, indent=2))
@@ -83,7 +126,8 @@ def cmd_solvers(args: argparse.Namespace) -> int:
     from rich.markup import escape
     from rich.table import Table
 
-    table = Table(title="Solver back ends", caption="use one with: nlpik solve FIGURE --goal ... --solver NAME")
+    table = Table(title="Solver back ends", caption="use one with: nlpik solve FIGURE --goal ... --solver NAME; "
+                                                    "its settings: nlpik solvers NAME")
     for col in ("solver", "family", "constraints", "goal kinds", "available", "description"):
         table.add_column(col, no_wrap=col in ("solver", "family"))
     for r in rows:

@@ -2,7 +2,7 @@
 
 ::
 
-    [experiment]            name, description, repetitions, time_limit [s], tolerances, executor, ...
+    [experiment]            name, description, repetitions, time_limit [s], max_iter, tolerances, executor, ...
     [[figures]]             name = "chain-7" (built-in, params = {...}) or file = "arm.urdf" (relative
                             to the config file); optional label
     [[goal_sets]]           name, figures (labels; default all), goals (template: "kind:site" or tables),
@@ -102,6 +102,7 @@ def _experiment(src: Source, data: Any, path: Path) -> ExperimentSpec:
         description=t.get("description", "str", ""),
         repetitions=t.get("repetitions", "int", 1, lambda v: None if v >= 1 else "must be >= 1"),
         time_limit=t.get("time_limit", "float", 10.0, positive),
+        max_iter=t.get("max_iter", "int", 1000, lambda v: None if v >= 1 else "must be >= 1"),
         tolerances=tolerances(src, t, "tolerances"),
         executor=t.get("executor", "str", "serial", one_of(EXECUTORS)),
         workers=t.get("workers", "int", 0, lambda v: None if v >= 0 else "must be >= 0 (0: all cores)"),

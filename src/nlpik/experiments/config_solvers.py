@@ -7,7 +7,7 @@ import itertools
 import re
 from typing import Any
 
-from nlpik.errors import NlpikError, choices
+from nlpik.errors import NlpikError, choices, did_you_mean
 from nlpik.experiments.specs import ExperimentSpec, SolverSpec
 from nlpik.experiments.validate import Source, Table, join, type_name, unique
 
@@ -15,29 +15,37 @@ from nlpik.experiments.validate import Source, Table, join, type_name, unique
 # ---- solvers ---------------------------------------------------------------------------------
 def solvers(src: Source, tables: list, experiment: ExperimentSpec) -> tuple[SolverSpec, ...]:
     from nlpik.solvers import COMMON_SETTINGS, get_solver, resolve_settings, solver_names
+    from nlpik.solvers.base import canonical_settings
 
     out: list[tuple[str, SolverSpec]] = []
     for i, data in enumerate(tables):
         t = Table(src, data, join("solvers", i), ("name", "settings", "label"))
         name = t.get("name", "str")
         if name not in solver_names():
-            raise t.error("name", f"unknown solver {name!r}; registered solvers: {choices(solver_names(), limit=60)}")
+            raise t.error("name", f"unknown solver {name!r}{did_you_mean(name, solver_names())}; "
+                                  f"registered solvers: {choices(solver_names(), limit=60)}")
         cls = get_solver(name)
         ok, why = cls.available()
         if not ok:
             raise t.error("name", f"solver {name!r} is not available here: {why}")
         defaults = {**COMMON_SETTINGS, **cls.settings}
-        settings = t.get("settings", "table", {})
         spath = t.at("settings")
-        for k in settings:
-            if k not in defaults:
-                raise src.error(join(spath, k), f"unknown setting for {name!r}; valid: {choices(sorted(defaults), limit=60)}")
+        raw = t.get("settings", "table", {})
+        for k in raw:
+            if k not in defaults and k not in cls.aliases:
+                raise src.error(join(spath, k), f"unknown setting for {name!r}{did_you_mean(k, defaults)}; "
+                                                f"valid: {choices(sorted(defaults), limit=60)}")
+        try:
+            settings = canonical_settings(cls, raw)  # old names (restarts' budget) as the current ones
+        except NlpikError as exc:
+            raise src.error(spath, str(exc)) from None
         keys = list(settings)
         grids = [_grid(src, join(spath, k), settings[k], defaults[k]) for k in keys]
         label = t.get("label", "str", name, lambda v: None if v.strip() and "/" not in v else "must be a non-empty name without '/'")
         for combo in itertools.product(*grids):
             chosen = dict(zip(keys, combo))
             chosen.setdefault("time_limit", experiment.time_limit)
+            chosen.setdefault("max_iter", experiment.max_iter)  # one iteration budget for every back end
             chosen.setdefault("history", experiment.history)
             try:
                 resolved = resolve_settings(cls, chosen)

@@ -17,6 +17,7 @@ class ExperimentSpec:
     description: str = ""
     repetitions: int = 1
     time_limit: float = 10.0  # [s] per solve, passed to every back end as its time_limit setting
+    max_iter: int = 1000  # iteration cap of every back end whose [[solvers]] entry sets none: one budget for all
     tolerances: dict = field(default_factory=dict)  # success tolerances by error measure
     executor: str = "serial"
     workers: int = 0  # 0: all cores

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import dataclasses
 import io
+import math
 from pathlib import Path
 
 import pandas as pd
@@ -38,7 +39,9 @@ from nlpik.reports.run_data import ERROR_COLUMNS, VIOLATION_COLUMNS, ReportError
 from nlpik.reports.setup_tables import run_summary, setup_blocks
 from nlpik.experiments.problems import with_groups
 from nlpik.reports.tables import (
+    budgets,
     build_times,
+    cap_stops,
     error_messages,
     failure_errors,
     refusals,
@@ -147,6 +150,7 @@ def result_blocks(res: pd.DataFrame, shift: float, failures: str) -> list[Block]
     blocks += [Heading(3, "Per solver"),
                Table(["solver", "solves", *head], rows(overall, ["solver_label"]), caption,
                      numeric=set(range(1, 8)))]
+    blocks += budget_blocks(res)
     grouped = with_groups(res)
     if grouped["group"].nunique() > 1:
         by_fig, _ = summary_table(grouped, ("group", "solver_label"), shift, failures)
@@ -207,6 +211,39 @@ def result_blocks(res: pd.DataFrame, shift: float, failures: str) -> list[Block]
                             "Building the NLP of a figure × goal set (symbols, CasADi functions) is timed "
                             "once per build and not included in any solve or setup time.",
                             numeric={len(keys), len(keys) + 1}))
+    return blocks
+
+
+def _budget_text(max_iter: float, time_limit: float) -> str:
+    its = "no iteration cap" if math.isnan(max_iter) else f"at most {max_iter:.0f} iterations"
+    tl = "no time limit" if math.isnan(time_limit) else f"{time_limit:g} s"
+    return f"{its} and {tl} per solve"
+
+
+def budget_blocks(res: pd.DataFrame) -> list[Block]:
+    """The budget every solver ran with (the same for all unless an entry set its own), and a note
+    for each solver whose failures stopped on its iteration cap."""
+    b = budgets(res)
+    if b.empty:
+        return []
+    pairs = list(zip(b["max_iter"], b["time_limit"], strict=True))
+    common = max(set(pairs), key=pairs.count, default=None)
+    if len(set(pairs)) == 1:
+        text = f"Budget: every solver ran with the same budget, {_budget_text(*common)}."
+    else:
+        others = [f"{lab}: {_budget_text(m, t)}" for lab, m, t in zip(b.index, b["max_iter"], b["time_limit"], strict=True)
+                  if (m, t) != common]
+        text = (f"Budget: {_budget_text(*common)} for every solver but {len(others)}, whose entries set their own "
+                f"({'; '.join(others)}).")
+    text += (" An iteration is each back end's own (an IPOPT or SQP iteration, a CCD or FABRIK sweep over "
+             "the joints, NLopt's evals_per_iter evaluations; summed over the attempts of restarts).")
+    blocks: list[Block] = [Paragraph(text)]
+    caps = cap_stops(res)
+    for lab, r in caps[caps["at_cap"] > 0].iterrows():
+        blocks.append(Note(f"{lab} stopped on its iteration cap (max_iter = {r['max_iter']:.0f}) in "
+                           f"{int(r['at_cap'])} of its {int(r['solves'])} solves ({int(r['at_cap'])} of its "
+                           f"{int(r['failures'])} failures): its success rate is bounded by the budget, "
+                           f"not only by its method."))
     return blocks
 
 

@@ -106,6 +106,20 @@ def solver_settings_blocks(meta: dict, results: pd.DataFrame) -> list[Block]:
     return blocks
 
 
+def ran_settings(meta: dict) -> dict:
+    """The ``[experiment]`` settings as they ran: the executor and workers that the run used (the
+    command line's ``--executor``/``--workers`` win over the config, and 0 workers means all
+    cores), with the config's value beside where it differs."""
+    exp = (meta.get("config_resolved") or {}).get("experiment") or {}
+    out = {k: v for k, v in exp.items() if k not in ("name", "description", "tolerances")}
+    for key in ("executor", "workers"):
+        if meta.get(key) is not None and key in out and meta[key] != out[key]:
+            out[key] = f"{meta[key]} (config: {out[key]})"
+        elif meta.get(key) is not None:
+            out[key] = meta[key]
+    return out
+
+
 def setup_blocks(meta: dict, results: pd.DataFrame) -> list[Block]:
     """Versions, machine, run settings, solver settings and tolerances."""
     blocks: list[Block] = [Heading(2, "Setup")]
@@ -116,8 +130,7 @@ def setup_blocks(meta: dict, results: pd.DataFrame) -> list[Block]:
     machine = meta.get("machine") or {}
     blocks.append(Heading(3, "Machine"))
     blocks.append(key_value_table(machine) if machine else Note("run.json records no machine information."))
-    exp = (meta.get("config_resolved") or {}).get("experiment") or {}
-    run_settings = {k: v for k, v in exp.items() if k not in ("name", "description", "tolerances")}
+    run_settings = ran_settings(meta)
     if run_settings:
         blocks.append(Heading(3, "Run settings"))
         blocks.append(key_value_table(run_settings, "setting"))

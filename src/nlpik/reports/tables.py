@@ -285,3 +285,38 @@ def settings_summary(results: pd.DataFrame, swept: dict[str, list[str]] | None =
         first, *rest = shown.values()
         common = {k: v for k, v in first.items() if all(r.get(k) == v for r in rest)}
     return common, {label: {k: v for k, v in row.items() if k not in common} for label, row in shown.items()}
+
+
+def _setting(d: dict, key: str) -> float:
+    v = d.get(key)
+    return float(v) if isinstance(v, (int, float)) and not isinstance(v, bool) else math.nan
+
+
+def budgets(results: pd.DataFrame) -> pd.DataFrame:
+    """Per solver_label: the iteration cap ``max_iter`` and ``time_limit`` [s] it ran with (NaN
+    where none was set; the largest where rows differ)."""
+    frame = taken(results)
+    st = settings_of(frame)
+    out = pd.DataFrame({"solver_label": frame["solver_label"].to_numpy(),
+                        "max_iter": st.map(lambda d: _setting(d, "max_iter")).to_numpy(float),
+                        "time_limit": st.map(lambda d: _setting(d, "time_limit")).to_numpy(float)})
+    return out.groupby("solver_label", sort=True).max()
+
+
+def cap_stops(results: pd.DataFrame) -> pd.DataFrame:
+    """Per solver_label: ``solves``, ``failures`` and ``at_cap`` — failures that stopped on the
+    iteration cap (status ``max_iter``, or as many iterations as its ``max_iter``) — with the cap.
+
+    A back end stopped by its cap was not given enough iterations to say whether its method
+    succeeds: a report says so beside its success rate.
+    """
+    frame = taken(results)
+    cap = settings_of(frame).map(lambda d: _setting(d, "max_iter")).to_numpy(float)
+    failed = ~frame["success"].astype(bool).to_numpy()
+    it = frame["iterations"].to_numpy(float) if "iterations" in frame else np.full(len(frame), np.nan)
+    with np.errstate(invalid="ignore"):
+        at_cap = failed & ((frame["status"].astype(str).to_numpy() == "max_iter") | (it >= cap))
+    out = pd.DataFrame({"solver_label": frame["solver_label"].to_numpy(), "solves": 1, "failures": failed,
+                        "at_cap": at_cap, "max_iter": cap})
+    return out.groupby("solver_label", sort=True).agg(
+        solves=("solves", "sum"), failures=("failures", "sum"), at_cap=("at_cap", "sum"), max_iter=("max_iter", "max"))

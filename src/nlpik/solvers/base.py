@@ -122,14 +122,18 @@ def available_solvers() -> list[dict]:
 
 def setting_rows(cls: type[Solver]) -> list[dict]:
     """Every setting of back end ``cls``: ``key``, ``default``, ``meaning`` and ``origin``
-    (``common`` for :data:`COMMON_SETTINGS`, else ``own``; a back end may set its own default or
-    meaning of a common one), common ones first."""
+    (``common`` for :data:`COMMON_SETTINGS`, ``common, own default`` where the back end sets its own
+    default of one, else ``own``), common ones first."""
     meaning = dict(COMMON_SETTING_HELP)
     for base in reversed(cls.__mro__):
         meaning.update(getattr(base, "setting_help", {}) or {})
     defaults = {**COMMON_SETTINGS, **cls.settings}
-    return [{"key": k, "default": v, "meaning": meaning.get(k, ""),
-             "origin": "common" if k in COMMON_SETTINGS else "own"} for k, v in defaults.items()]
+    def origin(k: str) -> str:
+        if k not in COMMON_SETTINGS:
+            return "own"
+        return "common, own default" if k in cls.settings and cls.settings[k] != COMMON_SETTINGS[k] else "common"
+
+    return [{"key": k, "default": v, "meaning": meaning.get(k, ""), "origin": origin(k)} for k, v in defaults.items()]
 
 
 def canonical_settings(cls: type[Solver], settings: dict | None) -> dict:
