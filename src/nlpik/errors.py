@@ -51,3 +51,19 @@ def did_you_mean(name: str, valid: Iterable[str]) -> str:
     """`` (did you mean 'x'?)`` for the valid name closest to a misspelt ``name``, else ``""``."""
     close = difflib.get_close_matches(str(name), [str(v) for v in valid], n=1)
     return f" (did you mean {close[0]!r}?)" if close else ""
+
+
+def closest(name: str, valid: Iterable[str], limit: int = 20) -> str:
+    """The valid names for a message about a misspelt ``name``: all of them when there are at most
+    ``limit``, else the ``limit`` closest to ``name`` (most similar first) and how many there are."""
+    names = [str(v) for v in valid]
+    if len(names) <= limit:
+        return choices(names, limit)
+    near = difflib.get_close_matches(str(name), names, n=limit, cutoff=0.0)
+    return ", ".join(repr(n) for n in near) + f", ... ({len(names)} in all; these are the closest)"
+
+
+def unknown(what: str, name: str, valid: Iterable[str], limit: int = 20) -> str:
+    """``unknown <what> 'name' (did you mean 'x'?); valid <what>s: ...`` (see :func:`closest`)."""
+    valid = list(valid)
+    return f"unknown {what} {name!r}{did_you_mean(name, valid)}; valid: {closest(name, valid, limit)}"

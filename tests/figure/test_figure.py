@@ -113,7 +113,7 @@ def _two_links():
     (_two_links(), [Site("b", "a")], r"duplicate name 'b' \(joint and site\)"),
     (_two_links(), [Site("tip", "b"), Site("tip", "a")], r"duplicate name 'tip' \(site and site\)"),
     (_two_links() + [revolute("c", "nowhere")], [], r"joint 'c' has unknown parent 'nowhere'; valid parents: None"),
-    (_two_links(), [Site("tip", "bb")], r"site 'tip' has unknown parent joint 'bb'; valid: None .*'a', 'b'"),
+    (_two_links(), [Site("tip", "bb")], r"site 'tip' has unknown parent joint 'bb' \(did you mean 'b'\?\); valid: None .*'a', 'b'"),
     ([revolute("a", "b"), revolute("b", "c"), revolute("c", "a")], [], r"cycle: a -> b -> c -> a"),
     ([revolute("root", None), revolute("self", "self")], [], r"cycle: self -> self"),
 ])

@@ -325,7 +325,8 @@ def test_unknown_site_lists_the_valid_sites(chain5, human):
     with pytest.raises(GoalError, match=r"position:hand: figure 'chain-5' has no site 'hand'; "
                                         r"valid sites: 'base', 'mid', 'tip'"):
         build_problem(chain5, [PositionGoal("hand", (0, 0, 0))])
-    with pytest.raises(GoalError, match=r"aim:eye: figure 'humanoid' has no site 'eye'; valid sites: .*'eyes'"):
+    with pytest.raises(GoalError, match=r"aim:eye: figure 'humanoid' has no site 'eye' \(did you mean 'eyes'\?\); "
+                                        r"valid sites: .*'eyes'"):
         build_problem(human, constraints=[AimGoal("eye", (1, 0, 1))])
 
 

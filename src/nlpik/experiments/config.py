@@ -24,7 +24,7 @@ import tomllib
 from pathlib import Path
 from typing import Any
 
-from nlpik.errors import ConfigError, NlpikError, choices
+from nlpik.errors import ConfigError, NlpikError, choices, did_you_mean, unknown
 from nlpik.experiments.config_goals import goal_set
 from nlpik.experiments.config_solvers import solvers as _solvers
 from nlpik.experiments.overrides import apply_overrides
@@ -165,7 +165,8 @@ def _starts(src: Source, data: Any, figures: tuple[FigureSpec, ...]) -> tuple[St
         raise t.error("kinds", f"give at least one start kind; valid: {choices(START_KINDS)}")
     for i, k in enumerate(kinds):
         if k not in START_KINDS:
-            raise src.error(join(t.at("kinds"), i), f"unknown start kind {k!r}; valid: {choices(START_KINDS)}")
+            raise src.error(join(t.at("kinds"), i), f"unknown start kind {k!r}{did_you_mean(k, START_KINDS)}; "
+                                                    f"valid: {choices(START_KINDS)}")
     seeds = t.get("seeds", "list", [0])
     for i, s in enumerate(seeds):
         if isinstance(s, bool) or not isinstance(s, int) or s < 0:
@@ -193,5 +194,5 @@ def _given_q(src: Source, t: Table, figures: tuple[FigureSpec, ...]) -> dict:
         out[f.label] = numbers(src, join(t.at("q"), f.label) if isinstance(q, dict) else t.at("q"), per[f.label], f.dof)
     for label in per:
         if label not in out:
-            raise src.error(join(t.at("q"), label), f"unknown figure {label!r}; valid: {choices([f.label for f in figures])}")
+            raise src.error(join(t.at("q"), label), unknown("figure", label, [f.label for f in figures]))
     return out

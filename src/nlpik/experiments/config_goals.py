@@ -6,7 +6,7 @@ from __future__ import annotations
 import tomllib
 from pathlib import Path
 
-from nlpik.errors import ConfigError, NlpikError, choices, did_you_mean
+from nlpik.errors import ConfigError, NlpikError, choices, closest, did_you_mean
 from nlpik.experiments.specs import GENERATORS, FigureSpec, GoalSetSpec
 from nlpik.experiments.validate import (
     Source,
@@ -110,7 +110,8 @@ def goal_set(src: Source, data: dict, path: str, figures: tuple[FigureSpec, ...]
     applies = t.get("figures", "list", labels)
     for i, label in enumerate(applies):
         if label not in labels:
-            raise src.error(join(t.at("figures"), i), f"unknown figure {label!r}; valid figure labels: {choices(labels)}")
+            raise src.error(join(t.at("figures"), i), f"unknown figure {label!r}{did_you_mean(label, labels)}; "
+                                                      f"valid figure labels: {closest(label, labels)}")
     generator = t.get("generator", "str", "reachable", one_of(GENERATORS))
     file, file_targets, template = None, (), ()
     if generator == "file":
@@ -147,7 +148,8 @@ def goal_set(src: Source, data: dict, path: str, figures: tuple[FigureSpec, ...]
         fig = next(f for f in figures if f.label == label)
         for where, site in sited:
             if site is not None and site not in fig.sites:
-                raise src.error(where, f"figure {label!r} has no site {site!r}; valid sites: {choices(fig.sites)} "
+                raise src.error(where, f"figure {label!r} has no site {site!r}{did_you_mean(site, fig.sites)}; "
+                                       f"valid sites: {closest(site, fig.sites)} "
                                        "(limit the goal set with figures = [...])")
         _check_linear(src, t, spec, fig)
     return spec
@@ -185,4 +187,5 @@ def _check_linear(src: Source, t: Table, spec: GoalSetSpec, fig: FigureSpec) -> 
     named += [(join(join(t.at("equal"), i), j), n) for i, g in enumerate(spec.equal) for j, n in enumerate(g)]
     for where, name in named:
         if name not in fig.dof_names:
-            raise src.error(where, f"figure {fig.label!r} has no coordinate {name!r}; valid: {choices(fig.dof_names)}")
+            raise src.error(where, f"figure {fig.label!r} has no coordinate {name!r}{did_you_mean(name, fig.dof_names)}; "
+                                   f"valid: {closest(name, fig.dof_names)}")

@@ -129,7 +129,7 @@ def non_negative(value: float) -> str | None:
 def one_of(valid: Iterable[str]) -> Callable[[Any], str | None]:
     """Check: one of ``valid``."""
     valid = tuple(valid)
-    return lambda v: None if v in valid else f"must be one of {choices(valid)}"
+    return lambda v: None if v in valid else f"must be one of {choices(valid)}{did_you_mean(v, valid)}"
 
 
 def numbers(src: Source, path: str, value: Any, n: int | None = None) -> tuple[float, ...]:

@@ -10,7 +10,7 @@ import math
 import re
 from collections.abc import Callable
 
-from nlpik.errors import FigureError, choices
+from nlpik.errors import FigureError, choices, did_you_mean
 from nlpik.figure.figure import Figure
 from nlpik.figure.joint import Joint, Site, fixed, prismatic, revolute
 
@@ -199,7 +199,7 @@ def builtin_figure(spec: str, **params) -> Figure:
     base = m.group("base") if m else spec
     if base not in BUILTIN_FIGURES:
         raise FigureError(
-            f"unknown built-in figure {spec!r}; valid: {choices(BUILTIN_FIGURES)} "
+            f"unknown built-in figure {spec!r}{did_you_mean(base, BUILTIN_FIGURES)}; valid: {choices(BUILTIN_FIGURES)} "
             "(chain-N for N joints, octopus-AxL for A arms of L links), or a .urdf/.bvh/.toml file"
         )
     if m and m.group("n"):

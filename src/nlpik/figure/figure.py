@@ -7,7 +7,7 @@ from functools import cached_property
 
 import numpy as np
 
-from nlpik.errors import FigureError, choices
+from nlpik.errors import FigureError, choices, closest, did_you_mean
 from nlpik.figure.joint import Joint, Site
 
 
@@ -41,13 +41,15 @@ class Figure:
         for j in joints:
             if j.parent is not None and j.parent not in names:
                 raise FigureError(
-                    f"figure {self.name!r}: joint {j.name!r} has unknown parent {j.parent!r}; "
+                    f"figure {self.name!r}: joint {j.name!r} has unknown parent {j.parent!r}"
+                    f"{did_you_mean(j.parent, names - {j.name})}; "
                     f"valid parents: None (the world) or {choices(sorted(names - {j.name}))}"
                 )
         for s in sites:
             if s.parent is not None and s.parent not in names:
                 raise FigureError(
-                    f"figure {self.name!r}: site {s.name!r} has unknown parent joint {s.parent!r}; "
+                    f"figure {self.name!r}: site {s.name!r} has unknown parent joint {s.parent!r}"
+                    f"{did_you_mean(s.parent, names)}; "
                     f"valid: None (the world) or {choices(sorted(names))}"
                 )
         object.__setattr__(self, "joints", _topological(self.name, joints))
@@ -94,14 +96,16 @@ class Figure:
         try:
             return self.joints[self.joint_index[name]]
         except KeyError:
-            raise FigureError(f"figure {self.name!r} has no joint {name!r}; valid joints: {choices(self.joint_index)}") from None
+            raise FigureError(f"figure {self.name!r} has no joint {name!r}{did_you_mean(name, self.joint_index)}; "
+                              f"valid joints: {closest(name, self.joint_index)}") from None
 
     def site(self, name: str) -> Site:
         """The site called ``name``; the error lists the valid names."""
         try:
             return self.sites[self.site_index[name]]
         except KeyError:
-            raise FigureError(f"figure {self.name!r} has no site {name!r}; valid sites: {choices(self.site_index)}") from None
+            raise FigureError(f"figure {self.name!r} has no site {name!r}{did_you_mean(name, self.site_index)}; "
+                              f"valid sites: {closest(name, self.site_index)}") from None
 
     @cached_property
     def children(self) -> dict[str | None, tuple[str, ...]]:

@@ -42,7 +42,7 @@ import tomllib
 from collections.abc import Iterable
 from pathlib import Path
 
-from nlpik.errors import FigureError, FileFormatError, choices
+from nlpik.errors import FigureError, FileFormatError, choices, did_you_mean
 from nlpik.figure.figure import Figure
 from nlpik.figure.joint import JOINT_TYPES, Joint, Site
 
@@ -242,7 +242,7 @@ _MISSING = object()
 def _known(table: dict, keys: tuple[str, ...], where: str, at: str) -> None:
     for k in table:
         if k not in keys:
-            raise FileFormatError(f"{where}: unknown key {k!r} in {at}; valid keys: {choices(keys)}")
+            raise FileFormatError(f"{where}: unknown key {k!r} in {at}{did_you_mean(k, keys)}; valid keys: {choices(keys)}")
 
 
 def _table(value, where: str, key: str) -> dict:

@@ -20,7 +20,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from nlpik.errors import GoalError, choices, did_you_mean
+from nlpik.errors import GoalError, choices, closest, did_you_mean
 from nlpik.figure.figure import Figure
 from nlpik.goals.base import Goal
 from nlpik.goals.registry import GOAL_KINDS, goal_kind
@@ -68,8 +68,8 @@ def random_reachable_goals(figure: Figure, template, rng=None,
         if site is not None:
             i = figure.site_index.get(site)
             if i is None:
-                raise GoalError(f"goal template: figure {figure.name!r} has no site {site!r}; "
-                                f"valid: {choices(figure.site_index)}")
+                raise GoalError(f"goal template: figure {figure.name!r} has no site {site!r}"
+                                f"{did_you_mean(site, figure.site_index)}; valid: {closest(site, figure.site_index)}")
             frame = (R[i], P[i])
         options = {k: v for k, v in d.items() if k not in ("kind", "site", "weight")}
         goals.append(cls.reachable(figure, site, *frame, rng, float(d.get("weight", 1.0)), **options))

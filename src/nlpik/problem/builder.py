@@ -9,7 +9,7 @@ import time
 import casadi as ca
 import numpy as np
 
-from nlpik.errors import GoalError, ProblemError, choices
+from nlpik.errors import GoalError, ProblemError, unknown
 from nlpik.figure.figure import Figure
 from nlpik.goals.base import Goal, GoalContext
 from nlpik.kinematics.fk import kinematics
@@ -63,7 +63,7 @@ def build_problem(
     tol = dict(DEFAULT_TOLERANCES)
     for k, v in (tolerances or {}).items():
         if k not in DEFAULT_TOLERANCES:
-            raise ProblemError(f"unknown tolerance {k!r}; valid: {choices(DEFAULT_TOLERANCES)}")
+            raise ProblemError(unknown("tolerance", k, DEFAULT_TOLERANCES))
         if not v > 0:
             raise ProblemError(f"tolerance {k!r} must be > 0; got {v}")
         tol[k] = float(v)

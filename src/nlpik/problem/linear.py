@@ -10,7 +10,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from nlpik.errors import ProblemError, choices
+from nlpik.errors import ProblemError, unknown
 from nlpik.figure.figure import Figure
 
 
@@ -59,16 +59,16 @@ class LinearConstraints:
         for i, row in enumerate(rows):
             if not isinstance(row, dict):
                 raise ProblemError(f"linear constraint row {i}: must be a table; got {type(row).__name__}")
-            unknown = sorted(set(row) - {"coeffs", "lb", "ub", "eq", "name"})
-            if unknown:
-                raise ProblemError(f"linear constraint row {i}: unknown key(s) {unknown}; valid: "
+            extra = sorted(set(row) - {"coeffs", "lb", "ub", "eq", "name"})
+            if extra:
+                raise ProblemError(f"linear constraint row {i}: unknown key(s) {extra}; valid: "
                                    "'coeffs', 'lb', 'ub', 'eq', 'name'")
             if "eq" in row and ("lb" in row or "ub" in row):
                 raise ProblemError(f"linear constraint row {i}: give 'eq' or 'lb'/'ub', not both")
             for name, c in row.get("coeffs", {}).items():
                 if name not in figure.dof_index:
                     raise ProblemError(
-                        f"linear constraint row {i}: unknown coordinate {name!r}; valid: {choices(figure.dof_names)}"
+                        f"linear constraint row {i}: {unknown('coordinate', name, figure.dof_names)}"
                     )
                 try:
                     A[i, figure.dof_index[name]] = float(c)
