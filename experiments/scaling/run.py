@@ -48,11 +48,14 @@ RUNS = (
 
 
 def per_dof(res: pd.DataFrame) -> pd.DataFrame:
-    """One row per (solver_label, dof): medians of the solves, successes, setup and build [s]."""
-    r = res.assign(per_iter=res["solve_time"] / res["iterations"].where(res["iterations"] > 0))
+    """One row per (solver_label, dof): medians of the successful solves (as the fits use), solves,
+    successes, setup and build [s]."""
+    ok = res["success"].astype(bool)
+    r = res.assign(per_iter=(res["solve_time"] / res["iterations"].where(res["iterations"] > 0)).where(ok),
+                   t_ok=res["solve_time"].where(ok))
     g = r.groupby(["solver_label", "dof"])
     return pd.DataFrame({
-        "solves": g.size(), "successes": g["success"].sum(), "median_solve_s": g["solve_time"].median(),
+        "solves": g.size(), "successes": g["success"].sum(), "median_solve_s": g["t_ok"].median(),
         "median_per_iter_s": g["per_iter"].median(), "median_iterations": g["iterations"].median(),
         "setup_s": g["setup_time"].sum(),  # a back end is prepared once per problem: the sum is that once
         "build_s": r.groupby("dof")["build_time"].sum().reindex(g.size().index.get_level_values("dof")).to_numpy(),
@@ -67,7 +70,9 @@ def summary(runs: list[tuple[str, pd.DataFrame, dict]]) -> str:
              "functions, with the exact Hessian, and the nlpsol; charged to the first solve of each problem), "
              "`build` is building the NLP of the figure × goal set (symbols and functions, once per problem); "
              "neither is in the solve times. Slopes k are least-squares fits of log(median) = k log(dof) + c "
-             "over the DoF values, as in the reports' scaling plots; failures are included in the medians; a setup slope is – where the setup stays below 1 ms."), ""]
+             "over the DoF values, as in the reports' scaling plots; the medians are of the successful solves "
+             "(failures are left out: their times say when a back end stopped, not how its cost grows); a "
+             "setup slope is – where the setup stays below 1 ms."), ""]
     for name, res, meta in runs:
         load = meta.get("machine", {}).get("loadavg")
         lines += [f"## {name}", "", (f"{len(res)} solves, wall time {meta.get('wall_time', float('nan')):.0f} s, "
@@ -78,7 +83,9 @@ def summary(runs: list[tuple[str, pd.DataFrame, dict]]) -> str:
         for r in t.itertuples():
             lines.append(f"| {r.solver_label} | {r.dof} | {r.solves} | {int(r.successes)} | {r.median_solve_s:.3g} | "
                          f"{r.median_per_iter_s:.3g} | {r.median_iterations:.0f} | {r.setup_s:.3g} | {r.build_s:.3g} |")
-        slopes, per_it = scaling_slopes(res), scaling_slopes(res, per_iteration=True)
+        # one family here (chains of one goal set): key the fits by solver label
+        slopes = {lab: v for (lab, _), v in scaling_slopes(res).items()}
+        per_it = {lab: v for (lab, _), v in scaling_slopes(res, per_iteration=True).items()}
         setup = {lab: g for lab, g in t[t.setup_s > 0].groupby("solver_label")}
         top = sorted(t["dof"].unique())[-2:]
         lines += ["", (f"Slopes: the fit over every DoF value (as in the plot), and the local slope between the two "
