@@ -86,6 +86,11 @@ RESULT_COLUMNS: tuple[Column, ...] = (
                          "sum is the total build cost)", 0.0),
     _float("solve_time", "s, this solve, failures included (a `timeout` row holds the budget it "
                          "was killed at; NaN when no solve ran)"),
+    _float("eval_time", "s of solve_time spent in CasADi function evaluations (the rest is the back "
+                        "end's own work): reported by nlpsol back ends (IPOPT, SQP, fatrop), timed for "
+                        "the others with the `time_evals` setting; NaN when not measured"),
+    _str("eval_stats", "JSON {part: {n: calls, t: s, eval: is an evaluation}} of the timed parts of the "
+                       "solve (CasADi's per-function `n_call_*`/`t_wall_*`, QP and callback times)", "{}"),
     _float("objective", "final f"),
     *(_float(m.column, f"largest {m.name} error over the goals [{m.unit}] (NaN if no goal has it): "
                        f"{m.meaning}") for m in GOAL_MEASURES),

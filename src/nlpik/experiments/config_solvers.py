@@ -47,6 +47,7 @@ def solvers(src: Source, tables: list, experiment: ExperimentSpec) -> tuple[Solv
             chosen.setdefault("time_limit", experiment.time_limit)
             chosen.setdefault("max_iter", experiment.max_iter)  # one iteration budget for every back end
             chosen.setdefault("history", experiment.history)
+            chosen.setdefault("time_evals", experiment.time_evals)
             try:
                 resolved = resolve_settings(cls, chosen)
             except NlpikError as exc:

@@ -27,6 +27,7 @@ class ExperimentSpec:
     chunk_size: int = 50  # result rows per part file (a part is also written every chunk_seconds)
     chunk_seconds: float = 5.0
     history: bool = True  # record per-iteration history
+    time_evals: bool = False  # time every CasADi evaluation (nlpsol back ends report theirs anyway)
 
 
 @dataclass(frozen=True)

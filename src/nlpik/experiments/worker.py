@@ -10,6 +10,7 @@ preallocated CasADi buffers between threads).
 from __future__ import annotations
 
 import itertools
+import json
 import math
 import threading
 import time
@@ -167,6 +168,8 @@ def run_case(case: Case, worker: str = "serial", on_start: Callable[[], None] | 
         "message": str(res.message or ""), "iterations": int(res.iterations), "n_f": int(res.n_f),
         "n_grad": int(res.n_grad), "setup_time": float(res.setup_time), "solve_time": float(res.solve_time),
         "build_time": 0.0 if built.build_reported else float(built.build_time),
+        "eval_time": float(res.eval_time),
+        "eval_stats": json.dumps(res.eval_stats, sort_keys=True),
         "objective": float(res.objective),
         **{m.column: res.max_error(m.name) for m in GOAL_MEASURES},
         **{v.column: float(res.violations.get(v.name, math.nan)) for v in VIOLATIONS},

@@ -57,12 +57,21 @@ class ProblemCache:
         self._buffered: dict[str, BufferedFunction] = {}
         self._prepared: dict[tuple, Any] = {}
         self._goals: tuple[bytes, list] | None = None
+        #: While a solve is timed (:class:`~nlpik.solvers.eval_timing.EvalTimer`): functions built
+        #: during it are handed to it too.
+        self.timer = None
 
     def buffered(self, name: str, fn: Callable[[], ca.Function]) -> BufferedFunction:
         """The buffered form of the Function ``fn()`` under ``name``, built on first use."""
         if name not in self._buffered:
             self._buffered[name] = BufferedFunction(fn())
+            if self.timer is not None:
+                self.timer.wrap(name, self._buffered[name])
         return self._buffered[name]
+
+    def functions(self) -> dict[str, BufferedFunction]:
+        """The buffered Functions built so far, by name."""
+        return dict(self._buffered)
 
     def prepared(self, key: tuple, prepare: Callable[[], Any]) -> Any:
         """The back end prepared under ``key`` (solver name and the settings its preparation

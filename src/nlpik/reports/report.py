@@ -49,6 +49,7 @@ from nlpik.reports.tables import (
     status_counts,
     summary_table,
     taken,
+    time_split,
 )
 
 FORMATS = ("md", "html")
@@ -202,6 +203,7 @@ def result_blocks(res: pd.DataFrame, shift: float, failures: str) -> list[Block]
                      "Preparing a back end for a problem (compilation, solver construction) is timed as "
                      "setup, apart from the solves; a prepared back end is reused for later solves.",
                      numeric=set(range(1, 5 if has_setup else 3)))]
+    blocks += time_split_blocks(res)
     bt = build_times(res)
     if len(bt):
         keys = [c for c in ("figure", "goal_set") if c in bt.columns]
@@ -211,6 +213,33 @@ def result_blocks(res: pd.DataFrame, shift: float, failures: str) -> list[Block]
                             "Building the NLP of a figure × goal set (symbols, CasADi functions) is timed "
                             "once per build and not included in any solve or setup time.",
                             numeric={len(keys), len(keys) + 1}))
+    return blocks
+
+
+def time_split_blocks(res: pd.DataFrame) -> list[Block]:
+    """Where the solve time goes: function evaluations against the back end's own work."""
+    ts = time_split(res)
+    if ts.empty:
+        return []
+    blocks: list[Block] = [Heading(3, "Where the time goes")]
+    timed = ts[ts["timed"] > 0]
+    untimed = ts[ts["timed"] == 0]["solver_label"].tolist()
+    if timed.empty:
+        return blocks + [Note("No solve's evaluations were timed: back ends on CasADi's nlpsol (IPOPT, SQP, "
+                              "fatrop) report theirs, the others with `time_evals = true` in [experiment].")]
+    blocks.append(Table(
+        ["solver", "timed solves", "median solve [ms]", "median in evaluations [ms]", "in evaluations [%]",
+         "largest parts (share of the solve time)"],
+        [[r.solver_label, f"{r.timed}/{r.solves}", fmt.ms(r.median_solve), fmt.ms(r.median_eval),
+          fmt.pct(r.eval_share, 0), r.parts or "–"] for r in timed.itertuples()],
+        "A solve's time split into CasADi function evaluations (f, gradient, Hessian, Jacobians, the residual; "
+        "CasADi's per-function `t_wall_*` for nlpsol back ends, each buffered call timed for the others) and "
+        "the back end's own work (its linear algebra, QPs, line search and bookkeeping, and the history "
+        "callback); the share is the median over solves of evaluation time / solve time. Timing each call "
+        "adds about 0.3 µs to it.", numeric={1, 2, 3, 4}))
+    if untimed:
+        blocks.append(Paragraph(f"Not timed: {', '.join(untimed)} (a back end with its own loop is timed with "
+                                f"`time_evals = true`)."))
     return blocks
 
 

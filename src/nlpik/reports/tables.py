@@ -320,3 +320,42 @@ def cap_stops(results: pd.DataFrame) -> pd.DataFrame:
                         "at_cap": at_cap, "max_iter": cap})
     return out.groupby("solver_label", sort=True).agg(
         solves=("solves", "sum"), failures=("failures", "sum"), at_cap=("at_cap", "sum"), max_iter=("max_iter", "max"))
+
+
+def _parts(text) -> dict:
+    try:
+        d = json.loads(text) if isinstance(text, str) and text else {}
+    except ValueError:
+        return {}
+    return d if isinstance(d, dict) else {}
+
+
+def time_split(results: pd.DataFrame, top: int = 3) -> pd.DataFrame:
+    """Where each solver label's solve time goes, over its solves whose evaluations were timed
+    (``eval_time`` known): ``timed`` solves (of ``solves``), ``median_solve`` and ``median_eval``
+    [s], ``eval_share`` (median over solves of eval_time / solve_time) and ``parts``: the ``top``
+    timed parts by total time with their share of the summed solve time, e.g.
+    ``"nlp_hess_l 41 %, QP 20 %"`` (from ``eval_stats``).  Empty without the columns."""
+    cols = ["solver_label", "solves", "timed", "median_solve", "median_eval", "eval_share", "parts"]
+    if "eval_time" not in results.columns:
+        return pd.DataFrame(columns=cols)
+    ran = taken(results)
+    rows = []
+    for label, g in ran.groupby("solver_label", sort=True):
+        t = g[g["eval_time"].notna() & g["solve_time"].notna()]
+        if t.empty:
+            rows.append({"solver_label": label, "solves": len(g), "timed": 0, "median_solve": np.nan,
+                         "median_eval": np.nan, "eval_share": np.nan, "parts": ""})
+            continue
+        totals: dict[str, float] = {}
+        for text in t.get("eval_stats", pd.Series(dtype=object)):
+            for name, v in _parts(text).items():
+                totals[name] = totals.get(name, 0.0) + float(v.get("t", 0.0))
+        whole = float(t["solve_time"].sum())
+        parts = ", ".join(f"{name} {100 * v / whole:.0f} %" for name, v in
+                          sorted(totals.items(), key=lambda kv: -kv[1])[:top]) if whole > 0 else ""
+        share = (t["eval_time"] / t["solve_time"].where(t["solve_time"] > 0)).median()
+        rows.append({"solver_label": label, "solves": len(g), "timed": len(t),
+                     "median_solve": float(t["solve_time"].median()), "median_eval": float(t["eval_time"].median()),
+                     "eval_share": float(share), "parts": parts})
+    return pd.DataFrame(rows, columns=cols)

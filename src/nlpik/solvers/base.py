@@ -19,6 +19,7 @@ import numpy as np
 
 from nlpik.errors import SolverError, choices, did_you_mean
 from nlpik.problem.problem import Problem
+from nlpik.solvers.eval_timing import EvalTimer, buffered_in, eval_time, merge
 from nlpik.solvers.result import History, RawResult, Recorder, SolveResult, Status
 from nlpik.solvers.takes import ROWS, Demands, Takes, unmet  # noqa: F401  (ROWS, Takes: re-exported)
 
@@ -30,6 +31,7 @@ COMMON_SETTINGS: dict[str, Any] = {
     "tol": 1e-10,  # the back end's own convergence tolerance (objective/step scale)
     "history": True,  # record per-iteration history
     "strict": False,  # raise instead of returning an ERROR status
+    "time_evals": False,  # time every CasADi evaluation of a back end with its own loop (eval_timing)
 }
 #: What each common setting means (``nlpik solvers NAME`` prints it).
 COMMON_SETTING_HELP: dict[str, str] = {
@@ -38,6 +40,9 @@ COMMON_SETTING_HELP: dict[str, str] = {
     "tol": "the back end's own convergence tolerance (on f or the step); success is judged apart, on FK",
     "history": "record every iterate (objective, goal errors, violations) in the result's history",
     "strict": "raise instead of returning an ERROR result when the back end fails",
+    "time_evals": "time each CasADi function evaluation (about 0.3 µs per call on top of its 1-10 µs) to "
+                  "split the solve time into evaluations and the back end's own work; back ends on CasADi's "
+                  "nlpsol (IPOPT, SQP, fatrop) report theirs in any case",
 }
 
 
@@ -252,11 +257,21 @@ def solve(problem: Problem, solver: str = "ipopt", settings: dict | None = None,
         check_takes(backend, problem, st)
         return backend.prepare(problem, st)
 
+    timer = EvalTimer() if st["time_evals"] else None  # times the problem's evaluations (eval_timing)
     try:
         prepared = problem.cache.prepared(key, prepare)
         setup_time = time.perf_counter() - t_setup
         recorder = Recorder(enabled=bool(st["history"]))  # its clock is the solve's
-        raw = backend.run(problem, prepared, q0, p, st, recorder)
+        if timer is None:
+            raw = backend.run(problem, prepared, q0, p, st, recorder)
+        else:
+            with timer:
+                timer.wrap_all([*problem.cache.functions().items(), *buffered_in(prepared)])
+                problem.cache.timer = timer
+                try:
+                    raw = backend.run(problem, prepared, q0, p, st, recorder)
+                finally:
+                    problem.cache.timer = None
         solve_time = recorder.elapsed()
     except Exception as exc:  # a failing back end marks its own result
         if st["strict"]:
@@ -273,12 +288,14 @@ def solve(problem: Problem, solver: str = "ipopt", settings: dict | None = None,
         else:
             raw = RawResult(np.full(problem.dof, np.nan), Status.ERROR, type(exc).__name__,
                             message=f"{first}\n{traceback.format_exc(limit=3)}")
-    return judge(problem, solver, raw, p, st, recorder, setup_time, solve_time)
+    stats = merge(raw.eval_stats, None if timer is None else timer.result())
+    return judge(problem, solver, raw, p, st, recorder, setup_time, solve_time, stats)
 
 
 def judge(problem: Problem, solver: str, raw: RawResult, p: np.ndarray, st: dict, recorder: Recorder,
-          setup_time: float, solve_time: float) -> SolveResult:
-    """Turn a back end's RawResult into a SolveResult judged on recomputed FK and constraints."""
+          setup_time: float, solve_time: float, eval_stats: dict | None = None) -> SolveResult:
+    """Turn a back end's RawResult into a SolveResult judged on recomputed FK and constraints;
+    ``eval_stats`` are the solve's timed parts (:mod:`~nlpik.solvers.eval_timing`)."""
     q = np.asarray(raw.q, dtype=float).ravel()
     if q.shape != (problem.dof,) or not np.all(np.isfinite(q)):
         q_ok = False
@@ -304,6 +321,8 @@ def judge(problem: Problem, solver: str, raw: RawResult, p: np.ndarray, st: dict
         iterations=int(raw.iterations), n_f=int(raw.n_f), n_grad=int(raw.n_grad), solve_time=solve_time,
         setup_time=setup_time, objective=objective, goal_errors=errors, violations=viol,
         history=_history(problem, recorder, p), settings={k: v for k, v in st.items()},
+        eval_time=eval_time(eval_stats) if eval_stats and np.isfinite(solve_time) else float("nan"),
+        eval_stats=dict(eval_stats or {}),
     )
 
 

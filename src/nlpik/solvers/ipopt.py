@@ -21,6 +21,7 @@ from nlpik.casadi_fast import function_options
 from nlpik.problem.problem import Problem
 from nlpik.solvers.base import Solver, register
 from nlpik.solvers.casadi_callback import IterationCallback
+from nlpik.solvers.eval_timing import casadi_stats
 from nlpik.solvers.result import RawResult, Recorder, Status
 
 _STATUS = {
@@ -100,6 +101,7 @@ class _Ipopt(Solver):
             n_f=int(stats.get("n_call_nlp_f", 0)),
             n_grad=int(stats.get("n_call_nlp_grad_f", 0)),
             message=raw,
+            eval_stats=casadi_stats(stats),
         )
 
 

@@ -28,6 +28,7 @@ import numpy as np
 
 from nlpik.errors import SolverError
 from nlpik.solvers.base import Solver, Takes, freeze, get_solver, register, resolve_settings
+from nlpik.solvers.eval_timing import merge
 from nlpik.solvers.result import RawResult, Recorder, Status
 
 
@@ -99,6 +100,7 @@ class RestartsSolver(Solver):
         f_fn = problem.fast("f_fn")
         best: tuple | None = None  # (success, f, q)
         iterations = n_f = n_grad = 0
+        inner_stats: dict = {}  # the inner back end's own timed parts (nlpsol stats), summed
         attempts, status, raw = 0, Status.MAX_ITER, "max_restarts"
         start = np.asarray(q0, dtype=float)
         for attempt in range(int(st["max_restarts"]) + 1):
@@ -121,6 +123,7 @@ class RestartsSolver(Solver):
             iterations += int(res.iterations)
             n_f += int(res.n_f)
             n_grad += int(res.n_grad)
+            inner_stats = merge(inner_stats, res.eval_stats)
             recorder.extend(sub, restart=attempt)
             q = np.asarray(res.q, dtype=float)
             if q.shape != (problem.dof,) or not np.all(np.isfinite(q)):
@@ -137,4 +140,5 @@ class RestartsSolver(Solver):
                 status, raw = Status.TIME_LIMIT, "time_limit"
         q_best = best[2] if best is not None else np.asarray(q0, dtype=float)
         return RawResult(q=q_best, status=status, raw_status=raw, iterations=iterations, n_f=n_f, n_grad=n_grad,
-                         message=f"{raw}: {attempts} attempts ({attempts - 1} restarts) of {st['inner']!r}")
+                         message=f"{raw}: {attempts} attempts ({attempts - 1} restarts) of {st['inner']!r}",
+                         eval_stats=inner_stats or None)

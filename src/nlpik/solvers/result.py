@@ -120,6 +120,8 @@ class RawResult:
     n_f: int = 0
     n_grad: int = 0
     message: str = ""
+    #: Timed parts the back end reports itself ({part: {"n", "t" [s], "eval"}}; nlpsol's stats).
+    eval_stats: dict | None = None
 
 
 @dataclass
@@ -148,6 +150,12 @@ class SolveResult:
     violations: dict[str, float]
     history: History
     settings: dict = field(default_factory=dict)
+    #: Seconds of ``solve_time`` spent in CasADi function evaluations (the rest: the back end's
+    #: own work); NaN when no solve ran.
+    eval_time: float = float("nan")
+    #: The timed parts: {part: {"n": calls, "t": seconds, "eval": is an evaluation}}
+    #: (:mod:`nlpik.solvers.eval_timing`).
+    eval_stats: dict = field(default_factory=dict)
 
     def max_error(self, measure: str) -> float:
         """Largest error of one measure over the goals (NaN when no goal has it)."""
@@ -167,6 +175,7 @@ class SolveResult:
             "n_grad": self.n_grad,
             "solve_time": self.solve_time,
             "setup_time": self.setup_time,
+            "eval_time": self.eval_time,
             "objective": self.objective,
             "goal_errors": self.goal_errors,
             "violations": self.violations,

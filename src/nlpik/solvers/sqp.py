@@ -81,6 +81,7 @@ from nlpik.casadi_fast import function_options
 from nlpik.problem.problem import Problem
 from nlpik.solvers.base import Solver, Takes, register
 from nlpik.solvers.casadi_callback import IterationCallback
+from nlpik.solvers.eval_timing import casadi_stats
 from nlpik.solvers.result import RawResult, Recorder, Status
 from nlpik.solvers.projection import LinearProjection
 
@@ -245,6 +246,7 @@ class _CasadiSqp(Solver):
             n_f=int(stats.get("n_call_nlp_fg", stats.get("n_call_nlp_f", 0))),
             n_grad=int(stats.get("n_call_nlp_jac_fg", stats.get("n_call_nlp_grad_f", 0))),
             message=raw,
+            eval_stats=casadi_stats(stats),
         )
 
 
@@ -352,4 +354,5 @@ class FatropSolver(Solver):
             n_f=int(stats.get("n_call_nlp_f", 0)),
             n_grad=int(stats.get("n_call_nlp_grad_f", 0)),
             message=raw,
+            eval_stats=casadi_stats(stats),
         )
