@@ -117,7 +117,7 @@ HISTORY_COLUMNS: tuple[Column, ...] = (
 RESULTS_SCHEMA = pa.schema([(c.name, c.type) for c in RESULT_COLUMNS])
 HISTORY_SCHEMA = pa.schema([(c.name, c.type) for c in HISTORY_COLUMNS])
 #: Columns that measure time or say where a case ran: they differ between runs of the same config.
-TIMING_COLUMNS = ("setup_time", "build_time", "solve_time", "worker")
+TIMING_COLUMNS = ("setup_time", "build_time", "solve_time", "eval_time", "eval_stats", "worker")
 
 
 def empty_row(keys: dict) -> dict:
