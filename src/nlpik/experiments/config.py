@@ -76,9 +76,10 @@ def _validate(src: Source, path: Path, text: str, overrides: tuple[str, ...], da
     top = Table(src, data, "", ("experiment", "figures", "goal_sets", "starts", "solvers"))
     experiment = _experiment(src, data.get("experiment", {}), path)
     figures = _figures(src, _array(top, "figures"), path.parent)
-    goal_sets = tuple(goal_set(src, t, join("goal_sets", i), figures, path.parent)
-                      for i, t in enumerate(_array(top, "goal_sets")))
-    unique(src, [(join("goal_sets", i), g.name) for i, g in enumerate(goal_sets)], "goal set name")
+    entries = [(join("goal_sets", i), goal_set(src, t, join("goal_sets", i), figures, path.parent))
+               for i, t in enumerate(_array(top, "goal_sets"))]
+    unique(src, [(where, g.name) for where, sets in entries for g in sets], "goal set name")
+    goal_sets = tuple(g for _, sets in entries for g in sets)
     starts = _starts(src, data.get("starts", {}), figures)
     solvers = _solvers(src, _array(top, "solvers"), experiment)
     return Config(str(path), text, overrides, data, experiment, figures, goal_sets, starts, solvers)

@@ -7,6 +7,7 @@ import tomllib
 from pathlib import Path
 
 from nlpik.errors import ConfigError, NlpikError, choices, closest, did_you_mean
+from nlpik.experiments.goal_sweeps import expand, numbers_or_sweep, swept_tolerances
 from nlpik.experiments.specs import GENERATORS, FigureSpec, GoalSetSpec
 from nlpik.experiments.validate import (
     Source,
@@ -15,7 +16,6 @@ from nlpik.experiments.validate import (
     non_negative,
     numbers,
     one_of,
-    tolerances,
     type_name,
 )
 
@@ -54,7 +54,10 @@ def _template(src: Source, t: Table, key: str) -> tuple[dict, ...]:
         for k, n in {"weight": 1, **cls.template_keys}.items():
             if k not in d:
                 continue
-            if n > 1:
+            if k == "weight":  # a number, or an array of numbers: a sweep (goal_sweeps)
+                d[k] = numbers_or_sweep(src, join(path, k), d[k])
+                d[k] = d[k] if isinstance(item.get(k), list) else d[k][0]
+            elif n > 1:
                 d[k] = numbers(src, join(path, k), d[k], n)
             elif isinstance(d[k], bool) or not isinstance(d[k], (int, float)) or d[k] < 0:
                 raise src.error(join(path, k), f"must be a number >= 0; got {d[k]!r}")
@@ -102,7 +105,10 @@ def _file_targets(src: Source, t: Table, base: Path) -> tuple[str, tuple[tuple[d
     return str(path), tuple(targets)
 
 
-def goal_set(src: Source, data: dict, path: str, figures: tuple[FigureSpec, ...], base: Path) -> GoalSetSpec:
+def goal_set(src: Source, data: dict, path: str, figures: tuple[FigureSpec, ...], base: Path
+             ) -> tuple[GoalSetSpec, ...]:
+    """The goal set(s) of one ``[[goal_sets]]`` entry: one, or one per combination of what it sweeps
+    (goal weights, tolerances, the hard tolerance: :mod:`~nlpik.experiments.goal_sweeps`)."""
     t = Table(src, data, path, ("name", "figures", "goals", "generator", "targets", "seed", "hard", "linear",
                                 "equal", "tolerances", "hard_tolerance", "factor", "file"))
     name = t.get("name", "str", check=lambda v: None if v.strip() and "/" not in v else "must be a non-empty name without '/'")
@@ -132,8 +138,8 @@ def goal_set(src: Source, data: dict, path: str, figures: tuple[FigureSpec, ...]
         name=name, figures=tuple(applies), template=template, generator=generator, targets=n_targets,
         seed=t.get("seed", "int", 0, non_negative),
         hard=(), linear=tuple(_linear_rows(src, t)), equal=tuple(_equal_groups(src, t)),
-        tolerances=tolerances(src, t, "tolerances"),
-        hard_tolerance=t.get("hard_tolerance", "float", 0.0, non_negative),
+        tolerances={},
+        hard_tolerance=0.0,
         factor=t.get("factor", "float", 1.5, lambda v: None if v > 1 else "must be > 1 (times the reach)"),
         file=file, file_targets=file_targets,
     )
@@ -152,7 +158,9 @@ def goal_set(src: Source, data: dict, path: str, figures: tuple[FigureSpec, ...]
                                        f"valid sites: {closest(site, fig.sites)} "
                                        "(limit the goal set with figures = [...])")
         _check_linear(src, t, spec, fig)
-    return spec
+    weights = {i: d["weight"] for i, d in enumerate(spec.template) if isinstance(d.get("weight"), list)}
+    hard_tol = numbers_or_sweep(src, t.at("hard_tolerance"), t.data.get("hard_tolerance", 0.0))
+    return expand(spec, weights, swept_tolerances(src, t, "tolerances"), hard_tol)
 
 
 def _linear_rows(src: Source, t: Table) -> list[dict]:

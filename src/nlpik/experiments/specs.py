@@ -60,6 +60,8 @@ class GoalSetSpec:
     factor: float
     file: str | None = None
     file_targets: tuple[tuple[dict, ...], ...] = ()
+    #: What this goal set's entry swept, and to what ({"w0": 10.0, "position": 1e-4}); {} for none.
+    swept: dict = field(default_factory=dict)
 
     @property
     def n_goals(self) -> int:
