@@ -14,6 +14,7 @@ import pandas as pd
 from experiment_helpers import chain3_config
 
 from nlpik.cli import main
+from nlpik.experiments.cases import expand
 from nlpik.experiments.config import load_config
 from nlpik.experiments.runner import run_experiment
 from nlpik.experiments.store import ResultStore
@@ -84,3 +85,37 @@ def test_resume_refuses_a_changed_config(tmp_path, capsys):
     assert main(["run", str(cfg), "--out", str(out), "--resume", "--quiet"]) == 0
     assert "0 cases run" in capsys.readouterr().out
     pd.testing.assert_frame_equal(before, pd.read_parquet(out / "results.parquet"))
+
+
+def test_resume_where_the_finished_cases_are_not_a_prefix(tmp_path):
+    """A process or Dask run killed mid-way leaves finished cases scattered (workers finish out of
+    order), or a parts file goes missing: resume must run exactly the cases whose ids it did not
+    find, not the first len(finished) of the expansion."""
+    cfg = chain3_config(tmp_path, SOLVERS, targets=5, experiment="chunk_seconds = 60")  # 10 cases, parts of 2
+    clean = run_experiment(load_config(cfg), tmp_path / "clean", progress=False).results
+    out = tmp_path / "holes"
+    run_experiment(load_config(cfg), out, progress=False)
+    parts = sorted((out / "parts").glob("results-*.parquet"))
+    assert len(parts) == 5
+    lost = set()
+    for k in (0, 2):  # the first part and one in the middle: what is left is no prefix of the cases
+        lost |= set(pd.read_parquet(out / "parts" / f"results-{k}.parquet").case_id)
+        (out / "parts" / f"results-{k}.parquet").unlink()
+        (out / "parts" / f"history-{k}.parquet").unlink()
+    for name in ("results.parquet", "history.parquet"):
+        (out / name).unlink()
+    meta = json.loads((out / "run.json").read_text())
+    (out / "run.json").write_text(json.dumps({**meta, "finished": None}))
+    kept = ResultStore(out).finished_ids()
+    order = [c.case_id for c in expand(load_config(cfg))]  # the order cases are run in
+    assert len(lost) == 4 and not kept & lost and set(order[:len(kept)]) != kept
+
+    outcome = run_experiment(load_config(cfg), out, resume=True, progress=False)
+    assert outcome.n_run == len(lost)  # exactly the missing ones ran
+    resumed = pd.read_parquet(out / "results.parquet")
+    assert resumed.case_id.tolist() == sorted(clean.case_id) and resumed.case_id.is_unique
+    rows = pd.concat([pd.read_parquet(p, columns=["case_id"]) for p in (out / "parts").glob("results-*.parquet")])
+    assert rows.case_id.value_counts().max() == 1 and set(rows.case_id) == set(clean.case_id)
+    from experiment_helpers import comparable
+
+    pd.testing.assert_frame_equal(comparable(resumed), comparable(clean.sort_values("case_id")))

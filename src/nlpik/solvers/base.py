@@ -307,23 +307,38 @@ def judge(problem: Problem, solver: str, raw: RawResult, p: np.ndarray, st: dict
         objective = float(problem.fast("f_fn")(q, p)[0].item())
     else:
         errors, viol, success, objective = [], {"bounds": np.nan, "linear": np.nan, "hard": np.nan}, False, np.nan
+    message = raw.message
     if success:
         status = Status.SUCCESS
-    elif raw.status == Status.SUCCESS:
+    elif raw.status == Status.SUCCESS:  # the back end says it converged; recomputed FK says otherwise
         status = Status.LOCAL_MINIMUM
+        why = unmet_goals(problem, p, errors, viol) if q_ok else "it returned no finite joint vector"
+        message = (f"the back end reported success ({raw.raw_status}) but the goals are not met: {why}"
+                   + (f"; back end: {raw.message}" if raw.message and raw.message != raw.raw_status else ""))
     else:
         status = raw.status
     tl = st.get("time_limit")
     if not success and tl is not None and solve_time > tl and status != Status.ERROR:
         status = Status.TIME_LIMIT
     return SolveResult(
-        solver=solver, q=q, status=status, success=success, raw_status=raw.raw_status, message=raw.message,
+        solver=solver, q=q, status=status, success=success, raw_status=raw.raw_status, message=message,
         iterations=int(raw.iterations), n_f=int(raw.n_f), n_grad=int(raw.n_grad), solve_time=solve_time,
         setup_time=setup_time, objective=objective, goal_errors=errors, violations=viol,
         history=_history(problem, recorder, p), settings={k: v for k, v in st.items()},
         eval_time=eval_time(eval_stats) if eval_stats and np.isfinite(solve_time) else float("nan"),
         eval_stats=dict(eval_stats or {}),
     )
+
+
+def unmet_goals(problem: Problem, p: np.ndarray, errors: list[dict], viol: dict) -> str:
+    """What keeps a solve from success, in words: each goal error above its tolerance and each
+    violation above the constraint tolerance (``errors`` and ``viol`` from :meth:`Problem.assess`)."""
+    tol = problem.tolerances
+    out = [f"{goal.name} {m} error {v:.3g} > {tol[m]:g}"
+           for (goal, _), e in zip(problem.goals_at(p), errors, strict=False)
+           for m, v in e.items() if m in tol and not v <= tol[m]]
+    out += [f"{k} violation {v:.3g} > {tol['constraint']:g}" for k, v in viol.items() if not v <= tol["constraint"]]
+    return ", ".join(out) or "no error above its tolerance (judged unsuccessful)"
 
 
 def _history(problem: Problem, rec: Recorder, p: np.ndarray) -> History:
