@@ -19,6 +19,7 @@ from nlpik.solvers.base import (
     solve,
     solver_names,
 )
+from nlpik.solvers.batch import solve_many
 from nlpik.solvers.result import History, RawResult, Recorder, SolveResult, Status
 
 # One module per back end (or family); each registers its Solver classes on import.
@@ -49,5 +50,6 @@ __all__ = [
     "register",
     "resolve_settings",
     "solve",
+    "solve_many",
     "solver_names",
 ]
