@@ -29,6 +29,9 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help="failed solves count at the time limit (default) or at their measured time")
     p.add_argument("--dpi", type=int, default=110, help="PNG resolution (default 110)")
     p.add_argument("--no-svg", action="store_true", help="write the plots as PNG only (smaller reports)")
+    p.add_argument("--no-data", action="store_true",
+                   help="do not write the data beside the report (by default results.parquet, run.json and "
+                        "history.parquet, a documented subset when large, so that its numbers can be checked)")
     p.set_defaults(func=cmd_report)
 
 
@@ -54,7 +57,7 @@ def cmd_report(args: argparse.Namespace) -> int:
     if args.dpi <= 0:
         raise NlpikError(f"--dpi must be positive; got {args.dpi}")
     out = write_report(args.run_dir, args.out, formats, svg=not args.no_svg, shift=args.shift_ms / 1e3,
-                       failures=args.failures, dpi=args.dpi)
+                       failures=args.failures, dpi=args.dpi, data=not args.no_data)
     names = {"md": "README.md", "html": "report.html"}
     for f in formats:
         print(f"wrote {out / names[f]}")

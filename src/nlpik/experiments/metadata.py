@@ -5,7 +5,9 @@ from __future__ import annotations
 import datetime as dt
 import os
 import platform
+import shlex
 import subprocess
+import sys
 from importlib import metadata
 from pathlib import Path
 
@@ -74,3 +76,21 @@ def git_commit(path: str | Path | None = None) -> tuple[str | None, bool | None]
     except (OSError, subprocess.SubprocessError):
         return None, None
     return commit or None, dirty
+
+
+def command_line(argv: list[str] | None = None) -> str:
+    """The command that is running, as a user would type it: ``nlpik run ...`` for the CLI, else
+    ``python <script> ...`` (paths relative to the current directory where they lie below it)."""
+    argv = list(sys.argv if argv is None else argv)
+    if not argv:
+        return ""
+    head = Path(argv[0])
+    if head.name in ("nlpik", "__main__.py") or head.name.startswith("nlpik"):
+        words = ["nlpik", *argv[1:]]
+    else:
+        try:
+            shown = str(head.resolve().relative_to(Path.cwd().resolve()))
+        except ValueError:
+            shown = str(head)
+        words = ["python", shown, *argv[1:]]
+    return shlex.join(words)

@@ -118,6 +118,9 @@ def _meta(config: Config, old: dict, executor: str, workers: int, n_cases: int, 
     commit, dirty = metadata.git_commit()
     meta = {
         "name": config.experiment.name,
+        "command": metadata.command_line(),  # what to type to run it again (with the config below)
+        "argv": list(sys.argv),
+        "cwd": os.getcwd(),
         "config_path": str(Path(config.path).resolve()),
         "config_given": config.text,
         "config_resolved": config.resolved(),

@@ -11,6 +11,7 @@ from __future__ import annotations
 import dataclasses
 import io
 import math
+import os
 from pathlib import Path
 
 import pandas as pd
@@ -36,6 +37,7 @@ from nlpik.reports.plots import (
 )
 from nlpik.reports.plots.base import figure_order, solver_colors
 from nlpik.reports.run_data import ERROR_COLUMNS, VIOLATION_COLUMNS, ReportError, RunData, load_run
+from nlpik.reports.provenance import history_subset, provenance_block, write_data
 from nlpik.reports.setup_tables import run_summary, setup_blocks
 from nlpik.experiments.problems import with_groups
 from nlpik.reports.tables import (
@@ -57,7 +59,8 @@ FORMATS = ("md", "html")
 
 def write_report(run_dir: str | Path, out_dir: str | Path | None = None, formats=FORMATS, *,
                  shift: float = 0.010, failures: str = "time_limit", dpi: int = 110,
-                 max_convergence_figures: int = 4, svg: bool = True) -> Path:
+                 max_convergence_figures: int = 4, svg: bool = True,
+                 data: bool | str | Path = True) -> Path:
     """Write the report of ``run_dir`` into ``out_dir`` (default ``reports/<run name>``).
 
     Args:
@@ -70,6 +73,10 @@ def write_report(run_dir: str | Path, out_dir: str | Path | None = None, formats
         dpi: resolution of the PNGs.
         max_convergence_figures: convergence plots are drawn per figure, for at most this many.
         svg: also write (and link) each plot as SVG; False keeps a committed report small.
+        data: True writes the data the report is made from beside it (``results.parquet``,
+            ``run.json``, ``history.parquet`` — a documented subset when large, which the plots
+            are then drawn from: :mod:`nlpik.reports.provenance`); a directory says the data
+            lies there already (linked, not written); False writes and links none.
 
     Returns:
         The output directory.
@@ -78,11 +85,18 @@ def write_report(run_dir: str | Path, out_dir: str | Path | None = None, formats
     bad = [f for f in formats if f not in FORMATS]
     if bad or not formats:
         raise ReportError(f"unknown report format(s) {bad}; valid: {', '.join(FORMATS)}")
-    data = load_run(run_dir)
-    out = Path(out_dir) if out_dir is not None else Path("reports") / data.name
+    run = load_run(run_dir)
+    out = Path(out_dir) if out_dir is not None else Path("reports") / run.name
     out.mkdir(parents=True, exist_ok=True)
-    blocks = build_blocks(data, shift=shift, failures=failures, dpi=dpi,
+    note = ""
+    if data is True:
+        history, note = history_subset(run.history)
+        run = dataclasses.replace(run, history=history)
+        write_data(out, run.results, run.history, run.meta)
+    where = "." if data is True else None if data is False else os.path.relpath(Path(data), out)
+    blocks = build_blocks(run, shift=shift, failures=failures, dpi=dpi,
                           max_convergence_figures=max_convergence_figures)
+    blocks.insert(1, provenance_block(run.meta, note, where))
     if not svg:
         blocks = [dataclasses.replace(b, svg=None) if isinstance(b, Image) else b for b in blocks]
     images = [b for b in blocks if isinstance(b, Image)]
@@ -91,7 +105,7 @@ def write_report(run_dir: str | Path, out_dir: str | Path | None = None, formats
         (out / f"{b.name}.png").write_bytes(b.png)
         if b.svg is not None:
             (out / f"{b.name}.svg").write_bytes(b.svg)
-    title = f"{data.name} — nlpik benchmark report"
+    title = f"{run.name} — nlpik benchmark report"
     if "md" in formats:
         (out / "README.md").write_text(to_markdown(blocks), encoding="utf-8")
     if "html" in formats:

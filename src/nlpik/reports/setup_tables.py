@@ -23,11 +23,21 @@ def key_value_table(d: dict, key: str = "property", value: str = "value") -> Tab
     return Table([key, value], [[f"`{k}`", _value(v)] for k, v in d.items()])
 
 
+def shown_path(path: str, base: str | None = None) -> str:
+    """``path`` relative to ``base`` (default: the current directory) when it lies below it."""
+    from pathlib import Path
+
+    try:
+        return str(Path(path).resolve().relative_to(Path(base or ".").resolve()))
+    except ValueError:
+        return str(path)
+
+
 def run_summary(meta: dict, run_path: str) -> Paragraph:
     """One sentence: where, what config, which commit, when, how many cases."""
-    parts = [f"Run directory `{run_path}`"]
+    parts = [f"Run directory `{shown_path(run_path)}`"]
     if meta.get("config_path"):
-        parts.append(f"config `{meta['config_path']}`")
+        parts.append(f"config `{shown_path(meta['config_path'], meta.get('cwd'))}`")
     if meta.get("overrides"):
         parts.append("overrides " + ", ".join(f"`{o}`" for o in meta["overrides"]))
     if meta.get("git_commit"):
