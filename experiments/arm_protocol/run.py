@@ -4,7 +4,7 @@
 Run from the repository root (``make study-arm_protocol``):
 
     python experiments/arm_protocol/run.py                 # config.toml (200 poses x 14 solvers), reports
-    python experiments/arm_protocol/run.py --report-only   # the reports of an existing runs/arm_protocol
+    python experiments/arm_protocol/run.py --report-only   # the reports again, from their committed data
 
 1. ``config.toml`` runs through the experiment runner into ``runs/arm_protocol`` (serial, no
    history; not committed), with the CPU time this process got during the run (its share of
@@ -117,7 +117,7 @@ def summary(df: pd.DataFrame) -> pd.DataFrame:
             "t_max": float(t.max()), "t_median_solved": float(np.median(t[ok])) if ok.any() else np.nan,
             # over the budget by more than 10 %: deadlines are checked between iterations, so a small
             # overshoot (one iteration) is expected; more means a slow iteration or a preempted process
-            "over_budget": int((t > 1.1 * (BUDGET if single else float(json.loads(g.settings.iloc[0])["budget"]))).sum()),
+            "over_budget": int((t > 1.1 * float(json.loads(g.settings.iloc[0])["time_limit"])).sum()),
             "attempts_median": float(g.attempts.median()) if not single else np.nan,
             "attempts_max": float(g.attempts.max()) if not single else np.nan,
             "iterations_median": float(np.median(its)),
@@ -210,8 +210,13 @@ def write_readme(df: pd.DataFrame, meta: dict, micro: dict, session: dict, out: 
     m, v = meta["machine"], meta["versions"]
     text = [
         "# Arm protocol (TRAC-IK style): Panda 6D poses, tolerance 1e-5, 5 ms per pose", "",
-        (f"Regenerate: `make study-arm_protocol` (`experiments/arm_protocol/run.py`, `config.toml`). Run of "
-        f"{meta['finished']}, git {(meta.get('git_commit') or '')[:10]}{' (dirty)' if meta.get('git_dirty') else ''}; "
+        (f"Produced by `{meta.get('command') or 'python experiments/arm_protocol/run.py'}` at commit "
+         f"`{(meta.get('git_commit') or '')[:12]}`{' with uncommitted changes' if meta.get('git_dirty') else ''} "
+         "(`make study-arm_protocol`; config `experiments/arm_protocol/config.toml`). The data it was made from is "
+         "beside this report: `results.parquet` (one row per solve, docs/results-schema.md), `run.json` (config, "
+         "settings, seeds, versions, machine) and `session.json` (this session's CPU share and the timings of the "
+         "pieces below); `--report-only` redraws the report from them."), "",
+        (f"Run of {meta['finished']}; "
         f"{m['cpu']}, {m['nproc']} cores shared with other sessions (load average {m.get('loadavg')} at the start, "
         f"{session.get('load_after')} at the end; this process got {100 * session.get('cpu_share', float('nan')):.0f} % "
         f"of one core over the run); python {v.get('python')}, casadi {v.get('casadi')}, nlopt {v.get('nlopt')}; "
@@ -234,10 +239,10 @@ def write_readme(df: pd.DataFrame, meta: dict, micro: dict, session: dict, out: 
         "Measured in the same session on the same problem (median of 5 rounds):", "",
         micro_md(micro), "",
     ]
-    (out / "README.md").write_text("\n".join(text))
-    (out / "summary.json").write_text(json.dumps(
-        {"summary": s.to_dict(orient="records"), "micro_timings_s": micro, "session": session},
-        indent=1, default=lambda x: None if isinstance(x, float) and np.isnan(x) else str(x)) + "\n")
+    (out / "README.md").write_text("\n".join(text) + "\n")
+    stale = out / "summary.json"  # an earlier layout; its numbers are in results.parquet and session.json
+    if stale.exists():
+        stale.unlink()
 
 
 def main(argv=None) -> int:
@@ -245,9 +250,10 @@ def main(argv=None) -> int:
     ap.add_argument("--report-only", action="store_true", help="only rewrite the reports of runs/arm_protocol")
     args = ap.parse_args(argv)
     from nlpik.experiments import load_config, run_experiment
-    from nlpik.reports import write_report
+    from nlpik.reports import load_run, write_report
+    from nlpik.reports.provenance import write_data
 
-    session_path = RUN_DIR / "session.json"
+    session_path = REPORT_DIR / "session.json"
     if not args.report_only:
         config = load_config(HERE / "config.toml")
         c0, t0 = _cpu(), time.perf_counter()
@@ -257,11 +263,14 @@ def main(argv=None) -> int:
         micro = micro_timings()
         session = {"wall_s": wall, "cpu_s": cpu, "cpu_share": cpu / wall, "load_after": [round(x, 2) for x in os.getloadavg()],
                    "micro_timings_s": micro, "n_done": out.n_done}
+        run = load_run(RUN_DIR)  # the data the reports are made from, committed beside them
+        write_data(REPORT_DIR, run.results, None, run.meta)
         session_path.write_text(json.dumps(session, indent=1) + "\n")
     session = json.loads(session_path.read_text())
     REPORT_DIR.mkdir(parents=True, exist_ok=True)
-    write_report(RUN_DIR, REPORT_DIR / "benchmark", formats=("md",), dpi=72, svg=False)  # small to commit
-    df, meta = load(RUN_DIR)
+    write_report(REPORT_DIR, REPORT_DIR / "benchmark", formats=("md",), dpi=72, svg=False,  # small to commit
+                 data=REPORT_DIR)
+    df, meta = load(REPORT_DIR)
     write_readme(df, meta, session["micro_timings_s"], session, REPORT_DIR)
     print(table_md(ordered(summary(df), meta)))
     print(f"wrote {REPORT_DIR / 'README.md'}")

@@ -4,7 +4,7 @@ Run from the repository root (``make study-direct_manipulation``):
 
     python experiments/direct_manipulation/run.py            # both paths, 100 steps each
     python experiments/direct_manipulation/run.py --steps 20 # a quicker look
-    python experiments/direct_manipulation/run.py --report-only  # the report of runs/direct_manipulation
+    python experiments/direct_manipulation/run.py --report-only  # the report again, from its committed data
 
 Two paths, each built once (:func:`~nlpik.problem.build_problem`) and re-targeted per step with
 :meth:`~nlpik.problem.Problem.pack`:
@@ -28,8 +28,10 @@ Step 0 is the target at the base pose (warm: from the base pose itself; cold: fr
 statistics are over steps 1..N.  Per step: success (recomputed FK), iterations, solve time (setup excluded: each back end is
 prepared once per problem, before the first step), and the joint jump max|θ_k − θ_{k−1}| between
 consecutive solutions (a jump above ``JUMP`` rad is counted as a branch change).  Writes
-``runs/direct_manipulation/steps.parquet`` (not committed) and ``reports/direct_manipulation/``
-(README.md with the table of medians, one PNG per path).
+``reports/direct_manipulation/``: README.md with the table of medians and one PNG per path, and
+the data they are made from — ``results.parquet`` (one row per step, back end and start) and
+``run.json`` (command, commit, versions, machine) — so every number can be checked against it
+(``tests/test_committed_reports.py`` does).
 """
 
 from __future__ import annotations
@@ -54,7 +56,6 @@ from nlpik.solvers import solve
 
 HERE = Path(__file__).resolve().parent
 ROOT = HERE.parents[1]
-RUN_DIR = ROOT / "runs" / "direct_manipulation"
 REPORT_DIR = ROOT / "reports" / "direct_manipulation"
 
 STEPS = 100
@@ -261,9 +262,14 @@ def write_report(df: pd.DataFrame, paths: list[Path_], meta: dict, out: Path) ->
     out.mkdir(parents=True, exist_ok=True)
     s = summary(df)
     images = [plot_path(df, p.name, out) for p in paths]
+    dirty = " with uncommitted changes" if meta["git_dirty"] else ""
     lines = ["# Direct manipulation: warm-started steps against cold starts", "",
-             (f"Regenerate: `make study-direct_manipulation` (`experiments/direct_manipulation/run.py`). Run of "
-             f"{meta['finished']}, serial; git {meta['git_commit'][:10]}{' (dirty)' if meta['git_dirty'] else ''}; "
+             (f"Produced by `{meta.get('command', 'python experiments/direct_manipulation/run.py')}` at commit "
+              f"`{meta['git_commit'][:12]}`{dirty} (`make study-direct_manipulation`). The data it was made from "
+              f"is beside this report: `results.parquet` (one row per step, back end and start: success, "
+              f"iterations, solve time, joint jump, joints) and `run.json` (command, commit, versions, machine); "
+              f"`--report-only` redraws the report from them."), "",
+             (f"Run of {meta['finished']}, serial; "
              f"{meta['machine']['cpu']}, {meta['machine']['nproc']} cores, shared with other sessions "
              f"(load average {meta['load_before']:.2f} before, {meta['load_after']:.2f} after); "
              f"python {meta['versions'].get('python')}, casadi {meta['versions'].get('casadi')}, "
@@ -285,9 +291,12 @@ def write_report(df: pd.DataFrame, paths: list[Path_], meta: dict, out: Path) ->
         lines += [f"## {p.name}", "", f"![{p.name}]({img})", "",
                   ("Rows: iterations, solve time [ms], joint jump to the previous step [rad] (dashed: "
                   f"{JUMP} rad, dotted: {SMALL_JUMP} rad), per step on log axes; blue warm, orange cold; × marks a step not solved."), ""]
-    (out / "README.md").write_text("\n".join(lines))
-    (out / "summary.json").write_text(json.dumps({"meta": meta, "summary": s.to_dict(orient="records")},
-                                                 indent=1, default=float) + "\n")
+    (out / "README.md").write_text("\n".join(lines) + "\n")
+    df.to_parquet(out / "results.parquet", index=False, compression="zstd")
+    (out / "run.json").write_text(json.dumps(meta, indent=1, default=float) + "\n")
+    stale = out / "summary.json"  # an earlier layout; its numbers are in results.parquet
+    if stale.exists():
+        stale.unlink()
 
 
 def main(argv=None) -> int:
@@ -296,14 +305,14 @@ def main(argv=None) -> int:
     ap.add_argument("--report-only", action="store_true", help="only rewrite the report of runs/direct_manipulation")
     args = ap.parse_args(argv)
     if args.report_only:
-        df = pd.read_parquet(RUN_DIR / "steps.parquet")
-        meta = json.loads((RUN_DIR / "meta.json").read_text())
+        df = pd.read_parquet(REPORT_DIR / "results.parquet")
+        meta = json.loads((REPORT_DIR / "run.json").read_text())
         paths = [humanoid_circle(meta["steps"]), chain_line(meta["steps"])]
         write_report(df, paths, meta, REPORT_DIR)
         print(f"wrote {REPORT_DIR / 'README.md'}")
         return 0
     commit, dirty = metadata.git_commit()
-    meta = {"started": metadata.now(), "git_commit": commit or "", "git_dirty": dirty,
+    meta = {"command": metadata.command_line(), "started": metadata.now(), "git_commit": commit or "", "git_dirty": dirty,
             "versions": metadata.versions(), "machine": metadata.machine(), "load_before": os.getloadavg()[0],
             "steps": args.steps, "solvers": [s[0] for s in SOLVERS]}
     t0 = time.perf_counter()
@@ -314,9 +323,6 @@ def main(argv=None) -> int:
         frames.append(run_path(p))
     df = pd.concat(frames, ignore_index=True)
     meta.update({"finished": metadata.now(), "wall_time": time.perf_counter() - t0, "load_after": os.getloadavg()[0]})
-    RUN_DIR.mkdir(parents=True, exist_ok=True)
-    df.to_parquet(RUN_DIR / "steps.parquet")
-    (RUN_DIR / "meta.json").write_text(json.dumps(meta, indent=1) + "\n")
     write_report(df, paths, meta, REPORT_DIR)
     print(table_md(summary(df)))
     print(f"wrote {REPORT_DIR / 'README.md'} ({meta['wall_time']:.0f} s)")
