@@ -122,8 +122,9 @@ def ran_settings(meta: dict) -> dict:
     cores), with the config's value beside where it differs."""
     exp = (meta.get("config_resolved") or {}).get("experiment") or {}
     out = {k: v for k, v in exp.items() if k not in ("name", "description", "tolerances")}
+    serial = meta.get("executor", out.get("executor")) == "serial"
     for key in ("executor", "workers"):
-        if meta.get(key) is not None and key in out and meta[key] != out[key]:
+        if meta.get(key) is not None and key in out and meta[key] != out[key] and not (serial and key == "workers"):
             out[key] = f"{meta[key]} (config: {out[key]})"
         elif meta.get(key) is not None:
             out[key] = meta[key]

@@ -44,8 +44,9 @@ class ProfilePlot(Plot):
         labels = list(ratios.columns)
         fig = new_figure(6.0 + (LEGEND_WIDTH if len(labels) > 8 else 1.6), 3.8)
         ax = fig.add_subplot()
-        for lab in labels:
-            ax.step(taus, rho[lab].to_numpy(), where="post", color=self.color(lab, labels), label=lab, lw=1.5)
+        widths = np.linspace(3.0, 1.2, len(labels)) if len(labels) > 1 else [1.5]
+        for lab, lw in zip(labels, widths, strict=True):  # widest first: coinciding curves show as stripes
+            ax.step(taus, rho[lab].to_numpy(), where="post", color=self.color(lab, labels), label=lab, lw=lw)
         ax.set_xscale("log", base=2)
         ax.set_xlim(1.0, tau_max)
         ax.set_ylim(-0.02, 1.02)
