@@ -204,6 +204,44 @@ def ordered(s: pd.DataFrame, meta: dict) -> pd.DataFrame:
     return s.assign(_g=s.group.map(GROUPS.index), _k=key).sort_values(["_g", "_k"]).drop(columns=["_g", "_k"])
 
 
+STUDY_README = HERE / "README.md"
+HEADLINE = ("<!-- headline: written by run.py from reports/arm_protocol/results.parquet -->", "<!-- /headline -->")
+#: (column, label pattern) of the study README's table; {} is the inner (or single) back end.
+HEADLINE_COLUMNS = (("5 ms, restarts", "restarts-{}"), ("5 ms, single shot from rest", "{}"),
+                    ("50 ms, restarts", "restarts-{}-50ms"))
+HEADLINE_BACKENDS = ("nlopt-lbfgs", "sqp-gauss-newton", "ipopt", "zhao-badler", "dls")
+
+
+def headline_md(s: pd.DataFrame) -> str:
+    """The study README's table: solved / median / p90 / mean per back end and protocol; the most
+    solved of each column in bold."""
+    by = s.set_index("solver")
+    best = {c: max((by.loc[p.format(b), "solved"] for b in HEADLINE_BACKENDS if p.format(b) in by.index), default=0)
+            for c, p in HEADLINE_COLUMNS}
+    lines = ["| back end | " + " | ".join(c for c, _ in HEADLINE_COLUMNS) + " |", "|---|---|---|---|"]
+    for b in HEADLINE_BACKENDS:
+        cells = []
+        for c, p in HEADLINE_COLUMNS:
+            if p.format(b) not in by.index:
+                cells.append("–")
+                continue
+            r = by.loc[p.format(b)]
+            solved = f"{r.solved}/{r.n}"
+            solved = f"**{solved}**" if r.solved == best[c] else solved
+            cells.append(f"{solved}, {_ms(r.t_median)} / {_ms(r.t_p90)} / {_ms(r.t_mean)}")
+        lines.append(f"| {b} | " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
+def update_study_readme(s: pd.DataFrame, meta: dict) -> None:
+    """Rewrite the generated headline table of experiments/arm_protocol/README.md."""
+    text = STUDY_README.read_text()
+    start, end = text.index(HEADLINE[0]), text.index(HEADLINE[1])
+    body = (f"\nRun of {meta['finished'][:10]}; solved, then time median / p90 / mean in ms (the data: "
+            f"`reports/arm_protocol/results.parquet`):\n\n" + headline_md(s) + "\n")
+    STUDY_README.write_text(text[:start + len(HEADLINE[0])] + body + text[end:])
+
+
 def write_readme(df: pd.DataFrame, meta: dict, micro: dict, session: dict, out: Path) -> None:
     s = ordered(summary(df), meta)
     img = plot_cdf(df, out)
@@ -243,6 +281,7 @@ def write_readme(df: pd.DataFrame, meta: dict, micro: dict, session: dict, out: 
     stale = out / "summary.json"  # an earlier layout; its numbers are in results.parquet and session.json
     if stale.exists():
         stale.unlink()
+    update_study_readme(s, meta)
 
 
 def main(argv=None) -> int:

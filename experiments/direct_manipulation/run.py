@@ -212,6 +212,36 @@ def ratio_md(s: pd.DataFrame) -> str:
     return "\n".join(lines)
 
 
+STUDY_README = HERE / "README.md"
+HEADLINE = ("<!-- headline: written by run.py from reports/direct_manipulation/results.parquet -->",
+            "<!-- /headline -->")
+
+
+def headline_md(s: pd.DataFrame) -> str:
+    """The study README's table: medians over the steps, warm / cold, per path and back end."""
+    lines = ["| path | back end | iterations | time [ms] | solved | max jump [rad] | jumps > 0.1 rad | jumps > 0.5 rad |",
+             "|---|---|---:|---:|---:|---:|---:|---:|"]
+    for (path, solver), g in s.groupby(["path", "solver"], sort=False):
+        m = g.set_index("mode")
+        if not {"warm", "cold"} <= set(m.index):
+            continue
+        w, c = m.loc["warm"], m.loc["cold"]
+        lines.append(f"| {path} | {solver} | {w.med_iter:g} / {c.med_iter:g} | {_ms(w.med_time)} / {_ms(c.med_time)} | "
+                     f"{w.solved} / {c.solved} | {w.max_jump:.2g} / {c.max_jump:.2g} | {w.small_jumps} / {c.small_jumps} | "
+                     f"{w.jumps} / {c.jumps} |")
+    return "\n".join(lines)
+
+
+def update_study_readme(s: pd.DataFrame, meta: dict) -> None:
+    """Rewrite the generated headline table of experiments/direct_manipulation/README.md."""
+    text = STUDY_README.read_text()
+    start, end = text.index(HEADLINE[0]), text.index(HEADLINE[1])
+    body = (f"\nMedians over the {meta['steps']} steps, warm / cold (run of {meta['finished'][:10]}, "
+            f"{meta['wall_time']:.0f} s; the data: `reports/direct_manipulation/results.parquet`):\n\n"
+            + headline_md(s) + "\n")
+    STUDY_README.write_text(text[:start + len(HEADLINE[0])] + body + text[end:])
+
+
 def plot_path(df: pd.DataFrame, path: str, out: Path, dpi: int = 90) -> str:
     from matplotlib.figure import Figure
     from matplotlib.ticker import FuncFormatter, LogLocator, NullFormatter
@@ -297,6 +327,7 @@ def write_report(df: pd.DataFrame, paths: list[Path_], meta: dict, out: Path) ->
     stale = out / "summary.json"  # an earlier layout; its numbers are in results.parquet
     if stale.exists():
         stale.unlink()
+    update_study_readme(s, meta)
 
 
 def main(argv=None) -> int:

@@ -81,7 +81,7 @@ def provenance_block(meta: dict, data_note: str, data_dir: str | None = ".") -> 
         parts.append(f"this report by `{report}`")
     text = "; ".join(parts) + "."
     if data_dir is not None:
-        where = "beside this report" if data_dir in (".", "") else f"in `{data_dir}`"
+        where = "beside this report" if data_dir in (".", "") else f"in `{data_dir}` (relative to this report)"
         text += (f" The data it was made from is {where}: `results.parquet` (one row per solve, "
                  f"docs/results-schema.md) and `run.json` (config, settings, seeds, versions, machine). "
                  f"{data_note} `nlpik report` on that directory redraws this report.")
