@@ -212,7 +212,7 @@ def test_direct_manipulation_readmes_are_its_data():
         assert row[col["solved"]] == f"{int(r.solved)}/{int(r.steps)}"
         assert close(row[col["median iterations"]], r.iters) and close(row[col["median time [ms]"]], 1e3 * r.time)
         assert close(row[col["p90 time [ms]"]], 1e3 * r.p90) and close(row[col["max jump [rad]"]], r.max_jump)
-        assert row[col["jumps > 0.1 / 0.5 rad"]] == f"{r.small} / {r.big}"
+        assert row[col["jumps > 0.1 / 0.5 rad"]] == f"{int(r.small)} / {int(r.big)}"
     study = (ROOT / "experiments" / "direct_manipulation" / "README.md").read_text()
     (_, head, rows), = [t for t in tables(study) if "iterations" in t[1] and "back end" in t[1]]
     col = {h: i for i, h in enumerate(head)}
@@ -244,7 +244,7 @@ def test_arm_protocol_readmes_are_its_data():
     assert len(rows) == len(s)
     for row in rows:
         r = s.loc[row[col["back end"]]]
-        assert row[col["solved"]] == f"{r.k}/{r.n}"
+        assert row[col["solved"]] == f"{int(r.k)}/{int(r.n)}"
         assert interval(row[col["95 % CI [%]"]]) == pytest.approx(wilson(int(r.k), int(r.n)), abs=0.00051)
         for c, v in (("median [ms]", r["median"]), ("p90 [ms]", r.p90), ("mean [ms]", r["mean"]), ("max [ms]", r["max"])):
             assert close(row[col[c]], 1e3 * v), (row, c)
@@ -259,6 +259,6 @@ def test_arm_protocol_readmes_are_its_data():
             r = s.loc[pattern.format(row[0])]
             m = re.match(r"\**(\d+)/(\d+)\**, ([\d.]+) / ([\d.]+) / ([\d.]+)", cell)
             assert m, cell
-            assert (int(m.group(1)), int(m.group(2))) == (r.k, r.n), (row[0], c)
+            assert (int(m.group(1)), int(m.group(2))) == (int(r.k), int(r.n)), (row[0], c)
             for shown, v in zip(m.groups()[2:], (r["median"], r.p90, r["mean"]), strict=True):
                 assert close(shown, 1e3 * v), (row[0], c, shown, v)

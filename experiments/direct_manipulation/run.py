@@ -193,7 +193,7 @@ def table_md(s: pd.DataFrame) -> str:
             "total [s] | median jump [rad] | max jump [rad] | jumps > 0.1 / 0.5 rad | max abs(θ_N − θ_0) [rad] |")
     lines = [head, "|" + "---|" * 2 + "---|" + "---:|" * 9]
     for r in s.itertuples():
-        lines.append(f"| {r.path} | {r.solver} | {r.mode} | {r.solved}/{r.steps} | {r.med_iter:.0f} | "
+        lines.append(f"| {r.path} | {r.solver} | {r.mode} | {r.solved}/{r.steps} | {r.med_iter:g} | "
                      f"{_ms(r.med_time)} | {_ms(r.p90_time)} | {r.total_time:.2f} | {r.med_jump:.3g} | "
                      f"{r.max_jump:.3g} | {r.small_jumps} / {r.jumps} | {r.end_gap:.3g} |")
     return "\n".join(lines)
