@@ -3,7 +3,7 @@
 Run from the repository root (``make study-constraints``):
 
     python experiments/constraints/run.py                 # targets, the sweep, the reports
-    python experiments/constraints/run.py --report-only   # the reports of an existing runs/constraints
+    python experiments/constraints/run.py --report-only   # the reports again, from their committed data
 
 1. ``targets.py`` (re)writes the target files (seeded, so the same files every time);
 2. ``config.toml`` runs through the experiment runner into ``runs/constraints`` (the results
@@ -14,9 +14,10 @@ Run from the repository root (``make study-constraints``):
    median joint-limit, linear-row and hard-goal violations of the solves it ran, success and time
    — and a plot of the violations.
 
-A solve counts as *refused* when the back end raised its "does not handle these constraints"
-error (status ``error`` and a message naming the back ends that do); other errors are failures.
-The violations of a refused row are those of its start pose and are not shown.
+A solve counts as *refused* when the back end does not take the goal set (status ``refused``,
+found before the run; older runs: status ``error`` with the refusal message); other errors are
+failures.  The data of both reports (``results.parquet``, ``run.json``) is written to
+``reports/constraints/`` so that their numbers can be checked against it.
 """
 
 from __future__ import annotations
@@ -30,6 +31,8 @@ from pathlib import Path
 
 import numpy as np
 import pandas as pd
+
+from nlpik.experiments.problems import problem_keys
 
 HERE = Path(__file__).resolve().parent
 ROOT = HERE.parents[1]
@@ -52,7 +55,7 @@ def load(run_dir: Path) -> tuple[pd.DataFrame, dict]:
     df = pd.read_parquet(run_dir / "results.parquet")
     meta = json.loads((run_dir / "run.json").read_text())
     first = df["message"].fillna("").str.split("\n").str[0]
-    df["refused"] = (df["status"] == "error") & first.str.match(REFUSAL)
+    df["refused"] = (df["status"] == "refused") | ((df["status"] == "error") & first.str.match(REFUSAL))
     df["first_message"] = first
     return df, meta
 
@@ -69,8 +72,9 @@ def _ms(x) -> str:
 
 def per_set(df: pd.DataFrame) -> pd.DataFrame:
     """One row per (figure, goal set, solver): counts, violation max/median, time of the solves run."""
-    best = df[~df.refused].groupby(["figure", "goal_set", "target", "start"])["objective"].min()
-    df = df.join(best.rename("best_objective"), on=["figure", "goal_set", "target", "start"])
+    keys = problem_keys(df)  # a problem: every case key but the solver (start seeds included)
+    best = df[~df.refused].groupby(keys)["objective"].min()
+    df = df.join(best.rename("best_objective"), on=keys)
     df["at_best"] = df["objective"] <= df["best_objective"] * (1 + 1e-3) + 1e-12
     rows = []
     df = df.assign(_o=df.goal_set.map(ORDER.index)).sort_values(["_o", "solver_label"], kind="stable")
@@ -250,8 +254,12 @@ def write_readme(df: pd.DataFrame, meta: dict, out: Path) -> None:
     m, v = meta["machine"], meta["versions"]
     text = [
         "# Joint limits, linear constraints and hard goals: measured violations per back end", "",
-        (f"Regenerate: `make study-constraints` (`experiments/constraints/run.py`). Run of {meta['finished']}, git "
-        f"{(meta.get('git_commit') or '')[:10]}{' (dirty)' if meta.get('git_dirty') else ''}; {m['cpu']}, "
+        (f"Produced by `{meta.get('command') or 'python experiments/constraints/run.py'}` at commit "
+         f"`{(meta.get('git_commit') or '')[:12]}`{' with uncommitted changes' if meta.get('git_dirty') else ''} "
+         "(`make study-constraints`). The data it was made from is beside this report: `results.parquet` (one "
+         "row per solve, docs/results-schema.md) and `run.json` (config, settings, seeds, versions, machine); "
+         "`--report-only` redraws the report from them."), "",
+        (f"Run of {meta['finished']}; {m['cpu']}, "
         f"{m['nproc']} cores shared with other sessions (load average {m.get('loadavg')} at the start); "
         f"python {v.get('python')}, casadi {v.get('casadi')}, nlopt {v.get('nlopt')}; {meta['n_cases']} solves, "
         f"serial, wall time {meta['wall_time']:.0f} s. The standard report of the same run: "
@@ -275,10 +283,10 @@ def write_readme(df: pd.DataFrame, meta: dict, out: Path) -> None:
         "## Other errors", "", other_errors_md(df), "",
         "## Per goal set and back end", "", per_set_md(ps), "",
     ]
-    (out / "README.md").write_text("\n".join(text))
-    (out / "summary.json").write_text(json.dumps(
-        {"per_solver": pv.to_dict(orient="records"), "per_set": ps.to_dict(orient="records")},
-        indent=1, default=lambda x: None if isinstance(x, float) and np.isnan(x) else str(x)) + "\n")
+    (out / "README.md").write_text("\n".join(text) + "\n")
+    stale = out / "summary.json"  # an earlier layout; its numbers are in results.parquet
+    if stale.exists():
+        stale.unlink()
 
 
 def main(argv=None) -> int:
@@ -286,7 +294,8 @@ def main(argv=None) -> int:
     ap.add_argument("--report-only", action="store_true", help="only rewrite the reports of runs/constraints")
     args = ap.parse_args(argv)
     from nlpik.experiments import load_config, run_experiment
-    from nlpik.reports import write_report
+    from nlpik.reports import load_run, write_report
+    from nlpik.reports.provenance import write_data
 
     if not args.report_only:
         import targets
@@ -296,9 +305,12 @@ def main(argv=None) -> int:
         t0 = time.perf_counter()
         run_experiment(config, RUN_DIR, progress=sys.stderr.isatty())
         print(f"ran {RUN_DIR} in {time.perf_counter() - t0:.0f} s")
+        run = load_run(RUN_DIR)  # the data both reports are made from, committed beside them
+        write_data(REPORT_DIR, run.results, None, run.meta)
     REPORT_DIR.mkdir(parents=True, exist_ok=True)
-    write_report(RUN_DIR, REPORT_DIR / "benchmark", formats=("md",), dpi=72, svg=False)  # small to commit
-    df, meta = load(RUN_DIR)
+    write_report(REPORT_DIR, REPORT_DIR / "benchmark", formats=("md",), dpi=72, svg=False,  # small to commit
+                 data=REPORT_DIR)
+    df, meta = load(REPORT_DIR)
     write_readme(df, meta, REPORT_DIR)
     print(f"wrote {REPORT_DIR / 'README.md'}")
     return 0

@@ -146,8 +146,9 @@ def tables(rel: pd.DataFrame, lb: pd.DataFrame, meta: dict) -> str:
     cols = list(status.columns)
     load = meta.get("machine", {}).get("loadavg")
     out = ["# Unreachable and conflicting goals — objective against the best, time to stop", "",
-           (f"Written by `experiments/unreachable/analyse.py` from `runs/unreachable/results.parquet` "
-           f"({len(rel)} solves; git commit {str(meta.get('git_commit'))[:12]}; load average at the start "
+           (f"Written by `experiments/unreachable/analyse.py` from `results.parquet` and `run.json` beside it "
+           f"(the data of the report in README.md: {len(rel)} solves, produced by `{meta.get('command')}` at "
+           f"commit `{str(meta.get('git_commit'))[:12]}`; load average at the start "
            f"{load} on a {meta.get('machine', {}).get('nproc')}-core machine shared with other sessions)."), "",
            ("f_best is the least final objective any back end reached on the same target (over both starts); "
            "rel = f / f_best − 1 (0: the best; 1: twice the best); Δerr_position is the largest position error "
@@ -188,7 +189,8 @@ def tables(rel: pd.DataFrame, lb: pd.DataFrame, meta: dict) -> str:
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--run", default=str(ROOT / "runs/unreachable"), help="run directory")
+    ap.add_argument("--run", default=str(ROOT / "reports/unreachable"),
+                    help="run directory, or a report directory with its data (default: the committed report)")
     ap.add_argument("--out", default=str(ROOT / "reports/unreachable"), help="output directory")
     args = ap.parse_args(argv)
     run, out = Path(args.run), Path(args.out)

@@ -5,6 +5,9 @@ Run from the repository root (``make study-unreachable`` does this):
     python experiments/unreachable/run.py                # run, report, analysis
     python experiments/unreachable/run.py --report-only  # report and analysis from runs/unreachable
 
+The report writes its data (results.parquet, run.json, history.parquet) beside it, and the
+analysis reads that committed copy, so both can be checked against and redrawn from it.
+
 The run is ``nlpik run experiments/unreachable/config.toml --out runs/unreachable``; the report
 ``nlpik report runs/unreachable --out reports/unreachable --no-svg`` (PNG only, small to commit); then ``analyse.py`` adds
 ``objective-vs-best.png`` and ``analysis.md`` (each back end's final objective against the best
