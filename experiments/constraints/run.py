@@ -295,7 +295,7 @@ def main(argv=None) -> int:
     args = ap.parse_args(argv)
     from nlpik.experiments import load_config, run_experiment
     from nlpik.reports import load_run, write_report
-    from nlpik.reports.provenance import write_data
+    from nlpik.reports.provenance import history_subset, write_data
 
     if not args.report_only:
         import targets
@@ -306,7 +306,7 @@ def main(argv=None) -> int:
         run_experiment(config, RUN_DIR, progress=sys.stderr.isatty())
         print(f"ran {RUN_DIR} in {time.perf_counter() - t0:.0f} s")
         run = load_run(RUN_DIR)  # the data both reports are made from, committed beside them
-        write_data(REPORT_DIR, run.results, None, run.meta)
+        write_data(REPORT_DIR, run.results, history_subset(run.history)[0], run.meta)
     REPORT_DIR.mkdir(parents=True, exist_ok=True)
     write_report(REPORT_DIR, REPORT_DIR / "benchmark", formats=("md",), dpi=72, svg=False,  # small to commit
                  data=REPORT_DIR)

@@ -1,6 +1,7 @@
 """What "a problem" is in a run's results, and the groups summaries are tabulated by.
 
-A *problem* is a case without its solver: every case key (:data:`~nlpik.experiments.columns.CASE_KEYS`)
+A *problem* is a case without its solver: every case key
+(:data:`~nlpik.experiments.columns.CASE_KEYS`)
 that does not name the solver — figure, goal set, target (and its seed), start (and its seed),
 repetition.  Every per-problem table (performance profiles, "best over back ends" comparisons)
 is built from :func:`problem_keys`, so two random starts of one target are two problems, never
@@ -36,8 +37,10 @@ def check_one_row_per_problem(results: pd.DataFrame, solver_col: str = "solver_l
     dup = results.duplicated(keys, keep=False)
     if dup.any():
         example = results.loc[dup, keys].iloc[0].to_dict()
-        raise ValueError(f"{int(dup.sum())} rows share their problem keys and solver (e.g. {example}); "
-                         f"a problem is one combination of {problem_keys(results)}")
+        raise ValueError(
+            f"{int(dup.sum())} rows share their problem keys and solver (e.g. {example}); "
+            f"a problem is one combination of {problem_keys(results)}"
+        )
 
 
 def group_labels(results: pd.DataFrame, like: pd.DataFrame | None = None) -> pd.Series:
@@ -57,7 +60,11 @@ def with_groups(df: pd.DataFrame, like: pd.DataFrame | None = None) -> pd.DataFr
     """``df`` with a ``group`` column (:func:`group_labels`) if it has none."""
     if "group" in df.columns:
         return df
-    return df.assign(group=group_labels(df, like)) if "figure" in df.columns else df.assign(group="(all)")
+    return (
+        df.assign(group=group_labels(df, like))
+        if "figure" in df.columns
+        else df.assign(group="(all)")
+    )
 
 
 def group_order(df: pd.DataFrame) -> list[str]:

@@ -41,7 +41,9 @@ def spec_demands(spec: ProblemSpec) -> Demands:
         goals = [dict(d) for d in gs.file_targets[0]]
         flags = [bool(d.get("hard", False)) for d in goals]
     else:
-        goals = [dict(d) for d in gs.template for _ in range(2 if gs.generator == "conflict" else 1)]
+        goals = [
+            dict(d) for d in gs.template for _ in range(2 if gs.generator == "conflict" else 1)
+        ]
         flags = [False] * len(goals)
     hard = set(gs.hard) | {i for i, h in enumerate(flags) if h}
     equal_rows = [f"linear {r['name']!r}" for r in gs.linear if "eq" in r]
@@ -89,11 +91,17 @@ def refusal_table(refusals: list[Refusal]):
     from rich.markup import escape
     from rich.table import Table
 
-    table = Table(title=f"{len(refusals)} refused (figure, goal set, solver) pairs: recorded as "
-                        f"'refused', not run")
+    table = Table(
+        title=f"{len(refusals)} refused (figure, goal set, solver) pairs: recorded as "
+        f"'refused', not run"
+    )
     for col in ("figure", "goal set", "solver", "reason"):
         table.add_column(col, overflow="fold")
     for r in refusals:
-        table.add_row(escape(r.figure), escape(r.goal_set), escape(r.solver_label),
-                      escape(r.reason.split(". Use one")[0]))
+        table.add_row(
+            escape(r.figure),
+            escape(r.goal_set),
+            escape(r.solver_label),
+            escape(r.reason.split(". Use one")[0]),
+        )
     return table

@@ -32,13 +32,22 @@ def thin_history(hist: pd.DataFrame, first: int = 20, per_decade: int = 20) -> p
     it = hist["iteration"].to_numpy()
     last = hist.groupby("case_id")["iteration"].transform("max").to_numpy()
     top = int(it.max()) if it.size else 0
-    grid = np.unique(np.round(np.geomspace(max(first, 1), max(top, first + 1), num=max(
-        2, int(per_decade * np.log10(max(top, first + 1) / max(first, 1))) + 1))).astype(int))
+    grid = np.unique(
+        np.round(
+            np.geomspace(
+                max(first, 1),
+                max(top, first + 1),
+                num=max(2, int(per_decade * np.log10(max(top, first + 1) / max(first, 1))) + 1),
+            )
+        ).astype(int)
+    )
     keep = (it <= first) | np.isin(it, grid) | (it == last)
     return hist[keep].reset_index(drop=True)
 
 
-def history_subset(hist: pd.DataFrame | None, max_rows: int = MAX_HISTORY_ROWS) -> tuple[pd.DataFrame | None, str]:
+def history_subset(
+    hist: pd.DataFrame | None, max_rows: int = MAX_HISTORY_ROWS
+) -> tuple[pd.DataFrame | None, str]:
     """(the history a report commits and draws from, a sentence on it): the whole history when it
     has at most ``max_rows`` rows, else :func:`thin_history` of it."""
     if hist is None:
@@ -46,9 +55,11 @@ def history_subset(hist: pd.DataFrame | None, max_rows: int = MAX_HISTORY_ROWS) 
     if len(hist) <= max_rows:
         return hist, f"`history.parquet` holds the whole per-iteration history ({len(hist)} rows)."
     thin = thin_history(hist)
-    return thin, (f"`history.parquet` holds a subset of the per-iteration history: {len(thin)} of its {len(hist)} "
-                  f"rows (every iteration up to 20, then about 20 per decade, and each solve's last), which the "
-                  f"convergence plots are drawn from.")
+    return thin, (
+        f"`history.parquet` holds a subset of the per-iteration history: {len(thin)} of its "
+        f"{len(hist)} rows (every iteration up to 20, then about 20 per decade, and each solve's "
+        f"last), which the convergence plots are drawn from."
+    )
 
 
 def write_data(out: Path, results: pd.DataFrame, history: pd.DataFrame | None, meta: dict) -> None:
@@ -81,8 +92,14 @@ def provenance_block(meta: dict, data_note: str, data_dir: str | None = ".") -> 
         parts.append(f"this report by `{report}`")
     text = "; ".join(parts) + "."
     if data_dir is not None:
-        where = "beside this report" if data_dir in (".", "") else f"in `{data_dir}` (relative to this report)"
-        text += (f" The data it was made from is {where}: `results.parquet` (one row per solve, "
-                 f"docs/results-schema.md) and `run.json` (config, settings, seeds, versions, machine). "
-                 f"{data_note} `nlpik report` on that directory redraws this report.")
+        where = (
+            "beside this report"
+            if data_dir in (".", "")
+            else f"in `{data_dir}` (relative to this report)"
+        )
+        text += (
+            f" The data it was made from is {where}: `results.parquet` (one row per solve, "
+            f"docs/results-schema.md) and `run.json` (config, settings, seeds, versions, machine). "
+            f"{data_note} `nlpik report` on that directory redraws this report."
+        )
     return Paragraph(text)

@@ -94,6 +94,8 @@ def write_report(run_dir: str | Path, out_dir: str | Path | None = None, formats
         run = dataclasses.replace(run, history=history)
         write_data(out, run.results, run.history, run.meta)
     where = "." if data is True else None if data is False else os.path.relpath(Path(data), out)
+    if where not in (None, ".") and run.history is not None:
+        note = f"`history.parquet` there ({len(run.history)} rows) is what the convergence plots are drawn from."
     blocks = build_blocks(run, shift=shift, failures=failures, dpi=dpi,
                           max_convergence_figures=max_convergence_figures)
     blocks.insert(1, provenance_block(run.meta, note, where))

@@ -23,16 +23,28 @@ def target_parameters(problem, target) -> np.ndarray:
     or p itself (a 1-D array of ``problem.p0``'s size)."""
     if isinstance(target, np.ndarray):
         return target
-    if isinstance(target, tuple) and len(target) == 2 and all(isinstance(t, (list, tuple)) for t in target):
+    if (
+        isinstance(target, tuple)
+        and len(target) == 2
+        and all(isinstance(t, (list, tuple)) for t in target)
+    ):
         return problem.pack(*target)
     if isinstance(target, (list, tuple)):
         return problem.pack(list(target))
-    raise SolverError(f"a target is a list of goals, a (soft, hard) pair of goal lists or a parameter vector; "
-                      f"got {type(target).__name__}")
+    raise SolverError(
+        f"a target is a list of goals, a (soft, hard) pair of goal lists or a parameter vector; "
+        f"got {type(target).__name__}"
+    )
 
 
-def solve_many(problem, targets: Iterable, solver: str = "ipopt", settings: dict | None = None,
-               q0: np.ndarray | None = None, warm_start: bool = False) -> list[SolveResult]:
+def solve_many(
+    problem,
+    targets: Iterable,
+    solver: str = "ipopt",
+    settings: dict | None = None,
+    q0: np.ndarray | None = None,
+    warm_start: bool = False,
+) -> list[SolveResult]:
     """Solve ``problem`` once per target, reusing everything it compiled.
 
     Args:

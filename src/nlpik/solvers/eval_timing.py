@@ -30,7 +30,7 @@ def casadi_stats(stats: dict) -> dict[str, dict]:
     out = {}
     for key, t in stats.items():
         if key.startswith("t_wall_") and key != "t_wall_total":
-            name = key[len("t_wall_"):]
+            name = key[len("t_wall_") :]
             n = int(stats.get(f"n_call_{name}", 0))
             if n:
                 out[name] = {"n": n, "t": float(t), "eval": name.startswith(NLP_PREFIX)}

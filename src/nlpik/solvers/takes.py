@@ -37,7 +37,9 @@ class Takes:
 
     def describe(self) -> str:
         """What it takes, in words (``nlpik solvers``, refusals)."""
-        kinds = f"goal kinds {choices(self.goal_kinds)} only; " if self.goal_kinds is not None else ""
+        kinds = (
+            f"goal kinds {choices(self.goal_kinds)} only; " if self.goal_kinds is not None else ""
+        )
         return kinds + ROWS[self.rows]
 
 
@@ -62,10 +64,12 @@ class Demands:
     def of(cls, problem) -> Demands:
         """The demands of a built :class:`~nlpik.problem.Problem`."""
         eq = np.flatnonzero(np.isfinite(problem.lbg) & (problem.lbg == problem.ubg))
-        return cls(soft=tuple((g.name, g.kind) for g in problem.goals),
-                   hard=tuple(g.name for g in problem.hard_goals),
-                   linear=0 if problem.linear is None else int(problem.linear.m),
-                   equalities=tuple(_row_names(problem, eq)))
+        return cls(
+            soft=tuple((g.name, g.kind) for g in problem.goals),
+            hard=tuple(g.name for g in problem.hard_goals),
+            linear=0 if problem.linear is None else int(problem.linear.m),
+            equalities=tuple(_row_names(problem, eq)),
+        )
 
     @property
     def has_constraints(self) -> bool:
@@ -101,8 +105,10 @@ def unmet(takes: Takes, demands: Demands) -> tuple[str, str] | None:
         return None
     if takes.rows == "inequality":
         if demands.equalities:
-            return ("inequality constraints only",
-                    f"equality rows ({', '.join(demands.equalities)})")
+            return (
+                "inequality constraints only",
+                f"equality rows ({', '.join(demands.equalities)})",
+            )
         return None
     linear = takes.rows == "linear"
     has = []
@@ -112,5 +118,7 @@ def unmet(takes: Takes, demands: Demands) -> tuple[str, str] | None:
         has.append(f"{demands.linear} linear constraint rows")
     if not has:
         return None
-    return ("soft goals and joint limits" + (" and linear constraints" if linear else "") + " only",
-            " and ".join(has))
+    return (
+        "soft goals and joint limits" + (" and linear constraints" if linear else "") + " only",
+        " and ".join(has),
+    )
