@@ -27,7 +27,7 @@ REPORTS = ROOT / "reports"
 #: Reports not yet rerun with their data committed (the rerun of every study removes them).
 PENDING = {
     "comparison", "comparison/position", "scaling", "scaling/exact-hessian", "scaling/position",
-    "unreachable", "constraints", "constraints/benchmark",
+    "unreachable",
 }
 
 
@@ -262,3 +262,20 @@ def test_arm_protocol_readmes_are_its_data():
             assert (int(m.group(1)), int(m.group(2))) == (int(r.k), int(r.n)), (row[0], c)
             for shown, v in zip(m.groups()[2:], (r["median"], r.p90, r["mean"]), strict=True):
                 assert close(shown, 1e3 * v), (row[0], c, shown, v)
+
+
+@pytest.mark.skipif("constraints" in PENDING, reason="not rerun yet")
+def test_constraints_readme_is_its_data():
+    d = REPORTS / "constraints"
+    res = results_of(d)
+    (_, head, rows), = [t for t in tables((d / "README.md").read_text()) if t[0].startswith("Violations per back end")]
+    col = {h: i for i, h in enumerate(head)}
+    assert len(rows) == res["solver_label"].nunique()
+    for row in rows:
+        g = res[res["solver_label"] == row[col["back end"]]]
+        ran = g[g["status"] != "refused"]
+        reachable = ran[~ran["goal_set"].str.contains("beyond")]
+        assert row[col["refused"]].split(" ")[0] == f"{len(g) - len(ran)}/{len(g)}", row
+        assert row[col["solved (reachable sets)"]] == f"{int(reachable['success'].sum())}/{len(reachable)}", row
+        assert close(row[col["max viol_bounds"]], ran["viol_bounds"].max(), 2) or \
+            (row[col["max viol_bounds"]] == "0" and ran["viol_bounds"].max() == 0), row
