@@ -30,6 +30,7 @@ COMMON_SETTINGS: dict[str, Any] = {
     "time_limit": None,  # wall-clock limit [s] per solve, None for none
     "tol": 1e-10,  # the back end's own convergence tolerance (objective/step scale)
     "history": True,  # record per-iteration history
+    "history_q": False,  # also keep each iterate's joint vector in History.q
     "strict": False,  # raise instead of returning an ERROR status
     "time_evals": False,  # time every CasADi evaluation of a back end with its own loop (eval_timing)
 }
@@ -39,6 +40,7 @@ COMMON_SETTING_HELP: dict[str, str] = {
     "time_limit": "wall-clock limit of the whole solve [s] (every attempt of a wrapper); null for none",
     "tol": "the back end's own convergence tolerance (on f or the step); success is judged apart, on FK",
     "history": "record every iterate (objective, goal errors, violations) in the result's history",
+    "history_q": "also keep each iterate's joint vector in the history (History.q), for replaying a solve",
     "strict": "raise instead of returning an ERROR result when the back end fails",
     "time_evals": "time each CasADi function evaluation (about 0.3 µs per call on top of its 1-10 µs) to "
                   "split the solve time into evaluations and the back end's own work; back ends on CasADi's "
@@ -324,7 +326,8 @@ def judge(problem: Problem, solver: str, raw: RawResult, p: np.ndarray, st: dict
         solver=solver, q=q, status=status, success=success, raw_status=raw.raw_status, message=message,
         iterations=int(raw.iterations), n_f=int(raw.n_f), n_grad=int(raw.n_grad), solve_time=solve_time,
         setup_time=setup_time, objective=objective, goal_errors=errors, violations=viol,
-        history=_history(problem, recorder, p), settings={k: v for k, v in st.items()},
+        history=_history(problem, recorder, p, bool(st.get("history_q"))),
+        settings={k: v for k, v in st.items()},
         eval_time=eval_time(eval_stats) if eval_stats and np.isfinite(solve_time) else float("nan"),
         eval_stats=dict(eval_stats or {}),
     )
@@ -341,8 +344,9 @@ def unmet_goals(problem: Problem, p: np.ndarray, errors: list[dict], viol: dict)
     return ", ".join(out) or "no error above its tolerance (judged unsuccessful)"
 
 
-def _history(problem: Problem, rec: Recorder, p: np.ndarray) -> History:
-    """Goal errors and violations of every recorded iterate, computed after the solve."""
+def _history(problem: Problem, rec: Recorder, p: np.ndarray, keep_q: bool = False) -> History:
+    """Goal errors and violations of every recorded iterate, computed after the solve (and the
+    iterates themselves as ``q`` when ``keep_q``)."""
     if not rec.xs:
         return History()
     n = len(rec.xs)
@@ -364,4 +368,5 @@ def _history(problem: Problem, rec: Recorder, p: np.ndarray) -> History:
         violation=viol,
         errors=errors,
         extra={k: np.array(v) for k, v in rec.extra.items()},
+        q=np.array(rec.xs) if keep_q else None,
     )
