@@ -89,6 +89,8 @@ def write_report(run_dir: str | Path, out_dir: str | Path | None = None, formats
     out = Path(out_dir) if out_dir is not None else Path("reports") / run.name
     out.mkdir(parents=True, exist_ok=True)
     note = ""
+    if data is True and out.resolve() == Path(run_dir).resolve() and not (out / "README.md").exists():
+        data = out  # a report written into its own run directory: its data is there, keep it whole
     if data is True:
         history, note = history_subset(run.history)
         run = dataclasses.replace(run, history=history)
