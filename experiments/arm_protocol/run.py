@@ -4,7 +4,7 @@
 Run from the repository root (``make study-arm_protocol``):
 
     python experiments/arm_protocol/run.py                 # config.toml (200 poses x 14 solvers), reports
-    python experiments/arm_protocol/run.py --report-only   # the reports of an existing runs/arm_protocol
+    python experiments/arm_protocol/run.py --report-only   # the reports again, from their committed data
 
 1. ``config.toml`` runs through the experiment runner into ``runs/arm_protocol`` (serial, no
    history; not committed), with the CPU time this process got during the run (its share of
@@ -105,14 +105,6 @@ def group_of(label: str) -> str:
     return "restarts, 5 ms" if label.startswith("restarts") else "single shot from rest, 5 ms"
 
 
-def _budget(settings: str) -> float:
-    """The wall-clock budget of a restarts entry: the wrapper's ``budget``, else its time_limit
-    (fastpath and auto restart inside one solve within time_limit)."""
-    st = json.loads(settings)
-    return float(st["budget"] if "budget" in st and st.get("time_limit") is None else
-                 min(x for x in (st.get("budget"), st.get("time_limit")) if x is not None))
-
-
 def summary(df: pd.DataFrame) -> pd.DataFrame:
     from nlpik.reports.stats import wilson_interval
 
@@ -129,7 +121,7 @@ def summary(df: pd.DataFrame) -> pd.DataFrame:
             "t_max": float(t.max()), "t_median_solved": float(np.median(t[ok])) if ok.any() else np.nan,
             # over the budget by more than 10 %: deadlines are checked between iterations, so a small
             # overshoot (one iteration) is expected; more means a slow iteration or a preempted process
-            "over_budget": int((t > 1.1 * (BUDGET if single else _budget(g.settings.iloc[0]))).sum()),
+            "over_budget": int((t > 1.1 * float(json.loads(g.settings.iloc[0])["time_limit"])).sum()),
             "attempts_median": float(g.attempts.median()) if not single else np.nan,
             "attempts_max": float(g.attempts.max()) if not single else np.nan,
             "iterations_median": float(np.median(its)),
@@ -217,14 +209,57 @@ def ordered(s: pd.DataFrame, meta: dict) -> pd.DataFrame:
     return s.assign(_g=s.group.map(GROUPS.index), _k=key).sort_values(["_g", "_k"]).drop(columns=["_g", "_k"])
 
 
+STUDY_README = HERE / "README.md"
+HEADLINE = ("<!-- headline: written by run.py from reports/arm_protocol/results.parquet -->", "<!-- /headline -->")
+#: (column, label pattern) of the study README's table; {} is the inner (or single) back end.
+HEADLINE_COLUMNS = (("5 ms, restarts", "restarts-{}"), ("5 ms, single shot from rest", "{}"),
+                    ("50 ms, restarts", "restarts-{}-50ms"))
+HEADLINE_BACKENDS = ("nlopt-lbfgs", "sqp-gauss-newton", "ipopt", "zhao-badler", "dls")
+
+
+def headline_md(s: pd.DataFrame) -> str:
+    """The study README's table: solved / median / p90 / mean per back end and protocol; the most
+    solved of each column in bold."""
+    by = s.set_index("solver")
+    best = {c: max((by.loc[p.format(b), "solved"] for b in HEADLINE_BACKENDS if p.format(b) in by.index), default=0)
+            for c, p in HEADLINE_COLUMNS}
+    lines = ["| back end | " + " | ".join(c for c, _ in HEADLINE_COLUMNS) + " |", "|---|---|---|---|"]
+    for b in HEADLINE_BACKENDS:
+        cells = []
+        for c, p in HEADLINE_COLUMNS:
+            if p.format(b) not in by.index:
+                cells.append("–")
+                continue
+            r = by.loc[p.format(b)]
+            solved = f"{r.solved}/{r.n}"
+            solved = f"**{solved}**" if r.solved == best[c] else solved
+            cells.append(f"{solved}, {_ms(r.t_median)} / {_ms(r.t_p90)} / {_ms(r.t_mean)}")
+        lines.append(f"| {b} | " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
+def update_study_readme(s: pd.DataFrame, meta: dict) -> None:
+    """Rewrite the generated headline table of experiments/arm_protocol/README.md."""
+    text = STUDY_README.read_text()
+    start, end = text.index(HEADLINE[0]), text.index(HEADLINE[1])
+    body = (f"\nRun of {meta['finished'][:10]}; solved, then time median / p90 / mean in ms (the data: "
+            f"`reports/arm_protocol/results.parquet`):\n\n" + headline_md(s) + "\n")
+    STUDY_README.write_text(text[:start + len(HEADLINE[0])] + body + text[end:])
+
+
 def write_readme(df: pd.DataFrame, meta: dict, micro: dict, session: dict, out: Path) -> None:
     s = ordered(summary(df), meta)
     img = plot_cdf(df, out)
     m, v = meta["machine"], meta["versions"]
     text = [
         "# Arm protocol (TRAC-IK style): Panda 6D poses, tolerance 1e-5, 5 ms per pose", "",
-        (f"Regenerate: `make study-arm_protocol` (`experiments/arm_protocol/run.py`, `config.toml`). Run of "
-        f"{meta['finished']}, git {(meta.get('git_commit') or '')[:10]}{' (dirty)' if meta.get('git_dirty') else ''}; "
+        (f"Produced by `{meta.get('command') or 'python experiments/arm_protocol/run.py'}` at commit "
+         f"`{(meta.get('git_commit') or '')[:12]}`{' with uncommitted changes' if meta.get('git_dirty') else ''} "
+         "(`make study-arm_protocol`; config `experiments/arm_protocol/config.toml`). The data it was made from is "
+         "beside this report: `results.parquet` (one row per solve, docs/results-schema.md), `run.json` (config, "
+         "settings, seeds, versions, machine) and `session.json` (this session's CPU share and the timings of the "
+         "pieces below); `--report-only` redraws the report from them."), "",
+        (f"Run of {meta['finished']}; "
         f"{m['cpu']}, {m['nproc']} cores shared with other sessions (load average {m.get('loadavg')} at the start, "
         f"{session.get('load_after')} at the end; this process got {100 * session.get('cpu_share', float('nan')):.0f} % "
         f"of one core over the run); python {v.get('python')}, casadi {v.get('casadi')}, nlopt {v.get('nlopt')}; "
@@ -247,10 +282,11 @@ def write_readme(df: pd.DataFrame, meta: dict, micro: dict, session: dict, out: 
         "Measured in the same session on the same problem (median of 5 rounds):", "",
         micro_md(micro), "",
     ]
-    (out / "README.md").write_text("\n".join(text))
-    (out / "summary.json").write_text(json.dumps(
-        {"summary": s.to_dict(orient="records"), "micro_timings_s": micro, "session": session},
-        indent=1, default=lambda x: None if isinstance(x, float) and np.isnan(x) else str(x)) + "\n")
+    (out / "README.md").write_text("\n".join(text) + "\n")
+    stale = out / "summary.json"  # an earlier layout; its numbers are in results.parquet and session.json
+    if stale.exists():
+        stale.unlink()
+    update_study_readme(s, meta)
 
 
 def main(argv=None) -> int:
@@ -258,9 +294,10 @@ def main(argv=None) -> int:
     ap.add_argument("--report-only", action="store_true", help="only rewrite the reports of runs/arm_protocol")
     args = ap.parse_args(argv)
     from nlpik.experiments import load_config, run_experiment
-    from nlpik.reports import write_report
+    from nlpik.reports import load_run, write_report
+    from nlpik.reports.provenance import write_data
 
-    session_path = RUN_DIR / "session.json"
+    session_path = REPORT_DIR / "session.json"
     if not args.report_only:
         config = load_config(HERE / "config.toml")
         c0, t0 = _cpu(), time.perf_counter()
@@ -270,11 +307,14 @@ def main(argv=None) -> int:
         micro = micro_timings()
         session = {"wall_s": wall, "cpu_s": cpu, "cpu_share": cpu / wall, "load_after": [round(x, 2) for x in os.getloadavg()],
                    "micro_timings_s": micro, "n_done": out.n_done}
+        run = load_run(RUN_DIR)  # the data the reports are made from, committed beside them
+        write_data(REPORT_DIR, run.results, None, run.meta)
         session_path.write_text(json.dumps(session, indent=1) + "\n")
     session = json.loads(session_path.read_text())
     REPORT_DIR.mkdir(parents=True, exist_ok=True)
-    write_report(RUN_DIR, REPORT_DIR / "benchmark", formats=("md",), dpi=72, svg=False)  # small to commit
-    df, meta = load(RUN_DIR)
+    write_report(REPORT_DIR, REPORT_DIR / "benchmark", formats=("md",), dpi=72, svg=False,  # small to commit
+                 data=REPORT_DIR)
+    df, meta = load(REPORT_DIR)
     write_readme(df, meta, session["micro_timings_s"], session, REPORT_DIR)
     print(table_md(ordered(summary(df), meta)))
     print(f"wrote {REPORT_DIR / 'README.md'}")

@@ -233,6 +233,6 @@ def test_refuses_hard_goals_and_bad_settings():
     fig = chain(3, axes="zy")
     goal = PositionGoal("tip", (0.4, 0.3, 0.1))
     res = solve(build_problem(fig, [], constraints=[goal]), "fastpath", QUIET)
-    assert res.status.value == "error" and "soft goals and joint limits" in res.message
+    assert res.status.value == "refused" and "soft goals and joint limits" in res.message
     res = solve(build_problem(fig, [goal]), "fastpath", {**QUIET, "max_step": -1.0})
     assert res.status.value == "error" and "max_step" in res.message

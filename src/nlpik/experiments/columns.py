@@ -72,7 +72,8 @@ RESULT_COLUMNS: tuple[Column, ...] = (
     _int("n_goals", "number of goals (soft + hard)"),
     *CASE_KEYS[3:],
     _str("status", "unified status: success, max_iter, time_limit, infeasible, local_minimum, "
-                   "error, timeout", "error"),
+                   "error, timeout, refused (the back end does not take the problem: not run, "
+                   "not a failure)", "error"),
     Column("success", pa.bool_(), "judged on recomputed FK", False),
     _str("raw_status", "the back end's own status", ""),
     _str("message", "error message or back-end message (empty when none)", ""),
@@ -85,6 +86,11 @@ RESULT_COLUMNS: tuple[Column, ...] = (
                          "sum is the total build cost)", 0.0),
     _float("solve_time", "s, this solve, failures included (a `timeout` row holds the budget it "
                          "was killed at; NaN when no solve ran)"),
+    _float("eval_time", "s of solve_time spent in CasADi function evaluations (the rest is the back "
+                        "end's own work): reported by nlpsol back ends (IPOPT, SQP, fatrop), timed for "
+                        "the others with the `time_evals` setting; NaN when not measured"),
+    _str("eval_stats", "JSON {part: {n: calls, t: s, eval: is an evaluation}} of the timed parts of the "
+                       "solve (CasADi's per-function `n_call_*`/`t_wall_*`, QP and callback times)", "{}"),
     _float("objective", "final f"),
     *(_float(m.column, f"largest {m.name} error over the goals [{m.unit}] (NaN if no goal has it): "
                        f"{m.meaning}") for m in GOAL_MEASURES),
@@ -111,7 +117,7 @@ HISTORY_COLUMNS: tuple[Column, ...] = (
 RESULTS_SCHEMA = pa.schema([(c.name, c.type) for c in RESULT_COLUMNS])
 HISTORY_SCHEMA = pa.schema([(c.name, c.type) for c in HISTORY_COLUMNS])
 #: Columns that measure time or say where a case ran: they differ between runs of the same config.
-TIMING_COLUMNS = ("setup_time", "build_time", "solve_time", "worker")
+TIMING_COLUMNS = ("setup_time", "build_time", "solve_time", "eval_time", "eval_stats", "worker")
 
 
 def empty_row(keys: dict) -> dict:

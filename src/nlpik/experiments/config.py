@@ -2,7 +2,7 @@
 
 ::
 
-    [experiment]            name, description, repetitions, time_limit [s], tolerances, executor, ...
+    [experiment]            name, description, repetitions, time_limit [s], max_iter, tolerances, executor, ...
     [[figures]]             name = "chain-7" (built-in, params = {...}) or file = "arm.urdf" (relative
                             to the config file); optional label
     [[goal_sets]]           name, figures (labels; default all), goals (template: "kind:site" or tables),
@@ -25,7 +25,7 @@ import tomllib
 from pathlib import Path
 from typing import Any
 
-from nlpik.errors import ConfigError, NlpikError, choices
+from nlpik.errors import ConfigError, NlpikError, choices, did_you_mean, unknown
 from nlpik.experiments.config_goals import goal_set
 from nlpik.experiments.config_solvers import solvers as _solvers
 from nlpik.experiments.overrides import apply_overrides
@@ -77,9 +77,10 @@ def _validate(src: Source, path: Path, text: str, overrides: tuple[str, ...], da
     top = Table(src, data, "", ("experiment", "figures", "goal_sets", "starts", "solvers"))
     experiment = _experiment(src, data.get("experiment", {}), path)
     figures = _figures(src, _array(top, "figures"), path.parent)
-    goal_sets = tuple(goal_set(src, t, join("goal_sets", i), figures, path.parent)
-                      for i, t in enumerate(_array(top, "goal_sets")))
-    unique(src, [(join("goal_sets", i), g.name) for i, g in enumerate(goal_sets)], "goal set name")
+    entries = [(join("goal_sets", i), goal_set(src, t, join("goal_sets", i), figures, path.parent))
+               for i, t in enumerate(_array(top, "goal_sets"))]
+    unique(src, [(where, g.name) for where, sets in entries for g in sets], "goal set name")
+    goal_sets = tuple(g for _, sets in entries for g in sets)
     starts = _starts(src, data.get("starts", {}), figures)
     # no [[solvers]] table: the default back end, auto
     solvers = _solvers(src, _array(top, "solvers") if "solvers" in data else [{"name": "auto"}], experiment)
@@ -104,6 +105,7 @@ def _experiment(src: Source, data: Any, path: Path) -> ExperimentSpec:
         description=t.get("description", "str", ""),
         repetitions=t.get("repetitions", "int", 1, lambda v: None if v >= 1 else "must be >= 1"),
         time_limit=t.get("time_limit", "float", 10.0, positive),
+        max_iter=t.get("max_iter", "int", 1000, lambda v: None if v >= 1 else "must be >= 1"),
         tolerances=tolerances(src, t, "tolerances"),
         executor=t.get("executor", "str", "serial", one_of(EXECUTORS)),
         workers=t.get("workers", "int", 0, lambda v: None if v >= 0 else "must be >= 0 (0: all cores)"),
@@ -113,6 +115,7 @@ def _experiment(src: Source, data: Any, path: Path) -> ExperimentSpec:
         chunk_size=t.get("chunk_size", "int", 50, lambda v: None if v >= 1 else "must be >= 1"),
         chunk_seconds=t.get("chunk_seconds", "float", 5.0, positive),
         history=t.get("history", "bool", True),
+        time_evals=t.get("time_evals", "bool", False),
     )
 
 
@@ -166,7 +169,8 @@ def _starts(src: Source, data: Any, figures: tuple[FigureSpec, ...]) -> tuple[St
         raise t.error("kinds", f"give at least one start kind; valid: {choices(START_KINDS)}")
     for i, k in enumerate(kinds):
         if k not in START_KINDS:
-            raise src.error(join(t.at("kinds"), i), f"unknown start kind {k!r}; valid: {choices(START_KINDS)}")
+            raise src.error(join(t.at("kinds"), i), f"unknown start kind {k!r}{did_you_mean(k, START_KINDS)}; "
+                                                    f"valid: {choices(START_KINDS)}")
     seeds = t.get("seeds", "list", [0])
     for i, s in enumerate(seeds):
         if isinstance(s, bool) or not isinstance(s, int) or s < 0:
@@ -194,5 +198,5 @@ def _given_q(src: Source, t: Table, figures: tuple[FigureSpec, ...]) -> dict:
         out[f.label] = numbers(src, join(t.at("q"), f.label) if isinstance(q, dict) else t.at("q"), per[f.label], f.dof)
     for label in per:
         if label not in out:
-            raise src.error(join(t.at("q"), label), f"unknown figure {label!r}; valid: {choices([f.label for f in figures])}")
+            raise src.error(join(t.at("q"), label), unknown("figure", label, [f.label for f in figures]))
     return out

@@ -17,6 +17,7 @@ class ExperimentSpec:
     description: str = ""
     repetitions: int = 1
     time_limit: float = 10.0  # [s] per solve, passed to every back end as its time_limit setting
+    max_iter: int = 1000  # iteration cap of every back end whose [[solvers]] entry sets none: one budget for all
     tolerances: dict = field(default_factory=dict)  # success tolerances by error measure
     executor: str = "serial"
     workers: int = 0  # 0: all cores
@@ -26,6 +27,7 @@ class ExperimentSpec:
     chunk_size: int = 50  # result rows per part file (a part is also written every chunk_seconds)
     chunk_seconds: float = 5.0
     history: bool = True  # record per-iteration history
+    time_evals: bool = False  # time every CasADi evaluation (nlpsol back ends report theirs anyway)
 
 
 @dataclass(frozen=True)
@@ -58,6 +60,8 @@ class GoalSetSpec:
     factor: float
     file: str | None = None
     file_targets: tuple[tuple[dict, ...], ...] = ()
+    #: What this goal set's entry swept, and to what ({"w0": 10.0, "position": 1e-4}); {} for none.
+    swept: dict = field(default_factory=dict)
 
     @property
     def n_goals(self) -> int:

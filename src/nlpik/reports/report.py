@@ -10,6 +10,8 @@ from __future__ import annotations
 
 import dataclasses
 import io
+import math
+import os
 from pathlib import Path
 
 import pandas as pd
@@ -35,14 +37,21 @@ from nlpik.reports.plots import (
 )
 from nlpik.reports.plots.base import figure_order, solver_colors
 from nlpik.reports.run_data import ERROR_COLUMNS, VIOLATION_COLUMNS, ReportError, RunData, load_run
+from nlpik.reports.provenance import history_subset, provenance_block, write_data
 from nlpik.reports.setup_tables import run_summary, setup_blocks
+from nlpik.experiments.problems import with_groups
 from nlpik.reports.tables import (
+    budgets,
     build_times,
+    cap_stops,
     error_messages,
     failure_errors,
+    refusals,
     setup_times,
     status_counts,
     summary_table,
+    taken,
+    time_split,
 )
 
 FORMATS = ("md", "html")
@@ -50,7 +59,8 @@ FORMATS = ("md", "html")
 
 def write_report(run_dir: str | Path, out_dir: str | Path | None = None, formats=FORMATS, *,
                  shift: float = 0.010, failures: str = "time_limit", dpi: int = 110,
-                 max_convergence_figures: int = 4, svg: bool = True) -> Path:
+                 max_convergence_figures: int = 4, svg: bool = True,
+                 data: bool | str | Path = True) -> Path:
     """Write the report of ``run_dir`` into ``out_dir`` (default ``reports/<run name>``).
 
     Args:
@@ -63,6 +73,10 @@ def write_report(run_dir: str | Path, out_dir: str | Path | None = None, formats
         dpi: resolution of the PNGs.
         max_convergence_figures: convergence plots are drawn per figure, for at most this many.
         svg: also write (and link) each plot as SVG; False keeps a committed report small.
+        data: True writes the data the report is made from beside it (``results.parquet``,
+            ``run.json``, ``history.parquet`` — a documented subset when large, which the plots
+            are then drawn from: :mod:`nlpik.reports.provenance`); a directory says the data
+            lies there already (linked, not written); False writes and links none.
 
     Returns:
         The output directory.
@@ -71,11 +85,22 @@ def write_report(run_dir: str | Path, out_dir: str | Path | None = None, formats
     bad = [f for f in formats if f not in FORMATS]
     if bad or not formats:
         raise ReportError(f"unknown report format(s) {bad}; valid: {', '.join(FORMATS)}")
-    data = load_run(run_dir)
-    out = Path(out_dir) if out_dir is not None else Path("reports") / data.name
+    run = load_run(run_dir)
+    out = Path(out_dir) if out_dir is not None else Path("reports") / run.name
     out.mkdir(parents=True, exist_ok=True)
-    blocks = build_blocks(data, shift=shift, failures=failures, dpi=dpi,
+    note = ""
+    if data is True and out.resolve() == Path(run_dir).resolve() and not (out / "README.md").exists():
+        data = out  # a report written into its own run directory: its data is there, keep it whole
+    if data is True:
+        history, note = history_subset(run.history)
+        run = dataclasses.replace(run, history=history)
+        write_data(out, run.results, run.history, run.meta)
+    where = "." if data is True else None if data is False else os.path.relpath(Path(data), out)
+    if where not in (None, ".") and run.history is not None:
+        note = f"`history.parquet` there ({len(run.history)} rows) is what the convergence plots are drawn from."
+    blocks = build_blocks(run, shift=shift, failures=failures, dpi=dpi,
                           max_convergence_figures=max_convergence_figures)
+    blocks.insert(1, provenance_block(run.meta, note, where))
     if not svg:
         blocks = [dataclasses.replace(b, svg=None) if isinstance(b, Image) else b for b in blocks]
     images = [b for b in blocks if isinstance(b, Image)]
@@ -84,7 +109,7 @@ def write_report(run_dir: str | Path, out_dir: str | Path | None = None, formats
         (out / f"{b.name}.png").write_bytes(b.png)
         if b.svg is not None:
             (out / f"{b.name}.svg").write_bytes(b.svg)
-    title = f"{data.name} — nlpik benchmark report"
+    title = f"{run.name} — nlpik benchmark report"
     if "md" in formats:
         (out / "README.md").write_text(to_markdown(blocks), encoding="utf-8")
     if "html" in formats:
@@ -131,9 +156,14 @@ def figure_section(data: RunData) -> list[Block]:
 
 # ---- result tables ---------------------------------------------------------------------------
 def result_blocks(res: pd.DataFrame, shift: float, failures: str) -> list[Block]:
+    ran = taken(res)
+    refused = len(res) - len(ran)
     blocks: list[Block] = [Heading(2, "Results"),
-                           Paragraph(f"{len(res)} solves: {res['figure'].nunique()} figure(s), "
-                                     f"{res['solver_label'].nunique()} solver label(s).")]
+                           Paragraph(f"{len(ran)} solves: {res['figure'].nunique()} figure(s), "
+                                     f"{res['goal_set'].nunique() if 'goal_set' in res else 1} goal set(s), "
+                                     f"{res['solver_label'].nunique()} solver label(s)"
+                                     + (f"; {refused} case(s) refused (not run, not counted as failures: "
+                                        f"see below)." if refused else "."))]
     head = ["success [%]", "95 % CI [%]", "shifted geom. mean [ms]", "relative [-]", "median time [ms]",
             "median iterations"]
 
@@ -150,13 +180,18 @@ def result_blocks(res: pd.DataFrame, shift: float, failures: str) -> list[Block]
     blocks += [Heading(3, "Per solver"),
                Table(["solver", "solves", *head], rows(overall, ["solver_label"]), caption,
                      numeric=set(range(1, 8)))]
-    if res["figure"].nunique() > 1:
-        by_fig, _ = summary_table(res, ("figure", "solver_label"), shift, failures)
-        order = {f: i for i, f in enumerate(figure_order(res))}
-        by_fig = by_fig.sort_values(["figure", "solver_label"], key=lambda s: s.map(order) if s.name == "figure" else s)
-        blocks += [Heading(3, "Per solver and figure"),
-                   Table(["figure", "solver", "solves", *head], rows(by_fig, ["figure", "solver_label"]),
-                         "As above within each figure; relative is to the fastest solver on that figure.",
+    blocks += budget_blocks(res)
+    grouped = with_groups(res)
+    if grouped["group"].nunique() > 1:
+        by_fig, _ = summary_table(grouped, ("group", "solver_label"), shift, failures)
+        order = {f: i for i, f in enumerate(figure_order(grouped, "group"))}
+        by_fig = by_fig.sort_values(["group", "solver_label"], key=lambda s: s.map(order) if s.name == "group" else s)
+        several = (grouped["group"] != grouped["figure"]).any()
+        what = "figure and goal set" if several else "figure"
+        blocks += [Heading(3, f"Per solver and {what}"),
+                   Table([what, "solver", "solves", *head], rows(by_fig, ["group", "solver_label"]),
+                         f"As above within each {what} (figure/goal set where a figure has several goal "
+                         f"sets, which are never pooled); relative is to the fastest solver there.",
                          numeric=set(range(2, 9)))]
     counts = status_counts(res)
     blocks += [Heading(3, "Status counts"),
@@ -164,6 +199,14 @@ def result_blocks(res: pd.DataFrame, shift: float, failures: str) -> list[Block]
                                                    zip(counts.index, counts.to_numpy().tolist())],
                      "Unified status of every solve (success is judged on recomputed FK; the back end's "
                      "own status is kept in `raw_status`).", numeric=set(range(1, counts.shape[1] + 1)))]
+    rf = refusals(res)
+    if len(rf):
+        blocks += [Heading(3, "Refused"),
+                   Table(["solver", "goal set", "cases", "reason"],
+                         [[r.solver_label, r.goal_set, str(r.cases), r.reason] for r in rf.itertuples()],
+                         "Cases whose back end does not take the problem (a goal kind, hard goals or "
+                         "constraint rows it cannot handle), found before anything ran. They are not "
+                         "failures: they are left out of the success rates and times above.", numeric={2})]
     em = error_messages(res)
     if len(em):
         blocks.append(Table(["solver", "status", "solves", "message (first line)"],
@@ -189,6 +232,7 @@ def result_blocks(res: pd.DataFrame, shift: float, failures: str) -> list[Block]
                      "Preparing a back end for a problem (compilation, solver construction) is timed as "
                      "setup, apart from the solves; a prepared back end is reused for later solves.",
                      numeric=set(range(1, 5 if has_setup else 3)))]
+    blocks += time_split_blocks(res)
     bt = build_times(res)
     if len(bt):
         keys = [c for c in ("figure", "goal_set") if c in bt.columns]
@@ -198,6 +242,66 @@ def result_blocks(res: pd.DataFrame, shift: float, failures: str) -> list[Block]
                             "Building the NLP of a figure × goal set (symbols, CasADi functions) is timed "
                             "once per build and not included in any solve or setup time.",
                             numeric={len(keys), len(keys) + 1}))
+    return blocks
+
+
+def time_split_blocks(res: pd.DataFrame) -> list[Block]:
+    """Where the solve time goes: function evaluations against the back end's own work."""
+    ts = time_split(res)
+    if ts.empty:
+        return []
+    blocks: list[Block] = [Heading(3, "Where the time goes")]
+    timed = ts[ts["timed"] > 0]
+    untimed = ts[ts["timed"] == 0]["solver_label"].tolist()
+    if timed.empty:
+        return blocks + [Note("No solve's evaluations were timed: back ends on CasADi's nlpsol (IPOPT, SQP, "
+                              "fatrop) report theirs, the others with `time_evals = true` in [experiment].")]
+    blocks.append(Table(
+        ["solver", "timed solves", "median solve [ms]", "median in evaluations [ms]", "in evaluations [%]",
+         "largest parts (share of the solve time)"],
+        [[r.solver_label, f"{r.timed}/{r.solves}", fmt.ms(r.median_solve), fmt.ms(r.median_eval),
+          fmt.pct(r.eval_share, 0), r.parts or "–"] for r in timed.itertuples()],
+        "A solve's time split into CasADi function evaluations (f, gradient, Hessian, Jacobians, the residual; "
+        "CasADi's per-function `t_wall_*` for nlpsol back ends, each buffered call timed for the others) and "
+        "the back end's own work (its linear algebra, QPs, line search and bookkeeping, and the history "
+        "callback); the share is the median over solves of evaluation time / solve time. Timing each call "
+        "adds about 0.3 µs to it.", numeric={1, 2, 3, 4}))
+    if untimed:
+        blocks.append(Paragraph(f"Not timed: {', '.join(untimed)} (a back end with its own loop is timed with "
+                                f"`time_evals = true`)."))
+    return blocks
+
+
+def _budget_text(max_iter: float, time_limit: float) -> str:
+    its = "no iteration cap" if math.isnan(max_iter) else f"at most {max_iter:.0f} iterations"
+    tl = "no time limit" if math.isnan(time_limit) else f"{time_limit:g} s"
+    return f"{its} and {tl} per solve"
+
+
+def budget_blocks(res: pd.DataFrame) -> list[Block]:
+    """The budget every solver ran with (the same for all unless an entry set its own), and a note
+    for each solver whose failures stopped on its iteration cap."""
+    b = budgets(res)
+    if b.empty:
+        return []
+    pairs = list(zip(b["max_iter"], b["time_limit"], strict=True))
+    common = max(set(pairs), key=pairs.count, default=None)
+    if len(set(pairs)) == 1:
+        text = f"Budget: every solver ran with the same budget, {_budget_text(*common)}."
+    else:
+        others = [f"{lab}: {_budget_text(m, t)}" for lab, m, t in zip(b.index, b["max_iter"], b["time_limit"], strict=True)
+                  if (m, t) != common]
+        text = (f"Budget: {_budget_text(*common)} for every solver but {len(others)}, whose entries set their own "
+                f"({'; '.join(others)}).")
+    text += (" An iteration is each back end's own (an IPOPT or SQP iteration, a CCD or FABRIK sweep over "
+             "the joints, NLopt's evals_per_iter evaluations; summed over the attempts of restarts).")
+    blocks: list[Block] = [Paragraph(text)]
+    caps = cap_stops(res)
+    for lab, r in caps[caps["at_cap"] > 0].iterrows():
+        blocks.append(Note(f"{lab} stopped on its iteration cap (max_iter = {r['max_iter']:.0f}) in "
+                           f"{int(r['at_cap'])} of its {int(r['solves'])} solves ({int(r['at_cap'])} of its "
+                           f"{int(r['failures'])} failures): its success rate is bounded by the budget, "
+                           f"not only by its method."))
     return blocks
 
 
@@ -231,18 +335,20 @@ def plot_blocks(data: RunData, dpi: int, shift: float, max_convergence_figures: 
     blocks: list[Block] = [Heading(2, "Plots")]
     for cls in (SuccessPlot, TimesPlot, ProfilePlot, ScalingPlot):
         blocks += plot_block(cls(colors=colors), res, dpi)
-    figures = figure_order(res)
     if hist is None:
         return blocks + plot_block(ConvergencePlot(colors=colors), None, dpi)
-    shown = [f for f in figures if f in set(hist["figure"])] if "figure" in hist.columns else [None]
-    if len(shown) > max_convergence_figures:
-        blocks.append(Note(f"Convergence is drawn for {max_convergence_figures} of {len(shown)} figures "
+    grouped = with_groups(res)
+    hist = with_groups(hist, like=res)
+    groups = [g for g in figure_order(grouped, "group") if g in set(hist["group"])]
+    if len(groups) > max_convergence_figures:
+        blocks.append(Note(f"Convergence is drawn for {max_convergence_figures} of {len(groups)} figures "
                            f"(the smallest and the largest by DoF)."))
         half = max_convergence_figures // 2
-        shown = shown[:max_convergence_figures - half] + shown[len(shown) - half:]
-    for f in shown:
-        sub = hist if f is None else hist[hist["figure"] == f]
-        title = "Convergence" if f is None or len(figures) == 1 else f"Convergence: {f}"
-        slug = "convergence" if f is None else "convergence-" + "".join(c if c.isalnum() else "-" for c in f)
+        groups = groups[:max_convergence_figures - half] + groups[len(groups) - half:]
+    for g in groups:
+        sub = hist[hist["group"] == g]
+        single = grouped["group"].nunique() == 1
+        title = "Convergence" if single else f"Convergence: {g}"
+        slug = "convergence-" + "".join(c if c.isalnum() else "-" for c in g)
         blocks += plot_block(ConvergencePlot(colors=colors, name=slug, title=title), sub, dpi)
     return blocks

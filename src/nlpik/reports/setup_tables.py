@@ -23,11 +23,21 @@ def key_value_table(d: dict, key: str = "property", value: str = "value") -> Tab
     return Table([key, value], [[f"`{k}`", _value(v)] for k, v in d.items()])
 
 
+def shown_path(path: str, base: str | None = None) -> str:
+    """``path`` relative to ``base`` (default: the current directory) when it lies below it."""
+    from pathlib import Path
+
+    try:
+        return str(Path(path).resolve().relative_to(Path(base or ".").resolve()))
+    except ValueError:
+        return str(path)
+
+
 def run_summary(meta: dict, run_path: str) -> Paragraph:
     """One sentence: where, what config, which commit, when, how many cases."""
-    parts = [f"Run directory `{run_path}`"]
+    parts = [f"Run directory `{shown_path(run_path)}`"]
     if meta.get("config_path"):
-        parts.append(f"config `{meta['config_path']}`")
+        parts.append(f"config `{shown_path(meta['config_path'], meta.get('cwd'))}`")
     if meta.get("overrides"):
         parts.append("overrides " + ", ".join(f"`{o}`" for o in meta["overrides"]))
     if meta.get("git_commit"):
@@ -106,6 +116,21 @@ def solver_settings_blocks(meta: dict, results: pd.DataFrame) -> list[Block]:
     return blocks
 
 
+def ran_settings(meta: dict) -> dict:
+    """The ``[experiment]`` settings as they ran: the executor and workers that the run used (the
+    command line's ``--executor``/``--workers`` win over the config, and 0 workers means all
+    cores), with the config's value beside where it differs."""
+    exp = (meta.get("config_resolved") or {}).get("experiment") or {}
+    out = {k: v for k, v in exp.items() if k not in ("name", "description", "tolerances")}
+    serial = meta.get("executor", out.get("executor")) == "serial"
+    for key in ("executor", "workers"):
+        if meta.get(key) is not None and key in out and meta[key] != out[key] and not (serial and key == "workers"):
+            out[key] = f"{meta[key]} (config: {out[key]})"
+        elif meta.get(key) is not None:
+            out[key] = meta[key]
+    return out
+
+
 def setup_blocks(meta: dict, results: pd.DataFrame) -> list[Block]:
     """Versions, machine, run settings, solver settings and tolerances."""
     blocks: list[Block] = [Heading(2, "Setup")]
@@ -116,8 +141,7 @@ def setup_blocks(meta: dict, results: pd.DataFrame) -> list[Block]:
     machine = meta.get("machine") or {}
     blocks.append(Heading(3, "Machine"))
     blocks.append(key_value_table(machine) if machine else Note("run.json records no machine information."))
-    exp = (meta.get("config_resolved") or {}).get("experiment") or {}
-    run_settings = {k: v for k, v in exp.items() if k not in ("name", "description", "tolerances")}
+    run_settings = ran_settings(meta)
     if run_settings:
         blocks.append(Heading(3, "Run settings"))
         blocks.append(key_value_table(run_settings, "setting"))

@@ -2,6 +2,9 @@
 
 Success rates carry Wilson 95 % intervals; times are shifted geometric means with failures
 included (at the time limit, or at their measured time — :func:`effective_times` says which).
+Refused cases (status ``refused``: the back end does not take the problem, so nothing ran) are
+not failures: every rate and time here is over the cases that ran (:func:`taken`), and
+:func:`refusals` lists the refused ones apart.
 """
 
 from __future__ import annotations
@@ -15,10 +18,36 @@ import pandas as pd
 from nlpik.reports.run_data import ERROR_COLUMNS, VIOLATION_COLUMNS
 from nlpik.reports.stats import shifted_geometric_mean, wilson_interval
 
+#: The status of a case whose back end does not take its problem (nothing ran).
+REFUSED = "refused"
 #: Unified statuses in report order (anything else a runner writes is listed after these).
-STATUS_ORDER = ("success", "max_iter", "time_limit", "infeasible", "local_minimum", "error", "timeout")
+STATUS_ORDER = ("success", "max_iter", "time_limit", "infeasible", "local_minimum", "error", "timeout", REFUSED)
 #: How failed solves enter time statistics.
 FAILURE_POLICIES = ("time_limit", "measured")
+
+
+def taken(results: pd.DataFrame) -> pd.DataFrame:
+    """The rows of cases that ran: every status but ``refused``."""
+    if "status" not in results.columns:
+        return results
+    return results[results["status"].astype(str) != REFUSED]
+
+
+def refusals(results: pd.DataFrame) -> pd.DataFrame:
+    """Refused cases per solver_label and goal set, with the back end's reason (its message's
+    first line).  Columns: ``solver_label``, ``goal_set``, ``cases``, ``reason``."""
+    cols = ["solver_label", "goal_set", "cases", "reason"]
+    if "status" not in results.columns:
+        return pd.DataFrame(columns=cols)
+    ref = results[results["status"].astype(str) == REFUSED]
+    if ref.empty:
+        return pd.DataFrame(columns=cols)
+    reason = ref["message"].fillna("").astype(str).str.split("\n").str[0] if "message" in ref else ""
+    goal_set = ref["goal_set"].astype(str) if "goal_set" in ref else "(all)"
+    frame = pd.DataFrame({"solver_label": ref["solver_label"], "goal_set": goal_set, "reason": reason})
+    out = frame.groupby(["solver_label", "goal_set"], sort=True).agg(
+        cases=("reason", "size"), reason=("reason", "first")).reset_index()
+    return out[cols]
 
 
 def settings_of(results: pd.DataFrame) -> pd.Series:
@@ -79,7 +108,9 @@ def effective_times(results: pd.DataFrame, failures: str = "time_limit") -> tupl
 
 
 def success_table(results: pd.DataFrame, by=("solver_label",), confidence: float = 0.95) -> pd.DataFrame:
-    """Per group: ``n``, ``successes``, ``rate`` and the Wilson interval ``ci_low``, ``ci_high``."""
+    """Per group: ``n``, ``successes``, ``rate`` and the Wilson interval ``ci_low``, ``ci_high``,
+    over the cases that ran (refused ones left out: :func:`taken`)."""
+    results = taken(results)
     rows = []
     for key, g in results.groupby(list(by), sort=True):
         key = key if isinstance(key, tuple) else (key,)
@@ -97,6 +128,7 @@ def time_table(results: pd.DataFrame, by=("solver_label",), shift: float = 0.010
     figure when ``by`` has ``figure``), ``median`` [s] of the *measured* times (failures
     included at their measured time), ``n``.
     """
+    results = taken(results)
     t, how = effective_times(results, failures)
     frame = results[list(by)].assign(_t=t, _measured=results["solve_time"].astype(float))
     rows = []
@@ -118,8 +150,9 @@ def summary_table(results: pd.DataFrame, by=("solver_label",), shift: float = 0.
     """Success rates (with Wilson CI) and shifted geometric mean times side by side."""
     s = success_table(results, by)
     t, how = time_table(results, by, shift, failures)
-    it = results.groupby(list(by), sort=True)["iterations"].median().rename("median_iterations") \
-        if "iterations" in results.columns else None
+    ran = taken(results)
+    it = ran.groupby(list(by), sort=True)["iterations"].median().rename("median_iterations") \
+        if "iterations" in ran.columns else None
     out = s.merge(t.drop(columns="n"), on=list(by))
     if it is not None:
         out = out.merge(it.reset_index(), on=list(by))
@@ -161,6 +194,7 @@ def failure_errors(results: pd.DataFrame) -> pd.DataFrame:
 
     Columns present in the results only; a measure no goal had stays NaN.
     """
+    results = taken(results)
     cols = [c for c in (*ERROR_COLUMNS, *VIOLATION_COLUMNS) if c in results.columns]
     failed = results[~results["success"].astype(bool)]
     labels = sorted(results["solver_label"].unique())
@@ -176,6 +210,7 @@ def setup_times(results: pd.DataFrame) -> pd.DataFrame:
 
     Setup (compilation) is reported apart from the solve times, as the design asks.
     """
+    results = taken(results)
     agg = {"solves": ("solve_time", "size"), "median_solve": ("solve_time", "median")}
     if "setup_time" in results.columns:
         agg["total_setup"] = ("setup_time", "sum")
@@ -250,3 +285,77 @@ def settings_summary(results: pd.DataFrame, swept: dict[str, list[str]] | None =
         first, *rest = shown.values()
         common = {k: v for k, v in first.items() if all(r.get(k) == v for r in rest)}
     return common, {label: {k: v for k, v in row.items() if k not in common} for label, row in shown.items()}
+
+
+def _setting(d: dict, key: str) -> float:
+    v = d.get(key)
+    return float(v) if isinstance(v, (int, float)) and not isinstance(v, bool) else math.nan
+
+
+def budgets(results: pd.DataFrame) -> pd.DataFrame:
+    """Per solver_label: the iteration cap ``max_iter`` and ``time_limit`` [s] it ran with (NaN
+    where none was set; the largest where rows differ)."""
+    frame = taken(results)
+    st = settings_of(frame)
+    out = pd.DataFrame({"solver_label": frame["solver_label"].to_numpy(),
+                        "max_iter": st.map(lambda d: _setting(d, "max_iter")).to_numpy(float),
+                        "time_limit": st.map(lambda d: _setting(d, "time_limit")).to_numpy(float)})
+    return out.groupby("solver_label", sort=True).max()
+
+
+def cap_stops(results: pd.DataFrame) -> pd.DataFrame:
+    """Per solver_label: ``solves``, ``failures`` and ``at_cap`` — failures that stopped on the
+    iteration cap (status ``max_iter``, or as many iterations as its ``max_iter``) — with the cap.
+
+    A back end stopped by its cap was not given enough iterations to say whether its method
+    succeeds: a report says so beside its success rate.
+    """
+    frame = taken(results)
+    cap = settings_of(frame).map(lambda d: _setting(d, "max_iter")).to_numpy(float)
+    failed = ~frame["success"].astype(bool).to_numpy()
+    it = frame["iterations"].to_numpy(float) if "iterations" in frame else np.full(len(frame), np.nan)
+    with np.errstate(invalid="ignore"):
+        at_cap = failed & ((frame["status"].astype(str).to_numpy() == "max_iter") | (it >= cap))
+    out = pd.DataFrame({"solver_label": frame["solver_label"].to_numpy(), "solves": 1, "failures": failed,
+                        "at_cap": at_cap, "max_iter": cap})
+    return out.groupby("solver_label", sort=True).agg(
+        solves=("solves", "sum"), failures=("failures", "sum"), at_cap=("at_cap", "sum"), max_iter=("max_iter", "max"))
+
+
+def _parts(text) -> dict:
+    try:
+        d = json.loads(text) if isinstance(text, str) and text else {}
+    except ValueError:
+        return {}
+    return d if isinstance(d, dict) else {}
+
+
+def time_split(results: pd.DataFrame, top: int = 3) -> pd.DataFrame:
+    """Where each solver label's solve time goes, over its solves whose evaluations were timed
+    (``eval_time`` known): ``timed`` solves (of ``solves``), ``median_solve`` and ``median_eval``
+    [s], ``eval_share`` (median over solves of eval_time / solve_time) and ``parts``: the ``top``
+    timed parts by total time with their share of the summed solve time, e.g.
+    ``"nlp_hess_l 41 %, QP 20 %"`` (from ``eval_stats``).  Empty without the columns."""
+    cols = ["solver_label", "solves", "timed", "median_solve", "median_eval", "eval_share", "parts"]
+    if "eval_time" not in results.columns:
+        return pd.DataFrame(columns=cols)
+    ran = taken(results)
+    rows = []
+    for label, g in ran.groupby("solver_label", sort=True):
+        t = g[g["eval_time"].notna() & g["solve_time"].notna()]
+        if t.empty:
+            rows.append({"solver_label": label, "solves": len(g), "timed": 0, "median_solve": np.nan,
+                         "median_eval": np.nan, "eval_share": np.nan, "parts": ""})
+            continue
+        totals: dict[str, float] = {}
+        for text in t.get("eval_stats", pd.Series(dtype=object)):
+            for name, v in _parts(text).items():
+                totals[name] = totals.get(name, 0.0) + float(v.get("t", 0.0))
+        whole = float(t["solve_time"].sum())
+        parts = ", ".join(f"{name} {100 * v / whole:.0f} %" for name, v in
+                          sorted(totals.items(), key=lambda kv: -kv[1])[:top]) if whole > 0 else ""
+        share = (t["eval_time"] / t["solve_time"].where(t["solve_time"] > 0)).median()
+        rows.append({"solver_label": label, "solves": len(g), "timed": len(t),
+                     "median_solve": float(t["solve_time"].median()), "median_eval": float(t["eval_time"].median()),
+                     "eval_share": float(share), "parts": parts})
+    return pd.DataFrame(rows, columns=cols)

@@ -7,8 +7,8 @@ The choice, made once per problem when it is prepared:
 - **anything else** (hard goals, linear rows): ``restarts`` around ``ipopt`` (the ``nlp``
   setting), IPOPT from q0 and then from seeded random starts while the budget lasts.
 
-``time_limit`` is the wall-clock budget of the whole solve, restarts included; when it is None
-the budget is ``budget`` (1 s).  Settings for the chosen back end go in ``fast_settings`` or
+``time_limit`` is the wall-clock budget of the whole solve, restarts included (auto's default is
+1 s, not None: a default back end must end; ``budget`` is accepted as an old name for it).  Settings for the chosen back end go in ``fast_settings`` or
 ``nlp_settings``; ``restarts = false`` makes one attempt from q0.
 
 What it chose is recorded in the result: ``raw_status`` is ``"<chosen>/<its raw status>"``
@@ -58,7 +58,7 @@ class AutoSolver(Solver):
     )
     family = "wrapper"
     settings: ClassVar[dict[str, Any]] = {
-        "budget": 1.0,  # wall-clock budget [s] of the whole solve when time_limit is None
+        "time_limit": 1.0,  # wall-clock budget [s] of the whole solve, restarts included
         "restarts": True,  # random restarts within the budget
         "seed": 0,  # seed of the random starts
         "nlp": "ipopt",  # back end for hard goals and linear rows
@@ -67,12 +67,22 @@ class AutoSolver(Solver):
         "max_iter": 1_000_000,  # iterations summed over all attempts
     }
 
+    aliases: ClassVar[dict[str, str]] = {"budget": "time_limit"}
+    setting_help: ClassVar[dict[str, str]] = {
+        "time_limit": "wall-clock budget of the whole solve, every restart included [s]",
+        "restarts": "random restarts after the first attempt while the budget lasts",
+        "seed": "seed of the random starts [-]",
+        "nlp": "the NLP back end for hard goals and linear rows",
+        "fast_settings": "settings passed to fastpath when it is chosen",
+        "nlp_settings": "settings passed to the NLP back end when it is chosen",
+        "max_iter": "iterations summed over all attempts",
+    }
+
     def prepare_key(self, st):
         """Settings that change what is prepared (time_limit is taken per solve)."""
         # time_limit is left out: the fast path takes it per solve, the NLP route re-prepares
         # per budget
         return (
-            st["budget"],
             st["restarts"],
             st["seed"],
             st["nlp"],
@@ -93,11 +103,10 @@ class AutoSolver(Solver):
                     f"solver 'auto': {key} must be a table of settings; "
                     f"got {type(st[key]).__name__}"
                 )
-        if not (isinstance(st["budget"], (int, float)) and st["budget"] > 0):
-            raise SolverError(
-                f"solver 'auto': budget must be a positive number of seconds; got {st['budget']!r}"
-            )
-        budget = float(st["budget"] if st["time_limit"] is None else st["time_limit"])
+        if st["time_limit"] is None:
+            raise SolverError("solver 'auto': time_limit must be a positive number of seconds (the "
+                              "budget of the whole solve); got None")
+        budget = float(st["time_limit"])
         route, why = choose(problem)
         common = {"history": st["history"], "max_iter": st["max_iter"]}
         if route == "fastpath":
@@ -121,7 +130,6 @@ class AutoSolver(Solver):
             {
                 "inner": nlp,
                 "inner_settings": inner,
-                "budget": budget,
                 "seed": st["seed"],
                 "time_limit": budget,
                 "history": st["history"],

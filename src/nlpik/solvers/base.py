@@ -13,14 +13,16 @@ from __future__ import annotations
 import time
 import traceback
 from abc import ABC, abstractmethod
-from dataclasses import dataclass
 from typing import Any, ClassVar
 
 import numpy as np
 
-from nlpik.errors import SolverError, choices
+from nlpik.errors import SolverError, choices, did_you_mean
 from nlpik.problem.problem import Problem
+from nlpik.solvers.eval_timing import EvalTimer, buffered_in, eval_time, merge
 from nlpik.solvers.result import History, RawResult, Recorder, SolveResult, Status
+from nlpik.solvers.takes import ROWS, Demands, Takes, unmet  # noqa: F401  (ROWS, Takes: re-exported)
+
 
 #: Settings every back end accepts.
 COMMON_SETTINGS: dict[str, Any] = {
@@ -30,34 +32,20 @@ COMMON_SETTINGS: dict[str, Any] = {
     "history": True,  # record per-iteration history
     "history_q": False,  # also keep each iterate's joint vector in History.q
     "strict": False,  # raise instead of returning an ERROR status
+    "time_evals": False,  # time every CasADi evaluation of a back end with its own loop (eval_timing)
 }
-
-
-#: What constraint rows a back end takes beside the joint limits (which every back end takes).
-ROWS: dict[str, str] = {
-    "all": "hard goals and linear rows, equalities and inequalities",
-    "linear": "linear rows (equalities and inequalities), no hard goals",
-    "inequality": "inequality rows only (hard goals or linear), no equalities",
-    "none": "joint limits only: no hard goals, no linear rows",
+#: What each common setting means (``nlpik solvers NAME`` prints it).
+COMMON_SETTING_HELP: dict[str, str] = {
+    "max_iter": "iteration cap; the back end stops there (status max_iter when the goals are not met)",
+    "time_limit": "wall-clock limit of the whole solve [s] (every attempt of a wrapper); null for none",
+    "tol": "the back end's own convergence tolerance (on f or the step); success is judged apart, on FK",
+    "history": "record every iterate (objective, goal errors, violations) in the result's history",
+    "history_q": "also keep each iterate's joint vector in the history (History.q), for replaying a solve",
+    "strict": "raise instead of returning an ERROR result when the back end fails",
+    "time_evals": "time each CasADi function evaluation (about 0.3 µs per call on top of its 1-10 µs) to "
+                  "split the solve time into evaluations and the back end's own work; back ends on CasADi's "
+                  "nlpsol (IPOPT, SQP, fatrop) report theirs in any case",
 }
-
-
-@dataclass(frozen=True)
-class Takes:
-    """What a back end takes: soft ``goal_kinds`` (None: every kind) and constraint ``rows`` (a
-    key of :data:`ROWS`)."""
-
-    goal_kinds: tuple[str, ...] | None = None
-    rows: str = "all"
-
-    def __post_init__(self) -> None:
-        if self.rows not in ROWS:
-            raise SolverError(f"Takes.rows must be one of {choices(ROWS)}; got {self.rows!r}")
-
-    def describe(self) -> str:
-        """What it takes, in words (``nlpik solvers``, refusals)."""
-        kinds = f"goal kinds {choices(self.goal_kinds)} only; " if self.goal_kinds is not None else ""
-        return kinds + ROWS[self.rows]
 
 
 class Solver(ABC):
@@ -70,6 +58,13 @@ class Solver(ABC):
     family: ClassVar[str] = ""  # "nlp", "nlopt", "paper", "baseline", "wrapper"
     #: Own settings and their defaults (beside COMMON_SETTINGS).
     settings: ClassVar[dict[str, Any]] = {}
+    #: What each own setting means (subclasses add to their bases'; see :func:`setting_rows`).
+    setting_help: ClassVar[dict[str, str]] = {}
+    #: Old setting names still accepted, and the setting each now is (``resolve_settings`` maps them).
+    aliases: ClassVar[dict[str, str]] = {}
+    #: Settings whose value is one of a few names: setting -> the valid values (checked by
+    #: ``resolve_settings``, with the closest name offered for a misspelt one).
+    setting_choices: ClassVar[dict[str, tuple]] = {}
     #: What it takes (every goal kind, every constraint row unless it says otherwise).
     takes: ClassVar[Takes] = Takes()
 
@@ -117,7 +112,7 @@ def get_solver(name: str) -> type[Solver]:
     """The back end class registered as ``name``; the error lists the valid names."""
     names = solver_names()
     if name not in _REGISTRY:
-        raise SolverError(f"unknown solver {name!r}; valid solvers: {choices(names, limit=60)}")
+        raise SolverError(f"unknown solver {name!r}{did_you_mean(name, names)}; valid solvers: {choices(names, limit=60)}")
     return _REGISTRY[name]
 
 
@@ -132,13 +127,49 @@ def available_solvers() -> list[dict]:
     return out
 
 
+def setting_rows(cls: type[Solver]) -> list[dict]:
+    """Every setting of back end ``cls``: ``key``, ``default``, ``meaning`` and ``origin``
+    (``common`` for :data:`COMMON_SETTINGS`, ``common, own default`` where the back end sets its own
+    default of one, else ``own``), common ones first."""
+    meaning = dict(COMMON_SETTING_HELP)
+    for base in reversed(cls.__mro__):
+        meaning.update(getattr(base, "setting_help", {}) or {})
+    defaults = {**COMMON_SETTINGS, **cls.settings}
+    def origin(k: str) -> str:
+        if k not in COMMON_SETTINGS:
+            return "own"
+        return "common, own default" if k in cls.settings and cls.settings[k] != COMMON_SETTINGS[k] else "common"
+
+    return [{"key": k, "default": v, "meaning": meaning.get(k, ""), "origin": origin(k)} for k, v in defaults.items()]
+
+
+def canonical_settings(cls: type[Solver], settings: dict | None) -> dict:
+    """``settings`` with old names (:attr:`Solver.aliases`) replaced by the current ones; giving
+    both an old name and its new one with different values is an error."""
+    out = dict(settings or {})
+    for old, new in cls.aliases.items():
+        if old in out:
+            value = out.pop(old)
+            if new in out and out[new] != value:
+                raise SolverError(f"solver {cls.name!r}: {old!r} is another name for {new!r}; give one of them "
+                                  f"(got {old}={value!r} and {new}={out[new]!r})")
+            out[new] = value
+    return out
+
+
 def resolve_settings(cls: type[Solver], settings: dict | None) -> dict:
     """COMMON_SETTINGS + the back end's defaults + ``settings``; unknown keys are an error."""
     merged = {**COMMON_SETTINGS, **cls.settings}
-    for k, v in (settings or {}).items():
+    for k, v in canonical_settings(cls, settings).items():
         if k not in merged:
-            raise SolverError(f"solver {cls.name!r}: unknown setting {k!r}; valid: {choices(sorted(merged), limit=60)}")
+            raise SolverError(f"solver {cls.name!r}: unknown setting {k!r}{did_you_mean(k, merged)}; "
+                              f"valid: {choices(sorted(merged), limit=60)}")
         merged[k] = v
+    for k, valid in cls.setting_choices.items():
+        if merged.get(k) not in valid:
+            shown = [v for v in valid if v is not None]
+            raise SolverError(f"solver {cls.name!r}: unknown {k} {merged.get(k)!r}{did_you_mean(merged.get(k), shown)}; "
+                              f"valid: {choices(valid)}")
     if not (isinstance(merged["max_iter"], (int, np.integer)) and merged["max_iter"] >= 0):
         raise SolverError(f"solver {cls.name!r}: max_iter must be an integer >= 0; got {merged['max_iter']!r}")
     tl = merged["time_limit"]
@@ -147,64 +178,34 @@ def resolve_settings(cls: type[Solver], settings: dict | None) -> dict:
     return merged
 
 
-def _unmet(takes: Takes, problem: Problem) -> tuple[str, str] | None:
-    """(what a back end that takes ``takes`` takes, what of ``problem`` it does not), or None when
-    it takes ``problem``."""
-    kinds = takes.goal_kinds
-    if kinds is not None:
-        bad = [g.name for g in problem.goals if g.kind not in kinds]
-        if bad:
-            return f"goal kinds {choices(kinds)} only", f"goals of other kinds {bad}"
-    if takes.rows == "all" or not problem.has_constraints:
+def refusal(backend: Solver, settings: dict, demands: Demands) -> str | None:
+    """Why ``backend`` (with resolved ``settings``) does not take a problem of ``demands`` — what
+    it takes, what the problem has, and the back ends that take it — or None when it does."""
+    decider, takes = backend.capabilities(settings)
+    missing = unmet(takes, demands)
+    if missing is None:
         return None
-    if takes.rows == "inequality":
-        eq = np.flatnonzero(np.isfinite(problem.lbg) & (problem.lbg == problem.ubg))
-        if eq.size:
-            return "inequality constraints only", f"{eq.size} equality rows ({_row_names(problem, eq)})"
-        return None
-    linear = takes.rows == "linear"
-    has = []
-    if problem.hard_goals:
-        has.append(f"hard goals {[g.name for g in problem.hard_goals]}")
-    if problem.linear is not None and problem.linear.m and not linear:
-        has.append(f"{problem.linear.m} linear constraint rows")
-    if not has:
-        return None
-    return "soft goals and joint limits" + (" and linear constraints" if linear else "") + " only", " and ".join(has)
+    what, has = missing
+    who = repr(backend.name) + (f" (inner {decider!r})" if decider != backend.name else "")
+    return (f"solver {who} takes {what}; this problem has {has}. "
+            f"Use one that takes this problem: {choices(takers(demands), limit=60)}")
 
 
-def _row_names(problem: Problem, rows: np.ndarray) -> str:
-    """Which hard goal or linear row each constraint row belongs to, for messages."""
-    names = []
-    lin = problem.linear_rows
-    for r in rows:
-        name = f"row {r}"
-        for b in problem.blocks:
-            if b.g_slice is not None and b.g_slice.start <= r < b.g_slice.stop:
-                name = f"hard {b.goal.name}"
-        if problem.linear is not None and lin.start <= r < lin.stop:
-            name = f"linear {problem.linear.names[r - lin.start]!r}"
-        if name not in names:
-            names.append(name)
-    return ", ".join(names)
+class Refused(SolverError):
+    """A back end does not take a problem (:func:`check_takes`); :func:`solve` returns ``REFUSED``."""
 
 
 def check_takes(backend: Solver, problem: Problem, settings: dict) -> None:
-    """Raise :class:`SolverError` if ``backend`` (with ``settings``) does not take ``problem``: a
-    goal kind outside its ``goal_kinds``, hard goals or linear rows it does not handle; the
-    message names what it takes and the back ends that take this problem."""
-    decider, takes = backend.capabilities(settings)
-    unmet = _unmet(takes, problem)
-    if unmet is None:
-        return
-    what, has = unmet
-    who = repr(backend.name) + (f" (inner {decider!r})" if decider != backend.name else "")
-    raise SolverError(f"solver {who} takes {what}; this problem has {has}. "
-                      f"Use one that takes this problem: {choices(_takers(problem), limit=60)}")
+    """Raise :class:`Refused` (a :class:`SolverError`) if ``backend`` (with ``settings``) does not
+    take ``problem``: a goal kind outside its ``goal_kinds``, hard goals or linear rows it does not
+    handle; the message names what it takes and the back ends that take this problem."""
+    why = refusal(backend, settings, Demands.of(problem))
+    if why is not None:
+        raise Refused(why)
 
 
-def _takers(problem: Problem) -> list[str]:
-    """Registered back ends that take ``problem`` at their default settings."""
+def takers(demands: Demands) -> list[str]:
+    """Registered back ends that take a problem of ``demands`` at their default settings."""
     out = []
     for name in solver_names():
         cls = _REGISTRY[name]
@@ -212,7 +213,7 @@ def _takers(problem: Problem) -> list[str]:
             _, takes = cls().capabilities(resolve_settings(cls, None))
         except SolverError:  # a wrapper whose default inner is unavailable: not a candidate
             continue
-        if _unmet(takes, problem) is None:
+        if unmet(takes, demands) is None:
             out.append(name)
     return out
 
@@ -232,8 +233,9 @@ def solve(problem: Problem, solver: str = "auto", settings: dict | None = None,
     goals and limits, IPOPT with restarts otherwise) from ``q0`` (default: the rest pose) for parameters
     ``p`` (default: the goals it was built with; see :meth:`Problem.pack`).
 
-    A back end that does not take the problem (:func:`check_takes`) or that raises returns an
-    ``ERROR`` result with the message, unless ``settings["strict"]`` is true.
+    A back end that does not take the problem (:func:`check_takes`) returns a ``REFUSED`` result,
+    one that raises an ``ERROR`` result, each with the message, unless ``settings["strict"]`` is
+    true.
     """
     cls = get_solver(solver)
     ok, why = cls.available()
@@ -258,11 +260,21 @@ def solve(problem: Problem, solver: str = "auto", settings: dict | None = None,
         check_takes(backend, problem, st)
         return backend.prepare(problem, st)
 
+    timer = EvalTimer() if st["time_evals"] else None  # times the problem's evaluations (eval_timing)
     try:
         prepared = problem.cache.prepared(key, prepare)
         setup_time = time.perf_counter() - t_setup
         recorder = Recorder(enabled=bool(st["history"]))  # its clock is the solve's
-        raw = backend.run(problem, prepared, q0, p, st, recorder)
+        if timer is None:
+            raw = backend.run(problem, prepared, q0, p, st, recorder)
+        else:
+            with timer:
+                timer.wrap_all([*problem.cache.functions().items(), *buffered_in(prepared)])
+                problem.cache.timer = timer
+                try:
+                    raw = backend.run(problem, prepared, q0, p, st, recorder)
+                finally:
+                    problem.cache.timer = None
         solve_time = recorder.elapsed()
     except Exception as exc:  # a failing back end marks its own result
         if st["strict"]:
@@ -274,14 +286,19 @@ def solve(problem: Problem, solver: str = "auto", settings: dict | None = None,
         # No answer came back: q is NaN, so no goal errors or violations are credited to the start
         # pose.  The message's first line names the exception even when its text is empty.
         first = f"{type(exc).__name__}: {exc}" if str(exc).strip() else type(exc).__name__
-        raw = RawResult(np.full(problem.dof, np.nan), Status.ERROR, type(exc).__name__,
-                        message=f"{first}\n{traceback.format_exc(limit=3)}")
-    return judge(problem, solver, raw, p, st, recorder, setup_time, solve_time)
+        if isinstance(exc, Refused):  # not a failure of the back end: it was never asked to run
+            raw = RawResult(np.full(problem.dof, np.nan), Status.REFUSED, "refused", message=str(exc))
+        else:
+            raw = RawResult(np.full(problem.dof, np.nan), Status.ERROR, type(exc).__name__,
+                            message=f"{first}\n{traceback.format_exc(limit=3)}")
+    stats = merge(raw.eval_stats, None if timer is None else timer.result())
+    return judge(problem, solver, raw, p, st, recorder, setup_time, solve_time, stats)
 
 
 def judge(problem: Problem, solver: str, raw: RawResult, p: np.ndarray, st: dict, recorder: Recorder,
-          setup_time: float, solve_time: float) -> SolveResult:
-    """Turn a back end's RawResult into a SolveResult judged on recomputed FK and constraints."""
+          setup_time: float, solve_time: float, eval_stats: dict | None = None) -> SolveResult:
+    """Turn a back end's RawResult into a SolveResult judged on recomputed FK and constraints;
+    ``eval_stats`` are the solve's timed parts (:mod:`~nlpik.solvers.eval_timing`)."""
     q = np.asarray(raw.q, dtype=float).ravel()
     if q.shape != (problem.dof,) or not np.all(np.isfinite(q)):
         q_ok = False
@@ -293,22 +310,39 @@ def judge(problem: Problem, solver: str, raw: RawResult, p: np.ndarray, st: dict
         objective = float(problem.fast("f_fn")(q, p)[0].item())
     else:
         errors, viol, success, objective = [], {"bounds": np.nan, "linear": np.nan, "hard": np.nan}, False, np.nan
+    message = raw.message
     if success:
         status = Status.SUCCESS
-    elif raw.status == Status.SUCCESS:
+    elif raw.status == Status.SUCCESS:  # the back end says it converged; recomputed FK says otherwise
         status = Status.LOCAL_MINIMUM
+        why = unmet_goals(problem, p, errors, viol) if q_ok else "it returned no finite joint vector"
+        message = (f"the back end reported success ({raw.raw_status}) but the goals are not met: {why}"
+                   + (f"; back end: {raw.message}" if raw.message and raw.message != raw.raw_status else ""))
     else:
         status = raw.status
     tl = st.get("time_limit")
     if not success and tl is not None and solve_time > tl and status != Status.ERROR:
         status = Status.TIME_LIMIT
     return SolveResult(
-        solver=solver, q=q, status=status, success=success, raw_status=raw.raw_status, message=raw.message,
+        solver=solver, q=q, status=status, success=success, raw_status=raw.raw_status, message=message,
         iterations=int(raw.iterations), n_f=int(raw.n_f), n_grad=int(raw.n_grad), solve_time=solve_time,
         setup_time=setup_time, objective=objective, goal_errors=errors, violations=viol,
         history=_history(problem, recorder, p, bool(st.get("history_q"))),
         settings={k: v for k, v in st.items()},
+        eval_time=eval_time(eval_stats) if eval_stats and np.isfinite(solve_time) else float("nan"),
+        eval_stats=dict(eval_stats or {}),
     )
+
+
+def unmet_goals(problem: Problem, p: np.ndarray, errors: list[dict], viol: dict) -> str:
+    """What keeps a solve from success, in words: each goal error above its tolerance and each
+    violation above the constraint tolerance (``errors`` and ``viol`` from :meth:`Problem.assess`)."""
+    tol = problem.tolerances
+    out = [f"{goal.name} {m} error {v:.3g} > {tol[m]:g}"
+           for (goal, _), e in zip(problem.goals_at(p), errors, strict=False)
+           for m, v in e.items() if m in tol and not v <= tol[m]]
+    out += [f"{k} violation {v:.3g} > {tol['constraint']:g}" for k, v in viol.items() if not v <= tol["constraint"]]
+    return ", ".join(out) or "no error above its tolerance (judged unsuccessful)"
 
 
 def _history(problem: Problem, rec: Recorder, p: np.ndarray, keep_q: bool = False) -> History:

@@ -103,6 +103,29 @@ class FastPathSolver(Solver):
     )
     family = "compiled"
     takes = Takes(rows="none")
+    setting_help: ClassVar[dict[str, str]] = {
+        "time_limit": "wall-clock budget of the whole solve, every restart included [s] (None: "
+                      "until max_restarts)",
+        "restarts": "random restarts after the first attempt until success or time_limit",
+        "max_restarts": "random starts after the first attempt [-]",
+        "attempt_iter": "iterations per attempt, the first one too [-]",
+        "seed": "seed of the random starts [-]",
+        "max_iter": "iterations summed over all attempts [-]",
+        "lam0": "initial Levenberg–Marquardt damping λ [residual² units]",
+        "lam_up": "λ is multiplied by this after a rejected step [-]",
+        "lam_down": "λ is divided by this after an accepted step [-]",
+        "lam_min": "smallest damping [residual² units]",
+        "lam_max": "an attempt stalls when λ exceeds this [residual² units]",
+        "max_step": "cap on ‖Δθ‖∞ per step [rad or m]",
+        "xtol": "an attempt stalls at a step below this [rad or m]",
+        "orientation_first": "each attempt first runs with pose/orientation scales times this, then "
+                             "with the goals' own if it stalls uncertified [-]",
+        "passes": "1: project the damped step on the limits; 2: re-solve on the face it hits "
+                  "(compiled in)",
+        "chunk": "iterations per compiled call (compiled in) [-]",
+        "compile": "True: generate C and build it (cached on disk); 'always': whatever its size; "
+                   "False: CasADi's virtual machine",
+    }
     settings: ClassVar[dict[str, Any]] = {
         "restarts": True,  # random restarts after the first attempt until success or the budget
         "max_restarts": 10_000,  # random starts after the first attempt
