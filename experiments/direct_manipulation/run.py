@@ -71,6 +71,8 @@ SOLVERS = [
     ("dls", "dls", {}, {}),
     ("sqp-gauss-newton", "sqp-gauss-newton", {}, {}),
     ("nlopt-lbfgs", "nlopt-lbfgs", {}, {}),
+    ("auto", "auto", {}, {}),
+    ("fastpath (one start)", "fastpath", {"restarts": False}, {"restarts": False}),
 ]
 
 
