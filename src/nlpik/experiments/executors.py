@@ -1,29 +1,30 @@
-"""Executors: run a list of cases and yield each :class:`~nlpik.experiments.worker.Outcome` as it
-finishes (``None`` now and then while waiting, so the caller can refresh its progress display).
+"""Executors: run a list of cases and yield each case's Outcome as it finishes.
+
+They yield ``None`` now and then while waiting, so the caller can refresh its progress display.
 
 - ``serial``: in this process, one case after another.  A back end that ignores its time limit
   cannot be interrupted here, and one that crashes the interpreter ends the run (``--resume``
   then picks it up); use ``process`` for untrusted back ends.
 - ``process``: :class:`~nlpik.experiments.process_pool.ProcessExecutor`, a local pool with a
   watchdog (hangs → ``timeout``, crashed workers → ``error``).
-- ``dask``: a ``distributed.Client`` on a scheduler address, or a LocalCluster of ``workers``
-  single-threaded workers on loopback.  A case that raises is marked ``error``; a worker that
-  dies has its case retried by Dask and, after Dask's allowed failures, marked ``error``
-  (KilledWorker).  Dask cannot stop a running task, so a hang there is bounded only by the back
-  end's own time_limit.
+- ``dask``: :class:`~nlpik.experiments.dask_executor.DaskExecutor`, batches of cases on a
+  ``distributed`` cluster (a scheduler address, or a LocalCluster of ``workers`` single-threaded
+  workers on loopback) with a watchdog of its own (hangs → ``timeout`` and the worker restarted,
+  crashed workers → ``error``).
+
+Each reports the wall and CPU time of every case in its worker (``stats()``, written to
+``run.json`` as ``executor_stats``).
 """
 
 from __future__ import annotations
 
-import logging
-import time
-import uuid
 from collections.abc import Iterator
 
 from nlpik.errors import choices
+from nlpik.experiments.case_timing import CaseTimes, timed_run_case
 from nlpik.experiments.cases import Case
 from nlpik.experiments.process_pool import Budget, ExecutorError, ProcessExecutor
-from nlpik.experiments.worker import Outcome, clear_cache, failed_row, run_case
+from nlpik.experiments.worker import Outcome, clear_cache
 
 EXECUTOR_NAMES = ("serial", "process", "dask")
 
@@ -42,92 +43,43 @@ class SerialExecutor:
     name = "serial"
     workers = 1
 
+    def __init__(self) -> None:
+        """No cases timed yet."""
+        self.times = CaseTimes()
+
     def run(self, cases: list[Case]) -> Iterator[Outcome | None]:
+        """Yield each case's Outcome, one after another."""
         try:
             for case in grouped(cases):
-                yield run_case(case, worker="serial")
+                outcome, wall, cpu = timed_run_case(case, "serial")
+                self.times.add(wall, cpu)
+                yield outcome
         finally:
             clear_cache()
 
-
-def _dask_case(case: Case) -> Outcome:
-    """Run one case on a Dask worker (its problems are cached per worker thread)."""
-    try:
-        from distributed import get_worker
-
-        label = f"dask-{get_worker().name}"
-    except (ImportError, ValueError):
-        label = "dask"
-    return run_case(case, worker=label)
+    def stats(self) -> dict:
+        """Per-case wall/CPU times (:class:`~nlpik.experiments.case_timing.CaseTimes`)."""
+        return self.times.stats()
 
 
-class DaskExecutor:
-    """Run cases on a Dask cluster: ``scheduler`` address, or a LocalCluster of ``workers``."""
-
-    name = "dask"
-
-    def __init__(self, workers: int = 0, scheduler: str | None = None, processes: bool = True) -> None:
-        import os
-
-        self.workers = workers or os.cpu_count() or 1
-        self.scheduler = scheduler
-        self.processes = processes
-
-    def _client(self):
-        try:
-            from distributed import Client, LocalCluster
-        except ImportError:
-            raise ExecutorError("the dask executor needs dask.distributed: pip install 'nlpik[dask]'") from None
-        if self.scheduler:
-            try:
-                client = Client(self.scheduler, timeout="20s")
-            except (OSError, TimeoutError) as exc:
-                raise ExecutorError(f"cannot reach a Dask scheduler at {self.scheduler!r}: {exc}") from None
-            self.workers = len(client.scheduler_info().get("workers", {})) or self.workers
-            return client, None
-        # Loopback only; in-process workers (processes=False) talk over inproc:// instead.
-        where = {"host": "127.0.0.1"} if self.processes else {}
-        cluster = LocalCluster(n_workers=self.workers, threads_per_worker=1, processes=self.processes,
-                               dashboard_address="127.0.0.1:0", silence_logs=logging.ERROR, **where)
-        return Client(cluster), cluster
-
-    def run(self, cases: list[Case]) -> Iterator[Outcome | None]:
-        from distributed import as_completed
-
-        client, cluster = self._client()
-        token = uuid.uuid4().hex[:8]
-        try:
-            futures = {}
-            for i, case in enumerate(grouped(cases)):
-                fut = client.submit(_dask_case, case, key=f"nlpik-{token}-{case.index}", pure=False, priority=-i)
-                futures[fut] = case
-            done = as_completed(list(futures))
-            while not done.is_empty():
-                if not done.has_ready():
-                    time.sleep(0.05)
-                    yield None
-                    continue
-                for fut in done.next_batch(block=False):
-                    case = futures.pop(fut)
-                    try:
-                        outcome = fut.result()
-                    except Exception as exc:  # noqa: BLE001 - KilledWorker, a task that could not run
-                        outcome = Outcome(failed_row(case, "dask", "error", f"{type(exc).__name__}: {exc}"))
-                    fut.release()
-                    yield outcome
-        finally:
-            client.close()
-            if cluster is not None:
-                cluster.close()
-
-
-def make_executor(name: str, workers: int = 0, scheduler: str | None = None, budget: Budget | None = None,
-                  dask_processes: bool = True):
+def make_executor(
+    name: str,
+    workers: int = 0,
+    scheduler: str | None = None,
+    budget: Budget | None = None,
+    dask_processes: bool = True,
+):
     """The executor called ``name``."""
     if name == "serial":
         return SerialExecutor()
     if name == "process":
         return ProcessExecutor(workers, budget)
     if name == "dask":
-        return DaskExecutor(workers, scheduler, processes=dask_processes)
+        try:
+            from nlpik.experiments.dask_executor import DaskExecutor
+        except ImportError as exc:
+            raise ExecutorError(
+                f"the dask executor needs dask.distributed ({exc}): pip install 'nlpik[dask]'"
+            ) from None
+        return DaskExecutor(workers, scheduler, processes=dask_processes, budget=budget)
     raise ExecutorError(f"unknown executor {name!r}; valid: {choices(EXECUTOR_NAMES)}")

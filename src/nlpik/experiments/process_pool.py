@@ -1,8 +1,11 @@
 """The ``process`` executor: a pool of worker processes that can be killed and replaced.
 
-Each worker has its own pipe and gets one case at a time, so the parent always knows which case
-a worker holds.  A worker reports ``start`` once the case's problem is built (the build has its
-own allowance, ``build_timeout``) and ``done`` with the rows.  A watchdog kills a worker whose
+Each worker has its own pipe and runs the cases sent down it in order, so the parent always knows
+which case a worker is running: the oldest one not reported ``done``.  A worker reports ``start``
+once the case's problem is built (the build has its own allowance, ``build_timeout``) and
+``done`` with the rows and the case's wall and CPU time.  While a worker's cases are short
+(under ``prefetch_below`` seconds) it is sent the next case before it finishes the current one,
+so it never waits for the parent to be scheduled between cases.  A watchdog kills a worker whose
 case runs past its budget (time_limit × factor + margin) and records ``timeout``; a worker that
 dies (segfault, ``os._exit``) has its case recorded as ``error`` with the exit code; either way a
 fresh worker takes its place and the run goes on.
@@ -29,8 +32,9 @@ from dataclasses import dataclass, field
 from multiprocessing.connection import wait
 
 from nlpik.errors import NlpikError
+from nlpik.experiments.case_timing import CaseTimes, timed_run_case
 from nlpik.experiments.cases import Case
-from nlpik.experiments.worker import Outcome, failed_row, run_case
+from nlpik.experiments.worker import Outcome, failed_row
 
 
 class ExecutorError(NlpikError, RuntimeError):
@@ -62,8 +66,10 @@ def _worker_main(conn, label: str) -> None:
             return
         if case is None:
             return
-        outcome = run_case(case, worker=label, on_start=lambda cid=case.case_id: conn.send(("start", cid)))
-        conn.send(("done", case.case_id, outcome))
+        outcome, wall, cpu = timed_run_case(
+            case, label, on_start=lambda cid=case.case_id: conn.send(("start", cid))
+        )
+        conn.send(("done", case.case_id, outcome, wall, cpu))
 
 
 @dataclass
@@ -71,11 +77,17 @@ class _Slot:
     label: str
     proc: mp.Process
     conn: object
-    case: Case | None = None
-    deadline: float = float("inf")
+    cases: deque = field(default_factory=deque)  # sent, not done; the first is running
+    deadline: float = float("inf")  # of the running case
     built: set = field(default_factory=set)
     last: tuple | None = None  # the problem of the last case it was given
     done: int = 0
+    last_wall: float = float("inf")  # [s] of its last finished case
+
+    @property
+    def case(self) -> Case | None:
+        """The case it is running (None when idle)."""
+        return self.cases[0] if self.cases else None
 
 
 def _exit_reason(code: int | None) -> str:
@@ -94,9 +106,18 @@ class ProcessExecutor:
 
     name = "process"
 
-    def __init__(self, workers: int = 0, budget: Budget | None = None, start_method: str | None = None) -> None:
+    def __init__(
+        self,
+        workers: int = 0,
+        budget: Budget | None = None,
+        start_method: str | None = None,
+        prefetch_below: float = 0.25,
+    ) -> None:
+        """``workers`` processes (0: all cores), started by ``start_method`` (fork on Linux)."""
         self.workers = workers or mp.cpu_count()
         self.budget = budget or Budget()
+        self.prefetch_below = prefetch_below
+        self.times = CaseTimes()
         method = start_method or ("fork" if sys.platform.startswith("linux") else "spawn")
         self._ctx = mp.get_context(method)
         self._spawned = 0
@@ -105,7 +126,9 @@ class ProcessExecutor:
         parent, child = self._ctx.Pipe()
         label = f"process-{self._spawned}"
         self._spawned += 1
-        proc = self._ctx.Process(target=_worker_main, args=(child, label), name=f"nlpik-{label}", daemon=True)
+        proc = self._ctx.Process(
+            target=_worker_main, args=(child, label), name=f"nlpik-{label}", daemon=True
+        )
         proc.start()
         child.close()
         return _Slot(label, proc, parent)
@@ -127,9 +150,65 @@ class ProcessExecutor:
         elif built := [k for k in keys if k in slot.built]:
             key = max(built, key=lambda k: len(pending[k]))
         else:
-            on = {k: sum(1 for s in slots if s.case is not None and s.case.key == k) for k in keys}
+            on = {k: sum(1 for s in slots for c in s.cases if c.key == k) for k in keys}
             key = max(keys, key=lambda k: len(pending[k]) / (1 + on[k]))
         return pending[key].popleft()
+
+    def _begin(self, slot: _Slot, now: float) -> None:
+        """Start the clock of the slot's running case (with the build allowance if new)."""
+        case = slot.case
+        if case is None:
+            slot.deadline = float("inf")
+        else:
+            slot.deadline = (
+                now
+                + self.budget.case(case)
+                + (0.0 if case.key in slot.built else self.budget.build_timeout)
+            )
+
+    def _feed(self, slots: list[_Slot], pending: dict[tuple, deque]) -> None:
+        """Give idle workers a case, and busy ones whose cases are short the next one too."""
+        for slot in slots:
+            while len(slot.cases) < (2 if slot.last_wall < self.prefetch_below else 1):
+                case = self._pick(slot, pending, slots)
+                if case is None:
+                    return
+                try:
+                    slot.conn.send(case)
+                except OSError:  # it died before taking the case: hand the case to another
+                    pending[case.key].appendleft(case)
+                    break
+                slot.cases.append(case)
+                slot.last = case.key
+                if len(slot.cases) == 1:
+                    self._begin(slot, time.monotonic())
+
+    def _receive(self, slot: _Slot) -> tuple[list[Outcome], bool]:
+        """Read the slot's messages: (finished outcomes, whether the worker died)."""
+        outs = []
+        try:
+            while slot.conn.poll():
+                msg = slot.conn.recv()
+                if msg[0] == "start" and slot.case is not None:
+                    slot.built.add(slot.case.key)
+                    slot.deadline = time.monotonic() + self.budget.case(slot.case)
+                elif msg[0] == "done":
+                    slot.cases.popleft()
+                    outs.append(msg[2])
+                    slot.done += 1
+                    slot.last_wall = msg[3]
+                    self.times.add(msg[3], msg[4])
+                    self._begin(slot, time.monotonic())
+        except (EOFError, OSError):
+            return outs, True
+        return outs, not slot.proc.is_alive()
+
+    @staticmethod
+    def _requeue(slot: _Slot, pending: dict[tuple, deque]) -> None:
+        """Put the cases queued behind the running one back in front of the pending ones."""
+        while len(slot.cases) > 1:
+            case = slot.cases.pop()
+            pending[case.key].appendleft(case)
 
     def run(self, cases: list[Case]) -> Iterator[Outcome | None]:
         """Yield each case's Outcome as it finishes (None now and then while waiting)."""
@@ -141,61 +220,52 @@ class ProcessExecutor:
         idle_deaths = 0
         try:
             while left:
-                now = time.monotonic()
-                for slot in slots:
-                    if slot.case is None and (case := self._pick(slot, pending, slots)) is not None:
-                        slot.case, slot.last = case, case.key
-                        first = case.key not in slot.built
-                        slot.deadline = now + self.budget.case(case) + (self.budget.build_timeout if first else 0.0)
-                        try:
-                            slot.conn.send(case)
-                        except OSError:  # it died before taking the case: hand the case to another
-                            pending[case.key].appendleft(case)
-                            slot.case, slot.deadline = None, float("inf")
-                ready = wait([s.conn for s in slots] + [s.proc.sentinel for s in slots], timeout=0.25)
+                self._feed(slots, pending)
+                ready = wait(
+                    [s.conn for s in slots] + [s.proc.sentinel for s in slots], timeout=0.25
+                )
                 for slot in list(slots):
-                    out = None
                     died = False
                     if slot.conn in ready or slot.proc.sentinel in ready:
-                        try:
-                            while slot.conn.poll():
-                                msg = slot.conn.recv()
-                                if msg[0] == "start" and slot.case is not None:
-                                    slot.built.add(slot.case.key)
-                                    slot.deadline = time.monotonic() + self.budget.case(slot.case)
-                                elif msg[0] == "done":
-                                    out, slot.case, slot.deadline = msg[2], None, float("inf")
-                                    slot.done += 1
-                        except (EOFError, OSError):
-                            died = True
-                        died = died or not slot.proc.is_alive()
-                    if out is not None:
-                        left -= 1
-                        yield out
+                        outs, died = self._receive(slot)
+                        for out in outs:
+                            left -= 1
+                            yield out
                     if died:
                         slot.proc.join(5)
                         reason = _exit_reason(slot.proc.exitcode)
+                        self._requeue(slot, pending)
                         if slot.case is not None:
                             left -= 1
                             msg = f"worker {slot.label} died while running this case ({reason})"
                             yield Outcome(failed_row(slot.case, slot.label, "error", msg))
-                            slot.case = None
+                            slot.cases.clear()
                         elif slot.done == 0:
                             idle_deaths += 1
                             if idle_deaths >= 3:
-                                raise ExecutorError(f"worker processes keep dying at start-up ({reason})")
+                                raise ExecutorError(
+                                    f"worker processes keep dying at start-up ({reason})"
+                                )
                         self._replace(slots, slot)
                     elif slot.case is not None and time.monotonic() > slot.deadline:
                         case, budget = slot.case, self.budget.case(slot.case)
-                        slot.case = None
+                        self._requeue(slot, pending)
+                        slot.cases.clear()
                         self._replace(slots, slot)
                         left -= 1
-                        msg = (f"killed after {budget:.3g} s (time_limit {case.solver.settings.get('time_limit')} s "
-                               f"× {self.budget.factor:g} + {self.budget.margin:g} s) in worker {slot.label}")
+                        tl, bud = case.solver.settings.get("time_limit"), self.budget
+                        msg = (
+                            f"killed after {budget:.3g} s (time_limit {tl} s × {bud.factor:g} + "
+                            f"{bud.margin:g} s) in worker {slot.label}"
+                        )
                         yield Outcome(failed_row(case, slot.label, "timeout", msg, budget))
                 yield None
         finally:
             self._shutdown(slots)
+
+    def stats(self) -> dict:
+        """Per-case wall/CPU times the workers reported (:mod:`nlpik.experiments.case_timing`)."""
+        return self.times.stats()
 
     @staticmethod
     def _shutdown(slots: list[_Slot]) -> None:

@@ -179,5 +179,7 @@ def run_experiment(config: Config, out: str | Path | None = None, executor: str 
     results, _ = store.finalize()
     meta.update({"finished": metadata.now(), "n_done": results.num_rows,
                  "workers": ex.workers if name != "serial" else 1, "wall_time": wall})
+    if hasattr(ex, "stats"):  # per-case wall/CPU time in the workers (a loaded machine shows)
+        meta["executor_stats"] = ex.stats()
     write_json(out / "run.json", meta)
     return RunOutcome(out, len(cases), results.num_rows, n_run, wall, first, results.to_pandas())

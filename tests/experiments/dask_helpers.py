@@ -1,0 +1,39 @@
+"""Helpers of the Dask tests: a worker plugin that registers the fake back ends in worker processes.
+
+Dask's worker processes are spawned interpreters, so the fake back ends of
+``experiment_helpers`` (registered in the test process by the ``fake_solvers`` fixture) must be
+registered in them too: :class:`FakeSolvers` does that on every worker, restarted ones included.
+The workers import this module by name; spawned processes inherit the test process's
+``sys.path``, which holds this folder.
+"""
+
+from __future__ import annotations
+
+from distributed import WorkerPlugin
+
+
+class FakeSolvers(WorkerPlugin):
+    """Register the fake back ends (raise, hang, exit) on each worker."""
+
+    name = "nlpik-test-fake-solvers"
+
+    def setup(self, worker) -> None:
+        """Register them in the worker's process."""
+        from experiment_helpers import FAKES
+
+        from nlpik.solvers.base import register
+
+        for cls in FAKES:
+            register(cls)
+
+
+def driver_command(helpers_dir: str) -> list[str]:
+    """``python -c ...``: register the fake back ends, then run ``nlpik`` with the arguments."""
+    import sys
+
+    code = (
+        f"import sys; sys.path.insert(0, {helpers_dir!r}); "
+        "from experiment_helpers import FAKES; from nlpik.solvers.base import register; "
+        "[register(c) for c in FAKES]; from nlpik.cli import main; sys.exit(main(sys.argv[1:]))"
+    )
+    return [sys.executable, "-c", code]

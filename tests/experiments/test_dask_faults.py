@@ -1,0 +1,164 @@
+"""Faults on the Dask executor, on a loopback cluster of two worker processes with nannies.
+
+A back end that hangs is timed out and its worker restarted, one that kills its worker process is
+marked ``error``, and the run goes on; a run interrupted among such faults and resumed holds
+every case exactly once.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import time
+from pathlib import Path
+
+import pandas as pd
+import pytest
+from experiment_helpers import chain3_config
+
+from nlpik.cli import main
+from nlpik.experiments.config import load_config
+from nlpik.experiments.runner import run_experiment
+from nlpik.experiments.store import ResultStore
+
+distributed = pytest.importorskip("distributed")
+HERE = Path(__file__).resolve().parent
+FAST_BUDGET = (
+    "timeout_factor = 1.0\ntimeout_margin = 1.0\n"  # time_limit 0.5 s -> killed after 1.5 s
+)
+
+
+@pytest.fixture(scope="module")
+def cluster():
+    """Two single-threaded worker processes under nannies on 127.0.0.1, with the fake back ends."""
+    import logging
+
+    import dask
+    from dask_helpers import FakeSolvers
+
+    # As docs/dask.md advises for a scheduler started for nlpik: the client decides what runs again.
+    with dask.config.set({"distributed.scheduler.allowed-failures": 0}):
+        cl = distributed.LocalCluster(
+            n_workers=2,
+            threads_per_worker=1,
+            processes=True,
+            host="127.0.0.1",
+            dashboard_address="127.0.0.1:0",
+            silence_logs=logging.CRITICAL,
+        )
+    client = distributed.Client(cl)
+    client.register_plugin(FakeSolvers())
+    yield cl, client
+    client.close()
+    cl.close()
+
+
+def _n_workers(client, want: int, wait: float = 30.0) -> int:
+    deadline = time.monotonic() + wait
+    while (n := len(client.scheduler_info()["workers"])) < want and time.monotonic() < deadline:
+        time.sleep(0.2)
+    return n
+
+
+def test_hung_case_is_timed_out_its_worker_restarted_and_the_run_goes_on(
+    tmp_path, cluster, fake_solvers
+):
+    cl, client = cluster
+    solvers = "".join(f'[[solvers]]\nname = "{n}"\n\n' for n in ("ipopt", "test-hang", "test-raise"))
+    cfg = load_config(
+        chain3_config(tmp_path, solvers, targets=2, experiment=FAST_BUDGET),
+        ["experiment.time_limit=0.5"],
+    )
+    before = set(client.scheduler_info()["workers"])
+    t0 = time.perf_counter()
+    res = run_experiment(
+        cfg, tmp_path / "out", executor="dask", scheduler=cl.scheduler_address, progress=False
+    )
+    elapsed = time.perf_counter() - t0
+    by = {label: g for label, g in res.results.groupby("solver_label")}
+    assert len(res.results) == 6 and res.results.case_id.is_unique
+    assert (by["test-hang"].status == "timeout").all()
+    assert by["test-hang"].message.str.contains(r"killed after 1.5 s .* restarted").all()
+    assert (by["test-hang"].solve_time == 1.5).all()
+    assert by["ipopt"].success.all()
+    assert (by["test-raise"].status == "error").all() and by["test-raise"].message.str.contains(
+        "boom"
+    ).all()
+    assert elapsed < 40  # two hangs of 1.5 s and restarts, not 3600 s
+    stats = json.loads((tmp_path / "out" / "run.json").read_text())["executor_stats"]
+    assert stats["workers_restarted"] == 2 and stats["cases_timed"] == 4
+    # the hung workers were replaced by new processes: the cluster is back to two workers
+    assert _n_workers(client, 2) == 2
+    assert set(client.scheduler_info()["workers"]) != before
+
+
+def test_crashed_worker_marks_its_case_and_a_resumed_run_has_every_case_once(
+    tmp_path, cluster, fake_solvers
+):
+    from dask_helpers import driver_command
+
+    cl, client = cluster
+    solvers = (
+        '[[solvers]]\nname = "ipopt"\nsettings = { max_iter = [3, 5, 10, 20, 50, 100] }\n\n'
+        '[[solvers]]\nname = "test-exit"\n'
+    )
+    cfg = chain3_config(tmp_path, solvers, targets=2)
+    total = 2 * 7
+    out = tmp_path / "run"
+    args = [
+        "run",
+        str(cfg),
+        "--out",
+        str(out),
+        "--scheduler",
+        cl.scheduler_address,
+        "--quiet",
+        "--set",
+        "experiment.chunk_size=1",
+    ]
+    proc = subprocess.Popen(
+        driver_command(str(HERE)) + args,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.PIPE,
+        env=dict(os.environ, PYTHONUNBUFFERED="1"),
+    )
+    try:
+        deadline = time.monotonic() + 60
+        while time.monotonic() < deadline and proc.poll() is None:
+            if (out / "parts").is_dir() and len(
+                list((out / "parts").glob("results-*.parquet"))
+            ) >= 4:
+                break
+            time.sleep(0.01)
+        assert proc.poll() is None, (
+            f"the run ended before it could be killed: {proc.stderr.read().decode()}"
+        )
+        proc.send_signal(signal.SIGKILL)
+        proc.wait(10)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    done_before = ResultStore(out).finished_ids()
+    assert 4 <= len(done_before) < total
+    assert _n_workers(client, 2) == 2  # crashed workers are back
+
+    assert main(args + ["--resume"]) == 0
+    res = pd.read_parquet(out / "results.parquet")
+    assert len(res) == total and res.case_id.is_unique
+    parts = sorted((out / "parts").glob("results-*.parquet"))
+    counts = pd.concat(
+        [pd.read_parquet(p, columns=["case_id"]) for p in parts]
+    ).case_id.value_counts()
+    assert (counts == 1).all() and len(
+        counts
+    ) == total  # no case stored twice, none run again after resume
+    crashed = res[res.solver == "test-exit"]
+    assert len(crashed) == 2 and (crashed.status == "error").all()
+    assert crashed.message.str.contains("died while running this case").all()
+    assert res[
+        (res.solver == "ipopt") & res.solver_label.str.contains("max_iter=100")
+    ].success.all()
+    meta = json.loads((out / "run.json").read_text())
+    assert meta["n_done"] == total and len(meta["resumed"]) == 1
