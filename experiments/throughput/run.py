@@ -1,31 +1,41 @@
-"""Experiment throughput: cases per second of one sweep on each executor.
+"""Experiment throughput: one sweep on each executor, timed, with the machine's load beside it.
 
-Run from the repository root:
+Run from the repository root (a few minutes; ``--quick`` about one):
 
-    python experiments/throughput/run.py              # config.toml's 120 cases on 4 executors, 3 rounds
-    python experiments/throughput/run.py --quick      # smoke run: 12 cases, 1 round
+    python experiments/throughput/run.py              # quickstart x 4, 3 interleaved rounds
+    python experiments/throughput/run.py --quick      # quickstart x 1, one round (smoke run)
     python experiments/throughput/run.py --repeat 5
 
-Runs ``experiments/throughput/config.toml`` with ``serial``, ``process --workers 1``,
-``process --workers 2`` and ``dask --workers 2`` (a LocalCluster of worker processes on
-loopback), each into a fresh directory under ``runs/throughput/``, in ``--repeat`` interleaved
-rounds (the median round is reported, with the range), and writes
-``reports/throughput/results.md`` and ``results.json`` with versions, CPU, core count and the load
-average before and after each run (the machine may be shared).  Cases per second is the number of
-cases over the run's wall time, executor start-up and problem builds included; "solve time" sums
-the solve_time column (what the back ends themselves took).
+The sweep is the embedded quickstart config (``configs/quickstart.toml``: IPOPT, NLopt SLSQP,
+Zhao & Badler's method and damped least squares on chain-7 and the humanoid) with 4 repetitions,
+256 cases.  It runs it with ``serial``, ``process`` on 1 and 2 workers, ``dask`` on a scheduler
+with two single-threaded workers (``dask scheduler`` and ``dask worker --nworkers 2 --nthreads 1``
+started here on 127.0.0.1 before the rounds and warmed up by one small run, as a cluster would
+be) and ``dask`` with the LocalCluster it makes itself (start-up included), each into a fresh
+directory under ``runs/throughput/``, in interleaved rounds; the median round is reported.
+
+For each run it records what the machine was doing: the 1-minute load average before and after,
+the CPU time of every core over the run from /proc/stat minus the CPU time of the processes of
+the run (this one, its workers, the Dask scheduler and workers), i.e. what other processes
+took, and the per-case CPU time over wall time in the workers (``executor_stats`` of run.json).
+It writes ``reports/throughput/results.md``, ``results.json`` (everything) and ``rounds.csv``
+(one row per run).
 """
 
 from __future__ import annotations
 
 import argparse
+import csv
 import json
 import os
 import resource
 import shutil
+import subprocess
 import sys
 import time
 from pathlib import Path
+
+from report import markdown
 
 from nlpik.experiments import metadata
 from nlpik.experiments.config import load_config
@@ -34,138 +44,235 @@ from nlpik.experiments.store import TIMING_COLUMNS
 
 HERE = Path(__file__).resolve().parent
 ROOT = HERE.parents[1]
-VARIANTS = (("serial", "serial", 1), ("process-1", "process", 1), ("process-2", "process", 2), ("dask-2", "dask", 2))
+CONFIG = ROOT / "configs" / "quickstart.toml"
+#: (label, executor, workers, on the scheduler started here)
+VARIANTS = (
+    ("serial", "serial", 1, False),
+    ("process-1", "process", 1, False),
+    ("process-2", "process", 2, False),
+    ("dask-2", "dask", 2, True),
+    ("dask-local-2", "dask", 2, False),
+)
 
 
-def _cpu(who: int) -> float:
-    r = resource.getrusage(who)
-    return r.ru_utime + r.ru_stime
+def _cpu_self_children() -> float:
+    s, c = resource.getrusage(resource.RUSAGE_SELF), resource.getrusage(resource.RUSAGE_CHILDREN)
+    return s.ru_utime + s.ru_stime + c.ru_utime + c.ru_stime
 
 
-def run_variant(config, label: str, executor: str, workers: int, out_root: Path) -> dict:
+def _busy_core_seconds() -> float:
+    """CPU time all cores spent busy since boot [s] (/proc/stat; 0 where there is none)."""
+    try:
+        fields = [int(x) for x in Path("/proc/stat").read_text().split("\n")[0].split()[1:]]
+    except OSError:
+        return 0.0
+    idle = fields[3] + fields[4]  # idle + iowait
+    return (sum(fields[:8]) - idle) / os.sysconf("SC_CLK_TCK")
+
+
+class Cluster:
+    """``dask scheduler`` and ``dask worker --nworkers N --nthreads 1`` on 127.0.0.1."""
+
+    def __init__(self, workers: int, log_dir: Path) -> None:
+        """Start them and wait until ``workers`` workers are connected."""
+        import psutil
+        from distributed import Client
+
+        bin_dir = Path(sys.executable).parent
+        dask = str(bin_dir / "dask") if (bin_dir / "dask").exists() else "dask"
+        log_dir.mkdir(parents=True, exist_ok=True)
+        self.address = "tcp://127.0.0.1:8791"
+        common = ["--dashboard-address", "127.0.0.1:0"]
+        self.procs = [
+            subprocess.Popen(
+                [dask, "scheduler", "--host", "127.0.0.1", "--port", "8791", *common],
+                stdout=subprocess.DEVNULL,
+                stderr=open(log_dir / "scheduler.log", "w"),
+            )
+        ]
+        time.sleep(1.0)
+        self.procs.append(
+            subprocess.Popen(
+                [
+                    dask,
+                    "worker",
+                    self.address,
+                    "--nworkers",
+                    str(workers),
+                    "--nthreads",
+                    "1",
+                    "--host",
+                    "127.0.0.1",
+                    *common,
+                ],
+                stdout=subprocess.DEVNULL,
+                stderr=open(log_dir / "workers.log", "w"),
+            )
+        )
+        self.ps = [psutil.Process(p.pid) for p in self.procs]
+        with Client(self.address, timeout="60s") as client:
+            client.wait_for_workers(workers, timeout=120)
+
+    def cpu(self) -> float:
+        """CPU time [s] of the scheduler, the nannies and the worker processes so far."""
+        total = 0.0
+        for p in self.ps:
+            for q in [p, *p.children(recursive=True)]:
+                try:
+                    t = q.cpu_times()
+                    total += t.user + t.system
+                except Exception:  # noqa: BLE001 - a process that just ended
+                    pass
+        return total
+
+    def close(self) -> None:
+        """Stop the workers, then the scheduler."""
+        for p in reversed(self.procs):
+            p.terminate()
+            try:
+                p.wait(20)
+            except subprocess.TimeoutExpired:
+                p.kill()
+
+
+def run_variant(
+    config, label: str, executor: str, workers: int, cluster: Cluster | None, out_root: Path
+) -> dict:
+    """One timed run of the sweep on one executor, with the load it saw."""
     out = out_root / label
     shutil.rmtree(out, ignore_errors=True)
     load0 = os.getloadavg()[0]
-    self0, kids0 = _cpu(resource.RUSAGE_SELF), _cpu(resource.RUSAGE_CHILDREN)
+    ours0, busy0 = _cpu_self_children(), _busy_core_seconds()
+    cl0 = cluster.cpu() if cluster else 0.0
     t0 = time.perf_counter()
-    res = run_experiment(config, out, executor=executor, workers=workers, progress=False)
+    res = run_experiment(
+        config,
+        out,
+        executor=executor,
+        workers=workers,
+        progress=False,
+        scheduler=cluster.address if cluster else None,
+    )
     wall = time.perf_counter() - t0
-    main_cpu, kids_cpu = _cpu(resource.RUSAGE_SELF) - self0, _cpu(resource.RUSAGE_CHILDREN) - kids0
+    ours = _cpu_self_children() - ours0 + ((cluster.cpu() - cl0) if cluster else 0.0)
+    busy = _busy_core_seconds() - busy0
+    stats = json.loads((out / "run.json").read_text()).get("executor_stats", {})
     df = res.results
+    ncores = os.cpu_count() or 1
     return {
-        "label": label, "executor": executor, "workers": workers, "cases": len(df),
-        "wall_s": wall, "cases_per_s": len(df) / wall, "first_result_s": res.first_result,
-        "steady_cases_per_s": (len(df) - 1) / (wall - res.first_result) if len(df) > 1 else float("nan"), "solve_time_sum_s": float(df.solve_time.sum()),
-        "build_time_sum_s": float(df.build_time.sum()), "success_rate": float(df.success.mean()),
-        "main_cpu_s": main_cpu, "worker_cpu_s": kids_cpu,
-        # CPU the workers got per worker and second of wall time (serial: the one process's share)
-        "cpu_share": (main_cpu if executor == "serial" else kids_cpu) / (workers * wall),
-        # cases per CPU-second of the processes doing the work: what the machine's load does not change much
-        "cases_per_cpu_s": len(df) / (main_cpu if executor == "serial" else main_cpu + kids_cpu),
-        "statuses": df.status.value_counts().to_dict(), "load_before": load0, "load_after": os.getloadavg()[0],
+        "label": label,
+        "executor": executor,
+        "workers": workers,
+        "cases": len(df),
+        "wall_s": wall,
+        "cases_per_s": len(df) / wall,
+        "first_result_s": res.first_result,
+        "solve_time_sum_s": float(df.solve_time.sum()),
+        "success_rate": float(df.success.mean()),
+        "statuses": df.status.value_counts().to_dict(),
+        "run_cpu_s": ours,  # this process, its children and the Dask cluster's processes
+        "machine_busy_s": busy,
+        "others_cpu_s": max(0.0, busy - ours) if busy else float("nan"),
+        "others_cores": max(0.0, busy - ours) / wall if busy else float("nan"),
+        "idle_cores": max(0.0, ncores - busy / wall) if busy else float("nan"),
+        "case_wall_s": stats.get("case_wall_s", float("nan")),
+        "case_cpu_s": stats.get("case_cpu_s", float("nan")),
+        "case_cpu_share": stats.get("case_cpu_share", float("nan")),
+        "median_case_wall_ms": 1e3 * stats.get("median_case_wall_s", float("nan")),
+        "tasks": stats.get("tasks"),
+        "load_before": load0,
+        "load_after": os.getloadavg()[0],
         "results": df.drop(columns=list(TIMING_COLUMNS)),
     }
 
 
-def aggregate(runs: list[dict]) -> dict:
-    """The median round of one variant (by wall time), with the range of cases/s over the rounds."""
-    ordered = sorted(runs, key=lambda r: r["wall_s"])
-    med = dict(ordered[len(ordered) // 2])
-    med["rounds"] = len(runs)
-    med["cases_per_s_range"] = (min(r["cases_per_s"] for r in runs), max(r["cases_per_s"] for r in runs))
-    med["load_before"] = min(r["load_before"] for r in runs)
-    med["load_after"] = max(r["load_after"] for r in runs)
-    return med
-
-
 def same_results(a, b) -> bool:
+    """Equal result tables, timing and worker columns aside."""
     cols = [c for c in a.columns if c != "q"]
-    return a[cols].equals(b[cols]) and all(list(x) == list(y) for x, y in zip(a.q, b.q))
-
-
-def markdown(rows: list[dict], meta: dict, quick: bool) -> str:
-    v, m = meta["versions"], meta["machine"]
-    base = next(r for r in rows if r["label"] == "process-1")
-    lines = [
-        "# Experiment throughput",
-        "",
-        f"Generated by `python experiments/throughput/run.py{' --quick' if quick else ''}` on {meta['date']}.",
-        "",
-        f"- machine: {m['cpu']}, {m['nproc']} cores, {m['memory_gb']} GB, {m['platform']}",
-        (f"- versions: nlpik {v['nlpik']}, casadi {v['casadi']}, nlopt {v['nlopt']}, numpy {v['numpy']}, "
-         f"pyarrow {v['pyarrow']}, dask {v['dask']}, distributed {v['distributed']}, Python {v['python']}"),
-        f"- git commit: {meta['git_commit']}{' (modified files)' if meta['git_dirty'] else ''}",
-        (f"- sweep: `experiments/throughput/config.toml`{' with --quick overrides' if quick else ''}: "
-         f"{rows[0]['cases']} cases (solvers {', '.join(meta['solvers'])})"),
-        "",
-        (f"Median of {rows[0]['rounds']} interleaved round(s) per executor (the round with the median wall time); "
-         "the cases/s range is over all rounds."),
-        "",
-        ("| executor | workers | cases | wall [s] | cases/s | range | vs process-1 | first case [s] | cases/s after it | "
-         "CPU: main / workers [s] | CPU share | cases per CPU-s | Σ solve_time [s] | Σ build_time [s] | success | load 1-min (min → max) |"),
-        "|---|---:|---:|---:|---:|---|---:|---:|---:|---|---:|---:|---:|---:|---:|---|",
-    ]
-    for r in rows:
-        lo, hi = r["cases_per_s_range"]
-        lines.append(f"| {r['executor']} | {r['workers']} | {r['cases']} | {r['wall_s']:.1f} | {r['cases_per_s']:.2f} | "
-                     f"{lo:.1f}–{hi:.1f} | "
-                     f"{r['cases_per_s'] / base['cases_per_s']:.2f}× | {r['first_result_s']:.1f} | "
-                     f"{r['steady_cases_per_s']:.2f} | {r['main_cpu_s']:.1f} / "
-                     f"{'-' if r['executor'] == 'serial' else format(r['worker_cpu_s'], '.1f')} | "
-                     f"{100 * r['cpu_share']:.0f}% | {r['cases_per_cpu_s']:.1f} | {r['solve_time_sum_s']:.1f} | "
-                     f"{r['build_time_sum_s']:.2f} | {100 * r['success_rate']:.0f}% | "
-                     f"{r['load_before']:.2f} → {r['load_after']:.2f} |")
-    lines += [
-        "",
-        f"Results identical across executors and rounds (timing and worker columns aside): {meta['identical']}.",
-        "",
-        "\"cases/s\" is cases over the whole wall time; \"first case\" is the time until the first case finished",
-        "and \"cases/s after it\" the rate from then on (start-up excluded).",
-        "\"CPU share\" is the CPU time the workers got over workers × wall time (serial: this process's): what",
-        "other work on the machine left them. The main process's CPU (dispatching, storing rows) is listed apart.",
-        "\"cases per CPU-s\" divides the cases by all the CPU time spent (main process and workers): the cost of",
-        "a case on each executor, little changed by other load; on an idle machine N workers would reach about",
-        "N × that rate.",
-        "Worker CPU comes from getrusage(RUSAGE_CHILDREN), which the Dask LocalCluster's worker processes may not",
-        "all reach (they are the nannies' children), so read the dask row's CPU as a lower bound.",
-        "Wall time includes starting the workers (forking processes; starting a Dask LocalCluster), building",
-        "each problem once per worker and writing the results store. The machine is shared with other",
-        "sessions, so the load average is recorded: with other work on the cores, two workers cannot reach 2×.",
-        "",
-    ]
-    return "\n".join(lines)
+    return a[cols].equals(b[cols]) and all(
+        list(x) == list(y) for x, y in zip(a.q, b.q, strict=True)
+    )
 
 
 def main(argv: list[str] | None = None) -> int:
+    """Run the rounds and write the report."""
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--quick", action="store_true", help="a 12-case smoke run")
-    ap.add_argument("--repeat", type=int, default=None, help="interleaved rounds (default 3; 1 with --quick)")
-    ap.add_argument("--out", type=Path, default=ROOT / "reports" / "throughput", help="report directory")
-    ap.add_argument("--runs", type=Path, default=ROOT / "runs" / "throughput", help="run directories")
+    ap.add_argument("--quick", action="store_true", help="quickstart x 1, one round")
+    ap.add_argument("--repeat", type=int, default=None, help="interleaved rounds (default 3)")
+    ap.add_argument("--out", type=Path, default=ROOT / "reports" / "throughput", help="report dir")
+    ap.add_argument("--runs", type=Path, default=ROOT / "runs" / "throughput", help="run dirs")
     args = ap.parse_args(argv)
-    overrides = ["goal_sets.0.targets=3", "goal_sets.1.targets=1"] if args.quick else []
-    config = load_config(HERE / "config.toml", overrides)
-    commit, dirty = metadata.git_commit()
+    reps = 1 if args.quick else 4
+    config = load_config(CONFIG, [f"experiment.repetitions={reps}"])
     rounds = args.repeat or (1 if args.quick else 3)
-    runs: dict[str, list[dict]] = {label: [] for label, _, _ in VARIANTS}
-    for k in range(rounds):
-        for label, executor, workers in VARIANTS:
-            r = run_variant(config, label, executor, workers, args.runs)
-            runs[label].append(r)
-            print(f"round {k + 1}/{rounds} {label}: {r['cases']} cases in {r['wall_s']:.1f} s, "
-                  f"{r['cases_per_s']:.2f} cases/s", file=sys.stderr, flush=True)
+    commit, dirty = metadata.git_commit()
+    cluster = Cluster(2, args.runs / "cluster-logs")
+    try:  # warm the scheduler's workers up (imports, first problem builds) as a cluster in use is
+        warm = load_config(CONFIG, ["goal_sets.0.targets=1", "goal_sets.1.targets=1"])
+        run_experiment(warm, args.runs / "warm-up", scheduler=cluster.address, progress=False)
+        runs: dict[str, list[dict]] = {v[0]: [] for v in VARIANTS}
+        for k in range(rounds):
+            for label, executor, workers, on_cluster in VARIANTS:
+                r = run_variant(
+                    config, label, executor, workers, cluster if on_cluster else None, args.runs
+                )
+                runs[label].append(r)
+                print(
+                    f"round {k + 1}/{rounds} {label}: {r['cases']} cases in {r['wall_s']:.2f} s, "
+                    f"others used {r['others_cores']:.2f} cores, load {r['load_after']:.2f}",
+                    file=sys.stderr,
+                    flush=True,
+                )
+    finally:
+        cluster.close()
     everything = [r for rs in runs.values() for r in rs]
     identical = all(same_results(everything[0]["results"], r["results"]) for r in everything[1:])
-    rows = [aggregate(runs[label]) for label, _, _ in VARIANTS]
-    meta = {"date": metadata.now(), "versions": metadata.versions(), "machine": metadata.machine(),
-            "git_commit": commit, "git_dirty": dirty, "identical": identical,
-            "solvers": [s.label for s in config.solvers]}
-    text = markdown(rows, meta, args.quick)
+    meta = {
+        "date": metadata.now(),
+        "versions": metadata.versions(),
+        "machine": metadata.machine(),
+        "git_commit": commit,
+        "git_dirty": dirty,
+        "identical": identical,
+        "rounds": rounds,
+        "command": "python experiments/throughput/run.py" + (" --quick" if args.quick else ""),
+        "sweep": f"configs/quickstart.toml with experiment.repetitions={reps}",
+    }
+    clean = [{k: v for k, v in r.items() if k != "results"} for r in everything]
+    for r, c in zip(everything, clean, strict=True):
+        c["round"] = runs[r["label"]].index(r) + 1
+    text = markdown(clean, meta)
     args.out.mkdir(parents=True, exist_ok=True)
     (args.out / "results.md").write_text(text)
-    (args.out / "results.json").write_text(json.dumps(
-        {**meta, "median_rounds": [{k: v for k, v in r.items() if k != "results"} for r in rows],
-         "all_rounds": [{k: v for k, v in r.items() if k != "results"} for r in everything]}, indent=2) + "\n")
+    (args.out / "results.json").write_text(json.dumps({**meta, "runs": clean}, indent=2) + "\n")
+    cols = [
+        "round",
+        "label",
+        "executor",
+        "workers",
+        "cases",
+        "wall_s",
+        "cases_per_s",
+        "first_result_s",
+        "run_cpu_s",
+        "machine_busy_s",
+        "others_cpu_s",
+        "others_cores",
+        "idle_cores",
+        "case_wall_s",
+        "case_cpu_s",
+        "case_cpu_share",
+        "median_case_wall_ms",
+        "tasks",
+        "load_before",
+        "load_after",
+        "success_rate",
+    ]
+    with open(args.out / "rounds.csv", "w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=cols, extrasaction="ignore")
+        w.writeheader()
+        order = [v[0] for v in VARIANTS]
+        w.writerows(sorted(clean, key=lambda c: (c["round"], order.index(c["label"]))))
     print(text)
     return 0
 

@@ -66,7 +66,8 @@ def test_hung_case_is_timed_out_its_worker_restarted_and_the_run_goes_on(
     tmp_path, cluster, fake_solvers
 ):
     cl, client = cluster
-    solvers = "".join(f'[[solvers]]\nname = "{n}"\n\n' for n in ("ipopt", "test-hang", "test-raise"))
+    names = ("ipopt", "test-hang", "test-raise")
+    solvers = "".join(f'[[solvers]]\nname = "{n}"\n\n' for n in names)
     cfg = load_config(
         chain3_config(tmp_path, solvers, targets=2, experiment=FAST_BUDGET),
         ["experiment.time_limit=0.5"],

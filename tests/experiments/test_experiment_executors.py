@@ -108,3 +108,32 @@ def test_dask_executor_starts_its_own_local_cluster(tmp_path):
                          workers=2, progress=False, dask_processes=False)
     assert res.n_done == 2 and res.results.success.all()
     assert res.results.worker.str.startswith("dask-").all()
+
+
+def _stats(out):
+    import json
+
+    meta = json.loads((out / "run.json").read_text())
+    return meta["executor_stats"], meta["wall_time"]
+
+
+def test_dask_sends_batches_and_every_executor_reports_case_times(tmp_path, dask_cluster):
+    solvers = '[[solvers]]\nname = "dls"\n\n[[solvers]]\nname = "ipopt"\n'
+    path = chain3_config(tmp_path, solvers, targets=20)
+    n = 40
+    serial = run_experiment(load_config(path), tmp_path / "serial", progress=False)
+    pool = run_experiment(load_config(path), tmp_path / "pool", executor="process", workers=2,
+                          progress=False)
+    dask = run_experiment(load_config(path), tmp_path / "dask", executor="dask",
+                          scheduler=dask_cluster.scheduler_address, progress=False)
+    for res in (pool, dask):
+        pd.testing.assert_frame_equal(comparable(serial.results), comparable(res.results))
+    stats, _ = _stats(tmp_path / "dask")
+    assert stats["cases_timed"] == n and stats["tasks"] < n / 2  # batches, not one task per case
+    for out, workers in ((tmp_path / "serial", 1), (tmp_path / "pool", 2), (tmp_path / "dask", 2)):
+        stats, wall = _stats(out)
+        assert stats["cases_timed"] == n
+        # the workers' case times fit in the run: at most `workers` cases at a time
+        assert 0 < stats["case_wall_s"] <= workers * wall
+        assert 0 < stats["case_cpu_s"] <= stats["case_wall_s"] * 1.01
+        assert 0 < stats["median_case_wall_s"] <= stats["case_wall_s"] / n * 10

@@ -201,7 +201,7 @@ class _Sweep:
             return [head]
         est = self.est.get(head.key)
         n = 1 if est is None else int(self.ex.batch_seconds / max(est, 1e-4))
-        n = max(1, min(n, self.ex.max_batch, math.ceil(len(self.pending) / (4 * self.threads))))
+        n = max(1, min(n, self.ex.max_batch, math.ceil(len(self.pending) / (2 * self.threads))))
         batch = [head]
         while (
             len(batch) < n
