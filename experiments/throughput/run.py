@@ -39,6 +39,7 @@ from report import markdown
 
 from nlpik.experiments import metadata
 from nlpik.experiments.config import load_config
+from nlpik.experiments.dask_worker import config_environ
 from nlpik.experiments.runner import run_experiment
 from nlpik.experiments.store import TIMING_COLUMNS
 
@@ -82,12 +83,14 @@ class Cluster:
         dask = str(bin_dir / "dask") if (bin_dir / "dask").exists() else "dask"
         log_dir.mkdir(parents=True, exist_ok=True)
         self.address = "tcp://127.0.0.1:8791"
+        env = {**os.environ, **config_environ()}  # the settings docs/dask.md gives for nlpik
         common = ["--dashboard-address", "127.0.0.1:0"]
         self.procs = [
             subprocess.Popen(
                 [dask, "scheduler", "--host", "127.0.0.1", "--port", "8791", *common],
                 stdout=subprocess.DEVNULL,
                 stderr=open(log_dir / "scheduler.log", "w"),
+                env=env,
             )
         ]
         time.sleep(1.0)
@@ -107,6 +110,7 @@ class Cluster:
                 ],
                 stdout=subprocess.DEVNULL,
                 stderr=open(log_dir / "workers.log", "w"),
+                env=env,
             )
         )
         self.ps = [psutil.Process(p.pid) for p in self.procs]

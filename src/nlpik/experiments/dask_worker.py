@@ -25,13 +25,26 @@ LOCAL_CLUSTER_CONFIG = {
     "distributed.admin.system-monitor.interval": "2s",
     "distributed.admin.tick.interval": "200ms",
     "distributed.scheduler.allowed-failures": 0,
-    "distributed.nanny.pre-spawn-environ": {
+    "distributed.nanny.pre-spawn-environ": {  # None: not set (Dask's default sets it)
+        "MALLOC_TRIM_THRESHOLD_": None,
         "OMP_NUM_THREADS": 1,
         "MKL_NUM_THREADS": 1,
         "OPENBLAS_NUM_THREADS": 1,
     },
 }
 _PROFILER_CALLBACKS = ("profile", "profile-cycle")
+
+
+def config_environ(config: dict | None = None) -> dict[str, str]:
+    """``config`` (default :data:`LOCAL_CLUSTER_CONFIG`) as DASK_* environment variables.
+
+    For ``dask scheduler`` / ``dask worker`` commands started for nlpik (``docs/dask.md``).
+    """
+    env = {}
+    for key, value in (LOCAL_CLUSTER_CONFIG if config is None else config).items():
+        name = "DASK_" + key.upper().replace(".", "__").replace("-", "_")
+        env[name] = repr(value) if isinstance(value, dict | bool) else str(value)
+    return env
 
 
 #: When this module was first imported in this process: with the worker's first task.
