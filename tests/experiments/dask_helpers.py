@@ -11,6 +11,21 @@ from __future__ import annotations
 
 from distributed import WorkerPlugin
 
+from nlpik.solvers.base import Solver
+
+
+class SpinningSolver(Solver):
+    """A back end stuck in C code with the interpreter lock held (``sum`` over a huge range)."""
+
+    name = "test-spin"
+    family = "test"
+    description = "test double"
+    handles_constraints = True
+
+    def run(self, problem, prepared, q0, p, settings, recorder):
+        """Spin for hours."""
+        return sum(range(10**14))
+
 
 class FakeSolvers(WorkerPlugin):
     """Register the fake back ends (raise, hang, exit) on each worker."""
@@ -23,7 +38,7 @@ class FakeSolvers(WorkerPlugin):
 
         from nlpik.solvers.base import register
 
-        for cls in FAKES:
+        for cls in (*FAKES, SpinningSolver):
             register(cls)
 
 

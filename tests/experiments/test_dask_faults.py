@@ -163,3 +163,31 @@ def test_crashed_worker_marks_its_case_and_a_resumed_run_has_every_case_once(
     ].success.all()
     meta = json.loads((out / "run.json").read_text())
     assert meta["n_done"] == total and len(meta["resumed"]) == 1
+
+
+@pytest.mark.slow
+def test_case_stuck_with_the_interpreter_lock_held_is_timed_out(tmp_path, cluster, fake_solvers):
+    from dask_helpers import SpinningSolver
+
+    from nlpik.solvers import base
+
+    base.register(SpinningSolver)
+    try:
+        cl, _ = cluster
+        solvers = '[[solvers]]\nname = "ipopt"\n\n[[solvers]]\nname = "test-spin"\n'
+        cfg = load_config(
+            chain3_config(tmp_path, solvers, targets=1, experiment=FAST_BUDGET),
+            ["experiment.time_limit=0.5"],
+        )
+        t0 = time.perf_counter()
+        res = run_experiment(
+            cfg, tmp_path / "out", executor="dask", scheduler=cl.scheduler_address, progress=False
+        ).results
+        spin = res[res.solver == "test-spin"]
+        # the worker's own clock cannot run; faulthandler ends the process 5 s past the budget
+        assert len(spin) == 1 and spin.status.iloc[0] == "timeout"
+        assert "interpreter lock held" in spin.message.iloc[0]
+        assert res[res.solver == "ipopt"].success.all()
+        assert time.perf_counter() - t0 < 60
+    finally:
+        base._REGISTRY.pop(SpinningSolver.name, None)

@@ -5,17 +5,17 @@ times seen so far to about ``batch_seconds`` of work and smaller towards the end
 Dask's per-task cost (a few ms of CPU in client, scheduler and worker) is paid per batch, not per
 case.  At most two batches per worker thread are out at a time.
 
-Workers announce the case they are on in Dask's event log (:mod:`nlpik.experiments.dask_worker`).
-The client keeps a deadline for each running case: ``build_timeout`` + the case's budget from
-the start of a batch, then the budget (time_limit × ``timeout_factor`` + ``timeout_margin``, as
-on the process executor) from the start of each solve.  Past it the case is recorded as
-``timeout``, its batch cancelled, its worker killed and restarted by its nanny, and the batch's
-other cases sent again.  A batch whose worker died (``KilledWorker``) has the case that was
-running recorded as ``error`` and its other cases sent again; if the running case is not
-certain (events travel a few ms behind), the suspects are sent again one by one, each announcing
-itself before it starts, so a crashing case is found without taking others with it.  No case is
-sent more than ``max_attempts`` times.  Rows come back with their batch (the cases of a cancelled
-or lost batch run again) and the first row of each case is kept, so every case is stored once.
+Each case has a budget, time_limit × ``timeout_factor`` + ``timeout_margin`` from the start of
+its solve as on the process executor (plus ``build_timeout`` for the first case of a batch, whose
+problem may still have to be built).  A clock in each worker process
+(:mod:`nlpik.experiments.dask_worker`) reports a case past it as ``hung``; the client records it
+as ``timeout``, cancels its batch, has the worker's nanny kill and restart it, and sends the
+batch's other cases again.  A batch whose worker died (``KilledWorker``) is sent again case by
+case, each announcing its start to the scheduler before it runs; the one whose worker dies so is
+recorded as ``error`` (or ``timeout`` if it outlived its budget: the clock's faulthandler
+backstop ends a worker stuck with the interpreter lock held).  No case is sent more than
+``max_attempts`` times.  Rows come back with their batch (the cases of a cancelled or lost
+batch run again) and the first row of each case is kept, so every case is stored once.
 
 A LocalCluster made here uses :data:`~nlpik.experiments.dask_worker.LOCAL_CLUSTER_CONFIG`; on
 a scheduler given by address the :class:`~nlpik.experiments.dask_worker.QuietWorkers` plugin
@@ -59,8 +59,9 @@ class _Batch:
     future: object
     worker: str | None = None  # address, from the worker's events
     label: str = "dask"
-    running: Case | None = None
-    deadline: float = math.inf
+    running: Case | None = None  # the case its worker reported (start of a sure batch, or hung)
+    started: float = math.nan  # [s] client time of its start event
+    hung: bool = False
     collateral: bool = False  # its worker was restarted for another batch's hang
     sure: bool = False  # a case sent alone whose first event is acknowledged before it starts
 
@@ -219,8 +220,10 @@ class _Sweep:
             for c in cases:
                 self.attempts[c.index] = self.attempts.get(c.index, 0) + 1
             sure = len(cases) == 1 and cases[0].index in self.alone
+            bud = self.ex.budget
+            budgets = [(bud.build_timeout if i == 0 else 0.0, bud.case(c)) for i, c in enumerate(cases)]
             fut = self.client.submit(
-                run_batch, self.topic, bid, cases, sure, key=f"{self.topic}-b{bid}", pure=False
+                run_batch, self.topic, bid, cases, budgets, sure, key=f"{self.topic}-b{bid}", pure=False
             )
             self.out[bid] = _Batch(bid, cases, fut, sure=sure)
             self.ex.n_tasks += 1
@@ -260,8 +263,10 @@ class _Sweep:
             if case is None:
                 continue
             b.worker, b.label, b.running = msg["w"], worker_label(msg["n"]), case
-            extra = self.ex.budget.build_timeout if msg["k"] == "setup" else 0.0
-            b.deadline = t + self.ex.budget.case(case) + extra
+            if msg["k"] == "start":
+                b.started = t
+            elif msg["k"] == "hung":
+                b.hung = True
 
     def _finished(self, b: _Batch) -> Iterator[Outcome]:
         status, exc, results = b.future.status, None, None
@@ -307,17 +312,22 @@ class _Sweep:
                 self.attempts[c.index] -= 1
             yield from self._again(b.cases, why)
             return
-        # Events travel a few ms behind the worker, so a crash can take the last ones with it: the
-        # last case announced, or one after it, crashed.  Those are sent again one by one, their
-        # first event acknowledged before they start; a case so sent that dies is the culprit.
+        # Which of its cases killed the worker is not known (cases send no events, to save their
+        # cost): they are sent again one by one, each announcing its start to the scheduler before
+        # it runs, and one whose worker dies so is the culprit.
         if b.sure and b.running is not None:
-            msg = f"worker {died_on} died while running this case ({type(exc).__name__})"
-            if (o := self._record(failed_row(b.running, b.label, "error", msg))) is not None:
+            case, budget = b.running, self.ex.budget.case(b.running)
+            if (spent := time.monotonic() - b.started) >= budget:  # faulthandler ended a hang
+                msg = (f"killed after {spent:.3g} s: past its budget of {budget:.3g} s, with the "
+                       f"interpreter lock held (worker {died_on} restarted)")
+                row = failed_row(case, b.label, "timeout", msg, budget)
+            else:
+                msg = f"worker {died_on} died while running this case ({type(exc).__name__})"
+                row = failed_row(case, b.label, "error", msg)
+            if (o := self._record(row)) is not None:
                 yield o
             return
-        i = b.cases.index(b.running) if b.running is not None else 0
-        yield from self._again(b.cases[:i], why)
-        yield from self._again(b.cases[i:], why, alone=True)
+        yield from self._again(b.cases, why, alone=True)
 
     def _timed_out(self, b: _Batch) -> Iterator[Outcome]:
         del self.out[b.bid]
@@ -383,26 +393,12 @@ class _Sweep:
                 if b.future.done():
                     busy = True
                     yield from (o for o in self._finished(b) if o is not None)
-                elif b.running is not None and time.monotonic() > b.deadline and self._still_on(b):
+                elif b.hung:
                     busy = True
                     yield from (o for o in self._timed_out(b) if o is not None)
             if not busy:
                 time.sleep(0.01)
                 yield None
-
-    def _still_on(self, b: _Batch) -> bool:
-        """Whether ``b`` is still on the worker its events came from (not lost with it, waiting)."""
-        try:
-            on = self.client.processing(workers=None).get(b.worker, ())
-        except Exception:  # noqa: BLE001 - cannot tell: treat it as hung
-            return True
-        if b.future.key in on:
-            return True
-        b.running, b.deadline = (
-            None,
-            math.inf,
-        )  # its worker died; Dask sends it elsewhere, or fails it
-        return False
 
     def cancel_all(self) -> None:
         """Cancel the batches still out (the run was interrupted)."""

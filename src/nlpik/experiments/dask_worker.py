@@ -1,14 +1,17 @@
-"""The worker side of the ``dask`` executor: the batch task, worker settings, a worker plugin.
+"""The worker side of the ``dask`` executor: the batch task, its case clock, worker settings.
 
-:func:`run_batch` runs a batch of cases on a worker and announces each case in Dask's event log
-(topic given by the client): ``setup`` before the batch's first case (its problem may still have
-to be built) and ``solve`` when each case's solve starts.  The client's watchdog keeps its
-deadlines from these (:mod:`nlpik.experiments.dask_executor`).
+:func:`run_batch` runs a batch of cases on a worker.  A clock in the worker process times each
+case and, past its budget, reports it in Dask's event log (topic given by the client) as
+``hung``, so the client (:mod:`nlpik.experiments.dask_executor`) can have the worker killed and
+restarted.  A normal case sends no event at all: an event costs about 1 ms of CPU in the worker,
+the scheduler and the client together, a tenth of a short case.
 """
 
 from __future__ import annotations
 
+import faulthandler
 import logging
+import threading
 import time
 
 from distributed import WorkerPlugin, get_client, get_worker
@@ -70,29 +73,77 @@ def _log(worker, topic: str, msg: dict, sure: bool = False) -> None:
         logging.getLogger(__name__).warning("nlpik: cannot log a case event", exc_info=True)
 
 
+class _Clock:
+    """The case each task thread of this worker process is on, watched by one daemon thread.
+
+    The watcher wakes every ``poll`` s and logs a ``hung`` event for a case past its budget; the
+    client then kills and restarts the worker.  That needs the interpreter lock, which a back end
+    stuck in C code may hold; on a single-threaded worker ``faulthandler`` is armed too (its own
+    C thread) and ends the process ``grace`` s after the budget, a death the client sees.
+    """
+
+    poll, grace = 0.25, 5.0
+
+    def __init__(self) -> None:
+        self.cases: dict[int, dict] = {}  # thread id -> what it runs
+        self.lock = threading.Lock()
+        threading.Thread(target=self._watch, name="nlpik-case-clock", daemon=True).start()
+
+    def start(self, worker, topic: str, msg: dict, budget: float) -> None:
+        """The calling thread starts ``msg``'s case (or its solve) with ``budget`` s to go."""
+        with self.lock:
+            self.cases[threading.get_ident()] = {"worker": worker, "topic": topic, "msg": msg,
+                                                  "t0": time.monotonic(), "budget": budget}
+        if worker.state.nthreads == 1:
+            faulthandler.dump_traceback_later(budget + self.grace, exit=True)
+
+    def stop(self) -> None:
+        """The calling thread is done with its case."""
+        with self.lock:
+            self.cases.pop(threading.get_ident(), None)
+        faulthandler.cancel_dump_traceback_later()
+
+    def _watch(self) -> None:
+        while True:
+            time.sleep(self.poll)
+            now = time.monotonic()
+            with self.lock:
+                late = [c for c in self.cases.values() if not c.get("told") and now - c["t0"] > c["budget"]]
+                for c in late:
+                    c["told"] = True
+            for c in late:
+                _log(c["worker"], c["topic"], {**c["msg"], "k": "hung", "s": now - c["t0"]})
+
+
+_CLOCK: _Clock | None = None
+
+
 def run_batch(
-    topic: str, bid: int, cases: list[Case], sure: bool = False
+    topic: str, bid: int, cases: list[Case], budgets: list[tuple[float, float]], sure: bool = False
 ) -> list[tuple[Outcome, float, float]]:
     """Run ``cases`` on this Dask worker: (outcome, wall [s], CPU [s]) per case, in order.
 
-    Events go out through the worker's batched stream, a few ms late; a process that dies at
-    once can take its last event with it.  With ``sure`` the first event waits for the
-    scheduler's acknowledgement, so a crash in the first case is known to be that case's.
+    ``budgets`` gives each case's (allowance before its solve starts, i.e. to build its problem,
+    and budget of its solve) [s].  With ``sure`` (a batch of one suspect case) a ``start`` event
+    is acknowledged by the scheduler before the case runs, so that a death is known to be its.
     """
+    global _CLOCK  # noqa: PLW0603 - one watcher per worker process
+    if _CLOCK is None:
+        _CLOCK = _Clock()
     worker = get_worker()
     label = worker_label(worker.name)
     if (wait := SETTLE - (time.monotonic() - _LOADED)) > 0:
         time.sleep(wait)
     out = []
-    for i, case in enumerate(cases):
-        base = {"b": bid, "c": case.index, "w": worker.address, "n": str(worker.name)}
-        if i == 0:
-            _log(worker, topic, {**base, "k": "setup"}, sure)
-        out.append(
-            timed_run_case(
-                case, label, on_start=lambda b=base: _log(worker, topic, {**b, "k": "solve"})
-            )
-        )
+    for case, (setup, budget) in zip(cases, budgets, strict=True):
+        msg = {"b": bid, "c": case.index, "w": worker.address, "n": str(worker.name)}
+        if sure:
+            _log(worker, topic, {**msg, "k": "start"}, sure=True)
+        _CLOCK.start(worker, topic, msg, setup + budget)
+        try:
+            out.append(timed_run_case(case, label, on_start=lambda m=msg, b=budget: _CLOCK.start(worker, topic, m, b)))
+        finally:
+            _CLOCK.stop()
     return out
 
 
