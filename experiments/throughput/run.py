@@ -213,7 +213,9 @@ def main(argv: list[str] | None = None) -> int:
     cluster = Cluster(2, args.runs / "cluster-logs")
     try:  # warm the scheduler's workers up (imports, first problem builds) as a cluster in use is
         warm = load_config(CONFIG, ["goal_sets.0.targets=1", "goal_sets.1.targets=1"])
-        run_experiment(warm, args.runs / "warm-up", executor="dask", scheduler=cluster.address, progress=False)
+        run_experiment(
+            warm, args.runs / "warm-up", executor="dask", scheduler=cluster.address, progress=False
+        )
         runs: dict[str, list[dict]] = {v[0]: [] for v in VARIANTS}
         for k in range(rounds):
             for label, executor, workers, on_cluster in VARIANTS:

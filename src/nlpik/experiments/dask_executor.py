@@ -37,7 +37,7 @@ from collections import deque
 from collections.abc import Iterator
 from dataclasses import dataclass
 
-from distributed import KilledWorker
+from distributed import KilledWorker, wait
 
 from nlpik.experiments.case_timing import CaseTimes
 from nlpik.experiments.cases import Case
@@ -221,9 +221,18 @@ class _Sweep:
                 self.attempts[c.index] = self.attempts.get(c.index, 0) + 1
             sure = len(cases) == 1 and cases[0].index in self.alone
             bud = self.ex.budget
-            budgets = [(bud.build_timeout if i == 0 else 0.0, bud.case(c)) for i, c in enumerate(cases)]
+            budgets = [
+                (bud.build_timeout if i == 0 else 0.0, bud.case(c)) for i, c in enumerate(cases)
+            ]
             fut = self.client.submit(
-                run_batch, self.topic, bid, cases, budgets, sure, key=f"{self.topic}-b{bid}", pure=False
+                run_batch,
+                self.topic,
+                bid,
+                cases,
+                budgets,
+                sure,
+                key=f"{self.topic}-b{bid}",
+                pure=False,
             )
             self.out[bid] = _Batch(bid, cases, fut, sure=sure)
             self.ex.n_tasks += 1
@@ -318,8 +327,10 @@ class _Sweep:
         if b.sure and b.running is not None:
             case, budget = b.running, self.ex.budget.case(b.running)
             if (spent := time.monotonic() - b.started) >= budget:  # faulthandler ended a hang
-                msg = (f"killed after {spent:.3g} s: past its budget of {budget:.3g} s, with the "
-                       f"interpreter lock held (worker {died_on} restarted)")
+                msg = (
+                    f"killed after {spent:.3g} s: past its budget of {budget:.3g} s, with the "
+                    f"interpreter lock held (worker {died_on} restarted)"
+                )
                 row = failed_row(case, b.label, "timeout", msg, budget)
             else:
                 msg = f"worker {died_on} died while running this case ({type(exc).__name__})"
@@ -397,8 +408,19 @@ class _Sweep:
                     busy = True
                     yield from (o for o in self._timed_out(b) if o is not None)
             if not busy:
-                time.sleep(0.01)
+                self._wait()
                 yield None
+
+    def _wait(self, timeout: float = 0.2) -> None:
+        """Until a batch finishes, a worker reports a hung case, or ``timeout`` s pass."""
+        futures = [b.future for b in self.out.values()]
+        if not futures:
+            time.sleep(0.01)
+            return
+        try:
+            wait(futures, timeout=timeout, return_when="FIRST_COMPLETED")
+        except TimeoutError:
+            pass
 
     def cancel_all(self) -> None:
         """Cancel the batches still out (the run was interrupted)."""

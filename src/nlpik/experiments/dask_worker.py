@@ -92,8 +92,13 @@ class _Clock:
     def start(self, worker, topic: str, msg: dict, budget: float) -> None:
         """The calling thread starts ``msg``'s case (or its solve) with ``budget`` s to go."""
         with self.lock:
-            self.cases[threading.get_ident()] = {"worker": worker, "topic": topic, "msg": msg,
-                                                  "t0": time.monotonic(), "budget": budget}
+            self.cases[threading.get_ident()] = {
+                "worker": worker,
+                "topic": topic,
+                "msg": msg,
+                "t0": time.monotonic(),
+                "budget": budget,
+            }
         if worker.state.nthreads == 1:
             faulthandler.dump_traceback_later(budget + self.grace, exit=True)
 
@@ -108,7 +113,11 @@ class _Clock:
             time.sleep(self.poll)
             now = time.monotonic()
             with self.lock:
-                late = [c for c in self.cases.values() if not c.get("told") and now - c["t0"] > c["budget"]]
+                late = [
+                    c
+                    for c in self.cases.values()
+                    if not c.get("told") and now - c["t0"] > c["budget"]
+                ]
                 for c in late:
                     c["told"] = True
             for c in late:
@@ -141,7 +150,11 @@ def run_batch(
             _log(worker, topic, {**msg, "k": "start"}, sure=True)
         _CLOCK.start(worker, topic, msg, setup + budget)
         try:
-            out.append(timed_run_case(case, label, on_start=lambda m=msg, b=budget: _CLOCK.start(worker, topic, m, b)))
+            out.append(
+                timed_run_case(
+                    case, label, on_start=lambda m=msg, b=budget: _CLOCK.start(worker, topic, m, b)
+                )
+            )
         finally:
             _CLOCK.stop()
     return out
