@@ -61,6 +61,7 @@ class _Batch:
     label: str = "dask"
     running: Case | None = None  # the case its worker reported (start of a sure batch, or hung)
     started: float = math.nan  # [s] client time of its start event
+    ended: float = math.nan  # [s] client time its future finished (set by the client's loop)
     hung: bool = False
     collateral: bool = False  # its worker was restarted for another batch's hang
     sure: bool = False  # a case sent alone whose first event is acknowledged before it starts
@@ -234,7 +235,8 @@ class _Sweep:
                 key=f"{self.topic}-b{bid}",
                 pure=False,
             )
-            self.out[bid] = _Batch(bid, cases, fut, sure=sure)
+            self.out[bid] = b = _Batch(bid, cases, fut, sure=sure)
+            fut.add_done_callback(lambda _, b=b: setattr(b, "ended", time.monotonic()))
             self.ex.n_tasks += 1
 
     def _again(self, cases: list[Case], why: str, alone: bool = False) -> Iterator[Outcome]:
@@ -280,9 +282,11 @@ class _Sweep:
     def _finished(self, b: _Batch) -> Iterator[Outcome]:
         status, exc, results = b.future.status, None, None
         if status == "finished":
-            try:
-                results = b.future.result()
-            except Exception as e:  # noqa: BLE001 - its rows were lost with a worker, and its rerun failed
+            try:  # a worker lost after finishing it makes Dask run it again: do not wait here
+                results = b.future.result(timeout=1.0)
+            except TimeoutError:
+                return
+            except Exception as e:  # noqa: BLE001 - its rows were lost with a worker, its rerun failed
                 status, exc = "error", e
         elif status == "error":
             exc = b.future.exception()
@@ -326,7 +330,8 @@ class _Sweep:
         # it runs, and one whose worker dies so is the culprit.
         if b.sure and b.running is not None:
             case, budget = b.running, self.ex.budget.case(b.running)
-            if (spent := time.monotonic() - b.started) >= budget:  # faulthandler ended a hang
+            ended = b.ended if math.isfinite(b.ended) else time.monotonic()
+            if (spent := ended - b.started) >= budget:  # the clock's faulthandler ended a hang
                 msg = (
                     f"killed after {spent:.3g} s: past its budget of {budget:.3g} s, with the "
                     f"interpreter lock held (worker {died_on} restarted)"
