@@ -20,6 +20,12 @@ def speedups(runs: list[dict], label: str) -> list[float]:
     return [serial[r["round"]] / r["wall_s"] for r in _by(runs, label) if r["round"] in serial]
 
 
+def cpu_ratios(runs: list[dict], label: str) -> list[float]:
+    """CPU time of ``label``'s run (all its processes) over serial's, round by round."""
+    serial = {r["round"]: r["run_cpu_s"] for r in _by(runs, "serial")}
+    return [r["run_cpu_s"] / serial[r["round"]] for r in _by(runs, label) if r["round"] in serial]
+
+
 def median_run(runs: list[dict], label: str) -> dict:
     """The run of ``label`` with the median wall time."""
     rs = sorted(_by(runs, label), key=lambda r: r["wall_s"])
@@ -61,11 +67,11 @@ def markdown(runs: list[dict], meta: dict) -> str:
     lines += [
         (
             "| executor | workers | wall [s] | cases/s | vs serial (median of rounds) "
-            "| per round | "
+            "| per round | CPU vs serial | "
             "first case [s] | case CPU / wall | median case [ms] | tasks | others [cores] | "
             "load 1-min |"
         ),
-        "|---|---:|---:|---:|---:|---|---:|---:|---:|---:|---:|---|",
+        "|---|---:|---:|---:|---:|---|---:|---:|---:|---:|---:|---:|---|",
     ]
     for label in labels:
         r = median_run(runs, label)
@@ -77,6 +83,7 @@ def markdown(runs: list[dict], meta: dict) -> str:
         lines.append(
             f"| {name} | {r['workers']} | {r['wall_s']:.2f} | {r['cases_per_s']:.1f} | "
             f"{statistics.median(sp):.2f}× | {', '.join(f'{s:.2f}' for s in sp)} | "
+            f"{statistics.median(cpu_ratios(runs, label)):.2f} | "
             f"{r['first_result_s']:.2f} | {100 * r['case_cpu_share']:.0f}% | "
             f"{r['median_case_wall_ms']:.1f} | {tasks} | {r['others_cores']:.2f} | "
             f"{r['load_before']:.2f} → {r['load_after']:.2f} |"
@@ -100,6 +107,10 @@ def markdown(runs: list[dict], meta: dict) -> str:
         "two workers were started before the rounds and warmed up by one small run), the solves, "
         "and writing the results store. *vs serial*: serial wall over this executor's wall in "
         "the same round; the median over rounds and each round's.",
+        "- *CPU vs serial*: CPU time of all the run's processes over serial's in the same round "
+        "(median): what the sweep costs on this executor. Other load raises it too (shared "
+        "caches), less than it slows the wall time. On free cores N workers reach at most "
+        "N / this.",
         "- *case CPU / wall*: CPU time over wall time of the cases in the workers, set-up "
         "included (`executor_stats` in run.json). Below ~95 % the worker waited for a core.",
         "- *others*: CPU time all cores were busy during the run (/proc/stat) minus the CPU time "
