@@ -161,7 +161,7 @@ class DaskExecutor:
 
 
 class _Sweep:
-    """The client-side loop of one run: batches out, events in, deadlines, faults."""
+    """The client-side loop of one run: batches out, rows and hung-case reports in, faults."""
 
     def __init__(
         self, ex: DaskExecutor, client, topic: str, cases: list[Case], events: queue.SimpleQueue

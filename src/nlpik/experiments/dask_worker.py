@@ -69,7 +69,7 @@ def _log(worker, topic: str, msg: dict, sure: bool = False) -> None:
             get_client().log_event(topic, msg)
         else:
             worker.log_event(topic, msg)
-    except Exception:  # noqa: BLE001 - the watchdog loses a deadline, the case still runs
+    except Exception:  # noqa: BLE001 - the client misses one report; the case still runs
         logging.getLogger(__name__).warning("nlpik: cannot log a case event", exc_info=True)
 
 
