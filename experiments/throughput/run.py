@@ -41,7 +41,7 @@ from nlpik.experiments import metadata
 from nlpik.experiments.config import load_config
 from nlpik.experiments.dask_worker import config_environ
 from nlpik.experiments.runner import run_experiment
-from nlpik.experiments.store import TIMING_COLUMNS
+from nlpik.experiments.columns import TIMING_COLUMNS
 
 HERE = Path(__file__).resolve().parent
 ROOT = HERE.parents[1]

@@ -16,7 +16,7 @@ from pathlib import Path
 
 import pandas as pd
 
-from nlpik.experiments.store import TIMING_COLUMNS
+from nlpik.experiments.columns import TIMING_COLUMNS
 from nlpik.solvers.base import Solver
 
 
@@ -67,7 +67,6 @@ def comparable(df: pd.DataFrame, drop=TIMING_COLUMNS) -> pd.DataFrame:
 class _Fake(Solver):
     family = "test"
     description = "test double"
-    handles_constraints = True
 
 
 class RaisingSolver(_Fake):

@@ -5,18 +5,29 @@ function that adds its parser and sets ``func`` to a handler ``(args) -> int``.
 from __future__ import annotations
 
 import argparse
-import importlib
 import sys
 
 import nlpik
+from nlpik.cli import animate, figures, render, report, run, solve
 from nlpik.errors import NlpikError
 
+#: Exit codes of every subcommand (``nlpik --help`` lists them).
+EXIT_CODES = {
+    0: "success",
+    1: "the command ran but its goals were not met (nlpik solve; nlpik animate: a frame's IK failed)",
+    2: "bad input or usage: one line names the file, the place (key path, element or line) and the cause",
+    3: "a file or directory could not be read or written (the operating system's reason)",
+    130: "interrupted (Ctrl-C); finished cases of a run are kept (nlpik run --resume)",
+}
+
 # Modules that contribute subcommands, in the order ``nlpik --help`` lists them.
-_COMMAND_MODULES = (
-    "nlpik.cli.figures",  # figures, fk
-    "nlpik.cli.solve",  # solvers, solve
-    "nlpik.cli.run",  # run, show
-    "nlpik.cli.report",  # report
+COMMAND_MODULES = (
+    figures,  # figures, fk, demo
+    solve,  # solvers, solve
+    run,  # run, show
+    report,  # report
+    animate,  # animate
+    render,  # render, drag
 )
 
 
@@ -25,16 +36,11 @@ def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="nlpik",
         description="Inverse kinematics as nonlinear programming (after Zhao & Badler 1994).",
+        epilog="exit codes: " + "; ".join(f"{code} {what}" for code, what in EXIT_CODES.items()),
     )
     parser.add_argument("--version", action="version", version=f"nlpik {nlpik.__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
-    for name in _COMMAND_MODULES:
-        try:
-            module = importlib.import_module(name)
-        except ModuleNotFoundError as exc:
-            if exc.name == name:
-                continue  # not written yet
-            raise
+    for module in COMMAND_MODULES:
         module.register(sub)
     return parser
 
@@ -51,6 +57,10 @@ def main(argv: list[str] | None = None) -> int:
     except NlpikError as exc:
         print(f"nlpik {args.command}: error: {exc}", file=sys.stderr)
         return 2
+    except OSError as exc:
+        where = f"{exc.filename}: " if exc.filename else ""
+        print(f"nlpik {args.command}: error: {where}{exc.strerror or exc}", file=sys.stderr)
+        return 3
     except KeyboardInterrupt:
         print(f"nlpik {args.command}: interrupted", file=sys.stderr)
         return 130

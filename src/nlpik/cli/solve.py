@@ -18,6 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
+from nlpik.cli.figures import add_figure_options
 from nlpik.errors import FigureError, GoalError, SolverError, choices
 
 Q0_FORMS = "'rest', 'random:SEED' or a comma-separated joint vector v1,v2,..."
@@ -56,6 +57,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--time-limit", type=float, metavar="S", help="wall-clock limit per solve [s]")
     p.add_argument("--history", action="store_true", help="with --json: include the per-iteration history")
     p.add_argument("--json", action="store_true", help="print JSON instead of tables")
+    add_figure_options(p)
     p.set_defaults(func=cmd_solve)
 
 
@@ -67,10 +69,9 @@ def solver_rows() -> list[dict]:
     rows = []
     for row in available_solvers():
         cls = get_solver(row["name"])
-        kinds = getattr(cls, "goal_kinds", None)
-        takes = "hard goals, linear rows" if cls.handles_constraints else \
-            "linear rows" if getattr(cls, "handles_linear", False) else \
-            "inequality rows" if getattr(cls, "handles_inequality", False) else "bounds only"
+        kinds = cls.takes.goal_kinds
+        takes = {"all": "hard goals, linear rows", "linear": "linear rows", "inequality": "inequality rows",
+                 "none": "bounds only"}[cls.takes.rows]
         rows.append({**row, "goal_kinds": sorted(kinds) if kinds else None, "takes": takes,
                      "settings": {k: _jsonable(v) for k, v in dict(getattr(cls, "settings", {})).items()}})
     return rows
@@ -132,13 +133,14 @@ def parse_settings(items: list[str], cls) -> dict:
     return out
 
 
-def read_goals(args: argparse.Namespace) -> tuple[list, list]:
-    """(soft goals, hard goals) from ``--goal`` specs and the ``--goals`` file."""
+def read_goals(args: argparse.Namespace, figure=None) -> tuple[list, list]:
+    """(soft goals, hard goals) from ``--goal`` specs and the ``--goals`` file (checked against
+    ``figure`` when given)."""
     from nlpik.goals.spec import goals_from_toml, parse_goal
 
     soft, hard = [], []
     if args.goals is not None:
-        s, h = goals_from_toml(args.goals)
+        s, h = goals_from_toml(args.goals, figure)
         soft += s
         hard += h
     for spec in args.goal:
@@ -171,7 +173,7 @@ def resolve_q0(text: str, figure) -> tuple[np.ndarray, str]:
 
 # ---- solve ---------------------------------------------------------------------------------
 def cmd_solve(args: argparse.Namespace) -> int:
-    from nlpik.cli.figures import load_named_figure
+    from nlpik.cli.figures import figure_options, load_named_figure
     from nlpik.goals.spec import goal_to_dict
     from nlpik.problem.builder import build_problem
     from nlpik.solvers import get_solver, resolve_settings, solve
@@ -183,8 +185,8 @@ def cmd_solve(args: argparse.Namespace) -> int:
         settings["max_iter"] = args.max_iter
     if args.time_limit is not None:
         settings["time_limit"] = args.time_limit
-    figure = load_named_figure(args.figure)
-    soft, hard = read_goals(args)
+    figure = load_named_figure(args.figure, **figure_options(args))
+    soft, hard = read_goals(args, figure)
     ok, why = cls.available()
     if not ok:
         raise SolverError(f"solver {cls.name!r} is not available here: {why}")
@@ -196,7 +198,7 @@ def cmd_solve(args: argparse.Namespace) -> int:
     # a bad-input error before solving
     check_takes(cls(), problem, resolve_settings(cls, settings))
     result = solve(problem, args.solver, settings, q0=q0)
-    goals = [{"name": g.name, "kind": g.kind, "site": getattr(g, "site", None), "hard": h,
+    goals = [{"name": g.name, "kind": g.kind, "site": g.site, "hard": h,
               "weight": g.weight, "spec": goal_to_dict(g, h)} for g, h in problem.goals_at()]
     if args.json:
         doc = {"figure": figure.name, "dof": figure.dof, **result.summary(),
@@ -216,7 +218,7 @@ def print_solve(figure, problem, result, goals: list[dict], q0_desc: str, build_
     from rich.markup import escape
     from rich.table import Table
 
-    from nlpik.goals.base import ERROR_UNITS
+    from nlpik.measures import ERROR_UNITS
 
     con = _console()
     colour = "green" if result.success else "red"
@@ -246,8 +248,8 @@ def print_solve(figure, problem, result, goals: list[dict], q0_desc: str, build_
     for m in measures:
         errs.add_column(escape(f"{m} [{ERROR_UNITS[m]}]"), justify="right")
     errs.add_column("met")
-    for g, e in zip(goals, result.goal_errors or [{}] * len(goals)):
-        met = all(v <= problem.tolerances.get(k, math.inf) for k, v in e.items()) if e else False
+    met_all = problem.met(q) if np.all(np.isfinite(q)) else [False] * len(goals)
+    for g, e, met in zip(goals, result.goal_errors or [{}] * len(goals), met_all, strict=True):
         errs.add_row(escape(g["name"]), "hard" if g["hard"] else "soft", f"{g['weight']:g}",
                      *[f"{e[m]:.3e}" if m in e else "-" for m in measures], "yes" if met else "[red]no[/red]")
     con.print(errs)

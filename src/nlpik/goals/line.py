@@ -10,9 +10,11 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from nlpik.goals.base import Goal, check_site, check_unit, check_vec, check_weight
+from nlpik.goals.base import Goal, check_site, check_unit, check_vec, check_weight, norm_within
+from nlpik.goals.registry import register_goal
 
 
+@register_goal
 @dataclass(frozen=True)
 class LineGoal(Goal):
     """Keep ``site`` on a line [m]; ``direction`` need not be unit length (it is normalised)."""
@@ -23,6 +25,7 @@ class LineGoal(Goal):
     weight: float = 1.0
 
     kind = "line"
+    inline = "line:SITE:px,py,pz:dx,dy,dz"
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "site", check_site("line goal", self.site))
@@ -40,12 +43,18 @@ class LineGoal(Goal):
         return d - u * ca.dot(u, d)
 
     def constraint(self, ctx, v, tol):
-        """Two rows e₁·(p − a), e₂·(p − a) in [−tol, tol], with (e₁, e₂) perpendicular to u: the
-        residual's three rows as equalities are redundant (always perpendicular to u, rank 2)."""
+        """The distance from the line within tol.
+
+        With tol > 0 one norm row (:func:`~nlpik.goals.base.norm_within`); with tol = 0 the two
+        equalities e₁·(p − a) = e₂·(p − a) = 0, with (e₁, e₂) perpendicular to u (the residual's
+        three rows as equalities are redundant: always perpendicular to u, rank 2).
+        """
+        if tol > 0:
+            return norm_within(self.residual(ctx, v), tol)
         _, p = ctx.frame(self.site)
         d = p - v[0:3]
         e1, e2 = _perpendicular_pair_sym(v[3:6])
-        return ca.vertcat(ca.dot(e1, d), ca.dot(e2, d)), np.full(2, -tol), np.full(2, tol)
+        return ca.vertcat(ca.dot(e1, d), ca.dot(e2, d)), np.zeros(2), np.zeros(2)
 
     def errors(self, R, p, q):
         d = p - np.asarray(self.point)
@@ -54,6 +63,18 @@ class LineGoal(Goal):
 
     def with_values(self, values):
         return LineGoal(self.site, tuple(values[:3]), tuple(values[3:6]), self.weight)
+
+    @classmethod
+    def reachable(cls, figure, site, R, p, rng, weight=1.0, **options):
+        """A line of random direction through the site, its point up to 0.5 m along it."""
+        u = rng.normal(size=3)
+        u /= np.linalg.norm(u)
+        return cls(site, tuple(p + rng.uniform(-0.5, 0.5) * u), tuple(u), weight)
+
+    def beyond(self, base, far, d, rng):
+        """Through ``far``, perpendicular to d: its nearest point to the base is ``far``."""
+        u = np.cross(d, rng.normal(size=3))
+        return LineGoal(self.site, tuple(far), tuple(u / np.linalg.norm(u)), self.weight)
 
 
 def _perpendicular_pair_sym(u):

@@ -34,7 +34,7 @@ from nlpik.reports.plots import (
     TimesPlot,
 )
 from nlpik.reports.plots.base import figure_order, solver_colors
-from nlpik.reports.run_data import ERROR_COLUMNS, ReportError, RunData, load_run
+from nlpik.reports.run_data import ERROR_COLUMNS, VIOLATION_COLUMNS, ReportError, RunData, load_run
 from nlpik.reports.setup_tables import run_summary, setup_blocks
 from nlpik.reports.tables import (
     build_times,
@@ -113,9 +113,20 @@ def build_blocks(data: RunData, *, shift: float = 0.010, failures: str = "time_l
                            run_summary(data.meta, str(data.path))]
     blocks += [Note(n) for n in data.notes]
     blocks += setup_blocks(data.meta, res)
+    blocks += figure_section(data)
     blocks += result_blocks(res, shift, failures)
     blocks += plot_blocks(data, dpi, shift, max_convergence_figures)
     return blocks
+
+
+def figure_section(data: RunData) -> list[Block]:
+    """Each figure rendered at rest and at a solved pose (:func:`nlpik.viz.figure_blocks`), or a
+    note saying why not."""
+    try:
+        from nlpik.viz.report_figures import figure_blocks
+    except ImportError as exc:  # pyvista missing: the rest of the report does not need it
+        return [Heading(2, "Figures"), Note(f"The figures are not drawn: {exc}.")]
+    return figure_blocks(data)
 
 
 # ---- result tables ---------------------------------------------------------------------------
@@ -159,7 +170,7 @@ def result_blocks(res: pd.DataFrame, shift: float, failures: str) -> list[Block]
                             [[r.solver_label, r.status, str(r.count), r.message] for r in em.itertuples()],
                             "The commonest messages of solves that raised or were killed.", numeric={2}))
     fe = failure_errors(res)
-    units = {**ERROR_COLUMNS, "viol_bounds": "rad or m", "viol_linear": "-", "viol_hard": "-"}
+    units = {**ERROR_COLUMNS, **VIOLATION_COLUMNS}
     cols = [c for c in fe.columns if c != "failures" and fe[c].notna().any()]
     blocks += [Heading(3, "Errors of the failures"),
                Table(["solver", "failures", *(f"{c} [{units.get(c, '-')}]" for c in cols)],

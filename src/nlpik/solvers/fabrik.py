@@ -16,7 +16,7 @@ limits), so this module is a hybrid, and says so:
 2. **Backward pass** — unchanged FABRIK: leaves on their targets, then toward the root, with
    sub-base positions the goal-weighted centroid of the branch candidates.
 3. **Forward pass in joint space** — from the root out, each joint turns about its own axes (the
-   closed-form per-axis optimum of :func:`~nlpik.solvers.support.best_turn`, clamped to the
+   closed-form per-axis optimum of :func:`~nlpik.solvers.turns.best_turn`, clamped to the
    limits; ``fit_cycles`` cycles over a multi-axis joint's axes) so that the points of its subtree,
    as its ancestors have already moved them, come as close as they can to their backward-pass
    positions (weighted by the goal weight each carries); a prismatic axis slides by projection.
@@ -29,7 +29,7 @@ limits), so this module is a hybrid, and says so:
 So the backward pass is FABRIK's, the forward pass is a per-joint least-squares fit that makes
 each iterate a valid, limit-respecting joint vector.  On a planar chain of z hinges the fit of a
 joint is exact for its next segment and the method behaves like plain FABRIK.  Position goals
-only (``goal_kinds``); no hard goals or linear constraints.  Stops when f ≤ ``tol``, after
+only (``takes``); no hard goals or linear constraints.  Stops when f ≤ ``tol``, after
 ``patience`` iterations without a relative improvement of ``ftol`` on the best f, at ``max_iter``
 or ``time_limit``.
 """
@@ -40,16 +40,11 @@ from typing import Any, ClassVar
 
 import numpy as np
 
-from nlpik.solvers.base import Solver, register
+from nlpik.solvers.base import Solver, Takes, register
 from nlpik.solvers.result import RawResult, Recorder, Status
-from nlpik.solvers.support import (
-    IterationLoop,
-    best_turn,
-    clamp_turn,
-    joint_axes,
-    position_targets,
-    turn_matrix,
-)
+from nlpik.solvers.loop import IterationLoop
+from nlpik.solvers.turns import best_turn, clamp_turn, position_targets
+from nlpik.spatial.axis_angle import axis_angle_matrix
 
 
 class _Skeleton:
@@ -98,8 +93,7 @@ class FabrikSolver(Solver):
     name = "fabrik"
     description = "FABRIK (Aristidou & Lasenby): backward pass on positions, forward pass as a joint-angle fit"
     family = "baseline"
-    handles_constraints = False
-    goal_kinds = ("position",)
+    takes = Takes(goal_kinds=("position",), rows="none")
     settings: ClassVar[dict[str, Any]] = {
         "fit_cycles": 1,  # cycles over a multi-axis joint's axes in the forward fit
         "ftol": 1e-9,  # relative improvement of the best f that resets the patience count
@@ -107,7 +101,7 @@ class FabrikSolver(Solver):
     }
 
     def prepare(self, problem, st):
-        return joint_axes(problem.figure), _Skeleton(problem)
+        return problem.kinematics.joint_axes(), _Skeleton(problem)
 
     def run(self, problem, prepared, q0, p, st, recorder: Recorder) -> RawResult:
         axes, sk = prepared
@@ -127,7 +121,7 @@ class FabrikSolver(Solver):
         recorder.record(q, f)
         while loop.next(best_f):
             B = self._backward(X, targets, sk, wp)
-            q = self._forward_fit(q, X, O, W, B, sk, wp, axes.revolute, lo, hi, int(st["fit_cycles"]))
+            q = self._forward_fit(q, X, O, W, B, sk, wp, axes, lo, hi, int(st["fit_cycles"]))
             X, O, W, f = state(q)
             recorder.record(q, f, best=min(f, best_f))
             if f < best_f * (1 - st["ftol"]):
@@ -162,10 +156,13 @@ class FabrikSolver(Solver):
         return B
 
     @staticmethod
-    def _forward_fit(q, X, O, W, B, sk: _Skeleton, wp, revolute, lo, hi, cycles: int) -> np.ndarray:
+    def _forward_fit(q, X, O, W, B, sk: _Skeleton, wp, axes, lo, hi, cycles: int) -> np.ndarray:
         """The forward pass in joint space (see the module): root out, each joint turns its axes to
         bring its subtree's points (as moved by its ancestors) toward B.  The motion so far is
-        carried as one rigid transform x ↦ R x + t per joint point."""
+        carried as one rigid transform x ↦ R x + t per joint point.  A ball joint turns about the
+        three axes of its parent-fixed frame (unclamped; the box is applied after), which its own
+        turns do not move."""
+        revolute, ball = axes.revolute, axes.ball
         q = q.copy()
         n_pts = sk.n_joints
         Rs, ts = [None] * n_pts, [None] * n_pts
@@ -176,16 +173,18 @@ class FabrikSolver(Solver):
             if len(dofs) and sub.size:
                 A = R @ X[:, sub] + t[:, None]
                 target, wk = B[:, sub], wp[sub]
+                R_entry = R
                 for _ in range(cycles if len(dofs) > 1 else 1):
                     for k in dofs:
-                        n = R @ W[:, k]
+                        n = (R_entry if ball[k] else R) @ W[:, k]
                         if revolute[k]:
                             o = R @ O[:, k] + t
                             phi = best_turn(A - o[:, None], target - o[:, None], wk, n)
-                            phi = clamp_turn(phi, lo[k] - q[k], hi[k] - q[k])
+                            if not ball[k]:
+                                phi = clamp_turn(phi, lo[k] - q[k], hi[k] - q[k])
                             if phi == 0.0:
                                 continue
-                            M = turn_matrix(n, phi)
+                            M = axis_angle_matrix(n, phi)
                             R, t = M @ R, M @ (t - o) + o
                             A = M @ (A - o[:, None]) + o[:, None]
                         else:
@@ -193,6 +192,6 @@ class FabrikSolver(Solver):
                             phi = float(np.clip(step, lo[k] - q[k], hi[k] - q[k]))
                             t = t + phi * n
                             A = A + phi * n[:, None]
-                        q[k] += phi
+                        axes.turn(q, k, phi)
             Rs[i], ts[i] = R, t
         return np.clip(q, lo, hi)

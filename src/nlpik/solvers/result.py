@@ -8,6 +8,8 @@ from enum import Enum
 
 import numpy as np
 
+from nlpik.measures import MEASURES
+
 
 class Status(str, Enum):
     """Unified outcome.  ``SUCCESS`` is decided by recomputed FK and constraint checks only."""
@@ -27,7 +29,10 @@ class History:
     ``elapsed`` [s] since the solve started; ``objective`` f; ``violation`` the largest bound or
     constraint violation; ``errors`` maps an error measure (position [m], orientation [rad], ...)
     to its largest value over the goals at each iteration; ``extra`` holds back-end specific
-    series (IPOPT's dual infeasibility and barrier parameter, for example).
+    series (IPOPT's dual infeasibility and barrier parameter, for example).  ``q`` is the joint
+    vector of each iterate, shape (n, dof) [rad or m], kept only when the solve was asked for it
+    with the setting ``history_q=True`` (else None: n × dof numbers per solve add up in sweeps);
+    ``nlpik render --iterations`` draws it.
     """
 
     iteration: np.ndarray = field(default_factory=lambda: np.zeros(0, int))
@@ -36,17 +41,19 @@ class History:
     violation: np.ndarray = field(default_factory=lambda: np.zeros(0))
     errors: dict[str, np.ndarray] = field(default_factory=dict)
     extra: dict[str, np.ndarray] = field(default_factory=dict)
+    q: np.ndarray | None = None
 
     def __len__(self) -> int:
         return int(self.iteration.size)
 
     def as_rows(self) -> list[dict]:
-        """One dict per iteration (for tables)."""
+        """One dict per iteration (for tables): errors in the ``err_<measure>`` columns of
+        ``docs/results-schema.md``."""
         rows = []
         for i in range(len(self)):
             row = {"iteration": int(self.iteration[i]), "elapsed": float(self.elapsed[i]),
                    "objective": float(self.objective[i]), "violation": float(self.violation[i])}
-            row.update({f"error_{k}": float(v[i]) for k, v in self.errors.items()})
+            row.update({MEASURES[k].column: float(v[i]) for k, v in self.errors.items()})
             row.update({k: float(v[i]) for k, v in self.extra.items()})
             rows.append(row)
         return rows
@@ -57,6 +64,9 @@ class Recorder:
 
     Back ends call :meth:`record` once per iteration (the start point as iteration 0 is welcome).
     Goal errors are computed after the solve, so recording costs a copy, not an FK evaluation.
+    What it holds, read by :func:`~nlpik.solvers.solve`: ``xs`` (iterates), ``times`` [s since
+    ``t0``], ``fs`` (objectives) and ``extra`` (back-end series of the same length).  A wrapper
+    runs an inner solve on a :meth:`child` and merges it with :meth:`extend`.
     """
 
     def __init__(self, enabled: bool = True) -> None:
@@ -83,6 +93,23 @@ class Recorder:
     def elapsed(self) -> float:
         """Seconds since the recorder (the solve) started."""
         return time.perf_counter() - self.t0
+
+    def child(self) -> Recorder:
+        """An empty recorder on this one's clock, for an inner solve (merge it with :meth:`extend`)."""
+        rec = Recorder(enabled=self.enabled)
+        rec.t0 = self.t0
+        return rec
+
+    def extend(self, other: Recorder, **series: float) -> None:
+        """Append ``other``'s iterates (recorded on this clock, see :meth:`child`), with each of
+        ``series`` as a constant extra series over them (a restart's number, say)."""
+        n0, m = len(self.fs), len(other.fs)
+        self.xs += other.xs
+        self.times += other.times
+        self.fs += other.fs
+        for k in set(self.extra) | set(other.extra) | set(series):
+            column = self.extra.setdefault(k, [np.nan] * n0)
+            column += [float(series[k])] * m if k in series else list(other.extra.get(k, [np.nan] * m))
 
 
 @dataclass
