@@ -78,8 +78,9 @@ class _Clock:
 
     The watcher wakes every ``poll`` s and logs a ``hung`` event for a case past its budget; the
     client then kills and restarts the worker.  That needs the interpreter lock, which a back end
-    stuck in C code may hold; on a single-threaded worker ``faulthandler`` is armed too (its own
-    C thread) and ends the process ``grace`` s after the budget, a death the client sees.
+    stuck in C code may hold; on a single-threaded worker under a nanny ``faulthandler`` is armed
+    too (its own C thread) and ends the process ``grace`` s after the budget, a death the client
+    sees and the nanny repairs.  A worker in the client's process (no nanny) is never ended so.
     """
 
     poll, grace = 0.25, 5.0
@@ -99,14 +100,15 @@ class _Clock:
                 "t0": time.monotonic(),
                 "budget": budget,
             }
-        if worker.state.nthreads == 1:
+        if worker.state.nthreads == 1 and worker.nanny:  # its own process, which a nanny restarts
             faulthandler.dump_traceback_later(budget + self.grace, exit=True)
 
-    def stop(self) -> None:
+    def stop(self, worker) -> None:
         """The calling thread is done with its case."""
         with self.lock:
             self.cases.pop(threading.get_ident(), None)
-        faulthandler.cancel_dump_traceback_later()
+        if worker.state.nthreads == 1 and worker.nanny:
+            faulthandler.cancel_dump_traceback_later()
 
     def _watch(self) -> None:
         while True:
@@ -156,7 +158,7 @@ def run_batch(
                 )
             )
         finally:
-            _CLOCK.stop()
+            _CLOCK.stop(worker)
     return out
 
 
