@@ -38,10 +38,10 @@ from pathlib import Path
 from report import markdown
 
 from nlpik.experiments import metadata
+from nlpik.experiments.columns import TIMING_COLUMNS
 from nlpik.experiments.config import load_config
 from nlpik.experiments.dask_worker import config_environ
 from nlpik.experiments.runner import run_experiment
-from nlpik.experiments.columns import TIMING_COLUMNS
 
 HERE = Path(__file__).resolve().parent
 ROOT = HERE.parents[1]
@@ -205,7 +205,15 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--repeat", type=int, default=None, help="interleaved rounds (default 3)")
     ap.add_argument("--out", type=Path, default=ROOT / "reports" / "throughput", help="report dir")
     ap.add_argument("--runs", type=Path, default=ROOT / "runs" / "throughput", help="run dirs")
+    ap.add_argument(
+        "--report-only", action="store_true", help="rewrite results.md from results.json"
+    )
     args = ap.parse_args(argv)
+    if args.report_only:
+        data = json.loads((args.out / "results.json").read_text())
+        meta = {k: v for k, v in data.items() if k != "runs"} | {"rewritten": metadata.now()}
+        (args.out / "results.md").write_text(markdown(data["runs"], meta))
+        return 0
     reps = 1 if args.quick else 4
     config = load_config(CONFIG, [f"experiment.repetitions={reps}"])
     rounds = args.repeat or (1 if args.quick else 3)
