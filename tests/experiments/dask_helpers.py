@@ -20,7 +20,6 @@ class SpinningSolver(Solver):
     name = "test-spin"
     family = "test"
     description = "test double"
-    handles_constraints = True
 
     def run(self, problem, prepared, q0, p, settings, recorder):
         """Spin for hours."""
@@ -28,7 +27,7 @@ class SpinningSolver(Solver):
 
 
 class FakeSolvers(WorkerPlugin):
-    """Register the fake back ends (raise, hang, exit) on each worker."""
+    """Register the fake back ends (raise, hang, exit, slow, spin) on each worker."""
 
     name = "nlpik-test-fake-solvers"
 

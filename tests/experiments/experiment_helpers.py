@@ -90,4 +90,16 @@ class ExitingSolver(_Fake):
         os._exit(1)
 
 
-FAKES = (RaisingSolver, HangingSolver, ExitingSolver)
+class SlowSolver(_Fake):
+    """Takes half a second and returns its start: a case that keeps a run going for a while."""
+
+    name = "test-slow"
+
+    def run(self, problem, prepared, q0, p, settings, recorder):
+        from nlpik.solvers.result import RawResult, Status
+
+        time.sleep(0.5)
+        return RawResult(q0, Status.MAX_ITER, "slow")
+
+
+FAKES = (RaisingSolver, HangingSolver, ExitingSolver, SlowSolver)
