@@ -4,12 +4,12 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: quickstart test install clean studies system-deps
+.PHONY: quickstart test lint install clean studies system-deps
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/pip install --quiet --upgrade pip
-	$(BIN)/pip install --quiet -e '.[dask,media,test]'
+	$(BIN)/pip install --quiet -e '.[dev]'
 	touch $(STAMP)
 
 install: $(STAMP) system-deps
@@ -36,6 +36,12 @@ quickstart: $(STAMP) system-deps
 ## The whole test suite.
 test: $(STAMP) system-deps
 	$(BIN)/python -m pytest
+
+## Lint rules and layout (pyproject.toml [tool.ruff]); `ruff format src tests experiments` fixes layout.
+LINTED := src tests experiments
+lint: $(STAMP)
+	$(BIN)/ruff check $(LINTED)
+	$(BIN)/ruff format --check $(LINTED)
 
 ## One study: experiments/NAME/run.py if it exists, else its config.toml through nlpik run.
 study-%: $(STAMP)

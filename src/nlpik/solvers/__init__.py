@@ -22,7 +22,9 @@ from nlpik.solvers.base import (
 from nlpik.solvers.batch import solve_many
 from nlpik.solvers.result import History, RawResult, Recorder, SolveResult, Status
 
-# One module per back end (or family); each registers its Solver classes on import.
+# One module per back end (or family); each registers its Solver classes on import, in this order
+# (the order solver_names() lists them in).
+# isort: off
 from nlpik.solvers import (  # noqa: E402, F401  (imported to register)
     ccd,
     dls,
@@ -36,6 +38,7 @@ from nlpik.solvers import (  # noqa: E402, F401  (imported to register)
 )
 from nlpik.solvers import auto  # noqa: E402, F401  (after the back ends it chooses among)
 from nlpik.solvers.fastpath import backend as fastpath_backend  # noqa: E402, F401
+# isort: on
 
 __all__ = [
     "COMMON_SETTINGS",
