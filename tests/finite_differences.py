@@ -21,5 +21,8 @@ def central_jacobian(f, x: np.ndarray, h: float = 1e-6) -> np.ndarray:
     for i in range(x.size):
         e = np.zeros(x.size)
         e[i] = h
-        cols.append((np.asarray(f(x + e), dtype=float).ravel() - np.asarray(f(x - e), dtype=float).ravel()) / (2 * h))
+        cols.append(
+            (np.asarray(f(x + e), dtype=float).ravel() - np.asarray(f(x - e), dtype=float).ravel())
+            / (2 * h)
+        )
     return np.column_stack(cols)

@@ -25,8 +25,13 @@ def dense_fn() -> ca.Function:
     x = ca.SX.sym("x", 2, 3)
     y = ca.SX.sym("y")
     v = ca.SX.sym("v", 3)
-    return ca.Function("dense", [x, y, v], [ca.mtimes(x, v) * y, ca.sin(x.T) + y, ca.sum1(ca.sum2(x * x))],
-                       ["x", "y", "v"], ["xv", "sinxT", "sumsq"])
+    return ca.Function(
+        "dense",
+        [x, y, v],
+        [ca.mtimes(x, v) * y, ca.sin(x.T) + y, ca.sum1(ca.sum2(x * x))],
+        ["x", "y", "v"],
+        ["xv", "sinxT", "sumsq"],
+    )
 
 
 @pytest.fixture
@@ -38,7 +43,9 @@ def sparse_fn() -> ca.Function:
     M[2, 1] = x[3] - x[0]
     M[3, 0] = ca.cos(x[1])
     diag_jac = ca.jacobian(ca.sin(x) * x, x)  # structurally diagonal
-    return ca.Function("sparse", [x], [M, diag_jac, ca.SX(2, 2), x[0] + 1], ["x"], ["M", "D", "Z", "s"])
+    return ca.Function(
+        "sparse", [x], [M, diag_jac, ca.SX(2, 2), x[0] + 1], ["x"], ["M", "D", "Z", "s"]
+    )
 
 
 def test_dense_outputs_equal_direct_call(dense_fn):
@@ -68,7 +75,12 @@ def test_sparse_outputs_equal_direct_call_with_zeros_outside_the_pattern(sparse_
         for o, r in zip(out, ref):
             np.testing.assert_array_equal(o, r)
         expected = np.zeros((5, 3))
-        expected[0, 0], expected[4, 2], expected[2, 1], expected[3, 0] = x[0] * x[1], np.exp(x[2]), x[3] - x[0], np.cos(x[1])
+        expected[0, 0], expected[4, 2], expected[2, 1], expected[3, 0] = (
+            x[0] * x[1],
+            np.exp(x[2]),
+            x[3] - x[0],
+            np.cos(x[1]),
+        )
         np.testing.assert_allclose(out[0], expected, rtol=1e-15)
         np.testing.assert_allclose(out[1], np.diag(np.cos(x) * x + np.sin(x)), rtol=1e-13)
 
@@ -130,7 +142,9 @@ def test_buffered_fk_equals_kinematics_sites():
         P, R = b(q)
         Pk, Rk = kin.sites(q)
         np.testing.assert_allclose(P.T, Pk, rtol=1e-15, atol=1e-15)
-        np.testing.assert_allclose(R.reshape(3, -1, 3).transpose(1, 0, 2), Rk, rtol=1e-15, atol=1e-15)
+        np.testing.assert_allclose(
+            R.reshape(3, -1, 3).transpose(1, 0, 2), Rk, rtol=1e-15, atol=1e-15
+        )
 
 
 def test_wrong_number_of_arguments_raises_instead_of_reusing_old_inputs(dense_fn):
@@ -146,7 +160,9 @@ def test_sparse_input_is_rejected():
         BufferedFunction(f)(np.eye(3))
 
 
-@pytest.mark.skipif(shutil.which("gcc") is None and shutil.which("cc") is None, reason="needs a C compiler")
+@pytest.mark.skipif(
+    shutil.which("gcc") is None and shutil.which("cc") is None, reason="needs a C compiler"
+)
 def test_jit_compiled_buffered_function_equals_direct_call(sparse_fn):
     b = BufferedFunction(sparse_fn, jit=True)
     assert b.fn.name() == "sparse_jit"

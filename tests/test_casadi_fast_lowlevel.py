@@ -62,10 +62,17 @@ def test_returned_list_is_fresh_so_callers_may_change_it(vec_fn):
     assert len(b(np.ones(4), np.ones(3))) == 3
 
 
-@pytest.mark.parametrize("x", [
-    np.arange(4.0).reshape(4, 1), np.arange(4.0).reshape(1, 4), [0.0, 1.0, 2.0, 3.0], (0, 1, 2, 3),
-    np.arange(4, dtype=np.int64), np.arange(8.0)[::2] / 2,
-])
+@pytest.mark.parametrize(
+    "x",
+    [
+        np.arange(4.0).reshape(4, 1),
+        np.arange(4.0).reshape(1, 4),
+        [0.0, 1.0, 2.0, 3.0],
+        (0, 1, 2, 3),
+        np.arange(4, dtype=np.int64),
+        np.arange(8.0)[::2] / 2,
+    ],
+)
 def test_vector_inputs_take_every_vector_form(vec_fn, x):
     b = BufferedFunction(vec_fn)
     p = np.array([0.5, -1.0, 2.0])
@@ -74,8 +81,16 @@ def test_vector_inputs_take_every_vector_form(vec_fn, x):
         np.testing.assert_allclose(o, r, rtol=1e-15)
 
 
-@pytest.mark.parametrize("x, got", [(np.ones(3), "got 3"), (np.ones(5), "got 5"), (1.0, "got 1"),
-                                    (np.ones(1), "got 1"), (np.ones((4, 2)), "got 8")])
+@pytest.mark.parametrize(
+    "x, got",
+    [
+        (np.ones(3), "got 3"),
+        (np.ones(5), "got 5"),
+        (1.0, "got 1"),
+        (np.ones(1), "got 1"),
+        (np.ones((4, 2)), "got 8"),
+    ],
+)
 def test_wrong_size_input_is_an_error_naming_the_input_not_a_broadcast(vec_fn, x, got):
     b = BufferedFunction(vec_fn)
     with pytest.raises(ValueError, match=rf"input 0 \('x'\) of vec takes 4 values \(4×1\); {got}"):

@@ -26,7 +26,11 @@ ROOT = Path(__file__).resolve().parents[1]
 REPORTS = ROOT / "reports"
 #: Reports not yet rerun with their data committed (the rerun of every study removes them).
 PENDING = {
-    "comparison", "comparison/position", "scaling", "scaling/exact-hessian", "scaling/position",
+    "comparison",
+    "comparison/position",
+    "scaling",
+    "scaling/exact-hessian",
+    "scaling/position",
     "unreachable",
 }
 
@@ -62,7 +66,11 @@ def tables(text: str) -> list[tuple[str, list[str], list[list[str]]]]:
         line = lines[i]
         if line.startswith("#"):
             heading = line.lstrip("#").strip()
-        if line.startswith("|") and i + 1 < len(lines) and re.match(r"^\|[-:|\s]+\|$", lines[i + 1]):
+        if (
+            line.startswith("|")
+            and i + 1 < len(lines)
+            and re.match(r"^\|[-:|\s]+\|$", lines[i + 1])
+        ):
             head = [c.strip() for c in line.strip("|").split("|")]
             rows = []
             i += 2
@@ -108,8 +116,9 @@ def test_a_report_says_its_command_and_commit_and_has_its_data(d):
     text = (d / "README.md").read_text()
     has_data = any(p.suffix in DATA_SUFFIXES for p in data_dir(d).iterdir())
     if rel(d) in PENDING:
-        assert not (data_dir(d) / "results.parquet").exists(), \
+        assert not (data_dir(d) / "results.parquet").exists(), (
             f"{rel(d)} has its data now: remove it from PENDING so it is checked"
+        )
         pytest.skip(f"{rel(d)}: study not yet rerun with its data committed (make study-...)")
     assert re.search(r"(Produced by|Command:) `[^`]+`", text), "no command"
     assert re.search(r"(commit `|git )[0-9a-f]{7,}", text), "no commit"
@@ -184,7 +193,9 @@ def chain_slopes(res: pd.DataFrame) -> dict[str, float]:
         med = g.groupby("dof")["solve_time"].median()
         med = med[med > 0]
         if len(med) >= 2:
-            out[label] = float(np.polyfit(np.log(med.index.to_numpy(float)), np.log(med.to_numpy()), 1)[0])
+            out[label] = float(
+                np.polyfit(np.log(med.index.to_numpy(float)), np.log(med.to_numpy()), 1)[0]
+            )
     return out
 
 
@@ -203,31 +214,47 @@ def test_scaling_slopes_in_a_report_are_the_slopes_of_its_data(d):
 # ---- the studies with their own READMEs ----------------------------------------------------------
 def _dm_summary(df: pd.DataFrame) -> pd.DataFrame:
     s = df[df["step"] >= 1].groupby(["path", "solver", "mode"], sort=False)
-    return pd.DataFrame({"steps": s.size(), "solved": s["success"].sum(), "iters": s["iterations"].median(),
-                         "time": s["solve_time"].median(), "p90": s["solve_time"].quantile(0.9),
-                         "max_jump": s["jump"].max(), "small": s["jump"].apply(lambda j: int((j > 0.1).sum())),
-                         "big": s["jump"].apply(lambda j: int((j > 0.5).sum()))})
+    return pd.DataFrame(
+        {
+            "steps": s.size(),
+            "solved": s["success"].sum(),
+            "iters": s["iterations"].median(),
+            "time": s["solve_time"].median(),
+            "p90": s["solve_time"].quantile(0.9),
+            "max_jump": s["jump"].max(),
+            "small": s["jump"].apply(lambda j: int((j > 0.1).sum())),
+            "big": s["jump"].apply(lambda j: int((j > 0.5).sum())),
+        }
+    )
 
 
 @pytest.mark.skipif("direct_manipulation" in PENDING, reason="not rerun yet")
 def test_direct_manipulation_readmes_are_its_data():
     d = REPORTS / "direct_manipulation"
     s = _dm_summary(results_of(d))
-    (_, head, rows), = [t for t in tables((d / "README.md").read_text()) if t[0].startswith("Medians per path")]
+    ((_, head, rows),) = [
+        t for t in tables((d / "README.md").read_text()) if t[0].startswith("Medians per path")
+    ]
     col = {h: i for i, h in enumerate(head)}
     assert len(rows) == len(s)
     for row in rows:
         r = s.loc[(row[col["path"]], row[col["solver"]], row[col["start"]])]
         assert row[col["solved"]] == f"{int(r.solved)}/{int(r.steps)}"
-        assert close(row[col["median iterations"]], r.iters) and close(row[col["median time [ms]"]], 1e3 * r.time)
-        assert close(row[col["p90 time [ms]"]], 1e3 * r.p90) and close(row[col["max jump [rad]"]], r.max_jump)
+        assert close(row[col["median iterations"]], r.iters) and close(
+            row[col["median time [ms]"]], 1e3 * r.time
+        )
+        assert close(row[col["p90 time [ms]"]], 1e3 * r.p90) and close(
+            row[col["max jump [rad]"]], r.max_jump
+        )
         assert row[col["jumps > 0.1 / 0.5 rad"]] == f"{int(r.small)} / {int(r.big)}"
     study = (ROOT / "experiments" / "direct_manipulation" / "README.md").read_text()
-    (_, head, rows), = [t for t in tables(study) if "iterations" in t[1] and "back end" in t[1]]
+    ((_, head, rows),) = [t for t in tables(study) if "iterations" in t[1] and "back end" in t[1]]
     col = {h: i for i, h in enumerate(head)}
     for row in rows:
-        warm, cold = s.loc[(row[col["path"]], row[col["back end"]], "warm")], \
-            s.loc[(row[col["path"]], row[col["back end"]], "cold")]
+        warm, cold = (
+            s.loc[(row[col["path"]], row[col["back end"]], "warm")],
+            s.loc[(row[col["path"]], row[col["back end"]], "cold")],
+        )
         w, c = (x.strip() for x in row[col["iterations"]].split("/"))
         assert close(w, warm.iters) and close(c, cold.iters), row
         w, c = (x.strip() for x in row[col["time [ms]"]].split("/"))
@@ -240,26 +267,47 @@ def test_direct_manipulation_readmes_are_its_data():
 def _arm_summary(res: pd.DataFrame) -> pd.DataFrame:
     g = res.groupby("solver_label")
     t = g["solve_time"]
-    return pd.DataFrame({"n": g.size(), "k": g["success"].sum(), "median": t.median(), "p90": t.quantile(0.9),
-                         "mean": t.mean(), "max": t.max()})
+    return pd.DataFrame(
+        {
+            "n": g.size(),
+            "k": g["success"].sum(),
+            "median": t.median(),
+            "p90": t.quantile(0.9),
+            "mean": t.mean(),
+            "max": t.max(),
+        }
+    )
 
 
 @pytest.mark.skipif("arm_protocol" in PENDING, reason="not rerun yet")
 def test_arm_protocol_readmes_are_its_data():
     d = REPORTS / "arm_protocol"
     s = _arm_summary(results_of(d))
-    (_, head, rows), = [t for t in tables((d / "README.md").read_text()) if t[0] == "Results"]
+    ((_, head, rows),) = [t for t in tables((d / "README.md").read_text()) if t[0] == "Results"]
     col = {h: i for i, h in enumerate(head)}
     assert len(rows) == len(s)
     for row in rows:
         r = s.loc[row[col["back end"]]]
         assert row[col["solved"]] == f"{int(r.k)}/{int(r.n)}"
-        assert interval(row[col["95 % CI [%]"]]) == pytest.approx(wilson(int(r.k), int(r.n)), abs=0.00051)
-        for c, v in (("median [ms]", r["median"]), ("p90 [ms]", r.p90), ("mean [ms]", r["mean"]), ("max [ms]", r["max"])):
+        assert interval(row[col["95 % CI [%]"]]) == pytest.approx(
+            wilson(int(r.k), int(r.n)), abs=0.00051
+        )
+        for c, v in (
+            ("median [ms]", r["median"]),
+            ("p90 [ms]", r.p90),
+            ("mean [ms]", r["mean"]),
+            ("max [ms]", r["max"]),
+        ):
             assert close(row[col[c]], 1e3 * v), (row, c)
     study = (ROOT / "experiments" / "arm_protocol" / "README.md").read_text()
-    (_, head, rows), = [t for t in tables(study) if t[1][0] == "back end" and "5 ms, restarts" in t[1]]
-    columns = {"5 ms, restarts": "restarts-{}", "5 ms, single shot from rest": "{}", "50 ms, restarts": "restarts-{}-50ms"}
+    ((_, head, rows),) = [
+        t for t in tables(study) if t[1][0] == "back end" and "5 ms, restarts" in t[1]
+    ]
+    columns = {
+        "5 ms, restarts": "restarts-{}",
+        "5 ms, single shot from rest": "{}",
+        "50 ms, restarts": "restarts-{}-50ms",
+    }
     for row in rows:
         for c, pattern in columns.items():
             cell = row[head.index(c)]
@@ -277,7 +325,11 @@ def test_arm_protocol_readmes_are_its_data():
 def test_constraints_readme_is_its_data():
     d = REPORTS / "constraints"
     res = results_of(d)
-    (_, head, rows), = [t for t in tables((d / "README.md").read_text()) if t[0].startswith("Violations per back end")]
+    ((_, head, rows),) = [
+        t
+        for t in tables((d / "README.md").read_text())
+        if t[0].startswith("Violations per back end")
+    ]
     col = {h: i for i, h in enumerate(head)}
     assert len(rows) == res["solver_label"].nunique()
     for row in rows:
@@ -285,6 +337,10 @@ def test_constraints_readme_is_its_data():
         ran = g[g["status"] != "refused"]
         reachable = ran[~ran["goal_set"].str.contains("beyond")]
         assert row[col["refused"]].split(" ")[0] == f"{len(g) - len(ran)}/{len(g)}", row
-        assert row[col["solved (reachable sets)"]] == f"{int(reachable['success'].sum())}/{len(reachable)}", row
-        assert close(row[col["max viol_bounds"]], ran["viol_bounds"].max(), 2) or \
-            (row[col["max viol_bounds"]] == "0" and ran["viol_bounds"].max() == 0), row
+        assert (
+            row[col["solved (reachable sets)"]]
+            == f"{int(reachable['success'].sum())}/{len(reachable)}"
+        ), row
+        assert close(row[col["max viol_bounds"]], ran["viol_bounds"].max(), 2) or (
+            row[col["max viol_bounds"]] == "0" and ran["viol_bounds"].max() == 0
+        ), row

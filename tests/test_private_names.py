@@ -40,16 +40,25 @@ def offences(path: Path) -> list[str]:
             if not node.module.startswith("nlpik"):
                 external.update(a.asname or a.name for a in node.names)
             else:
-                out += [f"{path.relative_to(ROOT)}:{node.lineno}: imports {a.name} from {node.module}"
-                        for a in node.names if _private(a.name)]
+                out += [
+                    f"{path.relative_to(ROOT)}:{node.lineno}: imports {a.name} from {node.module}"
+                    for a in node.names
+                    if _private(a.name)
+                ]
     for node in ast.walk(tree):
         if isinstance(node, ast.Attribute) and _private(node.attr) and node.attr not in own:
             base = node.value
             if isinstance(base, ast.Name) and base.id in {"self", "cls"} | external:
                 continue
-            if isinstance(base, ast.Call) and isinstance(base.func, ast.Name) and base.func.id == "super":
+            if (
+                isinstance(base, ast.Call)
+                and isinstance(base.func, ast.Name)
+                and base.func.id == "super"
+            ):
                 continue
-            out.append(f"{path.relative_to(ROOT)}:{node.lineno}: reads .{node.attr} of {ast.unparse(base)}")
+            out.append(
+                f"{path.relative_to(ROOT)}:{node.lineno}: reads .{node.attr} of {ast.unparse(base)}"
+            )
     return out
 
 
@@ -60,7 +69,9 @@ def test_no_module_uses_another_modules_private_names(path):
 
 def test_the_check_finds_a_planted_offence(tmp_path):
     planted = ROOT / "src" / "nlpik" / "_planted_for_the_test.py"
-    planted.write_text("from nlpik.solvers.base import _REGISTRY\n\n\ndef f(problem):\n    return problem._cache\n")
+    planted.write_text(
+        "from nlpik.solvers.base import _REGISTRY\n\n\ndef f(problem):\n    return problem._cache\n"
+    )
     try:
         found = offences(planted)
     finally:

@@ -61,8 +61,8 @@ def _per_call(fn, n: int = 2000) -> float:
 def micro_timings() -> dict:
     """Costs of the pieces of a solve on the Panda's TCP pose problem [s]."""
     from nlpik.figure import builtin_figure
-    from nlpik.problem import build_problem
     from nlpik.goals import random_reachable_goals
+    from nlpik.problem import build_problem
     from nlpik.solvers import solve
     from nlpik.solvers.dls import damped_step
 
@@ -82,12 +82,21 @@ def micro_timings() -> dict:
         "assess": _per_call(lambda: pr.assess(x, p), 500),
     }
     solve(pr, "fastpath", {"history": False})  # the compiled artefact: built or loaded here
-    out["fastpath_attempt"] = float(np.median([solve(pr, "fastpath", {"history": False, "restarts": False,
-                                                                      "attempt_iter": 10}).solve_time
-                                               for _ in range(200)]))
+    out["fastpath_attempt"] = float(
+        np.median(
+            [
+                solve(
+                    pr, "fastpath", {"history": False, "restarts": False, "attempt_iter": 10}
+                ).solve_time
+                for _ in range(200)
+            ]
+        )
+    )
     st = {"max_iter": 0, "history": False}
     solve(pr, "ipopt", st)
-    out["ipopt_zero_iterations"] = float(np.median([solve(pr, "ipopt", st).solve_time for _ in range(50)]))
+    out["ipopt_zero_iterations"] = float(
+        np.median([solve(pr, "ipopt", st).solve_time for _ in range(50)])
+    )
     return out
 
 
@@ -115,19 +124,33 @@ def summary(df: pd.DataFrame) -> pd.DataFrame:
         lo, hi = wilson_interval(int(ok.sum()), len(g))
         single = not label.startswith("restarts")
         its = g.iterations.to_numpy(float)
-        rows.append({
-            "solver": label, "group": group_of(label), "n": len(g), "solved": int(ok.sum()), "ci_low": lo, "ci_high": hi,
-            "t_median": float(np.median(t)), "t_p90": float(np.quantile(t, 0.9)), "t_mean": float(t.mean()),
-            "t_max": float(t.max()), "t_median_solved": float(np.median(t[ok])) if ok.any() else np.nan,
-            # over the budget by more than 10 %: deadlines are checked between iterations, so a small
-            # overshoot (one iteration) is expected; more means a slow iteration or a preempted process
-            "over_budget": int((t > 1.1 * float(json.loads(g.settings.iloc[0])["time_limit"])).sum()),
-            "attempts_median": float(g.attempts.median()) if not single else np.nan,
-            "attempts_max": float(g.attempts.max()) if not single else np.nan,
-            "iterations_median": float(np.median(its)),
-            "us_per_iteration": float(np.median(t[its > 0] / its[its > 0]) * 1e6) if (its > 0).any() else np.nan,
-            "statuses": g.status.value_counts().to_dict(),
-        })
+        rows.append(
+            {
+                "solver": label,
+                "group": group_of(label),
+                "n": len(g),
+                "solved": int(ok.sum()),
+                "ci_low": lo,
+                "ci_high": hi,
+                "t_median": float(np.median(t)),
+                "t_p90": float(np.quantile(t, 0.9)),
+                "t_mean": float(t.mean()),
+                "t_max": float(t.max()),
+                "t_median_solved": float(np.median(t[ok])) if ok.any() else np.nan,
+                # over the budget by more than 10 %: deadlines are checked between iterations, so a small
+                # overshoot (one iteration) is expected; more means a slow iteration or a preempted process
+                "over_budget": int(
+                    (t > 1.1 * float(json.loads(g.settings.iloc[0])["time_limit"])).sum()
+                ),
+                "attempts_median": float(g.attempts.median()) if not single else np.nan,
+                "attempts_max": float(g.attempts.max()) if not single else np.nan,
+                "iterations_median": float(np.median(its)),
+                "us_per_iteration": float(np.median(t[its > 0] / its[its > 0]) * 1e6)
+                if (its > 0).any()
+                else np.nan,
+                "statuses": g.status.value_counts().to_dict(),
+            }
+        )
     return pd.DataFrame(rows)
 
 
@@ -136,15 +159,25 @@ def _ms(x) -> str:
 
 
 def table_md(s: pd.DataFrame) -> str:
-    lines = [("| back end | group | solved | 95 % CI [%] | median [ms] | p90 [ms] | mean [ms] | max [ms] | "
-             "median of the solved [ms] | over budget | restarts: median / max attempts | median iterations | "
-             "µs per iteration |"),
-             "|---|---|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
+    lines = [
+        (
+            "| back end | group | solved | 95 % CI [%] | median [ms] | p90 [ms] | mean [ms] | max [ms] | "
+            "median of the solved [ms] | over budget | restarts: median / max attempts | median iterations | "
+            "µs per iteration |"
+        ),
+        "|---|---|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|",
+    ]
     for r in s.itertuples():
-        att = "–" if np.isnan(r.attempts_median) else f"{r.attempts_median:.0f} / {r.attempts_max:.0f}"
-        lines.append(f"| {r.solver} | {r.group} | {r.solved}/{r.n} | [{100 * r.ci_low:.1f}, {100 * r.ci_high:.1f}] | "
-                     f"{_ms(r.t_median)} | {_ms(r.t_p90)} | {_ms(r.t_mean)} | {_ms(r.t_max)} | {_ms(r.t_median_solved)} | "
-                     f"{r.over_budget} | {att} | {r.iterations_median:.0f} | {r.us_per_iteration:.0f} |")
+        att = (
+            "–"
+            if np.isnan(r.attempts_median)
+            else f"{r.attempts_median:.0f} / {r.attempts_max:.0f}"
+        )
+        lines.append(
+            f"| {r.solver} | {r.group} | {r.solved}/{r.n} | [{100 * r.ci_low:.1f}, {100 * r.ci_high:.1f}] | "
+            f"{_ms(r.t_median)} | {_ms(r.t_p90)} | {_ms(r.t_mean)} | {_ms(r.t_max)} | {_ms(r.t_median_solved)} | "
+            f"{r.over_budget} | {att} | {r.iterations_median:.0f} | {r.us_per_iteration:.0f} |"
+        )
     return "\n".join(lines)
 
 
@@ -183,8 +216,14 @@ def plot_cdf(df: pd.DataFrame, out: Path, dpi: int = 90) -> str:
             g = df[df.solver_label == lab]
             t = np.sort(g.solve_time[g.success].to_numpy(float))
             y = np.arange(1, len(t) + 1) / len(g)
-            ax.step(np.r_[1e-5, t * 1e3], np.r_[0, y], where="post", color=colors[inner[lab]],
-                    ls="--" if lab.endswith("-it30") else "-", label=lab.replace("-50ms", ""))
+            ax.step(
+                np.r_[1e-5, t * 1e3],
+                np.r_[0, y],
+                where="post",
+                color=colors[inner[lab]],
+                ls="--" if lab.endswith("-it30") else "-",
+                label=lab.replace("-50ms", ""),
+            )
         ax.axvline(BUDGET * 1e3, color="0.3", ls="--", lw=0.8)
         ax.set_xscale("log")
         ax.set_xlim(0.05, 200)
@@ -194,7 +233,10 @@ def plot_cdf(df: pd.DataFrame, out: Path, dpi: int = 90) -> str:
         ax.legend(fontsize=7, loc="upper left")
     axes[0].set_ylabel("fraction of the 200 poses solved within t")
     axes[0].set_ylim(0, 1.02)
-    fig.suptitle("Panda TCP 6D poses, tolerance 1e-5 m / 1e-5 rad: solved within t (dashed: 5 ms)", fontsize=11)
+    fig.suptitle(
+        "Panda TCP 6D poses, tolerance 1e-5 m / 1e-5 rad: solved within t (dashed: 5 ms)",
+        fontsize=11,
+    )
     fig.savefig(out / "solved_within_t.png", dpi=dpi)
     return "solved_within_t.png"
 
@@ -206,14 +248,24 @@ def ordered(s: pd.DataFrame, meta: dict) -> pd.DataFrame:
     """Rows by group, then in the config's order."""
     labels = [x["label"] for x in meta.get("config_resolved", {}).get("solvers", [])]
     key = s.solver.map(lambda v: labels.index(v) if v in labels else len(labels))
-    return s.assign(_g=s.group.map(GROUPS.index), _k=key).sort_values(["_g", "_k"]).drop(columns=["_g", "_k"])
+    return (
+        s.assign(_g=s.group.map(GROUPS.index), _k=key)
+        .sort_values(["_g", "_k"])
+        .drop(columns=["_g", "_k"])
+    )
 
 
 STUDY_README = HERE / "README.md"
-HEADLINE = ("<!-- headline: written by run.py from reports/arm_protocol/results.parquet -->", "<!-- /headline -->")
+HEADLINE = (
+    "<!-- headline: written by run.py from reports/arm_protocol/results.parquet -->",
+    "<!-- /headline -->",
+)
 #: (column, label pattern) of the study README's table; {} is the inner (or single) back end.
-HEADLINE_COLUMNS = (("5 ms, restarts", "restarts-{}"), ("5 ms, single shot from rest", "{}"),
-                    ("50 ms, restarts", "restarts-{}-50ms"))
+HEADLINE_COLUMNS = (
+    ("5 ms, restarts", "restarts-{}"),
+    ("5 ms, single shot from rest", "{}"),
+    ("50 ms, restarts", "restarts-{}-50ms"),
+)
 HEADLINE_BACKENDS = ("nlopt-lbfgs", "sqp-gauss-newton", "ipopt", "zhao-badler", "dls")
 
 
@@ -221,9 +273,17 @@ def headline_md(s: pd.DataFrame) -> str:
     """The study README's table: solved / median / p90 / mean per back end and protocol; the most
     solved of each column in bold."""
     by = s.set_index("solver")
-    best = {c: max((by.loc[p.format(b), "solved"] for b in HEADLINE_BACKENDS if p.format(b) in by.index), default=0)
-            for c, p in HEADLINE_COLUMNS}
-    lines = ["| back end | " + " | ".join(c for c, _ in HEADLINE_COLUMNS) + " |", "|---|---|---|---|"]
+    best = {
+        c: max(
+            (by.loc[p.format(b), "solved"] for b in HEADLINE_BACKENDS if p.format(b) in by.index),
+            default=0,
+        )
+        for c, p in HEADLINE_COLUMNS
+    }
+    lines = [
+        "| back end | " + " | ".join(c for c, _ in HEADLINE_COLUMNS) + " |",
+        "|---|---|---|---|",
+    ]
     for b in HEADLINE_BACKENDS:
         cells = []
         for c, p in HEADLINE_COLUMNS:
@@ -242,9 +302,11 @@ def update_study_readme(s: pd.DataFrame, meta: dict) -> None:
     """Rewrite the generated headline table of experiments/arm_protocol/README.md."""
     text = STUDY_README.read_text()
     start, end = text.index(HEADLINE[0]), text.index(HEADLINE[1])
-    body = (f"\nRun of {meta['finished'][:10]}; solved, then time median / p90 / mean in ms (the data: "
-            f"`reports/arm_protocol/results.parquet`):\n\n" + headline_md(s) + "\n")
-    STUDY_README.write_text(text[:start + len(HEADLINE[0])] + body + text[end:])
+    body = (
+        f"\nRun of {meta['finished'][:10]}; solved, then time median / p90 / mean in ms (the data: "
+        f"`reports/arm_protocol/results.parquet`):\n\n" + headline_md(s) + "\n"
+    )
+    STUDY_README.write_text(text[: start + len(HEADLINE[0])] + body + text[end:])
 
 
 def write_readme(df: pd.DataFrame, meta: dict, micro: dict, session: dict, out: Path) -> None:
@@ -252,38 +314,60 @@ def write_readme(df: pd.DataFrame, meta: dict, micro: dict, session: dict, out: 
     img = plot_cdf(df, out)
     m, v = meta["machine"], meta["versions"]
     text = [
-        "# Arm protocol (TRAC-IK style): Panda 6D poses, tolerance 1e-5, 5 ms per pose", "",
-        (f"Produced by `{meta.get('command') or 'python experiments/arm_protocol/run.py'}` at commit "
-         f"`{(meta.get('git_commit') or '')[:12]}`{' with uncommitted changes' if meta.get('git_dirty') else ''} "
-         "(`make study-arm_protocol`; config `experiments/arm_protocol/config.toml`). The data it was made from is "
-         "beside this report: `results.parquet` (one row per solve, docs/results-schema.md), `run.json` (config, "
-         "settings, seeds, versions, machine) and `session.json` (this session's CPU share and the timings of the "
-         "pieces below); `--report-only` redraws the report from them."), "",
-        (f"Run of {meta['finished']}; "
-        f"{m['cpu']}, {m['nproc']} cores shared with other sessions (load average {m.get('loadavg')} at the start, "
-        f"{session.get('load_after')} at the end; this process got {100 * session.get('cpu_share', float('nan')):.0f} % "
-        f"of one core over the run); python {v.get('python')}, casadi {v.get('casadi')}, nlopt {v.get('nlopt')}; "
-        f"{meta['n_cases']} solves, serial, wall time {meta['wall_time']:.0f} s. The standard report of the same "
-        "run: [benchmark/README.md](benchmark/README.md)."), "",
-        ("Protocol: 200 poses of `panda_hand_tcp` (9D pose goal: position and two axes), each the FK of a "
-        "seeded random joint vector within the limits (seeds 6000–6199), so every pose is reachable. Success: "
-        "position error ≤ 1e-5 m and orientation error ≤ 1e-5 rad, recomputed from the returned joints. "
-        "Every solve starts from the Panda's rest pose; `restarts` then draws seeded random joint vectors "
-        "(seed 0) until an attempt succeeds or the budget is spent. Times are the back end's wall-clock time "
-        "for the pose (restarts: all attempts and their success checks), setup excluded (each back end is "
-        "prepared once), failures included at their measured time. The inner back ends get tol = 1e-14 on "
-        "f = |r|² so that they aim below the 1e-5 tolerance (IPOPT keeps its default tol)."), "",
-        "## Results", "", table_md(s), "",
-        ("'over budget': solves that took more than 1.1 × their budget (a back end checks its deadline "
-        "between iterations, so one iteration's overshoot is expected; IPOPT also spends ~0.7 ms per call "
-        "before its first iteration; a preempted process can lose several ms at once on a loaded machine)."), "",
-        f"![solved within t]({img})", "",
-        "## Where the time goes", "",
-        "Measured in the same session on the same problem (median of 5 rounds):", "",
-        micro_md(micro), "",
+        "# Arm protocol (TRAC-IK style): Panda 6D poses, tolerance 1e-5, 5 ms per pose",
+        "",
+        (
+            f"Produced by `{meta.get('command') or 'python experiments/arm_protocol/run.py'}` at commit "
+            f"`{(meta.get('git_commit') or '')[:12]}`{' with uncommitted changes' if meta.get('git_dirty') else ''} "
+            "(`make study-arm_protocol`; config `experiments/arm_protocol/config.toml`). The data it was made from is "
+            "beside this report: `results.parquet` (one row per solve, docs/results-schema.md), `run.json` (config, "
+            "settings, seeds, versions, machine) and `session.json` (this session's CPU share and the timings of the "
+            "pieces below); `--report-only` redraws the report from them."
+        ),
+        "",
+        (
+            f"Run of {meta['finished']}; "
+            f"{m['cpu']}, {m['nproc']} cores shared with other sessions (load average {m.get('loadavg')} at the start, "
+            f"{session.get('load_after')} at the end; this process got {100 * session.get('cpu_share', float('nan')):.0f} % "
+            f"of one core over the run); python {v.get('python')}, casadi {v.get('casadi')}, nlopt {v.get('nlopt')}; "
+            f"{meta['n_cases']} solves, serial, wall time {meta['wall_time']:.0f} s. The standard report of the same "
+            "run: [benchmark/README.md](benchmark/README.md)."
+        ),
+        "",
+        (
+            "Protocol: 200 poses of `panda_hand_tcp` (9D pose goal: position and two axes), each the FK of a "
+            "seeded random joint vector within the limits (seeds 6000–6199), so every pose is reachable. Success: "
+            "position error ≤ 1e-5 m and orientation error ≤ 1e-5 rad, recomputed from the returned joints. "
+            "Every solve starts from the Panda's rest pose; `restarts` then draws seeded random joint vectors "
+            "(seed 0) until an attempt succeeds or the budget is spent. Times are the back end's wall-clock time "
+            "for the pose (restarts: all attempts and their success checks), setup excluded (each back end is "
+            "prepared once), failures included at their measured time. The inner back ends get tol = 1e-14 on "
+            "f = |r|² so that they aim below the 1e-5 tolerance (IPOPT keeps its default tol)."
+        ),
+        "",
+        "## Results",
+        "",
+        table_md(s),
+        "",
+        (
+            "'over budget': solves that took more than 1.1 × their budget (a back end checks its deadline "
+            "between iterations, so one iteration's overshoot is expected; IPOPT also spends ~0.7 ms per call "
+            "before its first iteration; a preempted process can lose several ms at once on a loaded machine)."
+        ),
+        "",
+        f"![solved within t]({img})",
+        "",
+        "## Where the time goes",
+        "",
+        "Measured in the same session on the same problem (median of 5 rounds):",
+        "",
+        micro_md(micro),
+        "",
     ]
     (out / "README.md").write_text("\n".join(text) + "\n")
-    stale = out / "summary.json"  # an earlier layout; its numbers are in results.parquet and session.json
+    stale = (
+        out / "summary.json"
+    )  # an earlier layout; its numbers are in results.parquet and session.json
     if stale.exists():
         stale.unlink()
     update_study_readme(s, meta)
@@ -291,7 +375,9 @@ def write_readme(df: pd.DataFrame, meta: dict, micro: dict, session: dict, out: 
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description="TRAC-IK style arm protocol on the Panda")
-    ap.add_argument("--report-only", action="store_true", help="only rewrite the reports of runs/arm_protocol")
+    ap.add_argument(
+        "--report-only", action="store_true", help="only rewrite the reports of runs/arm_protocol"
+    )
     args = ap.parse_args(argv)
     from nlpik.experiments import load_config, run_experiment
     from nlpik.reports import load_run, write_report
@@ -305,15 +391,27 @@ def main(argv=None) -> int:
         wall, cpu = time.perf_counter() - t0, _cpu() - c0
         print(f"ran {RUN_DIR} in {wall:.0f} s ({100 * cpu / wall:.0f} % of one core)")
         micro = micro_timings()
-        session = {"wall_s": wall, "cpu_s": cpu, "cpu_share": cpu / wall, "load_after": [round(x, 2) for x in os.getloadavg()],
-                   "micro_timings_s": micro, "n_done": out.n_done}
+        session = {
+            "wall_s": wall,
+            "cpu_s": cpu,
+            "cpu_share": cpu / wall,
+            "load_after": [round(x, 2) for x in os.getloadavg()],
+            "micro_timings_s": micro,
+            "n_done": out.n_done,
+        }
         run = load_run(RUN_DIR)  # the data the reports are made from, committed beside them
         write_data(REPORT_DIR, run.results, None, run.meta)
         session_path.write_text(json.dumps(session, indent=1) + "\n")
     session = json.loads(session_path.read_text())
     REPORT_DIR.mkdir(parents=True, exist_ok=True)
-    write_report(REPORT_DIR, REPORT_DIR / "benchmark", formats=("md",), dpi=72, svg=False,  # small to commit
-                 data=REPORT_DIR)
+    write_report(
+        REPORT_DIR,
+        REPORT_DIR / "benchmark",
+        formats=("md",),
+        dpi=72,
+        svg=False,  # small to commit
+        data=REPORT_DIR,
+    )
     df, meta = load(REPORT_DIR)
     write_readme(df, meta, session["micro_timings_s"], session, REPORT_DIR)
     print(table_md(ordered(summary(df), meta)))

@@ -29,21 +29,32 @@ ROOT = HERE.parents[1]
 #: (config, run directory, report directory), relative to the repository root
 RUNS = (
     ("experiments/comparison/config.toml", "runs/comparison", "reports/comparison"),
-    ("experiments/comparison/position.toml", "runs/comparison-position", "reports/comparison/position"),
+    (
+        "experiments/comparison/position.toml",
+        "runs/comparison-position",
+        "reports/comparison/position",
+    ),
 )
 
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--report-only", action="store_true", help="write the reports from the existing runs")
+    ap.add_argument(
+        "--report-only", action="store_true", help="write the reports from the existing runs"
+    )
     args = ap.parse_args(argv)
     for config, out, report in RUNS:
         if not args.report_only:
             t0 = time.perf_counter()
             res = run_experiment(load_config(ROOT / config), ROOT / out)
-            print(f"{config}: {res.n_run} cases in {time.perf_counter() - t0:.0f} s -> {out}", flush=True)
+            print(
+                f"{config}: {res.n_run} cases in {time.perf_counter() - t0:.0f} s -> {out}",
+                flush=True,
+            )
         # every figure gets its convergence plot (the default draws four of the six)
-        write_report(ROOT / out, ROOT / report, max_convergence_figures=6, svg=False)  # PNG only: small to commit
+        write_report(
+            ROOT / out, ROOT / report, max_convergence_figures=6, svg=False
+        )  # PNG only: small to commit
         print(f"report: {report}/README.md", flush=True)
     return 0
 

@@ -20,8 +20,8 @@ from pathlib import Path
 import numpy as np
 
 from nlpik.figure import builtin_figure
-from nlpik.goals.spec import goal_to_dict
 from nlpik.goals import random_reachable_goals
+from nlpik.goals.spec import goal_to_dict
 
 HERE = Path(__file__).resolve().parent
 P_NEAR, NEAR = 0.35, 0.05
@@ -31,12 +31,20 @@ SPINE = ("lower_lumbar", "upper_lumbar", "lower_thoracic", "upper_thoracic")
 #: The humanoid's linear rows: each of the three spine rotations shared by the four vertebrae, and
 #: total forward flexion (sum of the four [0] coordinates) at most 0.8 rad.
 HUMANOID_EQUAL = [[f"{v}[{k}]" for v in SPINE] for k in range(3)]
-HUMANOID_ROW = {"coeffs": {f"{v}[0]": 1.0 for v in SPINE}, "ub": 0.8, "name": "spine flexion <= 0.8 rad"}
+HUMANOID_ROW = {
+    "coeffs": {f"{v}[0]": 1.0 for v in SPINE},
+    "ub": 0.8,
+    "name": "spine flexion <= 0.8 rad",
+}
 #: chain-30 (±0.3 rad): the first ten joints bend uniformly (yaw joints j0..j8, pitch joints j1..j9), and
 #: the outer ten yaw joints j10..j28 turn at most 1.2 rad in all (either way).
 CHAIN_EQUAL = [[f"j{i}" for i in range(0, 10, 2)], [f"j{i}" for i in range(1, 10, 2)]]
-CHAIN_ROW = {"coeffs": {f"j{i}": 1.0 for i in range(10, 30, 2)}, "lb": -1.2, "ub": 1.2,
-             "name": "outer yaw |sum j10..j28| <= 1.2 rad"}
+CHAIN_ROW = {
+    "coeffs": {f"j{i}": 1.0 for i in range(10, 30, 2)},
+    "lb": -1.2,
+    "ub": 1.2,
+    "name": "outer yaw |sum j10..j28| <= 1.2 rad",
+}
 CHAIN_LIMIT = 0.3
 
 
@@ -96,8 +104,13 @@ def chain_linear_q(fig, rng) -> np.ndarray:
 
 def write_targets(path: Path, fig, template, hard, make_q, seed: int, n: int = N_TARGETS) -> None:
     """``n`` targets of ``template`` (goal indices in ``hard`` marked hard) into a [[target]] file."""
-    lines = [(f"# {fig.name}: {n} targets from poses at or near the joint limits (seed {seed}); "
-             "written by experiments/constraints/targets.py"), ""]
+    lines = [
+        (
+            f"# {fig.name}: {n} targets from poses at or near the joint limits (seed {seed}); "
+            "written by experiments/constraints/targets.py"
+        ),
+        "",
+    ]
     rng = np.random.default_rng(seed)
     for t in range(n):
         q = make_q(fig, rng)
@@ -118,7 +131,13 @@ def write_targets(path: Path, fig, template, hard, make_q, seed: int, n: int = N
     path.write_text("\n".join(lines))
 
 
-HUMANOID_GOALS = ["pose:left_hand", "pose:right_hand", "position:left_foot", "position:right_foot", "aim:eyes"]
+HUMANOID_GOALS = [
+    "pose:left_hand",
+    "pose:right_hand",
+    "position:left_foot",
+    "position:right_foot",
+    "aim:eyes",
+]
 CHAIN_GOALS = ["pose:tip", "position:mid"]
 
 

@@ -98,8 +98,12 @@ def humanoid_circle(n: int) -> Path_:
         return PoseGoal(site, tuple(P[s[site]]), tuple(R[s[site]][:, 0]), tuple(R[s[site]][:, 1]))
 
     # base pose: right hand in front of the chest, palm orientation free; the rest held at rest
-    hold = [pose_at("left_hand", rest_P, rest_R), pose_at("left_foot", rest_P, rest_R),
-            pose_at("right_foot", rest_P, rest_R), AimGoal("eyes", (2.0, 0.0, 1.7))]
+    hold = [
+        pose_at("left_hand", rest_P, rest_R),
+        pose_at("left_foot", rest_P, rest_R),
+        pose_at("right_foot", rest_P, rest_R),
+        AimGoal("eyes", (2.0, 0.0, 1.7)),
+    ]
     reach = build_problem(fig, [PositionGoal("right_hand", (0.35, -0.25, 1.15))] + hold)
     res = solve(reach, "ipopt", {"max_iter": 500})
     if not res.success:
@@ -114,9 +118,15 @@ def humanoid_circle(n: int) -> Path_:
     phi = 2 * np.pi * np.arange(0, n + 1) / n
     targets = centre + r * np.stack([np.zeros(n + 1), np.cos(phi), np.sin(phi)], axis=1)
     steps = [problem.pack([dataclasses.replace(hand, target=tuple(t))] + hold) for t in targets]
-    return Path_("humanoid circle", problem, steps, targets, q_base,
-                 "right hand pose (orientation held) around a 0.2 m circle in the y-z plane; "
-                 "left hand and feet poses and the eye aim held")
+    return Path_(
+        "humanoid circle",
+        problem,
+        steps,
+        targets,
+        q_base,
+        "right hand pose (orientation held) around a 0.2 m circle in the y-z plane; "
+        "left hand and feet poses and the eye aim held",
+    )
 
 
 def chain_line(n: int) -> Path_:
@@ -130,9 +140,15 @@ def chain_line(n: int) -> Path_:
     goal = PositionGoal("tip", tuple(start))
     problem = build_problem(fig, [goal])
     steps = [problem.pack([PositionGoal("tip", tuple(t))]) for t in targets]
-    return Path_("chain-30 line", problem, steps, targets, q_base,
-                 f"tip position 0.6 m along a line from {np.round(start, 3).tolist()} "
-                 f"towards {np.round(start + 0.6 * direction, 3).tolist()}")
+    return Path_(
+        "chain-30 line",
+        problem,
+        steps,
+        targets,
+        q_base,
+        f"tip position 0.6 m along a line from {np.round(start, 3).tolist()} "
+        f"towards {np.round(start + 0.6 * direction, 3).tolist()}",
+    )
 
 
 def run_path(path: Path_) -> pd.DataFrame:
@@ -153,18 +169,32 @@ def run_path(path: Path_) -> pd.DataFrame:
                 q0 = q_prev if mode == "warm" else fig.rest
                 res = solve(path.problem, backend, settings, q0=q0, p=p)
                 q = res.q if np.all(np.isfinite(res.q)) else q_prev
-                rows.append({
-                    "path": path.name, "solver": label, "backend": backend, "mode": mode, "step": k,
-                    "success": bool(res.success), "status": res.status.value,
-                    "iterations": int(res.iterations), "n_f": int(res.n_f), "solve_time": float(res.solve_time),
-                    "err_position": res.max_error("position"), "err_orientation": res.max_error("orientation"),
-                    "jump": float(np.max(np.abs(q - q_prev))), "from_start": float(np.max(np.abs(q - q0))),
-                    "q": [float(x) for x in q],
-                })
+                rows.append(
+                    {
+                        "path": path.name,
+                        "solver": label,
+                        "backend": backend,
+                        "mode": mode,
+                        "step": k,
+                        "success": bool(res.success),
+                        "status": res.status.value,
+                        "iterations": int(res.iterations),
+                        "n_f": int(res.n_f),
+                        "solve_time": float(res.solve_time),
+                        "err_position": res.max_error("position"),
+                        "err_orientation": res.max_error("orientation"),
+                        "jump": float(np.max(np.abs(q - q_prev))),
+                        "from_start": float(np.max(np.abs(q - q0))),
+                        "q": [float(x) for x in q],
+                    }
+                )
                 q_prev = q
             n = len(path.steps) - 1
-            print(f"  {path.name:16s} {label:18s} {mode}: {time.perf_counter() - t_mode:6.1f} s, "
-                  f"{sum(r['success'] for r in rows[-n:])}/{n} solved", flush=True)
+            print(
+                f"  {path.name:16s} {label:18s} {mode}: {time.perf_counter() - t_mode:6.1f} s, "
+                f"{sum(r['success'] for r in rows[-n:])}/{n} solved",
+                flush=True,
+            )
     return pd.DataFrame(rows)
 
 
@@ -177,11 +207,18 @@ def summary(df: pd.DataFrame) -> pd.DataFrame:
         ends[key] = float(np.max(np.abs(q[-1] - q[0])))
     df = df[df.step >= 1]
     g = df.groupby(["path", "solver", "mode"], sort=False)
-    out = g.agg(steps=("step", "size"), solved=("success", "sum"), med_iter=("iterations", "median"),
-                med_time=("solve_time", "median"), p90_time=("solve_time", lambda s: s.quantile(0.9)),
-                total_time=("solve_time", "sum"), med_jump=("jump", "median"), max_jump=("jump", "max"),
-                jumps=("jump", lambda s: int((s > JUMP).sum())),
-                small_jumps=("jump", lambda s: int((s > SMALL_JUMP).sum())))
+    out = g.agg(
+        steps=("step", "size"),
+        solved=("success", "sum"),
+        med_iter=("iterations", "median"),
+        med_time=("solve_time", "median"),
+        p90_time=("solve_time", lambda s: s.quantile(0.9)),
+        total_time=("solve_time", "sum"),
+        med_jump=("jump", "median"),
+        max_jump=("jump", "max"),
+        jumps=("jump", lambda s: int((s > JUMP).sum())),
+        small_jumps=("jump", lambda s: int((s > SMALL_JUMP).sum())),
+    )
     out["end_gap"] = [ends[k] for k in out.index]
     return out.reset_index()
 
@@ -191,46 +228,60 @@ def _ms(x):
 
 
 def table_md(s: pd.DataFrame) -> str:
-    head = ("| path | solver | start | solved | median iterations | median time [ms] | p90 time [ms] | "
-            "total [s] | median jump [rad] | max jump [rad] | jumps > 0.1 / 0.5 rad | max abs(θ_N − θ_0) [rad] |")
+    head = (
+        "| path | solver | start | solved | median iterations | median time [ms] | p90 time [ms] | "
+        "total [s] | median jump [rad] | max jump [rad] | jumps > 0.1 / 0.5 rad | max abs(θ_N − θ_0) [rad] |"
+    )
     lines = [head, "|" + "---|" * 2 + "---|" + "---:|" * 9]
     for r in s.itertuples():
-        lines.append(f"| {r.path} | {r.solver} | {r.mode} | {r.solved}/{r.steps} | {r.med_iter:g} | "
-                     f"{_ms(r.med_time)} | {_ms(r.p90_time)} | {r.total_time:.2f} | {r.med_jump:.3g} | "
-                     f"{r.max_jump:.3g} | {r.small_jumps} / {r.jumps} | {r.end_gap:.3g} |")
+        lines.append(
+            f"| {r.path} | {r.solver} | {r.mode} | {r.solved}/{r.steps} | {r.med_iter:g} | "
+            f"{_ms(r.med_time)} | {_ms(r.p90_time)} | {r.total_time:.2f} | {r.med_jump:.3g} | "
+            f"{r.max_jump:.3g} | {r.small_jumps} / {r.jumps} | {r.end_gap:.3g} |"
+        )
     return "\n".join(lines)
 
 
 def ratio_md(s: pd.DataFrame) -> str:
-    lines = ["| path | solver | cold/warm median iterations | cold/warm median time | jumps > 0.1 rad warm / cold | jumps > 0.5 rad warm / cold |",
-             "|---|---|---:|---:|---:|---:|"]
+    lines = [
+        "| path | solver | cold/warm median iterations | cold/warm median time | jumps > 0.1 rad warm / cold | jumps > 0.5 rad warm / cold |",
+        "|---|---|---:|---:|---:|---:|",
+    ]
     for (path, solver), g in s.groupby(["path", "solver"], sort=False):
         m = g.set_index("mode")
         if not {"warm", "cold"} <= set(m.index):
             continue
         w, c = m.loc["warm"], m.loc["cold"]
         it = c.med_iter / w.med_iter if w.med_iter else float("inf")
-        lines.append(f"| {path} | {solver} | {it:.3g} | {c.med_time / w.med_time:.3g} | {w.small_jumps} / {c.small_jumps} | {w.jumps} / {c.jumps} |")
+        lines.append(
+            f"| {path} | {solver} | {it:.3g} | {c.med_time / w.med_time:.3g} | {w.small_jumps} / {c.small_jumps} | {w.jumps} / {c.jumps} |"
+        )
     return "\n".join(lines)
 
 
 STUDY_README = HERE / "README.md"
-HEADLINE = ("<!-- headline: written by run.py from reports/direct_manipulation/results.parquet -->",
-            "<!-- /headline -->")
+HEADLINE = (
+    "<!-- headline: written by run.py from reports/direct_manipulation/results.parquet -->",
+    "<!-- /headline -->",
+)
 
 
 def headline_md(s: pd.DataFrame) -> str:
     """The study README's table: medians over the steps, warm / cold, per path and back end."""
-    lines = ["| path | back end | iterations | time [ms] | solved | max jump [rad] | jumps > 0.1 rad | jumps > 0.5 rad |",
-             "|---|---|---:|---:|---:|---:|---:|---:|"]
+    lines = [
+        "| path | back end | iterations | time [ms] | solved | max jump [rad] | jumps > 0.1 rad | jumps > 0.5 rad |",
+        "|---|---|---:|---:|---:|---:|---:|---:|",
+    ]
     for (path, solver), g in s.groupby(["path", "solver"], sort=False):
         m = g.set_index("mode")
         if not {"warm", "cold"} <= set(m.index):
             continue
         w, c = m.loc["warm"], m.loc["cold"]
-        lines.append(f"| {path} | {solver} | {w.med_iter:g} / {c.med_iter:g} | {_ms(w.med_time)} / {_ms(c.med_time)} | "
-                     f"{w.solved} / {c.solved} | {w.max_jump:.2g} / {c.max_jump:.2g} | {w.small_jumps} / {c.small_jumps} | "
-                     f"{w.jumps} / {c.jumps} |")
+        lines.append(
+            f"| {path} | {solver} | {w.med_iter:g} / {c.med_iter:g} | {_ms(w.med_time)} / {_ms(c.med_time)} | "
+            f"{w.solved} / {c.solved} | {w.max_jump:.2g} / {c.max_jump:.2g} | {w.small_jumps} / {c.small_jumps} | "
+            f"{w.jumps} / {c.jumps} |"
+        )
     return "\n".join(lines)
 
 
@@ -238,10 +289,13 @@ def update_study_readme(s: pd.DataFrame, meta: dict) -> None:
     """Rewrite the generated headline table of experiments/direct_manipulation/README.md."""
     text = STUDY_README.read_text()
     start, end = text.index(HEADLINE[0]), text.index(HEADLINE[1])
-    body = (f"\nMedians over the {meta['steps']} steps, warm / cold (run of {meta['finished'][:10]}, "
-            f"{meta['wall_time']:.0f} s; the data: `reports/direct_manipulation/results.parquet`):\n\n"
-            + headline_md(s) + "\n")
-    STUDY_README.write_text(text[:start + len(HEADLINE[0])] + body + text[end:])
+    body = (
+        f"\nMedians over the {meta['steps']} steps, warm / cold (run of {meta['finished'][:10]}, "
+        f"{meta['wall_time']:.0f} s; the data: `reports/direct_manipulation/results.parquet`):\n\n"
+        + headline_md(s)
+        + "\n"
+    )
+    STUDY_README.write_text(text[: start + len(HEADLINE[0])] + body + text[end:])
 
 
 def plot_path(df: pd.DataFrame, path: str, out: Path, dpi: int = 90) -> str:
@@ -252,9 +306,15 @@ def plot_path(df: pd.DataFrame, path: str, out: Path, dpi: int = 90) -> str:
     solvers = list(dict.fromkeys(sub.solver))
     fig = Figure(figsize=(3.0 * len(solvers), 7.2), layout="constrained")
     axes = fig.subplots(3, len(solvers), sharex=True, sharey="row", squeeze=False)
-    metrics = [("iterations", "iterations", 1.0), ("solve_time", "solve time [ms]", 1e3),
-               ("jump", "max |Δθ| to previous step [rad]", 1.0)]
-    style = {"warm": {"color": "tab:blue", "lw": 1.2}, "cold": {"color": "tab:orange", "lw": 1.0, "alpha": 0.85}}
+    metrics = [
+        ("iterations", "iterations", 1.0),
+        ("solve_time", "solve time [ms]", 1e3),
+        ("jump", "max |Δθ| to previous step [rad]", 1.0),
+    ]
+    style = {
+        "warm": {"color": "tab:blue", "lw": 1.2},
+        "cold": {"color": "tab:orange", "lw": 1.0, "alpha": 0.85},
+    }
     for j, solver in enumerate(solvers):
         for i, (col, ylabel, scale) in enumerate(metrics):
             ax = axes[i, j]
@@ -263,12 +323,23 @@ def plot_path(df: pd.DataFrame, path: str, out: Path, dpi: int = 90) -> str:
                 if not len(m):
                     continue
                 y = m[col].to_numpy(float) * scale
-                ax.plot(m.step, np.maximum(y, 1e-6 if col == "jump" else 0.5 if col == "iterations" else 1e-3),
-                        label=mode, **style[mode])
+                ax.plot(
+                    m.step,
+                    np.maximum(y, 1e-6 if col == "jump" else 0.5 if col == "iterations" else 1e-3),
+                    label=mode,
+                    **style[mode],
+                )
                 fail = ~m.success.to_numpy()
                 if fail.any():
-                    ax.plot(m.step[fail], np.maximum(y[fail], 1e-6 if col == "jump" else 0.5 if col == "iterations" else 1e-3),
-                            "x", color=style[mode]["color"], ms=4)
+                    ax.plot(
+                        m.step[fail],
+                        np.maximum(
+                            y[fail], 1e-6 if col == "jump" else 0.5 if col == "iterations" else 1e-3
+                        ),
+                        "x",
+                        color=style[mode]["color"],
+                        ms=4,
+                    )
             ax.set_yscale("log")
             ax.yaxis.set_major_locator(LogLocator(subs=(1.0, 2.0, 5.0)))
             ax.yaxis.set_major_formatter(FuncFormatter(lambda v, _: f"{v:g}"))
@@ -284,7 +355,10 @@ def plot_path(df: pd.DataFrame, path: str, out: Path, dpi: int = 90) -> str:
                 ax.set_xlabel("step")
             ax.grid(True, which="major", alpha=0.3)
     axes[0, 0].legend(loc="best", fontsize=8)
-    fig.suptitle(f"{path}: warm (previous solution) vs cold (rest pose) starts; × = step not solved", fontsize=11)
+    fig.suptitle(
+        f"{path}: warm (previous solution) vs cold (rest pose) starts; × = step not solved",
+        fontsize=11,
+    )
     name = path.replace(" ", "_").replace("-", "")
     fig.savefig(out / f"{name}.png", dpi=dpi)
     return f"{name}.png"
@@ -295,34 +369,67 @@ def write_report(df: pd.DataFrame, paths: list[Path_], meta: dict, out: Path) ->
     s = summary(df)
     images = [plot_path(df, p.name, out) for p in paths]
     dirty = " with uncommitted changes" if meta["git_dirty"] else ""
-    lines = ["# Direct manipulation: warm-started steps against cold starts", "",
-             (f"Produced by `{meta.get('command', 'python experiments/direct_manipulation/run.py')}` at commit "
-              f"`{meta['git_commit'][:12]}`{dirty} (`make study-direct_manipulation`). The data it was made from "
-              f"is beside this report: `results.parquet` (one row per step, back end and start: success, "
-              f"iterations, solve time, joint jump, joints) and `run.json` (command, commit, versions, machine); "
-              f"`--report-only` redraws the report from them."), "",
-             (f"Run of {meta['finished']}, serial; "
-             f"{meta['machine']['cpu']}, {meta['machine']['nproc']} cores, shared with other sessions "
-             f"(load average {meta['load_before']:.2f} before, {meta['load_after']:.2f} after); "
-             f"python {meta['versions'].get('python')}, casadi {meta['versions'].get('casadi')}, "
-             f"nlopt {meta['versions'].get('nlopt')}; wall time {meta['wall_time']:.0f} s."), "",
-             "Paths:", ""]
-    lines += [f"- **{p.name}** ({p.problem.dof} DoF, {len(p.steps) - 1} steps of "
-              f"{1e3 * np.linalg.norm(p.targets[1] - p.targets[0]):.1f} mm): {p.moved}." for p in paths]
-    lines += ["", (f"Every solve: max_iter {MAX_ITER}, time limit {TIME_LIMIT:g} s, no history; success on "
-              "recomputed FK (position 1e-3 m, orientation 1e-2 rad, aim 1e-2 rad). Warm: from the previous "
-              "step's solution (IPOPT with `warm_start=True`); cold: from the rest pose. A jump is "
-              f"max|θ_k − θ_(k−1)| over the joints between consecutive solutions; above {JUMP} rad (and, as a finer count, above {SMALL_JUMP} rad) it is counted. "
-              "Step 0 is the target at the base pose (warm: solved from the base pose itself; cold: from rest); "
-              "the statistics are over steps 1..N, the jumps of step 1 measured from the same mode's step 0. "
-              "The last column compares the final posture with step 0's: on the closed circle a nonzero gap "
-              "means the figure did not come back to the posture it started from."),
-              "", "## Medians per path, back end and start", "", table_md(s), "",
-              "## Cold over warm", "", ratio_md(s), ""]
+    lines = [
+        "# Direct manipulation: warm-started steps against cold starts",
+        "",
+        (
+            f"Produced by `{meta.get('command', 'python experiments/direct_manipulation/run.py')}` at commit "
+            f"`{meta['git_commit'][:12]}`{dirty} (`make study-direct_manipulation`). The data it was made from "
+            f"is beside this report: `results.parquet` (one row per step, back end and start: success, "
+            f"iterations, solve time, joint jump, joints) and `run.json` (command, commit, versions, machine); "
+            f"`--report-only` redraws the report from them."
+        ),
+        "",
+        (
+            f"Run of {meta['finished']}, serial; "
+            f"{meta['machine']['cpu']}, {meta['machine']['nproc']} cores, shared with other sessions "
+            f"(load average {meta['load_before']:.2f} before, {meta['load_after']:.2f} after); "
+            f"python {meta['versions'].get('python')}, casadi {meta['versions'].get('casadi')}, "
+            f"nlopt {meta['versions'].get('nlopt')}; wall time {meta['wall_time']:.0f} s."
+        ),
+        "",
+        "Paths:",
+        "",
+    ]
+    lines += [
+        f"- **{p.name}** ({p.problem.dof} DoF, {len(p.steps) - 1} steps of "
+        f"{1e3 * np.linalg.norm(p.targets[1] - p.targets[0]):.1f} mm): {p.moved}."
+        for p in paths
+    ]
+    lines += [
+        "",
+        (
+            f"Every solve: max_iter {MAX_ITER}, time limit {TIME_LIMIT:g} s, no history; success on "
+            "recomputed FK (position 1e-3 m, orientation 1e-2 rad, aim 1e-2 rad). Warm: from the previous "
+            "step's solution (IPOPT with `warm_start=True`); cold: from the rest pose. A jump is "
+            f"max|θ_k − θ_(k−1)| over the joints between consecutive solutions; above {JUMP} rad (and, as a finer count, above {SMALL_JUMP} rad) it is counted. "
+            "Step 0 is the target at the base pose (warm: solved from the base pose itself; cold: from rest); "
+            "the statistics are over steps 1..N, the jumps of step 1 measured from the same mode's step 0. "
+            "The last column compares the final posture with step 0's: on the closed circle a nonzero gap "
+            "means the figure did not come back to the posture it started from."
+        ),
+        "",
+        "## Medians per path, back end and start",
+        "",
+        table_md(s),
+        "",
+        "## Cold over warm",
+        "",
+        ratio_md(s),
+        "",
+    ]
     for p, img in zip(paths, images):
-        lines += [f"## {p.name}", "", f"![{p.name}]({img})", "",
-                  ("Rows: iterations, solve time [ms], joint jump to the previous step [rad] (dashed: "
-                  f"{JUMP} rad, dotted: {SMALL_JUMP} rad), per step on log axes; blue warm, orange cold; × marks a step not solved."), ""]
+        lines += [
+            f"## {p.name}",
+            "",
+            f"![{p.name}]({img})",
+            "",
+            (
+                "Rows: iterations, solve time [ms], joint jump to the previous step [rad] (dashed: "
+                f"{JUMP} rad, dotted: {SMALL_JUMP} rad), per step on log axes; blue warm, orange cold; × marks a step not solved."
+            ),
+            "",
+        ]
     (out / "README.md").write_text("\n".join(lines) + "\n")
     df.to_parquet(out / "results.parquet", index=False, compression="zstd")
     (out / "run.json").write_text(json.dumps(meta, indent=1, default=float) + "\n")
@@ -335,7 +442,11 @@ def write_report(df: pd.DataFrame, paths: list[Path_], meta: dict, out: Path) ->
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--steps", type=int, default=STEPS)
-    ap.add_argument("--report-only", action="store_true", help="only rewrite the report of runs/direct_manipulation")
+    ap.add_argument(
+        "--report-only",
+        action="store_true",
+        help="only rewrite the report of runs/direct_manipulation",
+    )
     args = ap.parse_args(argv)
     if args.report_only:
         df = pd.read_parquet(REPORT_DIR / "results.parquet")
@@ -345,9 +456,17 @@ def main(argv=None) -> int:
         print(f"wrote {REPORT_DIR / 'README.md'}")
         return 0
     commit, dirty = metadata.git_commit()
-    meta = {"command": metadata.command_line(), "started": metadata.now(), "git_commit": commit or "", "git_dirty": dirty,
-            "versions": metadata.versions(), "machine": metadata.machine(), "load_before": os.getloadavg()[0],
-            "steps": args.steps, "solvers": [s[0] for s in SOLVERS]}
+    meta = {
+        "command": metadata.command_line(),
+        "started": metadata.now(),
+        "git_commit": commit or "",
+        "git_dirty": dirty,
+        "versions": metadata.versions(),
+        "machine": metadata.machine(),
+        "load_before": os.getloadavg()[0],
+        "steps": args.steps,
+        "solvers": [s[0] for s in SOLVERS],
+    }
     t0 = time.perf_counter()
     paths = [humanoid_circle(args.steps), chain_line(args.steps)]
     frames = []
@@ -355,7 +474,13 @@ def main(argv=None) -> int:
         print(f"{p.name}: {p.problem.describe()}", flush=True)
         frames.append(run_path(p))
     df = pd.concat(frames, ignore_index=True)
-    meta.update({"finished": metadata.now(), "wall_time": time.perf_counter() - t0, "load_after": os.getloadavg()[0]})
+    meta.update(
+        {
+            "finished": metadata.now(),
+            "wall_time": time.perf_counter() - t0,
+            "load_after": os.getloadavg()[0],
+        }
+    )
     write_report(df, paths, meta, REPORT_DIR)
     print(table_md(summary(df)))
     print(f"wrote {REPORT_DIR / 'README.md'} ({meta['wall_time']:.0f} s)")

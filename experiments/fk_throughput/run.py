@@ -43,8 +43,13 @@ def per_call(fn, repeat: int, target: float) -> dict:
     one = max(time.perf_counter() - t0, 1e-7)
     number = max(1, int(target / one))
     runs = [t / number for t in timeit.repeat(fn, number=number, repeat=repeat)]
-    return {"median_s": statistics.median(runs), "min_s": min(runs), "max_s": max(runs),
-            "number": number, "repeat": repeat}
+    return {
+        "median_s": statistics.median(runs),
+        "min_s": min(runs),
+        "max_s": max(runs),
+        "number": number,
+        "repeat": repeat,
+    }
 
 
 def raw_buffer(fn: ca.Function, q: np.ndarray):
@@ -65,16 +70,29 @@ def build_time(figure, repeat: int) -> dict:
         t0 = time.perf_counter()
         Kinematics(figure)
         runs.append(time.perf_counter() - t0)
-    return {"median_s": statistics.median(runs), "min_s": min(runs), "max_s": max(runs), "repeat": repeat}
+    return {
+        "median_s": statistics.median(runs),
+        "min_s": min(runs),
+        "max_s": max(runs),
+        "repeat": repeat,
+    }
 
 
-def measure_figure(name: str, n_batch: int, repeat: int, target: float, jit: bool, seed: int) -> dict:
+def measure_figure(
+    name: str, n_batch: int, repeat: int, target: float, jit: bool, seed: int
+) -> dict:
     figure = load_figure(name)
     rng = np.random.default_rng(seed)
     q = figure.random_q(rng)
     Q = figure.random_q(rng, n=n_batch)
-    row: dict = {"figure": name, "dof": figure.dof, "joints": len(figure.joints), "sites": len(figure.sites),
-                 "seed": seed, "batch_n": n_batch}
+    row: dict = {
+        "figure": name,
+        "dof": figure.dof,
+        "joints": len(figure.joints),
+        "sites": len(figure.sites),
+        "seed": seed,
+        "batch_n": n_batch,
+    }
     row["build"] = build_time(figure, repeat=3 if figure.dof >= 500 else repeat)
     kin = Kinematics(figure)
     fn = kin.sites_fn
@@ -97,8 +115,11 @@ def measure_figure(name: str, n_batch: int, repeat: int, target: float, jit: boo
         try:
             fast = BufferedFunction(fn, jit=True)
         except Exception as exc:  # recorded, not hidden: the table shows the failure
-            row["jit"].update(ok=False, error=f"{type(exc).__name__}: {exc}"[:2000],
-                              seconds=time.perf_counter() - t0)
+            row["jit"].update(
+                ok=False,
+                error=f"{type(exc).__name__}: {exc}"[:2000],
+                seconds=time.perf_counter() - t0,
+            )
         else:
             row["jit"].update(ok=True, compile_s=time.perf_counter() - t0)
             single["BufferedFunction jit=True"] = lambda: fast(q)
@@ -136,19 +157,23 @@ def machine_info() -> dict:
 
     def first_line(cmd: list[str]) -> str:
         try:
-            return subprocess.run(cmd, capture_output=True, text=True, timeout=10, cwd=ROOT).stdout.splitlines()[0]
+            return subprocess.run(
+                cmd, capture_output=True, text=True, timeout=10, cwd=ROOT
+            ).stdout.splitlines()[0]
         except (OSError, IndexError, subprocess.SubprocessError):
             return "unknown"
 
     return {
-        "date_utc": dt.datetime.now(dt.timezone.utc).strftime("%Y-%m-%d %H:%M:%S"),
+        "date_utc": dt.datetime.now(dt.UTC).strftime("%Y-%m-%d %H:%M:%S"),
         "python": platform.python_version(),
         "casadi": ca.__version__,
         "numpy": np.__version__,
         "platform": platform.platform(),
         "cpu_model": model,
         "nproc": os.cpu_count(),
-        "cpus_available": len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count(),
+        "cpus_available": len(os.sched_getaffinity(0))
+        if hasattr(os, "sched_getaffinity")
+        else os.cpu_count(),
         "jit_compiler": first_line(["cc", "--version"]),
         "nlpik_commit": first_line(["git", "rev-parse", "--short", "HEAD"]),
     }
@@ -162,33 +187,75 @@ def rate(m: dict, per: int = 1) -> str:
 
 def to_markdown(doc: dict) -> str:
     m, rows = doc["machine"], doc["rows"]
-    out = ["# FK throughput", "",
-           "Configurations per second, median over repeated `timeit` runs (µs per call in brackets).",
-           f"Produced by `python experiments/fk_throughput/run.py{doc['argv']}` at nlpik {m['nlpik_commit']}.", "",
-           "| machine | |", "|---|---|"]
-    for k in ("date_utc", "python", "casadi", "numpy", "platform", "cpu_model", "nproc", "cpus_available",
-              "jit_compiler"):
+    out = [
+        "# FK throughput",
+        "",
+        "Configurations per second, median over repeated `timeit` runs (µs per call in brackets).",
+        f"Produced by `python experiments/fk_throughput/run.py{doc['argv']}` at nlpik {m['nlpik_commit']}.",
+        "",
+        "| machine | |",
+        "|---|---|",
+    ]
+    for k in (
+        "date_utc",
+        "python",
+        "casadi",
+        "numpy",
+        "platform",
+        "cpu_model",
+        "nproc",
+        "cpus_available",
+        "jit_compiler",
+    ):
         out.append(f"| {k} | {m[k]} |")
-    out.append(f"| load average (1 min) before / after | {doc['load_before'][0]:.2f} / {doc['load_after'][0]:.2f} |")
-    out.append(f"| timing | median of {doc['repeat']} runs of ~{doc['target']} s each; total {doc['total_s']:.0f} s |")
-    out += ["", "## Build: symbolic FK and JIT compilation", "",
-            "| figure | DoF | joints | sites | `Kinematics(fig)` [ms] | JIT compile (shell, -O2) [s] |",
-            "|---|---:|---:|---:|---:|---:|"]
+    out.append(
+        f"| load average (1 min) before / after | {doc['load_before'][0]:.2f} / {doc['load_after'][0]:.2f} |"
+    )
+    out.append(
+        f"| timing | median of {doc['repeat']} runs of ~{doc['target']} s each; total {doc['total_s']:.0f} s |"
+    )
+    out += [
+        "",
+        "## Build: symbolic FK and JIT compilation",
+        "",
+        "| figure | DoF | joints | sites | `Kinematics(fig)` [ms] | JIT compile (shell, -O2) [s] |",
+        "|---|---:|---:|---:|---:|---:|",
+    ]
     for r in rows:
         j = r["jit"]
-        jit = ("not tried" if not j["attempted"] else f"{j['compile_s']:.2f}" if j["ok"]
-               else f"FAILED after {j['seconds']:.1f} s")
-        out.append(f"| {r['figure']} | {r['dof']} | {r['joints']} | {r['sites']} | "
-                   f"{r['build']['median_s'] * 1e3:,.1f} | {jit} |")
+        jit = (
+            "not tried"
+            if not j["attempted"]
+            else f"{j['compile_s']:.2f}"
+            if j["ok"]
+            else f"FAILED after {j['seconds']:.1f} s"
+        )
+        out.append(
+            f"| {r['figure']} | {r['dof']} | {r['joints']} | {r['sites']} | "
+            f"{r['build']['median_s'] * 1e3:,.1f} | {jit} |"
+        )
     keys = list(dict.fromkeys(k for r in rows for k in r["single"]))
-    out += ["", "## Single configuration: configs/s (µs per call)", "",
-            "| figure | " + " | ".join(keys) + " |", "|---|" + "---:|" * len(keys)]
+    out += [
+        "",
+        "## Single configuration: configs/s (µs per call)",
+        "",
+        "| figure | " + " | ".join(keys) + " |",
+        "|---|" + "---:|" * len(keys),
+    ]
     for r in rows:
-        out.append(f"| {r['figure']} | " + " | ".join(rate(r["single"][k]) if k in r["single"] else "—"
-                                                    for k in keys) + " |")
+        out.append(
+            f"| {r['figure']} | "
+            + " | ".join(rate(r["single"][k]) if k in r["single"] else "—" for k in keys)
+            + " |"
+        )
     bkeys = list(dict.fromkeys(k for r in rows for k in r["batched"]))
-    out += ["", "## Batched: configs/s (ms per batch)", "",
-            "| figure | " + " | ".join(bkeys) + " |", "|---|" + "---:|" * len(bkeys)]
+    out += [
+        "",
+        "## Batched: configs/s (ms per batch)",
+        "",
+        "| figure | " + " | ".join(bkeys) + " |",
+        "|---|" + "---:|" * len(bkeys),
+    ]
     for r in rows:
         cells = []
         for k in bkeys:
@@ -199,8 +266,12 @@ def to_markdown(doc: dict) -> str:
     if fails:
         out += ["", "## JIT failures", ""]
         out += [f"- {r['figure']}: `{r['jit']['error'][:500]}`" for r in fails]
-    out += ["", "Checks: the buffered and JIT outputs equal the plain call's to within "
-            f"{max(max(r['max_abs_diff_vs_plain'].values()) for r in rows):.1e} m on a random configuration.", ""]
+    out += [
+        "",
+        "Checks: the buffered and JIT outputs equal the plain call's to within "
+        f"{max(max(r['max_abs_diff_vs_plain'].values()) for r in rows):.1e} m on a random configuration.",
+        "",
+    ]
     return "\n".join(out)
 
 
@@ -208,12 +279,18 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--figures", default=",".join(FIGURES), help="comma-separated figure names")
     ap.add_argument("--batch", type=int, default=1000, help="batch size N (default 1000)")
-    ap.add_argument("--repeat", type=int, default=7, help="timing runs per measurement (median reported)")
+    ap.add_argument(
+        "--repeat", type=int, default=7, help="timing runs per measurement (median reported)"
+    )
     ap.add_argument("--target", type=float, default=0.1, help="seconds per timing run")
     ap.add_argument("--no-jit", action="store_true", help="skip the JIT-compiled path")
     ap.add_argument("--seed", type=int, default=0, help="seed of the random configurations")
-    ap.add_argument("--quick", action="store_true", help="smoke run: chain-7 and humanoid, short timings")
-    ap.add_argument("--out", type=Path, default=ROOT / "reports" / "fk_throughput", help="output directory")
+    ap.add_argument(
+        "--quick", action="store_true", help="smoke run: chain-7 and humanoid, short timings"
+    )
+    ap.add_argument(
+        "--out", type=Path, default=ROOT / "reports" / "fk_throughput", help="output directory"
+    )
     args = ap.parse_args(argv)
     if args.quick:
         args.figures, args.repeat, args.target, args.batch = "chain-7,humanoid", 3, 0.02, 200
@@ -222,11 +299,20 @@ def main(argv: list[str] | None = None) -> int:
     rows = []
     for name in [s.strip() for s in args.figures.split(",") if s.strip()]:
         print(f"measuring {name} ...", file=sys.stderr, flush=True)
-        rows.append(measure_figure(name, args.batch, args.repeat, args.target, not args.no_jit, args.seed))
+        rows.append(
+            measure_figure(name, args.batch, args.repeat, args.target, not args.no_jit, args.seed)
+        )
     shown = " ".join(argv if argv is not None else sys.argv[1:])
-    doc = {"machine": machine_info(), "load_before": load_before, "load_after": os.getloadavg(),
-           "repeat": args.repeat, "target": args.target, "total_s": time.perf_counter() - t_start,
-           "argv": f" {shown}" if shown else "", "rows": rows}
+    doc = {
+        "machine": machine_info(),
+        "load_before": load_before,
+        "load_after": os.getloadavg(),
+        "repeat": args.repeat,
+        "target": args.target,
+        "total_s": time.perf_counter() - t_start,
+        "argv": f" {shown}" if shown else "",
+        "rows": rows,
+    }
     md = to_markdown(doc)
     args.out.mkdir(parents=True, exist_ok=True)
     (args.out / "results.json").write_text(json.dumps(doc, indent=2) + "\n")

@@ -56,14 +56,24 @@ def goals_at(figure, q: np.ndarray, spec: tuple[tuple[str, str], ...]) -> list:
     out = []
     for kind, site in spec:
         T = kin.pose(q, site)
-        out.append(PoseGoal.from_matrix(site, T) if kind == "pose" else PositionGoal(site, tuple(T[:3, 3])))
+        out.append(
+            PoseGoal.from_matrix(site, T) if kind == "pose" else PositionGoal(site, tuple(T[:3, 3]))
+        )
     return out
 
 
 PROBLEMS = {
     "chain-7 pose": ("chain-7", (("pose", "tip"),)),
-    "humanoid 5 goals": ("humanoid", (("pose", "left_hand"), ("pose", "right_hand"), ("pose", "left_foot"),
-                                      ("pose", "right_foot"), ("position", "head_top"))),
+    "humanoid 5 goals": (
+        "humanoid",
+        (
+            ("pose", "left_hand"),
+            ("pose", "right_hand"),
+            ("pose", "left_foot"),
+            ("pose", "right_foot"),
+            ("position", "head_top"),
+        ),
+    ),
 }
 
 
@@ -97,9 +107,16 @@ def interleaved(cands: dict, repeat: int, target: float) -> dict:
             c1, t1 = time.process_time(), time.perf_counter()
             cpu[name].append((c1 - c0) / n)
             wall[name].append((t1 - t0) / n)
-    return {k: {"median_s": statistics.median(cpu[k]), "min_s": min(cpu[k]),
-                "wall_median_s": statistics.median(wall[k]), "number": numbers[k], "repeat": repeat}
-            for k in cands}
+    return {
+        k: {
+            "median_s": statistics.median(cpu[k]),
+            "min_s": min(cpu[k]),
+            "wall_median_s": statistics.median(wall[k]),
+            "number": numbers[k],
+            "repeat": repeat,
+        }
+        for k in cands
+    }
 
 
 def raw_buffer(fn: ca.Function, args: list[np.ndarray]):
@@ -117,8 +134,14 @@ def raw_buffer(fn: ca.Function, args: list[np.ndarray]):
 def before_buffered_class():
     """``BufferedFunction`` as of :data:`BEFORE_REV` (read from git), or None without git."""
     try:
-        src = subprocess.run(["git", "show", f"{BEFORE_REV}:src/nlpik/casadi_fast.py"], cwd=ROOT,
-                             capture_output=True, text=True, check=True, timeout=20).stdout
+        src = subprocess.run(
+            ["git", "show", f"{BEFORE_REV}:src/nlpik/casadi_fast.py"],
+            cwd=ROOT,
+            capture_output=True,
+            text=True,
+            check=True,
+            timeout=20,
+        ).stdout
     except (OSError, subprocess.SubprocessError):
         return None
     mod = types.ModuleType("casadi_fast_before")
@@ -133,7 +156,9 @@ def measure_eval(name: str, repeat: int, target: float, jit: bool) -> dict:
     x, p = fig.random_q(100), ps[0]
     fn = problem.grad_fn
     ref = [np.asarray(o).ravel() for o in fn(x, p)]
-    cands: dict = {"problem.grad_fn(x, p), DM in/out + .full()": lambda: [o.full() for o in fn(x, p)]}
+    cands: dict = {
+        "problem.grad_fn(x, p), DM in/out + .full()": lambda: [o.full() for o in fn(x, p)]
+    }
     Before = before_buffered_class()
     if Before is not None:
         before = Before(fn)
@@ -152,8 +177,12 @@ def measure_eval(name: str, repeat: int, target: float, jit: bool) -> dict:
     ev, keep = raw_buffer(fn, [x, p])
     cands["raw buffer() eval, arrays bound once (floor)"] = ev
     checks = {"fast": max(float(np.abs(np.ravel(a) - r).max()) for a, r in zip(fast(x, p), ref))}
-    row: dict = {"problem": name, "dof": problem.dof, "n_p": int(problem.p.shape[0]),
-                 "jit": {"attempted": jit}}
+    row: dict = {
+        "problem": name,
+        "dof": problem.dof,
+        "n_p": int(problem.p.shape[0]),
+        "jit": {"attempted": jit},
+    }
     if jit:
         t0 = time.perf_counter()
         try:
@@ -177,9 +206,14 @@ def measure_eval(name: str, repeat: int, target: float, jit: bool) -> dict:
 # ---- (b) per solve -------------------------------------------------------------------------
 def ipopt_options(problem, st: dict) -> dict:
     """The nlpsol options nlpik's ``ipopt`` back end uses for settings ``st``, without the callback."""
-    opts = {"ipopt.print_level": 0, "ipopt.sb": "yes", "print_time": False,
-            "ipopt.max_iter": int(st["max_iter"]), "ipopt.tol": float(st["tol"]),
-            "ipopt.hessian_approximation": "exact"}
+    opts = {
+        "ipopt.print_level": 0,
+        "ipopt.sb": "yes",
+        "print_time": False,
+        "ipopt.max_iter": int(st["max_iter"]),
+        "ipopt.tol": float(st["tol"]),
+        "ipopt.hessian_approximation": "exact",
+    }
     if st["time_limit"] is not None:
         opts["ipopt.max_wall_time"] = float(st["time_limit"])
     return opts
@@ -209,14 +243,23 @@ class Clock:
             base = next(iter(series.values()))
             for k, v in series.items():
                 out.setdefault(k, {})[clock] = {
-                    "median_s": statistics.median(v), "min_s": min(v), "n": len(v),
+                    "median_s": statistics.median(v),
+                    "min_s": min(v),
+                    "n": len(v),
                     "median_pair_ratio": statistics.median(x / y for x, y in zip(v, base)),
-                    "median_pair_diff_s": statistics.median(x - y for x, y in zip(v, base))}
+                    "median_pair_diff_s": statistics.median(x - y for x, y in zip(v, base)),
+                }
         return out
 
 
-def compare_solves(problem, ps: list[np.ndarray], backend: str, direct_name: str, direct_run,
-                   settings: dict | None = None) -> dict:
+def compare_solves(
+    problem,
+    ps: list[np.ndarray],
+    backend: str,
+    direct_name: str,
+    direct_run,
+    settings: dict | None = None,
+) -> dict:
     """Time ``direct_run(q0, p) -> (x, count)`` against ``solve(problem, backend, settings)`` with
     history off and on, target by target and round by round (the caller repeats), from the rest pose.
 
@@ -231,7 +274,13 @@ def compare_solves(problem, ps: list[np.ndarray], backend: str, direct_name: str
     clock = Clock(direct_name, *paths.values())
     inner: dict[str, list[float]] = {k: [] for k in paths.values()}
     outside: dict[str, list[float]] = {k: [] for k in paths.values()}
-    agree = {"max_abs_dq": 0.0, "same_counts": True, "successes": 0, "solves": 0, "history_lengths": []}
+    agree = {
+        "max_abs_dq": 0.0,
+        "same_counts": True,
+        "successes": 0,
+        "solves": 0,
+        "history_lengths": [],
+    }
     state = {"rounds": 0}
 
     def one_round():
@@ -239,12 +288,18 @@ def compare_solves(problem, ps: list[np.ndarray], backend: str, direct_name: str
         for p in ps:
             (x, count), _ = clock.time(direct_name, lambda p=p: direct_run(q0, p))
             for h, key in paths.items():
-                r, wall = clock.time(key, lambda h=h, p=p: solve(problem, backend, {**settings, "history": h},
-                                                                 q0=q0, p=p))
+                r, wall = clock.time(
+                    key,
+                    lambda h=h, p=p: solve(
+                        problem, backend, {**settings, "history": h}, q0=q0, p=p
+                    ),
+                )
                 inner[key].append(r.solve_time)
                 outside[key].append(wall - r.solve_time - r.setup_time)
                 agree["max_abs_dq"] = max(agree["max_abs_dq"], float(np.nanmax(np.abs(r.q - x))))
-                agree["same_counts"] &= (r.iterations if backend.startswith("ipopt") else r.n_f) == count
+                agree["same_counts"] &= (
+                    r.iterations if backend.startswith("ipopt") else r.n_f
+                ) == count
                 if h:
                     agree["history_lengths"].append(len(r.history))
                 else:
@@ -254,11 +309,18 @@ def compare_solves(problem, ps: list[np.ndarray], backend: str, direct_name: str
     def result() -> dict:
         hl = agree.pop("history_lengths")
         agree["median_history_length"] = statistics.median(hl) if hl else 0
-        return {"problem": "", "solver": backend, "targets": len(ps), "rounds": state["rounds"],
-                "per_solve": clock.paired(),
-                "backend_run_median_s": {k: statistics.median(v) for k, v in inner.items()},
-                "outside_backend_median_s": {k: statistics.median(v) for k, v in outside.items()},
-                "settings": settings, "judge_parts": judge_parts(problem, backend, ps[0], q0), "agreement": agree}
+        return {
+            "problem": "",
+            "solver": backend,
+            "targets": len(ps),
+            "rounds": state["rounds"],
+            "per_solve": clock.paired(),
+            "backend_run_median_s": {k: statistics.median(v) for k, v in inner.items()},
+            "outside_backend_median_s": {k: statistics.median(v) for k, v in outside.items()},
+            "settings": settings,
+            "judge_parts": judge_parts(problem, backend, ps[0], q0),
+            "agreement": agree,
+        }
 
     return {"round": one_round, "result": result}
 
@@ -282,10 +344,12 @@ def measure_ipopt(name: str, rounds: int, n_targets: int) -> dict:
 def judge_parts(problem, backend: str, p: np.ndarray, q0: np.ndarray) -> dict:
     """Seconds per call of what ``solve`` does around the back end to judge one result."""
     q = solve(problem, backend, {"history": False}, q0=q0, p=p).q
-    cands = {"problem.goal_errors(q, p)": lambda: problem.goal_errors(q, p),
-             "problem.violations(q, p)": lambda: problem.violations(q, p),
-             "problem.success(q, p)": lambda: problem.success(q, p),
-             "float(problem.f_fn(q, p))": lambda: float(problem.f_fn(q, p))}
+    cands = {
+        "problem.goal_errors(q, p)": lambda: problem.goal_errors(q, p),
+        "problem.violations(q, p)": lambda: problem.violations(q, p),
+        "problem.success(q, p)": lambda: problem.success(q, p),
+        "float(problem.f_fn(q, p))": lambda: float(problem.f_fn(q, p)),
+    }
     return {k: v["median_s"] for k, v in interleaved(cands, 5, 0.02).items()}
 
 
@@ -316,9 +380,13 @@ def direct_nlopt(problem, algorithm: int, st: dict, nlopt_settings: dict):
     opt.set_lower_bounds(problem.lbx)
     opt.set_upper_bounds(problem.ubx)
     opt.set_maxeval(int(nlopt_settings.get("maxeval", st["max_iter"])))
-    for key, setter in (("ftol_rel", opt.set_ftol_rel), ("ftol_abs", opt.set_ftol_abs),
-                        ("xtol_rel", opt.set_xtol_rel), ("xtol_abs", opt.set_xtol_abs),
-                        ("stopval", opt.set_stopval)):
+    for key, setter in (
+        ("ftol_rel", opt.set_ftol_rel),
+        ("ftol_abs", opt.set_ftol_abs),
+        ("xtol_rel", opt.set_xtol_rel),
+        ("xtol_abs", opt.set_xtol_abs),
+        ("stopval", opt.set_stopval),
+    ):
         if nlopt_settings.get(key) is not None:
             setter(float(nlopt_settings[key]))
     if st["time_limit"] is not None:
@@ -344,8 +412,14 @@ def measure_nlopt(name: str, backend: str, rounds: int, n_targets: int) -> dict:
     settings = {"max_iter": 1000}
     st = resolve_settings(cls, {**settings, "history": False})
     algorithm, nlopt_settings = nlopt_mapping(cls, st)
-    cmp = compare_solves(problem, ps, backend, "nlopt direct loop", direct_nlopt(problem, algorithm, st, nlopt_settings),
-                         settings)
+    cmp = compare_solves(
+        problem,
+        ps,
+        backend,
+        "nlopt direct loop",
+        direct_nlopt(problem, algorithm, st, nlopt_settings),
+        settings,
+    )
     for _ in range(rounds):
         cmp["round"]()
     return {**cmp["result"](), "problem": name, "count": "evaluation"}
@@ -358,10 +432,16 @@ def nlopt_mapping(cls, st: dict) -> tuple[int, dict]:
     import nlopt
 
     algorithm = getattr(nlopt, cls.algorithm)
-    maxeval = st["maxeval"] if st.get("maxeval") is not None else int(st["max_iter"]) * int(st.get("evals_per_iter") or 5)
-    return int(algorithm), {"maxeval": maxeval,
-                            "ftol_abs": st["tol"] if st.get("ftol_abs") is None else st["ftol_abs"],
-                            **{k: st.get(k) for k in ("ftol_rel", "xtol_rel", "xtol_abs", "stopval")}}
+    maxeval = (
+        st["maxeval"]
+        if st.get("maxeval") is not None
+        else int(st["max_iter"]) * int(st.get("evals_per_iter") or 5)
+    )
+    return int(algorithm), {
+        "maxeval": maxeval,
+        "ftol_abs": st["tol"] if st.get("ftol_abs") is None else st["ftol_abs"],
+        **{k: st.get(k) for k in ("ftol_rel", "xtol_rel", "xtol_abs", "stopval")},
+    }
 
 
 # ---- machine, report -----------------------------------------------------------------------
@@ -377,7 +457,9 @@ def machine_info() -> dict:
 
     def first_line(cmd: list[str]) -> str:
         try:
-            return subprocess.run(cmd, capture_output=True, text=True, timeout=10, cwd=ROOT, check=False).stdout.splitlines()[0]
+            return subprocess.run(
+                cmd, capture_output=True, text=True, timeout=10, cwd=ROOT, check=False
+            ).stdout.splitlines()[0]
         except (OSError, IndexError, subprocess.SubprocessError):
             return "unknown"
 
@@ -387,8 +469,13 @@ def machine_info() -> dict:
         nlopt_version = nlopt.__version__
     except ImportError:
         nlopt_version = "not installed"
-    dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"], capture_output=True,
-                           text=True, cwd=ROOT, check=False).stdout.strip()
+    dirty = subprocess.run(
+        ["git", "status", "--porcelain", "--untracked-files=no"],
+        capture_output=True,
+        text=True,
+        cwd=ROOT,
+        check=False,
+    ).stdout.strip()
     return {
         "date_utc": dt.datetime.now(dt.UTC).strftime("%Y-%m-%d %H:%M:%S"),
         "python": platform.python_version(),
@@ -398,7 +485,9 @@ def machine_info() -> dict:
         "platform": platform.platform(),
         "cpu_model": model,
         "nproc": os.cpu_count(),
-        "cpus_available": len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count(),
+        "cpus_available": len(os.sched_getaffinity(0))
+        if hasattr(os, "sched_getaffinity")
+        else os.cpu_count(),
         "jit_compiler": first_line(["cc", "--version"]),
         "nlpik_commit": first_line(["git", "rev-parse", "HEAD"]),
         "worktree": "modified tracked files" if dirty else "clean",
@@ -415,82 +504,153 @@ def ms(s: float) -> str:
 
 def to_markdown(doc: dict) -> str:
     m = doc["machine"]
-    out = ["# Framework overhead", "",
-           (f"Produced by `python experiments/overhead/run.py{doc['argv']}` at nlpik {m['nlpik_commit'][:12]} "
-           f"(work tree {m['worktree']}). All numbers below come from this one run."), "",
-           "| machine | |", "|---|---|"]
-    for k in ("date_utc", "python", "casadi", "nlopt", "numpy", "platform", "cpu_model", "nproc", "cpus_available",
-              "jit_compiler", "nlpik_commit"):
+    out = [
+        "# Framework overhead",
+        "",
+        (
+            f"Produced by `python experiments/overhead/run.py{doc['argv']}` at nlpik {m['nlpik_commit'][:12]} "
+            f"(work tree {m['worktree']}). All numbers below come from this one run."
+        ),
+        "",
+        "| machine | |",
+        "|---|---|",
+    ]
+    for k in (
+        "date_utc",
+        "python",
+        "casadi",
+        "nlopt",
+        "numpy",
+        "platform",
+        "cpu_model",
+        "nproc",
+        "cpus_available",
+        "jit_compiler",
+        "nlpik_commit",
+    ):
         out.append(f"| {k} | {m[k]} |")
-    out.append(f"| load average (1 min) before / after | {doc['load_before'][0]:.2f} / {doc['load_after'][0]:.2f} |")
-    out.append(f"| timing | per evaluation: median of {doc['repeat']} interleaved runs of ~{doc['target']} s; "
-               f"total {doc['total_s']:.0f} s |")
-    out += ["", "## (a) Per evaluation of (f, ∇f) = `grad_fn(x, p)`", "",
-            ("µs of process CPU time per call, median and min of the interleaved runs, and the wall-clock "
-            "median; overhead = CPU median − the floor's CPU median."), ""]
+    out.append(
+        f"| load average (1 min) before / after | {doc['load_before'][0]:.2f} / {doc['load_after'][0]:.2f} |"
+    )
+    out.append(
+        f"| timing | per evaluation: median of {doc['repeat']} interleaved runs of ~{doc['target']} s; "
+        f"total {doc['total_s']:.0f} s |"
+    )
+    out += [
+        "",
+        "## (a) Per evaluation of (f, ∇f) = `grad_fn(x, p)`",
+        "",
+        (
+            "µs of process CPU time per call, median and min of the interleaved runs, and the wall-clock "
+            "median; overhead = CPU median − the floor's CPU median."
+        ),
+        "",
+    ]
     for row in doc["eval"]:
         pc = row["per_call"]
         floor = pc["raw buffer() eval, arrays bound once (floor)"]["median_s"]
         jfloor = pc.get("jit=True: raw buffer() eval (floor)", {}).get("median_s")
-        out += [f"### {row['problem']} ({row['dof']} DoF, {row['n_p']} parameters)", "",
-                "| call path | µs per call (CPU) | min | wall | overhead over the floor [µs] | × floor |",
-                "|---|---:|---:|---:|---:|---:|"]
+        out += [
+            f"### {row['problem']} ({row['dof']} DoF, {row['n_p']} parameters)",
+            "",
+            "| call path | µs per call (CPU) | min | wall | overhead over the floor [µs] | × floor |",
+            "|---|---:|---:|---:|---:|---:|",
+        ]
         for k, v in pc.items():
             base = jfloor if k.startswith("jit=True") else floor
-            out.append(f"| {k} | {us(v['median_s'])} | {us(v['min_s'])} | {us(v['wall_median_s'])} | "
-                       f"{us(v['median_s'] - base)} | "
-                       f"{v['median_s'] / base:.2f} |")
+            out.append(
+                f"| {k} | {us(v['median_s'])} | {us(v['min_s'])} | {us(v['wall_median_s'])} | "
+                f"{us(v['median_s'] - base)} | "
+                f"{v['median_s'] / base:.2f} |"
+            )
         j = row["jit"]
         out.append("")
         if j["attempted"]:
-            out.append(f"JIT: build + compile {j['build_and_compile_s']:.2f} s." if j["ok"]
-                       else f"JIT failed: `{j['error']}`")
-        out.append(f"Checks: buffered outputs equal the DM call's within "
-                   f"{max(row['max_abs_diff_vs_dm'].values()):.1e}.")
+            out.append(
+                f"JIT: build + compile {j['build_and_compile_s']:.2f} s."
+                if j["ok"]
+                else f"JIT failed: `{j['error']}`"
+            )
+        out.append(
+            f"Checks: buffered outputs equal the DM call's within "
+            f"{max(row['max_abs_diff_vs_dm'].values()):.1e}."
+        )
         out.append("")
-    out += ["## (b) Per solve", "",
-            ("Time per solve around the call (wall clock and process CPU), median over every (target, round) "
-            "pair; ratios and differences are taken pair by pair against the direct call, then the median."), ""]
+    out += [
+        "## (b) Per solve",
+        "",
+        (
+            "Time per solve around the call (wall clock and process CPU), median over every (target, round) "
+            "pair; ratios and differences are taken pair by pair against the direct call, then the median."
+        ),
+        "",
+    ]
     for row in doc["solve"]:
         if "skipped" in row:
             out += [f"### {row['solver']}: skipped — {row['skipped']}", ""]
             continue
         base = next(iter(row["per_solve"]))
-        extra = ", settings " + ", ".join(f"{k}={v}" for k, v in row["settings"].items()) if row["settings"] else ""
-        out += [(f"### {row['problem']}, {row['solver']} ({row['targets']} targets × {row['rounds']} rounds, "
-                f"start at the rest pose{extra})"), "",
-                (f"| path | wall ms per solve | CPU ms | × {base}, wall | × {base}, CPU | "
-                "overhead per solve, wall [ms] | overhead, CPU [ms] |"),
-                "|---|---:|---:|---:|---:|---:|---:|"]
+        extra = (
+            ", settings " + ", ".join(f"{k}={v}" for k, v in row["settings"].items())
+            if row["settings"]
+            else ""
+        )
+        out += [
+            (
+                f"### {row['problem']}, {row['solver']} ({row['targets']} targets × {row['rounds']} rounds, "
+                f"start at the rest pose{extra})"
+            ),
+            "",
+            (
+                f"| path | wall ms per solve | CPU ms | × {base}, wall | × {base}, CPU | "
+                "overhead per solve, wall [ms] | overhead, CPU [ms] |"
+            ),
+            "|---|---:|---:|---:|---:|---:|---:|",
+        ]
         for k, v in row["per_solve"].items():
             w, c = v["wall"], v["cpu"]
-            out.append(f"| {k} | {ms(w['median_s'])} | {ms(c['median_s'])} | {w['median_pair_ratio']:.3f} | "
-                       f"{c['median_pair_ratio']:.3f} | {ms(w['median_pair_diff_s'])} | {ms(c['median_pair_diff_s'])} |")
+            out.append(
+                f"| {k} | {ms(w['median_s'])} | {ms(c['median_s'])} | {w['median_pair_ratio']:.3f} | "
+                f"{c['median_pair_ratio']:.3f} | {ms(w['median_pair_diff_s'])} | {ms(c['median_pair_diff_s'])} |"
+            )
         a = row["agreement"]
         b, o = row["backend_run_median_s"], row["outside_backend_median_s"]
         off, on = "nlpik solve, history off", "nlpik solve, history on"
         out.append("")
-        out.append(f"Inside `solve` (wall), the back end's run took {ms(b[off])} ms with history off and "
-                   f"{ms(b[on])} ms with history on (median); outside it — setting validation, cache lookup, "
-                   f"judging the result on recomputed FK, and with history on building the History from "
-                   f"{a['median_history_length']:g} recorded iterates (median) — {ms(o[off])} ms and {ms(o[on])} ms.")
-        out.append("Judging one result, per call: " + "; ".join(
-            f"`{k}` {us(v)} µs" for k, v in row["judge_parts"].items()) + ".")
-        out.append(f"Agreement: max |Δq| against the direct call {a['max_abs_dq']:.1e}; same {row['count']} "
-                   f"counts in every solve: {a['same_counts']}; {a['successes']} of {a['solves']} solves succeeded.")
+        out.append(
+            f"Inside `solve` (wall), the back end's run took {ms(b[off])} ms with history off and "
+            f"{ms(b[on])} ms with history on (median); outside it — setting validation, cache lookup, "
+            f"judging the result on recomputed FK, and with history on building the History from "
+            f"{a['median_history_length']:g} recorded iterates (median) — {ms(o[off])} ms and {ms(o[on])} ms."
+        )
+        out.append(
+            "Judging one result, per call: "
+            + "; ".join(f"`{k}` {us(v)} µs" for k, v in row["judge_parts"].items())
+            + "."
+        )
+        out.append(
+            f"Agreement: max |Δq| against the direct call {a['max_abs_dq']:.1e}; same {row['count']} "
+            f"counts in every solve: {a['same_counts']}; {a['successes']} of {a['solves']} solves succeeded."
+        )
         out.append("")
     return "\n".join(out)
 
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--repeat", type=int, default=9, help="interleaved timing runs per evaluation path")
+    ap.add_argument(
+        "--repeat", type=int, default=9, help="interleaved timing runs per evaluation path"
+    )
     ap.add_argument("--target", type=float, default=0.1, help="seconds per timing run")
-    ap.add_argument("--rounds", type=int, default=6, help="rounds over the targets per solve comparison")
+    ap.add_argument(
+        "--rounds", type=int, default=6, help="rounds over the targets per solve comparison"
+    )
     ap.add_argument("--targets", type=int, default=5, help="random reachable targets per problem")
     ap.add_argument("--no-jit", action="store_true", help="skip the JIT-compiled evaluation")
     ap.add_argument("--quick", action="store_true", help="smoke run: short timings, 2 rounds")
-    ap.add_argument("--out", type=Path, default=ROOT / "reports" / "overhead", help="output directory")
+    ap.add_argument(
+        "--out", type=Path, default=ROOT / "reports" / "overhead", help="output directory"
+    )
     args = ap.parse_args(argv)
     if args.quick:
         args.repeat, args.target, args.rounds, args.targets = 3, 0.02, 2, 2
@@ -507,15 +667,28 @@ def main(argv: list[str] | None = None) -> int:
     backend = nlopt_backend()
     for name in PROBLEMS:
         if backend is None:
-            solves.append({"solver": "NLopt back end", "skipped": f"none of {NLOPT_BACKENDS} is registered and "
-                                                                   "available at this commit"})
+            solves.append(
+                {
+                    "solver": "NLopt back end",
+                    "skipped": f"none of {NLOPT_BACKENDS} is registered and "
+                    "available at this commit",
+                }
+            )
             break
         print(f"per solve: {name}, {backend} ...", file=sys.stderr, flush=True)
         solves.append(measure_nlopt(name, backend, args.rounds, args.targets))
     shown = " ".join(argv if argv is not None else sys.argv[1:])
-    doc = {"machine": machine_info(), "load_before": load_before, "load_after": os.getloadavg(),
-           "repeat": args.repeat, "target": args.target, "total_s": time.perf_counter() - t_start,
-           "argv": f" {shown}" if shown else "", "eval": evals, "solve": solves}
+    doc = {
+        "machine": machine_info(),
+        "load_before": load_before,
+        "load_after": os.getloadavg(),
+        "repeat": args.repeat,
+        "target": args.target,
+        "total_s": time.perf_counter() - t_start,
+        "argv": f" {shown}" if shown else "",
+        "eval": evals,
+        "solve": solves,
+    }
     md = to_markdown(doc)
     args.out.mkdir(parents=True, exist_ok=True)
     (args.out / "results.json").write_text(json.dumps(doc, indent=2, default=float) + "\n")

@@ -65,8 +65,12 @@ class Model:
             self.mm = mujoco.MjModel.from_xml_string(self.urdf)
             self.md = mujoco.MjData(self.mm)
             obj = mujoco.mjtObj
-            self.adr = np.array([self.mm.jnt_qposadr[mujoco.mj_name2id(self.mm, obj.mjOBJ_JOINT, n)]
-                                 for n in self.joint_names])
+            self.adr = np.array(
+                [
+                    self.mm.jnt_qposadr[mujoco.mj_name2id(self.mm, obj.mjOBJ_JOINT, n)]
+                    for n in self.joint_names
+                ]
+            )
             self.bids = [mujoco.mj_name2id(self.mm, obj.mjOBJ_BODY, f) for f in self.frames]
         self.lo, self.hi = self.figure.lower, self.figure.upper
         self.start = np.where(

@@ -60,16 +60,18 @@ def pose(t: float) -> dict[str, tuple[float, ...]]:
         hip = -5.0 - 22.0 * ls
         knee = 8.0 + 27.0 * max(0.0, lc) ** 2  # flexed in swing, as the thigh comes through
         ankle = -4.0 + 8.0 * ls
-        out.update({
-            f"{side}UpLeg": (sign * 2.0, hip, sign * 3.0 * ls),
-            f"{side}Leg": (0.0, knee, 0.0),
-            f"{side}Foot": (0.0, ankle, 0.0),
-            f"{side}Toe": (0.0, 10.0 * max(0.0, -lc), 0.0),
-            f"{side}Shoulder": (sign * 2.0 * ls, 0.0, 0.0),
-            f"{side}Arm": (sign * 6.0, 16.0 * ls, 0.0),
-            f"{side}ForeArm": (0.0, -18.0 - 8.0 * max(0.0, -ls), 0.0),
-            f"{side}Hand": (sign * 3.0, -5.0, 0.0),
-        })
+        out.update(
+            {
+                f"{side}UpLeg": (sign * 2.0, hip, sign * 3.0 * ls),
+                f"{side}Leg": (0.0, knee, 0.0),
+                f"{side}Foot": (0.0, ankle, 0.0),
+                f"{side}Toe": (0.0, 10.0 * max(0.0, -lc), 0.0),
+                f"{side}Shoulder": (sign * 2.0 * ls, 0.0, 0.0),
+                f"{side}Arm": (sign * 6.0, 16.0 * ls, 0.0),
+                f"{side}ForeArm": (0.0, -18.0 - 8.0 * max(0.0, -ls), 0.0),
+                f"{side}Hand": (sign * 3.0, -5.0, 0.0),
+            }
+        )
     return out
 
 
@@ -85,12 +87,20 @@ def bvh_text() -> str:
         lines.append(f"{pad}{'ROOT' if parent is None else 'JOINT'} {name}")
         lines.append(pad + "{")
         lines.append(f"{pad}  OFFSET {offset[0]:.4f} {offset[1]:.4f} {offset[2]:.4f}")
-        lines.append(f"{pad}  CHANNELS {'6 ' + ROOT_CHANNELS if parent is None else '3 ' + JOINT_CHANNELS}")
+        lines.append(
+            f"{pad}  CHANNELS {'6 ' + ROOT_CHANNELS if parent is None else '3 ' + JOINT_CHANNELS}"
+        )
         for child in children.get(name, []):
             emit(child, depth + 1)
         if end is not None:
-            lines.extend([f"{pad}  End Site", f"{pad}  {{", f"{pad}    OFFSET {end[0]:.4f} {end[1]:.4f} {end[2]:.4f}",
-                          f"{pad}  }}"])
+            lines.extend(
+                [
+                    f"{pad}  End Site",
+                    f"{pad}  {{",
+                    f"{pad}    OFFSET {end[0]:.4f} {end[1]:.4f} {end[2]:.4f}",
+                    f"{pad}  }}",
+                ]
+            )
         lines.append(pad + "}")
 
     emit(children[None][0], 0)

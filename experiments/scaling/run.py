@@ -42,7 +42,11 @@ ROOT = HERE.parents[1]
 SETUP_FLOOR = 1e-3
 RUNS = (
     ("experiments/scaling/config.toml", "runs/scaling", "reports/scaling"),
-    ("experiments/scaling/exact_hessian.toml", "runs/scaling-exact-hessian", "reports/scaling/exact-hessian"),
+    (
+        "experiments/scaling/exact_hessian.toml",
+        "runs/scaling-exact-hessian",
+        "reports/scaling/exact-hessian",
+    ),
     ("experiments/scaling/position.toml", "runs/scaling-position", "reports/scaling/position"),
 )
 
@@ -51,75 +55,125 @@ def per_dof(res: pd.DataFrame) -> pd.DataFrame:
     """One row per (solver_label, dof): medians of the successful solves (as the fits use), solves,
     successes, setup and build [s]."""
     ok = res["success"].astype(bool)
-    r = res.assign(per_iter=(res["solve_time"] / res["iterations"].where(res["iterations"] > 0)).where(ok),
-                   t_ok=res["solve_time"].where(ok))
+    r = res.assign(
+        per_iter=(res["solve_time"] / res["iterations"].where(res["iterations"] > 0)).where(ok),
+        t_ok=res["solve_time"].where(ok),
+    )
     g = r.groupby(["solver_label", "dof"])
-    return pd.DataFrame({
-        "solves": g.size(), "successes": g["success"].sum(), "median_solve_s": g["t_ok"].median(),
-        "median_per_iter_s": g["per_iter"].median(), "median_iterations": g["iterations"].median(),
-        "setup_s": g["setup_time"].sum(),  # a back end is prepared once per problem: the sum is that once
-        "build_s": r.groupby("dof")["build_time"].sum().reindex(g.size().index.get_level_values("dof")).to_numpy(),
-    }).reset_index()
+    return pd.DataFrame(
+        {
+            "solves": g.size(),
+            "successes": g["success"].sum(),
+            "median_solve_s": g["t_ok"].median(),
+            "median_per_iter_s": g["per_iter"].median(),
+            "median_iterations": g["iterations"].median(),
+            "setup_s": g[
+                "setup_time"
+            ].sum(),  # a back end is prepared once per problem: the sum is that once
+            "build_s": r.groupby("dof")["build_time"]
+            .sum()
+            .reindex(g.size().index.get_level_values("dof"))
+            .to_numpy(),
+        }
+    ).reset_index()
 
 
 def summary(runs: list[tuple[str, pd.DataFrame, dict]]) -> str:
-    lines = ["# Scaling with DoF — summary of the three runs", "",
-             ("Written by `experiments/scaling/run.py` from `runs/scaling*/results.parquet`. Times are wall "
-             "clock [s] on a machine shared with other sessions (load average at each run's start below). "
-             "`setup` is preparing the back end for the figure (IPOPT/fatrop: building the CasADi derivative "
-             "functions, with the exact Hessian, and the nlpsol; charged to the first solve of each problem), "
-             "`build` is building the NLP of the figure × goal set (symbols and functions, once per problem); "
-             "neither is in the solve times. Slopes k are least-squares fits of log(median) = k log(dof) + c "
-             "over the DoF values, as in the reports' scaling plots; the medians are of the successful solves "
-             "(failures are left out: their times say when a back end stopped, not how its cost grows); a "
-             "setup slope is – where the setup stays below 1 ms."), ""]
+    lines = [
+        "# Scaling with DoF — summary of the three runs",
+        "",
+        (
+            "Written by `experiments/scaling/run.py` from `runs/scaling*/results.parquet`. Times are wall "
+            "clock [s] on a machine shared with other sessions (load average at each run's start below). "
+            "`setup` is preparing the back end for the figure (IPOPT/fatrop: building the CasADi derivative "
+            "functions, with the exact Hessian, and the nlpsol; charged to the first solve of each problem), "
+            "`build` is building the NLP of the figure × goal set (symbols and functions, once per problem); "
+            "neither is in the solve times. Slopes k are least-squares fits of log(median) = k log(dof) + c "
+            "over the DoF values, as in the reports' scaling plots; the medians are of the successful solves "
+            "(failures are left out: their times say when a back end stopped, not how its cost grows); a "
+            "setup slope is – where the setup stays below 1 ms."
+        ),
+        "",
+    ]
     for name, res, meta in runs:
         load = meta.get("machine", {}).get("loadavg")
-        lines += [f"## {name}", "", (f"{len(res)} solves, wall time {meta.get('wall_time', float('nan')):.0f} s, "
-                  f"load average at start {load}."), ""]
+        lines += [
+            f"## {name}",
+            "",
+            (
+                f"{len(res)} solves, wall time {meta.get('wall_time', float('nan')):.0f} s, "
+                f"load average at start {load}."
+            ),
+            "",
+        ]
         t = per_dof(res)
-        lines += [("| solver | DoF | solves | successes | median solve [s] | median per iteration [s] | "
-                  "median iterations | setup [s] | build [s] |"), "|---|---:|---:|---:|---:|---:|---:|---:|---:|"]
+        lines += [
+            (
+                "| solver | DoF | solves | successes | median solve [s] | median per iteration [s] | "
+                "median iterations | setup [s] | build [s] |"
+            ),
+            "|---|---:|---:|---:|---:|---:|---:|---:|---:|",
+        ]
         for r in t.itertuples():
-            lines.append(f"| {r.solver_label} | {r.dof} | {r.solves} | {int(r.successes)} | {r.median_solve_s:.3g} | "
-                         f"{r.median_per_iter_s:.3g} | {r.median_iterations:.0f} | {r.setup_s:.3g} | {r.build_s:.3g} |")
+            lines.append(
+                f"| {r.solver_label} | {r.dof} | {r.solves} | {int(r.successes)} | {r.median_solve_s:.3g} | "
+                f"{r.median_per_iter_s:.3g} | {r.median_iterations:.0f} | {r.setup_s:.3g} | {r.build_s:.3g} |"
+            )
         # one family here (chains of one goal set): key the fits by solver label
         slopes = {lab: v for (lab, _), v in scaling_slopes(res).items()}
         per_it = {lab: v for (lab, _), v in scaling_slopes(res, per_iteration=True).items()}
         setup = {lab: g for lab, g in t[t.setup_s > 0].groupby("solver_label")}
         top = sorted(t["dof"].unique())[-2:]
-        lines += ["", (f"Slopes: the fit over every DoF value (as in the plot), and the local slope between the two "
-                  f"largest ({top[0]} and {top[1]} DoF), which shows the asymptotic cost better where a fixed "
-                  f"per-solve or per-iteration overhead flattens the small sizes."), "",
-                  ("| solver | time per solve | time per iteration | setup | "
-                  f"per solve, {top[0]}→{top[1]} | per iteration, {top[0]}→{top[1]} | setup, {top[0]}→{top[1]} |"),
-                  "|---|---:|---:|---:|---:|---:|---:|"]
+        lines += [
+            "",
+            (
+                f"Slopes: the fit over every DoF value (as in the plot), and the local slope between the two "
+                f"largest ({top[0]} and {top[1]} DoF), which shows the asymptotic cost better where a fixed "
+                f"per-solve or per-iteration overhead flattens the small sizes."
+            ),
+            "",
+            (
+                "| solver | time per solve | time per iteration | setup | "
+                f"per solve, {top[0]}→{top[1]} | per iteration, {top[0]}→{top[1]} | setup, {top[0]}→{top[1]} |"
+            ),
+            "|---|---:|---:|---:|---:|---:|---:|",
+        ]
         for lab in sorted(slopes):
             s = setup.get(lab)
             timed = s is not None and s["dof"].nunique() >= 2 and s["setup_s"].max() >= SETUP_FLOOR
             ks = fit_power_law(s["dof"], s["setup_s"])[0] if timed else float("nan")
             loc = t[(t.solver_label == lab) & t.dof.isin(top)].set_index("dof")
-            local = [float(np.log(loc.loc[top[1], c] / loc.loc[top[0], c]) / np.log(top[1] / top[0]))
-                     if len(loc) == 2 and loc[c].gt(0).all() else float("nan")
-                     for c in ("median_solve_s", "median_per_iter_s", "setup_s")]
+            local = [
+                float(np.log(loc.loc[top[1], c] / loc.loc[top[0], c]) / np.log(top[1] / top[0]))
+                if len(loc) == 2 and loc[c].gt(0).all()
+                else float("nan")
+                for c in ("median_solve_s", "median_per_iter_s", "setup_s")
+            ]
             if not timed:
                 local[2] = float("nan")
             cells = [slopes[lab][0], per_it.get(lab, (float("nan"),))[0], ks, *local]
-            lines.append(f"| {lab} | " + " | ".join("–" if np.isnan(v) else f"{v:.2f}" for v in cells) + " |")
+            lines.append(
+                f"| {lab} | " + " | ".join("–" if np.isnan(v) else f"{v:.2f}" for v in cells) + " |"
+            )
         lines.append("")
     return "\n".join(lines)
 
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--report-only", action="store_true", help="write the reports from the existing runs")
+    ap.add_argument(
+        "--report-only", action="store_true", help="write the reports from the existing runs"
+    )
     args = ap.parse_args(argv)
     done = []
     for config, out, report in RUNS:
         if not args.report_only:
             t0 = time.perf_counter()
             res = run_experiment(load_config(ROOT / config), ROOT / out)
-            print(f"{config}: {res.n_run} cases in {time.perf_counter() - t0:.0f} s -> {out}", flush=True)
+            print(
+                f"{config}: {res.n_run} cases in {time.perf_counter() - t0:.0f} s -> {out}",
+                flush=True,
+            )
         write_report(ROOT / out, ROOT / report)
         data = load_run(ROOT / out)
         done.append((data.name, data.results, data.meta))

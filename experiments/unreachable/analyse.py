@@ -63,12 +63,21 @@ def lower_bounds(run_dir: Path) -> pd.DataFrame:
             lb = 0.0
             for g in soft:
                 base, r = reach(figure, g.site)
-                lb += g.weight * max(0.0, float(np.linalg.norm(np.asarray(g.target) - base)) - r) ** 2
+                lb += (
+                    g.weight * max(0.0, float(np.linalg.norm(np.asarray(g.target) - base)) - r) ** 2
+                )
         elif spec.goal_set.generator == "conflict":
-            lb = sum(a.weight * b.weight / (a.weight + b.weight) * float(np.sum((np.subtract(a.target, b.target)) ** 2))
-                     for a, b in zip(soft[0::2], soft[1::2]))
+            lb = sum(
+                a.weight
+                * b.weight
+                / (a.weight + b.weight)
+                * float(np.sum((np.subtract(a.target, b.target)) ** 2))
+                for a, b in zip(soft[0::2], soft[1::2])
+            )
         else:
-            raise SystemExit(f"{key}: generator {spec.goal_set.generator!r} is neither 'beyond' nor 'conflict'")
+            raise SystemExit(
+                f"{key}: generator {spec.goal_set.generator!r} is neither 'beyond' nor 'conflict'"
+            )
         rows.append({"figure": key[0], "goal_set": key[1], "target": key[2], "lower_bound": lb})
     return pd.DataFrame(rows)
 
@@ -98,17 +107,36 @@ def plot(rel: pd.DataFrame, path: Path) -> None:
     figs = figure_order(rel)
     problems = sorted(rel["problem"].unique(), key=lambda p: (figs.index(p.split(" / ")[0]), p))
     labels = sorted(rel["solver_label"].unique())
-    med = rel.pivot_table(index="solver_label", columns="problem", values="rel", aggfunc="median").reindex(
-        index=labels, columns=problems)
-    tim = rel.pivot_table(index="solver_label", columns="problem", values="solve_time", aggfunc="median").reindex(
-        index=labels, columns=problems)
-    fig = Figure(figsize=(4.0 + 2.2 * len(problems), 1.4 + 0.26 * len(labels)), layout="constrained")
+    med = rel.pivot_table(
+        index="solver_label", columns="problem", values="rel", aggfunc="median"
+    ).reindex(index=labels, columns=problems)
+    tim = rel.pivot_table(
+        index="solver_label", columns="problem", values="solve_time", aggfunc="median"
+    ).reindex(index=labels, columns=problems)
+    fig = Figure(
+        figsize=(4.0 + 2.2 * len(problems), 1.4 + 0.26 * len(labels)), layout="constrained"
+    )
     axes = fig.subplots(1, 2, sharey=True)
-    panels = [(axes[0], np.maximum(med.to_numpy(float), FLOOR), "f / f_best − 1 (median) [-]", "viridis",
-               LogNorm(FLOOR, max(10.0, np.nanmax(med.to_numpy(float)))), lambda v: "best" if v <= FLOOR else f"{v:.1g}"),
-              (axes[1], tim.to_numpy(float), "solve time (median) [s]", "magma_r",
-               LogNorm(max(1e-4, np.nanmin(tim.to_numpy(float))), max(2.0, np.nanmax(tim.to_numpy(float)))),
-               lambda v: f"{v:.2g}")]
+    panels = [
+        (
+            axes[0],
+            np.maximum(med.to_numpy(float), FLOOR),
+            "f / f_best − 1 (median) [-]",
+            "viridis",
+            LogNorm(FLOOR, max(10.0, np.nanmax(med.to_numpy(float)))),
+            lambda v: "best" if v <= FLOOR else f"{v:.1g}",
+        ),
+        (
+            axes[1],
+            tim.to_numpy(float),
+            "solve time (median) [s]",
+            "magma_r",
+            LogNorm(
+                max(1e-4, np.nanmin(tim.to_numpy(float))), max(2.0, np.nanmax(tim.to_numpy(float)))
+            ),
+            lambda v: f"{v:.2g}",
+        ),
+    ]
     for ax, data, title, cmap, norm, text in panels:
         im = ax.imshow(data, cmap=cmap, norm=norm, aspect="auto")
         for i in range(data.shape[0]):
@@ -116,8 +144,15 @@ def plot(rel: pd.DataFrame, path: Path) -> None:
                 if np.isfinite(data[i, j]):
                     shade = norm(data[i, j])
                     dark = shade < 0.5 if cmap == "viridis" else shade > 0.5
-                    ax.text(j, i, text(data[i, j]), ha="center", va="center", fontsize=6,
-                            color="white" if dark else "black")
+                    ax.text(
+                        j,
+                        i,
+                        text(data[i, j]),
+                        ha="center",
+                        va="center",
+                        fontsize=6,
+                        color="white" if dark else "black",
+                    )
         ax.set_xticks(range(len(problems)), problems, rotation=30, ha="right", fontsize=7)
         ax.set_yticks(range(len(labels)), labels, fontsize=7)
         ax.set_xlabel("figure / goal set")
@@ -130,67 +165,108 @@ def plot(rel: pd.DataFrame, path: Path) -> None:
 
 def tables(rel: pd.DataFrame, lb: pd.DataFrame, meta: dict) -> str:
     g = rel.groupby("solver_label")
-    per = pd.DataFrame({
-        "solves": g.size(),
-        "median_rel": g["rel"].median(),
-        "q3_rel": g["rel"].quantile(0.75),
-        "within_1pct": g["rel"].apply(lambda s: float((s <= 0.01).mean())),
-        "median_d_err": g["d_err"].median(),
-        "q3_d_err": g["d_err"].quantile(0.75),
-        "median_time": g["solve_time"].median(),
-        "max_time": g["solve_time"].max(),
-        "median_iter": g["iterations"].median(),
-    })
-    status = rel.pivot_table(index="solver_label", columns="status", values="case_id", aggfunc="count", fill_value=0)
+    per = pd.DataFrame(
+        {
+            "solves": g.size(),
+            "median_rel": g["rel"].median(),
+            "q3_rel": g["rel"].quantile(0.75),
+            "within_1pct": g["rel"].apply(lambda s: float((s <= 0.01).mean())),
+            "median_d_err": g["d_err"].median(),
+            "q3_d_err": g["d_err"].quantile(0.75),
+            "median_time": g["solve_time"].median(),
+            "max_time": g["solve_time"].max(),
+            "median_iter": g["iterations"].median(),
+        }
+    )
+    status = rel.pivot_table(
+        index="solver_label", columns="status", values="case_id", aggfunc="count", fill_value=0
+    )
     per = per.join(status).sort_values(["median_rel", "median_time"])
     cols = list(status.columns)
     load = meta.get("machine", {}).get("loadavg")
-    out = ["# Unreachable and conflicting goals — objective against the best, time to stop", "",
-           (f"Written by `experiments/unreachable/analyse.py` from `results.parquet` and `run.json` beside it "
-           f"(the data of the report in README.md: {len(rel)} solves, produced by `{meta.get('command')}` at "
-           f"commit `{str(meta.get('git_commit'))[:12]}`; load average at the start "
-           f"{load} on a {meta.get('machine', {}).get('nproc')}-core machine shared with other sessions)."), "",
-           ("f_best is the least final objective any back end reached on the same target (over both starts); "
-           "rel = f / f_best − 1 (0: the best; 1: twice the best); Δerr_position is the largest position error "
-           "over the goals minus the least any back end reached on the same target. A success is impossible by "
-           "construction, so "
-           "every solve ends in a failure status; `max_iter` and `time_limit` are back ends that did not "
-           "detect that they had stopped making progress."), "",
-           "## Per back end, over all problem sets", "",
-           "| solver | solves | median rel | 3rd quartile rel | within 1 % of best | median Δerr_position [mm] | "
-           "3rd quartile Δerr_position [mm] | median time [s] | "
-           "max time [s] | median iterations | " + " | ".join(cols) + " |",
-           "|---|" + "---:|" * (9 + len(cols))]
+    out = [
+        "# Unreachable and conflicting goals — objective against the best, time to stop",
+        "",
+        (
+            f"Written by `experiments/unreachable/analyse.py` from `results.parquet` and `run.json` beside it "
+            f"(the data of the report in README.md: {len(rel)} solves, produced by `{meta.get('command')}` at "
+            f"commit `{str(meta.get('git_commit'))[:12]}`; load average at the start "
+            f"{load} on a {meta.get('machine', {}).get('nproc')}-core machine shared with other sessions)."
+        ),
+        "",
+        (
+            "f_best is the least final objective any back end reached on the same target (over both starts); "
+            "rel = f / f_best − 1 (0: the best; 1: twice the best); Δerr_position is the largest position error "
+            "over the goals minus the least any back end reached on the same target. A success is impossible by "
+            "construction, so "
+            "every solve ends in a failure status; `max_iter` and `time_limit` are back ends that did not "
+            "detect that they had stopped making progress."
+        ),
+        "",
+        "## Per back end, over all problem sets",
+        "",
+        "| solver | solves | median rel | 3rd quartile rel | within 1 % of best | median Δerr_position [mm] | "
+        "3rd quartile Δerr_position [mm] | median time [s] | "
+        "max time [s] | median iterations | " + " | ".join(cols) + " |",
+        "|---|" + "---:|" * (9 + len(cols)),
+    ]
     for lab, r in per.iterrows():
-        out.append(f"| {lab} | {int(r.solves)} | {r.median_rel:.3g} | {r.q3_rel:.3g} | {100 * r.within_1pct:.0f} % | "
-                   f"{1e3 * r.median_d_err:.3g} | {1e3 * r.q3_d_err:.3g} | {r.median_time:.3g} | {r.max_time:.3g} | {r.median_iter:.0f} | "
-                   + " | ".join(str(int(r[c])) for c in cols) + " |")
+        out.append(
+            f"| {lab} | {int(r.solves)} | {r.median_rel:.3g} | {r.q3_rel:.3g} | {100 * r.within_1pct:.0f} % | "
+            f"{1e3 * r.median_d_err:.3g} | {1e3 * r.q3_d_err:.3g} | {r.median_time:.3g} | {r.max_time:.3g} | {r.median_iter:.0f} | "
+            + " | ".join(str(int(r[c])) for c in cols)
+            + " |"
+        )
     med = rel.pivot_table(index="solver_label", columns="problem", values="rel", aggfunc="median")
     problems = list(med.columns)
-    out += ["", "## Median rel per problem set", "",
-            "| solver | " + " | ".join(problems) + " |", "|---|" + "---:|" * len(problems)]
+    out += [
+        "",
+        "## Median rel per problem set",
+        "",
+        "| solver | " + " | ".join(problems) + " |",
+        "|---|" + "---:|" * len(problems),
+    ]
     for lab in per.index:
         out.append(f"| {lab} | " + " | ".join(f"{med.loc[lab, p]:.2g}" for p in problems) + " |")
-    best = rel.groupby(["figure", "goal_set", "target"])["f_best"].first().reset_index().merge(
-        lb, on=["figure", "goal_set", "target"])
+    best = (
+        rel.groupby(["figure", "goal_set", "target"])["f_best"]
+        .first()
+        .reset_index()
+        .merge(lb, on=["figure", "goal_set", "target"])
+    )
     best["ratio"] = best["f_best"] / best["lower_bound"]
     winners = rel[rel["rel"] <= FLOOR].groupby(["figure", "goal_set"])["solver_label"].nunique()
-    out += ["", "## Best objective against the independent lower bound", "",
-            ("Per figure × goal set over its targets: the best objective reached and the lower bound from the "
+    out += [
+        "",
+        "## Best objective against the independent lower bound",
+        "",
+        (
+            "Per figure × goal set over its targets: the best objective reached and the lower bound from the "
             "goals alone (see the script's docstring); a ratio of 1 means the best back ends found the "
-            "global optimum."), "",
-            ("| figure | goal set | targets | median lower bound | median f_best | f_best / bound (min–max) | "
-            "back ends at the best on some target |"), "|---|---|---:|---:|---:|---|---:|"]
+            "global optimum."
+        ),
+        "",
+        (
+            "| figure | goal set | targets | median lower bound | median f_best | f_best / bound (min–max) | "
+            "back ends at the best on some target |"
+        ),
+        "|---|---|---:|---:|---:|---|---:|",
+    ]
     for (f, gs), b in best.groupby(["figure", "goal_set"], sort=False):
-        out.append(f"| {f} | {gs} | {len(b)} | {b.lower_bound.median():.4g} | {b.f_best.median():.4g} | "
-                   f"{b.ratio.min():.6g}–{b.ratio.max():.6g} | {winners.get((f, gs), 0)} |")
+        out.append(
+            f"| {f} | {gs} | {len(b)} | {b.lower_bound.median():.4g} | {b.f_best.median():.4g} | "
+            f"{b.ratio.min():.6g}–{b.ratio.max():.6g} | {winners.get((f, gs), 0)} |"
+        )
     return "\n".join(out) + "\n"
 
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--run", default=str(ROOT / "reports/unreachable"),
-                    help="run directory, or a report directory with its data (default: the committed report)")
+    ap.add_argument(
+        "--run",
+        default=str(ROOT / "reports/unreachable"),
+        help="run directory, or a report directory with its data (default: the committed report)",
+    )
     ap.add_argument("--out", default=str(ROOT / "reports/unreachable"), help="output directory")
     args = ap.parse_args(argv)
     run, out = Path(args.run), Path(args.out)

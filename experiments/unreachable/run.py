@@ -28,12 +28,21 @@ NLPIK = [sys.executable, "-m", "nlpik"]
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--report-only", action="store_true", help="report and analysis from the existing run")
+    ap.add_argument(
+        "--report-only", action="store_true", help="report and analysis from the existing run"
+    )
     args = ap.parse_args(argv)
     if not args.report_only:
-        subprocess.run([*NLPIK, "run", "experiments/unreachable/config.toml", "--out", "runs/unreachable"],
-                       cwd=ROOT, check=True)
-    subprocess.run([*NLPIK, "report", "runs/unreachable", "--out", "reports/unreachable", "--no-svg"], cwd=ROOT, check=True)
+        subprocess.run(
+            [*NLPIK, "run", "experiments/unreachable/config.toml", "--out", "runs/unreachable"],
+            cwd=ROOT,
+            check=True,
+        )
+    subprocess.run(
+        [*NLPIK, "report", "runs/unreachable", "--out", "reports/unreachable", "--no-svg"],
+        cwd=ROOT,
+        check=True,
+    )
     subprocess.run([sys.executable, str(HERE / "analyse.py")], cwd=ROOT, check=True)
     return 0
 

@@ -64,7 +64,9 @@ class BufferedFunction:
     def __call__(self, *args) -> list[np.ndarray]:
         if len(args) != self._n_in:
             # a missing argument would silently reuse the previous call's input
-            raise TypeError(f"{self.fn.name()} takes {self._n_in} inputs {self.fn.name_in()}; got {len(args)}")
+            raise TypeError(
+                f"{self.fn.name()} takes {self._n_in} inputs {self.fn.name_in()}; got {len(args)}"
+            )
         try:
             for (buf, n), a in zip(self._in_spec, args):
                 if len(a) != n:
@@ -89,12 +91,16 @@ class BufferedFunction:
         fn = self.fn
         sp = fn.sparsity_in(i)
         if not sp.is_dense():
-            raise ValueError(f"input {i} of {fn.name()} is sparse; BufferedFunction needs dense inputs")
+            raise ValueError(
+                f"input {i} of {fn.name()} is sparse; BufferedFunction needs dense inputs"
+            )
         flat = np.ravel(np.asarray(a, dtype=float), order="F")
         buf = self.inputs[i]
         if flat.size != buf.size:
-            raise ValueError(f"input {i} ({fn.name_in(i)!r}) of {fn.name()} takes {buf.size} values "
-                             f"({sp.size1()}×{sp.size2()}); got {flat.size} (shape {np.shape(a)})")
+            raise ValueError(
+                f"input {i} ({fn.name_in(i)!r}) of {fn.name()} takes {buf.size} values "
+                f"({sp.size1()}×{sp.size2()}); got {flat.size} (shape {np.shape(a)})"
+            )
         buf[:] = flat
 
 
@@ -109,4 +115,6 @@ def function_options(jit: bool) -> dict:
 def _jit(fn: ca.Function) -> ca.Function:
     """JIT-compile ``fn`` through the system C compiler."""
     ins = fn.sx_in() if fn.is_a("SXFunction") else fn.mx_in()
-    return ca.Function(fn.name() + "_jit", ins, fn.call(ins), fn.name_in(), fn.name_out(), function_options(True))
+    return ca.Function(
+        fn.name() + "_jit", ins, fn.call(ins), fn.name_in(), fn.name_out(), function_options(True)
+    )

@@ -71,4 +71,6 @@ def closest(name: str, valid: Iterable[str], limit: int = 20) -> str:
 def unknown(what: str, name: str, valid: Iterable[str], limit: int = 20) -> str:
     """``unknown <what> 'name' (did you mean 'x'?); valid <what>s: ...`` (see :func:`closest`)."""
     valid = list(valid)
-    return f"unknown {what} {name!r}{did_you_mean(name, valid)}; valid: {closest(name, valid, limit)}"
+    return (
+        f"unknown {what} {name!r}{did_you_mean(name, valid)}; valid: {closest(name, valid, limit)}"
+    )

@@ -43,14 +43,18 @@ class Measure:
 #: Goal measures, in report order.
 GOAL_MEASURES: tuple[Measure, ...] = (
     Measure("position", "m", 1e-3, "distance of a site's origin from its target point"),
-    Measure("orientation", "rad", 1e-2, "geodesic angle between a site's frame and its target frame"),
+    Measure(
+        "orientation", "rad", 1e-2, "geodesic angle between a site's frame and its target frame"
+    ),
     Measure("aim", "rad", 1e-2, "angle between a site's aim axis and the direction to its target"),
     Measure("distance", "m", 1e-3, "distance of a site from its line, plane or region"),
 )
 
 #: Violations of the limits and constraints, judged against one tolerance.
 CONSTRAINT = Measure(
-    "constraint", "rad, m or row units", 1e-6,
+    "constraint",
+    "rad, m or row units",
+    1e-6,
     "largest violation of a joint limit, linear row or hard-goal row beyond its bounds",
 )
 

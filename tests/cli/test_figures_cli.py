@@ -88,8 +88,20 @@ def test_fk_set_changes_only_the_named_coordinate(capsys):
 
 
 def test_fk_set_applies_after_q_and_takes_a_whole_joint(capsys):
-    doc = run_json(capsys, ["fk", "humanoid", "--set", "left_elbow=-0.5", "--set",
-                            "left_wrist=0.1,0.2", "--json", "--site", "left_hand,right_hand"])
+    doc = run_json(
+        capsys,
+        [
+            "fk",
+            "humanoid",
+            "--set",
+            "left_elbow=-0.5",
+            "--set",
+            "left_wrist=0.1,0.2",
+            "--json",
+            "--site",
+            "left_hand,right_hand",
+        ],
+    )
     names = doc["dof_names"]
     q = dict(zip(names, doc["q"]))
     assert q["left_elbow"] == -0.5 and q["left_wrist[0]"] == 0.1 and q["left_wrist[1]"] == 0.2
@@ -111,18 +123,24 @@ def test_fk_reads_q_from_npy_and_text(capsys, tmp_path):
         np.testing.assert_allclose(doc["sites"]["tip"]["position"], [0, 1, 0], atol=1e-5)
 
 
-@pytest.mark.parametrize("argv, words", [
-    (["fk", "chain-3", "--q", "1,2"], ["2 values", "needs 3"]),
-    (["fk", "chain-3", "--q", "0,nan,0"], ["non-finite", "j1"]),
-    (["fk", "chain-3", "--q", "0,x,0"], ["'x'", "not a number"]),
-    (["fk", "no-such-figure"], ["unknown built-in figure", "humanoid"]),
-    (["fk", "missing.urdf"], ["missing.urdf"]),
-    (["fk", "humanoid", "--set", "elbow=1"], ["no coordinate 'elbow'", "left_elbow", "right_knee"]),
-    (["fk", "chain-3", "--set", "j0"], ["NAME=VALUE"]),
-    (["fk", "chain-3", "--set", "j0=inf"], ["not finite"]),
-    (["fk", "humanoid", "--set", "left_wrist=1"], ["2 coordinate", "1 value"]),
-    (["fk", "chain-3", "--site", "hand"], ["no site 'hand'", "tip"]),
-])
+@pytest.mark.parametrize(
+    "argv, words",
+    [
+        (["fk", "chain-3", "--q", "1,2"], ["2 values", "needs 3"]),
+        (["fk", "chain-3", "--q", "0,nan,0"], ["non-finite", "j1"]),
+        (["fk", "chain-3", "--q", "0,x,0"], ["'x'", "not a number"]),
+        (["fk", "no-such-figure"], ["unknown built-in figure", "humanoid"]),
+        (["fk", "missing.urdf"], ["missing.urdf"]),
+        (
+            ["fk", "humanoid", "--set", "elbow=1"],
+            ["no coordinate 'elbow'", "left_elbow", "right_knee"],
+        ),
+        (["fk", "chain-3", "--set", "j0"], ["NAME=VALUE"]),
+        (["fk", "chain-3", "--set", "j0=inf"], ["not finite"]),
+        (["fk", "humanoid", "--set", "left_wrist=1"], ["2 coordinate", "1 value"]),
+        (["fk", "chain-3", "--site", "hand"], ["no site 'hand'", "tip"]),
+    ],
+)
 def test_fk_bad_input_exits_2_with_one_line_naming_the_problem(capsys, argv, words):
     line = run_error(capsys, argv)
     assert line.startswith("nlpik fk: error:")
@@ -133,7 +151,9 @@ def test_fk_bad_input_exits_2_with_one_line_naming_the_problem(capsys, argv, wor
 def test_fk_bad_q_file_shape_is_an_error(capsys, tmp_path):
     np.save(tmp_path / "q.npy", np.zeros((4, 2)))
     assert "4 rows" in run_error(capsys, ["fk", "chain-2", "--q-file", str(tmp_path / "q.npy")])
-    assert "no such file" in run_error(capsys, ["fk", "chain-2", "--q-file", str(tmp_path / "none.txt")])
+    assert "no such file" in run_error(
+        capsys, ["fk", "chain-2", "--q-file", str(tmp_path / "none.txt")]
+    )
 
 
 def test_demo_writes_a_png_and_prints_end_effectors(capsys, tmp_path):

@@ -69,7 +69,9 @@ def test_solve_position_goal_reaches_a_reachable_target(capsys):
     target, _ = chain3_tip(Q_STAR)
     rc, doc = run(capsys, ["solve", "chain-3", "--goal", f"position:tip:{vec(target)}", "--json"])
     assert rc == 0 and doc["success"] and doc["status"] == "success"
-    assert doc["solver"] == "auto" and doc["raw_status"].startswith("fastpath/")  # the default back end
+    assert doc["solver"] == "auto" and doc["raw_status"].startswith(
+        "fastpath/"
+    )  # the default back end
     assert doc["dof_names"] == ["j0", "j1", "j2"]
     assert doc["goals"][0]["name"] == "position:tip" and doc["goals"][0]["hard"] is False
     assert doc["iterations"] > 0 and doc["solve_time"] > 0 and doc["setup_time"] >= 0
@@ -82,8 +84,18 @@ def test_solve_pose_goal_given_as_quaternion(capsys):
     target, R = chain3_tip(Q_STAR)
     w_last = Rotation.from_matrix(R).as_quat()  # (x, y, z, w)
     quat = np.roll(w_last, 1)  # (w, x, y, z)
-    rc, doc = run(capsys, ["solve", "chain-3", "--goal", f"pose:tip:{vec(target)}:{vec(quat)}",
-                           "--q0", "0.3,-0.5,0.9", "--json"])
+    rc, doc = run(
+        capsys,
+        [
+            "solve",
+            "chain-3",
+            "--goal",
+            f"pose:tip:{vec(target)}:{vec(quat)}",
+            "--q0",
+            "0.3,-0.5,0.9",
+            "--json",
+        ],
+    )
     assert rc == 0 and doc["success"], doc["status"]
     p, Rq = chain3_tip(doc["q"])
     assert np.linalg.norm(p - target) < 1e-3
@@ -94,9 +106,24 @@ def test_solve_pose_goal_given_as_quaternion(capsys):
 
 def test_hard_goal_and_settings_from_the_command_line(capsys):
     target, _ = chain3_tip(Q_STAR)
-    rc, doc = run(capsys, ["solve", "chain-3", "--goal", f"position:tip:{vec(target)}!", "--solver", "ipopt",
-                           "--set", "tol=1e-9",
-                           "--set", "options.mu_strategy=adaptive", "--max-iter", "80", "--json"])
+    rc, doc = run(
+        capsys,
+        [
+            "solve",
+            "chain-3",
+            "--goal",
+            f"position:tip:{vec(target)}!",
+            "--solver",
+            "ipopt",
+            "--set",
+            "tol=1e-9",
+            "--set",
+            "options.mu_strategy=adaptive",
+            "--max-iter",
+            "80",
+            "--json",
+        ],
+    )
     assert rc == 0 and doc["success"]
     assert doc["goals"][0]["hard"] is True
     assert doc["settings"]["max_iter"] == 80 and doc["settings"]["tol"] == 1e-9
@@ -129,7 +156,16 @@ def test_solve_table_shows_joints_status_and_errors(capsys):
     target, _ = chain3_tip(Q_STAR)
     assert main(["solve", "chain-3", "--goal", f"position:tip:{vec(target)}"]) == 0
     out = capsys.readouterr().out
-    for text in ("status success", "j0", "j2", "position:tip", "position [m]", "iterations", "solve", "setup"):
+    for text in (
+        "status success",
+        "j0",
+        "j2",
+        "position:tip",
+        "position [m]",
+        "iterations",
+        "solve",
+        "setup",
+    ):
         assert text in out
 
 
@@ -141,7 +177,15 @@ def test_solvers_json_lists_ipopt_with_its_properties(capsys):
     assert r["available"] is True and r["constraints"] is True and r["family"] == "nlp"
     assert r["goal_kinds"] is None and r["description"]
     for row in rows.values():
-        assert set(row) >= {"name", "family", "description", "constraints", "goal_kinds", "available", "reason"}
+        assert set(row) >= {
+            "name",
+            "family",
+            "description",
+            "constraints",
+            "goal_kinds",
+            "available",
+            "reason",
+        }
 
 
 def test_solvers_table_names_ipopt(capsys):
@@ -150,7 +194,9 @@ def test_solvers_table_names_ipopt(capsys):
 
 
 def test_unknown_solver_lists_the_valid_names(capsys):
-    msg = run_error(capsys, ["solve", "chain-3", "--goal", "position:tip:0.5,0,0", "--solver", "nope"])
+    msg = run_error(
+        capsys, ["solve", "chain-3", "--goal", "position:tip:0.5,0,0", "--solver", "nope"]
+    )
     assert "unknown solver 'nope'" in msg and "'ipopt'" in msg
 
 
@@ -159,24 +205,30 @@ def test_unknown_site_lists_the_valid_sites(capsys):
     assert "no site 'hand'" in msg and "'tip'" in msg and "'base'" in msg
 
 
-@pytest.mark.parametrize("spec, form", [
-    ("posit:tip:0.5,0,0", "pose:SITE:x,y,z:qw,qx,qy,qz"),
-    ("pose:tip:0.5,0,0", "pose:SITE:x,y,z:qw,qx,qy,qz"),
-    ("position:tip:0.5,0", "3 numbers"),
-    ("position:tip:a,b,c", "comma-separated numbers"),
-])
+@pytest.mark.parametrize(
+    "spec, form",
+    [
+        ("posit:tip:0.5,0,0", "pose:SITE:x,y,z:qw,qx,qy,qz"),
+        ("pose:tip:0.5,0,0", "pose:SITE:x,y,z:qw,qx,qy,qz"),
+        ("position:tip:0.5,0", "3 numbers"),
+        ("position:tip:a,b,c", "comma-separated numbers"),
+    ],
+)
 def test_malformed_goal_spec_names_the_valid_forms(capsys, spec, form):
     msg = run_error(capsys, ["solve", "chain-3", "--goal", spec])
     assert form in msg
 
 
-@pytest.mark.parametrize("argv, text", [
-    (["--set", "foo=1"], "unknown setting 'foo'"),
-    (["--set", "max_iter"], "expected KEY=VALUE"),
-    (["--q0", "random"], "random:SEED"),
-    (["--q0", "1,2"], "--q0 has 2 values"),
-    (["--q0", "upright"], "valid forms"),
-])
+@pytest.mark.parametrize(
+    "argv, text",
+    [
+        (["--set", "foo=1"], "unknown setting 'foo'"),
+        (["--set", "max_iter"], "expected KEY=VALUE"),
+        (["--q0", "random"], "random:SEED"),
+        (["--q0", "1,2"], "--q0 has 2 values"),
+        (["--q0", "upright"], "valid forms"),
+    ],
+)
 def test_bad_settings_and_start_points_exit_2(capsys, argv, text):
     msg = run_error(capsys, ["solve", "chain-3", "--goal", "position:tip:0.5,0,0", *argv])
     assert text in msg
@@ -189,7 +241,9 @@ def test_no_goal_is_an_error(capsys):
 def test_setting_values_parse_as_json_or_toml_scalars():
     assert parse_setting_value("1e-8") == 1e-8 and parse_setting_value("50") == 50
     assert parse_setting_value("true") is True and parse_setting_value("null") is None
-    assert parse_setting_value('"exact"') == "exact" and parse_setting_value("adaptive") == "adaptive"
+    assert (
+        parse_setting_value('"exact"') == "exact" and parse_setting_value("adaptive") == "adaptive"
+    )
     assert parse_setting_value("{a = 1}") == {"a": 1} and parse_setting_value("[1, 2]") == [1, 2]
 
 
@@ -203,13 +257,24 @@ def test_hard_goal_with_a_solver_without_constraints_is_refused(capsys):
     row = _registered(lambda r: not r["constraints"])
     if row is None:
         pytest.skip("no registered back end without constraint handling")
-    msg = run_error(capsys, ["solve", "chain-3", "--goal", "position:tip:0.5,0.2,0!", "--solver", row["name"]])
-    assert "takes soft goals and joint limits" in msg and "hard goals ['position:tip']" in msg and "'ipopt'" in msg
+    msg = run_error(
+        capsys, ["solve", "chain-3", "--goal", "position:tip:0.5,0.2,0!", "--solver", row["name"]]
+    )
+    assert (
+        "takes soft goals and joint limits" in msg
+        and "hard goals ['position:tip']" in msg
+        and "'ipopt'" in msg
+    )
 
 
 def test_goal_kind_outside_a_solvers_goal_kinds_is_refused(capsys):
     row = _registered(lambda r: r["goal_kinds"] and "aim" not in r["goal_kinds"])
     if row is None:
         pytest.skip("no registered back end restricted to some goal kinds")
-    msg = run_error(capsys, ["solve", "chain-3", "--goal", "aim:tip:1,1,0", "--solver", row["name"]])
-    assert f"takes goal kinds {', '.join(repr(k) for k in row['goal_kinds'])} only" in msg and "'aim:tip'" in msg
+    msg = run_error(
+        capsys, ["solve", "chain-3", "--goal", "aim:tip:1,1,0", "--solver", row["name"]]
+    )
+    assert (
+        f"takes goal kinds {', '.join(repr(k) for k in row['goal_kinds'])} only" in msg
+        and "'aim:tip'" in msg
+    )

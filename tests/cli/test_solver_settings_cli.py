@@ -28,12 +28,16 @@ def test_solvers_name_prints_each_setting_with_default_and_meaning(capsys):
     assert main(["solvers", "zhao-badler", "--json"]) == 0
     doc = json.loads(capsys.readouterr().out)
     rows = {r["key"]: r for r in doc["settings"]}
-    assert rows["max_iter"]["default"] == 1000 and rows["max_iter"]["origin"] == "common, own default"
+    assert (
+        rows["max_iter"]["default"] == 1000 and rows["max_iter"]["origin"] == "common, own default"
+    )
     assert rows["armijo"]["default"] == 1e-4 and "sufficient-decrease" in rows["armijo"]["meaning"]
     assert rows["tol"]["origin"] == "common"
     assert main(["solvers", "restarts"]) == 0
     text = capsys.readouterr().out
-    assert "inner_settings" in text and "'budget' is accepted as an old name for 'time_limit'" in text
+    assert (
+        "inner_settings" in text and "'budget' is accepted as an old name for 'time_limit'" in text
+    )
 
 
 def test_a_misspelt_solver_name_gets_the_closest(capsys):
@@ -42,9 +46,13 @@ def test_a_misspelt_solver_name_gets_the_closest(capsys):
 
 
 def test_misspelt_setting_names_and_values_get_the_closest():
-    with pytest.raises(SolverError, match="unknown setting 'dampng' \\(did you mean 'damping'\\?\\)"):
+    with pytest.raises(
+        SolverError, match="unknown setting 'dampng' \\(did you mean 'damping'\\?\\)"
+    ):
         resolve_settings(get_solver("dls"), {"dampng": 0.1})
-    with pytest.raises(SolverError, match="unknown hessian 'gauss-newtn' \\(did you mean 'gauss-newton'\\?\\)"):
+    with pytest.raises(
+        SolverError, match="unknown hessian 'gauss-newtn' \\(did you mean 'gauss-newton'\\?\\)"
+    ):
         resolve_settings(get_solver("sqpmethod"), {"hessian": "gauss-newtn"})
 
 

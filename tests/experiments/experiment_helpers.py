@@ -20,10 +20,19 @@ from nlpik.experiments.columns import TIMING_COLUMNS
 from nlpik.solvers.base import Solver
 
 
-def chain3_config(tmp_path: Path, solvers: str | None = None, targets: int = 3, extra: str = "",
-                  experiment: str = "", name: str = "chain3") -> Path:
+def chain3_config(
+    tmp_path: Path,
+    solvers: str | None = None,
+    targets: int = 3,
+    extra: str = "",
+    experiment: str = "",
+    name: str = "chain3",
+) -> Path:
     """A config on chain-3 (pose goal on the tip) written to ``tmp_path/<name>.toml``."""
-    solvers = solvers if solvers is not None else """
+    solvers = (
+        solvers
+        if solvers is not None
+        else """
 [[solvers]]
 name = "ipopt"
 settings = { max_iter = [3, 100] }
@@ -31,6 +40,7 @@ settings = { max_iter = [3, 100] }
 [[solvers]]
 name = "ipopt-lbfgs"
 """
+    )
     text = f"""
 [experiment]
 name = "{name}"

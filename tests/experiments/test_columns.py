@@ -29,7 +29,9 @@ def test_every_measure_and_violation_has_its_column_in_both_tables():
     names = [c.name for c in RESULT_COLUMNS]
     assert [m.column for m in GOAL_MEASURES] == [n for n in names if n.startswith("err_")]
     assert [v.column for v in VIOLATIONS] == [n for n in names if n.startswith("viol_")]
-    assert [m.column for m in GOAL_MEASURES] == [c.name for c in HISTORY_COLUMNS if c.name.startswith("err_")]
+    assert [m.column for m in GOAL_MEASURES] == [
+        c.name for c in HISTORY_COLUMNS if c.name.startswith("err_")
+    ]
     assert set(DEFAULT_TOLERANCES) == {m.name for m in GOAL_MEASURES} | {"constraint"}
 
 
@@ -49,8 +51,13 @@ def test_history_rows_of_a_solve_use_the_history_columns():
 
     from nlpik.solvers import History
 
-    h = History(iteration=np.arange(2), elapsed=np.array([0.0, 1e-3]), objective=np.array([1.0, 0.5]),
-                violation=np.zeros(2), errors={"position": np.array([0.1, 0.05])})
+    h = History(
+        iteration=np.arange(2),
+        elapsed=np.array([0.0, 1e-3]),
+        objective=np.array([1.0, 0.5]),
+        violation=np.zeros(2),
+        errors={"position": np.array([0.1, 0.05])},
+    )
     rows = h.as_rows()
     assert set(rows[0]) <= {c.name for c in HISTORY_COLUMNS}
     assert rows[1]["err_position"] == 0.05

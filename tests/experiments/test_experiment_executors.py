@@ -28,11 +28,16 @@ name = "test-exit"
 
 
 def test_process_pool_marks_raise_hang_and_crash(tmp_path, fake_solvers):
-    cfg = load_config(chain3_config(tmp_path, FAILING, targets=2,
-                                    experiment="timeout_factor = 1.0\ntimeout_margin = 1.0\n"),
-                      ["experiment.time_limit=0.5"])
+    cfg = load_config(
+        chain3_config(
+            tmp_path, FAILING, targets=2, experiment="timeout_factor = 1.0\ntimeout_margin = 1.0\n"
+        ),
+        ["experiment.time_limit=0.5"],
+    )
     t0 = time.perf_counter()
-    res = run_experiment(cfg, tmp_path / "out", executor="process", workers=2, progress=False).results
+    res = run_experiment(
+        cfg, tmp_path / "out", executor="process", workers=2, progress=False
+    ).results
     elapsed = time.perf_counter() - t0
     assert len(res) == 2 * 4
     by = {label: g for label, g in res.groupby("solver_label")}
@@ -52,8 +57,9 @@ def test_process_pool_marks_raise_hang_and_crash(tmp_path, fake_solvers):
 
 def test_serial_marks_a_raising_case_and_goes_on(tmp_path, fake_solvers):
     solvers = '[[solvers]]\nname = "test-raise"\n\n[[solvers]]\nname = "ipopt"\n'
-    res = run_experiment(load_config(chain3_config(tmp_path, solvers, targets=2)), tmp_path / "out",
-                         progress=False).results
+    res = run_experiment(
+        load_config(chain3_config(tmp_path, solvers, targets=2)), tmp_path / "out", progress=False
+    ).results
     assert (res[res.solver == "test-raise"].status == "error").all()
     assert res[res.solver == "ipopt"].success.all() and len(res) == 4
 
@@ -61,7 +67,9 @@ def test_serial_marks_a_raising_case_and_goes_on(tmp_path, fake_solvers):
 def test_process_results_equal_serial(tmp_path):
     path = chain3_config(tmp_path, targets=3)
     serial = run_experiment(load_config(path), tmp_path / "serial", progress=False)
-    pool = run_experiment(load_config(path), tmp_path / "pool", executor="process", workers=2, progress=False)
+    pool = run_experiment(
+        load_config(path), tmp_path / "pool", executor="process", workers=2, progress=False
+    )
     pd.testing.assert_frame_equal(comparable(serial.results), comparable(pool.results))
     assert set(pool.results.worker) <= {"process-0", "process-1"}
     hs = pd.read_parquet(tmp_path / "serial" / "history.parquet")
@@ -76,8 +84,13 @@ def dask_cluster():
     distributed = pytest.importorskip("distributed")
     import logging
 
-    cluster = distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=False,
-                                       dashboard_address="127.0.0.1:0", silence_logs=logging.ERROR)
+    cluster = distributed.LocalCluster(
+        n_workers=2,
+        threads_per_worker=1,
+        processes=False,
+        dashboard_address="127.0.0.1:0",
+        silence_logs=logging.ERROR,
+    )
     yield cluster
     cluster.close()
 
@@ -93,8 +106,13 @@ name = "test-raise"
 """
     path = chain3_config(tmp_path, solvers, targets=3)
     serial = run_experiment(load_config(path), tmp_path / "serial", progress=False)
-    dask = run_experiment(load_config(path), tmp_path / "dask", executor="dask",
-                          scheduler=dask_cluster.scheduler_address, progress=False)
+    dask = run_experiment(
+        load_config(path),
+        tmp_path / "dask",
+        executor="dask",
+        scheduler=dask_cluster.scheduler_address,
+        progress=False,
+    )
     pd.testing.assert_frame_equal(comparable(serial.results), comparable(dask.results))
     assert dask.results.worker.str.startswith("dask-").all()
     raised = dask.results[dask.results.solver == "test-raise"]
@@ -104,8 +122,14 @@ name = "test-raise"
 
 def test_dask_executor_starts_its_own_local_cluster(tmp_path):
     solvers = '[[solvers]]\nname = "ipopt"\n'
-    res = run_experiment(load_config(chain3_config(tmp_path, solvers, targets=2)), tmp_path / "out", executor="dask",
-                         workers=2, progress=False, dask_processes=False)
+    res = run_experiment(
+        load_config(chain3_config(tmp_path, solvers, targets=2)),
+        tmp_path / "out",
+        executor="dask",
+        workers=2,
+        progress=False,
+        dask_processes=False,
+    )
     assert res.n_done == 2 and res.results.success.all()
     assert res.results.worker.str.startswith("dask-").all()
 
@@ -122,10 +146,16 @@ def test_dask_sends_batches_and_every_executor_reports_case_times(tmp_path, dask
     path = chain3_config(tmp_path, solvers, targets=20)
     n = 40
     serial = run_experiment(load_config(path), tmp_path / "serial", progress=False)
-    pool = run_experiment(load_config(path), tmp_path / "pool", executor="process", workers=2,
-                          progress=False)
-    dask = run_experiment(load_config(path), tmp_path / "dask", executor="dask",
-                          scheduler=dask_cluster.scheduler_address, progress=False)
+    pool = run_experiment(
+        load_config(path), tmp_path / "pool", executor="process", workers=2, progress=False
+    )
+    dask = run_experiment(
+        load_config(path),
+        tmp_path / "dask",
+        executor="dask",
+        scheduler=dask_cluster.scheduler_address,
+        progress=False,
+    )
     for res in (pool, dask):
         pd.testing.assert_frame_equal(comparable(serial.results), comparable(res.results))
     stats, _ = _stats(tmp_path / "dask")

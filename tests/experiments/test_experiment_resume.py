@@ -28,19 +28,29 @@ settings = { max_iter = [5, 100] }
 
 def test_resume_after_sigkill_equals_a_clean_run(tmp_path):
     # enough cases that a loaded machine (a late poll) still finds the run unfinished
-    cfg = chain3_config(tmp_path, SOLVERS, targets=60, experiment="chunk_seconds = 60")  # parts of 2 cases
+    cfg = chain3_config(
+        tmp_path, SOLVERS, targets=60, experiment="chunk_seconds = 60"
+    )  # parts of 2 cases
     total = 120
     out = tmp_path / "killed"
     env = dict(os.environ, PYTHONUNBUFFERED="1")
-    proc = subprocess.Popen([sys.executable, "-m", "nlpik", "run", str(cfg), "--out", str(out), "--quiet"],
-                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, env=env)
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "nlpik", "run", str(cfg), "--out", str(out), "--quiet"],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.PIPE,
+        env=env,
+    )
     try:
         deadline = time.monotonic() + 60
         while time.monotonic() < deadline and proc.poll() is None:
-            if (out / "parts").is_dir() and len(list((out / "parts").glob("results-*.parquet"))) >= 3:
+            if (out / "parts").is_dir() and len(
+                list((out / "parts").glob("results-*.parquet"))
+            ) >= 3:
                 break
             time.sleep(0.01)
-        assert proc.poll() is None, f"the run ended before it could be killed: {proc.stderr.read().decode()}"
+        assert proc.poll() is None, (
+            f"the run ended before it could be killed: {proc.stderr.read().decode()}"
+        )
         proc.send_signal(signal.SIGKILL)
         proc.wait(10)
     finally:
@@ -59,7 +69,9 @@ def test_resume_after_sigkill_equals_a_clean_run(tmp_path):
     assert len(resumed) == total and resumed.case_id.is_unique
     # finished cases were not run again: their rows came from the parts written before the kill
     parts = sorted((out / "parts").glob("results-*.parquet"))
-    counts = pd.concat([pd.read_parquet(p, columns=["case_id"]) for p in parts]).case_id.value_counts()
+    counts = pd.concat(
+        [pd.read_parquet(p, columns=["case_id"]) for p in parts]
+    ).case_id.value_counts()
     assert (counts == 1).all() and len(counts) == total
 
     clean = run_experiment(load_config(cfg), tmp_path / "clean", progress=False)
@@ -76,8 +88,23 @@ def test_resume_refuses_a_changed_config(tmp_path, capsys):
     out = tmp_path / "out"
     assert main(["run", str(cfg), "--out", str(out), "--quiet"]) == 0
     capsys.readouterr()
-    assert main(["run", str(cfg), "--out", str(out), "--resume", "--quiet", "--set", "goal_sets.0.targets=3",
-                 "--set", "solvers.0.settings.tol=1e-6"]) == 2
+    assert (
+        main(
+            [
+                "run",
+                str(cfg),
+                "--out",
+                str(out),
+                "--resume",
+                "--quiet",
+                "--set",
+                "goal_sets.0.targets=3",
+                "--set",
+                "solvers.0.settings.tol=1e-6",
+            ]
+        )
+        == 2
+    )
     err = capsys.readouterr().err
     assert "does not match the run being resumed (2 cases added, 0 removed, 4 changed" in err
     # resuming a finished run with the same config runs nothing and keeps the tables
@@ -91,7 +118,9 @@ def test_resume_where_the_finished_cases_are_not_a_prefix(tmp_path):
     """A process or Dask run killed mid-way leaves finished cases scattered (workers finish out of
     order), or a parts file goes missing: resume must run exactly the cases whose ids it did not
     find, not the first len(finished) of the expansion."""
-    cfg = chain3_config(tmp_path, SOLVERS, targets=5, experiment="chunk_seconds = 60")  # 10 cases, parts of 2
+    cfg = chain3_config(
+        tmp_path, SOLVERS, targets=5, experiment="chunk_seconds = 60"
+    )  # 10 cases, parts of 2
     clean = run_experiment(load_config(cfg), tmp_path / "clean", progress=False).results
     out = tmp_path / "holes"
     run_experiment(load_config(cfg), out, progress=False)
@@ -108,13 +137,15 @@ def test_resume_where_the_finished_cases_are_not_a_prefix(tmp_path):
     (out / "run.json").write_text(json.dumps({**meta, "finished": None}))
     kept = ResultStore(out).finished_ids()
     order = [c.case_id for c in expand(load_config(cfg))]  # the order cases are run in
-    assert len(lost) == 4 and not kept & lost and set(order[:len(kept)]) != kept
+    assert len(lost) == 4 and not kept & lost and set(order[: len(kept)]) != kept
 
     outcome = run_experiment(load_config(cfg), out, resume=True, progress=False)
     assert outcome.n_run == len(lost)  # exactly the missing ones ran
     resumed = pd.read_parquet(out / "results.parquet")
     assert resumed.case_id.tolist() == sorted(clean.case_id) and resumed.case_id.is_unique
-    rows = pd.concat([pd.read_parquet(p, columns=["case_id"]) for p in (out / "parts").glob("results-*.parquet")])
+    rows = pd.concat(
+        [pd.read_parquet(p, columns=["case_id"]) for p in (out / "parts").glob("results-*.parquet")]
+    )
     assert rows.case_id.value_counts().max() == 1 and set(rows.case_id) == set(clean.case_id)
     from experiment_helpers import comparable
 

@@ -66,9 +66,13 @@ def test_tables_follow_the_schema_doc(run_dir):
     assert res.build_time.gt(0).sum() == 1  # built once, reported on the case that built it
     assert set(hist.case_id) <= set(res.case_id) and len(hist) >= len(res)
     its = hist.groupby("case_id").iteration.max()
-    assert (its.loc[res.set_index("case_id").index] <= res.set_index("case_id").iterations + 1).all()
+    assert (
+        its.loc[res.set_index("case_id").index] <= res.set_index("case_id").iterations + 1
+    ).all()
     cases = json.loads((out / "cases.json").read_text())
-    assert [c["case_id"] for c in cases] and sorted(c["case_id"] for c in cases) == list(res.case_id)
+    assert [c["case_id"] for c in cases] and sorted(c["case_id"] for c in cases) == list(
+        res.case_id
+    )
 
 
 def test_success_agrees_with_independent_fk(run_dir):
@@ -84,7 +88,9 @@ def test_success_agrees_with_independent_fk(run_dir):
         pos_err = np.linalg.norm(p - np.asarray(goal.target))
         R_goal = np.column_stack([goal.x_axis, goal.y_axis, np.cross(goal.x_axis, goal.y_axis)])
         ang_err = Rotation.from_matrix(R_goal.T @ R).magnitude()
-        within = np.all(np.asarray(row.q) >= fig.lower - 1e-6) and np.all(np.asarray(row.q) <= fig.upper + 1e-6)
+        within = np.all(np.asarray(row.q) >= fig.lower - 1e-6) and np.all(
+            np.asarray(row.q) <= fig.upper + 1e-6
+        )
         assert row.success == bool(pos_err <= 1e-3 and ang_err <= 1e-2 and within), row.case_id
         assert abs(row.err_position - pos_err) < 1e-9
     assert res.success.any() and not res.success.all()  # max_iter=3 cannot get there
@@ -133,7 +139,10 @@ def test_rerun_keeps_a_finished_run_and_refuses_an_unfinished_one(tmp_path, caps
     meta["finished"] = None  # as if interrupted
     (out / "run.json").write_text(json.dumps(meta))
     assert main(["run", str(cfg), "--out", str(out), "--quiet"]) == 2
-    assert "holds an unfinished run (2 cases done); continue it with --resume" in capsys.readouterr().err
+    assert (
+        "holds an unfinished run (2 cases done); continue it with --resume"
+        in capsys.readouterr().err
+    )
     assert main(["run", "--resume", "--out", str(tmp_path / "nothing"), "--quiet"]) == 2
     assert "no run to resume" in capsys.readouterr().err
     # a run that never finished a case (say, no scheduler answered) is simply started again
@@ -147,7 +156,10 @@ def test_rerun_keeps_a_finished_run_and_refuses_an_unfinished_one(tmp_path, caps
 def test_dry_run_lists_cases_and_runs_nothing(tmp_path, capsys):
     cfg = chain3_config(tmp_path, targets=2)
     out = tmp_path / "never"
-    assert main(["run", str(cfg), "--out", str(out), "--dry-run", "--set", "goal_sets.0.targets=5"]) == 0
+    assert (
+        main(["run", str(cfg), "--out", str(out), "--dry-run", "--set", "goal_sets.0.targets=5"])
+        == 0
+    )
     text = capsys.readouterr().out
     assert "15 cases" in text and "chain-3/tip/t4/rest/ipopt-lbfgs/r0" in text
     assert re.search(r"chain-3\s*│\s*tip\s*│\s*ipopt\[max_iter=3\]\s*│\s*5", text)

@@ -67,13 +67,23 @@ def test_refused_pairs_are_found_from_the_config_alone(config):
     refused = {(r.goal_set, r.solver_label): r.reason for r in find_refusals(load_config(config))}
     # what solve() would refuse: pose goals for ccd (and restarts around it), hard goals for
     # zhao-badler, the hard equality rows for nlopt-mma (but not the hard slab, an inequality)
-    assert set(refused) == {("soft", "ccd"), ("hard", "ccd"), ("slab", "ccd"), ("soft", "restarts-ccd"),
-                            ("hard", "restarts-ccd"), ("slab", "restarts-ccd"), ("hard", "zhao-badler"),
-                            ("slab", "zhao-badler"), ("hard", "nlopt-mma")}
+    assert set(refused) == {
+        ("soft", "ccd"),
+        ("hard", "ccd"),
+        ("slab", "ccd"),
+        ("soft", "restarts-ccd"),
+        ("hard", "restarts-ccd"),
+        ("slab", "restarts-ccd"),
+        ("hard", "zhao-badler"),
+        ("slab", "zhao-badler"),
+        ("hard", "nlopt-mma"),
+    }
     assert "goal kinds 'position' only" in refused[("soft", "ccd")]
     assert "hard goals ['position:tip']" in refused[("hard", "zhao-badler")]
-    assert "equality rows" in refused[("hard", "nlopt-mma")] and "'nlopt-mma'" not in \
-        refused[("hard", "nlopt-mma")].split("Use one")[1]
+    assert (
+        "equality rows" in refused[("hard", "nlopt-mma")]
+        and "'nlopt-mma'" not in refused[("hard", "nlopt-mma")].split("Use one")[1]
+    )
 
 
 def test_dry_run_lists_the_refused_pairs_and_runs_nothing(config, tmp_path, capsys):
@@ -84,7 +94,9 @@ def test_dry_run_lists_the_refused_pairs_and_runs_nothing(config, tmp_path, caps
     assert not (tmp_path / "out").exists()
 
 
-def test_a_run_records_refusals_without_running_them_and_reports_show_them_apart(config, tmp_path, capsys):
+def test_a_run_records_refusals_without_running_them_and_reports_show_them_apart(
+    config, tmp_path, capsys
+):
     out = tmp_path / "run"
     res = run_experiment(load_config(config), out, progress=False).results
     refused = res[res.status == "refused"]

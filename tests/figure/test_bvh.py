@@ -15,11 +15,22 @@ from nlpik.kinematics.fk import kinematics
 
 # A skeleton with unusual channel orders: (name, parent, offset, channels, end-site offset).
 SKELETON = [
-    ("Pelvis", None, (1.0, 2.0, 3.0),
-     ["Zposition", "Xposition", "Yposition", "Yrotation", "Xrotation", "Zrotation"], None),
+    (
+        "Pelvis",
+        None,
+        (1.0, 2.0, 3.0),
+        ["Zposition", "Xposition", "Yposition", "Yrotation", "Xrotation", "Zrotation"],
+        None,
+    ),
     ("Chest", "Pelvis", (0.0, 10.0, 2.0), ["Xrotation", "Zrotation", "Yrotation"], None),
     ("Head", "Chest", (0.0, 8.0, 0.0), ["Zrotation", "Xrotation", "Yrotation"], (0.0, 5.0, 1.0)),
-    ("Leg", "Pelvis", (-4.0, -9.0, 0.0), ["Zrotation", "Yrotation", "Xrotation"], (0.0, -40.0, 0.0)),
+    (
+        "Leg",
+        "Pelvis",
+        (-4.0, -9.0, 0.0),
+        ["Zrotation", "Yrotation", "Xrotation"],
+        (0.0, -40.0, 0.0),
+    ),
     ("Tail", "Pelvis", (0.0, 0.0, -5.0), [], (0.0, 0.0, -10.0)),
 ]
 
@@ -48,16 +59,23 @@ def _write_bvh(skeleton, frames: np.ndarray, frame_time: float = 0.04) -> str:
     return "\n".join(out) + "\n"
 
 
-def _expected_world(skeleton, values: np.ndarray, scale: float) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+def _expected_world(
+    skeleton, values: np.ndarray, scale: float
+) -> dict[str, tuple[np.ndarray, np.ndarray]]:
     """World (R, p) of each joint and end site from one motion line, via scipy intrinsic Euler."""
     world: dict = {}
     col = 0
     for name, parent, off, chans, end in skeleton:
-        vals = dict(zip(chans, values[col:col + len(chans)]))
+        vals = dict(zip(chans, values[col : col + len(chans)]))
         col += len(chans)
         rot = [c for c in chans if c.endswith("rotation")]
-        R_local = (Rotation.from_euler("".join(c[0] for c in rot), [vals[c] for c in rot], degrees=True).as_matrix()
-                   if rot else np.eye(3))  # upper-case letters: intrinsic, in the given order
+        R_local = (
+            Rotation.from_euler(
+                "".join(c[0] for c in rot), [vals[c] for c in rot], degrees=True
+            ).as_matrix()
+            if rot
+            else np.eye(3)
+        )  # upper-case letters: intrinsic, in the given order
         t = scale * np.array([off[i] + vals.get(a + "position", 0.0) for i, a in enumerate("XYZ")])
         if parent is None:
             R, p = R_local, t
@@ -80,7 +98,9 @@ def test_figure_fk_matches_scipy_euler_chain(tmp_path):
     clip = load_bvh(path, scale=scale)
     fig = clip.figure
     assert fig.dof == width == 15
-    assert fig.joint("Pelvis_position").type == "prismatic" and fig.joint("Pelvis").type == "revolute"
+    assert (
+        fig.joint("Pelvis_position").type == "prismatic" and fig.joint("Pelvis").type == "revolute"
+    )
     assert fig.joint("Pelvis").axes == ((0, 1, 0), (1, 0, 0), (0, 0, 1))
     assert fig.joint("Tail").type == "fixed"
     kin = kinematics(fig)
@@ -103,7 +123,11 @@ def test_channel_mapping_and_units(tmp_path):
     assert [c.channel for c in clip.channels[:6]] == SKELETON[0][3]
     assert [c.column for c in clip.channels] == list(range(15))
     pelvis = clip.channels[0]
-    assert (pelvis.joint, pelvis.figure_joint, pelvis.kind) == ("Pelvis", "Pelvis_position", "position")
+    assert (pelvis.joint, pelvis.figure_joint, pelvis.kind) == (
+        "Pelvis",
+        "Pelvis_position",
+        "position",
+    )
     # Zposition is column 0 and the prismatic joint's first axis is z
     assert clip.figure.joint("Pelvis_position").axes[0] == (0.0, 0.0, 1.0)
     for c in clip.channels:
@@ -140,8 +164,10 @@ def test_walk_sample_is_a_plausible_walk():
 
 
 def test_rotation_before_position_channels_translate_in_the_rotated_frame(tmp_path):
-    text = BASE.replace("CHANNELS 6 Xposition Yposition Zposition Zrotation Xrotation Yrotation",
-                        "CHANNELS 6 Yrotation Xrotation Zrotation Xposition Yposition Zposition")
+    text = BASE.replace(
+        "CHANNELS 6 Xposition Yposition Zposition Zrotation Xrotation Yrotation",
+        "CHANNELS 6 Yrotation Xrotation Zrotation Xposition Yposition Zposition",
+    )
     path = tmp_path / "rot_first.bvh"
     path.write_text(text)
     clip = load_bvh(path, scale=1.0)
@@ -194,29 +220,85 @@ def test_base_text_loads(tmp_path):
 @pytest.mark.parametrize(
     ("edit", "line_of", "needles"),
     [
-        (lambda t: t[:t.index("    End Site")], -1, ["unexpected end", "JOINT 'Leg' (line 6)", "truncated"]),
-        (lambda t: t.replace("JOINT Leg\n  {\n", "JOINT Leg\n"), "OFFSET 0 -40 0", ["expected '{'", "JOINT 'Leg'"]),
-        (lambda t: t.replace("CHANNELS 3 Zrotation Xrotation", "CHANNELS 3 Zrotation Wrotation"), "Wrotation",
-         ["unknown channel 'Wrotation'", "JOINT 'Leg'", "Xposition, Yposition"]),
-        (lambda t: t.replace("CHANNELS 3", "CHANNELS 4"), "CHANNELS 4", ["lists only 3 channel name(s)"]),
-        (lambda t: t.replace("CHANNELS 3", "CHANNELS three"), "CHANNELS three", ["'three' in JOINT 'Leg'", "integer"]),
-        (lambda t: t.replace("OFFSET 0 -40 0\n    CHANNELS", "OFFSET 0 -4o 0\n    CHANNELS"), "-4o",
-         ["bad number '-4o'", "JOINT 'Leg'"]),
-        (lambda t: t.replace("1 90 0 0 0 0 10 20 30", "1 90 0 0 0 0 10 20"), "1 90 0 0 0 0 10 20",
-         ["frame 2 has 8 values", "9 channels"]),
-        (lambda t: t.replace("1 90 0 0 0 0 10 20 30", "1 90 0 0 x 0 10 20 30"), "1 90 0 0 x",
-         ["bad number 'x' in frame 2"]),
-        (lambda t: t.replace("Frames: 2", "Frames: 3"), -1, ["2 frame lines", "'Frames: 3' (line 17)"]),
-        (lambda t: t.replace("Frames: 2", "Frames: 1"), "1 90 0", ["more frame lines than 'Frames: 1'"]),
-        (lambda t: t.replace("Frames: 2", "Frames: two"), "Frames: two", ["Frames: 'two' is not a whole number"]),
-        (lambda t: t.replace("Frame Time: 0.1", "Frame Time: -0.1"), "Frame Time", ["must be a positive"]),
-        (lambda t: t.replace("Frame Time: 0.1", "FrameTime 0.1"), "FrameTime", ["expected 'Frame Time: <value>'"]),
-        (lambda t: t[:t.index("MOTION")], -1, ["expected a MOTION section"]),
-        (lambda t: t.replace("JOINT Leg", "JOINT Hips"), "JOINT Hips", ["'Hips' is used twice (first at line 2)"]),
+        (
+            lambda t: t[: t.index("    End Site")],
+            -1,
+            ["unexpected end", "JOINT 'Leg' (line 6)", "truncated"],
+        ),
+        (
+            lambda t: t.replace("JOINT Leg\n  {\n", "JOINT Leg\n"),
+            "OFFSET 0 -40 0",
+            ["expected '{'", "JOINT 'Leg'"],
+        ),
+        (
+            lambda t: t.replace("CHANNELS 3 Zrotation Xrotation", "CHANNELS 3 Zrotation Wrotation"),
+            "Wrotation",
+            ["unknown channel 'Wrotation'", "JOINT 'Leg'", "Xposition, Yposition"],
+        ),
+        (
+            lambda t: t.replace("CHANNELS 3", "CHANNELS 4"),
+            "CHANNELS 4",
+            ["lists only 3 channel name(s)"],
+        ),
+        (
+            lambda t: t.replace("CHANNELS 3", "CHANNELS three"),
+            "CHANNELS three",
+            ["'three' in JOINT 'Leg'", "integer"],
+        ),
+        (
+            lambda t: t.replace("OFFSET 0 -40 0\n    CHANNELS", "OFFSET 0 -4o 0\n    CHANNELS"),
+            "-4o",
+            ["bad number '-4o'", "JOINT 'Leg'"],
+        ),
+        (
+            lambda t: t.replace("1 90 0 0 0 0 10 20 30", "1 90 0 0 0 0 10 20"),
+            "1 90 0 0 0 0 10 20",
+            ["frame 2 has 8 values", "9 channels"],
+        ),
+        (
+            lambda t: t.replace("1 90 0 0 0 0 10 20 30", "1 90 0 0 x 0 10 20 30"),
+            "1 90 0 0 x",
+            ["bad number 'x' in frame 2"],
+        ),
+        (
+            lambda t: t.replace("Frames: 2", "Frames: 3"),
+            -1,
+            ["2 frame lines", "'Frames: 3' (line 17)"],
+        ),
+        (
+            lambda t: t.replace("Frames: 2", "Frames: 1"),
+            "1 90 0",
+            ["more frame lines than 'Frames: 1'"],
+        ),
+        (
+            lambda t: t.replace("Frames: 2", "Frames: two"),
+            "Frames: two",
+            ["Frames: 'two' is not a whole number"],
+        ),
+        (
+            lambda t: t.replace("Frame Time: 0.1", "Frame Time: -0.1"),
+            "Frame Time",
+            ["must be a positive"],
+        ),
+        (
+            lambda t: t.replace("Frame Time: 0.1", "FrameTime 0.1"),
+            "FrameTime",
+            ["expected 'Frame Time: <value>'"],
+        ),
+        (lambda t: t[: t.index("MOTION")], -1, ["expected a MOTION section"]),
+        (
+            lambda t: t.replace("JOINT Leg", "JOINT Hips"),
+            "JOINT Hips",
+            ["'Hips' is used twice (first at line 2)"],
+        ),
         (lambda t: t.replace("HIERARCHY", "HIERARCHIE"), "HIERARCHIE", ["expected 'HIERARCHY'"]),
         (lambda t: t.replace("    End Site", "    End Sight"), "End Sight", ["expected 'Site'"]),
         (lambda t: "", 1, ["empty file"]),
-        (lambda t: t.replace("JOINT Leg", "JOINT Hips_site"), "ROOT Hips", ["'Hips_site'", "already taken (line 6)"]),
+        (
+            lambda t: t.replace("JOINT Leg", "JOINT Hips_site"),
+            "ROOT Hips",
+            ["'Hips_site'", "already taken (line 6)"],
+        ),
     ],
 )
 def test_malformed_bvh_names_file_and_line(tmp_path, edit, line_of, needles):

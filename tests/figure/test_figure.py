@@ -49,10 +49,15 @@ NAN, INF = float("nan"), float("inf")
         (dict(origin_xyz=(0.0, NAN, 0.0)), r"joint 'elbow': origin_xyz must be finite"),
         (dict(origin_xyz=(0.0, INF, 0.0)), r"joint 'elbow': origin_xyz must be finite"),
         (dict(origin_xyz=(0.0, 1.0)), r"joint 'elbow': origin_xyz must have 3 numbers"),
-        (dict(origin_quat=(0.0, 0.0, 0.0, 0.0)), r"joint 'elbow': origin_quat is a zero quaternion"),
+        (
+            dict(origin_quat=(0.0, 0.0, 0.0, 0.0)),
+            r"joint 'elbow': origin_quat is a zero quaternion",
+        ),
         (dict(origin_quat=(1.0, NAN, 0.0, 0.0)), r"joint 'elbow': origin_quat must be finite"),
-        (dict(type="spherical"),
-         r"joint 'elbow': unknown type 'spherical'; valid types: revolute, prismatic, ball, fixed"),
+        (
+            dict(type="spherical"),
+            r"joint 'elbow': unknown type 'spherical'; valid types: revolute, prismatic, ball, fixed",
+        ),
     ],
 )
 def test_bad_joint_raises_figure_error_naming_the_joint(kwargs, message):
@@ -72,11 +77,14 @@ def test_joint_and_site_names_must_be_non_empty_strings(name):
         Site(name, None)
 
 
-@pytest.mark.parametrize("kwargs, message", [
-    (dict(xyz=(0.0, 0.0, INF)), r"site 'hand': xyz must be finite"),
-    (dict(xyz=(NAN, 0.0, 0.0)), r"site 'hand': xyz must be finite"),
-    (dict(quat=(0.0, 0.0, 0.0, 0.0)), r"site 'hand': quat is a zero quaternion"),
-])
+@pytest.mark.parametrize(
+    "kwargs, message",
+    [
+        (dict(xyz=(0.0, 0.0, INF)), r"site 'hand': xyz must be finite"),
+        (dict(xyz=(NAN, 0.0, 0.0)), r"site 'hand': xyz must be finite"),
+        (dict(quat=(0.0, 0.0, 0.0, 0.0)), r"site 'hand': quat is a zero quaternion"),
+    ],
+)
 def test_bad_site_raises_figure_error_naming_the_site(kwargs, message):
     with pytest.raises(FigureError, match=message):
         Site("hand", None, **kwargs)
@@ -100,7 +108,9 @@ def test_fixed_joint_has_no_dof_and_ignores_axes():
 
 def test_per_axis_limits_broadcast_a_scalar():
     j = revolute("ball", None, "zxy", lower=-1.0, upper=(0.5, 1.0, 2.0), rest=(0.1, 0.2, 0.3))
-    assert j.lower == (-1.0, -1.0, -1.0) and j.upper == (0.5, 1.0, 2.0) and j.rest == (0.1, 0.2, 0.3)
+    assert (
+        j.lower == (-1.0, -1.0, -1.0) and j.upper == (0.5, 1.0, 2.0) and j.rest == (0.1, 0.2, 0.3)
+    )
     assert j.dof_names == ("ball[0]", "ball[1]", "ball[2]")
 
 
@@ -109,14 +119,33 @@ def _two_links():
     return [revolute("a", None), revolute("b", "a", xyz=(1, 0, 0))]
 
 
-@pytest.mark.parametrize("joints, sites, message", [
-    (_two_links() + [revolute("a", "b")], [], r"duplicate joint name 'a'; joint names must be"),
-    (_two_links(), [Site("tip", "b"), Site("tip", "a")], r"duplicate site name 'tip'; site names"),
-    (_two_links() + [revolute("c", "nowhere")], [], r"joint 'c' has unknown parent 'nowhere'; valid parents: None"),
-    (_two_links(), [Site("tip", "bb")], r"site 'tip' has unknown parent joint 'bb' \(did you mean 'b'\?\); valid: None .*'a', 'b'"),
-    ([revolute("a", "b"), revolute("b", "c"), revolute("c", "a")], [], r"cycle: a -> b -> c -> a"),
-    ([revolute("root", None), revolute("self", "self")], [], r"cycle: self -> self"),
-])
+@pytest.mark.parametrize(
+    "joints, sites, message",
+    [
+        (_two_links() + [revolute("a", "b")], [], r"duplicate joint name 'a'; joint names must be"),
+        (
+            _two_links(),
+            [Site("tip", "b"), Site("tip", "a")],
+            r"duplicate site name 'tip'; site names",
+        ),
+        (
+            _two_links() + [revolute("c", "nowhere")],
+            [],
+            r"joint 'c' has unknown parent 'nowhere'; valid parents: None",
+        ),
+        (
+            _two_links(),
+            [Site("tip", "bb")],
+            r"site 'tip' has unknown parent joint 'bb' \(did you mean 'b'\?\); valid: None .*'a', 'b'",
+        ),
+        (
+            [revolute("a", "b"), revolute("b", "c"), revolute("c", "a")],
+            [],
+            r"cycle: a -> b -> c -> a",
+        ),
+        ([revolute("root", None), revolute("self", "self")], [], r"cycle: self -> self"),
+    ],
+)
 def test_bad_figure_raises_figure_error_naming_the_item(joints, sites, message):
     with pytest.raises(FigureError, match=message):
         Figure("f", tuple(joints), tuple(sites))
@@ -129,8 +158,13 @@ def test_unknown_parent_message_lists_valid_parents():
 
 
 def test_joints_given_children_first_are_ordered_parents_first():
-    given = (revolute("hand", "forearm"), revolute("forearm", "upper"), revolute("upper", None),
-             revolute("toe", "foot"), revolute("foot", None))
+    given = (
+        revolute("hand", "forearm"),
+        revolute("forearm", "upper"),
+        revolute("upper", None),
+        revolute("toe", "foot"),
+        revolute("foot", None),
+    )
     fig = Figure("f", given)
     order = [j.name for j in fig.joints]
     assert sorted(order) == sorted(j.name for j in given)
@@ -141,7 +175,15 @@ def test_joints_given_children_first_are_ordered_parents_first():
 
 
 def test_siblings_keep_the_given_order():
-    fig = Figure("f", (revolute("root", None), revolute("c2", "root"), revolute("c1", "root"), revolute("c3", "root")))
+    fig = Figure(
+        "f",
+        (
+            revolute("root", None),
+            revolute("c2", "root"),
+            revolute("c1", "root"),
+            revolute("c3", "root"),
+        ),
+    )
     assert fig.children["root"] == ("c2", "c1", "c3")
     assert fig.children[None] == ("root",)
 
@@ -149,12 +191,23 @@ def test_siblings_keep_the_given_order():
 # ---- θ layout ---------------------------------------------------------------------------------
 @pytest.fixture
 def small_tree() -> Figure:
-    return Figure("tree", (
-        revolute("shoulder", "torso", "yxz", lower=(-1, -2, -3), upper=(1, 2, 3), rest=(0.1, 0.2, 0.3)),
-        fixed("torso", None, xyz=(0, 0, 1)),
-        revolute("elbow", "shoulder", "y", lower=-2.5, upper=0.0),
-        prismatic("slide", "torso", "x", lower=0.0, upper=0.4, rest=0.1),
-    ), (Site("hand", "elbow", (0, 0, -0.3)), Site("origin", None)))
+    return Figure(
+        "tree",
+        (
+            revolute(
+                "shoulder",
+                "torso",
+                "yxz",
+                lower=(-1, -2, -3),
+                upper=(1, 2, 3),
+                rest=(0.1, 0.2, 0.3),
+            ),
+            fixed("torso", None, xyz=(0, 0, 1)),
+            revolute("elbow", "shoulder", "y", lower=-2.5, upper=0.0),
+            prismatic("slide", "torso", "x", lower=0.0, upper=0.4, rest=0.1),
+        ),
+        (Site("hand", "elbow", (0, 0, -0.3)), Site("origin", None)),
+    )
 
 
 def test_dof_layout_follows_topological_joint_order(small_tree):
@@ -166,14 +219,22 @@ def test_dof_layout_follows_topological_joint_order(small_tree):
     assert fig.dof_slice("elbow") == slice(3, 4)
     assert fig.dof_slice("slide") == slice(4, 5)
     assert fig.dof_names == ("shoulder[0]", "shoulder[1]", "shoulder[2]", "elbow", "slide")
-    assert fig.dof_index == {"shoulder[0]": 0, "shoulder[1]": 1, "shoulder[2]": 2, "elbow": 3, "slide": 4}
+    assert fig.dof_index == {
+        "shoulder[0]": 0,
+        "shoulder[1]": 1,
+        "shoulder[2]": 2,
+        "elbow": 3,
+        "slide": 4,
+    }
     np.testing.assert_array_equal(fig.lower, [-1, -2, -3, -2.5, 0.0])
     np.testing.assert_array_equal(fig.upper, [1, 2, 3, 0.0, 0.4])
     np.testing.assert_array_equal(fig.rest, [0.1, 0.2, 0.3, 0.0, 0.1])
 
 
 def test_lookups_of_unknown_names_list_valid_names(small_tree):
-    with pytest.raises(FigureError, match=r"no joint 'wrist'; valid joints: 'torso', 'shoulder', 'elbow', 'slide'"):
+    with pytest.raises(
+        FigureError, match=r"no joint 'wrist'; valid joints: 'torso', 'shoulder', 'elbow', 'slide'"
+    ):
         small_tree.dof_slice("wrist")
     with pytest.raises(FigureError, match=r"no site 'foot'; valid sites: 'hand', 'origin'"):
         small_tree.site("foot")
@@ -185,11 +246,14 @@ def test_chain_to_lists_joints_from_root(small_tree):
     assert small_tree.chain_to("origin") == ()
 
 
-@pytest.mark.parametrize("q, message", [
-    (np.zeros(4), r"5 entries.*shape \(4,\)"),
-    (np.zeros((3, 6)), r"5 entries.*shape \(3, 6\)"),
-    ([0, 0, NAN, 0, INF], r"non-finite entries at \[2, 4\]"),
-])
+@pytest.mark.parametrize(
+    "q, message",
+    [
+        (np.zeros(4), r"5 entries.*shape \(4,\)"),
+        (np.zeros((3, 6)), r"5 entries.*shape \(3, 6\)"),
+        ([0, 0, NAN, 0, INF], r"non-finite entries at \[2, 4\]"),
+    ],
+)
 def test_check_q_rejects_wrong_length_and_non_finite(small_tree, q, message):
     with pytest.raises(FigureError, match=message):
         small_tree.check_q(q)
@@ -282,8 +346,16 @@ def test_builtin_figure_rejects_suffix_and_parameters_it_does_not_take():
 
 
 def _all_builtins() -> list[Figure]:
-    figs = [chain(1), chain(7), chain(30, axes="zyx"), humanoid(), humanoid(hands=True), humanoid(root="floating"),
-            octopus(), octopus(3, 4)]
+    figs = [
+        chain(1),
+        chain(7),
+        chain(30, axes="zyx"),
+        humanoid(),
+        humanoid(hands=True),
+        humanoid(root="floating"),
+        octopus(),
+        octopus(3, 4),
+    ]
     try:
         figs.append(builtin_figure("panda"))
     except ImportError:  # pragma: no cover - the URDF importer is a separate module
@@ -325,14 +397,18 @@ def _mirror_map(fig: Figure) -> tuple[np.ndarray, np.ndarray]:
         np.testing.assert_allclose(other.origin_xyz, _S @ np.array(j.origin_xyz), err_msg=j.name)
         for k, (a, b) in enumerate(zip(j.axes, other.axes)):
             d = float(np.array(b) @ _S @ np.array(a))
-            assert abs(abs(d) - 1.0) < 1e-12, f"{j.name}: axis {k} does not mirror onto {other.name}'s"
+            assert abs(abs(d) - 1.0) < 1e-12, (
+                f"{j.name}: axis {k} does not mirror onto {other.name}'s"
+            )
             i = fig.dof_slice(other.name).start + k
             perm[i] = fig.dof_slice(j.name).start + k
             sign[i] = -d if j.type in ("revolute", "ball") else d  # a rotation vector is axial too
     return perm, sign
 
 
-@pytest.mark.parametrize("fig", [humanoid(), humanoid(hands=True), humanoid(root="floating")], ids=lambda f: f.name)
+@pytest.mark.parametrize(
+    "fig", [humanoid(), humanoid(hands=True), humanoid(root="floating")], ids=lambda f: f.name
+)
 def test_humanoid_limits_are_mirrored_left_right(fig):
     perm, sign = _mirror_map(fig)
     lo = np.minimum(sign * fig.lower[perm], sign * fig.upper[perm])
@@ -345,7 +421,9 @@ def test_humanoid_limits_are_mirrored_left_right(fig):
     assert np.all((qm >= fig.lower - 1e-12) & (qm <= fig.upper + 1e-12))
 
 
-@pytest.mark.parametrize("fig", [humanoid(hands=True), humanoid(root="floating")], ids=lambda f: f.name)
+@pytest.mark.parametrize(
+    "fig", [humanoid(hands=True), humanoid(root="floating")], ids=lambda f: f.name
+)
 def test_humanoid_mirrored_pose_gives_mirrored_sites(fig):
     perm, sign = _mirror_map(fig)
     site_perm = [fig.site_index[_swap(s.name)] for s in fig.sites]
@@ -364,7 +442,13 @@ def test_humanoid_rest_pose_stands_with_pelvis_one_metre_up():
     P, _ = kinematics(fig).sites(fig.rest)
     pos = {s.name: P[i] for i, s in enumerate(fig.sites)}
     np.testing.assert_allclose(pos["pelvis"], [0, 0, 1.0], atol=1e-12)
-    assert pos["head_top"][2] > pos["eyes"][2] > pos["chest"][2] > pos["pelvis"][2] > pos["left_foot"][2]
+    assert (
+        pos["head_top"][2]
+        > pos["eyes"][2]
+        > pos["chest"][2]
+        > pos["pelvis"][2]
+        > pos["left_foot"][2]
+    )
     assert pos["left_hand"][1] > 0 > pos["right_hand"][1]
     assert pos["left_foot"][2] == pytest.approx(1.0 - 0.08 - 0.43 - 0.42 - 0.07)
     assert math.isclose(pos["left_foot"][1], -pos["right_foot"][1])

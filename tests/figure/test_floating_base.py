@@ -339,8 +339,19 @@ def _floating_chain_problem():
 
 
 FLOATING = _floating_chain_problem()
-SOLVES_IT = {"ipopt", "sqpmethod", "sqp-gauss-newton", "fatrop", "nlopt-slsqp", "nlopt-lbfgs",
-             "zhao-badler", "dls", "ccd", "fabrik", "restarts"}
+SOLVES_IT = {
+    "ipopt",
+    "sqpmethod",
+    "sqp-gauss-newton",
+    "fatrop",
+    "nlopt-slsqp",
+    "nlopt-lbfgs",
+    "zhao-badler",
+    "dls",
+    "ccd",
+    "fabrik",
+    "restarts",
+}
 
 
 AVAILABLE = sorted(n for n in solver_names() if get_solver(n).available()[0])

@@ -34,8 +34,13 @@ def test_floating_humanoid_round_trips_and_keeps_scalar_meta(tmp_path):
 
 
 def test_infinite_limits_round_trip(tmp_path):
-    fig = Figure("inf", (Joint("free", None, "revolute", ((0, 0, 1), (1, 0, 0))),
-                         Joint("half", "free", "prismatic", ((0, 1, 0),), lower=0.0)))
+    fig = Figure(
+        "inf",
+        (
+            Joint("free", None, "revolute", ((0, 0, 1), (1, 0, 0))),
+            Joint("half", "free", "prismatic", ((0, 1, 0),), lower=0.0),
+        ),
+    )
     text = figure_to_toml(fig)
     assert "lower = [-inf, -inf]" in text and "upper = [inf]" in text
     back = load_figure_toml(save_figure_toml(fig, tmp_path / "inf.toml"))
@@ -56,19 +61,39 @@ def test_random_figures_round_trip_to_the_last_bits(tmp_path):
         hi = rng.uniform(0.1, 3, k)
         jtype = ["revolute", "prismatic", "fixed"][i % 3]
         limits = (None, None) if jtype == "fixed" else (lo, hi)
-        joints.append(Joint(f"j{i}", parent, jtype, tuple(map(tuple, rng.normal(size=(k, 3)))),
-                            rng.normal(size=3), rng.normal(size=4), *limits))
+        joints.append(
+            Joint(
+                f"j{i}",
+                parent,
+                jtype,
+                tuple(map(tuple, rng.normal(size=(k, 3)))),
+                rng.normal(size=3),
+                rng.normal(size=4),
+                *limits,
+            )
+        )
         sites.append(Site(f"s{i}", f"j{i}", rng.normal(size=3), rng.normal(size=4)))
-    fig = Figure("random \"quoted\" \\ name ü", tuple(joints), tuple(sites))
+    fig = Figure('random "quoted" \\ name ü', tuple(joints), tuple(sites))
     back = load_figure_toml(save_figure_toml(fig, tmp_path / "r.toml"))
     assert back.name == fig.name
     for a, b in zip(fig.joints, back.joints):
-        assert (a.name, a.parent, a.type, a.origin_xyz, a.lower, a.upper, a.rest) == \
-            (b.name, b.parent, b.type, b.origin_xyz, b.lower, b.upper, b.rest)
+        assert (a.name, a.parent, a.type, a.origin_xyz, a.lower, a.upper, a.rest) == (
+            b.name,
+            b.parent,
+            b.type,
+            b.origin_xyz,
+            b.lower,
+            b.upper,
+            b.rest,
+        )
         np.testing.assert_allclose(b.origin_quat, a.origin_quat, rtol=0, atol=4e-16)
-        np.testing.assert_allclose(np.reshape(b.axes, (-1, 3)), np.reshape(a.axes, (-1, 3)), rtol=0, atol=4e-16)
+        np.testing.assert_allclose(
+            np.reshape(b.axes, (-1, 3)), np.reshape(a.axes, (-1, 3)), rtol=0, atol=4e-16
+        )
     q = fig.random_q(1)
-    np.testing.assert_allclose(kinematics(back).sites(q)[0], kinematics(fig).sites(q)[0], atol=1e-12)
+    np.testing.assert_allclose(
+        kinematics(back).sites(q)[0], kinematics(fig).sites(q)[0], atol=1e-12
+    )
 
 
 def test_written_text_is_plain_toml_with_expected_tables():
@@ -113,31 +138,49 @@ xyz = [0.25, 0.0, 0.0]
     assert fig.joint("elbow").lower == (-2.0,) and fig.joint("elbow").rest == (0.0,)
     # pitch about +y by t maps x to (cos t, 0, -sin t)
     p = kinematics(fig).pose([0.0, 0.0, -0.5], "hand")[:3, 3]
-    np.testing.assert_allclose(p, [0.3 + 0.25 * math.cos(-0.5), 0, 1.0 + 0.25 * math.sin(0.5)], atol=1e-12)
+    np.testing.assert_allclose(
+        p, [0.3 + 0.25 * math.cos(-0.5), 0, 1.0 + 0.25 * math.sin(0.5)], atol=1e-12
+    )
 
 
 @pytest.mark.parametrize(
     ("text", "needles"),
     [
         ('[[joint]]\nname = "a"\naxes = "zq"\n', ["joint[0].axes", "'zq'", "letters are x, y, z"]),
-        ('[[joint]]\nname = "a"\n[[joint]]\nname = "b"\naxes = [[1.0, 0.0]]\n',
-         ["joint[1].axes", "1 to 3 axes"]),
-        ('[[joint]]\nname = "a"\ntype = "spherical"\n',
-         ["joint[0].type", "'spherical'", "revolute, prismatic, ball, fixed"]),
-        ('[[joint]]\nname = "a"\nxyz = [0.0, "one", 0.0]\n', ["joint[0].xyz", "list of 3 finite numbers"]),
+        (
+            '[[joint]]\nname = "a"\n[[joint]]\nname = "b"\naxes = [[1.0, 0.0]]\n',
+            ["joint[1].axes", "1 to 3 axes"],
+        ),
+        (
+            '[[joint]]\nname = "a"\ntype = "spherical"\n',
+            ["joint[0].type", "'spherical'", "revolute, prismatic, ball, fixed"],
+        ),
+        (
+            '[[joint]]\nname = "a"\nxyz = [0.0, "one", 0.0]\n',
+            ["joint[0].xyz", "list of 3 finite numbers"],
+        ),
         ('[[joint]]\nname = "a"\nquat = [1.0, 0.0, 0.0]\n', ["joint[0].quat", "list of 4"]),
         ('[[joint]]\nname = "a"\naxes = "zy"\nlower = [-1.0]\n', ["joint[0].lower", "list of 2"]),
         ('[[joint]]\nname = "a"\nrest = [inf]\n', ["joint[0].rest", "finite"]),
-        ('[[joint]]\nname = "a"\nlower = 1.0\nupper = 0.0\n', ["joint[0]", "lower limit 1.0 > upper limit 0.0"]),
+        (
+            '[[joint]]\nname = "a"\nlower = 1.0\nupper = 0.0\n',
+            ["joint[0]", "lower limit 1.0 > upper limit 0.0"],
+        ),
         ('[[joint]]\nparent = "x"\n', ["joint[0].name is missing"]),
-        ('[[joint]]\nname = "a"\nlimit = 3\n', ["unknown key 'limit' in joint[0]", "'lower'", "'upper'"]),
+        (
+            '[[joint]]\nname = "a"\nlimit = 3\n',
+            ["unknown key 'limit' in joint[0]", "'lower'", "'upper'"],
+        ),
         ('[[joint]]\nname = "a"\nparent = "ghost"\n', ["joint 'a' has unknown parent 'ghost'"]),
-        ('[[joint]]\nname = "a"\ntype = "fixed"\naxes = "z"\n', ["joint[0].axes", "fixed joint has no axes"]),
+        (
+            '[[joint]]\nname = "a"\ntype = "fixed"\naxes = "z"\n',
+            ["joint[0].axes", "fixed joint has no axes"],
+        ),
         ('[[site]]\nname = "s"\nxyz = [1.0]\n', ["site[0].xyz", "list of 3"]),
-        ('[[site]]\nname = 5\n', ["site[0].name = 5", "non-empty string"]),
-        ('joints = []\n', ["unknown key 'joints' in top level", "'joint'"]),
+        ("[[site]]\nname = 5\n", ["site[0].name = 5", "non-empty string"]),
+        ("joints = []\n", ["unknown key 'joints' in top level", "'joint'"]),
         ('format = "urdf"\n', ["format = 'urdf'", "'nlpik-figure'"]),
-        ('version = 7\n', ["version = 7", "reads version 1"]),
+        ("version = 7\n", ["version = 7", "reads version 1"]),
         ('[figure]\nname = "x"\ncolour = "red"\n', ["unknown key 'colour' in figure"]),
         ("[[joint]\nname = 'a'\n", ["not valid TOML", "line 1"]),
     ],

@@ -17,19 +17,28 @@ from nlpik.kinematics.fk import kinematics
 PANDA_A = [0, 0, 0, 0.0825, -0.0825, 0, 0.088, 0]
 PANDA_D = [0.333, 0, 0.316, 0, 0.384, 0, 0, 0.107]
 PANDA_ALPHA = [0, -math.pi / 2, math.pi / 2, math.pi / 2, -math.pi / 2, math.pi / 2, math.pi / 2, 0]
-PANDA_LIMITS = [(-2.8973, 2.8973), (-1.7628, 1.7628), (-2.8973, 2.8973), (-3.0718, -0.0698),
-                (-2.8973, 2.8973), (-0.0175, 3.7525), (-2.8973, 2.8973)]
+PANDA_LIMITS = [
+    (-2.8973, 2.8973),
+    (-1.7628, 1.7628),
+    (-2.8973, 2.8973),
+    (-3.0718, -0.0698),
+    (-2.8973, 2.8973),
+    (-0.0175, 3.7525),
+    (-2.8973, 2.8973),
+]
 
 
 def _mdh(a: float, d: float, alpha: float, theta: float) -> np.ndarray:
     """Craig's modified DH link transform Rx(alpha) Tx(a) Rz(theta) Tz(d), written out."""
     ca, sa, ct, st = math.cos(alpha), math.sin(alpha), math.cos(theta), math.sin(theta)
-    return np.array([
-        [ct, -st, 0, a],
-        [st * ca, ct * ca, -sa, -d * sa],
-        [st * sa, ct * sa, ca, d * ca],
-        [0, 0, 0, 1],
-    ])
+    return np.array(
+        [
+            [ct, -st, 0, a],
+            [st * ca, ct * ca, -sa, -d * sa],
+            [st * sa, ct * sa, ca, d * ca],
+            [0, 0, 0, 1],
+        ]
+    )
 
 
 def _panda_dh_frames(q: np.ndarray) -> list[np.ndarray]:
@@ -72,7 +81,10 @@ def test_panda_has_published_limits_and_seven_dof():
     assert fig.dof_names == tuple(f"panda_joint{i}" for i in range(1, 8))
     np.testing.assert_array_equal(fig.lower, [lo for lo, _ in PANDA_LIMITS])
     np.testing.assert_array_equal(fig.upper, [hi for _, hi in PANDA_LIMITS])
-    assert [s.name for s in fig.sites] == [f"panda_link{i}" for i in range(9)] + ["panda_hand", "panda_hand_tcp"]
+    assert [s.name for s in fig.sites] == [f"panda_link{i}" for i in range(9)] + [
+        "panda_hand",
+        "panda_hand_tcp",
+    ]
     assert fig.site("panda_link0").parent is None
     assert fig.site("panda_link3").parent == "panda_joint3"
 
@@ -82,7 +94,9 @@ def test_panda_tcp_at_zero_is_above_the_base_by_the_summed_link_lengths():
     # reaches x = a4 + a5 + a7 = 0.088, z = d1 + d3 + d5 - flange - tcp, with the tool facing down.
     fig = builtin_figure("panda")
     T = kinematics(fig).pose(np.zeros(7), "panda_hand_tcp")
-    np.testing.assert_allclose(T[:3, 3], [0.088, 0.0, 0.333 + 0.316 + 0.384 - 0.107 - 0.1034], atol=1e-12)
+    np.testing.assert_allclose(
+        T[:3, 3], [0.088, 0.0, 0.333 + 0.316 + 0.384 - 0.107 - 0.1034], atol=1e-12
+    )
     np.testing.assert_allclose(T[:3, 2], [0, 0, -1], atol=1e-12)
 
 
@@ -100,7 +114,10 @@ def test_two_link_sample_matches_closed_form():
         z = 0.3 - 0.5 * math.sin(s) - 0.4 * math.sin(s + e)
         T = kin.pose([s, e], "tool")
         np.testing.assert_allclose(T[:3, 3], [x, 0, z], atol=1e-12)
-        R = Rotation.from_euler("y", s + e).as_matrix() @ Rotation.from_euler("y", math.pi / 2).as_matrix()
+        R = (
+            Rotation.from_euler("y", s + e).as_matrix()
+            @ Rotation.from_euler("y", math.pi / 2).as_matrix()
+        )
         np.testing.assert_allclose(T[:3, :3], R, atol=1e-12)
 
 
@@ -110,7 +127,9 @@ def test_rpy_is_fixed_axis_roll_pitch_yaw():
         <joint name="j" type="fixed"><parent link="a"/><child link="b"/>
         <origin xyz="1 2 3" rpy="{roll} {pitch} {yaw}"/></joint></robot>""")
     T = kinematics(fig).pose(np.zeros(0), "b")
-    np.testing.assert_allclose(T[:3, :3], Rotation.from_euler("xyz", [roll, pitch, yaw]).as_matrix(), atol=1e-12)
+    np.testing.assert_allclose(
+        T[:3, :3], Rotation.from_euler("xyz", [roll, pitch, yaw]).as_matrix(), atol=1e-12
+    )
     np.testing.assert_allclose(T[:3, 3], [1, 2, 3])
 
 
@@ -127,10 +146,13 @@ def test_default_axis_is_x_and_prismatic_slides():
 
 
 def test_mimic_kept_free_is_recorded_but_not_enforced():
-    fig = load_urdf("""<robot name="r"><link name="a"/><link name="b"/><link name="c"/>
+    fig = load_urdf(
+        """<robot name="r"><link name="a"/><link name="b"/><link name="c"/>
         <joint name="f1" type="prismatic"><parent link="a"/><child link="b"/><limit lower="0" upper="1"/></joint>
         <joint name="f2" type="prismatic"><parent link="a"/><child link="c"/><limit lower="0" upper="1"/>
-          <mimic joint="f1" multiplier="-1" offset="0.5"/></joint></robot>""", mimic=False)
+          <mimic joint="f1" multiplier="-1" offset="0.5"/></joint></robot>""",
+        mimic=False,
+    )
     assert fig.dof == 2 and fig.joint("f2").mimic is None
     assert fig.meta["mimic"] == {"f2": ("f1", -1.0, 0.5)}
 
@@ -141,32 +163,54 @@ LINKS2 = '<link name="a"/><link name="b"/>'
 @pytest.mark.parametrize(
     ("body", "needles"),
     [
-        (LINKS2 + '<joint name="j" type="floating"><parent link="a"/><child link="b"/></joint>',
-         ["joint 'j'", "'floating'", "revolute, continuous, prismatic, fixed"]),
-        (LINKS2 + '<joint name="j" type="planar"><parent link="a"/><child link="b"/></joint>',
-         ["joint 'j'", "'planar'", "valid types"]),
-        (LINKS2 + '<joint name="j" type="fixed"><child link="b"/></joint>',
-         ["joint 'j'", "missing <parent"]),
-        (LINKS2 + '<joint name="j" type="fixed"><parent link="a"/></joint>',
-         ["joint 'j'", "missing <child"]),
-        (LINKS2 + '<joint name="j" type="fixed"><parent link="a"/><child link="zz"/></joint>',
-         ["joint 'j'", "child link 'zz' is not defined", "'a', 'b'"]),
-        (LINKS2 + '<joint name="j" type="fixed"><parent link="a"/><child link="b"/>'
-                  '<origin xyz="0 zero 0"/></joint>',
-         ["joint 'j'", "<origin>", 'xyz="0 zero 0"', "not 3 number"]),
-        (LINKS2 + '<joint name="j" type="fixed"><parent link="a"/><child link="b"/>'
-                  '<origin xyz="0 0"/></joint>',
-         ["joint 'j'", "has 2 number(s); expected 3"]),
-        (LINKS2 + '<joint name="j" type="revolute"><parent link="a"/><child link="b"/>'
-                  '<limit lower="1" upper="-1"/></joint>',
-         ["joint 'j'", "lower 1.0 > upper -1.0"]),
+        (
+            LINKS2 + '<joint name="j" type="floating"><parent link="a"/><child link="b"/></joint>',
+            ["joint 'j'", "'floating'", "revolute, continuous, prismatic, fixed"],
+        ),
+        (
+            LINKS2 + '<joint name="j" type="planar"><parent link="a"/><child link="b"/></joint>',
+            ["joint 'j'", "'planar'", "valid types"],
+        ),
+        (
+            LINKS2 + '<joint name="j" type="fixed"><child link="b"/></joint>',
+            ["joint 'j'", "missing <parent"],
+        ),
+        (
+            LINKS2 + '<joint name="j" type="fixed"><parent link="a"/></joint>',
+            ["joint 'j'", "missing <child"],
+        ),
+        (
+            LINKS2 + '<joint name="j" type="fixed"><parent link="a"/><child link="zz"/></joint>',
+            ["joint 'j'", "child link 'zz' is not defined", "'a', 'b'"],
+        ),
+        (
+            LINKS2 + '<joint name="j" type="fixed"><parent link="a"/><child link="b"/>'
+            '<origin xyz="0 zero 0"/></joint>',
+            ["joint 'j'", "<origin>", 'xyz="0 zero 0"', "not 3 number"],
+        ),
+        (
+            LINKS2 + '<joint name="j" type="fixed"><parent link="a"/><child link="b"/>'
+            '<origin xyz="0 0"/></joint>',
+            ["joint 'j'", "has 2 number(s); expected 3"],
+        ),
+        (
+            LINKS2 + '<joint name="j" type="revolute"><parent link="a"/><child link="b"/>'
+            '<limit lower="1" upper="-1"/></joint>',
+            ["joint 'j'", "lower 1.0 > upper -1.0"],
+        ),
         (LINKS2 + '<link name="c"/>', ["3 root links", "'a', 'b', 'c'"]),
-        (LINKS2 + '<link name="c"/><joint name="j1" type="fixed"><parent link="a"/><child link="b"/></joint>'
-                  '<joint name="j2" type="fixed"><parent link="c"/><child link="b"/></joint>',
-         ["joint 'j2'", "link 'b' is already the child of joint 'j1'"]),
-        (LINKS2 + '<link name="c"/><joint name="j1" type="fixed"><parent link="b"/><child link="c"/></joint>'
-                  '<joint name="j2" type="fixed"><parent link="c"/><child link="b"/></joint>',
-         ["'j1', 'j2'", "not connected to the root link 'a'"]),
+        (
+            LINKS2
+            + '<link name="c"/><joint name="j1" type="fixed"><parent link="a"/><child link="b"/></joint>'
+            '<joint name="j2" type="fixed"><parent link="c"/><child link="b"/></joint>',
+            ["joint 'j2'", "link 'b' is already the child of joint 'j1'"],
+        ),
+        (
+            LINKS2
+            + '<link name="c"/><joint name="j1" type="fixed"><parent link="b"/><child link="c"/></joint>'
+            '<joint name="j2" type="fixed"><parent link="c"/><child link="b"/></joint>',
+            ["'j1', 'j2'", "not connected to the root link 'a'"],
+        ),
         (LINKS2 + '<link name="a"/>', ["link 'a' is defined twice"]),
     ],
 )
@@ -199,7 +243,9 @@ def test_wrong_root_element_and_missing_file(tmp_path):
 
 def test_entity_expansion_is_refused(tmp_path):
     path = tmp_path / "bomb.urdf"
-    path.write_text('<?xml version="1.0"?><!DOCTYPE r [<!ENTITY a "aaaa"><!ENTITY b "&a;&a;">]>'
-                    '<robot name="&b;"><link name="x"/></robot>')
+    path.write_text(
+        '<?xml version="1.0"?><!DOCTYPE r [<!ENTITY a "aaaa"><!ENTITY b "&a;&a;">]>'
+        '<robot name="&b;"><link name="x"/></robot>'
+    )
     with pytest.raises(FileFormatError, match=r"bomb\.urdf: refused unsafe XML"):
         load_urdf(path)

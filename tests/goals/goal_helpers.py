@@ -12,7 +12,9 @@ def potential(goal, R: np.ndarray, p: np.ndarray, q: np.ndarray) -> float:
         return float(np.sum((np.array(goal.target) - p) ** 2))
     if kind in ("orientation", "pose"):
         cx, cy = goal.scale
-        P = cx**2 * np.sum((np.array(goal.x_axis) - R[:, 0]) ** 2) + cy**2 * np.sum((np.array(goal.y_axis) - R[:, 1]) ** 2)
+        P = cx**2 * np.sum((np.array(goal.x_axis) - R[:, 0]) ** 2) + cy**2 * np.sum(
+            (np.array(goal.y_axis) - R[:, 1]) ** 2
+        )
         if kind == "pose":
             P += np.sum((np.array(goal.target) - p) ** 2)
         return float(P)
@@ -31,7 +33,9 @@ def potential(goal, R: np.ndarray, p: np.ndarray, q: np.ndarray) -> float:
         n = np.array(goal.normal) / np.linalg.norm(goal.normal)
         return float(max(0.0, n @ (p - np.array(goal.point))) ** 2)
     if kind == "box":
-        return float(np.sum((p - np.clip(p, goal.lower, goal.upper)) ** 2))  # squared distance to the box
+        return float(
+            np.sum((p - np.clip(p, goal.lower, goal.upper)) ** 2)
+        )  # squared distance to the box
     if kind == "posture":
         return float(np.sum(np.array(goal.stiffness) * (q - np.array(goal.reference)) ** 2))
     raise AssertionError(f"no reference potential for {kind}")

@@ -48,7 +48,9 @@ def test_orientation_error_is_accurate_near_identity_and_half_turn(angle):
     axis = np.array([0.3, -0.5, 0.8]) / np.linalg.norm([0.3, -0.5, 0.8])
     R = (Rg * Rotation.from_rotvec(angle * axis)).as_matrix()
     goal = OrientationGoal("s", tuple(Rg.as_matrix()[:, 0]), tuple(Rg.as_matrix()[:, 1]))
-    assert goal.errors(R, np.zeros(3), None)["orientation"] == pytest.approx(angle, rel=1e-6, abs=1e-15)
+    assert goal.errors(R, np.zeros(3), None)["orientation"] == pytest.approx(
+        angle, rel=1e-6, abs=1e-15
+    )
 
 
 @pytest.mark.parametrize("angle", [1e-12, 1e-9, 1e-6, 0.5, 2.0, np.pi - 1e-6])
@@ -69,31 +71,47 @@ def test_distance_errors_are_closed_form_distances(seed):
     rng = np.random.default_rng(seed)
     a, u = rng.normal(size=3), rng.normal(size=3)
     un = u / np.linalg.norm(u)
-    assert PositionGoal("s", tuple(a)).errors(R, p, None)["position"] == pytest.approx(np.linalg.norm(a - p))
+    assert PositionGoal("s", tuple(a)).errors(R, p, None)["position"] == pytest.approx(
+        np.linalg.norm(a - p)
+    )
     # line: |(p − a) × û|
-    assert LineGoal("s", tuple(a), tuple(u)).errors(R, p, None)["distance"] == \
-        pytest.approx(np.linalg.norm(np.cross(p - a, un)), rel=1e-10)
+    assert LineGoal("s", tuple(a), tuple(u)).errors(R, p, None)["distance"] == pytest.approx(
+        np.linalg.norm(np.cross(p - a, un)), rel=1e-10
+    )
     # plane: |n̂·(p − a)|
-    assert PlaneGoal("s", tuple(a), tuple(u)).errors(R, p, None)["distance"] == \
-        pytest.approx(abs(un @ (p - a)), rel=1e-10)
+    assert PlaneGoal("s", tuple(a), tuple(u)).errors(R, p, None)["distance"] == pytest.approx(
+        abs(un @ (p - a)), rel=1e-10
+    )
     # half-space: the signed distance when outside, 0 inside
     s = un @ (p - a)
-    assert HalfSpaceGoal("s", tuple(a), tuple(u)).errors(R, p, None)["distance"] == pytest.approx(max(0.0, s))
-    assert HalfSpaceGoal("s", tuple(a), tuple(-u)).errors(R, p, None)["distance"] == pytest.approx(max(0.0, -s))
+    assert HalfSpaceGoal("s", tuple(a), tuple(u)).errors(R, p, None)["distance"] == pytest.approx(
+        max(0.0, s)
+    )
+    assert HalfSpaceGoal("s", tuple(a), tuple(-u)).errors(R, p, None)["distance"] == pytest.approx(
+        max(0.0, -s)
+    )
     # box: Euclidean distance to the nearest point of the box
     lo = a - np.abs(rng.normal(size=3)) * 0.5
     hi = a + np.abs(rng.normal(size=3)) * 0.5
     box = BoxRegionGoal("s", tuple(lo), tuple(hi))
-    assert box.errors(R, p, None)["distance"] == pytest.approx(np.linalg.norm(p - np.clip(p, lo, hi)), rel=1e-12)
+    assert box.errors(R, p, None)["distance"] == pytest.approx(
+        np.linalg.norm(p - np.clip(p, lo, hi)), rel=1e-12
+    )
     assert box.errors(R, np.clip(p, lo, hi), None)["distance"] == 0.0
 
 
 def test_error_keys_have_units():
     R, p = _random_frame(0)
-    goals = [PositionGoal("s", (0, 0, 0)), OrientationGoal("s", (1, 0, 0), (0, 1, 0)),
-             PoseGoal("s", (0, 0, 0), (1, 0, 0), (0, 1, 0)), AimGoal("s", (1, 1, 1)),
-             LineGoal("s", (0, 0, 0), (1, 0, 0)), PlaneGoal("s", (0, 0, 0), (0, 0, 1)),
-             HalfSpaceGoal("s", (0, 0, 0), (0, 0, 1)), BoxRegionGoal("s", (0, 0, 0), (1, 1, 1))]
+    goals = [
+        PositionGoal("s", (0, 0, 0)),
+        OrientationGoal("s", (1, 0, 0), (0, 1, 0)),
+        PoseGoal("s", (0, 0, 0), (1, 0, 0), (0, 1, 0)),
+        AimGoal("s", (1, 1, 1)),
+        LineGoal("s", (0, 0, 0), (1, 0, 0)),
+        PlaneGoal("s", (0, 0, 0), (0, 0, 1)),
+        HalfSpaceGoal("s", (0, 0, 0), (0, 0, 1)),
+        BoxRegionGoal("s", (0, 0, 0), (1, 1, 1)),
+    ]
     for g in goals:
         errs = g.errors(R, p, None)
         assert errs and set(errs) <= set(ERROR_UNITS)
@@ -107,14 +125,18 @@ def test_problem_goal_errors_recompute_fk_for_every_goal():
     rng = np.random.default_rng(4)
     Rg = Rotation.random(random_state=4)
     targets = {s: rng.normal(size=3) for s in ("left_hand", "right_foot", "eyes")}
-    goals = [PositionGoal("left_hand", tuple(targets["left_hand"])),
-             OrientationGoal("right_foot", tuple(Rg.as_matrix()[:, 0]), tuple(Rg.as_matrix()[:, 1])),
-             AimGoal("eyes", tuple(targets["eyes"])),
-             PostureGoal(tuple(fig.rest))]
+    goals = [
+        PositionGoal("left_hand", tuple(targets["left_hand"])),
+        OrientationGoal("right_foot", tuple(Rg.as_matrix()[:, 0]), tuple(Rg.as_matrix()[:, 1])),
+        AimGoal("eyes", tuple(targets["eyes"])),
+        PostureGoal(tuple(fig.rest)),
+    ]
     errs = build_problem(fig, goals).goal_errors(q)
     i, j, k = (fig.site_index[s] for s in ("left_hand", "right_foot", "eyes"))
     assert errs[0]["position"] == pytest.approx(np.linalg.norm(targets["left_hand"] - P[i]))
-    assert errs[1]["orientation"] == pytest.approx((Rg.inv() * Rotation.from_matrix(R[j])).magnitude())
+    assert errs[1]["orientation"] == pytest.approx(
+        (Rg.inv() * Rotation.from_matrix(R[j])).magnitude()
+    )
     d = targets["eyes"] - P[k]
     gaze = R[k][:, 0]
     assert errs[2]["aim"] == pytest.approx(np.arctan2(np.linalg.norm(np.cross(gaze, d)), gaze @ d))

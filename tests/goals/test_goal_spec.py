@@ -35,7 +35,9 @@ def one_of_each() -> list:
     return [
         PositionGoal("tip", (0.1, -0.25, 1e-3), 2.0),
         OrientationGoal("tip", tuple(R_Q[:, 0]), tuple(R_Q[:, 1]), 0.5, (0.3, 0.7)),
-        PoseGoal("left_hand", (0.3, 0.2, 1.1), tuple(R_Q[:, 0]), tuple(R_Q[:, 1]), 1.5, (0.25, 0.5)),
+        PoseGoal(
+            "left_hand", (0.3, 0.2, 1.1), tuple(R_Q[:, 0]), tuple(R_Q[:, 1]), 1.5, (0.25, 0.5)
+        ),
         AimGoal("eyes", (2.0, 0.0, 1.6), 3.0, (0.0, 0.0, 1.0)),
         LineGoal("mid", (0.0, 0.1, 0.2), (1.0, 2.0, 2.0), 0.1),
         PlaneGoal("mid", (0.0, 0.0, 0.5), (0.0, 0.0, 1.0)),
@@ -57,7 +59,9 @@ def _toml_value(v) -> str:
 
 
 def to_toml(tables: list[dict]) -> str:
-    return "\n".join("[[goal]]\n" + "".join(f"{k} = {_toml_value(v)}\n" for k, v in t.items()) for t in tables)
+    return "\n".join(
+        "[[goal]]\n" + "".join(f"{k} = {_toml_value(v)}\n" for k, v in t.items()) for t in tables
+    )
 
 
 # ---- dicts and TOML --------------------------------------------------------------------------
@@ -103,8 +107,10 @@ def test_toml_written_by_hand_with_quaternions(tmp_path):
 
 def test_toml_errors_name_the_file_and_the_table(tmp_path):
     path = tmp_path / "bad.toml"
-    path.write_text('[[goal]]\nkind = "position"\nsite = "tip"\ntarget = [0, 0, 0]\n\n'
-                    '[[goal]]\nkind = "position"\nsite = "tip"\ntarget = [0, 0]\n')
+    path.write_text(
+        '[[goal]]\nkind = "position"\nsite = "tip"\ntarget = [0, 0, 0]\n\n'
+        '[[goal]]\nkind = "position"\nsite = "tip"\ntarget = [0, 0]\n'
+    )
     with pytest.raises(GoalError, match=r"bad\.toml: goal\[1\].*target must have 3 numbers; got 2"):
         goals_from_toml(path)
     path.write_text("[figure]\nname = 'x'\n")
@@ -118,9 +124,13 @@ def test_toml_errors_name_the_file_and_the_table(tmp_path):
 
 
 def test_dict_errors_name_the_key_and_the_valid_choices():
-    with pytest.raises(GoalError, match=r"goal\.kind: unknown goal kind 'pos'; valid kinds: 'position'.*'posture'"):
+    with pytest.raises(
+        GoalError, match=r"goal\.kind: unknown goal kind 'pos'; valid kinds: 'position'.*'posture'"
+    ):
         goal_from_dict({"kind": "pos", "site": "tip"})
-    with pytest.raises(GoalError, match=r"unknown key\(s\) \['targte'\] for a position goal; valid: .*'target'"):
+    with pytest.raises(
+        GoalError, match=r"unknown key\(s\) \['targte'\] for a position goal; valid: .*'target'"
+    ):
         goal_from_dict({"kind": "position", "site": "tip", "targte": [0, 0, 0]})
     with pytest.raises(GoalError, match=r"a position goal needs \['site', 'target'\]"):
         goal_from_dict({"kind": "position"})
@@ -128,14 +138,25 @@ def test_dict_errors_name_the_key_and_the_valid_choices():
         goal_from_dict({"kind": "aim", "site": "eyes", "target": [1, 0, 0], "quat": [1, 0, 0, 0]})
     with pytest.raises(GoalError, match="a goal must be a table; got list"):
         goal_from_dict([1, 2])
-    with pytest.raises(GoalError, match=r"goal\[3\]: position:tip: weight must be finite and >= 0; got -1"):
-        goal_from_dict({"kind": "position", "site": "tip", "target": [0, 0, 0], "weight": -1}, where="goal[3]")
+    with pytest.raises(
+        GoalError, match=r"goal\[3\]: position:tip: weight must be finite and >= 0; got -1"
+    ):
+        goal_from_dict(
+            {"kind": "position", "site": "tip", "target": [0, 0, 0], "weight": -1}, where="goal[3]"
+        )
 
 
 def test_dict_with_both_quaternion_and_axes_is_an_error():
     with pytest.raises(GoalError, match="either a quaternion or x_axis/y_axis, not both"):
-        goal_from_dict({"kind": "orientation", "site": "tip", "quat": [1, 0, 0, 0], "x_axis": [1, 0, 0],
-                        "y_axis": [0, 1, 0]})
+        goal_from_dict(
+            {
+                "kind": "orientation",
+                "site": "tip",
+                "quat": [1, 0, 0, 0],
+                "x_axis": [1, 0, 0],
+                "y_axis": [0, 1, 0],
+            }
+        )
 
 
 def test_dict_hard_flag_must_be_a_boolean():
@@ -146,9 +167,15 @@ def test_dict_hard_flag_must_be_a_boolean():
 # ---- inline strings --------------------------------------------------------------------------
 def test_inline_position_weight_and_hard():
     assert parse_goal("position:tip:0.1,-2,3e-1") == (PositionGoal("tip", (0.1, -2.0, 0.3)), False)
-    assert parse_goal("position:tip:1,0,0@2.5") == (PositionGoal("tip", (1.0, 0.0, 0.0), 2.5), False)
+    assert parse_goal("position:tip:1,0,0@2.5") == (
+        PositionGoal("tip", (1.0, 0.0, 0.0), 2.5),
+        False,
+    )
     assert parse_goal("position:tip:1,0,0!") == (PositionGoal("tip", (1.0, 0.0, 0.0)), True)
-    assert parse_goal("  position:tip:1,0,0@0.5!  ") == (PositionGoal("tip", (1.0, 0.0, 0.0), 0.5), True)
+    assert parse_goal("  position:tip:1,0,0@0.5!  ") == (
+        PositionGoal("tip", (1.0, 0.0, 0.0), 0.5),
+        True,
+    )
 
 
 def test_inline_orientation_and_pose_quaternions_match_scipy():
@@ -172,30 +199,40 @@ def test_inline_aim_line_plane_halfspace_box():
     assert parse_goal("aim:eyes:2,0,1.6")[0] == AimGoal("eyes", (2.0, 0.0, 1.6))
     line = parse_goal("line:mid:0,0.1,0.2:0,0,2")[0]
     assert line == LineGoal("mid", (0.0, 0.1, 0.2), (0.0, 0.0, 1.0))  # direction normalised
-    assert parse_goal("plane:mid:0,0,0.5:0,0,1@2")[0] == PlaneGoal("mid", (0.0, 0.0, 0.5), (0.0, 0.0, 1.0), 2.0)
+    assert parse_goal("plane:mid:0,0,0.5:0,0,1@2")[0] == PlaneGoal(
+        "mid", (0.0, 0.0, 0.5), (0.0, 0.0, 1.0), 2.0
+    )
     hs, hard = parse_goal("halfspace:tip:0,0,0:0,-3,0!")
     assert hs == HalfSpaceGoal("tip", (0.0, 0.0, 0.0), (0.0, -1.0, 0.0)) and hard
-    assert parse_goal("box:tip:-1,-1,0:1,1,2")[0] == BoxRegionGoal("tip", (-1.0, -1.0, 0.0), (1.0, 1.0, 2.0))
+    assert parse_goal("box:tip:-1,-1,0:1,1,2")[0] == BoxRegionGoal(
+        "tip", (-1.0, -1.0, 0.0), (1.0, 1.0, 2.0)
+    )
 
 
-@pytest.mark.parametrize("spec,message", [
-    ("teleport:tip:1,2,3", r"unknown kind 'teleport'; inline forms: position:SITE:x,y,z; .*box:SITE"),
-    ("posture:0,0,0", r"unknown kind 'posture'"),
-    ("position:tip", r"expected the form position:SITE:x,y,z"),
-    ("position:tip:1,2,3:4", r"expected the form position:SITE:x,y,z"),
-    ("pose:tip:1,2,3", r"expected the form pose:SITE:x,y,z:qw,qx,qy,qz"),
-    ("position:tip:1,2", r"x,y,z needs 3 numbers; got 2"),
-    ("position:tip:1,two,3", r"x,y,z must be comma-separated numbers; got '1,two,3'"),
-    ("position:tip:1,nan,3", r"x,y,z must be finite"),
-    ("aim:eyes:inf,0,0", r"x,y,z must be finite"),
-    ("orientation:tip:1,0,0", r"quaternion needs 4 numbers; got 3"),
-    ("orientation:tip:2,0,0,0", r"quaternion must be unit length"),
-    ("line:tip:0,0,0:0,0,0", r"direction must be a non-zero direction"),
-    ("box:tip:1,1,1:0,0,0", r"lower corner .* must be <= upper corner"),
-    ("position:tip:1,2,3@heavy", r"weight must be comma-separated numbers"),
-    ("position:tip:1,2,3@-2", r"weight must be finite and >= 0; got -2"),
-    ("position::1,2,3", r"site must be a site name"),
-])
+@pytest.mark.parametrize(
+    "spec,message",
+    [
+        (
+            "teleport:tip:1,2,3",
+            r"unknown kind 'teleport'; inline forms: position:SITE:x,y,z; .*box:SITE",
+        ),
+        ("posture:0,0,0", r"unknown kind 'posture'"),
+        ("position:tip", r"expected the form position:SITE:x,y,z"),
+        ("position:tip:1,2,3:4", r"expected the form position:SITE:x,y,z"),
+        ("pose:tip:1,2,3", r"expected the form pose:SITE:x,y,z:qw,qx,qy,qz"),
+        ("position:tip:1,2", r"x,y,z needs 3 numbers; got 2"),
+        ("position:tip:1,two,3", r"x,y,z must be comma-separated numbers; got '1,two,3'"),
+        ("position:tip:1,nan,3", r"x,y,z must be finite"),
+        ("aim:eyes:inf,0,0", r"x,y,z must be finite"),
+        ("orientation:tip:1,0,0", r"quaternion needs 4 numbers; got 3"),
+        ("orientation:tip:2,0,0,0", r"quaternion must be unit length"),
+        ("line:tip:0,0,0:0,0,0", r"direction must be a non-zero direction"),
+        ("box:tip:1,1,1:0,0,0", r"lower corner .* must be <= upper corner"),
+        ("position:tip:1,2,3@heavy", r"weight must be comma-separated numbers"),
+        ("position:tip:1,2,3@-2", r"weight must be finite and >= 0; got -2"),
+        ("position::1,2,3", r"site must be a site name"),
+    ],
+)
 def test_malformed_inline_goals_raise_clear_errors(spec, message):
     with pytest.raises(GoalError, match=message):
         parse_goal(spec)

@@ -29,8 +29,13 @@ from nlpik.problem import build_problem
 
 KINDS = ("position", "orientation", "pose", "aim", "line", "plane", "halfspace", "box", "posture")
 # (figure, site): a serial chain's tip and middle, and three sites of different limbs of a tree.
-CASES = (("chain-5", "tip"), ("chain-5", "mid"), ("humanoid", "left_hand"), ("humanoid", "eyes"),
-         ("humanoid", "right_foot"))
+CASES = (
+    ("chain-5", "tip"),
+    ("chain-5", "mid"),
+    ("humanoid", "left_hand"),
+    ("humanoid", "eyes"),
+    ("humanoid", "right_foot"),
+)
 
 
 @cache
@@ -163,8 +168,11 @@ def test_one_sided_goal_outside_grows_with_squared_distance(kind):
     _R, p = _frame(fig, "tip", q)
     n = np.array([0.0, 0.0, 1.0])
     for s in (0.01, 0.1, 0.4):  # the site is s above the plane / the box's top face
-        goal = HalfSpaceGoal("tip", tuple(p - s * n), tuple(n)) if kind == "halfspace" else \
-            BoxRegionGoal("tip", tuple(p - 1.0), tuple(p + [1.0, 1.0, -s]))
+        goal = (
+            HalfSpaceGoal("tip", tuple(p - s * n), tuple(n))
+            if kind == "halfspace"
+            else BoxRegionGoal("tip", tuple(p - 1.0), tuple(p + [1.0, 1.0, -s]))
+        )
         assert _f(build_problem(fig, [goal]), q) == pytest.approx(s**2, rel=1e-9)
 
 
@@ -206,7 +214,9 @@ def _leaving_direction(goal, fig, site: str, q: np.ndarray, rng) -> np.ndarray:
         m = np.cross(u, _unit(rng))  # a direction off the line
         return Jp.T @ m
     if goal.kind in ("plane", "halfspace"):
-        return Jp.T @ np.array(goal.normal)  # along the normal: off the plane, out of the half-space
+        return Jp.T @ np.array(
+            goal.normal
+        )  # along the normal: off the plane, out of the half-space
     if goal.kind == "box":
         return Jp.T @ np.array([1.0, 0.0, 0.0])  # out through the upper x face
     return rng.normal(size=fig.dof)
@@ -254,7 +264,9 @@ def test_orientation_scale_factors_weight_the_two_axes_separately():
     ey = np.sum((Rg[:, 1] - R[:, 1]) ** 2)
     for cx, cy in ((1.0, 0.0), (0.0, 1.0), (0.5, 2.0)):
         goal = OrientationGoal("tip", tuple(Rg[:, 0]), tuple(Rg[:, 1]), scale=(cx, cy))
-        assert _f(build_problem(fig, [goal]), q) == pytest.approx(cx**2 * ex + cy**2 * ey, rel=1e-10)
+        assert _f(build_problem(fig, [goal]), q) == pytest.approx(
+            cx**2 * ex + cy**2 * ey, rel=1e-10
+        )
 
 
 def test_pose_potential_is_position_plus_orientation():
@@ -266,7 +278,9 @@ def test_pose_potential_is_position_plus_orientation():
     pos = PositionGoal("left_hand", t)
     ori = OrientationGoal("left_hand", tuple(Rg[:, 0]), tuple(Rg[:, 1]), 1.0, (0.4, 0.6))
     f_pose = _f(build_problem(fig, [pose]), q)
-    assert f_pose == pytest.approx(_f(build_problem(fig, [pos]), q) + _f(build_problem(fig, [ori]), q), rel=1e-12)
+    assert f_pose == pytest.approx(
+        _f(build_problem(fig, [pos]), q) + _f(build_problem(fig, [ori]), q), rel=1e-12
+    )
 
 
 def test_aim_potential_is_two_minus_two_cos_angle():
@@ -300,9 +314,21 @@ def test_posture_weights_each_joint_by_its_stiffness():
 def test_goals_on_many_sites_sum_their_weighted_potentials():
     fig = _figure("humanoid")
     q = fig.random_q(21)
-    sites = ["left_hand", "right_hand", "eyes", "left_foot", "right_foot", "head_top", "chest", "left_hand",
-             "pelvis"]
-    goals = [random_goal(kind, fig, site, q, seed=100 + i) for i, (kind, site) in enumerate(zip(KINDS, sites))]
+    sites = [
+        "left_hand",
+        "right_hand",
+        "eyes",
+        "left_foot",
+        "right_foot",
+        "head_top",
+        "chest",
+        "left_hand",
+        "pelvis",
+    ]
+    goals = [
+        random_goal(kind, fig, site, q, seed=100 + i)
+        for i, (kind, site) in enumerate(zip(KINDS, sites))
+    ]
     problem = build_problem(fig, goals)
     P, R = kinematics(fig).sites(q)
     expected = 0.0
@@ -316,7 +342,9 @@ def test_goals_on_many_sites_sum_their_weighted_potentials():
     g0 = goals[0]
     p = problem.pack([PositionGoal(g0.site, g0.target, 2 * g0.weight)] + goals[1:])
     i = fig.site_index[g0.site]
-    assert _f(problem, q, p) == pytest.approx(expected + g0.weight * potential(g0, R[i], P[i], q), rel=1e-10)
+    assert _f(problem, q, p) == pytest.approx(
+        expected + g0.weight * potential(g0, R[i], P[i], q), rel=1e-10
+    )
 
 
 def test_weight_zero_removes_a_goal():

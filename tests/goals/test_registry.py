@@ -12,7 +12,14 @@ import pytest
 
 from nlpik.errors import GoalError
 from nlpik.figure import chain
-from nlpik.goals import GOAL_KINDS, Goal, goal_from_dict, parse_goal, random_reachable_goals, register_goal
+from nlpik.goals import (
+    GOAL_KINDS,
+    Goal,
+    goal_from_dict,
+    parse_goal,
+    random_reachable_goals,
+    register_goal,
+)
 from nlpik.goals.base import check_site, check_weight
 from nlpik.problem import build_problem
 from nlpik.solvers import solve
@@ -84,8 +91,10 @@ def test_an_experiment_config_takes_a_registered_kind(height_kind, tmp_path):
     from nlpik.experiments.config import load_config
 
     cfg = tmp_path / "c.toml"
-    cfg.write_text('[experiment]\nname = "h"\n[[figures]]\nname = "chain-5"\n'
-                   '[[goal_sets]]\nname = "g"\ngoals = ["height:tip"]\ntargets = 2\n'
-                   '[[solvers]]\nname = "ipopt"\n')
+    cfg.write_text(
+        '[experiment]\nname = "h"\n[[figures]]\nname = "chain-5"\n'
+        '[[goal_sets]]\nname = "g"\ngoals = ["height:tip"]\ntargets = 2\n'
+        '[[solvers]]\nname = "ipopt"\n'
+    )
     config = load_config(cfg)
     assert config.goal_sets[0].template == ({"kind": "height", "site": "tip"},)

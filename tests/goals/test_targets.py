@@ -8,15 +8,28 @@ import pytest
 from problem.problem_helpers import ipopt
 
 from nlpik.errors import GoalError
-from nlpik.goals import AimGoal, PlaneGoal, PositionGoal, PostureGoal
+from nlpik.goals import (
+    AimGoal,
+    PlaneGoal,
+    PositionGoal,
+    PostureGoal,
+    random_reachable_goals,
+    unreachable_goals,
+)
 from nlpik.kinematics import kinematics
 from nlpik.problem import build_problem
-from nlpik.goals import random_reachable_goals, unreachable_goals
 
 SITE_KINDS = ("position", "orientation", "pose", "aim", "line", "plane", "halfspace", "box")
-HUMAN_TEMPLATE = ["pose:left_hand", "position:right_hand", {"kind": "aim", "site": "eyes"},
-                  {"kind": "line", "site": "left_foot", "weight": 2.0}, "plane:right_foot", "halfspace:pelvis",
-                  {"kind": "box", "site": "head_top", "half_size": 0.1}, {"kind": "orientation", "site": "chest"}]
+HUMAN_TEMPLATE = [
+    "pose:left_hand",
+    "position:right_hand",
+    {"kind": "aim", "site": "eyes"},
+    {"kind": "line", "site": "left_foot", "weight": 2.0},
+    "plane:right_foot",
+    "halfspace:pelvis",
+    {"kind": "box", "site": "head_top", "half_size": 0.1},
+    {"kind": "orientation", "site": "chest"},
+]
 
 
 def test_same_seed_same_goals_and_joints(human):
@@ -72,7 +85,9 @@ def test_generated_humanoid_goals_hold_at_their_joints_on_every_site(human):
 
 
 def test_posture_in_a_template_pulls_toward_rest(chain5):
-    goals, _q = random_reachable_goals(chain5, ["position:tip", {"kind": "posture", "stiffness": 3.0}], 1)
+    goals, _q = random_reachable_goals(
+        chain5, ["position:tip", {"kind": "posture", "stiffness": 3.0}], 1
+    )
     assert goals[1] == PostureGoal(tuple(chain5.rest), 3.0)
 
 
@@ -83,13 +98,16 @@ def test_given_joints_are_used(chain5):
     np.testing.assert_allclose(goals[0].target, kinematics(chain5).sites(q)[0][2], atol=1e-15)
 
 
-@pytest.mark.parametrize("template,message", [
-    (["teleport:tip"], r"goal template \[0\]: unknown kind 'teleport'; valid: 'position'"),
-    (["position"], r"goal template \[0\]: a position goal needs a site"),
-    ([{"kind": "aim"}], r"a aim goal needs a site"),
-    ([], r"goal template is empty"),
-    (["position:hand"], r"figure 'chain-5' has no site 'hand'; valid: 'base', 'mid', 'tip'"),
-])
+@pytest.mark.parametrize(
+    "template,message",
+    [
+        (["teleport:tip"], r"goal template \[0\]: unknown kind 'teleport'; valid: 'position'"),
+        (["position"], r"goal template \[0\]: a position goal needs a site"),
+        ([{"kind": "aim"}], r"a aim goal needs a site"),
+        ([], r"goal template is empty"),
+        (["position:hand"], r"figure 'chain-5' has no site 'hand'; valid: 'base', 'mid', 'tip'"),
+    ],
+)
 def test_bad_templates_are_goal_errors(chain5, template, message):
     with pytest.raises(GoalError, match=message):
         random_reachable_goals(chain5, template, 0)
@@ -106,9 +124,11 @@ def _sum_of_link_lengths(fig, site: str) -> tuple[np.ndarray, float]:
     path.reverse()
     first = next(i for i, j in enumerate(path) if j.dof > 0)
     base = np.zeros(3)
-    for j in path[:first + 1]:  # fixed joints before the first moving one do not rotate here
+    for j in path[: first + 1]:  # fixed joints before the first moving one do not rotate here
         base = base + np.asarray(j.origin_xyz)
-    lengths = [np.linalg.norm(j.origin_xyz) for j in path[first + 1:]] + [np.linalg.norm(fig.site(site).xyz)]
+    lengths = [np.linalg.norm(j.origin_xyz) for j in path[first + 1 :]] + [
+        np.linalg.norm(fig.site(site).xyz)
+    ]
     return base, float(sum(lengths))
 
 
@@ -116,13 +136,16 @@ def _sum_of_link_lengths(fig, site: str) -> tuple[np.ndarray, float]:
 def test_beyond_targets_are_farther_than_the_chain_is_long(n, chain5, chain7):
     fig = {5: chain5, 7: chain7}[n]
     goals = unreachable_goals(fig, ["position:tip", "pose:tip", "position:mid"], 3, factor=1.5)
-    for g, full in zip(goals, (1.0, 1.0, 1.0 / n * (n // 2 + 1))):  # links of 1/n m; mid is after joint n//2
+    for g, full in zip(
+        goals, (1.0, 1.0, 1.0 / n * (n // 2 + 1))
+    ):  # links of 1/n m; mid is after joint n//2
         assert np.linalg.norm(g.target) == pytest.approx(1.5 * full, rel=1e-12)
     # no sampled pose gets within (factor − 1) × length of a target
     P, _ = kinematics(fig).sites(fig.random_q(0, n=4000))
     for g, s in zip(goals, ("tip", "tip", "mid")):
         assert np.min(np.linalg.norm(P[:, fig.site_index[s]] - g.target, axis=1)) > 0.49 * (
-            1.0 if s == "tip" else (n // 2 + 1) / n)
+            1.0 if s == "tip" else (n // 2 + 1) / n
+        )
 
 
 def test_beyond_targets_on_a_tree_exceed_the_sum_of_its_segments(human):
@@ -137,12 +160,16 @@ def test_beyond_targets_on_a_tree_exceed_the_sum_of_its_segments(human):
 
 def test_beyond_moves_lines_planes_halfspaces_and_boxes_out_of_reach(chain5):
     base, length = np.zeros(3), 1.0
-    goals = unreachable_goals(chain5, ["line:tip", "plane:tip", "halfspace:tip", "box:tip", "aim:mid"], 8)
+    goals = unreachable_goals(
+        chain5, ["line:tip", "plane:tip", "halfspace:tip", "box:tip", "aim:mid"], 8
+    )
     line, plane, half, box, aim = goals
     # the nearest point of each set to the base is 1.5 m away: farther than the chain is long
     a, u = np.array(line.point), np.array(line.direction)
     assert np.linalg.norm(np.cross(base - a, u)) == pytest.approx(1.5 * length, rel=1e-12)
-    assert abs(np.array(plane.normal) @ (base - np.array(plane.point))) == pytest.approx(1.5 * length, rel=1e-12)
+    assert abs(np.array(plane.normal) @ (base - np.array(plane.point))) == pytest.approx(
+        1.5 * length, rel=1e-12
+    )
     s = np.array(half.normal) @ (base - np.array(half.point))  # > 0: the base is outside by 1.5 m
     assert s == pytest.approx(1.5 * length, rel=1e-12)
     assert np.linalg.norm(base - np.clip(base, box.lower, box.upper)) >= 1.5 * length - 1e-12
@@ -155,7 +182,9 @@ def test_beyond_moves_lines_planes_halfspaces_and_boxes_out_of_reach(chain5):
 
 
 def test_beyond_needs_a_goal_with_a_place(chain5):
-    with pytest.raises(GoalError, match=r"no goal of the template has a place in space.*use mode='conflict'"):
+    with pytest.raises(
+        GoalError, match=r"no goal of the template has a place in space.*use mode='conflict'"
+    ):
         unreachable_goals(chain5, ["orientation:tip", "aim:mid"], 0)
     with pytest.raises(GoalError, match=r"factor must be > 1"):
         unreachable_goals(chain5, ["position:tip"], 0, factor=1.0)
@@ -182,7 +211,9 @@ def _lower_bound(a, b) -> float:
     if a.kind == "box":  # two boxes separated along x
         gap = max(b.lower[0] - a.upper[0], a.lower[0] - b.upper[0])
         return w * gap**2 / 2
-    if a.kind == "aim":  # perpendicular axes at one target: |a − d|² + |b − d|² = 4 − 2 d·(a + b) >= 4 − 2√2
+    if (
+        a.kind == "aim"
+    ):  # perpendicular axes at one target: |a − d|² + |b − d|² = 4 − 2 d·(a + b) >= 4 − 2√2
         return w * (4 - 2 * np.sqrt(2))
     raise AssertionError(a.kind)
 
@@ -203,12 +234,22 @@ def test_conflicting_pairs_cannot_both_hold(chain5, kind):
 def test_conflict_pairs_every_template_goal_in_order(human):
     template = ["pose:left_hand", "plane:right_foot", "orientation:eyes", "line:pelvis"]
     goals = unreachable_goals(human, template, 2, mode="conflict")
-    assert [g.name for g in goals] == ["pose:left_hand", "pose:left_hand", "plane:right_foot", "plane:right_foot",
-                                       "orientation:eyes", "orientation:eyes", "line:pelvis", "line:pelvis"]
+    assert [g.name for g in goals] == [
+        "pose:left_hand",
+        "pose:left_hand",
+        "plane:right_foot",
+        "plane:right_foot",
+        "orientation:eyes",
+        "orientation:eyes",
+        "line:pelvis",
+        "line:pelvis",
+    ]
     first, _ = random_reachable_goals(human, template, np.random.default_rng(2))
     assert goals[0::2] == first  # the first of each pair is the reachable goal of the same seed
     for a, b in zip(goals[0::2], goals[1::2]):
         assert a != b
     plane_a, plane_b = goals[2], goals[3]
-    assert isinstance(plane_b, PlaneGoal) and plane_b.normal == plane_a.normal  # parallel: no common point
+    assert (
+        isinstance(plane_b, PlaneGoal) and plane_b.normal == plane_a.normal
+    )  # parallel: no common point
     assert isinstance(goals[0], type(goals[1])) and not isinstance(goals[0], PositionGoal)

@@ -25,7 +25,9 @@ def reference_fk(fig: Figure, q: np.ndarray) -> tuple[dict, dict]:
     k = 0
     for j in fig.joints:  # parents first
         parent = np.eye(4) if j.parent is None else links[j.parent]
-        T = parent @ _T(Rotation.from_quat(j.origin_quat, scalar_first=True).as_matrix(), j.origin_xyz)
+        T = parent @ _T(
+            Rotation.from_quat(j.origin_quat, scalar_first=True).as_matrix(), j.origin_xyz
+        )
         for a in j.axes:
             if j.type == "revolute":
                 T = T @ _T(Rotation.from_rotvec(np.array(a) * q[k]).as_matrix(), np.zeros(3))
@@ -36,7 +38,9 @@ def reference_fk(fig: Figure, q: np.ndarray) -> tuple[dict, dict]:
     sites = {}
     for s in fig.sites:
         parent = np.eye(4) if s.parent is None else links[s.parent]
-        sites[s.name] = parent @ _T(Rotation.from_quat(s.quat, scalar_first=True).as_matrix(), s.xyz)
+        sites[s.name] = parent @ _T(
+            Rotation.from_quat(s.quat, scalar_first=True).as_matrix(), s.xyz
+        )
     return links, sites
 
 
@@ -48,11 +52,26 @@ def random_tree(seed: int, n: int = 12) -> Figure:
         parent = None if i == 0 or rng.random() < 0.1 else names[rng.integers(len(names))]
         kind = rng.choice(["revolute", "revolute", "prismatic", "fixed"])
         k = 0 if kind == "fixed" else int(rng.integers(1, 4))
-        joints.append(Joint(f"j{i}", parent, kind, tuple(map(tuple, rng.normal(size=(k, 3)))),
-                            tuple(rng.normal(size=3) * 0.3), tuple(rng.normal(size=4))))
+        joints.append(
+            Joint(
+                f"j{i}",
+                parent,
+                kind,
+                tuple(map(tuple, rng.normal(size=(k, 3)))),
+                tuple(rng.normal(size=3) * 0.3),
+                tuple(rng.normal(size=4)),
+            )
+        )
         names.append(f"j{i}")
-    sites = [Site(f"s{i}", names[rng.integers(n)], tuple(rng.normal(size=3) * 0.2), tuple(rng.normal(size=4)))
-             for i in range(5)] + [Site("world_site", None, (0.1, 0.2, 0.3), (0.0, 1.0, 0.0, 0.0))]
+    sites = [
+        Site(
+            f"s{i}",
+            names[rng.integers(n)],
+            tuple(rng.normal(size=3) * 0.2),
+            tuple(rng.normal(size=4)),
+        )
+        for i in range(5)
+    ] + [Site("world_site", None, (0.1, 0.2, 0.3), (0.0, 1.0, 0.0, 0.0))]
     order = rng.permutation(n)
     return Figure(f"random-{seed}", tuple(joints[i] for i in order), tuple(sites))
 
@@ -78,12 +97,18 @@ def test_planar_chain_tip_is_sum_of_link_vectors(n):
         phi = np.cumsum(q)
         P, R = kin.sites(q)
         tip = P[fig.site_index["tip"]]
-        np.testing.assert_allclose(tip, [L * np.cos(phi).sum(), L * np.sin(phi).sum(), 0.0], atol=1e-12)
-        np.testing.assert_allclose(R[fig.site_index["tip"]], Rotation.from_rotvec([0, 0, phi[-1]]).as_matrix(),
-                                   atol=1e-12)
+        np.testing.assert_allclose(
+            tip, [L * np.cos(phi).sum(), L * np.sin(phi).sum(), 0.0], atol=1e-12
+        )
+        np.testing.assert_allclose(
+            R[fig.site_index["tip"]], Rotation.from_rotvec([0, 0, phi[-1]]).as_matrix(), atol=1e-12
+        )
         m = n // 2 + 1  # the mid site sits at the end of link n//2
-        np.testing.assert_allclose(P[fig.site_index["mid"]][:2],
-                                   [L * np.cos(phi[:m]).sum(), L * np.sin(phi[:m]).sum()], atol=1e-12)
+        np.testing.assert_allclose(
+            P[fig.site_index["mid"]][:2],
+            [L * np.cos(phi[:m]).sum(), L * np.sin(phi[:m]).sum()],
+            atol=1e-12,
+        )
 
 
 def test_straight_chain_at_zero_reaches_its_length_along_x():
@@ -109,11 +134,16 @@ def test_random_trees_match_independent_fk(seed):
         for i, s in enumerate(fig.sites):
             np.testing.assert_allclose(P[i], sites[s.name][:3, 3], atol=1e-12, err_msg=s.name)
             np.testing.assert_allclose(R[i], sites[s.name][:3, :3], atol=1e-12, err_msg=s.name)
-            np.testing.assert_allclose(kin.pose(q, s.name), sites[s.name], atol=1e-12, err_msg=s.name)
+            np.testing.assert_allclose(
+                kin.pose(q, s.name), sites[s.name], atol=1e-12, err_msg=s.name
+            )
 
 
-@pytest.mark.parametrize("fig", [chain(7), chain(12, axes="zyx"), octopus(3, 4), humanoid(hands=True)],
-                         ids=lambda f: f.name)
+@pytest.mark.parametrize(
+    "fig",
+    [chain(7), chain(12, axes="zyx"), octopus(3, 4), humanoid(hands=True)],
+    ids=lambda f: f.name,
+)
 def test_builtin_figures_match_independent_fk(fig):
     q = fig.random_q(5)
     _, sites = reference_fk(fig, q)
@@ -136,10 +166,14 @@ def test_world_site_does_not_move():
 def test_prismatic_joints_translate_along_their_axes_in_the_joint_frame():
     R0 = Rotation.from_rotvec([0.3, -0.5, 0.9])
     axis = np.array([1.0, 2.0, -2.0]) / 3.0
-    fig = Figure("slides", (
-        prismatic("xyz", None, "xyz", xyz=(0.5, 0, 0), quat=R0.as_quat(scalar_first=True)),
-        prismatic("oblique", "xyz", [axis], xyz=(0, 0, 0.1)),
-    ), (Site("end", "oblique"),))
+    fig = Figure(
+        "slides",
+        (
+            prismatic("xyz", None, "xyz", xyz=(0.5, 0, 0), quat=R0.as_quat(scalar_first=True)),
+            prismatic("oblique", "xyz", [axis], xyz=(0, 0, 0.1)),
+        ),
+        (Site("end", "oblique"),),
+    )
     kin = kinematics(fig)
     q = np.array([0.2, -0.3, 0.7, 0.4])
     P, R = kin.sites(q)
@@ -157,23 +191,36 @@ def test_multi_axis_revolute_rotates_intrinsically_in_axis_order(letters):
     kin = kinematics(fig)
     angles = np.array([0.4, -1.1, 0.7])
     _, R = kin.sites(angles)
-    np.testing.assert_allclose(R[0], Rotation.from_euler(letters.upper(), angles).as_matrix(), atol=1e-12)
+    np.testing.assert_allclose(
+        R[0], Rotation.from_euler(letters.upper(), angles).as_matrix(), atol=1e-12
+    )
     # the test can tell the order apart: extrinsic (fixed-axis) composition is a different rotation
     assert not np.allclose(R[0], Rotation.from_euler(letters, angles).as_matrix(), atol=1e-3)
 
 
 def test_fixed_joint_is_a_rigid_offset():
     R0 = Rotation.from_rotvec([0, 0, np.pi / 2])
-    fig = Figure("f", (revolute("a", None, "z"), fixed("b", "a", xyz=(1, 0, 0), quat=R0.as_quat(scalar_first=True))),
-                 (Site("s", "b", (1, 0, 0)),))
+    fig = Figure(
+        "f",
+        (
+            revolute("a", None, "z"),
+            fixed("b", "a", xyz=(1, 0, 0), quat=R0.as_quat(scalar_first=True)),
+        ),
+        (Site("s", "b", (1, 0, 0)),),
+    )
     P, R = kinematics(fig).sites(np.array([np.pi / 2]))
-    np.testing.assert_allclose(P[0], [-1.0, 1.0, 0.0], atol=1e-12)  # out along y, then back along −x
+    np.testing.assert_allclose(
+        P[0], [-1.0, 1.0, 0.0], atol=1e-12
+    )  # out along y, then back along −x
     np.testing.assert_allclose(R[0], Rotation.from_rotvec([0, 0, np.pi]).as_matrix(), atol=1e-12)
 
 
 # ---- the 9D end effector, poses, links vs sites ------------------------------------------------
-@pytest.mark.parametrize("fig, site", [(chain(7), "tip"), (humanoid(), "eyes"), (octopus(), "arm5_tip")],
-                         ids=lambda x: getattr(x, "name", x))
+@pytest.mark.parametrize(
+    "fig, site",
+    [(chain(7), "tip"), (humanoid(), "eyes"), (octopus(), "arm5_tip")],
+    ids=lambda x: getattr(x, "name", x),
+)
 def test_end_effector_9d_is_position_and_two_orthonormal_axes(fig, site):
     kin = kinematics(fig)
     for q in fig.random_q(3, n=4):
@@ -213,7 +260,9 @@ def test_site_frames_are_link_frames_times_site_offsets():
     for i, s in enumerate(fig.sites):
         li = fig.joint_index[s.parent]
         Rs = Rotation.from_quat(s.quat, scalar_first=True).as_matrix()
-        np.testing.assert_allclose(PS[i], PL[li] + RL[li] @ np.array(s.xyz), atol=1e-12, err_msg=s.name)
+        np.testing.assert_allclose(
+            PS[i], PL[li] + RL[li] @ np.array(s.xyz), atol=1e-12, err_msg=s.name
+        )
         np.testing.assert_allclose(RS[i], RL[li] @ Rs, atol=1e-12, err_msg=s.name)
 
 
@@ -249,14 +298,24 @@ def test_batched_jacobian_equals_per_sample_jacobian():
     J = kin.jacobian(Q, "s0")
     assert J.shape == (3, 9, fig.dof)
     for a, q in enumerate(Q):
-        np.testing.assert_allclose(J[a], _fd_jacobian(lambda x: kin.end_effector(x, "s0"), q), atol=1e-7)
+        np.testing.assert_allclose(
+            J[a], _fd_jacobian(lambda x: kin.end_effector(x, "s0"), q), atol=1e-7
+        )
     assert kin.jacobian(Q[:1], "s0").shape == (1, 9, fig.dof)
 
 
 # ---- Jacobian ----------------------------------------------------------------------------------
-@pytest.mark.parametrize("fig, site", [(chain(7), "tip"), (humanoid(), "left_hand"), (humanoid(), "eyes"),
-                                       (octopus(), "arm3_tip"), (random_tree(5), "s1")],
-                         ids=lambda x: getattr(x, "name", x))
+@pytest.mark.parametrize(
+    "fig, site",
+    [
+        (chain(7), "tip"),
+        (humanoid(), "left_hand"),
+        (humanoid(), "eyes"),
+        (octopus(), "arm3_tip"),
+        (random_tree(5), "s1"),
+    ],
+    ids=lambda x: getattr(x, "name", x),
+)
 def test_jacobian_matches_central_finite_differences(fig, site):
     kin = kinematics(fig)
     q = fig.random_q(11)
@@ -278,7 +337,12 @@ def test_position_jacobian_of_planar_chain_matches_closed_form():
     q = np.array([0.3, -0.7, 1.1, 0.2, -0.4])
     phi = np.cumsum(q)
     # ∂tip/∂q_i = Σ_{k ≥ i} L (−sin φ_k, cos φ_k)
-    expected = np.array([[-L * np.sin(phi[i:]).sum() for i in range(n)], [L * np.cos(phi[i:]).sum() for i in range(n)]])
+    expected = np.array(
+        [
+            [-L * np.sin(phi[i:]).sum() for i in range(n)],
+            [L * np.cos(phi[i:]).sum() for i in range(n)],
+        ]
+    )
     np.testing.assert_allclose(kinematics(fig).jacobian(q, "tip")[:2], expected, atol=1e-12)
 
 

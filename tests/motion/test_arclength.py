@@ -10,8 +10,8 @@ import numpy as np
 import pytest
 from scipy.integrate import quad
 
-from nlpik.motion.arclength import arc_length_table, fixed_rule_length
 from nlpik.errors import MotionError
+from nlpik.motion.arclength import arc_length_table, fixed_rule_length
 from nlpik.motion.paths import motion_path
 
 

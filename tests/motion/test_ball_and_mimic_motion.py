@@ -40,8 +40,14 @@ def pelvis_rotation(frames) -> Rotation:
 
 @pytest.mark.parametrize("end", [[0.0, 0.0, 3.0], [2.0, -1.5, 1.0]])
 def test_a_ball_root_is_slerped_not_lerped_per_component(end):
-    keys = resolve_keyframes(FIG, [Keyframe(0.0, joints=(("root_rot", [0.3, 0.2, -2.9]),)),
-                                   Keyframe(1.0, joints=(("root_rot", end),))], units="rad")
+    keys = resolve_keyframes(
+        FIG,
+        [
+            Keyframe(0.0, joints=(("root_rot", [0.3, 0.2, -2.9]),)),
+            Keyframe(1.0, joints=(("root_rot", end),)),
+        ],
+        units="rad",
+    )
     t = np.linspace(0.0, 1.0, 21)
     ib = inbetween(keys, t, velocity_curve("constant"), "slerp")
     assert ib.methods["root_rot"] == "slerp"
@@ -81,8 +87,13 @@ def test_a_mimic_joint_cannot_be_keyed():
     fig = load_urdf(GRIPPER)
     with pytest.raises(MotionError, match="joint 'right' mimics 'left'.*key 'left'"):
         resolve_keyframes(fig, [Keyframe(0.0, joints=(("right", -0.01),))])
-    keys = resolve_keyframes(fig, [Keyframe(0.0, joints=(("left", 0.01),)),
-                                   Keyframe(1.0, joints=(("left", 0.03), ("wrist", 1.0)))])
+    keys = resolve_keyframes(
+        fig,
+        [
+            Keyframe(0.0, joints=(("left", 0.01),)),
+            Keyframe(1.0, joints=(("left", 0.03), ("wrist", 1.0))),
+        ],
+    )
     assert keys.poses.shape == (2, 2)
 
 

@@ -6,12 +6,12 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
+from nlpik.errors import MotionError
 from nlpik.figure import chain, humanoid, octopus
 from nlpik.figure.bvh import load_bvh
 from nlpik.figure.io import sample_path
 from nlpik.kinematics import kinematics
 from nlpik.motion.bvh_export import write_bvh
-from nlpik.errors import MotionError
 
 
 def test_a_bvh_figure_round_trips_exactly(tmp_path):
@@ -33,7 +33,11 @@ def test_builtin_figures_round_trip_by_name(tmp_path, fig):
     for j in fig.joints:  # same joints (BVH keeps no limits; the importer orders them depth first)
         h = g.joint(j.name)
         if j.type == "ball":  # written as Z, X, Y rotation channels: a revolute ZXY joint
-            assert (h.parent, h.type, h.axes) == (j.parent, "revolute", ((0, 0, 1), (1, 0, 0), (0, 1, 0)))
+            assert (h.parent, h.type, h.axes) == (
+                j.parent,
+                "revolute",
+                ((0, 0, 1), (1, 0, 0), (0, 1, 0)),
+            )
         else:
             assert (h.parent, h.type, h.axes) == (j.parent, j.type, j.axes)
         assert np.allclose(h.origin_xyz, j.origin_xyz, atol=1e-12)

@@ -6,10 +6,10 @@ import numpy as np
 import pandas as pd
 import pytest
 
+from nlpik.errors import MotionError
 from nlpik.figure import chain
 from nlpik.figure.bvh import load_bvh
 from nlpik.motion.clip import Clip, read_frames
-from nlpik.errors import MotionError
 
 
 def clip():

@@ -5,9 +5,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from nlpik.errors import MotionError
 from nlpik.figure import chain
 from nlpik.kinematics import kinematics
-from nlpik.errors import MotionError
 from nlpik.motion.ik_motion import GoalTrack, check_tracks, goals_per_frame, solve_motion
 from nlpik.motion.paths import motion_path
 from nlpik.motion.trajectory import frame_times, path_motion

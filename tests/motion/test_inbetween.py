@@ -11,9 +11,9 @@ import pytest
 from scipy.interpolate import CubicSpline
 from scipy.spatial.transform import Rotation, Slerp
 
+from nlpik.errors import MotionError
 from nlpik.figure import humanoid
 from nlpik.kinematics import kinematics
-from nlpik.errors import MotionError
 from nlpik.motion.inbetween import inbetween
 from nlpik.motion.keyframes import Keyframe, resolve_keyframes
 from nlpik.motion.trajectory import frame_times

@@ -7,10 +7,10 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 from nlpik.figure import panda
+from nlpik.goals import random_reachable_goals
 from nlpik.goals.orientation import MIN_ORIENTATION_BAND
 from nlpik.kinematics import kinematics
 from nlpik.problem import build_problem
-from nlpik.goals import random_reachable_goals
 from nlpik.solvers import solve
 
 
@@ -32,7 +32,9 @@ def test_hard_pose_rows_are_exact_for_position_and_banded_for_orientation(arm):
 def test_hard_pose_is_met_from_a_nearby_start(arm, seed):
     goals, q_true = random_reachable_goals(arm, ["pose:panda_hand_tcp"], seed)
     problem = build_problem(arm, constraints=goals)
-    result = solve(problem, "ipopt", {"max_iter": 300}, q0=np.clip(q_true + 0.05, arm.lower, arm.upper))
+    result = solve(
+        problem, "ipopt", {"max_iter": 300}, q0=np.clip(q_true + 0.05, arm.lower, arm.upper)
+    )
     assert result.raw_status in ("Solve_Succeeded", "Solved_To_Acceptable_Level")
     T = kinematics(arm).pose(result.q, "panda_hand_tcp")
     g = goals[0]

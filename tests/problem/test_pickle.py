@@ -19,8 +19,11 @@ from nlpik.solvers import solve
 @pytest.fixture(scope="module")
 def solved():
     fig = humanoid()
-    goals = [PoseGoal.from_quat("right_hand", (0.35, -0.25, 1.25), (1, 0, 0, 0)),
-             PositionGoal("left_hand", (0.30, 0.30, 1.10)), AimGoal("eyes", (2.0, 0.0, 1.6))]
+    goals = [
+        PoseGoal.from_quat("right_hand", (0.35, -0.25, 1.25), (1, 0, 0, 0)),
+        PositionGoal("left_hand", (0.30, 0.30, 1.10)),
+        AimGoal("eyes", (2.0, 0.0, 1.6)),
+    ]
     problem = build_problem(fig, goals, constraints=[PositionGoal("left_foot", (0.1, 0.1, 0.05))])
     kinematics(fig).joint_axes()
     results = {name: solve(problem, name) for name in ("ipopt", "nlopt-slsqp")}
@@ -39,7 +42,9 @@ def test_kinematics_pickle_as_their_figure(solved):
     fig, _, _ = solved
     back = pickle.loads(pickle.dumps(kinematics(fig)))
     q = fig.random_q(4)
-    np.testing.assert_allclose(back.pose(q, "right_hand"), kinematics(fig).pose(q, "right_hand"), atol=0)
+    np.testing.assert_allclose(
+        back.pose(q, "right_hand"), kinematics(fig).pose(q, "right_hand"), atol=0
+    )
 
 
 def test_a_problem_pickles_after_solving_and_solves_alike(solved):

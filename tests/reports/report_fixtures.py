@@ -21,8 +21,9 @@ SOLVERS = {
 TIME_LIMIT = 0.5
 
 
-def synthetic_results(dofs=(7, 14, 28), n_targets: int = 12, solvers=SOLVERS, seed: int = 0,
-                      noise: float = 0.3) -> pd.DataFrame:
+def synthetic_results(
+    dofs=(7, 14, 28), n_targets: int = 12, solvers=SOLVERS, seed: int = 0, noise: float = 0.3
+) -> pd.DataFrame:
     """One row per (figure, target, solver) with every results-schema column."""
     rng = np.random.default_rng(seed)
     rows = []
@@ -41,22 +42,44 @@ def synthetic_results(dofs=(7, 14, 28), n_targets: int = 12, solvers=SOLVERS, se
                 settings = {"max_iter": 200, "time_limit": TIME_LIMIT, "tol": 1e-10}
                 if solver == "dls":
                     settings["damping"] = 0.1
-                rows.append({
-                    "case_id": f"{figure}/reach/t{target}/rest/{label}/r0",
-                    "figure": figure, "dof": dof, "goal_set": "reach", "n_goals": 2,
-                    "target": target, "target_seed": 1000 + target, "start": "rest", "start_seed": -1,
-                    "solver": solver, "solver_label": label, "settings": json.dumps(settings),
-                    "repetition": 0, "status": status, "success": ok,
-                    "raw_status": "Solve_Succeeded" if ok else status.upper(),
-                    "message": "" if status != "error" else "RuntimeError: boom",
-                    "iterations": iters, "n_f": iters + 1, "n_grad": iters,
-                    "setup_time": 0.01 if target == 0 else 0.0, "build_time": 0.05,
-                    "solve_time": t, "objective": err_p**2, "err_position": err_p,
-                    "err_orientation": err_o, "err_aim": np.nan, "err_distance": np.nan,
-                    "viol_bounds": 0.0, "viol_linear": 0.0, "viol_hard": 0.0,
-                    "joint_jump": float(rng.uniform(0, 1)), "q": list(rng.uniform(-1, 1, dof)),
-                    "worker": "serial",
-                })
+                rows.append(
+                    {
+                        "case_id": f"{figure}/reach/t{target}/rest/{label}/r0",
+                        "figure": figure,
+                        "dof": dof,
+                        "goal_set": "reach",
+                        "n_goals": 2,
+                        "target": target,
+                        "target_seed": 1000 + target,
+                        "start": "rest",
+                        "start_seed": -1,
+                        "solver": solver,
+                        "solver_label": label,
+                        "settings": json.dumps(settings),
+                        "repetition": 0,
+                        "status": status,
+                        "success": ok,
+                        "raw_status": "Solve_Succeeded" if ok else status.upper(),
+                        "message": "" if status != "error" else "RuntimeError: boom",
+                        "iterations": iters,
+                        "n_f": iters + 1,
+                        "n_grad": iters,
+                        "setup_time": 0.01 if target == 0 else 0.0,
+                        "build_time": 0.05,
+                        "solve_time": t,
+                        "objective": err_p**2,
+                        "err_position": err_p,
+                        "err_orientation": err_o,
+                        "err_aim": np.nan,
+                        "err_distance": np.nan,
+                        "viol_bounds": 0.0,
+                        "viol_linear": 0.0,
+                        "viol_hard": 0.0,
+                        "joint_jump": float(rng.uniform(0, 1)),
+                        "q": list(rng.uniform(-1, 1, dof)),
+                        "worker": "serial",
+                    }
+                )
     return pd.DataFrame(rows)
 
 
@@ -67,47 +90,104 @@ def synthetic_history(results: pd.DataFrame) -> pd.DataFrame:
         n = r.iterations
         for i in range(n + 1):
             s = i / n
-            final_obj = 0.0 if r.success and r.target % 3 == 0 else r.objective  # exact zeros happen
-            rows.append({
-                "case_id": r.case_id, "figure": r.figure, "goal_set": r.goal_set, "solver": r.solver,
-                "solver_label": r.solver_label, "target": r.target, "repetition": r.repetition,
-                "iteration": i, "elapsed": r.solve_time * s,
-                "objective": final_obj if i == n else max(final_obj, 1.0) ** (1 - s) * max(r.objective, 1e-20) ** s,
-                "violation": 0.0,
-                "err_position": r.err_position ** s, "err_orientation": r.err_orientation ** s,
-                "err_aim": np.nan, "err_distance": np.nan,
-            })
+            final_obj = (
+                0.0 if r.success and r.target % 3 == 0 else r.objective
+            )  # exact zeros happen
+            rows.append(
+                {
+                    "case_id": r.case_id,
+                    "figure": r.figure,
+                    "goal_set": r.goal_set,
+                    "solver": r.solver,
+                    "solver_label": r.solver_label,
+                    "target": r.target,
+                    "repetition": r.repetition,
+                    "iteration": i,
+                    "elapsed": r.solve_time * s,
+                    "objective": final_obj
+                    if i == n
+                    else max(final_obj, 1.0) ** (1 - s) * max(r.objective, 1e-20) ** s,
+                    "violation": 0.0,
+                    "err_position": r.err_position**s,
+                    "err_orientation": r.err_orientation**s,
+                    "err_aim": np.nan,
+                    "err_distance": np.nan,
+                }
+            )
     return pd.DataFrame(rows)
 
 
 def run_meta(name: str, n_cases: int, finished: bool = True) -> dict:
     return {
-        "name": name, "config_path": "configs/synthetic.toml",
+        "name": name,
+        "config_path": "configs/synthetic.toml",
         "config_given": "[run]\nname = 'synthetic'\n",
         "config_resolved": {
-            "experiment": {"name": name, "description": "", "repetitions": 1, "time_limit": TIME_LIMIT,
-                           "tolerances": {"position": 2e-3}, "executor": "serial", "workers": 1,
-                           "history": True},
-            "goal_sets": [{"name": "reach", "figures": ["chain-7"], "generator": "reachable",
-                           "targets": 12, "seed": 1000, "tolerances": {"orientation": 0.05},
-                           "hard_tolerance": 1e-6}],
-            "solvers": [{"name": "ipopt", "label": "ipopt", "settings": {}, "swept": {}},
-                        {"name": "dls", "label": "dls[damping=0.1]", "settings": {"damping": 0.1},
-                         "swept": {"damping": 0.1}}],
+            "experiment": {
+                "name": name,
+                "description": "",
+                "repetitions": 1,
+                "time_limit": TIME_LIMIT,
+                "tolerances": {"position": 2e-3},
+                "executor": "serial",
+                "workers": 1,
+                "history": True,
+            },
+            "goal_sets": [
+                {
+                    "name": "reach",
+                    "figures": ["chain-7"],
+                    "generator": "reachable",
+                    "targets": 12,
+                    "seed": 1000,
+                    "tolerances": {"orientation": 0.05},
+                    "hard_tolerance": 1e-6,
+                }
+            ],
+            "solvers": [
+                {"name": "ipopt", "label": "ipopt", "settings": {}, "swept": {}},
+                {
+                    "name": "dls",
+                    "label": "dls[damping=0.1]",
+                    "settings": {"damping": 0.1},
+                    "swept": {"damping": 0.1},
+                },
+            ],
         },
-        "overrides": [], "executor": "serial", "workers": 1,
-        "versions": {"nlpik": "0.1.0", "casadi": "3.8.2", "nlopt": "2.11", "numpy": "2.3.0",
-                     "python": "3.11.2"},
-        "machine": {"cpu": "Synthetic CPU @ 3 GHz", "nproc": 2, "platform": "Linux-x86_64",
-                    "memory_gb": 8.0},
-        "git_commit": "0123456789abcdef", "started": "2026-12-13T10:00:00",
+        "overrides": [],
+        "executor": "serial",
+        "workers": 1,
+        "versions": {
+            "nlpik": "0.1.0",
+            "casadi": "3.8.2",
+            "nlopt": "2.11",
+            "numpy": "2.3.0",
+            "python": "3.11.2",
+        },
+        "machine": {
+            "cpu": "Synthetic CPU @ 3 GHz",
+            "nproc": 2,
+            "platform": "Linux-x86_64",
+            "memory_gb": 8.0,
+        },
+        "git_commit": "0123456789abcdef",
+        "started": "2026-12-13T10:00:00",
         "finished": "2026-12-13T10:05:00" if finished else None,
-        "n_cases": n_cases, "n_done": n_cases if finished else n_cases // 2,
+        "n_cases": n_cases,
+        "n_done": n_cases if finished else n_cases // 2,
     }
 
 
-def write_run_dir(path: Path, *, dofs=(7, 14, 28), n_targets: int = 12, history: bool = True,
-                  complete: bool = True, name: str = "synthetic", seed: int = 0) -> Path:
+def write_run_dir(
+    path: Path,
+    *,
+    dofs=(7, 14, 28),
+    n_targets: int = 12,
+    history: bool = True,
+    complete: bool = True,
+    name: str = "synthetic",
+    seed: int = 0,
+) -> Path:
     """Write a run directory: run.json, cases.json, parts/, and (if complete) the whole tables."""
     path = Path(path)
     (path / "parts").mkdir(parents=True, exist_ok=True)
@@ -120,9 +200,13 @@ def write_run_dir(path: Path, *, dofs=(7, 14, 28), n_targets: int = 12, history:
     for k, chunk in enumerate(chunks):
         chunk.to_parquet(path / "parts" / f"results-{k}.parquet", index=False)
         if hist is not None:
-            hist[hist.case_id.isin(chunk.case_id)].to_parquet(path / "parts" / f"history-{k}.parquet", index=False)
+            hist[hist.case_id.isin(chunk.case_id)].to_parquet(
+                path / "parts" / f"history-{k}.parquet", index=False
+            )
     if complete:
         res.sort_values("case_id").to_parquet(path / "results.parquet", index=False)
         if hist is not None:
-            hist.sort_values(["case_id", "iteration"]).to_parquet(path / "history.parquet", index=False)
+            hist.sort_values(["case_id", "iteration"]).to_parquet(
+                path / "history.parquet", index=False
+            )
     return path

@@ -25,7 +25,9 @@ def labelled_with_units(fig) -> None:
     y axis, a sibling's)."""
     for ax in fig.axes:
         if ax.get_visible() and ax.has_data():
-            ylabels = [a.get_ylabel() for a in ax.get_shared_y_axes().get_siblings(ax) if a.get_ylabel()]
+            ylabels = [
+                a.get_ylabel() for a in ax.get_shared_y_axes().get_siblings(ax) if a.get_ylabel()
+            ]
             assert ylabels, "y axis unlabelled"
             assert all("[" in y and y.endswith("]") for y in ylabels), ylabels
             assert ax.get_xlabel(), "x axis unlabelled"
@@ -47,7 +49,9 @@ def test_success_bars_and_whiskers_match_counts_and_scipy_wilson(results):
             k, n = int(sub.success.sum()), len(sub)
             assert patch.get_height() == pytest.approx(100 * k / n)
             ci = binomtest(k, n).proportion_ci(method="wilson")
-            assert sorted([seg[0][1], seg[1][1]]) == pytest.approx([100 * ci.low, 100 * ci.high], abs=1e-9)
+            assert sorted([seg[0][1], seg[1][1]]) == pytest.approx(
+                [100 * ci.low, 100 * ci.high], abs=1e-9
+            )
 
 
 def test_times_plot_marks_every_failure_with_a_red_cross(results):
@@ -68,7 +72,9 @@ def test_times_plot_leaves_out_solves_that_never_ran_and_says_so(results):
     first_failure = df.index[~df.success][0]
     df.loc[first_failure, "solve_time"] = np.nan
     fig = TimesPlot().plot(df)
-    crosses = sum(len(ln.get_xdata()) for ax in fig.axes for ln in ax.lines if ln.get_marker() == "x")
+    crosses = sum(
+        len(ln.get_xdata()) for ax in fig.axes for ln in ax.lines if ln.get_marker() == "x"
+    )
     assert crosses == int((~df.success).sum()) - 1
     assert "1 solve(s) have no time" in TimesPlot().caption(df)
 
@@ -128,10 +134,23 @@ def test_scaling_is_skipped_for_a_single_dof(results):
 def hand_history() -> pd.DataFrame:
     """Case a: f = 1, 0.1, 0.01 at t = 0, 1, 2 ms; case b: f = 1, 0.5, 0 (an exact zero) at t = 0, 3, 4 ms."""
     rows = []
-    for case, fs, ts in (("a", [1, 0.1, 0.01], [0, 1e-3, 2e-3]), ("b", [1, 0.5, 0.0], [0, 3e-3, 4e-3])):
+    for case, fs, ts in (
+        ("a", [1, 0.1, 0.01], [0, 1e-3, 2e-3]),
+        ("b", [1, 0.5, 0.0], [0, 3e-3, 4e-3]),
+    ):
         for i, (f, t) in enumerate(zip(fs, ts)):
-            rows.append({"case_id": case, "figure": "chain-2", "solver_label": "S", "iteration": i,
-                         "elapsed": t, "objective": f, "err_position": np.nan, "err_orientation": np.nan})
+            rows.append(
+                {
+                    "case_id": case,
+                    "figure": "chain-2",
+                    "solver_label": "S",
+                    "iteration": i,
+                    "elapsed": t,
+                    "objective": f,
+                    "err_position": np.nan,
+                    "err_orientation": np.nan,
+                }
+            )
     return pd.DataFrame(rows)
 
 
@@ -157,8 +176,13 @@ def test_convergence_medians_by_hand_with_zero_clipped_at_the_floor():
 
 
 def test_time_grid_holds_the_first_value_before_the_first_record_and_the_last_after():
-    h = pd.DataFrame({"case_id": ["late", "late", "early"], "elapsed": [2.0, 3.0, 0.5],
-                      "objective": [1.0, 0.5, 0.1]})
+    h = pd.DataFrame(
+        {
+            "case_id": ["late", "late", "early"],
+            "elapsed": [2.0, 3.0, 0.5],
+            "objective": [1.0, 0.5, 0.1],
+        }
+    )
     v = on_time_grid(h, "objective", np.array([1.0, 2.5, 4.0]))
     np.testing.assert_array_equal(v, [[0.1, 0.1, 0.1], [1.0, 1.0, 0.5]])  # rows sorted by case_id
 
@@ -167,8 +191,11 @@ def test_convergence_on_synthetic_history_draws_three_rows_and_is_skipped_withou
     h = synthetic_history(results[results.figure == "chain-7"])
     fig = ConvergencePlot().plot(h)
     assert len(fig.axes) == 6
-    assert [ax.get_ylabel() for ax in fig.axes[::2]] == ["objective f [-]", "position error [m]",
-                                                         "orientation error [rad]"]
+    assert [ax.get_ylabel() for ax in fig.axes[::2]] == [
+        "objective f [-]",
+        "position error [m]",
+        "orientation error [rad]",
+    ]
     assert len(fig.axes[0].lines) == len(SOLVERS)
     reason = ConvergencePlot().skip_reason(None)
     assert reason and "history" in reason
@@ -177,7 +204,10 @@ def test_convergence_on_synthetic_history_draws_three_rows_and_is_skipped_withou
 # ---- many solvers (a comparison of every back end: 23 labels on 6 figures) -------------------
 @pytest.fixture(scope="module")
 def many():
-    solvers = {f"s{i:02d}": (f"s{i:02d}", 1e-4 * (1 + i), 1.0, 0.1 + 0.035 * i, ("max_iter",)) for i in range(25)}
+    solvers = {
+        f"s{i:02d}": (f"s{i:02d}", 1e-4 * (1 + i), 1.0, 0.1 + 0.035 * i, ("max_iter",))
+        for i in range(25)
+    }
     return synthetic_results(dofs=(7, 14, 28, 50, 90, 100), n_targets=6, solvers=solvers, seed=3)
 
 
@@ -202,7 +232,9 @@ def test_success_plot_of_many_solvers_is_a_heatmap_of_the_counted_rates(many):
     assert [t.get_text() for t in ax.get_yticklabels()] == labels
     counted = many.groupby(["solver_label", "figure"]).success.agg(["sum", "size"])
     data = np.asarray(image.get_array())
-    texts = {(round(t.get_position()[1]), round(t.get_position()[0])): t.get_text() for t in ax.texts}
+    texts = {
+        (round(t.get_position()[1]), round(t.get_position()[0])): t.get_text() for t in ax.texts
+    }
     for i, lab in enumerate(labels):
         for j, f in enumerate(figures):
             k, n = counted.loc[(lab, f)]
@@ -218,7 +250,14 @@ def test_times_plot_of_many_solvers_stacks_its_panels(many):
     fig = TimesPlot().plot(many)
     assert fig.get_size_inches()[0] <= MAX_WIDTH
     visible = [ax for ax in fig.axes if ax.get_visible()]
-    assert [ax.get_title() for ax in visible] == ["chain-7", "chain-14", "chain-28", "chain-50", "chain-90", "chain-100"]
+    assert [ax.get_title() for ax in visible] == [
+        "chain-7",
+        "chain-14",
+        "chain-28",
+        "chain-50",
+        "chain-90",
+        "chain-100",
+    ]
 
 
 def test_profile_legend_of_many_solvers_is_outside_the_axes(many):
@@ -247,15 +286,19 @@ def test_convergence_of_many_solvers_is_one_panel_per_solver_with_the_others_in_
 def test_convergence_of_a_few_solvers_keeps_its_legend_off_the_data_and_dashes_wrappers(tmp_path):
     from report_fixtures import synthetic_results
 
-    solvers = {"ipopt": ("ipopt", 2e-4, 1.5, 0.9, ("max_iter",)),
-               "restarts-ipopt": ("restarts", 2e-4, 1.5, 0.95, ("time_limit",))}
+    solvers = {
+        "ipopt": ("ipopt", 2e-4, 1.5, 0.9, ("max_iter",)),
+        "restarts-ipopt": ("restarts", 2e-4, 1.5, 0.95, ("time_limit",)),
+    }
     hist = synthetic_history(synthetic_results((7,), 6, solvers=solvers))
     fig = ConvergencePlot().plot(hist)
     assert all(ax.get_legend() is None for ax in fig.axes)
     (legend,) = fig.legends
     ax0 = fig.axes[0]
     fig.canvas.draw()
-    assert legend.get_window_extent().x0 >= ax0.get_window_extent().x1  # beside, not over, the panels
+    assert (
+        legend.get_window_extent().x0 >= ax0.get_window_extent().x1
+    )  # beside, not over, the panels
     styles = {ln.get_label().split(" (n=")[0]: ln.get_linestyle() for ln in ax0.get_lines()}
     assert styles == {"ipopt": "-", "restarts-ipopt": "--"}
 
@@ -263,11 +306,15 @@ def test_convergence_of_a_few_solvers_keeps_its_legend_off_the_data_and_dashes_w
 def test_scaling_plot_of_many_solvers_stacks_its_panels_with_the_slopes_beside_them(many):
     fig = ScalingPlot().plot(many)
     axes = [ax for ax in fig.axes if ax.has_data()]
-    assert len(axes) == 2 and axes[0].get_position().y0 > axes[1].get_position().y1  # one above the other
+    assert (
+        len(axes) == 2 and axes[0].get_position().y0 > axes[1].get_position().y1
+    )  # one above the other
     for ax in axes:
         texts = [t.get_text() for t in ax.get_legend().get_texts()]
         assert len(texts) == 25 and all("(slope " in t for t in texts)
-        assert ax.get_legend().get_bbox_to_anchor().x0 > ax.get_window_extent().x1  # right of the axes
+        assert (
+            ax.get_legend().get_bbox_to_anchor().x0 > ax.get_window_extent().x1
+        )  # right of the axes
 
 
 def test_profile_is_skipped_when_no_solve_succeeded(results):

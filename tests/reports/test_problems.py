@@ -27,8 +27,15 @@ def two_start_seeds() -> pd.DataFrame:
 
 
 def test_a_problem_is_every_case_key_but_the_solver():
-    assert set(PROBLEM_KEYS) == {"figure", "goal_set", "target", "target_seed", "start", "start_seed",
-                                 "repetition"}
+    assert set(PROBLEM_KEYS) == {
+        "figure",
+        "goal_set",
+        "target",
+        "target_seed",
+        "start",
+        "start_seed",
+        "repetition",
+    }
     df = two_start_seeds()
     assert "start_seed" in problem_keys(df)
     assert len(performance_ratios(df)) == 2 * 2 * 10  # figures × start seeds × targets
@@ -67,7 +74,9 @@ def test_success_bars_are_the_success_rates_per_figure():
     bars = [c for c in ax.containers if isinstance(c, BarContainer)]
     assert [b.get_label() for b in bars] == labels
     for label, bar in zip(labels, bars):
-        np.testing.assert_allclose([p.get_height() for p in bar.patches], [100 * rates[(label, f)] for f in figures])
+        np.testing.assert_allclose(
+            [p.get_height() for p in bar.patches], [100 * rates[(label, f)] for f in figures]
+        )
 
 
 def test_goal_sets_of_one_figure_are_separate_groups_and_a_single_one_is_the_figure():
@@ -90,4 +99,6 @@ def test_success_plot_and_tables_do_not_pool_two_goal_sets_of_one_figure():
     tables = [b for b in result_blocks(df, 0.01, "time_limit") if isinstance(b, Table)]
     per_group = next(t for t in tables if t.columns[0] == "figure and goal set")
     hard_rows = [r for r in per_group.rows if r[0] == "chain-7/hard"]
-    assert hard_rows and all(r[3] == "0.0" for r in hard_rows)  # success [%] of the hard goal set alone
+    assert hard_rows and all(
+        r[3] == "0.0" for r in hard_rows
+    )  # success [%] of the hard goal set alone

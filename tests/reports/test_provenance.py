@@ -16,25 +16,39 @@ from nlpik.reports.provenance import MAX_HISTORY_ROWS, history_subset, thin_hist
 def test_the_report_writes_its_data_and_redraws_the_same_tables_from_it(tmp_path):
     run = write_run_dir(tmp_path / "run")
     meta = json.loads((run / "run.json").read_text())
-    (run / "run.json").write_text(json.dumps({**meta, "command": "nlpik run configs/synthetic.toml"}))
+    (run / "run.json").write_text(
+        json.dumps({**meta, "command": "nlpik run configs/synthetic.toml"})
+    )
     out = write_report(run, tmp_path / "report", formats=("md",))
     saved = pd.read_parquet(out / "results.parquet")
     assert saved.case_id.tolist() == sorted(pd.read_parquet(run / "results.parquet").case_id)
-    assert len(pd.read_parquet(out / "history.parquet")) == len(pd.read_parquet(run / "history.parquet"))
+    assert len(pd.read_parquet(out / "history.parquet")) == len(
+        pd.read_parquet(run / "history.parquet")
+    )
     assert json.loads((out / "run.json").read_text())["git_commit"] == meta["git_commit"]
     text = (out / "README.md").read_text()
     assert "Produced by `nlpik run configs/synthetic.toml` at commit `0123456789ab`" in text
     assert "beside this report: `results.parquet`" in text
     again = write_report(out, tmp_path / "again", formats=("md",))  # from the committed copy alone
-    body = [line for line in text.splitlines() if not line.startswith(("Run directory", "Produced by"))]
-    redrawn = [line for line in (again / "README.md").read_text().splitlines()
-               if not line.startswith(("Run directory", "Produced by"))]
+    body = [
+        line for line in text.splitlines() if not line.startswith(("Run directory", "Produced by"))
+    ]
+    redrawn = [
+        line
+        for line in (again / "README.md").read_text().splitlines()
+        if not line.startswith(("Run directory", "Produced by"))
+    ]
     assert body == redrawn
 
 
 def test_no_data_writes_and_links_none(tmp_path):
-    out = write_report(write_run_dir(tmp_path / "run"), tmp_path / "report", formats=("md",), data=False)
-    assert not (out / "results.parquet").exists() and "beside this report" not in (out / "README.md").read_text()
+    out = write_report(
+        write_run_dir(tmp_path / "run"), tmp_path / "report", formats=("md",), data=False
+    )
+    assert (
+        not (out / "results.parquet").exists()
+        and "beside this report" not in (out / "README.md").read_text()
+    )
 
 
 def test_a_large_history_is_committed_as_a_documented_subset_the_plots_are_drawn_from():

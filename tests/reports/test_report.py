@@ -40,7 +40,9 @@ def test_writes_readme_html_and_every_referenced_image(report):
 
 def test_svg_false_writes_and_links_no_svg(report):
     run, out, _, _ = report
-    slim = write_report(run, out.parent / "slim", formats=("md",), max_convergence_figures=1, svg=False)
+    slim = write_report(
+        run, out.parent / "slim", formats=("md",), max_convergence_figures=1, svg=False
+    )
     md = (slim / "README.md").read_text()
     refs = re.findall(r"!\[[^\]]*\]\(([^)]+)\)", md)
     assert refs and all((slim / r).exists() for r in refs)
@@ -59,8 +61,17 @@ def test_html_embeds_the_same_pngs_as_data_uris(report):
 
 def test_setup_tables_come_before_the_results(report):
     _, _, md, html = report
-    order = [md.index(h) for h in ("### Versions", "### Machine", "### Solver settings", "### Tolerances",
-                                   "## Results", "## Plots")]
+    order = [
+        md.index(h)
+        for h in (
+            "### Versions",
+            "### Machine",
+            "### Solver settings",
+            "### Tolerances",
+            "## Results",
+            "## Plots",
+        )
+    ]
     assert order == sorted(order)
     assert "| `casadi` | 3.8.2 |" in md and "Synthetic CPU @ 3 GHz" in md
     assert html.index("Versions") < html.index("Machine") < html.index("Results")
@@ -68,7 +79,7 @@ def test_setup_tables_come_before_the_results(report):
 
 def test_solver_settings_show_what_differs_and_fold_the_rest(report):
     _, _, md, html = report
-    section = md[md.index("### Solver settings"):md.index("### Tolerances")]
+    section = md[md.index("### Solver settings") : md.index("### Tolerances")]
     # the run's time limit (0.5 s, not the default) is shared by all; dls's damping is swept
     assert "Every solver label ran with `time_limit=0.5`." in section
     assert "| solver | back end | settings |" in section
@@ -76,8 +87,11 @@ def test_solver_settings_show_what_differs_and_fold_the_rest(report):
     assert "| ipopt | `ipopt` | – (defaults) |" in section
     assert "| zhao-badler | `zhao-badler` | – (defaults) |" in section
     # every resolved setting, folded away in both formats
-    assert "<details>" in section and "| dls[damping=0.1] | `damping=0.1`, `max_iter=200`, `time_limit=0.5`, " \
-        "`tol=1e-10` |" in section
+    assert (
+        "<details>" in section
+        and "| dls[damping=0.1] | `damping=0.1`, `max_iter=200`, `time_limit=0.5`, `tol=1e-10` |"
+        in section
+    )
     assert html.count("<details><summary>Resolved settings of each solver label") == 1
     assert "<code>max_iter=200</code>, <code>time_limit=0.5</code>, <code>tol=1e-10</code>" in html
 
@@ -94,7 +108,11 @@ def test_status_counts_and_success_rates_are_those_of_the_data(report):
     res = pd.read_parquet(run / "results.parquet")
     for label, g in res.groupby("solver_label"):
         counts = g.status.value_counts()
-        row = next(line for line in md.splitlines() if line.startswith(f"| {label} |") and line.endswith(f"| {len(g)} |"))
+        row = next(
+            line
+            for line in md.splitlines()
+            if line.startswith(f"| {label} |") and line.endswith(f"| {len(g)} |")
+        )
         cells = [c.strip() for c in row.strip("|").split("|")]
         header = next(line for line in md.splitlines() if line.startswith("| solver | success | "))
         names = [c.strip() for c in header.strip("|").split("|")]

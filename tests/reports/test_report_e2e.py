@@ -49,8 +49,9 @@ def test_run_then_report(tmp_path, capsys):
     assert plots | {"figure-chain-3.png"} == set(refs)  # the figure rendered (tests/viz check it)
     assert "the goals of" not in md  # they were regenerated from the config and drawn
     assert "No scaling with degrees of freedom plot: the run has a single DoF (3)" in md
-    assert all((out / r).stat().st_size > 1000 and (out / r).with_suffix(".svg").exists()
-               for r in plots)
+    assert all(
+        (out / r).stat().st_size > 1000 and (out / r).with_suffix(".svg").exists() for r in plots
+    )
     assert html.count("data:image/png;base64,") == len(refs)
     # the tolerance the config set, and the status counts of the real results
     assert "| tip | 0.002 | 0.01 | 0.01 | 0.001 | 1e-06 | 0 |" in md
@@ -58,6 +59,10 @@ def test_run_then_report(tmp_path, capsys):
     header = next(line for line in md.splitlines() if line.startswith("| solver | success | "))
     names = [c.strip() for c in header.strip("|").split("|")][1:-1]
     for label, row in counts.iterrows():
-        line = next(ln for ln in md.splitlines() if ln.startswith(f"| {label} |") and ln.endswith(f"| {row.sum()} |"))
+        line = next(
+            ln
+            for ln in md.splitlines()
+            if ln.startswith(f"| {label} |") and ln.endswith(f"| {row.sum()} |")
+        )
         cells = [int(c) for c in line.strip("|").split("|")[1:-1]]
         assert cells == [int(row.get(n, 0)) for n in names]

@@ -10,23 +10,49 @@ from nlpik.reports.plots import ScalingPlot
 from nlpik.reports.plots.scaling import families, scaling_slopes
 
 
-def rows(figure: str, dof: int, goal_set: str = "reach", k: float = 1.5, c: float = 1e-5, n: int = 6,
-         failures: int = 0, label: str = "ipopt") -> list[dict]:
+def rows(
+    figure: str,
+    dof: int,
+    goal_set: str = "reach",
+    k: float = 1.5,
+    c: float = 1e-5,
+    n: int = 6,
+    failures: int = 0,
+    label: str = "ipopt",
+) -> list[dict]:
     """``n`` solves at t = c·dof^k (successes) and ``failures`` more at a 10 s time limit."""
     out = []
     for i in range(n + failures):
         ok = i < n
-        out.append({"case_id": f"{figure}/{goal_set}/t{i}/rest/{label}/r0", "figure": figure, "dof": dof,
-                    "goal_set": goal_set, "target": i, "start": "rest", "solver_label": label, "status":
-                    "success" if ok else "time_limit", "success": ok,
-                    "solve_time": c * dof**k if ok else 10.0, "iterations": 10 if ok else 5000})
+        out.append(
+            {
+                "case_id": f"{figure}/{goal_set}/t{i}/rest/{label}/r0",
+                "figure": figure,
+                "dof": dof,
+                "goal_set": goal_set,
+                "target": i,
+                "start": "rest",
+                "solver_label": label,
+                "status": "success" if ok else "time_limit",
+                "success": ok,
+                "solve_time": c * dof**k if ok else 10.0,
+                "iterations": 10 if ok else 5000,
+            }
+        )
     return out
 
 
 def test_only_sizes_of_one_figure_kind_under_one_goal_set_form_a_family():
-    df = pd.DataFrame(rows("chain-7", 7) + rows("chain-30", 30) + rows("arm", 32, "tcp") + rows("humanoid-hands", 90, "hands")
-                      + rows("octopus-8x3", 24, "tips") + rows("octopus-8x6", 48, "tips") + rows("octopus-4x6", 24, "tips")
-                      + rows("chain-100", 100, "other"))
+    df = pd.DataFrame(
+        rows("chain-7", 7)
+        + rows("chain-30", 30)
+        + rows("arm", 32, "tcp")
+        + rows("humanoid-hands", 90, "hands")
+        + rows("octopus-8x3", 24, "tips")
+        + rows("octopus-8x6", 48, "tips")
+        + rows("octopus-4x6", 24, "tips")
+        + rows("chain-100", 100, "other")
+    )
     fam = families(df)
     assert fam[("chain-7", "reach")] == fam[("chain-30", "reach")]
     assert fam[("octopus-8x3", "tips")] == fam[("octopus-8x6", "tips")] != fam[("chain-7", "reach")]
@@ -40,8 +66,12 @@ def test_only_sizes_of_one_figure_kind_under_one_goal_set_form_a_family():
 
 
 def test_unrelated_figures_get_no_fit_and_the_chain_family_its_exact_slope():
-    df = pd.DataFrame(rows("chain-7", 7, k=2.0) + rows("chain-28", 28, k=2.0) + rows("arm", 32, "tcp", k=0.1)
-                      + rows("humanoid-hands", 90, "hands", k=0.1))
+    df = pd.DataFrame(
+        rows("chain-7", 7, k=2.0)
+        + rows("chain-28", 28, k=2.0)
+        + rows("arm", 32, "tcp", k=0.1)
+        + rows("humanoid-hands", 90, "hands", k=0.1)
+    )
     ((key, (k, _)),) = scaling_slopes(df).items()
     assert key == ("ipopt", "chain-N") and k == pytest.approx(2.0)
     fig = ScalingPlot().plot(df)

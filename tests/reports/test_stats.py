@@ -20,7 +20,9 @@ from nlpik.reports.stats import (
 )
 
 
-@pytest.mark.parametrize("k,n", [(0, 1), (1, 1), (0, 10), (3, 10), (10, 10), (17, 40), (499, 1000), (1, 3)])
+@pytest.mark.parametrize(
+    "k,n", [(0, 1), (1, 1), (0, 10), (3, 10), (10, 10), (17, 40), (499, 1000), (1, 3)]
+)
 @pytest.mark.parametrize("confidence", [0.95, 0.9])
 def test_wilson_interval_matches_scipy_binomtest(k, n, confidence):
     ci = binomtest(k, n).proportion_ci(confidence_level=confidence, method="wilson")
@@ -44,10 +46,14 @@ def test_wilson_interval_of_no_trials_is_nan_and_bad_counts_raise():
 
 def test_shifted_geometric_mean_by_hand():
     # exp(mean(log(v + 1))) - 1 with v = 1, 2, 4  ->  cube root of 2·3·5, minus one
-    assert shifted_geometric_mean([1.0, 2.0, 4.0], shift=1.0) == pytest.approx(30 ** (1 / 3) - 1, rel=1e-12)
+    assert shifted_geometric_mean([1.0, 2.0, 4.0], shift=1.0) == pytest.approx(
+        30 ** (1 / 3) - 1, rel=1e-12
+    )
     assert shifted_geometric_mean([1.0, 2.0, 4.0], shift=0.0) == pytest.approx(2.0, rel=1e-12)
     # default shift 10 ms
-    assert shifted_geometric_mean([0.001, 0.1]) == pytest.approx(math.sqrt(0.011 * 0.11) - 0.01, rel=1e-12)
+    assert shifted_geometric_mean([0.001, 0.1]) == pytest.approx(
+        math.sqrt(0.011 * 0.11) - 0.01, rel=1e-12
+    )
 
 
 def test_shifted_geometric_mean_refuses_nan_and_negative():
@@ -58,17 +64,32 @@ def test_shifted_geometric_mean_refuses_nan_and_negative():
 
 
 def _rows(problem: int, solver: str, t: float, ok: bool) -> dict:
-    return {"figure": "chain-3", "goal_set": "g", "target": problem, "start": "rest", "repetition": 0,
-            "solver_label": solver, "solve_time": t, "success": ok}
+    return {
+        "figure": "chain-3",
+        "goal_set": "g",
+        "target": problem,
+        "start": "rest",
+        "repetition": 0,
+        "solver_label": solver,
+        "solve_time": t,
+        "success": ok,
+    }
 
 
 def hand_example() -> pd.DataFrame:
     """Four problems, solvers A and B (and C on problem 0 only):
     p0: A 1 s, B 2 s, C 8 s   p1: A fails, B 2 s   p2: A 3 s, B 1 s   p3: both fail."""
-    rows = [_rows(0, "A", 1.0, True), _rows(0, "B", 2.0, True), _rows(0, "C", 8.0, True),
-            _rows(1, "A", 4.0, False), _rows(1, "B", 2.0, True),
-            _rows(2, "A", 3.0, True), _rows(2, "B", 1.0, True),
-            _rows(3, "A", 0.5, False), _rows(3, "B", 0.5, False)]
+    rows = [
+        _rows(0, "A", 1.0, True),
+        _rows(0, "B", 2.0, True),
+        _rows(0, "C", 8.0, True),
+        _rows(1, "A", 4.0, False),
+        _rows(1, "B", 2.0, True),
+        _rows(2, "A", 3.0, True),
+        _rows(2, "B", 1.0, True),
+        _rows(3, "A", 0.5, False),
+        _rows(3, "B", 0.5, False),
+    ]
     return pd.DataFrame(rows)
 
 
@@ -88,7 +109,11 @@ def test_performance_profile_on_a_hand_example():
 
 def test_profile_at_infinity_is_the_success_rate_over_problems():
     rng = np.random.default_rng(3)
-    rows = [_rows(p, s, float(rng.uniform(0.1, 1)), bool(rng.random() < 0.7)) for p in range(50) for s in "XYZ"]
+    rows = [
+        _rows(p, s, float(rng.uniform(0.1, 1)), bool(rng.random() < 0.7))
+        for p in range(50)
+        for s in "XYZ"
+    ]
     df = pd.DataFrame(rows)
     rho = performance_profile(performance_ratios(df), [1e12])
     for s in "XYZ":

@@ -28,13 +28,25 @@ def tiny() -> pd.DataFrame:
     """Solver A: 2 ms success, 0.1 s failure (limit 1 s).  Solver B: 5 ms and 20 ms successes, no limit."""
     a = json.dumps({"time_limit": 1.0, "max_iter": 100})
     b = json.dumps({"time_limit": None, "max_iter": 50, "damping": 0.1})
-    return pd.DataFrame({
-        "case_id": ["f/g/t0/rest/A/r0", "f/g/t1/rest/A/r0", "f/g/t0/rest/B/r0", "f/g/t1/rest/B/r0"],
-        "figure": ["f"] * 4, "solver_label": ["A", "A", "B", "B"],
-        "status": ["success", "max_iter", "success", "success"], "success": [True, False, True, True],
-        "solve_time": [0.002, 0.1, 0.005, 0.020], "settings": [a, a, b, b], "iterations": [3, 100, 7, 9],
-        "err_position": [1e-5, 0.04, 1e-6, 2e-6], "err_orientation": [np.nan] * 4,
-    })
+    return pd.DataFrame(
+        {
+            "case_id": [
+                "f/g/t0/rest/A/r0",
+                "f/g/t1/rest/A/r0",
+                "f/g/t0/rest/B/r0",
+                "f/g/t1/rest/B/r0",
+            ],
+            "figure": ["f"] * 4,
+            "solver_label": ["A", "A", "B", "B"],
+            "status": ["success", "max_iter", "success", "success"],
+            "success": [True, False, True, True],
+            "solve_time": [0.002, 0.1, 0.005, 0.020],
+            "settings": [a, a, b, b],
+            "iterations": [3, 100, 7, 9],
+            "err_position": [1e-5, 0.04, 1e-6, 2e-6],
+            "err_orientation": [np.nan] * 4,
+        }
+    )
 
 
 def test_failures_count_at_the_time_limit_or_measured():
@@ -75,8 +87,10 @@ def test_success_table_counts_and_summary_joins_iterations():
 
 
 def test_status_counts_put_known_statuses_first_and_total():
-    df = pd.concat([tiny(), tiny().assign(status="weird", success=False,
-                                          case_id=lambda d: d.case_id + "x")], ignore_index=True)
+    df = pd.concat(
+        [tiny(), tiny().assign(status="weird", success=False, case_id=lambda d: d.case_id + "x")],
+        ignore_index=True,
+    )
     c = status_counts(df)
     assert list(c.columns) == ["success", "max_iter", "weird", "total"]
     assert c.loc["A"].tolist() == [1, 1, 2, 4]
@@ -90,9 +104,13 @@ def test_failure_errors_are_medians_over_failures_only():
 
 
 def test_label_settings_list_every_key_per_label():
-    assert label_settings(tiny()) == {"A": {"max_iter": "100", "time_limit": "1.0"},
-                                      "B": {"damping": "0.1", "max_iter": "50", "time_limit": "null"}}
-    df = tiny().assign(settings=[json.dumps({"max_iter": 100}), json.dumps({"max_iter": 7})] + [json.dumps({})] * 2)
+    assert label_settings(tiny()) == {
+        "A": {"max_iter": "100", "time_limit": "1.0"},
+        "B": {"damping": "0.1", "max_iter": "50", "time_limit": "null"},
+    }
+    df = tiny().assign(
+        settings=[json.dumps({"max_iter": 100}), json.dumps({"max_iter": 7})] + [json.dumps({})] * 2
+    )
     assert label_settings(df) == {"A": {"max_iter": "100 | 7"}, "B": {}}
 
 
@@ -101,11 +119,17 @@ def test_settings_summary_shows_what_differs_from_the_defaults_or_was_swept():
     # limit), every other key shown
     common, shown = settings_summary(tiny())
     assert common == {}
-    assert shown == {"A": {"max_iter": "100", "time_limit": "1.0"}, "B": {"damping": "0.1", "max_iter": "50"}}
+    assert shown == {
+        "A": {"max_iter": "100", "time_limit": "1.0"},
+        "B": {"damping": "0.1", "max_iter": "50"},
+    }
     # B is dls, whose own damping default is 0.1: hidden, unless the config swept it
     df = tiny().assign(solver=["ipopt", "ipopt", "dls", "dls"])
     assert settings_summary(df)[1]["B"] == {"max_iter": "50"}
-    assert settings_summary(df, swept={"B": ["damping"]})[1]["B"] == {"damping": "0.1", "max_iter": "50"}
+    assert settings_summary(df, swept={"B": ["damping"]})[1]["B"] == {
+        "damping": "0.1",
+        "max_iter": "50",
+    }
     # shown settings shared by every label are said once; a default shared by all is not shown
     same = json.dumps({"max_iter": 200, "tol": 1e-6, "damping": 0.1})
     common, shown = settings_summary(df.assign(settings=same))
@@ -127,12 +151,20 @@ def test_error_messages_keep_the_commonest_first_lines_per_solver():
     assert em.values.tolist() == [["A", "error", 3, "boom"], ["B", "error", 3, "bad"]]
     em = error_messages(df)
     assert em[em.solver_label == "B"][["status", "count", "message"]].values.tolist() == [
-        ["error", 3, "bad"], ["timeout", 2, "killed"], ["timeout", 1, "(no message)"]]
+        ["error", 3, "bad"],
+        ["timeout", 2, "killed"],
+        ["timeout", 1, "(no message)"],
+    ]
 
 
 def test_a_row_with_no_solve_time_counts_at_the_limit_or_is_left_out():
-    df = pd.concat([tiny(), tiny().iloc[[1]].assign(case_id="f/g/t2/rest/A/r0", solve_time=np.nan,
-                                                    status="error")], ignore_index=True)
+    df = pd.concat(
+        [
+            tiny(),
+            tiny().iloc[[1]].assign(case_id="f/g/t2/rest/A/r0", solve_time=np.nan, status="error"),
+        ],
+        ignore_index=True,
+    )
     t, how = effective_times(df, "time_limit")
     assert t.iloc[-1] == 1.0 and "left out" not in how
     table, how = time_table(df, failures="measured")

@@ -12,10 +12,9 @@ from scipy.spatial.transform import Rotation
 
 from nlpik.errors import SolverError
 from nlpik.figure.builtin import builtin_figure, chain, humanoid
-from nlpik.goals import PositionGoal
+from nlpik.goals import PositionGoal, random_reachable_goals
 from nlpik.kinematics.fk import kinematics
 from nlpik.problem.builder import build_problem
-from nlpik.goals import random_reachable_goals
 from nlpik.problem.linear import LinearConstraints
 from nlpik.solvers import solve
 from nlpik.solvers.turns import best_turn, clamp_turn
@@ -41,6 +40,7 @@ def planar_tip(q: np.ndarray, step: float) -> np.ndarray:
 
 
 # ---- closed-form pieces ------------------------------------------------------------------------
+
 
 def test_best_turn_is_the_brute_force_optimum():
     rng = np.random.default_rng(4)
@@ -68,8 +68,18 @@ def test_best_turn_leaves_a_joint_whose_arms_lie_on_its_axis():
     assert best_turn(off, b + np.array([[0.0], [0.1], [0.0]]), np.ones(2), n) != 0.0
 
 
-@pytest.mark.parametrize("phi,lo,hi", [(0.5, -1, 1), (2.0, -1, 1), (-2.5, -1, 1), (3.0, -1, 1),
-                                       (-0.1, 0.2, 0.9), (6.0, -1, 1), (1.0, -10, 10)])
+@pytest.mark.parametrize(
+    "phi,lo,hi",
+    [
+        (0.5, -1, 1),
+        (2.0, -1, 1),
+        (-2.5, -1, 1),
+        (3.0, -1, 1),
+        (-0.1, 0.2, 0.9),
+        (6.0, -1, 1),
+        (1.0, -10, 10),
+    ],
+)
 def test_clamp_turn_maximises_cos_on_the_interval(phi, lo, hi):
     grid = np.linspace(lo, hi, 200001)
     best = grid[np.argmax(np.cos(grid - phi))]
@@ -110,7 +120,9 @@ def _check_axes(fig):
         if ja.revolute[k]:
             exp_s = rotate(PS[:, moved], O[:, k], W[:, k], d)
             exp_l = rotate(PL[:, ja.moves_links[k]], O[:, k], W[:, k], d)
-            np.testing.assert_allclose(turn(W[:, ja.axes_after[k]], W[:, k], d), W2[:, ja.axes_after[k]], atol=1e-12)
+            np.testing.assert_allclose(
+                turn(W[:, ja.axes_after[k]], W[:, k], d), W2[:, ja.axes_after[k]], atol=1e-12
+            )
         else:
             exp_s = PS[:, moved] + d * W[:, [k]]
             exp_l = PL[:, ja.moves_links[k]] + d * W[:, [k]]
@@ -121,6 +133,7 @@ def _check_axes(fig):
 
 
 # ---- planar chains with closed-form targets ----------------------------------------------------
+
 
 @pytest.mark.parametrize("solver", POSITION_SOLVERS)
 def test_planar_two_link_reaches_the_closed_form_solution(solver):
@@ -171,9 +184,12 @@ def test_jacobian_transpose_and_dls_accept_every_goal_kind():
 
 # ---- trees with several goals ------------------------------------------------------------------
 
+
 @pytest.mark.parametrize("solver", ["ccd", "fabrik", "dls"])
-@pytest.mark.parametrize("figure,sites", [("octopus-2x4", ["arm0_tip", "arm1_tip"]),
-                                          ("humanoid", ["left_hand", "right_hand"])])
+@pytest.mark.parametrize(
+    "figure,sites",
+    [("octopus-2x4", ["arm0_tip", "arm1_tip"]), ("humanoid", ["left_hand", "right_hand"])],
+)
 def test_multi_goal_trees(solver, figure, sites):
     fig = builtin_figure(figure)
     for seed in (0, 1):
@@ -210,14 +226,20 @@ def test_iteration_cap_time_limit_and_warm_start(solver):
     pr = build_problem(fig, goals)
     r = solve(pr, solver, {"max_iter": 2})
     assert r.iterations <= 2 and len(r.history) <= 3
-    r = solve(pr, solver, {"max_iter": 10 ** 7, "time_limit": 0.02, "tol": 0.0, "ftol": 0.0}
-              if solver in ("ccd", "fabrik") else {"max_iter": 10 ** 7, "time_limit": 0.02, "tol": 0.0})
+    r = solve(
+        pr,
+        solver,
+        {"max_iter": 10**7, "time_limit": 0.02, "tol": 0.0, "ftol": 0.0}
+        if solver in ("ccd", "fabrik")
+        else {"max_iter": 10**7, "time_limit": 0.02, "tol": 0.0},
+    )
     assert r.solve_time < 0.5
     warm = solve(pr, solver, q0=q_true)  # the pose the targets came from
     assert warm.success and warm.iterations == 0
 
 
 # ---- restarts ----------------------------------------------------------------------------------
+
 
 def test_restarts_succeed_where_one_dls_run_fails():
     fig = builtin_figure("humanoid")
@@ -237,8 +259,10 @@ def test_restarts_succeed_where_one_dls_run_fails():
 
 def test_restarts_keep_the_best_when_the_budget_runs_out():
     fig = chain(4, length=1.0, axes="z", limit=0.3)
-    pr = build_problem(fig, [PositionGoal("tip", (-0.5, 0.2, 0.0))])  # unreachable within the limits
-    r = solve(pr, "restarts", {"inner": "ccd", "budget": 0.2, "max_restarts": 10 ** 6})
+    pr = build_problem(
+        fig, [PositionGoal("tip", (-0.5, 0.2, 0.0))]
+    )  # unreachable within the limits
+    r = solve(pr, "restarts", {"inner": "ccd", "budget": 0.2, "max_restarts": 10**6})
     assert not r.success and r.status.value == "time_limit"
     assert r.solve_time < 1.0
     best = min(r.history.objective)
@@ -258,7 +282,9 @@ def test_restarts_take_what_their_inner_back_end_takes():
     lin = LinearConstraints(np.array([[1.0, -1.0, 0.0]]), [0.0], [0.0])
     target = kinematics(fig).pose(np.array([0.3, 0.3, -0.4]), "tip")[:3, 3]  # keeps θ0 = θ1
     pr = build_problem(fig, [PositionGoal("tip", tuple(target))], linear=lin)
-    with pytest.raises(SolverError, match=r"'restarts' \(inner 'dls'\).*linear constraint.*'zhao-badler'"):
+    with pytest.raises(
+        SolverError, match=r"'restarts' \(inner 'dls'\).*linear constraint.*'zhao-badler'"
+    ):
         solve(pr, "restarts", {"inner": "dls", "strict": True})
     r = solve(pr, "restarts", {"inner": "zhao-badler", "budget": 5.0})
     assert r.success and abs(r.q[0] - r.q[1]) <= 1e-9

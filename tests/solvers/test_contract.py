@@ -27,9 +27,9 @@ from scipy.spatial.transform import Rotation
 
 from nlpik.errors import SolverError
 from nlpik.figure.builtin import chain, humanoid
+from nlpik.goals import random_reachable_goals
 from nlpik.kinematics.fk import kinematics
 from nlpik.problem import Problem, build_problem
-from nlpik.goals import random_reachable_goals
 from nlpik.problem.linear import LinearConstraints
 from nlpik.solvers import Status, available_solvers, get_solver, solve
 
@@ -37,19 +37,43 @@ NAMES = [d["name"] for d in available_solvers() if d["available"]]
 
 #: Back ends that must solve each problem from the perturbed start (measured; others must keep
 #: the contract and, where unconstrained, not return a worse point than the start).
-GRADIENT_NLP = {"ipopt", "ipopt-lbfgs", "sqpmethod", "sqp-gauss-newton", "sqp-lbfgs", "sqp-trust-region",
-                "fatrop", "nlopt-slsqp", "nlopt-mma", "nlopt-ccsaq", "nlopt-lbfgs", "nlopt-tnewton",
-                "nlopt-var2", "nlopt-auglag"}
+GRADIENT_NLP = {
+    "ipopt",
+    "ipopt-lbfgs",
+    "sqpmethod",
+    "sqp-gauss-newton",
+    "sqp-lbfgs",
+    "sqp-trust-region",
+    "fatrop",
+    "nlopt-slsqp",
+    "nlopt-mma",
+    "nlopt-ccsaq",
+    "nlopt-lbfgs",
+    "nlopt-tnewton",
+    "nlopt-var2",
+    "nlopt-auglag",
+}
 MUST_SUCCEED = {
     "chain-pose": GRADIENT_NLP | {"nlopt-mlsl", "nlopt-bobyqa"},
     "chain-position": GRADIENT_NLP | {"nlopt-mlsl", "nlopt-bobyqa"},
     "humanoid": GRADIENT_NLP,
-    "linear": {"ipopt", "ipopt-lbfgs", "sqpmethod", "sqp-gauss-newton", "sqp-lbfgs", "sqp-trust-region",
-               "fatrop", "nlopt-slsqp", "nlopt-auglag"},
+    "linear": {
+        "ipopt",
+        "ipopt-lbfgs",
+        "sqpmethod",
+        "sqp-gauss-newton",
+        "sqp-lbfgs",
+        "sqp-trust-region",
+        "fatrop",
+        "nlopt-slsqp",
+        "nlopt-auglag",
+    },
 }
 #: Settings for this test (everything else at the back end's defaults).
 SETTINGS = {
-    "nlopt-mma": {"max_iter": 3000},  # conservative steps: about 350–1100 improving evaluations here
+    "nlopt-mma": {
+        "max_iter": 3000
+    },  # conservative steps: about 350–1100 improving evaluations here
     "nlopt-ccsaq": {"max_iter": 3000},
     "nlopt-mlsl": {"time_limit": 2.0},  # stops at stopval, maxeval or maxtime only
     # derivative-free: a modest budget (COBYLA's own linear algebra on the humanoid costs ~0.6 ms/eval)
@@ -69,8 +93,11 @@ WARM_ITERS = {
 }
 WARM_DEFAULT = 10
 #: Back ends whose own settings make warm starts cheap.
-WARM_SETTINGS = {"ipopt": {"warm_start": True}, "ipopt-lbfgs": {"warm_start": True},
-                 "fatrop": {"warm_start": True}}
+WARM_SETTINGS = {
+    "ipopt": {"warm_start": True},
+    "ipopt-lbfgs": {"warm_start": True},
+    "fatrop": {"warm_start": True},
+}
 
 
 @dataclass
@@ -96,7 +123,16 @@ def case(name: str) -> Case:
     elif name == "humanoid":
         fig = humanoid()
         goals, q = random_reachable_goals(
-            fig, ["pose:left_hand", "pose:right_hand", "position:left_foot", "position:right_foot", "aim:eyes"], 12)
+            fig,
+            [
+                "pose:left_hand",
+                "pose:right_hand",
+                "position:left_foot",
+                "position:right_foot",
+                "aim:eyes",
+            ],
+            12,
+        )
         problem = build_problem(fig, goals)
     elif name == "linear":
         fig = chain(7)
@@ -152,6 +188,7 @@ def need(name: str, case_name: str) -> Case:
 
 # ---- independent judgement -------------------------------------------------------------------
 
+
 def independent_errors(c: Case, q: np.ndarray) -> list[tuple[float, float]]:
     """(error, tolerance) of every goal measure at q, from kinematics().pose and scipy rotations."""
     kin = kinematics(c.problem.figure)
@@ -189,12 +226,17 @@ def limit_violation(c: Case, q: np.ndarray) -> float:
 def independent_success(c: Case, q: np.ndarray) -> tuple[bool, bool]:
     """(success, clear-cut): clear-cut is False when an error sits within 0.1% of its tolerance."""
     errs = independent_errors(c, q)
-    ok = all(e <= t for e, t in errs) and limit_violation(c, q) <= 1e-6 and linear_violation(c, q) <= 1e-6
+    ok = (
+        all(e <= t for e, t in errs)
+        and limit_violation(c, q) <= 1e-6
+        and linear_violation(c, q) <= 1e-6
+    )
     clear = all(abs(e - t) > 1e-3 * t for e, t in errs)
     return ok, clear
 
 
 # ---- the problems themselves -------------------------------------------------------------------
+
 
 @pytest.mark.parametrize("case_name", ALL_CASES)
 def test_generating_pose_is_a_solution_and_the_start_is_not(case_name):
@@ -206,12 +248,15 @@ def test_generating_pose_is_a_solution_and_the_start_is_not(case_name):
 
 # ---- every back end on every problem it takes ------------------------------------------------
 
+
 @pytest.mark.parametrize(("name", "case_name"), pairs(ALL_CASES))
 def test_joints_within_limits_and_linear_rows(name, case_name):
     c = need(name, case_name)
     r = cold(name, case_name)
     assert r.q.shape == (c.problem.dof,) and np.all(np.isfinite(r.q))
-    assert limit_violation(c, r.q) <= 1e-9, f"{name} left the joint limits by {limit_violation(c, r.q):.2e}"
+    assert limit_violation(c, r.q) <= 1e-9, (
+        f"{name} left the joint limits by {limit_violation(c, r.q):.2e}"
+    )
     if name in MUST_SUCCEED[case_name] or r.success:
         assert linear_violation(c, r.q) <= 1e-6
 
@@ -222,7 +267,9 @@ def test_success_agrees_with_independent_fk(name, case_name):
     r = cold(name, case_name)
     ok, clear = independent_success(c, r.q)
     if clear:
-        assert r.success == ok, f"{name}: result says success={r.success}, FK says {ok}: {r.goal_errors}"
+        assert r.success == ok, (
+            f"{name}: result says success={r.success}, FK says {ok}: {r.goal_errors}"
+        )
     assert (r.status == Status.SUCCESS) == r.success
 
 
@@ -234,9 +281,13 @@ def test_expected_outcome(name, case_name):
         assert r.success, f"{name} on {case_name}: {r.status.value} {r.raw_status} {r.goal_errors}"
     if not c.problem.has_constraints:
         f0 = float(c.problem.f_fn(c.q0, c.problem.p0))
-        assert r.objective <= f0 + 1e-12, f"{name} returned f={r.objective:.3e} above the start's {f0:.3e}"
+        assert r.objective <= f0 + 1e-12, (
+            f"{name} returned f={r.objective:.3e} above the start's {f0:.3e}"
+        )
         if name in MUST_SUCCEED[case_name] or get_solver(name).family == "nlopt":
-            assert r.objective < 0.5 * f0  # derivative-free included: a modest budget halves f at least
+            assert (
+                r.objective < 0.5 * f0
+            )  # derivative-free included: a modest budget halves f at least
 
 
 @pytest.mark.parametrize(("name", "case_name"), pairs(ALL_CASES))
@@ -270,6 +321,7 @@ def test_warm_start_from_a_solution_converges_at_once(name, case_name):
 
 # ---- errors, caps, settings ----------------------------------------------------------------------
 
+
 @pytest.mark.parametrize("name", NAMES)
 def test_a_raising_back_end_returns_error_unless_strict(name, monkeypatch):
     cls = get_solver(name)
@@ -295,7 +347,10 @@ def test_iteration_cap_is_honoured(name):
     r = solve(c.problem, name, settings_for(name, max_iter=2), q0=c.q0)
     # fatrop counts the start as an iteration: allow one more than the cap
     assert r.iterations <= 3, f"{name} ran {r.iterations} iterations with max_iter=2"
-    assert r.status in (Status.SUCCESS, Status.MAX_ITER, Status.LOCAL_MINIMUM), (r.status, r.message)
+    assert r.status in (Status.SUCCESS, Status.MAX_ITER, Status.LOCAL_MINIMUM), (
+        r.status,
+        r.message,
+    )
     full = cold(name, case_name)
     if full.iterations > 3:  # the capped run is cut short, not stalled
         assert r.status == Status.MAX_ITER or r.success, (r.status, r.raw_status)

@@ -11,7 +11,7 @@ from nlpik.figure.builtin import chain
 from nlpik.goals import random_reachable_goals
 from nlpik.problem import build_problem
 from nlpik.solvers import solve
-from nlpik.solvers.base import Solver, _REGISTRY, register
+from nlpik.solvers.base import _REGISTRY, Solver, register
 from nlpik.solvers.result import RawResult, Status
 
 EVAL_SLEEP = 0.01  # [s] each f evaluation takes (a spy makes it slow)
@@ -74,6 +74,8 @@ def test_nlpsol_back_ends_report_casadis_own_per_function_times():
         assert part in r.eval_stats, (name, sorted(r.eval_stats))
         evals = {k for k, v in r.eval_stats.items() if v["eval"]}
         assert evals and all(k.startswith("nlp_") for k in evals)
-        assert not r.eval_stats.get("QP", {"eval": False})["eval"]  # a QP is the back end's own work
+        assert not r.eval_stats.get("QP", {"eval": False})[
+            "eval"
+        ]  # a QP is the back end's own work
         assert 0 < r.eval_time < r.solve_time
         assert r.eval_stats["nlp_grad_f" if name == "ipopt" else "nlp_jac_fg"]["n"] >= r.iterations

@@ -22,10 +22,9 @@ from finite_differences import central_gradient, central_jacobian
 from scipy.spatial.transform import Rotation
 
 from nlpik.figure.builtin import chain, panda
-from nlpik.goals import PoseGoal, PositionGoal
+from nlpik.goals import PoseGoal, PositionGoal, random_reachable_goals
 from nlpik.kinematics.fk import kinematics
 from nlpik.problem.builder import build_problem
-from nlpik.goals import random_reachable_goals
 from nlpik.solvers import solve
 from nlpik.solvers.fastpath import build, cache, certificate, step
 

@@ -27,7 +27,9 @@ class ClaimsSuccess(Solver):
 
     def run(self, problem, prepared, q0, p, settings, recorder):
         q = q0 if ClaimsSuccess.wrong is None else ClaimsSuccess.wrong
-        return RawResult(np.array(q, dtype=float), Status.SUCCESS, "CONVERGED", iterations=3, message="CONVERGED")
+        return RawResult(
+            np.array(q, dtype=float), Status.SUCCESS, "CONVERGED", iterations=3, message="CONVERGED"
+        )
 
 
 @pytest.fixture
@@ -52,10 +54,16 @@ def test_a_fake_success_with_wrong_joints_is_overruled(liar):
     assert not r.success and r.status == Status.LOCAL_MINIMUM and r.raw_status == "CONVERGED"
     err = _position_error(fig, q_true + 0.3, "tip", goals[0].target)
     assert err > problem.tolerances["position"]
-    m = re.search(r"reported success \(CONVERGED\) but the goals are not met: position:tip position error "
-                  r"([0-9.e+-]+) > ([0-9.e+-]+)", r.message)
+    m = re.search(
+        r"reported success \(CONVERGED\) but the goals are not met: position:tip position error "
+        r"([0-9.e+-]+) > ([0-9.e+-]+)",
+        r.message,
+    )
     assert m, r.message
-    assert float(m.group(1)) == pytest.approx(err, rel=2e-3) and float(m.group(2)) == problem.tolerances["position"]
+    assert (
+        float(m.group(1)) == pytest.approx(err, rel=2e-3)
+        and float(m.group(2)) == problem.tolerances["position"]
+    )
     ClaimsSuccess.wrong = q_true  # the right joints: the same claim is now upheld
     assert solve(problem, liar).success
 
@@ -78,7 +86,9 @@ def test_an_unreachable_target_where_the_back_end_reports_convergence_is_not_a_s
     goals = unreachable_goals(fig, ["position:tip"], 5, mode="beyond", factor=1.5)
     problem = build_problem(fig, goals)
     r = solve(problem, "ipopt", {"max_iter": 500})
-    assert r.raw_status.startswith("Solve_Succeeded") or "Acceptable" in r.raw_status, r.raw_status  # it converged
+    assert r.raw_status.startswith("Solve_Succeeded") or "Acceptable" in r.raw_status, (
+        r.raw_status
+    )  # it converged
     assert not r.success and r.status == Status.LOCAL_MINIMUM
     assert "reported success" in r.message and "position:tip position error" in r.message
     assert _position_error(fig, r.q, "tip", goals[0].target) > 0.1 * np.linalg.norm(goals[0].target)

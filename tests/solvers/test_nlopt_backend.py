@@ -13,9 +13,9 @@ import pytest
 
 from nlpik.errors import SolverError
 from nlpik.figure.builtin import chain, humanoid
+from nlpik.goals import random_reachable_goals
 from nlpik.kinematics.fk import kinematics
 from nlpik.problem.builder import build_problem
-from nlpik.goals import random_reachable_goals
 from nlpik.problem.linear import LinearConstraints
 from nlpik.solvers import Status, get_solver, resolve_settings, solve
 
@@ -58,7 +58,9 @@ def test_unlimited_joints_pass_as_infinite_bounds_except_for_mlsl():
     st = resolve_settings(get_solver("nlopt-lbfgs"), {})
     plan = get_solver("nlopt-lbfgs")().prepare(problem, st)
     assert np.all(np.isinf(plan.lower)) and np.all(np.isinf(plan.upper))
-    plan = get_solver("nlopt-mlsl")().prepare(problem, resolve_settings(get_solver("nlopt-mlsl"), {}))
+    plan = get_solver("nlopt-mlsl")().prepare(
+        problem, resolve_settings(get_solver("nlopt-mlsl"), {})
+    )
     assert np.allclose(plan.lower, -math.pi) and np.allclose(plan.upper, math.pi)
     for name in ("nlopt-lbfgs", "nlopt-slsqp"):
         r = solve(problem, name, q0=q0)
@@ -109,9 +111,13 @@ def test_time_limit_is_nlopt_maxtime():
     assert r.solve_time < 0.5
 
 
-@pytest.mark.parametrize(("exc", "raw", "status"), [(RuntimeError("nlopt failure"), "FAILURE", Status.ERROR),
-                                                    (nlopt.RoundoffLimited(), "ROUNDOFF_LIMITED",
-                                                     Status.LOCAL_MINIMUM)])
+@pytest.mark.parametrize(
+    ("exc", "raw", "status"),
+    [
+        (RuntimeError("nlopt failure"), "FAILURE", Status.ERROR),
+        (nlopt.RoundoffLimited(), "ROUNDOFF_LIMITED", Status.LOCAL_MINIMUM),
+    ],
+)
 def test_nlopt_exceptions_map_to_a_status_and_return_the_best_point(monkeypatch, exc, raw, status):
     problem, _, q0 = chain_case()
     real = nlopt.opt.optimize

@@ -11,8 +11,8 @@ import pytest
 
 from nlpik.errors import SolverError
 from nlpik.figure.builtin import chain, humanoid
-from nlpik.problem.builder import build_problem
 from nlpik.goals import random_reachable_goals
+from nlpik.problem.builder import build_problem
 from nlpik.problem.linear import LinearConstraints
 from nlpik.solvers import Status, solve
 from nlpik.solvers.sqp import QP_SOLVERS, gauss_newton_hessian
@@ -28,7 +28,9 @@ def chain_problem():
 @functools.cache
 def humanoid_problem():
     fig = humanoid()
-    goals, q = random_reachable_goals(fig, ["pose:left_hand", "pose:right_hand", "position:left_foot"], 22)
+    goals, q = random_reachable_goals(
+        fig, ["pose:left_hand", "pose:right_hand", "position:left_foot"], 22
+    )
     return build_problem(fig, goals), q
 
 
@@ -42,8 +44,13 @@ def test_gauss_newton_hessian_is_damped_jtj_by_finite_differences():
     r_fn = problem.residual_fn
     r0 = np.asarray(r_fn(q, p)[0]).ravel()
     h = 1e-6
-    J = np.column_stack([(np.asarray(r_fn(q + h * e, p)[0]).ravel() - np.asarray(r_fn(q - h * e, p)[0]).ravel())
-                         / (2 * h) for e in np.eye(q.size)])
+    J = np.column_stack(
+        [
+            (np.asarray(r_fn(q + h * e, p)[0]).ravel() - np.asarray(r_fn(q - h * e, p)[0]).ravel())
+            / (2 * h)
+            for e in np.eye(q.size)
+        ]
+    )
     f = float(r0 @ r0)
     lam_f = 0.7
     expected = lam_f * (2 * J.T @ J + (floor + damping * f) * np.eye(q.size))
@@ -54,7 +61,9 @@ def test_gauss_newton_hessian_is_damped_jtj_by_finite_differences():
         Jg = np.asarray(problem.jac_g_fn(x, p)[1])
         return Jg.T @ lam_g
 
-    Hg = np.column_stack([(grad_lg(q + h * e) - grad_lg(q - h * e)) / (2 * h) for e in np.eye(q.size)])
+    Hg = np.column_stack(
+        [(grad_lg(q + h * e) - grad_lg(q - h * e)) / (2 * h) for e in np.eye(q.size)]
+    )
     H = np.asarray(H_fn(q, p, lam_f, lam_g))
     assert np.allclose(H, expected + Hg, atol=1e-5, rtol=1e-5)
     assert np.allclose(H, H.T)
@@ -62,7 +71,9 @@ def test_gauss_newton_hessian_is_damped_jtj_by_finite_differences():
 
 def test_gauss_newton_solves_a_hard_goal_exactly():
     problem, q_true = chain_problem()
-    q0 = np.clip(q_true + np.random.default_rng(1).normal(0, 0.2, q_true.size), problem.lbx, problem.ubx)
+    q0 = np.clip(
+        q_true + np.random.default_rng(1).normal(0, 0.2, q_true.size), problem.lbx, problem.ubx
+    )
     r = solve(problem, "sqp-gauss-newton", q0=q0)
     assert r.success
     assert r.violations["hard"] <= 1e-6
@@ -95,7 +106,9 @@ def test_unknown_qp_solver_hessian_and_convexify_list_the_valid_ones():
 @pytest.mark.parametrize("qpsol", ["osqp", "daqp", "proxqp", "highs"])
 def test_other_qp_solvers_solve_the_humanoid(qpsol):
     problem, q_true = humanoid_problem()
-    q0 = np.clip(q_true + np.random.default_rng(2).normal(0, 0.25, q_true.size), problem.lbx, problem.ubx)
+    q0 = np.clip(
+        q_true + np.random.default_rng(2).normal(0, 0.25, q_true.size), problem.lbx, problem.ubx
+    )
     r = solve(problem, "sqp-gauss-newton", {"qpsol": qpsol}, q0=q0)
     assert r.success, (qpsol, r.status, r.goal_errors)
 
@@ -116,12 +129,16 @@ def test_trust_region_projects_an_infeasible_start_and_refuses_hard_goals():
     assert r.n_f >= r.iterations > 0 and r.n_grad > 0
     hard, _ = chain_problem()
     r = solve(hard, "sqp-trust-region")
-    assert r.status == Status.REFUSED and "hard goals" in r.message and "sqp-gauss-newton" in r.message
+    assert (
+        r.status == Status.REFUSED and "hard goals" in r.message and "sqp-gauss-newton" in r.message
+    )
 
 
 def test_fatrop_history_holds_the_start_and_the_end():
     problem, q_true = humanoid_problem()
-    q0 = np.clip(q_true + np.random.default_rng(3).normal(0, 0.25, q_true.size), problem.lbx, problem.ubx)
+    q0 = np.clip(
+        q_true + np.random.default_rng(3).normal(0, 0.25, q_true.size), problem.lbx, problem.ubx
+    )
     r = solve(problem, "fatrop", q0=q0)
     assert r.success and r.iterations > 2
     assert len(r.history) == 2

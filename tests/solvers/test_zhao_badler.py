@@ -9,9 +9,8 @@ from scipy.optimize import brentq, minimize
 
 from nlpik.errors import SolverError
 from nlpik.figure.builtin import builtin_figure, chain
-from nlpik.goals import PositionGoal, PostureGoal
+from nlpik.goals import PositionGoal, PostureGoal, random_reachable_goals
 from nlpik.problem.builder import build_problem
-from nlpik.goals import random_reachable_goals
 from nlpik.problem.linear import LinearConstraints
 from nlpik.solvers import solve
 
@@ -70,16 +69,27 @@ def test_active_set_releases_bounds_from_a_vertex_start(fig5):
 
 
 def test_inequality_rows_match_slsqp(fig5):
-    lin = LinearConstraints(np.array([A_ROW, [1.0, -1.0, 0.0, 0.0, 1.0], [0.0, 1.0, 1.0, 1.0, 0.0]]),
-                            [1.0, -np.inf, -0.5], [1.0, 0.2, 0.3])
+    lin = LinearConstraints(
+        np.array([A_ROW, [1.0, -1.0, 0.0, 0.0, 1.0], [0.0, 1.0, 1.0, 1.0, 0.0]]),
+        [1.0, -np.inf, -0.5],
+        [1.0, 0.2, 0.3],
+    )
     pr = posture_problem(fig5, lin)
-    cons = [{"type": "eq", "fun": lambda x: A_ROW @ x - 1.0},
-            {"type": "ineq", "fun": lambda x: 0.2 - (x[0] - x[1] + x[4])},
-            {"type": "ineq", "fun": lambda x: x[1] + x[2] + x[3] + 0.5},
-            {"type": "ineq", "fun": lambda x: 0.3 - (x[1] + x[2] + x[3])}]
-    ref = minimize(lambda x: STIFF @ (x - REF) ** 2, np.zeros(5), jac=lambda x: 2 * STIFF * (x - REF),
-                   method="SLSQP", bounds=[(-LIMIT, LIMIT)] * 5, constraints=cons,
-                   options={"ftol": 1e-14, "maxiter": 500})
+    cons = [
+        {"type": "eq", "fun": lambda x: A_ROW @ x - 1.0},
+        {"type": "ineq", "fun": lambda x: 0.2 - (x[0] - x[1] + x[4])},
+        {"type": "ineq", "fun": lambda x: x[1] + x[2] + x[3] + 0.5},
+        {"type": "ineq", "fun": lambda x: 0.3 - (x[1] + x[2] + x[3])},
+    ]
+    ref = minimize(
+        lambda x: STIFF @ (x - REF) ** 2,
+        np.zeros(5),
+        jac=lambda x: 2 * STIFF * (x - REF),
+        method="SLSQP",
+        bounds=[(-LIMIT, LIMIT)] * 5,
+        constraints=cons,
+        options={"ftol": 1e-14, "maxiter": 500},
+    )
     assert ref.success
     r = solve(pr, "zhao-badler", {"tol": 0.0}, q0=np.full(5, -0.9))
     np.testing.assert_allclose(r.q, ref.x, atol=1e-6)
@@ -109,7 +119,12 @@ FIVE_POSES = ["pose:left_hand", "pose:right_hand", "pose:left_foot", "pose:right
 def test_humanoid_five_pose_goals_from_rest_with_spine_coupling(humanoid):
     goals, _ = random_reachable_goals(humanoid, FIVE_POSES, 2)
     lin = LinearConstraints.equal_coordinates(
-        humanoid, [["lower_lumbar[0]", "upper_lumbar[0]", "lower_thoracic[0]"], ["lower_lumbar[2]", "upper_lumbar[2]"]])
+        humanoid,
+        [
+            ["lower_lumbar[0]", "upper_lumbar[0]", "lower_thoracic[0]"],
+            ["lower_lumbar[2]", "upper_lumbar[2]"],
+        ],
+    )
     pr = build_problem(humanoid, goals, linear=lin)
     r = solve(pr, "zhao-badler")
     assert r.success, r.message
@@ -139,6 +154,8 @@ def test_warm_start_at_the_solution_stops_at_once(fig5):
 
 
 def test_hard_goals_are_refused_with_the_alternatives(fig5):
-    pr = build_problem(fig5, [PostureGoal(tuple(REF))], constraints=[PositionGoal("tip", (0.5, 0.2, 0.0))])
+    pr = build_problem(
+        fig5, [PostureGoal(tuple(REF))], constraints=[PositionGoal("tip", (0.5, 0.2, 0.0))]
+    )
     with pytest.raises(SolverError, match="hard goals.*'ipopt'"):
         solve(pr, "zhao-badler", {"strict": True})

@@ -41,11 +41,17 @@ def _normalised(v) -> np.ndarray:
     return v / np.linalg.norm(v)
 
 
-_random_axis = st.tuples(_unit_float, _unit_float, _unit_float).filter(
-    lambda v: np.linalg.norm(v) > 0.1).map(_normalised)
+_random_axis = (
+    st.tuples(_unit_float, _unit_float, _unit_float)
+    .filter(lambda v: np.linalg.norm(v) > 0.1)
+    .map(_normalised)
+)
 axes = st.one_of(st.sampled_from([np.eye(3)[i] for i in range(3)]), _random_axis)
-_random_quat = st.tuples(_unit_float, _unit_float, _unit_float, _unit_float).filter(
-    lambda v: np.linalg.norm(v) > 0.1).map(_normalised)
+_random_quat = (
+    st.tuples(_unit_float, _unit_float, _unit_float, _unit_float)
+    .filter(lambda v: np.linalg.norm(v) > 0.1)
+    .map(_normalised)
+)
 
 
 def _from_axis_angle(axis, angle) -> np.ndarray:
@@ -53,10 +59,18 @@ def _from_axis_angle(axis, angle) -> np.ndarray:
     return np.concatenate([[np.cos(angle / 2)], np.sin(angle / 2) * np.asarray(axis)])
 
 
-_near_identity = st.builds(lambda a, t, s: s * _from_axis_angle(a, t), axes,
-                           st.floats(0.0, 1e-6), st.sampled_from([1.0, -1.0]))
-_near_half_turn = st.builds(lambda a, e, s: s * _from_axis_angle(a, np.pi - e), axes,
-                            st.floats(0.0, 1e-6), st.sampled_from([1.0, -1.0]))
+_near_identity = st.builds(
+    lambda a, t, s: s * _from_axis_angle(a, t),
+    axes,
+    st.floats(0.0, 1e-6),
+    st.sampled_from([1.0, -1.0]),
+)
+_near_half_turn = st.builds(
+    lambda a, e, s: s * _from_axis_angle(a, np.pi - e),
+    axes,
+    st.floats(0.0, 1e-6),
+    st.sampled_from([1.0, -1.0]),
+)
 unit_quats = st.one_of(_random_quat, _near_identity, _near_half_turn)
 any_quats = st.tuples(unit_quats, st.floats(0.05, 20.0)).map(lambda qs: qs[0] * qs[1])
 vectors = st.tuples(*[st.floats(-10.0, 10.0)] * 3).map(np.array)
@@ -73,14 +87,30 @@ def assert_same_rotation(p, q, atol=1e-9):
 
 
 # ---- the seed's algebra ------------------------------------------------------------------------
-_BASIS = {"1": np.array([1.0, 0, 0, 0]), "i": np.array([0, 1.0, 0, 0]),
-          "j": np.array([0, 0, 1.0, 0]), "k": np.array([0, 0, 0, 1.0])}
+_BASIS = {
+    "1": np.array([1.0, 0, 0, 0]),
+    "i": np.array([0, 1.0, 0, 0]),
+    "j": np.array([0, 0, 1.0, 0]),
+    "k": np.array([0, 0, 0, 1.0]),
+}
 # Hamilton's table: i² = j² = k² = ijk = −1, ij = k, jk = i, ki = j, ji = −k, kj = −i, ik = −j.
 _TABLE = {
-    ("1", "1"): (1, "1"), ("1", "i"): (1, "i"), ("1", "j"): (1, "j"), ("1", "k"): (1, "k"),
-    ("i", "1"): (1, "i"), ("i", "i"): (-1, "1"), ("i", "j"): (1, "k"), ("i", "k"): (-1, "j"),
-    ("j", "1"): (1, "j"), ("j", "i"): (-1, "k"), ("j", "j"): (-1, "1"), ("j", "k"): (1, "i"),
-    ("k", "1"): (1, "k"), ("k", "i"): (1, "j"), ("k", "j"): (-1, "i"), ("k", "k"): (-1, "1"),
+    ("1", "1"): (1, "1"),
+    ("1", "i"): (1, "i"),
+    ("1", "j"): (1, "j"),
+    ("1", "k"): (1, "k"),
+    ("i", "1"): (1, "i"),
+    ("i", "i"): (-1, "1"),
+    ("i", "j"): (1, "k"),
+    ("i", "k"): (-1, "j"),
+    ("j", "1"): (1, "j"),
+    ("j", "i"): (-1, "k"),
+    ("j", "j"): (-1, "1"),
+    ("j", "k"): (1, "i"),
+    ("k", "1"): (1, "k"),
+    ("k", "i"): (1, "j"),
+    ("k", "j"): (-1, "i"),
+    ("k", "k"): (-1, "1"),
 }
 
 
@@ -98,7 +128,9 @@ def test_product_equals_bilinear_expansion_over_basis_table(p, q):
         for ib, b in enumerate("1ijk"):
             sign, c = _TABLE[(a, b)]
             expected += p[ia] * q[ib] * sign * _BASIS[c]
-    np.testing.assert_allclose(quat_multiply(p, q), expected, atol=1e-12 * (1 + np.abs(expected).max()))
+    np.testing.assert_allclose(
+        quat_multiply(p, q), expected, atol=1e-12 * (1 + np.abs(expected).max())
+    )
 
 
 @SETTINGS
@@ -115,9 +147,13 @@ def test_product_matches_seed_formula_written_out(p, q):
     theta, u = p[0], p[1:]
     phi, v = q[0], q[1:]
     w = theta * phi - (u[0] * v[0] + u[1] * v[1] + u[2] * v[2])
-    cross = np.array([u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0]])
+    cross = np.array(
+        [u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0]]
+    )
     xyz = theta * v + phi * u + cross
-    np.testing.assert_allclose(quat_multiply(p, q), np.concatenate([[w], xyz]), rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(
+        quat_multiply(p, q), np.concatenate([[w], xyz]), rtol=1e-12, atol=1e-12
+    )
 
 
 def test_product_is_not_commutative():
@@ -175,7 +211,9 @@ def test_inverse_times_quaternion_is_identity_both_sides(q):
 @SETTINGS
 @given(unit_quats)
 def test_conjugate_of_unit_quaternion_is_scipy_inverse(q):
-    np.testing.assert_allclose(quat_conjugate(q), scipy_rot(q).inv().as_quat(scalar_first=True), atol=1e-14)
+    np.testing.assert_allclose(
+        quat_conjugate(q), scipy_rot(q).inv().as_quat(scalar_first=True), atol=1e-14
+    )
 
 
 def test_inverse_rejects_zero_quaternion():
@@ -216,8 +254,9 @@ def test_matrix4_is_homogeneous_with_rotation_block(q):
 @SETTINGS
 @given(unit_quats, unit_quats)
 def test_product_corresponds_to_matrix_product(p, q):
-    np.testing.assert_allclose(quat_to_matrix(quat_multiply(p, q)), quat_to_matrix(p) @ quat_to_matrix(q),
-                               atol=1e-12)
+    np.testing.assert_allclose(
+        quat_to_matrix(quat_multiply(p, q)), quat_to_matrix(p) @ quat_to_matrix(q), atol=1e-12
+    )
 
 
 @SETTINGS
@@ -232,7 +271,9 @@ def test_quat_matrix_quat_round_trip_up_to_sign(q):
 @given(unit_quats)
 def test_from_matrix_matches_scipy_up_to_sign(q):
     M = scipy_rot(q).as_matrix()
-    assert_same_rotation(quat_from_matrix(M), Rotation.from_matrix(M).as_quat(scalar_first=True), atol=1e-8)
+    assert_same_rotation(
+        quat_from_matrix(M), Rotation.from_matrix(M).as_quat(scalar_first=True), atol=1e-8
+    )
 
 
 @SETTINGS
@@ -243,12 +284,23 @@ def test_from_matrix_seed_branch_formula_where_trace_is_large(rotvec):
     M4 = np.eye(4)
     M4[:3, :3] = M
     s = np.sqrt(M4[0, 0] + M4[1, 1] + M4[2, 2] + M4[3, 3]) / 2
-    expected = [s, (M4[2, 1] - M4[1, 2]) / (4 * s), (M4[0, 2] - M4[2, 0]) / (4 * s), (M4[1, 0] - M4[0, 1]) / (4 * s)]
+    expected = [
+        s,
+        (M4[2, 1] - M4[1, 2]) / (4 * s),
+        (M4[0, 2] - M4[2, 0]) / (4 * s),
+        (M4[1, 0] - M4[0, 1]) / (4 * s),
+    ]
     np.testing.assert_allclose(quat_from_matrix(M4), expected, atol=1e-12)
 
 
-_HALF_TURN_AXES = [np.eye(3)[0], np.eye(3)[1], np.eye(3)[2], _normalised([1, 1, 0]), _normalised([1, -2, 3]),
-                   _normalised([-0.3, 0.1, -0.9])]
+_HALF_TURN_AXES = [
+    np.eye(3)[0],
+    np.eye(3)[1],
+    np.eye(3)[2],
+    _normalised([1, 1, 0]),
+    _normalised([1, -2, 3]),
+    _normalised([-0.3, 0.1, -0.9]),
+]
 
 
 @pytest.mark.parametrize("angle_offset", [0.0, 1e-9, 1e-6])
@@ -305,7 +357,9 @@ def test_rotate_broadcasts_quaternions_against_vectors():
 @given(axes, st.floats(-2 * np.pi, 2 * np.pi), st.floats(0.1, 5.0))
 def test_from_axis_angle_matches_scipy_rotvec_for_any_axis_length(axis, angle, scale):
     q = quat_from_axis_angle(axis * scale, angle)
-    np.testing.assert_allclose(q, Rotation.from_rotvec(axis * angle).as_quat(scalar_first=True), atol=1e-12)
+    np.testing.assert_allclose(
+        q, Rotation.from_rotvec(axis * angle).as_quat(scalar_first=True), atol=1e-12
+    )
 
 
 @SETTINGS
@@ -350,7 +404,9 @@ def test_from_axis_angle_rejects_zero_axis():
 @given(st.floats(-np.pi, np.pi), st.floats(-np.pi / 2, np.pi / 2), st.floats(-np.pi, np.pi))
 def test_from_rpy_matches_scipy_extrinsic_xyz(roll, pitch, yaw):
     expected = Rotation.from_euler("xyz", [roll, pitch, yaw]).as_matrix()
-    np.testing.assert_allclose(quat_to_matrix(quat_from_rpy(roll, pitch, yaw)), expected, atol=1e-12)
+    np.testing.assert_allclose(
+        quat_to_matrix(quat_from_rpy(roll, pitch, yaw)), expected, atol=1e-12
+    )
 
 
 @SETTINGS
@@ -368,7 +424,9 @@ def test_rotation_angle_between_matches_scipy_relative_magnitude(p, q):
 def test_axis_angle_matrix_sym_matches_scipy(axis, angle):
     t = ca.SX.sym("t")
     f = ca.Function("R", [t], [axis_angle_matrix_sym(axis, t)])
-    np.testing.assert_allclose(np.array(f(angle)), Rotation.from_rotvec(axis * angle).as_matrix(), atol=1e-12)
+    np.testing.assert_allclose(
+        np.array(f(angle)), Rotation.from_rotvec(axis * angle).as_matrix(), atol=1e-12
+    )
 
 
 @pytest.mark.parametrize("i", range(3))
@@ -380,7 +438,9 @@ def test_axis_angle_matrix_sym_of_basis_axis_has_constant_zeros_off_the_elementa
     for k in others:
         assert R[i, k].is_zero() and R[k, i].is_zero()
     f = ca.Function("R", [t], [R])
-    np.testing.assert_allclose(np.array(f(0.7)), Rotation.from_rotvec(np.eye(3)[i] * 0.7).as_matrix(), atol=1e-14)
+    np.testing.assert_allclose(
+        np.array(f(0.7)), Rotation.from_rotvec(np.eye(3)[i] * 0.7).as_matrix(), atol=1e-14
+    )
 
 
 @SETTINGS

@@ -25,20 +25,32 @@ def _from_axis_angle(axis, angle) -> np.ndarray:
     return np.concatenate([[np.cos(angle / 2)], np.sin(angle / 2) * np.asarray(axis)])
 
 
-axes = st.tuples(_unit_float, _unit_float, _unit_float).filter(lambda v: np.linalg.norm(v) > 0.1).map(_normalised)
-unit_quats = st.tuples(_unit_float, _unit_float, _unit_float, _unit_float).filter(
-    lambda v: np.linalg.norm(v) > 0.1).map(_normalised)
+axes = (
+    st.tuples(_unit_float, _unit_float, _unit_float)
+    .filter(lambda v: np.linalg.norm(v) > 0.1)
+    .map(_normalised)
+)
+unit_quats = (
+    st.tuples(_unit_float, _unit_float, _unit_float, _unit_float)
+    .filter(lambda v: np.linalg.norm(v) > 0.1)
+    .map(_normalised)
+)
 fractions = st.floats(0.0, 1.0)
 # a pair (p, q) whose rotations differ by a tiny angle, with q on either hemisphere of p
-close_pairs = st.builds(lambda p, a, t, s: (p, s * _mul(p, _from_axis_angle(a, t))),
-                        unit_quats, axes, st.sampled_from([0.0, 1e-12, 1e-9, 1e-7, 1e-5]),
-                        st.sampled_from([1.0, -1.0]))
+close_pairs = st.builds(
+    lambda p, a, t, s: (p, s * _mul(p, _from_axis_angle(a, t))),
+    unit_quats,
+    axes,
+    st.sampled_from([0.0, 1e-12, 1e-9, 1e-7, 1e-5]),
+    st.sampled_from([1.0, -1.0]),
+)
 
 
 def _mul(p, q):
     """Hamilton product via scipy (independent of the code under test)."""
-    return (Rotation.from_quat(p, scalar_first=True) * Rotation.from_quat(q, scalar_first=True)).as_quat(
-        scalar_first=True)
+    return (
+        Rotation.from_quat(p, scalar_first=True) * Rotation.from_quat(q, scalar_first=True)
+    ).as_quat(scalar_first=True)
 
 
 def rot(q) -> Rotation:
@@ -116,7 +128,9 @@ def test_slerp_without_shortest_follows_the_great_circle_through_q(p, q):
     # The midpoint of the great-circle arc from p to q (not flipped) is (p + q)/|p + q|.
     if np.linalg.norm(p + q) < 1e-3:
         return
-    np.testing.assert_allclose(slerp(p, q, 0.5, shortest=False), (p + q) / np.linalg.norm(p + q), atol=1e-10)
+    np.testing.assert_allclose(
+        slerp(p, q, 0.5, shortest=False), (p + q) / np.linalg.norm(p + q), atol=1e-10
+    )
     s = p if p @ q >= 0 else -p  # the shortest arc flips q when p·q < 0: midpoint ±(p − q)/|p − q|
     flipped = s + q
     assert_same_rotation(slerp(p, q, 0.5), flipped / np.linalg.norm(flipped), atol=1e-10)
@@ -216,8 +230,12 @@ def test_piecewise_slerp_fails_the_angular_velocity_check_that_squad_passes(seed
         i = min(int(np.floor(t)), len(keys) - 2)
         return slerp(keys[i], keys[i + 1], t - i)
 
-    jumps = [np.linalg.norm(_body_angular_velocity(curve, i, h, -1) - _body_angular_velocity(curve, i, h, +1))
-             for i in range(1, 4)]
+    jumps = [
+        np.linalg.norm(
+            _body_angular_velocity(curve, i, h, -1) - _body_angular_velocity(curve, i, h, +1)
+        )
+        for i in range(1, 4)
+    ]
     assert max(jumps) > 0.05
 
 

@@ -30,55 +30,91 @@ BUILTIN_EXAMPLES: tuple[tuple[str, str], ...] = (
 
 def register(sub: argparse._SubParsersAction) -> None:
     """Add the ``figures``, ``fk`` and ``demo`` subcommands."""
-    p = sub.add_parser("figures", help="list the built-in figures (DoF, joints, sites)",
-                       description="List the built-in figures with DoF, joint count and site names.")
+    p = sub.add_parser(
+        "figures",
+        help="list the built-in figures (DoF, joints, sites)",
+        description="List the built-in figures with DoF, joint count and site names.",
+    )
     p.add_argument("--json", action="store_true", help="print JSON instead of a table")
     add_figure_options(p, mimic=False)
     p.set_defaults(func=cmd_figures)
 
     p = sub.add_parser(
-        "fk", help="forward kinematics of a figure at a joint vector",
+        "fk",
+        help="forward kinematics of a figure at a joint vector",
         description="World position [m], rotation and 9D end effector e = (p, x-axis, y-axis) of "
-                    "each site. The joint vector is the rest pose unless --q/--q-file is given; "
-                    "--set then changes single coordinates. Values are radians (metres for "
-                    "prismatic joints); a 'deg' suffix (e.g. 90deg) converts degrees. Write a "
-                    "list that starts with a minus sign as --q=-0.5,1,0.",
+        "each site. The joint vector is the rest pose unless --q/--q-file is given; "
+        "--set then changes single coordinates. Values are radians (metres for "
+        "prismatic joints); a 'deg' suffix (e.g. 90deg) converts degrees. Write a "
+        "list that starts with a minus sign as --q=-0.5,1,0.",
     )
-    p.add_argument("figure", metavar="FIGURE", help="built-in name (chain-7, humanoid, ...) or a .urdf/.bvh/.toml file")
+    p.add_argument(
+        "figure",
+        metavar="FIGURE",
+        help="built-in name (chain-7, humanoid, ...) or a .urdf/.bvh/.toml file",
+    )
     src = p.add_mutually_exclusive_group()
-    src.add_argument("--q", metavar="V1,V2,...", help="the whole joint vector, comma separated (dof values)")
-    src.add_argument("--q-file", metavar="FILE", type=Path, help="joint vector from a .npy or text file")
+    src.add_argument(
+        "--q", metavar="V1,V2,...", help="the whole joint vector, comma separated (dof values)"
+    )
+    src.add_argument(
+        "--q-file", metavar="FILE", type=Path, help="joint vector from a .npy or text file"
+    )
     src.add_argument("--rest", action="store_true", help="the rest pose (the default)")
-    p.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
-                   help="set one coordinate by name (see the figure's dof names; a multi-axis joint "
-                        "also takes NAME=V1,V2,..); repeatable")
-    p.add_argument("--site", action="append", default=[], metavar="S",
-                   help="only these sites (repeatable, or comma separated)")
+    p.add_argument(
+        "--set",
+        action="append",
+        default=[],
+        metavar="NAME=VALUE",
+        help="set one coordinate by name (see the figure's dof names; a multi-axis joint "
+        "also takes NAME=V1,V2,..); repeatable",
+    )
+    p.add_argument(
+        "--site",
+        action="append",
+        default=[],
+        metavar="S",
+        help="only these sites (repeatable, or comma separated)",
+    )
     p.add_argument("--json", action="store_true", help="print JSON instead of a table")
     add_figure_options(p)
     p.set_defaults(func=cmd_fk)
 
-    p = sub.add_parser("demo", help="pose the humanoid, print end effectors, render the poses",
-                       description="Build the humanoid, run FK at the rest pose and a wave, print "
-                                   "the 9D end effector of some sites and render both poses side "
-                                   "by side (off screen, pyvista).")
-    p.add_argument("--out", type=Path, default=Path("reports/demo"), metavar="DIR",
-                   help="directory for the PNG (default: reports/demo)")
+    p = sub.add_parser(
+        "demo",
+        help="pose the humanoid, print end effectors, render the poses",
+        description="Build the humanoid, run FK at the rest pose and a wave, print "
+        "the 9D end effector of some sites and render both poses side "
+        "by side (off screen, pyvista).",
+    )
+    p.add_argument(
+        "--out",
+        type=Path,
+        default=Path("reports/demo"),
+        metavar="DIR",
+        help="directory for the PNG (default: reports/demo)",
+    )
     add_figure_options(p, mimic=False)
     p.set_defaults(func=cmd_demo)
 
 
 def add_figure_options(p: argparse.ArgumentParser, mimic: bool = True) -> None:
     """The options of every command that loads a figure: ``--floating`` (and ``--free-mimic``)."""
-    p.add_argument("--floating", action="store_true",
-                   help="put the figure on a free root for whole-body IK: root_xyz (3 "
-                        "translations) and root_rot (a ball joint, 3 rotation-vector coordinates, "
-                        "no gimbal lock); built-in, URDF and TOML figures (a BVH root has its own "
-                        "channels)")
+    p.add_argument(
+        "--floating",
+        action="store_true",
+        help="put the figure on a free root for whole-body IK: root_xyz (3 "
+        "translations) and root_rot (a ball joint, 3 rotation-vector coordinates, "
+        "no gimbal lock); built-in, URDF and TOML figures (a BVH root has its own "
+        "channels)",
+    )
     if mimic:
-        p.add_argument("--free-mimic", action="store_true",
-                       help="keep a URDF's (or TOML figure's) mimic joints free coordinates "
-                            "instead of following the joint they mimic")
+        p.add_argument(
+            "--free-mimic",
+            action="store_true",
+            help="keep a URDF's (or TOML figure's) mimic joints free coordinates "
+            "instead of following the joint they mimic",
+        )
 
 
 def figure_options(args: argparse.Namespace) -> dict:
@@ -104,8 +140,14 @@ def figure_rows(**options) -> list[dict]:
         try:
             fig = load_figure(name, **options)
         except Exception as exc:  # an unfinished loader or missing sample must not hide the rest
-            rows.append({"name": name, "note": note, "available": False,
-                         "error": f"{type(exc).__name__}: {exc}"})
+            rows.append(
+                {
+                    "name": name,
+                    "note": note,
+                    "available": False,
+                    "error": f"{type(exc).__name__}: {exc}",
+                }
+            )
             continue
         rows.append({**fig.summary(), "note": note, "available": True})
     return rows
@@ -116,19 +158,29 @@ def cmd_figures(args: argparse.Namespace) -> int:
     if args.json:
         print(json.dumps(rows, indent=2))
         return 0
+    from rich.markup import escape
     from rich.table import Table
 
-    from rich.markup import escape
-
-    table = Table(title="Built-in figures", caption="chain-N and octopus-AxL take any size, e.g. chain-1000")
-    for col, kw in (("figure", {"no_wrap": True}), ("DoF", {"justify": "right"}),
-                    ("joints", {"justify": "right"}), ("sites", {}), ("note", {})):
+    table = Table(
+        title="Built-in figures", caption="chain-N and octopus-AxL take any size, e.g. chain-1000"
+    )
+    for col, kw in (
+        ("figure", {"no_wrap": True}),
+        ("DoF", {"justify": "right"}),
+        ("joints", {"justify": "right"}),
+        ("sites", {}),
+        ("note", {}),
+    ):
         table.add_column(col, **kw)
     for r in rows:
         if r["available"]:
-            table.add_row(r["name"], str(r["dof"]), str(r["joints"]), ", ".join(r["sites"]), r["note"])
+            table.add_row(
+                r["name"], str(r["dof"]), str(r["joints"]), ", ".join(r["sites"]), r["note"]
+            )
         else:
-            table.add_row(r["name"], "-", "-", f"[red]unavailable[/red] ({escape(r['error'])})", r["note"])
+            table.add_row(
+                r["name"], "-", "-", f"[red]unavailable[/red] ({escape(r['error'])})", r["note"]
+            )
     _console().print(table)
     return 0
 
@@ -175,7 +227,9 @@ def load_q_file(path: Path, figure) -> np.ndarray:
         if a.shape[0] != 1 and a.ndim == 2 and a.shape[1] == 1:
             a = a.T
         if a.shape[0] != 1:
-            raise FigureError(f"--q-file {path}: holds {a.shape[0]} rows (shape {a.shape}); fk takes one joint vector")
+            raise FigureError(
+                f"--q-file {path}: holds {a.shape[0]} rows (shape {a.shape}); fk takes one joint vector"
+            )
         a = a.reshape(-1)
     return check_joint_vector(a, figure, f"--q-file {path}")
 
@@ -190,12 +244,15 @@ def _q_from_document(path: Path, figure) -> np.ndarray:
     except (OSError, ValueError) as exc:  # TOMLDecodeError and JSONDecodeError are ValueErrors
         raise FigureError(f"--q-file {path}: cannot read: {exc}") from None
     if not isinstance(doc, dict) or "q" not in doc:
-        raise FigureError(f"--q-file {path}: expected a table with a key 'q' "
-                          f"(a list of {figure.dof} numbers)")
+        raise FigureError(
+            f"--q-file {path}: expected a table with a key 'q' (a list of {figure.dof} numbers)"
+        )
     names = doc.get("dof_names")
     if names is not None and list(names) != list(figure.dof_names):
-        raise FigureError(f"--q-file {path}: dof_names do not match figure {figure.name!r} "
-                          f"(saved for {doc.get('figure', 'another figure')!r}?)")
+        raise FigureError(
+            f"--q-file {path}: dof_names do not match figure {figure.name!r} "
+            f"(saved for {doc.get('figure', 'another figure')!r}?)"
+        )
     try:
         return np.asarray(doc["q"], dtype=float).reshape(-1)
     except (TypeError, ValueError):
@@ -205,8 +262,10 @@ def _q_from_document(path: Path, figure) -> np.ndarray:
 def check_joint_vector(q: np.ndarray, figure, what: str) -> np.ndarray:
     """``q`` if it has ``figure.dof`` finite entries; else an error naming the bad entries."""
     if q.shape != (figure.dof,):
-        raise FigureError(f"{what} has {q.size} values; figure {figure.name!r} needs {figure.dof} "
-                          f"(one per coordinate: {choices(figure.dof_names, limit=8)})")
+        raise FigureError(
+            f"{what} has {q.size} values; figure {figure.name!r} needs {figure.dof} "
+            f"(one per coordinate: {choices(figure.dof_names, limit=8)})"
+        )
     bad = np.flatnonzero(~np.isfinite(q))
     if bad.size:
         names = [f"{figure.dof_names[i]} (entry {i}) = {q[i]}" for i in bad[:5]]
@@ -221,30 +280,41 @@ def apply_sets(q: np.ndarray, figure, assignments: list[str]) -> np.ndarray:
         name, sep, value = item.partition("=")
         name = name.strip()
         if not sep or not name:
-            raise FigureError(f"--set {item!r}: expected NAME=VALUE, e.g. --set {figure.dof_names[0]}=0.5"
-                              if figure.dof else f"--set {item!r}: figure {figure.name!r} has no coordinates")
+            raise FigureError(
+                f"--set {item!r}: expected NAME=VALUE, e.g. --set {figure.dof_names[0]}=0.5"
+                if figure.dof
+                else f"--set {item!r}: figure {figure.name!r} has no coordinates"
+            )
         if name in figure.dof_index:
             idx = [figure.dof_index[name]]
         elif name in figure.mimics:
             k = figure.mimics[name][0]
             source = figure.dof_names[k]
-            raise FigureError(f"--set {item!r}: joint {name!r} mimics {source!r} and has no "
-                              f"coordinate of its own; set {source!r} (or load the figure with "
-                              "--free-mimic)")
+            raise FigureError(
+                f"--set {item!r}: joint {name!r} mimics {source!r} and has no "
+                f"coordinate of its own; set {source!r} (or load the figure with "
+                "--free-mimic)"
+            )
         elif name in figure.joint_index and figure.joint(name).dof > 0:
             sl = figure.dof_slice(name)
             idx = list(range(sl.start, sl.stop))
         else:
             close = difflib.get_close_matches(name, figure.dof_names, n=3, cutoff=0.6)
             hint = f"did you mean {choices(close)}? " if close else ""
-            raise FigureError(f"--set {item!r}: figure {figure.name!r} has no coordinate {name!r}; {hint}"
-                              f"valid: {choices(figure.dof_names, limit=len(figure.dof_names))}")
+            raise FigureError(
+                f"--set {item!r}: figure {figure.name!r} has no coordinate {name!r}; {hint}"
+                f"valid: {choices(figure.dof_names, limit=len(figure.dof_names))}"
+            )
         values = [parse_value(v, f"--set {name}") for v in value.split(",")]
         if len(values) != len(idx):
-            raise FigureError(f"--set {item!r}: {name!r} has {len(idx)} coordinate(s); got {len(values)} value(s)")
+            raise FigureError(
+                f"--set {item!r}: {name!r} has {len(idx)} coordinate(s); got {len(values)} value(s)"
+            )
         for i, v in zip(idx, values):
             if not math.isfinite(v):
-                raise FigureError(f"--set {item!r}: value for {figure.dof_names[i]!r} is not finite")
+                raise FigureError(
+                    f"--set {item!r}: value for {figure.dof_names[i]!r} is not finite"
+                )
             q[i] = v
     return q
 
@@ -326,16 +396,27 @@ def print_fk_table(figure, q: np.ndarray, frames: dict[str, dict]) -> None:
 
     con = _console()
     moved = np.flatnonzero(q != figure.rest)
-    desc = "rest pose" if moved.size == 0 else (
-        f"rest pose except {moved.size} coordinate(s)" if moved.size <= 8 and moved.size < figure.dof
-        else "given joint vector")
+    desc = (
+        "rest pose"
+        if moved.size == 0
+        else (
+            f"rest pose except {moved.size} coordinate(s)"
+            if moved.size <= 8 and moved.size < figure.dof
+            else "given joint vector"
+        )
+    )
     mimic = f" ({len(figure.mimics)} mimic joints follow others)" if figure.mimics else ""
-    con.print(f"figure {figure.name!r}: {figure.dof} DoF, {len(figure.joints)} joints{mimic}; "
-              f"q = {desc}")
+    con.print(
+        f"figure {figure.name!r}: {figure.dof} DoF, {len(figure.joints)} joints{mimic}; q = {desc}"
+    )
     for i in moved[:8] if moved.size <= 8 else []:
         con.print(f"  {figure.dof_names[i]} = {q[i]:+.6g} rad ({math.degrees(q[i]):+.2f} deg)")
-    table = Table(caption=escape("rotation R = [x-axis y-axis z-axis] (columns, world frame); "
-                                 "9D end effector e = (position, x-axis, y-axis)"))
+    table = Table(
+        caption=escape(
+            "rotation R = [x-axis y-axis z-axis] (columns, world frame); "
+            "9D end effector e = (position, x-axis, y-axis)"
+        )
+    )
     for col in ("site", "position [m]", "x-axis", "y-axis", "z-axis"):
         table.add_column(escape(col), no_wrap=True)
     for n, f in frames.items():
@@ -357,12 +438,19 @@ DEMO_SITES = ("head_top", "left_hand", "right_hand", "left_foot")
 
 def demo_poses(figure) -> dict[str, np.ndarray]:
     """The demo's joint vectors: the rest pose and a wave (left arm up, right elbow bent, a step)."""
-    wave = apply_sets(figure.rest, figure, [
-        "left_shoulder[1]=80deg", "left_elbow=-30deg",
-        "right_shoulder[0]=-45deg", "right_elbow=-90deg",
-        "left_hip[0]=-30deg", "left_knee=40deg",
-        "neck[2]=20deg",
-    ])
+    wave = apply_sets(
+        figure.rest,
+        figure,
+        [
+            "left_shoulder[1]=80deg",
+            "left_elbow=-30deg",
+            "right_shoulder[0]=-45deg",
+            "right_elbow=-90deg",
+            "left_hip[0]=-30deg",
+            "left_knee=40deg",
+            "neck[2]=20deg",
+        ],
+    )
     return {"rest": figure.rest.copy(), "wave": wave}
 
 
@@ -380,7 +468,15 @@ def cmd_demo(args: argparse.Namespace) -> int:
             print(f"  {n:<11} p={_vec(e[:3])}  x={_vec(e[3:6])}  y={_vec(e[6:])}")
     args.out.mkdir(parents=True, exist_ok=True)
     path = args.out / "humanoid_poses.png"
-    save_png(render_pair(figure, poses["rest"], poses["wave"], size=(1100, 550),
-                         captions=(f"{figure.name}: rest", f"{figure.name}: wave")), path)
+    save_png(
+        render_pair(
+            figure,
+            poses["rest"],
+            poses["wave"],
+            size=(1100, 550),
+            captions=(f"{figure.name}: rest", f"{figure.name}: wave"),
+        ),
+        path,
+    )
     print(f"\nwrote {path} (rendered off screen; 'nlpik render' draws any figure, pose and goals)")
     return 0

@@ -11,27 +11,53 @@ from nlpik.errors import NlpikError
 def register(sub: argparse._SubParsersAction) -> None:
     """Add the ``report`` subcommand."""
     p = sub.add_parser(
-        "report", help="write the Markdown/HTML report of a run directory",
+        "report",
+        help="write the Markdown/HTML report of a run directory",
         description="Read a run directory written by 'nlpik run' (results.parquet, history.parquet, "
-                    "run.json; or the parts/ of an unfinished run) and write README.md with PNG/SVG "
-                    "plots beside it and a self-contained report.html: versions, machine, settings "
-                    "and tolerances, success rates with Wilson intervals, shifted geometric mean "
-                    "times, status counts, performance profiles, scaling and convergence plots.",
+        "run.json; or the parts/ of an unfinished run) and write README.md with PNG/SVG "
+        "plots beside it and a self-contained report.html: versions, machine, settings "
+        "and tolerances, success rates with Wilson intervals, shifted geometric mean "
+        "times, status counts, performance profiles, scaling and convergence plots.",
     )
-    p.add_argument("run_dir", metavar="RUN_DIR", type=Path, help="the run directory ('nlpik run --out DIR')")
-    p.add_argument("--out", type=Path, default=None, metavar="DIR",
-                   help="output directory (default: reports/<run name>)")
-    p.add_argument("--format", default="md,html", metavar="md,html",
-                   help="comma-separated formats: md (README.md), html (report.html); default both")
-    p.add_argument("--shift-ms", type=float, default=10.0, metavar="MS",
-                   help="shift of the geometric mean of times [ms] (default 10)")
-    p.add_argument("--failures", choices=("time_limit", "measured"), default="time_limit",
-                   help="failed solves count at the time limit (default) or at their measured time")
+    p.add_argument(
+        "run_dir", metavar="RUN_DIR", type=Path, help="the run directory ('nlpik run --out DIR')"
+    )
+    p.add_argument(
+        "--out",
+        type=Path,
+        default=None,
+        metavar="DIR",
+        help="output directory (default: reports/<run name>)",
+    )
+    p.add_argument(
+        "--format",
+        default="md,html",
+        metavar="md,html",
+        help="comma-separated formats: md (README.md), html (report.html); default both",
+    )
+    p.add_argument(
+        "--shift-ms",
+        type=float,
+        default=10.0,
+        metavar="MS",
+        help="shift of the geometric mean of times [ms] (default 10)",
+    )
+    p.add_argument(
+        "--failures",
+        choices=("time_limit", "measured"),
+        default="time_limit",
+        help="failed solves count at the time limit (default) or at their measured time",
+    )
     p.add_argument("--dpi", type=int, default=110, help="PNG resolution (default 110)")
-    p.add_argument("--no-svg", action="store_true", help="write the plots as PNG only (smaller reports)")
-    p.add_argument("--no-data", action="store_true",
-                   help="do not write the data beside the report (by default results.parquet, run.json and "
-                        "history.parquet, a documented subset when large, so that its numbers can be checked)")
+    p.add_argument(
+        "--no-svg", action="store_true", help="write the plots as PNG only (smaller reports)"
+    )
+    p.add_argument(
+        "--no-data",
+        action="store_true",
+        help="do not write the data beside the report (by default results.parquet, run.json and "
+        "history.parquet, a documented subset when large, so that its numbers can be checked)",
+    )
     p.set_defaults(func=cmd_report)
 
 
@@ -43,8 +69,10 @@ def parse_formats(text: str) -> tuple[str, ...]:
     items = tuple(dict.fromkeys(t.strip().lower() for t in text.split(",") if t.strip()))
     bad = [t for t in items if t not in FORMATS]
     if bad or not items:
-        raise ReportError(f"--format {text!r}: unknown format(s) {', '.join(bad) or '(none given)'}; "
-                          f"valid: {', '.join(FORMATS)}")
+        raise ReportError(
+            f"--format {text!r}: unknown format(s) {', '.join(bad) or '(none given)'}; "
+            f"valid: {', '.join(FORMATS)}"
+        )
     return items
 
 
@@ -56,8 +84,16 @@ def cmd_report(args: argparse.Namespace) -> int:
         raise NlpikError(f"--shift-ms must be >= 0; got {args.shift_ms}")
     if args.dpi <= 0:
         raise NlpikError(f"--dpi must be positive; got {args.dpi}")
-    out = write_report(args.run_dir, args.out, formats, svg=not args.no_svg, shift=args.shift_ms / 1e3,
-                       failures=args.failures, dpi=args.dpi, data=not args.no_data)
+    out = write_report(
+        args.run_dir,
+        args.out,
+        formats,
+        svg=not args.no_svg,
+        shift=args.shift_ms / 1e3,
+        failures=args.failures,
+        dpi=args.dpi,
+        data=not args.no_data,
+    )
     names = {"md": "README.md", "html": "report.html"}
     for f in formats:
         print(f"wrote {out / names[f]}")

@@ -26,39 +26,77 @@ Q0_FORMS = "'rest', 'random:SEED' or a comma-separated joint vector v1,v2,..."
 
 def register(sub: argparse._SubParsersAction) -> None:
     """Add the ``solvers`` and ``solve`` subcommands."""
-    p = sub.add_parser("solvers", help="list the solver back ends, or one back end's settings",
-                       description="List every registered solver back end with its family, whether it "
-                                   "handles hard goals and linear constraints, the goal kinds it is "
-                                   "restricted to (if any), and whether it is available here. With NAME: "
-                                   "that back end's settings, each with its default and meaning.")
-    p.add_argument("name", nargs="?", metavar="NAME", help="a back end: list its settings (e.g. nlpik solvers ipopt)")
+    p = sub.add_parser(
+        "solvers",
+        help="list the solver back ends, or one back end's settings",
+        description="List every registered solver back end with its family, whether it "
+        "handles hard goals and linear constraints, the goal kinds it is "
+        "restricted to (if any), and whether it is available here. With NAME: "
+        "that back end's settings, each with its default and meaning.",
+    )
+    p.add_argument(
+        "name",
+        nargs="?",
+        metavar="NAME",
+        help="a back end: list its settings (e.g. nlpik solvers ipopt)",
+    )
     p.add_argument("--json", action="store_true", help="print JSON instead of a table")
     p.set_defaults(func=cmd_solvers)
 
     p = sub.add_parser(
-        "solve", help="solve one IK problem: figure + goals -> joint vector",
+        "solve",
+        help="solve one IK problem: figure + goals -> joint vector",
         description="Build the IK problem for FIGURE and the goals, solve it with one back end and "
-                    "print the joint vector, status, iterations, times and every goal's errors. "
-                    "Inline goals: position:SITE:x,y,z  orientation:SITE:qw,qx,qy,qz  "
-                    "pose:SITE:x,y,z:qw,qx,qy,qz  aim:SITE:x,y,z  line:SITE:p:d  plane:SITE:p:n  "
-                    "halfspace:SITE:p:n  box:SITE:lo:hi; append @W for a weight and ! for a hard goal "
-                    "(a constraint). Exit code 0 on success, 1 when the goals were not met, 2 on bad input.",
+        "print the joint vector, status, iterations, times and every goal's errors. "
+        "Inline goals: position:SITE:x,y,z  orientation:SITE:qw,qx,qy,qz  "
+        "pose:SITE:x,y,z:qw,qx,qy,qz  aim:SITE:x,y,z  line:SITE:p:d  plane:SITE:p:n  "
+        "halfspace:SITE:p:n  box:SITE:lo:hi; append @W for a weight and ! for a hard goal "
+        "(a constraint). Exit code 0 on success, 1 when the goals were not met, 2 on bad input.",
     )
-    p.add_argument("figure", metavar="FIGURE", help="built-in name (chain-7, humanoid, ...) or a .urdf/.bvh/.toml file")
-    p.add_argument("--goal", action="append", default=[], metavar="SPEC",
-                   help="an inline goal, e.g. pose:right_hand:0.3,-0.2,1.1:1,0,0,0 (repeatable)")
-    p.add_argument("--goals", type=Path, metavar="FILE.toml", help="goals from the [[goal]] tables of a TOML file")
-    p.add_argument("--solver", default="auto", metavar="NAME",
-                   help="back end (default: auto, which picks the compiled fast path or IPOPT; see 'nlpik solvers')")
-    p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
-                   help="a solver setting; VALUE is read as JSON or TOML (1e-8, true, null, \"text\"), else "
-                        "as plain text; KEY.SUB=VALUE sets one entry of a table setting such as "
-                        "options.mu_strategy=adaptive (repeatable)")
-    p.add_argument("--q0", default="rest", metavar="Q0",
-                   help=f"start point: {Q0_FORMS} (write --q0=-0.5,... for a leading minus; default: rest)")
+    p.add_argument(
+        "figure",
+        metavar="FIGURE",
+        help="built-in name (chain-7, humanoid, ...) or a .urdf/.bvh/.toml file",
+    )
+    p.add_argument(
+        "--goal",
+        action="append",
+        default=[],
+        metavar="SPEC",
+        help="an inline goal, e.g. pose:right_hand:0.3,-0.2,1.1:1,0,0,0 (repeatable)",
+    )
+    p.add_argument(
+        "--goals",
+        type=Path,
+        metavar="FILE.toml",
+        help="goals from the [[goal]] tables of a TOML file",
+    )
+    p.add_argument(
+        "--solver",
+        default="auto",
+        metavar="NAME",
+        help="back end (default: auto, which picks the compiled fast path or IPOPT; see 'nlpik solvers')",
+    )
+    p.add_argument(
+        "--set",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help='a solver setting; VALUE is read as JSON or TOML (1e-8, true, null, "text"), else '
+        "as plain text; KEY.SUB=VALUE sets one entry of a table setting such as "
+        "options.mu_strategy=adaptive (repeatable)",
+    )
+    p.add_argument(
+        "--q0",
+        default="rest",
+        metavar="Q0",
+        help=f"start point: {Q0_FORMS} (write --q0=-0.5,... for a leading minus; default: rest)",
+    )
     p.add_argument("--max-iter", type=int, metavar="N", help="iteration cap (the max_iter setting)")
     p.add_argument("--time-limit", type=float, metavar="S", help="wall-clock limit per solve [s]")
-    p.add_argument("--history", action="store_true", help="with --json: include the per-iteration history")
+    p.add_argument(
+        "--history", action="store_true", help="with --json: include the per-iteration history"
+    )
     p.add_argument("--json", action="store_true", help="print JSON instead of tables")
     add_figure_options(p)
     p.set_defaults(func=cmd_solve)
@@ -73,10 +111,22 @@ def solver_rows() -> list[dict]:
     for row in available_solvers():
         cls = get_solver(row["name"])
         kinds = cls.takes.goal_kinds
-        takes = {"all": "hard goals, linear rows", "linear": "linear rows", "inequality": "inequality rows",
-                 "none": "bounds only"}[cls.takes.rows]
-        rows.append({**row, "goal_kinds": sorted(kinds) if kinds else None, "takes": takes,
-                     "settings": {k: _jsonable(v) for k, v in dict(getattr(cls, "settings", {})).items()}})
+        takes = {
+            "all": "hard goals, linear rows",
+            "linear": "linear rows",
+            "inequality": "inequality rows",
+            "none": "bounds only",
+        }[cls.takes.rows]
+        rows.append(
+            {
+                **row,
+                "goal_kinds": sorted(kinds) if kinds else None,
+                "takes": takes,
+                "settings": {
+                    k: _jsonable(v) for k, v in dict(getattr(cls, "settings", {})).items()
+                },
+            }
+        )
     return rows
 
 
@@ -88,9 +138,16 @@ def solver_settings(name: str) -> dict:
 
     cls = get_solver(name)  # unknown: the error offers the closest name and lists the valid ones
     ok, why = cls.available()
-    return {"name": cls.name, "family": cls.family, "description": cls.description, "takes": cls.takes.describe(),
-            "available": ok, "reason": why, "aliases": dict(cls.aliases),
-            "settings": [{**r, "default": _jsonable(r["default"])} for r in setting_rows(cls)]}
+    return {
+        "name": cls.name,
+        "family": cls.family,
+        "description": cls.description,
+        "takes": cls.takes.describe(),
+        "available": ok,
+        "reason": why,
+        "aliases": dict(cls.aliases),
+        "settings": [{**r, "default": _jsonable(r["default"])} for r in setting_rows(cls)],
+    }
 
 
 def cmd_solver_settings(args: argparse.Namespace) -> int:
@@ -102,19 +159,34 @@ def cmd_solver_settings(args: argparse.Namespace) -> int:
     from rich.table import Table
 
     con = _console()
-    avail = "available" if doc["available"] else f"[red]not available[/red] ({escape(doc['reason'])})"
-    con.print(f"[bold]{escape(doc['name'])}[/bold] ({escape(doc['family'] or '-')}): {escape(doc['description'])}; {avail}")
+    avail = (
+        "available" if doc["available"] else f"[red]not available[/red] ({escape(doc['reason'])})"
+    )
+    con.print(
+        f"[bold]{escape(doc['name'])}[/bold] ({escape(doc['family'] or '-')}): {escape(doc['description'])}; {avail}"
+    )
     con.print(f"takes: {escape(doc['takes'])}")
-    table = Table(title=f"settings of {escape(doc['name'])}",
-                  caption=escape("set with nlpik solve --set KEY=VALUE, or settings = {KEY = VALUE} in a config's "
-                                 "[[solvers]] entry (a list sweeps); in an experiment, max_iter and time_limit come "
-                                 "from [experiment] unless the entry sets them")
-                  + "".join(escape(f"; {old!r} is accepted as an old name for {new!r}")
-                            for old, new in doc["aliases"].items()))
+    table = Table(
+        title=f"settings of {escape(doc['name'])}",
+        caption=escape(
+            "set with nlpik solve --set KEY=VALUE, or settings = {KEY = VALUE} in a config's "
+            "[[solvers]] entry (a list sweeps); in an experiment, max_iter and time_limit come "
+            "from [experiment] unless the entry sets them"
+        )
+        + "".join(
+            escape(f"; {old!r} is accepted as an old name for {new!r}")
+            for old, new in doc["aliases"].items()
+        ),
+    )
     for col in ("setting", "default", "", "meaning"):
         table.add_column(col, no_wrap=col in ("setting", "default"), overflow="fold")
     for r in doc["settings"]:
-        table.add_row(escape(r["key"]), escape(json.dumps(r["default"])), r["origin"], escape(r["meaning"] or "-"))
+        table.add_row(
+            escape(r["key"]),
+            escape(json.dumps(r["default"])),
+            r["origin"],
+            escape(r["meaning"] or "-"),
+        )
     con.print(table)
     return 0
 
@@ -129,15 +201,23 @@ def cmd_solvers(args: argparse.Namespace) -> int:
     from rich.markup import escape
     from rich.table import Table
 
-    table = Table(title="Solver back ends", caption="use one with: nlpik solve FIGURE --goal ... --solver NAME; "
-                                                    "its settings: nlpik solvers NAME")
+    table = Table(
+        title="Solver back ends",
+        caption="use one with: nlpik solve FIGURE --goal ... --solver NAME; "
+        "its settings: nlpik solvers NAME",
+    )
     for col in ("solver", "family", "constraints", "goal kinds", "available", "description"):
         table.add_column(col, no_wrap=col in ("solver", "family"))
     for r in rows:
         avail = "yes" if r["available"] else f"[red]no[/red] ({escape(r['reason'])})"
-        table.add_row(escape(r["name"]), escape(r["family"] or "-"), r["takes"],
-                      escape(", ".join(r["goal_kinds"])) if r["goal_kinds"] else "all", avail,
-                      escape(r["description"]))
+        table.add_row(
+            escape(r["name"]),
+            escape(r["family"] or "-"),
+            r["takes"],
+            escape(", ".join(r["goal_kinds"])) if r["goal_kinds"] else "all",
+            avail,
+            escape(r["description"]),
+        )
     _console().print(table)
     return 0
 
@@ -167,8 +247,10 @@ def parse_settings(items: list[str], cls) -> dict:
         key, sep, value = item.partition("=")
         key = key.strip()
         if not sep or not key:
-            raise SolverError(f"--set {item!r}: expected KEY=VALUE, e.g. --set tol=1e-8; "
-                              f"settings of {cls.name!r}: {choices(sorted(defaults), limit=60)}")
+            raise SolverError(
+                f"--set {item!r}: expected KEY=VALUE, e.g. --set tol=1e-8; "
+                f"settings of {cls.name!r}: {choices(sorted(defaults), limit=60)}"
+            )
         head, dot, sub = key.partition(".")
         val = parse_setting_value(value.strip())
         if dot and isinstance(defaults.get(head), dict):
@@ -192,7 +274,9 @@ def read_goals(args: argparse.Namespace, figure=None) -> tuple[list, list]:
         goal, is_hard = parse_goal(spec)
         (hard if is_hard else soft).append(goal)
     if not soft and not hard:
-        raise GoalError("no goals: give --goal SPEC (e.g. --goal position:tip:0.5,0.2,0) or --goals FILE.toml")
+        raise GoalError(
+            "no goals: give --goal SPEC (e.g. --goal position:tip:0.5,0.2,0) or --goals FILE.toml"
+        )
     return soft, hard
 
 
@@ -206,8 +290,10 @@ def resolve_q0(text: str, figure) -> tuple[np.ndarray, str]:
     if s.startswith("random"):
         _, sep, seed = s.partition(":")
         if not sep or not seed.strip().isdigit():
-            raise FigureError(f"--q0 {text!r}: a random start needs a seed, random:SEED (e.g. random:0); "
-                              f"valid forms: {Q0_FORMS}")
+            raise FigureError(
+                f"--q0 {text!r}: a random start needs a seed, random:SEED (e.g. random:0); "
+                f"valid forms: {Q0_FORMS}"
+            )
         return figure.random_q(int(seed)), f"random (seed {int(seed)})"
     if not any(c.isdigit() for c in s):
         raise FigureError(f"--q0 {text!r}: valid forms: {Q0_FORMS}")
@@ -243,13 +329,30 @@ def cmd_solve(args: argparse.Namespace) -> int:
     # a bad-input error before solving
     check_takes(cls(), problem, resolve_settings(cls, settings))
     result = solve(problem, args.solver, settings, q0=q0)
-    goals = [{"name": g.name, "kind": g.kind, "site": g.site, "hard": h,
-              "weight": g.weight, "spec": goal_to_dict(g, h)} for g, h in problem.goals_at()]
+    goals = [
+        {
+            "name": g.name,
+            "kind": g.kind,
+            "site": g.site,
+            "hard": h,
+            "weight": g.weight,
+            "spec": goal_to_dict(g, h),
+        }
+        for g, h in problem.goals_at()
+    ]
     if args.json:
-        doc = {"figure": figure.name, "dof": figure.dof, **result.summary(),
-               "dof_names": list(figure.dof_names), "q0": q0.tolist(), "q0_kind": q0_desc,
-               "build_time": build_time, "goals": goals, "tolerances": problem.tolerances,
-               "settings": result.settings}
+        doc = {
+            "figure": figure.name,
+            "dof": figure.dof,
+            **result.summary(),
+            "dof_names": list(figure.dof_names),
+            "q0": q0.tolist(),
+            "q0_kind": q0_desc,
+            "build_time": build_time,
+            "goals": goals,
+            "tolerances": problem.tolerances,
+            "settings": result.settings,
+        }
         if args.history:
             doc["history"] = result.history.as_rows()
         print(json.dumps(_jsonable(doc), indent=2))
@@ -258,7 +361,9 @@ def cmd_solve(args: argparse.Namespace) -> int:
     return 0 if result.success else 1
 
 
-def print_solve(figure, problem, result, goals: list[dict], q0_desc: str, build_time: float) -> None:
+def print_solve(
+    figure, problem, result, goals: list[dict], q0_desc: str, build_time: float
+) -> None:
     """The readable form of ``nlpik solve``: a status line, the joints, the goal errors."""
     from rich.markup import escape
     from rich.table import Table
@@ -267,26 +372,43 @@ def print_solve(figure, problem, result, goals: list[dict], q0_desc: str, build_
 
     con = _console()
     colour = "green" if result.success else "red"
-    con.print(f"figure {escape(figure.name)!r}: {figure.dof} DoF; solver {escape(result.solver)!r} from the "
-              f"{q0_desc} start")
-    con.print(f"status [{colour}]{result.status.value}[/{colour}] (back end: {escape(str(result.raw_status))}); "
-              f"{result.iterations} iterations, {result.n_f} f / {result.n_grad} gradient evaluations; "
-              f"solve {result.solve_time * 1e3:.2f} ms, setup {result.setup_time * 1e3:.2f} ms, "
-              f"problem build {build_time * 1e3:.2f} ms; objective {result.objective:.3e}")
+    con.print(
+        f"figure {escape(figure.name)!r}: {figure.dof} DoF; solver {escape(result.solver)!r} from the "
+        f"{q0_desc} start"
+    )
+    con.print(
+        f"status [{colour}]{result.status.value}[/{colour}] (back end: {escape(str(result.raw_status))}); "
+        f"{result.iterations} iterations, {result.n_f} f / {result.n_grad} gradient evaluations; "
+        f"solve {result.solve_time * 1e3:.2f} ms, setup {result.setup_time * 1e3:.2f} ms, "
+        f"problem build {build_time * 1e3:.2f} ms; objective {result.objective:.3e}"
+    )
     if result.message and result.message != result.raw_status:
         con.print(f"message: {escape(result.message.strip().splitlines()[0])}")
     q, lo, hi = result.q, problem.lbx, problem.ubx
     joints = Table(title="joint vector")
     for col in ("coordinate", "value [rad]", "[deg]", "lower", "upper", ""):
-        joints.add_column(escape(col), justify="left" if col == "coordinate" else "right", no_wrap=True)
+        joints.add_column(
+            escape(col), justify="left" if col == "coordinate" else "right", no_wrap=True
+        )
     for i, name in enumerate(figure.dof_names):
         at = "at lower" if q[i] <= lo[i] + 1e-9 else "at upper" if q[i] >= hi[i] - 1e-9 else ""
-        joints.add_row(escape(name), f"{q[i]:+.6f}", f"{math.degrees(q[i]):+.2f}", f"{lo[i]:+.4g}", f"{hi[i]:+.4g}", at)
+        joints.add_row(
+            escape(name),
+            f"{q[i]:+.6f}",
+            f"{math.degrees(q[i]):+.2f}",
+            f"{lo[i]:+.4g}",
+            f"{hi[i]:+.4g}",
+            at,
+        )
     con.print(joints)
     measures = [m for m in ERROR_UNITS if any(m in e for e in result.goal_errors)]
-    errs = Table(title="goal errors (recomputed FK)",
-                 caption=escape("tolerances: " + ", ".join(f"{m} {problem.tolerances[m]:g} {ERROR_UNITS[m]}"
-                                                            for m in measures)))
+    errs = Table(
+        title="goal errors (recomputed FK)",
+        caption=escape(
+            "tolerances: "
+            + ", ".join(f"{m} {problem.tolerances[m]:g} {ERROR_UNITS[m]}" for m in measures)
+        ),
+    )
     errs.add_column("goal", no_wrap=True)
     errs.add_column("hard/soft")
     errs.add_column("weight", justify="right")
@@ -295,12 +417,19 @@ def print_solve(figure, problem, result, goals: list[dict], q0_desc: str, build_
     errs.add_column("met")
     met_all = problem.met(q) if np.all(np.isfinite(q)) else [False] * len(goals)
     for g, e, met in zip(goals, result.goal_errors or [{}] * len(goals), met_all, strict=True):
-        errs.add_row(escape(g["name"]), "hard" if g["hard"] else "soft", f"{g['weight']:g}",
-                     *[f"{e[m]:.3e}" if m in e else "-" for m in measures], "yes" if met else "[red]no[/red]")
+        errs.add_row(
+            escape(g["name"]),
+            "hard" if g["hard"] else "soft",
+            f"{g['weight']:g}",
+            *[f"{e[m]:.3e}" if m in e else "-" for m in measures],
+            "yes" if met else "[red]no[/red]",
+        )
     con.print(errs)
     v = result.violations
     if any(not (x <= 1e-6) for x in v.values()):
-        con.print(f"[red]violations[/red]: bounds {v['bounds']:.3e}, linear {v['linear']:.3e}, hard {v['hard']:.3e}")
+        con.print(
+            f"[red]violations[/red]: bounds {v['bounds']:.3e}, linear {v['linear']:.3e}, hard {v['hard']:.3e}"
+        )
 
 
 def _jsonable(v):

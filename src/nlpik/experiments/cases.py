@@ -74,15 +74,21 @@ def target_seed(goal_set: GoalSetSpec, target: int) -> int:
     return -1 if goal_set.generator == "file" else goal_set.seed + target
 
 
-def case_id(figure: str, goal_set: str, target: int, start: StartSpec, solver_label: str, repetition: int) -> str:
+def case_id(
+    figure: str, goal_set: str, target: int, start: StartSpec, solver_label: str, repetition: int
+) -> str:
     """``figure/goal_set/t<target>/<start>/<solver_label>/r<rep>``."""
     return f"{figure}/{goal_set}/t{target}/{start.token}/{solver_label}/r{repetition}"
 
 
 def expand_problems(config: Config) -> list[ProblemSpec]:
     """Every figure × applicable goal set of ``config``, in a stable order."""
-    return [ProblemSpec(fig, gs, {**config.experiment.tolerances, **gs.tolerances})
-            for fig in config.figures for gs in config.goal_sets if fig.label in gs.figures]
+    return [
+        ProblemSpec(fig, gs, {**config.experiment.tolerances, **gs.tolerances})
+        for fig in config.figures
+        for gs in config.goal_sets
+        if fig.label in gs.figures
+    ]
 
 
 def expand(config: Config) -> list[Case]:
@@ -95,11 +101,15 @@ def expand(config: Config) -> list[Case]:
                 for solver in config.solvers:
                     for rep in range(config.experiment.repetitions):
                         cid = case_id(fig.label, gs.name, t, start, solver.label, rep)
-                        cases.append(Case(cid, len(cases), spec, t, target_seed(gs, t), start, solver, rep))
+                        cases.append(
+                            Case(cid, len(cases), spec, t, target_seed(gs, t), start, solver, rep)
+                        )
     return cases
 
 
 def count_table(cases: list[Case]) -> list[tuple[str, str, str, int]]:
     """(figure, goal set, solver label, number of cases), in expansion order."""
-    counts = Counter((c.problem.figure.label, c.problem.goal_set.name, c.solver.label) for c in cases)
+    counts = Counter(
+        (c.problem.figure.label, c.problem.goal_set.name, c.solver.label) for c in cases
+    )
     return [(f, g, s, n) for (f, g, s), n in counts.items()]

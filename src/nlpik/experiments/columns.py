@@ -16,8 +16,13 @@ import pyarrow as pa
 
 from nlpik.measures import GOAL_MEASURES, VIOLATIONS
 
-_TYPE_NAMES = {pa.string(): "str", pa.int64(): "int", pa.float64(): "float", pa.bool_(): "bool",
-               pa.list_(pa.float64()): "list<float>"}
+_TYPE_NAMES = {
+    pa.string(): "str",
+    pa.int64(): "int",
+    pa.float64(): "float",
+    pa.bool_(): "bool",
+    pa.list_(pa.float64()): "list<float>",
+}
 
 
 @dataclass(frozen=True)
@@ -54,8 +59,11 @@ CASE_KEYS: tuple[Column, ...] = (
     _str("figure", "figure label (e.g. `chain-7`, `humanoid`)"),
     _str("goal_set", "goal-set name from the config"),
     _int("target", "index of the target within the goal set"),
-    _int("target_seed", "seed that generated this target: the goal set's seed + target (-1 for "
-                        "targets read from a file)"),
+    _int(
+        "target_seed",
+        "seed that generated this target: the goal set's seed + target (-1 for "
+        "targets read from a file)",
+    ),
     _str("start", "`rest`, `random`, or `given` (in case_id: `rest`, `random<seed>`, `given`)"),
     _int("start_seed", "seed of a random start (-1 otherwise)"),
     _str("solver", "back-end name (`ipopt`, `nlopt-slsqp`, `zhao-badler`, `dls`, ...)"),
@@ -71,9 +79,13 @@ RESULT_COLUMNS: tuple[Column, ...] = (
     CASE_KEYS[2],
     _int("n_goals", "number of goals (soft + hard)"),
     *CASE_KEYS[3:],
-    _str("status", "unified status: success, max_iter, time_limit, infeasible, local_minimum, "
-                   "error, timeout, refused (the back end does not take the problem: not run, "
-                   "not a failure)", "error"),
+    _str(
+        "status",
+        "unified status: success, max_iter, time_limit, infeasible, local_minimum, "
+        "error, timeout, refused (the back end does not take the problem: not run, "
+        "not a failure)",
+        "error",
+    ),
     Column("success", pa.bool_(), "judged on recomputed FK", False),
     _str("raw_status", "the back end's own status", ""),
     _str("message", "error message or back-end message (empty when none)", ""),
@@ -81,19 +93,39 @@ RESULT_COLUMNS: tuple[Column, ...] = (
     _int("n_f", "objective evaluations", 0),
     _int("n_grad", "gradient evaluations", 0),
     _float("setup_time", "s, preparing the back end for this problem (0 when reused)", 0.0),
-    _float("build_time", "s, building the problem (figure × goal set): on the first case each "
-                         "worker ran on that problem, 0 on the cases that reused it (so a column "
-                         "sum is the total build cost)", 0.0),
-    _float("solve_time", "s, this solve, failures included (a `timeout` row holds the budget it "
-                         "was killed at; NaN when no solve ran)"),
-    _float("eval_time", "s of solve_time spent in CasADi function evaluations (the rest is the back "
-                        "end's own work): reported by nlpsol back ends (IPOPT, SQP, fatrop), timed for "
-                        "the others with the `time_evals` setting; NaN when not measured"),
-    _str("eval_stats", "JSON {part: {n: calls, t: s, eval: is an evaluation}} of the timed parts of the "
-                       "solve (CasADi's per-function `n_call_*`/`t_wall_*`, QP and callback times)", "{}"),
+    _float(
+        "build_time",
+        "s, building the problem (figure × goal set): on the first case each "
+        "worker ran on that problem, 0 on the cases that reused it (so a column "
+        "sum is the total build cost)",
+        0.0,
+    ),
+    _float(
+        "solve_time",
+        "s, this solve, failures included (a `timeout` row holds the budget it "
+        "was killed at; NaN when no solve ran)",
+    ),
+    _float(
+        "eval_time",
+        "s of solve_time spent in CasADi function evaluations (the rest is the back "
+        "end's own work): reported by nlpsol back ends (IPOPT, SQP, fatrop), timed for "
+        "the others with the `time_evals` setting; NaN when not measured",
+    ),
+    _str(
+        "eval_stats",
+        "JSON {part: {n: calls, t: s, eval: is an evaluation}} of the timed parts of the "
+        "solve (CasADi's per-function `n_call_*`/`t_wall_*`, QP and callback times)",
+        "{}",
+    ),
     _float("objective", "final f"),
-    *(_float(m.column, f"largest {m.name} error over the goals [{m.unit}] (NaN if no goal has it): "
-                       f"{m.meaning}") for m in GOAL_MEASURES),
+    *(
+        _float(
+            m.column,
+            f"largest {m.name} error over the goals [{m.unit}] (NaN if no goal has it): "
+            f"{m.meaning}",
+        )
+        for m in GOAL_MEASURES
+    ),
     *(_float(v.column, f"{v.meaning} [{v.unit}]") for v in VIOLATIONS),
     _float("joint_jump", "max abs joint change from the start configuration [rad or m]"),
     Column("q", pa.list_(pa.float64()), "returned joint vector", ()),
@@ -110,8 +142,10 @@ HISTORY_COLUMNS: tuple[Column, ...] = (
     _float("elapsed", "s since the solve started"),
     _float("objective", "f at the iterate"),
     _float("violation", "largest limit or constraint violation at the iterate"),
-    *(_float(m.column, f"largest {m.name} error over the goals [{m.unit}] (NaN when absent)")
-      for m in GOAL_MEASURES),
+    *(
+        _float(m.column, f"largest {m.name} error over the goals [{m.unit}] (NaN when absent)")
+        for m in GOAL_MEASURES
+    ),
 )
 
 RESULTS_SCHEMA = pa.schema([(c.name, c.type) for c in RESULT_COLUMNS])

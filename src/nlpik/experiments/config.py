@@ -52,11 +52,21 @@ from nlpik.experiments.validate import (
     unique,
 )
 
-__all__ = ["Config", "ExperimentSpec", "FigureSpec", "GoalSetSpec", "SolverSpec", "StartSpec", "load_config"]
+__all__ = [
+    "Config",
+    "ExperimentSpec",
+    "FigureSpec",
+    "GoalSetSpec",
+    "SolverSpec",
+    "StartSpec",
+    "load_config",
+]
 
 
 # ---- loading ---------------------------------------------------------------------------------
-def load_config(path: str | Path, overrides: list[str] | tuple[str, ...] = (), text: str | None = None) -> Config:
+def load_config(
+    path: str | Path, overrides: list[str] | tuple[str, ...] = (), text: str | None = None
+) -> Config:
     """Read ``path`` (or ``text`` standing for it), apply ``--set`` overrides, validate."""
     path = Path(path)
     src = Source(str(path))
@@ -77,13 +87,17 @@ def _validate(src: Source, path: Path, text: str, overrides: tuple[str, ...], da
     top = Table(src, data, "", ("experiment", "figures", "goal_sets", "starts", "solvers"))
     experiment = _experiment(src, data.get("experiment", {}), path)
     figures = _figures(src, _array(top, "figures"), path.parent)
-    entries = [(join("goal_sets", i), goal_set(src, t, join("goal_sets", i), figures, path.parent))
-               for i, t in enumerate(_array(top, "goal_sets"))]
+    entries = [
+        (join("goal_sets", i), goal_set(src, t, join("goal_sets", i), figures, path.parent))
+        for i, t in enumerate(_array(top, "goal_sets"))
+    ]
     unique(src, [(where, g.name) for where, sets in entries for g in sets], "goal set name")
     goal_sets = tuple(g for _, sets in entries for g in sets)
     starts = _starts(src, data.get("starts", {}), figures)
     # no [[solvers]] table: the default back end, auto
-    solvers = _solvers(src, _array(top, "solvers") if "solvers" in data else [{"name": "auto"}], experiment)
+    solvers = _solvers(
+        src, _array(top, "solvers") if "solvers" in data else [{"name": "auto"}], experiment
+    )
     return Config(str(path), text, overrides, data, experiment, figures, goal_sets, starts, solvers)
 
 
@@ -93,23 +107,35 @@ def _array(top: Table, key: str) -> list:
         raise top.error(key if key in top else None, f"give at least one [[{key}]] table")
     for i, item in enumerate(value):
         if not isinstance(item, dict):
-            raise top.error(None, f"{join(key, i)}: must be a table; got {type_name(item)} {item!r}")
+            raise top.error(
+                None, f"{join(key, i)}: must be a table; got {type_name(item)} {item!r}"
+            )
     return value
-
 
 
 def _experiment(src: Source, data: Any, path: Path) -> ExperimentSpec:
     t = Table(src, data, "experiment", [f for f in ExperimentSpec.__dataclass_fields__])
     return ExperimentSpec(
-        name=t.get("name", "str", path.stem, lambda v: None if v.strip() and "/" not in v else "must be a non-empty name without '/'"),
+        name=t.get(
+            "name",
+            "str",
+            path.stem,
+            lambda v: (
+                None if v.strip() and "/" not in v else "must be a non-empty name without '/'"
+            ),
+        ),
         description=t.get("description", "str", ""),
         repetitions=t.get("repetitions", "int", 1, lambda v: None if v >= 1 else "must be >= 1"),
         time_limit=t.get("time_limit", "float", 10.0, positive),
         max_iter=t.get("max_iter", "int", 1000, lambda v: None if v >= 1 else "must be >= 1"),
         tolerances=tolerances(src, t, "tolerances"),
         executor=t.get("executor", "str", "serial", one_of(EXECUTORS)),
-        workers=t.get("workers", "int", 0, lambda v: None if v >= 0 else "must be >= 0 (0: all cores)"),
-        timeout_factor=t.get("timeout_factor", "float", 3.0, lambda v: None if v >= 1 else "must be >= 1"),
+        workers=t.get(
+            "workers", "int", 0, lambda v: None if v >= 0 else "must be >= 0 (0: all cores)"
+        ),
+        timeout_factor=t.get(
+            "timeout_factor", "float", 3.0, lambda v: None if v >= 1 else "must be >= 1"
+        ),
         timeout_margin=t.get("timeout_margin", "float", 10.0, non_negative),
         build_timeout=t.get("build_timeout", "float", 600.0, positive),
         chunk_size=t.get("chunk_size", "int", 50, lambda v: None if v >= 1 else "must be >= 1"),
@@ -117,7 +143,6 @@ def _experiment(src: Source, data: Any, path: Path) -> ExperimentSpec:
         history=t.get("history", "bool", True),
         time_evals=t.get("time_evals", "bool", False),
     )
-
 
 
 # ---- figures ---------------------------------------------------------------------------------
@@ -128,7 +153,10 @@ def _figures(src: Source, tables: list, base: Path) -> tuple[FigureSpec, ...]:
     for i, data in enumerate(tables):
         t = Table(src, data, join("figures", i), ("name", "file", "params", "label"))
         if ("name" in t) == ("file" in t):
-            raise t.error(None, "give either name = \"<built-in>\" (e.g. \"chain-7\", \"humanoid\") or file = \"<path>\"")
+            raise t.error(
+                None,
+                'give either name = "<built-in>" (e.g. "chain-7", "humanoid") or file = "<path>"',
+            )
         key = "name" if "name" in t else "file"
         spec = t.get(key, "str")
         source = spec if key == "name" else str((base / spec).resolve())
@@ -138,7 +166,10 @@ def _figures(src: Source, tables: list, base: Path) -> tuple[FigureSpec, ...]:
         combos = list(itertools.product(*grids))
         label = t.get("label", "str", None)
         if label is not None and len(combos) > 1:
-            raise t.error("label", f"a label names one figure, but params sweep {len(combos)} figures; drop the label")
+            raise t.error(
+                "label",
+                f"a label names one figure, but params sweep {len(combos)} figures; drop the label",
+            )
         built = []
         for combo in combos:
             p = dict(zip(keys, combo))
@@ -156,8 +187,20 @@ def _figures(src: Source, tables: list, base: Path) -> tuple[FigureSpec, ...]:
         for name, (fig, p, swept) in zip(names, built):
             if swept and not distinct:
                 name += "[" + ",".join(f"{k}={v}" for k, v in swept.items()) + "]"
-            out.append((t.path, FigureSpec(name, source, p, fig.dof, tuple(fig.site_index), tuple(fig.dof_names))))
-    unique(src, [(path, f.label) for path, f in out], "figure label", "give each a distinct label = \"...\"")
+            out.append(
+                (
+                    t.path,
+                    FigureSpec(
+                        name, source, p, fig.dof, tuple(fig.site_index), tuple(fig.dof_names)
+                    ),
+                )
+            )
+    unique(
+        src,
+        [(path, f.label) for path, f in out],
+        "figure label",
+        'give each a distinct label = "..."',
+    )
     return tuple(f for _, f in out)
 
 
@@ -169,8 +212,11 @@ def _starts(src: Source, data: Any, figures: tuple[FigureSpec, ...]) -> tuple[St
         raise t.error("kinds", f"give at least one start kind; valid: {choices(START_KINDS)}")
     for i, k in enumerate(kinds):
         if k not in START_KINDS:
-            raise src.error(join(t.at("kinds"), i), f"unknown start kind {k!r}{did_you_mean(k, START_KINDS)}; "
-                                                    f"valid: {choices(START_KINDS)}")
+            raise src.error(
+                join(t.at("kinds"), i),
+                f"unknown start kind {k!r}{did_you_mean(k, START_KINDS)}; "
+                f"valid: {choices(START_KINDS)}",
+            )
     seeds = t.get("seeds", "list", [0])
     for i, s in enumerate(seeds):
         if isinstance(s, bool) or not isinstance(s, int) or s < 0:
@@ -188,15 +234,23 @@ def _starts(src: Source, data: Any, figures: tuple[FigureSpec, ...]) -> tuple[St
 
 def _given_q(src: Source, t: Table, figures: tuple[FigureSpec, ...]) -> dict:
     if "q" not in t:
-        raise t.error(None, "kind \"given\" needs q = [...] (all figures) or q = {<figure label> = [...]}")
+        raise t.error(
+            None, 'kind "given" needs q = [...] (all figures) or q = {<figure label> = [...]}'
+        )
     q = t.data["q"]
     per = q if isinstance(q, dict) else {f.label: q for f in figures}
     out = {}
     for f in figures:
         if f.label not in per:
-            raise t.error("q", f"no start for figure {f.label!r}; give q.{f.label} = [...] ({f.dof} numbers)")
-        out[f.label] = numbers(src, join(t.at("q"), f.label) if isinstance(q, dict) else t.at("q"), per[f.label], f.dof)
+            raise t.error(
+                "q", f"no start for figure {f.label!r}; give q.{f.label} = [...] ({f.dof} numbers)"
+            )
+        out[f.label] = numbers(
+            src, join(t.at("q"), f.label) if isinstance(q, dict) else t.at("q"), per[f.label], f.dof
+        )
     for label in per:
         if label not in out:
-            raise src.error(join(t.at("q"), label), unknown("figure", label, [f.label for f in figures]))
+            raise src.error(
+                join(t.at("q"), label), unknown("figure", label, [f.label for f in figures])
+            )
     return out

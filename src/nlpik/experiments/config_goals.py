@@ -19,6 +19,7 @@ from nlpik.experiments.validate import (
     type_name,
 )
 
+
 # ---- goal sets -------------------------------------------------------------------------------
 def _template(src: Source, t: Table, key: str) -> tuple[dict, ...]:
     """The goal template at ``key``: ``"kind:site"`` strings or tables of kind, site, weight and the
@@ -29,7 +30,7 @@ def _template(src: Source, t: Table, key: str) -> tuple[dict, ...]:
     extra = template_keys()
     items = t.get(key, "list")
     if not items:
-        raise t.error(key, "give at least one goal (\"kind:site\" or a table {kind, site, ...})")
+        raise t.error(key, 'give at least one goal ("kind:site" or a table {kind, site, ...})')
     out = []
     for i, item in enumerate(items):
         path = join(t.at(key), i)
@@ -39,18 +40,25 @@ def _template(src: Source, t: Table, key: str) -> tuple[dict, ...]:
         elif isinstance(item, dict):
             d = dict(Table(src, item, path, ("kind", "site", "weight", *extra)).data)
         else:
-            raise src.error(path, f"must be a \"kind:site\" string or a table; got {type_name(item)} {item!r}")
+            raise src.error(
+                path, f'must be a "kind:site" string or a table; got {type_name(item)} {item!r}'
+            )
         kind = d.get("kind")
         if kind not in GOAL_KINDS:
-            raise src.error(path, f"unknown goal kind {kind!r}{did_you_mean(kind, GOAL_KINDS)}; "
-                                  f"valid kinds: {choices(GOAL_KINDS)}")
+            raise src.error(
+                path,
+                f"unknown goal kind {kind!r}{did_you_mean(kind, GOAL_KINDS)}; "
+                f"valid kinds: {choices(GOAL_KINDS)}",
+            )
         cls = GOAL_KINDS[kind]
         if cls.takes_site() and not isinstance(d.get("site"), str):
-            raise src.error(path, f"a {kind} goal needs a site (\"{kind}:<site>\")")
+            raise src.error(path, f'a {kind} goal needs a site ("{kind}:<site>")')
         for k in d:
             if k in extra and k not in cls.template_keys:
                 takers = [name for name, c in GOAL_KINDS.items() if k in c.template_keys]
-                raise src.error(join(path, k), f"applies to {' and '.join(takers)} goals, not {kind}")
+                raise src.error(
+                    join(path, k), f"applies to {' and '.join(takers)} goals, not {kind}"
+                )
         for k, n in {"weight": 1, **cls.template_keys}.items():
             if k not in d:
                 continue
@@ -70,7 +78,7 @@ def _file_targets(src: Source, t: Table, base: Path) -> tuple[str, tuple[tuple[d
     from nlpik.goals import goal_from_dict
 
     if "file" not in t:
-        raise t.error(None, "generator = \"file\" needs file = \"<targets.toml>\"")
+        raise t.error(None, 'generator = "file" needs file = "<targets.toml>"')
     path = (base / t.get("file", "str")).resolve()
     fsrc = Source(str(path))
     try:
@@ -80,11 +88,15 @@ def _file_targets(src: Source, t: Table, base: Path) -> tuple[str, tuple[tuple[d
     except tomllib.TOMLDecodeError as exc:
         raise t.error("file", f"{path} is not valid TOML: {exc}") from None
     if "target" in data:
-        raw = [(join("target", i), (tt or {}).get("goal", [])) for i, tt in enumerate(data["target"])]
+        raw = [
+            (join("target", i), (tt or {}).get("goal", [])) for i, tt in enumerate(data["target"])
+        ]
     elif "goal" in data:
         raw = [("", data["goal"])]
     else:
-        raise t.error("file", f"{path} holds no [[target]] (with [[target.goal]]) or [[goal]] tables")
+        raise t.error(
+            "file", f"{path} holds no [[target]] (with [[target.goal]]) or [[goal]] tables"
+        )
     targets, first = [], None
     for where, goals in raw:
         if not isinstance(goals, list) or not goals:
@@ -100,65 +112,124 @@ def _file_targets(src: Source, t: Table, base: Path) -> tuple[str, tuple[tuple[d
         if first is None:
             first = parsed
         elif parsed != first:
-            raise fsrc.error(where, "every target must have the same goals (kinds, sites, order) as the first")
+            raise fsrc.error(
+                where, "every target must have the same goals (kinds, sites, order) as the first"
+            )
         targets.append(tuple(dict(g) for g in goals))
     return str(path), tuple(targets)
 
 
-def goal_set(src: Source, data: dict, path: str, figures: tuple[FigureSpec, ...], base: Path
-             ) -> tuple[GoalSetSpec, ...]:
+def goal_set(
+    src: Source, data: dict, path: str, figures: tuple[FigureSpec, ...], base: Path
+) -> tuple[GoalSetSpec, ...]:
     """The goal set(s) of one ``[[goal_sets]]`` entry: one, or one per combination of what it sweeps
     (goal weights, tolerances, the hard tolerance: :mod:`~nlpik.experiments.goal_sweeps`)."""
-    t = Table(src, data, path, ("name", "figures", "goals", "generator", "targets", "seed", "hard", "linear",
-                                "equal", "tolerances", "hard_tolerance", "factor", "file"))
-    name = t.get("name", "str", check=lambda v: None if v.strip() and "/" not in v else "must be a non-empty name without '/'")
+    t = Table(
+        src,
+        data,
+        path,
+        (
+            "name",
+            "figures",
+            "goals",
+            "generator",
+            "targets",
+            "seed",
+            "hard",
+            "linear",
+            "equal",
+            "tolerances",
+            "hard_tolerance",
+            "factor",
+            "file",
+        ),
+    )
+    name = t.get(
+        "name",
+        "str",
+        check=lambda v: (
+            None if v.strip() and "/" not in v else "must be a non-empty name without '/'"
+        ),
+    )
     labels = [f.label for f in figures]
     applies = t.get("figures", "list", labels)
     for i, label in enumerate(applies):
         if label not in labels:
-            raise src.error(join(t.at("figures"), i), f"unknown figure {label!r}{did_you_mean(label, labels)}; "
-                                                      f"valid figure labels: {closest(label, labels)}")
+            raise src.error(
+                join(t.at("figures"), i),
+                f"unknown figure {label!r}{did_you_mean(label, labels)}; "
+                f"valid figure labels: {closest(label, labels)}",
+            )
     generator = t.get("generator", "str", "reachable", one_of(GENERATORS))
     file, file_targets, template = None, (), ()
     if generator == "file":
         if "goals" in t:
-            raise t.error("goals", "generator = \"file\" takes its goals from the file; drop goals")
+            raise t.error("goals", 'generator = "file" takes its goals from the file; drop goals')
         file, file_targets = _file_targets(src, t, base)
-        n_targets = t.get("targets", "int", len(file_targets),
-                          lambda v: None if 1 <= v <= len(file_targets) else f"must be 1..{len(file_targets)} (the file's targets)")
+        n_targets = t.get(
+            "targets",
+            "int",
+            len(file_targets),
+            lambda v: (
+                None
+                if 1 <= v <= len(file_targets)
+                else f"must be 1..{len(file_targets)} (the file's targets)"
+            ),
+        )
         file_targets = file_targets[:n_targets]
         sited = [(join("file", i), g.get("site")) for i, g in enumerate(file_targets[0])]
     else:
         if "file" in t:
-            raise t.error("file", f"file applies to generator = \"file\", not {generator!r}")
+            raise t.error("file", f'file applies to generator = "file", not {generator!r}')
         template = _template(src, t, "goals")
         n_targets = t.get("targets", "int", 1, lambda v: None if v >= 1 else "must be >= 1")
         sited = [(join(t.at("goals"), i), d.get("site")) for i, d in enumerate(template)]
     spec = GoalSetSpec(
-        name=name, figures=tuple(applies), template=template, generator=generator, targets=n_targets,
+        name=name,
+        figures=tuple(applies),
+        template=template,
+        generator=generator,
+        targets=n_targets,
         seed=t.get("seed", "int", 0, non_negative),
-        hard=(), linear=tuple(_linear_rows(src, t)), equal=tuple(_equal_groups(src, t)),
+        hard=(),
+        linear=tuple(_linear_rows(src, t)),
+        equal=tuple(_equal_groups(src, t)),
         tolerances={},
         hard_tolerance=0.0,
-        factor=t.get("factor", "float", 1.5, lambda v: None if v > 1 else "must be > 1 (times the reach)"),
-        file=file, file_targets=file_targets,
+        factor=t.get(
+            "factor", "float", 1.5, lambda v: None if v > 1 else "must be > 1 (times the reach)"
+        ),
+        file=file,
+        file_targets=file_targets,
     )
     hard = t.get("hard", "list", [])
     for i, h in enumerate(hard):
         if isinstance(h, bool) or not isinstance(h, int) or not 0 <= h < spec.n_goals:
-            raise src.error(join(t.at("hard"), i), f"must be a goal index 0..{spec.n_goals - 1}"
-                            + (" (conflict: goals 2i and 2i+1 pair template goal i)" if generator == "conflict" else "")
-                            + f"; got {h!r}")
+            raise src.error(
+                join(t.at("hard"), i),
+                f"must be a goal index 0..{spec.n_goals - 1}"
+                + (
+                    " (conflict: goals 2i and 2i+1 pair template goal i)"
+                    if generator == "conflict"
+                    else ""
+                )
+                + f"; got {h!r}",
+            )
     object.__setattr__(spec, "hard", tuple(hard))
     for label in applies:
         fig = next(f for f in figures if f.label == label)
         for where, site in sited:
             if site is not None and site not in fig.sites:
-                raise src.error(where, f"figure {label!r} has no site {site!r}{did_you_mean(site, fig.sites)}; "
-                                       f"valid sites: {closest(site, fig.sites)} "
-                                       "(limit the goal set with figures = [...])")
+                raise src.error(
+                    where,
+                    f"figure {label!r} has no site {site!r}{did_you_mean(site, fig.sites)}; "
+                    f"valid sites: {closest(site, fig.sites)} "
+                    "(limit the goal set with figures = [...])",
+                )
         _check_linear(src, t, spec, fig)
-    weights = {i: d["weight"] for i, d in enumerate(spec.template) if isinstance(d.get("weight"), list)}
+    weights = {
+        i: d["weight"] for i, d in enumerate(spec.template) if isinstance(d.get("weight"), list)
+    }
     hard_tol = numbers_or_sweep(src, t.at("hard_tolerance"), t.data.get("hard_tolerance", 0.0))
     return expand(spec, weights, swept_tolerances(src, t, "tolerances"), hard_tol)
 
@@ -186,14 +257,28 @@ def _equal_groups(src: Source, t: Table) -> list[tuple[str, ...]]:
     groups = t.get("equal", "list", [])
     for i, g in enumerate(groups):
         if not isinstance(g, list) or len(g) < 2 or not all(isinstance(x, str) for x in g):
-            raise src.error(join(t.at("equal"), i), f"must be an array of two or more coordinate names; got {g!r}")
+            raise src.error(
+                join(t.at("equal"), i),
+                f"must be an array of two or more coordinate names; got {g!r}",
+            )
     return [tuple(g) for g in groups]
 
 
 def _check_linear(src: Source, t: Table, spec: GoalSetSpec, fig: FigureSpec) -> None:
-    named = [(join(join(join(t.at("linear"), i), "coeffs"), n), n) for i, r in enumerate(spec.linear) for n in r["coeffs"]]
-    named += [(join(join(t.at("equal"), i), j), n) for i, g in enumerate(spec.equal) for j, n in enumerate(g)]
+    named = [
+        (join(join(join(t.at("linear"), i), "coeffs"), n), n)
+        for i, r in enumerate(spec.linear)
+        for n in r["coeffs"]
+    ]
+    named += [
+        (join(join(t.at("equal"), i), j), n)
+        for i, g in enumerate(spec.equal)
+        for j, n in enumerate(g)
+    ]
     for where, name in named:
         if name not in fig.dof_names:
-            raise src.error(where, f"figure {fig.label!r} has no coordinate {name!r}{did_you_mean(name, fig.dof_names)}; "
-                                   f"valid: {closest(name, fig.dof_names)}")
+            raise src.error(
+                where,
+                f"figure {fig.label!r} has no coordinate {name!r}{did_you_mean(name, fig.dof_names)}; "
+                f"valid: {closest(name, fig.dof_names)}",
+            )

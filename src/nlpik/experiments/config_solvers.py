@@ -22,8 +22,11 @@ def solvers(src: Source, tables: list, experiment: ExperimentSpec) -> tuple[Solv
         t = Table(src, data, join("solvers", i), ("name", "settings", "label"))
         name = t.get("name", "str", "auto")
         if name not in solver_names():
-            raise t.error("name", f"unknown solver {name!r}{did_you_mean(name, solver_names())}; "
-                                  f"registered solvers: {choices(solver_names(), limit=60)}")
+            raise t.error(
+                "name",
+                f"unknown solver {name!r}{did_you_mean(name, solver_names())}; "
+                f"registered solvers: {choices(solver_names(), limit=60)}",
+            )
         cls = get_solver(name)
         ok, why = cls.available()
         if not ok:
@@ -33,19 +36,33 @@ def solvers(src: Source, tables: list, experiment: ExperimentSpec) -> tuple[Solv
         raw = t.get("settings", "table", {})
         for k in raw:
             if k not in defaults and k not in cls.aliases:
-                raise src.error(join(spath, k), f"unknown setting for {name!r}{did_you_mean(k, defaults)}; "
-                                                f"valid: {choices(sorted(defaults), limit=60)}")
+                raise src.error(
+                    join(spath, k),
+                    f"unknown setting for {name!r}{did_you_mean(k, defaults)}; "
+                    f"valid: {choices(sorted(defaults), limit=60)}",
+                )
         try:
-            settings = canonical_settings(cls, raw)  # old names (restarts' budget) as the current ones
+            settings = canonical_settings(
+                cls, raw
+            )  # old names (restarts' budget) as the current ones
         except NlpikError as exc:
             raise src.error(spath, str(exc)) from None
         keys = list(settings)
         grids = [_grid(src, join(spath, k), settings[k], defaults[k]) for k in keys]
-        label = t.get("label", "str", name, lambda v: None if v.strip() and "/" not in v else "must be a non-empty name without '/'")
+        label = t.get(
+            "label",
+            "str",
+            name,
+            lambda v: (
+                None if v.strip() and "/" not in v else "must be a non-empty name without '/'"
+            ),
+        )
         for combo in itertools.product(*grids):
             chosen = dict(zip(keys, combo))
             chosen.setdefault("time_limit", experiment.time_limit)
-            chosen.setdefault("max_iter", experiment.max_iter)  # one iteration budget for every back end
+            chosen.setdefault(
+                "max_iter", experiment.max_iter
+            )  # one iteration budget for every back end
             chosen.setdefault("history", experiment.history)
             chosen.setdefault("time_evals", experiment.time_evals)
             try:
@@ -54,9 +71,16 @@ def solvers(src: Source, tables: list, experiment: ExperimentSpec) -> tuple[Solv
                 bad = next((k for k in keys if re.search(rf"\b{re.escape(k)}\b", str(exc))), None)
                 raise src.error(join(spath, bad) if bad else spath, str(exc)) from None
             swept = {k: v for k, v, g in zip(keys, combo, grids) if len(g) > 1}
-            full = label + ("[" + ",".join(f"{k}={_fmt(v)}" for k, v in swept.items()) + "]" if swept else "")
+            full = label + (
+                "[" + ",".join(f"{k}={_fmt(v)}" for k, v in swept.items()) + "]" if swept else ""
+            )
             out.append((t.path, SolverSpec(name, full, resolved, swept)))
-    unique(src, [(p, s.label) for p, s in out], "solver label", "give each [[solvers]] entry a distinct label = \"...\"")
+    unique(
+        src,
+        [(p, s.label) for p, s in out],
+        "solver label",
+        'give each [[solvers]] entry a distinct label = "..."',
+    )
     return tuple(s for _, s in out)
 
 
@@ -67,7 +91,9 @@ def _fmt(v: Any) -> str:
 def _grid(src: Source, path: str, value: Any, default: Any) -> list:
     """The values a setting sweeps over; each checked against the type of its default."""
     list_default = isinstance(default, (list, tuple))
-    if isinstance(value, list) and (not list_default or (value and all(isinstance(v, list) for v in value))):
+    if isinstance(value, list) and (
+        not list_default or (value and all(isinstance(v, list) for v in value))
+    ):
         if not value:
             raise src.error(path, "an empty array sweeps over nothing; give at least one value")
         values = value
@@ -98,4 +124,7 @@ def _check_setting(src: Source, path: str, value: Any, default: Any) -> None:
     else:
         ok = True
     if not ok:
-        raise src.error(path, f"must be {type_name(default)} like the default {default!r}; got {type_name(value)} {value!r}")
+        raise src.error(
+            path,
+            f"must be {type_name(default)} like the default {default!r}; got {type_name(value)} {value!r}",
+        )

@@ -12,7 +12,17 @@ from importlib import metadata
 from pathlib import Path
 
 #: Distributions whose versions run.json records (missing ones are recorded as null).
-PACKAGES = ("nlpik", "casadi", "nlopt", "numpy", "scipy", "pyarrow", "pandas", "dask", "distributed")
+PACKAGES = (
+    "nlpik",
+    "casadi",
+    "nlopt",
+    "numpy",
+    "scipy",
+    "pyarrow",
+    "pandas",
+    "dask",
+    "distributed",
+)
 
 
 def now() -> str:
@@ -59,8 +69,13 @@ def machine() -> dict:
         load = [round(x, 2) for x in os.getloadavg()]
     except OSError:
         load = None
-    return {"cpu": cpu_model(), "nproc": os.cpu_count(), "platform": platform.platform(),
-            "memory_gb": memory_gb(), "loadavg": load}
+    return {
+        "cpu": cpu_model(),
+        "nproc": os.cpu_count(),
+        "platform": platform.platform(),
+        "memory_gb": memory_gb(),
+        "loadavg": load,
+    }
 
 
 def git_commit(path: str | Path | None = None) -> tuple[str | None, bool | None]:
@@ -69,14 +84,41 @@ def git_commit(path: str | Path | None = None) -> tuple[str | None, bool | None]
 
     where = Path(path or Path(nlpik.__file__).parent)
     try:
-        commit = subprocess.run(["git", "-C", str(where), "rev-parse", "HEAD"], capture_output=True, text=True,
-                                timeout=10, check=True).stdout.strip()
+        commit = subprocess.run(
+            ["git", "-C", str(where), "rev-parse", "HEAD"],
+            capture_output=True,
+            text=True,
+            timeout=10,
+            check=True,
+        ).stdout.strip()
         # the code's state: reports a study writes (tracked files under reports/) do not make it dirty
-        top = subprocess.run(["git", "-C", str(where), "rev-parse", "--show-toplevel"], capture_output=True,
-                             text=True, timeout=10, check=True).stdout.strip()
-        dirty = subprocess.run(["git", "-C", top, "status", "--porcelain", "--untracked-files=no", "--", ".",
-                                ":(exclude)reports"],
-                               capture_output=True, text=True, timeout=10, check=True).stdout.strip() != ""
+        top = subprocess.run(
+            ["git", "-C", str(where), "rev-parse", "--show-toplevel"],
+            capture_output=True,
+            text=True,
+            timeout=10,
+            check=True,
+        ).stdout.strip()
+        dirty = (
+            subprocess.run(
+                [
+                    "git",
+                    "-C",
+                    top,
+                    "status",
+                    "--porcelain",
+                    "--untracked-files=no",
+                    "--",
+                    ".",
+                    ":(exclude)reports",
+                ],
+                capture_output=True,
+                text=True,
+                timeout=10,
+                check=True,
+            ).stdout.strip()
+            != ""
+        )
     except (OSError, subprocess.SubprocessError):
         return None, None
     return commit or None, dirty

@@ -42,7 +42,9 @@ def apply_overrides(data: dict, overrides: list[str] | tuple[str, ...], src: Sou
         key, sep, text = item.partition("=")
         key = key.strip()
         if not sep or not key:
-            raise ConfigError(f"--set {item!r}: expected KEY=VALUE, e.g. experiment.time_limit=5 or solvers.0.settings.max_iter=50")
+            raise ConfigError(
+                f"--set {item!r}: expected KEY=VALUE, e.g. experiment.time_limit=5 or solvers.0.settings.max_iter=50"
+            )
         parts = split_path(key)
         node: Any = data
         path = ""
@@ -50,14 +52,22 @@ def apply_overrides(data: dict, overrides: list[str] | tuple[str, ...], src: Sou
             last = j == len(parts) - 1
             if isinstance(part, int):
                 if not isinstance(node, list):
-                    raise src.error(path, f"--set {key}: {path or 'the top level'} is a {type_name(node)}, not an array; "
-                                          "index it by key")
+                    raise src.error(
+                        path,
+                        f"--set {key}: {path or 'the top level'} is a {type_name(node)}, not an array; "
+                        "index it by key",
+                    )
                 if not 0 <= part < len(node):
-                    raise src.error(path, f"--set {key}: index {part} is out of range; {path} has {len(node)} entries "
-                                          + (f"(valid indices 0..{len(node) - 1})" if node else ""))
+                    raise src.error(
+                        path,
+                        f"--set {key}: index {part} is out of range; {path} has {len(node)} entries "
+                        + (f"(valid indices 0..{len(node) - 1})" if node else ""),
+                    )
             else:
                 if not isinstance(node, dict):
-                    raise src.error(path, f"--set {key}: {path} is a {type_name(node)}, not a table")
+                    raise src.error(
+                        path, f"--set {key}: {path} is a {type_name(node)}, not a table"
+                    )
                 if not last and part not in node:
                     # Create intermediate tables ([experiment] may be absent); validation then judges the keys.
                     node[part] = [] if isinstance(parts[j + 1], int) else {}

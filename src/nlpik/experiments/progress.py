@@ -17,14 +17,21 @@ def _eta(seconds: float) -> str:
     if not math.isfinite(seconds):
         return "?"
     seconds = round(seconds)
-    return f"{seconds // 3600}h{seconds // 60 % 60:02d}m" if seconds >= 3600 else \
-        f"{seconds // 60}m{seconds % 60:02d}s" if seconds >= 60 else f"{seconds}s"
+    return (
+        f"{seconds // 3600}h{seconds // 60 % 60:02d}m"
+        if seconds >= 3600
+        else f"{seconds // 60}m{seconds % 60:02d}s"
+        if seconds >= 60
+        else f"{seconds}s"
+    )
 
 
 class Progress:
     """Counts cases; ``show`` picks a bar (TTY), lines (``every`` seconds) or nothing."""
 
-    def __init__(self, total: int, done: int = 0, show: bool = True, stream=None, every: float = 10.0) -> None:
+    def __init__(
+        self, total: int, done: int = 0, show: bool = True, stream=None, every: float = 10.0
+    ) -> None:
         self.total, self.done0, self.done = total, done, done
         self.stream = stream or sys.stderr
         self.show, self.every = show, every
@@ -38,11 +45,21 @@ class Progress:
             from rich.progress import BarColumn, MofNCompleteColumn, TextColumn, TimeElapsedColumn
             from rich.progress import Progress as RichProgress
 
-            self._bar = RichProgress(TextColumn("[bold]{task.description}"), BarColumn(), MofNCompleteColumn(),
-                                     TextColumn("{task.fields[rate]}"), TextColumn("ETA {task.fields[eta]}"),
-                                     TimeElapsedColumn(), TextColumn("{task.fields[fails]}"),
-                                     console=Console(file=self.stream), auto_refresh=False, transient=False)
-            self._task = self._bar.add_task("cases", total=total, completed=done, rate="", eta="?", fails="")
+            self._bar = RichProgress(
+                TextColumn("[bold]{task.description}"),
+                BarColumn(),
+                MofNCompleteColumn(),
+                TextColumn("{task.fields[rate]}"),
+                TextColumn("ETA {task.fields[eta]}"),
+                TimeElapsedColumn(),
+                TextColumn("{task.fields[fails]}"),
+                console=Console(file=self.stream),
+                auto_refresh=False,
+                transient=False,
+            )
+            self._task = self._bar.add_task(
+                "cases", total=total, completed=done, rate="", eta="?", fails=""
+            )
             self._bar.start()
 
     def rate(self) -> float:
@@ -70,16 +87,25 @@ class Progress:
         now = time.monotonic()
         if self._bar is not None:
             if force or now - self._last_refresh > 0.1:
-                self._bar.update(self._task, completed=self.done, rate=f"{self.rate():.1f} cases/s",
-                                 eta=_eta(self.eta()), fails=self._fails())
+                self._bar.update(
+                    self._task,
+                    completed=self.done,
+                    rate=f"{self.rate():.1f} cases/s",
+                    eta=_eta(self.eta()),
+                    fails=self._fails(),
+                )
                 self._bar.refresh()
                 self._last_refresh = now
         elif self.show and (force or now - self._last_line >= self.every):
             self._last_line = now
             pct = 100 * self.done / self.total if self.total else 100.0
             fails = self._fails()
-            print(f"nlpik run: {self.done}/{self.total} cases ({pct:.0f}%), {self.rate():.1f} cases/s, "
-                  f"ETA {_eta(self.eta())}" + (f", {fails}" if fails else ""), file=self.stream, flush=True)
+            print(
+                f"nlpik run: {self.done}/{self.total} cases ({pct:.0f}%), {self.rate():.1f} cases/s, "
+                f"ETA {_eta(self.eta())}" + (f", {fails}" if fails else ""),
+                file=self.stream,
+                flush=True,
+            )
 
     def close(self) -> None:
         """Final refresh; stop the bar."""

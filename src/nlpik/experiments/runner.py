@@ -39,7 +39,9 @@ class RunOutcome:
     n_done: int  # finished cases in the directory, this session's included
     n_run: int  # cases run in this session
     wall_time: float  # [s] this session, executor start-up included
-    first_result: float  # [s] from the start of this session to its first finished case (NaN if none)
+    first_result: (
+        float  # [s] from the start of this session to its first finished case (NaN if none)
+    )
     results: pd.DataFrame | None  # the final table (None for a dry run)
 
 
@@ -54,7 +56,9 @@ def plan_table(cases: list[Case], refused=()):
     for col in ("figure", "goal set", "solver", "cases", *(["note"] if refused else [])):
         table.add_column(col, justify="right" if col == "cases" else "left")
     for fig, gs, solver, n in count_table(cases):
-        note = ["[yellow]refused (not run)" if (fig, gs, solver) in refused else ""] if refused else []
+        note = (
+            ["[yellow]refused (not run)" if (fig, gs, solver) in refused else ""] if refused else []
+        )
         table.add_row(escape(fig), escape(gs), escape(solver), str(n), *note)
     table.add_row("[bold]total", "", "", f"[bold]{len(cases)}")
     return table
@@ -71,10 +75,16 @@ def _case_list(cases: list[Case]) -> list[dict]:
     return [c.keys() for c in cases]
 
 
-def _open_out(out: Path, config: Config, cases: list[Case], resume: bool) -> tuple[dict, ResultStore]:
+def _open_out(
+    out: Path, config: Config, cases: list[Case], resume: bool
+) -> tuple[dict, ResultStore]:
     """Check ``out`` against ``resume``; write cases.json and a first run.json; return (meta, store)."""
     run_json, cases_json = out / "run.json", out / "cases.json"
-    exists = cases_json.exists() or (out / "parts").is_dir() and any((out / "parts").glob("results-*.parquet"))
+    exists = (
+        cases_json.exists()
+        or (out / "parts").is_dir()
+        and any((out / "parts").glob("results-*.parquet"))
+    )
     listed = _case_list(cases)
     meta = {}
     if exists and not resume and _n_parts_rows(out) == 0 and not (out / "results.parquet").exists():
@@ -82,8 +92,10 @@ def _open_out(out: Path, config: Config, cases: list[Case], resume: bool) -> tup
     if exists and not resume:
         prev = json.loads(run_json.read_text()) if run_json.exists() else {}
         if not prev.get("finished"):
-            raise RunError(f"{out} holds an unfinished run ({_n_parts_rows(out)} cases done); continue it with "
-                           "--resume, or choose another --out")
+            raise RunError(
+                f"{out} holds an unfinished run ({_n_parts_rows(out)} cases done); continue it with "
+                "--resume, or choose another --out"
+            )
         # A finished run is kept, moved aside, and a fresh one starts (``make quickstart`` twice works).
         aside = out.with_name(f"{out.name}.{prev['finished'].replace(':', '-')}")
         out.rename(aside)
@@ -98,7 +110,8 @@ def _open_out(out: Path, config: Config, cases: list[Case], resume: bool) -> tup
                 raise RunError(
                     f"{out}: the config does not match the run being resumed ({len(now.keys() - before.keys())} cases "
                     f"added, {len(before.keys() - now.keys())} removed, {changed} changed in settings or seeds); "
-                    "resume with the same config, or choose another --out")
+                    "resume with the same config, or choose another --out"
+                )
         if run_json.exists():
             meta = json.loads(run_json.read_text())
     out.mkdir(parents=True, exist_ok=True)
@@ -114,7 +127,9 @@ def _write_cases(path: Path, listed: list[dict]) -> None:
     atomic_write(path, lambda tmp: Path(tmp).write_text(json.dumps(listed, indent=1) + "\n"))
 
 
-def _meta(config: Config, old: dict, executor: str, workers: int, n_cases: int, n_done: int) -> dict:
+def _meta(
+    config: Config, old: dict, executor: str, workers: int, n_cases: int, n_done: int
+) -> dict:
     commit, dirty = metadata.git_commit()
     meta = {
         "name": config.experiment.name,
@@ -140,9 +155,16 @@ def _meta(config: Config, old: dict, executor: str, workers: int, n_cases: int, 
     return meta
 
 
-def run_experiment(config: Config, out: str | Path | None = None, executor: str | None = None,
-                   workers: int | None = None, scheduler: str | None = None, resume: bool = False,
-                   progress: bool = True, dask_processes: bool = True) -> RunOutcome:
+def run_experiment(
+    config: Config,
+    out: str | Path | None = None,
+    executor: str | None = None,
+    workers: int | None = None,
+    scheduler: str | None = None,
+    resume: bool = False,
+    progress: bool = True,
+    dask_processes: bool = True,
+) -> RunOutcome:
     """Run ``config`` into ``out`` (default ``runs/<name>``); see the module docstring."""
     exp = config.experiment
     out = Path(out or Path("runs") / exp.name)
@@ -153,14 +175,23 @@ def run_experiment(config: Config, out: str | Path | None = None, executor: str 
     todo = [c for c in cases if c.case_id not in finished]
     if refused:
         pairs = "; ".join(f"{s} on {f}/{g}" for f, g, s in refused)
-        print(f"nlpik run: note: {len(refused)} (solver, goal set) pair(s) refused: the back end does not take "
-              f"the problem, so their cases are recorded as 'refused' and not run: {pairs}", file=sys.stderr)
+        print(
+            f"nlpik run: note: {len(refused)} (solver, goal set) pair(s) refused: the back end does not take "
+            f"the problem, so their cases are recorded as 'refused' and not run: {pairs}",
+            file=sys.stderr,
+        )
     name = executor or exp.executor
     n_workers = workers if workers is not None else exp.workers
     budget = Budget(exp.time_limit, exp.timeout_factor, exp.timeout_margin, exp.build_timeout)
     ex = make_executor(name, n_workers, scheduler, budget, dask_processes=dask_processes)
-    meta = _meta(config, old, name, 1 if name == "serial" else (ex.workers or os.cpu_count()), len(cases),
-                 len(finished))
+    meta = _meta(
+        config,
+        old,
+        name,
+        1 if name == "serial" else (ex.workers or os.cpu_count()),
+        len(cases),
+        len(finished),
+    )
     write_json(out / "run.json", meta)
     bar = Progress(len(cases), len(cases) - len(todo), show=progress)
     t0 = time.perf_counter()
@@ -194,8 +225,14 @@ def run_experiment(config: Config, out: str | Path | None = None, executor: str 
         raise
     wall = time.perf_counter() - t0
     results, _ = store.finalize()
-    meta.update({"finished": metadata.now(), "n_done": results.num_rows,
-                 "workers": ex.workers if name != "serial" else 1, "wall_time": wall})
+    meta.update(
+        {
+            "finished": metadata.now(),
+            "n_done": results.num_rows,
+            "workers": ex.workers if name != "serial" else 1,
+            "wall_time": wall,
+        }
+    )
     if hasattr(ex, "stats"):  # per-case wall/CPU time in the workers (a loaded machine shows)
         meta["executor_stats"] = ex.stats()
     write_json(out / "run.json", meta)

@@ -21,7 +21,9 @@ class ExperimentSpec:
     tolerances: dict = field(default_factory=dict)  # success tolerances by error measure
     executor: str = "serial"
     workers: int = 0  # 0: all cores
-    timeout_factor: float = 3.0  # a case is killed after time_limit * factor + margin (process executor)
+    timeout_factor: float = (
+        3.0  # a case is killed after time_limit * factor + margin (process executor)
+    )
     timeout_margin: float = 10.0  # [s]
     build_timeout: float = 600.0  # [s] allowed for building one problem in a worker
     chunk_size: int = 50  # result rows per part file (a part is also written every chunk_seconds)
@@ -117,7 +119,9 @@ class Config:
         """The config as expanded and resolved (JSON-ready), for run.json."""
         return {
             "experiment": asdict(self.experiment),
-            "figures": [{k: v for k, v in asdict(f).items() if k != "dof_names"} for f in self.figures],
+            "figures": [
+                {k: v for k, v in asdict(f).items() if k != "dof_names"} for f in self.figures
+            ],
             "goal_sets": [asdict(g) for g in self.goal_sets],
             "starts": [asdict(s) for s in self.starts],
             "solvers": [asdict(s) for s in self.solvers],

@@ -42,7 +42,9 @@ def atomic_write(path: Path, write) -> None:
 
 def write_json(path: Path, data: dict) -> None:
     """``data`` as indented JSON at ``path``, atomically."""
-    atomic_write(path, lambda tmp: Path(tmp).write_text(json.dumps(data, indent=2, default=str) + "\n"))
+    atomic_write(
+        path, lambda tmp: Path(tmp).write_text(json.dumps(data, indent=2, default=str) + "\n")
+    )
 
 
 def _table(rows: list[dict], schema: pa.Schema) -> pa.Table:
@@ -72,7 +74,11 @@ class ResultStore:
         """case_ids in the results parts on disk."""
         ids: set[str] = set()
         for k in self.part_numbers():
-            ids.update(pq.read_table(self.parts / f"results-{k}.parquet", columns=["case_id"]).column(0).to_pylist())
+            ids.update(
+                pq.read_table(self.parts / f"results-{k}.parquet", columns=["case_id"])
+                .column(0)
+                .to_pylist()
+            )
         return ids
 
     def remove_orphans(self) -> list[str]:
@@ -91,7 +97,10 @@ class ResultStore:
         """Buffer one case's rows; writes a part when the chunk is full or old enough."""
         self._rows.append(row)
         self._hist.extend(history)
-        if len(self._rows) >= self.chunk_size or time.monotonic() - self._last >= self.chunk_seconds:
+        if (
+            len(self._rows) >= self.chunk_size
+            or time.monotonic() - self._last >= self.chunk_seconds
+        ):
             self.flush()
 
     def flush(self) -> None:
@@ -122,11 +131,21 @@ class ResultStore:
             if hp.exists():
                 h = pq.read_table(hp).cast(HISTORY_SCHEMA)
                 hist.append(h.append_column("_part", pa.array([k] * h.num_rows, pa.int64())))
-        results = pa.concat_tables(res) if res else RESULTS_SCHEMA.empty_table().append_column("_part", pa.array([], pa.int64()))
-        history = pa.concat_tables(hist) if hist else HISTORY_SCHEMA.empty_table().append_column("_part", pa.array([], pa.int64()))
+        results = (
+            pa.concat_tables(res)
+            if res
+            else RESULTS_SCHEMA.empty_table().append_column("_part", pa.array([], pa.int64()))
+        )
+        history = (
+            pa.concat_tables(hist)
+            if hist
+            else HISTORY_SCHEMA.empty_table().append_column("_part", pa.array([], pa.int64()))
+        )
         results, history = _latest(results, history)
         results = results.sort_by([("case_id", "ascending")]).drop_columns(["_part"])
-        history = history.sort_by([("case_id", "ascending"), ("iteration", "ascending")]).drop_columns(["_part"])
+        history = history.sort_by(
+            [("case_id", "ascending"), ("iteration", "ascending")]
+        ).drop_columns(["_part"])
         atomic_write(self.out / "results.parquet", lambda tmp: pq.write_table(results, tmp))
         atomic_write(self.out / "history.parquet", lambda tmp: pq.write_table(history, tmp))
         return results, history
@@ -142,5 +161,8 @@ def _latest(results: pa.Table, history: pa.Table) -> tuple[pa.Table, pa.Table]:
     for cid, k in zip(ids, parts):
         latest[cid] = max(k, latest.get(cid, -1))
     keep_r = [latest[c] == k for c, k in zip(ids, parts)]
-    keep_h = [latest.get(c) == k for c, k in zip(history.column("case_id").to_pylist(), history.column("_part").to_pylist())]
+    keep_h = [
+        latest.get(c) == k
+        for c, k in zip(history.column("case_id").to_pylist(), history.column("_part").to_pylist())
+    ]
     return results.filter(pa.array(keep_r)), history.filter(pa.array(keep_h))

@@ -24,12 +24,22 @@ def read_results(run_dir: str | Path) -> tuple[pd.DataFrame, bool]:
     final = run_dir / "results.parquet"
     if final.exists():
         return pd.read_parquet(final), True
-    parts = sorted((run_dir / "parts").glob("results-*.parquet")) if (run_dir / "parts").is_dir() else []
+    parts = (
+        sorted((run_dir / "parts").glob("results-*.parquet"))
+        if (run_dir / "parts").is_dir()
+        else []
+    )
     if not parts:
-        what = "does not exist" if not run_dir.exists() else "holds no results.parquet or parts/results-*.parquet"
+        what = (
+            "does not exist"
+            if not run_dir.exists()
+            else "holds no results.parquet or parts/results-*.parquet"
+        )
         raise RunDirError(f"{run_dir}: {what} (is it a run directory from 'nlpik run'?)")
     df = pd.concat([pd.read_parquet(p) for p in parts], ignore_index=True)
-    return df.drop_duplicates("case_id", keep="last").sort_values("case_id", ignore_index=True), False
+    return df.drop_duplicates("case_id", keep="last").sort_values(
+        "case_id", ignore_index=True
+    ), False
 
 
 def summarize(results: pd.DataFrame) -> pd.DataFrame:
@@ -40,29 +50,51 @@ def summarize(results: pd.DataFrame) -> pd.DataFrame:
     results = with_groups(results)
     ran = results[results["status"] != "refused"]
     g = ran.groupby(["solver_label", "group"], sort=False)
-    out = pd.DataFrame({
-        "cases": g.size(),
-        "success_rate": g["success"].mean(),
-        "median_time": g["solve_time"].median(),
-        "p90_time": g["solve_time"].quantile(0.9),
-        "median_iterations": g["iterations"].median(),
-    })
-    refused = results[results["status"] == "refused"].groupby(["solver_label", "group"], sort=False).size()
+    out = pd.DataFrame(
+        {
+            "cases": g.size(),
+            "success_rate": g["success"].mean(),
+            "median_time": g["solve_time"].median(),
+            "p90_time": g["solve_time"].quantile(0.9),
+            "median_iterations": g["iterations"].median(),
+        }
+    )
+    refused = (
+        results[results["status"] == "refused"]
+        .groupby(["solver_label", "group"], sort=False)
+        .size()
+    )
     out = out.join(refused.rename("refused"), how="outer")
     out["cases"] = out["cases"].fillna(0).astype(int)
     out["refused"] = out["refused"].fillna(0).astype(int)
-    return out.reset_index().sort_values(["group", "solver_label"], kind="stable", ignore_index=True)
+    return out.reset_index().sort_values(
+        ["group", "solver_label"], kind="stable", ignore_index=True
+    )
 
 
 #: Status columns in the order ``nlpik show`` prints them (others follow).
-STATUS_ORDER = ("success", "local_minimum", "max_iter", "time_limit", "infeasible", "error", "timeout")
+STATUS_ORDER = (
+    "success",
+    "local_minimum",
+    "max_iter",
+    "time_limit",
+    "infeasible",
+    "error",
+    "timeout",
+)
 
 
 def status_counts(results: pd.DataFrame) -> pd.DataFrame:
     """Cases per (solver_label, group) and status, statuses as columns."""
     results = with_groups(results)
-    counts = results.groupby(["solver_label", "group", "status"], sort=False).size().unstack(fill_value=0)
-    cols = [c for c in STATUS_ORDER if c in counts.columns] + sorted(c for c in counts.columns if c not in STATUS_ORDER)
+    counts = (
+        results.groupby(["solver_label", "group", "status"], sort=False)
+        .size()
+        .unstack(fill_value=0)
+    )
+    cols = [c for c in STATUS_ORDER if c in counts.columns] + sorted(
+        c for c in counts.columns if c not in STATUS_ORDER
+    )
     return counts[cols].reset_index()
 
 
@@ -80,13 +112,23 @@ def summary_table(results: pd.DataFrame, statuses: bool = False, title: str | No
 
     s = summarize(results)
     counts = status_counts(results) if statuses else None
-    status_cols = [c for c in counts.columns if c not in ("solver_label", "group", "refused")] if statuses else []
+    status_cols = (
+        [c for c in counts.columns if c not in ("solver_label", "group", "refused")]
+        if statuses
+        else []
+    )
     several = (with_groups(results)["group"] != results["figure"].astype(str)).any()
     refused = bool(s["refused"].any())
     table = Table(title=escape(title) if title else None)
-    for col, justify in (("solver", "left"), ("figure/goal set" if several else "figure", "left"),
-                         ("cases", "right"), ("success rate", "right"), ("median ms", "right"), ("p90 ms", "right"),
-                         ("median iter", "right")):
+    for col, justify in (
+        ("solver", "left"),
+        ("figure/goal set" if several else "figure", "left"),
+        ("cases", "right"),
+        ("success rate", "right"),
+        ("median ms", "right"),
+        ("p90 ms", "right"),
+        ("median iter", "right"),
+    ):
         table.add_column(col, justify=justify)
     for col in status_cols:
         table.add_column(f"n {col}", justify="right")
@@ -94,10 +136,19 @@ def summary_table(results: pd.DataFrame, statuses: bool = False, title: str | No
         table.add_column("refused (not run)", justify="right")
     for _, r in s.iterrows():
         rate = "-" if pd.isna(r.success_rate) else f"{100 * r.success_rate:.0f}%"
-        cells = [escape(r.solver_label), escape(r.group), str(r.cases), rate, _ms(r.median_time),
-                 _ms(r.p90_time), "-" if pd.isna(r.median_iterations) else f"{r.median_iterations:g}"]
+        cells = [
+            escape(r.solver_label),
+            escape(r.group),
+            str(r.cases),
+            rate,
+            _ms(r.median_time),
+            _ms(r.p90_time),
+            "-" if pd.isna(r.median_iterations) else f"{r.median_iterations:g}",
+        ]
         if statuses:
-            row = counts[(counts.solver_label == r.solver_label) & (counts.group == r.group)].iloc[0]
+            row = counts[(counts.solver_label == r.solver_label) & (counts.group == r.group)].iloc[
+                0
+            ]
             cells += [str(int(row[c])) for c in status_cols]
         if refused:
             cells.append(str(int(r.refused)))

@@ -62,7 +62,10 @@ class Table:
             raise src.error(path, f"must be a table; got {type_name(data)} {data!r}")
         for key in data:
             if key not in self.keys:
-                raise src.error(join(path, key), f"unknown key{did_you_mean(key, self.keys)}; valid keys: {choices(self.keys)}")
+                raise src.error(
+                    join(path, key),
+                    f"unknown key{did_you_mean(key, self.keys)}; valid keys: {choices(self.keys)}",
+                )
         self.data = data
 
     def __contains__(self, key: str) -> bool:
@@ -76,7 +79,13 @@ class Table:
         """A ConfigError at ``key`` of this table (the table itself when ``key`` is None)."""
         return self.src.error(self.path if key is None else self.at(key), message)
 
-    def get(self, key: str, kind: str, default: Any = _REQUIRED, check: Callable[[Any], str | None] | None = None) -> Any:
+    def get(
+        self,
+        key: str,
+        kind: str,
+        default: Any = _REQUIRED,
+        check: Callable[[Any], str | None] | None = None,
+    ) -> Any:
         """The value of ``key`` checked as ``kind`` (``str``, ``int``, ``float``, ``bool``, ``table``,
         ``list``, ``any``); ``check(value)`` returns an error message or None."""
         if key not in self.data:
@@ -106,8 +115,14 @@ def coerce(src: Source, path: str, value: Any, kind: str) -> Any:
     if kind not in ok:
         raise ValueError(f"unknown kind {kind!r}")
     if not ok[kind]:
-        want = {"str": "a string", "int": "an integer", "float": "a number", "bool": "true or false",
-                "table": "a table", "list": "an array"}[kind]
+        want = {
+            "str": "a string",
+            "int": "an integer",
+            "float": "a number",
+            "bool": "true or false",
+            "table": "a table",
+            "list": "an array",
+        }[kind]
         raise src.error(path, f"must be {want}; got {type_name(value)} {value!r}")
     if kind == "float":
         value = float(value)
@@ -129,12 +144,16 @@ def non_negative(value: float) -> str | None:
 def one_of(valid: Iterable[str]) -> Callable[[Any], str | None]:
     """Check: one of ``valid``."""
     valid = tuple(valid)
-    return lambda v: None if v in valid else f"must be one of {choices(valid)}{did_you_mean(v, valid)}"
+    return lambda v: (
+        None if v in valid else f"must be one of {choices(valid)}{did_you_mean(v, valid)}"
+    )
 
 
 def numbers(src: Source, path: str, value: Any, n: int | None = None) -> tuple[float, ...]:
     """An array of ``n`` finite numbers (any length when ``n`` is None)."""
-    if not isinstance(value, list) or not all(isinstance(x, (int, float)) and not isinstance(x, bool) for x in value):
+    if not isinstance(value, list) or not all(
+        isinstance(x, (int, float)) and not isinstance(x, bool) for x in value
+    ):
         raise src.error(path, f"must be an array of numbers; got {value!r}")
     if n is not None and len(value) != n:
         raise src.error(path, f"must have {n} numbers; got {len(value)}")
@@ -143,7 +162,9 @@ def numbers(src: Source, path: str, value: Any, n: int | None = None) -> tuple[f
     return tuple(float(x) for x in value)
 
 
-def unique(src: Source, items: list[tuple[str, str]], what: str, fix: str = "names must be unique") -> None:
+def unique(
+    src: Source, items: list[tuple[str, str]], what: str, fix: str = "names must be unique"
+) -> None:
     """Raise when a name repeats (``items`` are (key path, name)); ``what`` says what the names are."""
     seen: dict[str, str] = {}
     for path, name in items:

@@ -61,13 +61,14 @@ def clear_cache() -> None:
 def target_goals(spec: ProblemSpec, figure, target: int) -> tuple[list, list]:
     """(soft goals, hard goals) of target ``target`` (regenerated from its seed, or read from the file)."""
     from nlpik.experiments.cases import target_seed
-    from nlpik.goals import goal_from_dict
-    from nlpik.goals import random_reachable_goals, unreachable_goals
+    from nlpik.goals import goal_from_dict, random_reachable_goals, unreachable_goals
 
     gs = spec.goal_set
     if gs.generator == "file":
-        pairs = [goal_from_dict(d, where=f"{gs.file}: target[{target}].goal[{i}]")
-                 for i, d in enumerate(gs.file_targets[target])]
+        pairs = [
+            goal_from_dict(d, where=f"{gs.file}: target[{target}].goal[{i}]")
+            for i, d in enumerate(gs.file_targets[target])
+        ]
         goals, flags = [g for g, _ in pairs], [h for _, h in pairs]
     else:
         seed = target_seed(gs, target)
@@ -78,7 +79,9 @@ def target_goals(spec: ProblemSpec, figure, target: int) -> tuple[list, list]:
             goals = unreachable_goals(figure, template, seed, mode=gs.generator, factor=gs.factor)
         flags = [False] * len(goals)
     hard = set(gs.hard) | {i for i, h in enumerate(flags) if h}
-    return [g for i, g in enumerate(goals) if i not in hard], [g for i, g in enumerate(goals) if i in hard]
+    return [g for i, g in enumerate(goals) if i not in hard], [
+        g for i, g in enumerate(goals) if i in hard
+    ]
 
 
 def _linear(spec: ProblemSpec, figure):
@@ -87,7 +90,10 @@ def _linear(spec: ProblemSpec, figure):
     gs = spec.goal_set
     rows = [dict(r) for r in gs.linear]
     for group in gs.equal:
-        rows += [{"coeffs": {a: 1.0, b: -1.0}, "eq": 0.0, "name": f"{a} = {b}"} for a, b in itertools.pairwise(group)]
+        rows += [
+            {"coeffs": {a: 1.0, b: -1.0}, "eq": 0.0, "name": f"{a} = {b}"}
+            for a, b in itertools.pairwise(group)
+        ]
     return LinearConstraints.from_rows(figure, rows) if rows else None
 
 
@@ -99,8 +105,14 @@ def build(spec: ProblemSpec) -> BuiltProblem:
     figure = load_figure(spec.figure.source, **spec.figure.params)
     soft, hard = target_goals(spec, figure, 0)
     t0 = time.perf_counter()
-    problem = build_problem(figure, soft, constraints=hard, linear=_linear(spec, figure),
-                            tolerances=spec.tolerances or None, hard_tolerance=spec.goal_set.hard_tolerance)
+    problem = build_problem(
+        figure,
+        soft,
+        constraints=hard,
+        linear=_linear(spec, figure),
+        tolerances=spec.tolerances or None,
+        hard_tolerance=spec.goal_set.hard_tolerance,
+    )
     return BuiltProblem(figure, problem, time.perf_counter() - t0)
 
 
@@ -125,9 +137,16 @@ def base_row(case: Case, worker: str) -> dict:
     return empty_row(keys) | {"worker": worker}
 
 
-def failed_row(case: Case, worker: str, status: str, message: str, solve_time: float = math.nan) -> dict:
+def failed_row(
+    case: Case, worker: str, status: str, message: str, solve_time: float = math.nan
+) -> dict:
     """The row of a case that produced no result (error, timeout, crashed worker)."""
-    return base_row(case, worker) | {"status": status, "raw_status": status, "message": message, "solve_time": solve_time}
+    return base_row(case, worker) | {
+        "status": status,
+        "raw_status": status,
+        "message": message,
+        "solve_time": solve_time,
+    }
 
 
 def start_q(case: Case, figure) -> np.ndarray:
@@ -140,7 +159,9 @@ def start_q(case: Case, figure) -> np.ndarray:
     return np.asarray(s.q[case.problem.figure.label], dtype=float)
 
 
-def run_case(case: Case, worker: str = "serial", on_start: Callable[[], None] | None = None) -> Outcome:
+def run_case(
+    case: Case, worker: str = "serial", on_start: Callable[[], None] | None = None
+) -> Outcome:
     """Solve ``case`` and return its rows; ``on_start()`` is called once the problem is built."""
     from nlpik.solvers import solve
 
@@ -153,7 +174,11 @@ def run_case(case: Case, worker: str = "serial", on_start: Callable[[], None] | 
         p = built.targets[case.target]
         q0 = start_q(case, built.figure)
     except Exception as exc:  # noqa: BLE001
-        return Outcome(failed_row(case, worker, "error", f"cannot set up the problem: {type(exc).__name__}: {exc}"))
+        return Outcome(
+            failed_row(
+                case, worker, "error", f"cannot set up the problem: {type(exc).__name__}: {exc}"
+            )
+        )
     if on_start is not None:
         on_start()
     try:
@@ -163,19 +188,29 @@ def run_case(case: Case, worker: str = "serial", on_start: Callable[[], None] | 
         return Outcome(failed_row(case, worker, "error", msg, time.perf_counter() - t_case))
     row = base_row(case, worker)
     q = np.asarray(res.q, dtype=float)
-    row.update({
-        "status": res.status.value, "success": bool(res.success), "raw_status": str(res.raw_status),
-        "message": str(res.message or ""), "iterations": int(res.iterations), "n_f": int(res.n_f),
-        "n_grad": int(res.n_grad), "setup_time": float(res.setup_time), "solve_time": float(res.solve_time),
-        "build_time": 0.0 if built.build_reported else float(built.build_time),
-        "eval_time": float(res.eval_time),
-        "eval_stats": json.dumps(res.eval_stats, sort_keys=True),
-        "objective": float(res.objective),
-        **{m.column: res.max_error(m.name) for m in GOAL_MEASURES},
-        **{v.column: float(res.violations.get(v.name, math.nan)) for v in VIOLATIONS},
-        "joint_jump": float(np.max(np.abs(q - q0))) if q.size and np.all(np.isfinite(q)) else math.nan,
-        "q": [float(x) for x in q],
-    })
+    row.update(
+        {
+            "status": res.status.value,
+            "success": bool(res.success),
+            "raw_status": str(res.raw_status),
+            "message": str(res.message or ""),
+            "iterations": int(res.iterations),
+            "n_f": int(res.n_f),
+            "n_grad": int(res.n_grad),
+            "setup_time": float(res.setup_time),
+            "solve_time": float(res.solve_time),
+            "build_time": 0.0 if built.build_reported else float(built.build_time),
+            "eval_time": float(res.eval_time),
+            "eval_stats": json.dumps(res.eval_stats, sort_keys=True),
+            "objective": float(res.objective),
+            **{m.column: res.max_error(m.name) for m in GOAL_MEASURES},
+            **{v.column: float(res.violations.get(v.name, math.nan)) for v in VIOLATIONS},
+            "joint_jump": float(np.max(np.abs(q - q0)))
+            if q.size and np.all(np.isfinite(q))
+            else math.nan,
+            "q": [float(x) for x in q],
+        }
+    )
     built.build_reported = True
     return Outcome(row, history_rows(case, res.history))
 
@@ -187,10 +222,17 @@ def history_rows(case: Case, history) -> list[dict]:
         return []
     keys = {k: v for k, v in case.keys().items() if k in HISTORY_KEYS}
     nan = np.full(n, math.nan)
-    cols = {m.column: np.asarray(history.errors.get(m.name, nan), dtype=float) for m in GOAL_MEASURES}
+    cols = {
+        m.column: np.asarray(history.errors.get(m.name, nan), dtype=float) for m in GOAL_MEASURES
+    }
     return [
-        {**keys, "iteration": int(history.iteration[i]), "elapsed": float(history.elapsed[i]),
-         "objective": float(history.objective[i]), "violation": float(history.violation[i]),
-         **{k: float(v[i]) for k, v in cols.items()}}
+        {
+            **keys,
+            "iteration": int(history.iteration[i]),
+            "elapsed": float(history.elapsed[i]),
+            "objective": float(history.objective[i]),
+            "violation": float(history.violation[i]),
+            **{k: float(v[i]) for k, v in cols.items()},
+        }
         for i in range(n)
     ]

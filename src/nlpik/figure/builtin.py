@@ -34,10 +34,22 @@ def chain(n: int = 7, length: float = 1.0, limit: float = 2.6, axes: str = "zy")
     parent = None
     for i in range(n):
         name = f"j{i}"
-        joints.append(revolute(name, parent, axes[i % len(axes)], xyz=(0.0 if i == 0 else step, 0, 0),
-                               lower=-limit, upper=limit))
+        joints.append(
+            revolute(
+                name,
+                parent,
+                axes[i % len(axes)],
+                xyz=(0.0 if i == 0 else step, 0, 0),
+                lower=-limit,
+                upper=limit,
+            )
+        )
         parent = name
-    sites = [Site("base", None), Site("mid", f"j{n // 2}", (step, 0, 0)), Site("tip", parent, (step, 0, 0))]
+    sites = [
+        Site("base", None),
+        Site("mid", f"j{n // 2}", (step, 0, 0)),
+        Site("tip", parent, (step, 0, 0)),
+    ]
     return Figure(f"chain-{n}", tuple(joints), tuple(sites), meta={"builtin": "chain", "n": n})
 
 
@@ -52,16 +64,48 @@ def _side(s: float, side: str, hands: bool) -> tuple[list[Joint], list[Site]]:
     # Arm: clavicle (2), shoulder ball (3), elbow (1), forearm twist (1), wrist (2).
     # About +x a positive angle swings a hanging left limb outward (abduction); mirrored on the right.
     cz, cx = _mirror(_d(-15), _d(15), s), _mirror(_d(-10), _d(30), s)
-    J.append(revolute(f"{side}_clavicle", "upper_thoracic", "zx", xyz=(0, s * 0.03, 0.20),
-                      lower=(cz[0], cx[0]), upper=(cz[1], cx[1])))
+    J.append(
+        revolute(
+            f"{side}_clavicle",
+            "upper_thoracic",
+            "zx",
+            xyz=(0, s * 0.03, 0.20),
+            lower=(cz[0], cx[0]),
+            upper=(cz[1], cx[1]),
+        )
+    )
     ax, az = _mirror(_d(-30), _d(180), s), _mirror(_d(-90), _d(90), s)
-    J.append(revolute(f"{side}_shoulder", f"{side}_clavicle", "yxz", xyz=(0, s * 0.17, 0.0),
-                      lower=(_d(-180), ax[0], az[0]), upper=(_d(60), ax[1], az[1])))
-    J.append(revolute(f"{side}_elbow", f"{side}_shoulder", "y", xyz=(0, 0, -0.30), lower=_d(-150), upper=0.0))
-    J.append(revolute(f"{side}_forearm", f"{side}_elbow", "z", xyz=(0, 0, -0.12), lower=_d(-90), upper=_d(90)))
+    J.append(
+        revolute(
+            f"{side}_shoulder",
+            f"{side}_clavicle",
+            "yxz",
+            xyz=(0, s * 0.17, 0.0),
+            lower=(_d(-180), ax[0], az[0]),
+            upper=(_d(60), ax[1], az[1]),
+        )
+    )
+    J.append(
+        revolute(
+            f"{side}_elbow", f"{side}_shoulder", "y", xyz=(0, 0, -0.30), lower=_d(-150), upper=0.0
+        )
+    )
+    J.append(
+        revolute(
+            f"{side}_forearm", f"{side}_elbow", "z", xyz=(0, 0, -0.12), lower=_d(-90), upper=_d(90)
+        )
+    )
     wx = _mirror(_d(-30), _d(30), s)
-    J.append(revolute(f"{side}_wrist", f"{side}_forearm", "yx", xyz=(0, 0, -0.13),
-                      lower=(_d(-80), wx[0]), upper=(_d(70), wx[1])))
+    J.append(
+        revolute(
+            f"{side}_wrist",
+            f"{side}_forearm",
+            "yx",
+            xyz=(0, 0, -0.13),
+            lower=(_d(-80), wx[0]),
+            upper=(_d(70), wx[1]),
+        )
+    )
     S.append(Site(f"{side}_hand", f"{side}_wrist", (0, 0, -0.08)))
     if hands:
         J2, S2 = _hand(s, side)
@@ -69,20 +113,46 @@ def _side(s: float, side: str, hands: bool) -> tuple[list[Joint], list[Site]]:
         S += S2
     # Leg: hip ball (3), knee (1), ankle (2), toe (1).
     hx, hz = _mirror(_d(-20), _d(45), s), _mirror(_d(-45), _d(45), s)
-    J.append(revolute(f"{side}_hip", "pelvis_link", "yxz", xyz=(0, s * 0.09, -0.08),
-                      lower=(_d(-120), hx[0], hz[0]), upper=(_d(30), hx[1], hz[1])))
-    J.append(revolute(f"{side}_knee", f"{side}_hip", "y", xyz=(0, 0, -0.43), lower=0.0, upper=_d(150)))
+    J.append(
+        revolute(
+            f"{side}_hip",
+            "pelvis_link",
+            "yxz",
+            xyz=(0, s * 0.09, -0.08),
+            lower=(_d(-120), hx[0], hz[0]),
+            upper=(_d(30), hx[1], hz[1]),
+        )
+    )
+    J.append(
+        revolute(f"{side}_knee", f"{side}_hip", "y", xyz=(0, 0, -0.43), lower=0.0, upper=_d(150))
+    )
     ax2 = _mirror(_d(-20), _d(20), s)
-    J.append(revolute(f"{side}_ankle", f"{side}_knee", "yx", xyz=(0, 0, -0.42),
-                      lower=(_d(-45), ax2[0]), upper=(_d(30), ax2[1])))
-    J.append(revolute(f"{side}_toe", f"{side}_ankle", "y", xyz=(0.14, 0, -0.07), lower=_d(-40), upper=_d(70)))
+    J.append(
+        revolute(
+            f"{side}_ankle",
+            f"{side}_knee",
+            "yx",
+            xyz=(0, 0, -0.42),
+            lower=(_d(-45), ax2[0]),
+            upper=(_d(30), ax2[1]),
+        )
+    )
+    J.append(
+        revolute(
+            f"{side}_toe", f"{side}_ankle", "y", xyz=(0.14, 0, -0.07), lower=_d(-40), upper=_d(70)
+        )
+    )
     S.append(Site(f"{side}_foot", f"{side}_ankle", (0.05, 0, -0.07)))
     S.append(Site(f"{side}_toe_tip", f"{side}_toe", (0.05, 0, 0)))
     return J, S
 
 
-_FINGERS = (("index", 0.025, 0.045, 0.025, 0.02), ("middle", 0.008, 0.05, 0.03, 0.02),
-            ("ring", -0.008, 0.045, 0.028, 0.02), ("pinky", -0.024, 0.035, 0.02, 0.018))
+_FINGERS = (
+    ("index", 0.025, 0.045, 0.025, 0.02),
+    ("middle", 0.008, 0.05, 0.03, 0.02),
+    ("ring", -0.008, 0.045, 0.028, 0.02),
+    ("pinky", -0.024, 0.035, 0.02, 0.018),
+)
 
 
 def _hand(s: float, side: str) -> tuple[list[Joint], list[Site]]:
@@ -90,17 +160,55 @@ def _hand(s: float, side: str) -> tuple[list[Joint], list[Site]]:
     J, S = [], []
     w = f"{side}_wrist"
     tx = _mirror(_d(-20), _d(50), s)
-    J.append(revolute(f"{side}_thumb_cmc", w, "xy", xyz=(0.02, s * 0.02, -0.03),
-                      lower=(tx[0], _d(-40)), upper=(tx[1], _d(20))))
-    J.append(revolute(f"{side}_thumb_mcp", f"{side}_thumb_cmc", "y", xyz=(0.0, 0, -0.04), lower=_d(-60), upper=_d(10)))
-    J.append(revolute(f"{side}_thumb_ip", f"{side}_thumb_mcp", "y", xyz=(0, 0, -0.03), lower=_d(-80), upper=_d(10)))
+    J.append(
+        revolute(
+            f"{side}_thumb_cmc",
+            w,
+            "xy",
+            xyz=(0.02, s * 0.02, -0.03),
+            lower=(tx[0], _d(-40)),
+            upper=(tx[1], _d(20)),
+        )
+    )
+    J.append(
+        revolute(
+            f"{side}_thumb_mcp",
+            f"{side}_thumb_cmc",
+            "y",
+            xyz=(0.0, 0, -0.04),
+            lower=_d(-60),
+            upper=_d(10),
+        )
+    )
+    J.append(
+        revolute(
+            f"{side}_thumb_ip",
+            f"{side}_thumb_mcp",
+            "y",
+            xyz=(0, 0, -0.03),
+            lower=_d(-80),
+            upper=_d(10),
+        )
+    )
     S.append(Site(f"{side}_thumb_tip", f"{side}_thumb_ip", (0, 0, -0.025)))
     for finger, dy, l1, l2, l3 in _FINGERS:
         base = f"{side}_{finger}"
-        J.append(revolute(f"{base}_mcp", w, "yx", xyz=(0, s * dy, -0.09),
-                          lower=(_d(-90), _d(-15)), upper=(_d(20), _d(15))))
-        J.append(revolute(f"{base}_pip", f"{base}_mcp", "y", xyz=(0, 0, -l1), lower=_d(-110), upper=0.0))
-        J.append(revolute(f"{base}_dip", f"{base}_pip", "y", xyz=(0, 0, -l2), lower=_d(-80), upper=0.0))
+        J.append(
+            revolute(
+                f"{base}_mcp",
+                w,
+                "yx",
+                xyz=(0, s * dy, -0.09),
+                lower=(_d(-90), _d(-15)),
+                upper=(_d(20), _d(15)),
+            )
+        )
+        J.append(
+            revolute(f"{base}_pip", f"{base}_mcp", "y", xyz=(0, 0, -l1), lower=_d(-110), upper=0.0)
+        )
+        J.append(
+            revolute(f"{base}_dip", f"{base}_pip", "y", xyz=(0, 0, -l2), lower=_d(-80), upper=0.0)
+        )
         S.append(Site(f"{base}_tip", f"{base}_dip", (0, 0, -l3)))
     return J, S
 
@@ -128,19 +236,52 @@ def humanoid(hands: bool = False, root: str = "fixed", floating_base: bool = Fal
         J.append(fixed("pelvis_link", "root_rot"))
     else:
         J.append(fixed("pelvis_link", None, xyz=(0, 0, 1.0)))
-    spine = [("lower_lumbar", 0.05), ("upper_lumbar", 0.10), ("lower_thoracic", 0.10), ("upper_thoracic", 0.10)]
+    spine = [
+        ("lower_lumbar", 0.05),
+        ("upper_lumbar", 0.10),
+        ("lower_thoracic", 0.10),
+        ("upper_thoracic", 0.10),
+    ]
     parent = "pelvis_link"
     for name, dz in spine:
         # flexion (y), lateral bend (x), axial twist (z); a few degrees per group, as in Jack.
-        J.append(revolute(name, parent, "yxz", xyz=(0, 0, dz),
-                          lower=(_d(-15), _d(-10), _d(-12)), upper=(_d(25), _d(10), _d(12))))
+        J.append(
+            revolute(
+                name,
+                parent,
+                "yxz",
+                xyz=(0, 0, dz),
+                lower=(_d(-15), _d(-10), _d(-12)),
+                upper=(_d(25), _d(10), _d(12)),
+            )
+        )
         parent = name
-    J.append(revolute("neck", "upper_thoracic", "yxz", xyz=(0, 0, 0.24),
-                      lower=(_d(-40), _d(-35), _d(-60)), upper=(_d(45), _d(35), _d(60))))
-    J.append(revolute("head", "neck", "yxz", xyz=(0, 0, 0.10),
-                      lower=(_d(-25), _d(-15), _d(-20)), upper=(_d(25), _d(15), _d(20))))
-    S = [Site("pelvis", "pelvis_link"), Site("chest", "upper_thoracic", (0.08, 0, 0.12)),
-         Site("head_top", "head", (0, 0, 0.20)), Site("eyes", "head", (0.09, 0, 0.10))]
+    J.append(
+        revolute(
+            "neck",
+            "upper_thoracic",
+            "yxz",
+            xyz=(0, 0, 0.24),
+            lower=(_d(-40), _d(-35), _d(-60)),
+            upper=(_d(45), _d(35), _d(60)),
+        )
+    )
+    J.append(
+        revolute(
+            "head",
+            "neck",
+            "yxz",
+            xyz=(0, 0, 0.10),
+            lower=(_d(-25), _d(-15), _d(-20)),
+            upper=(_d(25), _d(15), _d(20)),
+        )
+    )
+    S = [
+        Site("pelvis", "pelvis_link"),
+        Site("chest", "upper_thoracic", (0.08, 0, 0.12)),
+        Site("head_top", "head", (0, 0, 0.20)),
+        Site("eyes", "head", (0.09, 0, 0.10)),
+    ]
     for sign, side in ((1.0, "left"), (-1.0, "right")):
         j, s = _side(sign, side, hands)
         J += j
@@ -169,13 +310,27 @@ def octopus(arms: int = 8, links: int = 12, arm_length: float = 0.9) -> Figure:
         for k in range(links):
             name = f"arm{a}_{k}"
             xyz = (0.15 * math.cos(ang), 0.15 * math.sin(ang), 0.0) if k == 0 else (step, 0, 0)
-            J.append(revolute(name, parent, "zy"[k % 2], xyz=xyz, quat=yaw if k == 0 else (1, 0, 0, 0),
-                              lower=_d(-60), upper=_d(60)))
+            J.append(
+                revolute(
+                    name,
+                    parent,
+                    "zy"[k % 2],
+                    xyz=xyz,
+                    quat=yaw if k == 0 else (1, 0, 0, 0),
+                    lower=_d(-60),
+                    upper=_d(60),
+                )
+            )
             parent = name
             if k == links // 2:
                 S.append(Site(f"arm{a}_mid", name, (step, 0, 0)))
         S.append(Site(f"arm{a}_tip", parent, (step, 0, 0)))
-    return Figure(f"octopus-{arms}x{links}", tuple(J), tuple(S), meta={"builtin": "octopus", "arms": arms, "links": links})
+    return Figure(
+        f"octopus-{arms}x{links}",
+        tuple(J),
+        tuple(S),
+        meta={"builtin": "octopus", "arms": arms, "links": links},
+    )
 
 
 def panda() -> Figure:

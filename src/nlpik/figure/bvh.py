@@ -36,7 +36,14 @@ from nlpik.figure.figure import Figure
 from nlpik.figure.joint import Joint, Site
 
 _AXIS = {"x": (1.0, 0.0, 0.0), "y": (0.0, 1.0, 0.0), "z": (0.0, 0.0, 1.0)}
-BVH_CHANNELS: tuple[str, ...] = ("Xposition", "Yposition", "Zposition", "Xrotation", "Yrotation", "Zrotation")
+BVH_CHANNELS: tuple[str, ...] = (
+    "Xposition",
+    "Yposition",
+    "Zposition",
+    "Xrotation",
+    "Yrotation",
+    "Zrotation",
+)
 _CHANNEL_BY_LOWER = {c.lower(): c for c in BVH_CHANNELS}
 _KEYWORDS = {"JOINT", "End", "}", "{", "OFFSET", "CHANNELS", "ROOT", "MOTION"}
 
@@ -167,7 +174,10 @@ class _HierarchyParser:
         tok = self.peek()
         if tok is None:
             end = self.last_line if self.motion_line is None else self.motion_line + 1
-            raise self.fail(end, f"unexpected end of the HIERARCHY inside {inside} (truncated file or missing '}}')")
+            raise self.fail(
+                end,
+                f"unexpected end of the HIERARCHY inside {inside} (truncated file or missing '}}')",
+            )
         self.pos += 1
         return tok
 
@@ -196,11 +206,17 @@ class _HierarchyParser:
             self.node(None)
         if not self.nodes:
             line = tok[1] if tok else (self.motion_line or 0) + 1
-            raise self.fail(line, f"expected ROOT after HIERARCHY; got {tok[0] if tok else 'MOTION'!r}")
+            raise self.fail(
+                line, f"expected ROOT after HIERARCHY; got {tok[0] if tok else 'MOTION'!r}"
+            )
         if tok is not None:
-            raise self.fail(tok[1], f"unexpected {tok[0]!r} after the ROOT block; expected ROOT or MOTION")
+            raise self.fail(
+                tok[1], f"unexpected {tok[0]!r} after the ROOT block; expected ROOT or MOTION"
+            )
         if self.motion_line is None:
-            raise self.fail(self.last_line, "the file ends after the HIERARCHY; expected a MOTION section")
+            raise self.fail(
+                self.last_line, "the file ends after the HIERARCHY; expected a MOTION section"
+            )
         return self.nodes, self.motion_line
 
     def node(self, parent: _Node | None) -> None:
@@ -213,7 +229,10 @@ class _HierarchyParser:
         name = " ".join(words)
         if any(n.name == name for n in self.nodes):
             first = next(n.line for n in self.nodes if n.name == name)
-            raise self.fail(line, f"joint name {name!r} is used twice (first at line {first}); names must be unique")
+            raise self.fail(
+                line,
+                f"joint name {name!r} is used twice (first at line {first}); names must be unique",
+            )
         inside = f"{keyword} {name!r} (line {line})"
         node = _Node(name, line, parent)
         self.nodes.append(node)
@@ -234,7 +253,9 @@ class _HierarchyParser:
             elif tok == "CHANNELS":
                 raise self.fail(tline, f"CHANNELS must come right after OFFSET in {inside}")
             else:
-                raise self.fail(tline, f"unexpected {tok!r} in {inside}; expected JOINT, End Site or '}}'")
+                raise self.fail(
+                    tline, f"unexpected {tok!r} in {inside}; expected JOINT, End Site or '}}'"
+                )
 
     def channels(self, inside: str) -> tuple[str, ...]:
         _, line = self.take(inside)
@@ -242,17 +263,27 @@ class _HierarchyParser:
         try:
             n = int(tok)
         except ValueError:
-            raise self.fail(tline, f"CHANNELS count {tok!r} in {inside} is not an integer") from None
+            raise self.fail(
+                tline, f"CHANNELS count {tok!r} in {inside} is not an integer"
+            ) from None
         if not 0 <= n <= 6:
-            raise self.fail(tline, f"CHANNELS count {n} in {inside}; a BVH joint has 0 to 6 channels")
+            raise self.fail(
+                tline, f"CHANNELS count {n} in {inside}; a BVH joint has 0 to 6 channels"
+            )
         out = []
         for k in range(n):
             tok, tline = self.take(inside)
             if tok in _KEYWORDS:
-                raise self.fail(line, f"CHANNELS {n} in {inside} lists only {k} channel name(s); "
-                                      f"then comes {tok!r} (line {tline})")
+                raise self.fail(
+                    line,
+                    f"CHANNELS {n} in {inside} lists only {k} channel name(s); "
+                    f"then comes {tok!r} (line {tline})",
+                )
             if tok.lower() not in _CHANNEL_BY_LOWER:
-                raise self.fail(tline, f"unknown channel {tok!r} in {inside}; valid channels: {', '.join(BVH_CHANNELS)}")
+                raise self.fail(
+                    tline,
+                    f"unknown channel {tok!r} in {inside}; valid channels: {', '.join(BVH_CHANNELS)}",
+                )
             out.append(_CHANNEL_BY_LOWER[tok.lower()])
         return tuple(out)
 
@@ -266,7 +297,9 @@ class _HierarchyParser:
         node.ends = (node.ends or []) + [offset]
 
 
-def _build_figure(where: str, nodes: list[_Node], scale: float) -> tuple[Figure, tuple[BvhChannel, ...]]:
+def _build_figure(
+    where: str, nodes: list[_Node], scale: float
+) -> tuple[Figure, tuple[BvhChannel, ...]]:
     joints: list[Joint] = []
     sites: list[Site] = []
     carried: list[tuple[_Node, str, str, str]] = []  # node, nlpik joint, channel, kind
@@ -281,7 +314,8 @@ def _build_figure(where: str, nodes: list[_Node], scale: float) -> tuple[Figure,
             raise FileFormatError(
                 f"{where}: line {node.line}: the name {name!r} that nlpik makes for {node.name!r} is already "
                 f"taken (line {clash}); nlpik adds joints '<name>_position' and sites '<name>_site', "
-                "'<name>_end' to the BVH joint names, so rename one of them")
+                "'<name>_end' to the BVH joint names, so rename one of them"
+            )
         made[name] = node.line
         return name
 
@@ -307,15 +341,22 @@ def _build_figure(where: str, nodes: list[_Node], scale: float) -> tuple[Figure,
                 jname = f"{node.name}_{kind}" + ("" if used[kind] == 1 else str(used[kind]))
             jtype = "prismatic" if kind == "position" else "revolute"
             axes = tuple(_AXIS[c[0].lower()] for c in chans)
-            joints.append(Joint(claim(jname, node), parent, jtype, axes, xyz if r == 0 else (0.0, 0.0, 0.0)))
+            joints.append(
+                Joint(claim(jname, node), parent, jtype, axes, xyz if r == 0 else (0.0, 0.0, 0.0))
+            )
             carried += [(node, jname, c, kind) for c in chans]
             parent = jname
         last_joint[node.name] = parent if runs else node.name
         sites.append(Site(claim(f"{node.name}_site", node), last_joint[node.name]))
         for e, offset in enumerate(node.ends or []):
             suffix = "_end" if e == 0 else f"_end{e + 1}"
-            sites.append(Site(claim(node.name + suffix, node), last_joint[node.name],
-                              tuple(scale * v for v in offset)))
+            sites.append(
+                Site(
+                    claim(node.name + suffix, node),
+                    last_joint[node.name],
+                    tuple(scale * v for v in offset),
+                )
+            )
     meta = {"source": where, "format": "bvh", "scale": scale}
     name = Path(where).stem
     try:
@@ -327,12 +368,20 @@ def _build_figure(where: str, nodes: list[_Node], scale: float) -> tuple[Figure,
     for column, (node, jname, ch, kind) in enumerate(carried):
         k = count.get(jname, 0)
         count[jname] = k + 1
-        channels.append(BvhChannel(node.name, jname, ch, kind, column, figure.dof_slice(jname).start + k))
+        channels.append(
+            BvhChannel(node.name, jname, ch, kind, column, figure.dof_slice(jname).start + k)
+        )
     return figure, tuple(channels)
 
 
-def _read_motion(where: str, lines: list[str], motion: int, channels: tuple[BvhChannel, ...],
-                 dof: int, scale: float) -> tuple[np.ndarray, float]:
+def _read_motion(
+    where: str,
+    lines: list[str],
+    motion: int,
+    channels: tuple[BvhChannel, ...],
+    dof: int,
+    scale: float,
+) -> tuple[np.ndarray, float]:
     """Frames from the lines after MOTION (0-based index ``motion``)."""
 
     def fail(line: int, what: str) -> FileFormatError:
@@ -344,10 +393,14 @@ def _read_motion(where: str, lines: list[str], motion: int, channels: tuple[BvhC
         while i < len(lines) and not lines[i].strip():
             i += 1
         if i >= len(lines):
-            raise fail(len(lines), f"the file ends before '{key}:' in the MOTION section (truncated file)")
+            raise fail(
+                len(lines), f"the file ends before '{key}:' in the MOTION section (truncated file)"
+            )
         label, sep, value = lines[i].partition(":")
         if not sep or " ".join(label.split()) != key:
-            raise fail(i + 1, f"expected '{key}: <value>' in the MOTION section; got {lines[i].strip()!r}")
+            raise fail(
+                i + 1, f"expected '{key}: <value>' in the MOTION section; got {lines[i].strip()!r}"
+            )
         header[key] = (value.strip(), i + 1)
         i += 1
     (n_text, n_line), (t_text, t_line) = header["Frames"], header["Frame Time"]
@@ -374,7 +427,9 @@ def _read_motion(where: str, lines: list[str], motion: int, channels: tuple[BvhC
         if k == n:
             raise fail(j + 1, f"more frame lines than 'Frames: {n}' (line {n_line}) declares")
         if len(words) != width:
-            raise fail(j + 1, f"frame {k + 1} has {len(words)} values; the HIERARCHY has {width} channels")
+            raise fail(
+                j + 1, f"frame {k + 1} has {len(words)} values; the HIERARCHY has {width} channels"
+            )
         try:
             raw[k] = np.array(words, dtype=float)
         except ValueError:
@@ -384,8 +439,11 @@ def _read_motion(where: str, lines: list[str], motion: int, channels: tuple[BvhC
             raise fail(j + 1, f"non-finite value in frame {k + 1}")
         k += 1
     if k < n and width > 0:
-        raise fail(len(lines), f"the file has {k} frame lines but 'Frames: {n}' (line {n_line}) "
-                               "declares more (truncated file?)")
+        raise fail(
+            len(lines),
+            f"the file has {k} frame lines but 'Frames: {n}' (line {n_line}) "
+            "declares more (truncated file?)",
+        )
     frames = np.zeros((n, dof))
     for ch in channels:
         factor = np.pi / 180.0 if ch.kind == "rotation" else scale

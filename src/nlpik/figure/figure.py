@@ -45,9 +45,11 @@ class Figure:
             seen: set[str] = set()
             for item in items:
                 if item.name in seen:
-                    raise FigureError(f"figure {self.name!r}: duplicate {kind} name {item.name!r}; "
-                                      f"{kind} names must be unique (a joint and a site may "
-                                      "share one)")
+                    raise FigureError(
+                        f"figure {self.name!r}: duplicate {kind} name {item.name!r}; "
+                        f"{kind} names must be unique (a joint and a site may "
+                        "share one)"
+                    )
                 seen.add(item.name)
         names = {j.name for j in joints}
         for j in joints:
@@ -171,16 +173,20 @@ class Figure:
         try:
             return self.joints[self.joint_index[name]]
         except KeyError:
-            raise FigureError(f"figure {self.name!r} has no joint {name!r}{did_you_mean(name, self.joint_index)}; "
-                              f"valid joints: {closest(name, self.joint_index)}") from None
+            raise FigureError(
+                f"figure {self.name!r} has no joint {name!r}{did_you_mean(name, self.joint_index)}; "
+                f"valid joints: {closest(name, self.joint_index)}"
+            ) from None
 
     def site(self, name: str) -> Site:
         """The site called ``name``; the error lists the valid names."""
         try:
             return self.sites[self.site_index[name]]
         except KeyError:
-            raise FigureError(f"figure {self.name!r} has no site {name!r}{did_you_mean(name, self.site_index)}; "
-                              f"valid sites: {closest(name, self.site_index)}") from None
+            raise FigureError(
+                f"figure {self.name!r} has no site {name!r}{did_you_mean(name, self.site_index)}; "
+                f"valid sites: {closest(name, self.site_index)}"
+            ) from None
 
     @cached_property
     def children(self) -> dict[str | None, tuple[str, ...]]:
@@ -232,13 +238,21 @@ class Figure:
         """``q`` as a float vector of length :attr:`dof`, or a clear error."""
         a = np.asarray(q, dtype=float)
         if a.shape[-1:] != (self.dof,):
-            raise FigureError(f"{what} must have {self.dof} entries for figure {self.name!r}; got shape {a.shape}")
+            raise FigureError(
+                f"{what} must have {self.dof} entries for figure {self.name!r}; got shape {a.shape}"
+            )
         if not np.all(np.isfinite(a)):
-            raise FigureError(f"{what} has non-finite entries at {np.flatnonzero(~np.isfinite(a)).tolist()[:10]}")
+            raise FigureError(
+                f"{what} has non-finite entries at {np.flatnonzero(~np.isfinite(a)).tolist()[:10]}"
+            )
         return a
 
-    def random_q(self, rng: np.random.Generator | int | None = None, n: int | None = None,
-                 unbounded_range: float = np.pi) -> np.ndarray:
+    def random_q(
+        self,
+        rng: np.random.Generator | int | None = None,
+        n: int | None = None,
+        unbounded_range: float = np.pi,
+    ) -> np.ndarray:
         """Uniform random joint vector(s) within the limits; unlimited axes use ±``unbounded_range``."""
         rng = np.random.default_rng(rng)
         lo = np.where(np.isfinite(self.lower), self.lower, -unbounded_range)
@@ -269,8 +283,10 @@ def _topological(figure: str, joints: tuple[Joint, ...]) -> tuple[Joint, ...]:
         node: str | None = start.name
         while node is not None and state.get(node) != 2:
             if state.get(node) == 1:
-                cycle = " -> ".join(stack[stack.index(node):] + [node])
-                raise FigureError(f"figure {figure!r}: joints form a cycle: {cycle}; a figure must be a tree")
+                cycle = " -> ".join(stack[stack.index(node) :] + [node])
+                raise FigureError(
+                    f"figure {figure!r}: joints form a cycle: {cycle}; a figure must be a tree"
+                )
             state[node] = 1
             stack.append(node)
             node = by_name[node].parent

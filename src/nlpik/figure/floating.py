@@ -25,8 +25,9 @@ def floating_joint_names(name: str = "root") -> tuple[str, str]:
     return f"{name}_xyz", f"{name}_rot"
 
 
-def with_floating_base(figure: Figure, name: str = "root", translation_limit: float = math.inf,
-                       xyz=(0.0, 0.0, 0.0)) -> Figure:
+def with_floating_base(
+    figure: Figure, name: str = "root", translation_limit: float = math.inf, xyz=(0.0, 0.0, 0.0)
+) -> Figure:
     """``figure`` on a free root: 3 translations [m] along the world axes and a ball joint.
 
     Args:
@@ -42,18 +43,23 @@ def with_floating_base(figure: Figure, name: str = "root", translation_limit: fl
     if figure.meta.get("floating_base"):
         raise FigureError(f"figure {figure.name!r} already has a floating base")
     if not translation_limit > 0:
-        raise FigureError(f"floating base: translation_limit must be > 0 [m]; "
-                          f"got {translation_limit!r}")
+        raise FigureError(
+            f"floating base: translation_limit must be > 0 [m]; got {translation_limit!r}"
+        )
     t_name, r_name = floating_joint_names(name)
     for new in (t_name, r_name):
         if new in figure.joint_index:
-            raise FigureError(f"figure {figure.name!r} already has a joint {new!r}; give the "
-                              "floating base another name (with_floating_base(..., name=...))")
-    base = [prismatic(t_name, None, "xyz", xyz=xyz, lower=-translation_limit,
-                      upper=translation_limit), ball(r_name, t_name)]
-    joints: list[Joint] = [dataclasses.replace(j, parent=r_name) if j.parent is None else j
-                           for j in figure.joints]
-    sites = [dataclasses.replace(s, parent=r_name) if s.parent is None else s
-             for s in figure.sites]
+            raise FigureError(
+                f"figure {figure.name!r} already has a joint {new!r}; give the "
+                "floating base another name (with_floating_base(..., name=...))"
+            )
+    base = [
+        prismatic(t_name, None, "xyz", xyz=xyz, lower=-translation_limit, upper=translation_limit),
+        ball(r_name, t_name),
+    ]
+    joints: list[Joint] = [
+        dataclasses.replace(j, parent=r_name) if j.parent is None else j for j in figure.joints
+    ]
+    sites = [dataclasses.replace(s, parent=r_name) if s.parent is None else s for s in figure.sites]
     meta = {**figure.meta, "floating_base": True}
     return Figure(f"{figure.name}-floating", tuple(base + joints), tuple(sites), meta=meta)

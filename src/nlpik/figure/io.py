@@ -22,8 +22,11 @@ def sample_path(name: str) -> Path:
 
 
 #: Keyword options a figure file takes, by format (built-ins take their builder's parameters).
-FILE_OPTIONS: dict[str, tuple[str, ...]] = {".urdf": ("floating_base", "mimic"), ".bvh": (),
-                                            ".toml": ("floating_base", "mimic")}
+FILE_OPTIONS: dict[str, tuple[str, ...]] = {
+    ".urdf": ("floating_base", "mimic"),
+    ".bvh": (),
+    ".toml": ("floating_base", "mimic"),
+}
 
 
 def load_figure(spec: str | Path, **params) -> Figure:
@@ -41,13 +44,19 @@ def load_figure(spec: str | Path, **params) -> Figure:
         valid = FILE_OPTIONS[suffix]
         for key in params:
             if key not in valid:
-                raise FigureError(f"{path}: a {FILE_FORMATS[suffix]} file takes no option {key!r}"
-                                  f"{did_you_mean(key, valid)}; valid: {choices(valid)}"
-                                  + ("; a BVH root carries its own position and rotation channels"
-                                     if suffix == ".bvh" and key == "floating_base" else ""))
+                raise FigureError(
+                    f"{path}: a {FILE_FORMATS[suffix]} file takes no option {key!r}"
+                    f"{did_you_mean(key, valid)}; valid: {choices(valid)}"
+                    + (
+                        "; a BVH root carries its own position and rotation channels"
+                        if suffix == ".bvh" and key == "floating_base"
+                        else ""
+                    )
+                )
             if not isinstance(params[key], bool):
-                raise FigureError(f"{path}: option {key} must be true or false; "
-                                  f"got {params[key]!r}")
+                raise FigureError(
+                    f"{path}: option {key} must be true or false; got {params[key]!r}"
+                )
         if not path.exists():
             raise FileFormatError(f"{path}: no such {FILE_FORMATS[suffix]} file")
         if suffix == ".urdf":
@@ -72,7 +81,9 @@ def load_figure(spec: str | Path, **params) -> Figure:
                 raise FileFormatError(f"{path}: {exc}") from None
         return figure
     if suffix:
-        raise FileFormatError(f"{path}: unknown figure file type {suffix!r}; valid: {', '.join(FILE_FORMATS)}")
+        raise FileFormatError(
+            f"{path}: unknown figure file type {suffix!r}; valid: {', '.join(FILE_FORMATS)}"
+        )
     from nlpik.figure.builtin import builtin_figure
 
     return builtin_figure(str(spec), **params)

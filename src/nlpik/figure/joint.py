@@ -28,8 +28,11 @@ from nlpik.errors import FigureError
 JointType = Literal["revolute", "prismatic", "ball", "fixed"]
 JOINT_TYPES: tuple[str, ...] = ("revolute", "prismatic", "ball", "fixed")
 #: The axes of a ball joint: its rotation vector's components in the joint frame.
-BALL_AXES: tuple[tuple[float, float, float], ...] = ((1.0, 0.0, 0.0), (0.0, 1.0, 0.0),
-                                                    (0.0, 0.0, 1.0))
+BALL_AXES: tuple[tuple[float, float, float], ...] = (
+    (1.0, 0.0, 0.0),
+    (0.0, 1.0, 0.0),
+    (0.0, 0.0, 1.0),
+)
 #: Default per-component limit [rad] of a ball joint's rotation vector.
 BALL_LIMIT = math.pi
 
@@ -61,7 +64,9 @@ def _unit_quat(value, what: str) -> tuple[float, ...]:
     q = np.asarray(_vec(value, 4, what))
     n = np.linalg.norm(q)
     if abs(n - 1.0) <= 4 * np.finfo(float).eps:
-        return tuple(float(x) for x in q)  # already unit: keep the bits, so save/load round-trips exactly
+        return tuple(
+            float(x) for x in q
+        )  # already unit: keep the bits, so save/load round-trips exactly
     if n < 1e-9:
         raise FigureError(f"{what} is a zero quaternion; a rotation needs a non-zero (w, x, y, z)")
     q = q / n
@@ -103,14 +108,19 @@ class Joint:
         if not isinstance(self.name, str) or not self.name:
             raise FigureError(f"a joint name must be a non-empty string; got {self.name!r}")
         if self.type not in JOINT_TYPES:
-            raise FigureError(f"{where}: unknown type {self.type!r}; valid types: {', '.join(JOINT_TYPES)}")
+            raise FigureError(
+                f"{where}: unknown type {self.type!r}; valid types: {', '.join(JOINT_TYPES)}"
+            )
         if self.type == "ball":
             given = np.asarray(self.axes, dtype=float).reshape(-1, 3) if len(self.axes) else None
-            if given is not None and not (np.array_equal(given, [[0.0, 0.0, 1.0]])
-                                          or np.array_equal(given, np.eye(3))):
-                raise FigureError(f"{where}: a ball joint takes no axes (its coordinates are a "
-                                  "rotation vector in the joint frame); orient the joint with "
-                                  "origin_quat instead")
+            if given is not None and not (
+                np.array_equal(given, [[0.0, 0.0, 1.0]]) or np.array_equal(given, np.eye(3))
+            ):
+                raise FigureError(
+                    f"{where}: a ball joint takes no axes (its coordinates are a "
+                    "rotation vector in the joint frame); orient the joint with "
+                    "origin_quat instead"
+                )
             object.__setattr__(self, "axes", BALL_AXES)
             if self.lower is None:
                 object.__setattr__(self, "lower", (-BALL_LIMIT,) * 3)
@@ -122,7 +132,9 @@ class Joint:
             try:
                 axes = np.asarray(self.axes, dtype=float).reshape(-1, 3)
             except (TypeError, ValueError) as exc:
-                raise FigureError(f"{where}: axes must be 3-vectors (k, 3); got {self.axes!r}") from exc
+                raise FigureError(
+                    f"{where}: axes must be 3-vectors (k, 3); got {self.axes!r}"
+                ) from exc
         if self.type != "fixed" and not 1 <= len(axes) <= 3:
             raise FigureError(f"{where}: a {self.type} joint has 1 to 3 axes; got {len(axes)}")
         if not np.all(np.isfinite(axes)):
@@ -130,13 +142,17 @@ class Joint:
         norms = np.linalg.norm(axes, axis=1)
         for i, n in enumerate(norms):
             if n < 1e-9:
-                raise FigureError(f"{where}: axis {i} is zero; give a non-zero direction such as (0, 0, 1)")
+                raise FigureError(
+                    f"{where}: axis {i} is zero; give a non-zero direction such as (0, 0, 1)"
+                )
         unit = np.abs(norms - 1.0) <= 4 * np.finfo(float).eps
         axes = np.where(unit[:, None], axes, axes / norms[:, None]) if len(axes) else axes
         k = len(axes)
         object.__setattr__(self, "axes", tuple(tuple(float(x) for x in a) for a in axes))
         object.__setattr__(self, "origin_xyz", _vec(self.origin_xyz, 3, f"{where}: origin_xyz"))
-        object.__setattr__(self, "origin_quat", _unit_quat(self.origin_quat, f"{where}: origin_quat"))
+        object.__setattr__(
+            self, "origin_quat", _unit_quat(self.origin_quat, f"{where}: origin_quat")
+        )
         lower = (-np.inf,) * k if self.lower is None else self.lower
         upper = (np.inf,) * k if self.upper is None else self.upper
         lower = _per_axis(lower, k, f"{where}: lower")
@@ -145,7 +161,9 @@ class Joint:
             if np.isnan(lo) or np.isnan(hi):
                 raise FigureError(f"{where}: limit {i} is NaN")
             if lo > hi:
-                raise FigureError(f"{where}: lower limit {lo} > upper limit {hi} on axis {i}; need lower <= upper")
+                raise FigureError(
+                    f"{where}: lower limit {lo} > upper limit {hi} on axis {i}; need lower <= upper"
+                )
         if self.rest is None:
             rest = tuple(float(np.clip(0.0, lo, hi)) for lo, hi in zip(lower, upper))
         else:
@@ -157,10 +175,12 @@ class Joint:
             far = [max(abs(lo), abs(hi)) for lo, hi in zip(lower, upper, strict=True)]
             corner = math.hypot(*far)
             if not corner < 2 * math.pi:
-                raise FigureError(f"{where}: a ball joint's limits must keep its rotation "
-                                  "vector inside |v| < 2π, where it is regular; the farthest "
-                                  f"corner of the box has |v| = {corner:.4g} (±π per component, "
-                                  "the default, holds every rotation)")
+                raise FigureError(
+                    f"{where}: a ball joint's limits must keep its rotation "
+                    "vector inside |v| < 2π, where it is regular; the farthest "
+                    f"corner of the box has |v| = {corner:.4g} (±π per component, "
+                    "the default, holds every rotation)"
+                )
         object.__setattr__(self, "lower", lower)
         object.__setattr__(self, "upper", upper)
         object.__setattr__(self, "rest", rest)
@@ -187,21 +207,26 @@ def _mimic(joint: Joint, where: str) -> tuple[str, float, float]:
     """A checked ``(source, multiplier, offset)``."""
     m = joint.mimic
     if not (isinstance(m, (tuple, list)) and len(m) == 3 and isinstance(m[0], str) and m[0]):
-        raise FigureError(f"{where}: mimic must be (source joint name, multiplier, offset); "
-                          f"got {m!r}")
+        raise FigureError(
+            f"{where}: mimic must be (source joint name, multiplier, offset); got {m!r}"
+        )
     if joint.type not in ("revolute", "prismatic") or joint.dof != 1:
-        raise FigureError(f"{where}: only a one-axis revolute or prismatic joint can mimic "
-                          f"another; this is a {joint.dof}-axis {joint.type} joint")
+        raise FigureError(
+            f"{where}: only a one-axis revolute or prismatic joint can mimic "
+            f"another; this is a {joint.dof}-axis {joint.type} joint"
+        )
     if m[0] == joint.name:
         raise FigureError(f"{where}: a joint cannot mimic itself")
     try:
         factor, offset = float(m[1]), float(m[2])
     except (TypeError, ValueError):
-        raise FigureError(f"{where}: mimic multiplier and offset must be numbers; "
-                          f"got {m[1]!r}, {m[2]!r}") from None
+        raise FigureError(
+            f"{where}: mimic multiplier and offset must be numbers; got {m[1]!r}, {m[2]!r}"
+        ) from None
     if not (math.isfinite(factor) and math.isfinite(offset)):
-        raise FigureError(f"{where}: mimic multiplier and offset must be finite; "
-                          f"got {factor}, {offset}")
+        raise FigureError(
+            f"{where}: mimic multiplier and offset must be finite; got {factor}, {offset}"
+        )
     return (m[0], factor, offset)
 
 
@@ -228,20 +253,43 @@ class Site:
         object.__setattr__(self, "quat", _unit_quat(self.quat, f"site {self.name!r}: quat"))
 
 
-def revolute(name: str, parent: str | None, axes="z", xyz=(0, 0, 0), quat=(1, 0, 0, 0),
-             lower=None, upper=None, rest=None) -> Joint:
+def revolute(
+    name: str,
+    parent: str | None,
+    axes="z",
+    xyz=(0, 0, 0),
+    quat=(1, 0, 0, 0),
+    lower=None,
+    upper=None,
+    rest=None,
+) -> Joint:
     """Shorthand for a revolute joint; ``axes`` may be letters such as ``"zxy"`` or vectors."""
     return Joint(name, parent, "revolute", _axes(axes), xyz, quat, lower, upper, rest)
 
 
-def prismatic(name: str, parent: str | None, axes="z", xyz=(0, 0, 0), quat=(1, 0, 0, 0),
-              lower=None, upper=None, rest=None) -> Joint:
+def prismatic(
+    name: str,
+    parent: str | None,
+    axes="z",
+    xyz=(0, 0, 0),
+    quat=(1, 0, 0, 0),
+    lower=None,
+    upper=None,
+    rest=None,
+) -> Joint:
     """Shorthand for a prismatic joint; ``axes`` as for :func:`revolute`."""
     return Joint(name, parent, "prismatic", _axes(axes), xyz, quat, lower, upper, rest)
 
 
-def ball(name: str, parent: str | None, xyz=(0, 0, 0), quat=(1, 0, 0, 0), lower=None, upper=None,
-         rest=None) -> Joint:
+def ball(
+    name: str,
+    parent: str | None,
+    xyz=(0, 0, 0),
+    quat=(1, 0, 0, 0),
+    lower=None,
+    upper=None,
+    rest=None,
+) -> Joint:
     """A ball joint: three coordinates, the rotation vector v of R = exp([v]×).
 
     v is in the joint frame; limits are per component, default ±π.

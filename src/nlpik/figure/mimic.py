@@ -36,16 +36,21 @@ def resolve_mimic(figure: str, joints: tuple[Joint, ...]) -> dict[str, tuple[str
             src, m, o = cur.mimic
             if src not in by_name:
                 valid = sorted(n for n, k in by_name.items() if k.dof == 1 and n != cur.name)
-                raise FigureError(f"figure {figure!r}: joint {cur.name!r} mimics unknown joint "
-                                  f"{src!r}; valid: {choices(valid)}")
+                raise FigureError(
+                    f"figure {figure!r}: joint {cur.name!r} mimics unknown joint "
+                    f"{src!r}; valid: {choices(valid)}"
+                )
             if src in seen:
-                raise FigureError(f"figure {figure!r}: mimic joints form a cycle: "
-                                  f"{' -> '.join(seen + [src])}")
+                raise FigureError(
+                    f"figure {figure!r}: mimic joints form a cycle: {' -> '.join(seen + [src])}"
+                )
             source = by_name[src]
             if source.dof != 1:
-                raise FigureError(f"figure {figure!r}: joint {cur.name!r} mimics {src!r}, a "
-                                  f"{source.type} joint with {source.dof} coordinates; a mimic "
-                                  "source has exactly one")
+                raise FigureError(
+                    f"figure {figure!r}: joint {cur.name!r} mimics {src!r}, a "
+                    f"{source.type} joint with {source.dof} coordinates; a mimic "
+                    "source has exactly one"
+                )
             a, b = a * m, a * o + b
             seen.append(src)
             cur = source
@@ -53,9 +58,14 @@ def resolve_mimic(figure: str, joints: tuple[Joint, ...]) -> dict[str, tuple[str
     return out
 
 
-def limits_with_mimic(figure: str, lo: np.ndarray, hi: np.ndarray,
-                      mimics: dict[str, tuple[int, float, float]], joint: Callable[[str], Joint],
-                      names: tuple[str, ...]) -> tuple[np.ndarray, np.ndarray]:
+def limits_with_mimic(
+    figure: str,
+    lo: np.ndarray,
+    hi: np.ndarray,
+    mimics: dict[str, tuple[int, float, float]],
+    joint: Callable[[str], Joint],
+    names: tuple[str, ...],
+) -> tuple[np.ndarray, np.ndarray]:
     """The free coordinates' limits intersected with those the mimic joints imply.
 
     A mimic joint m on coordinate k needs lower_m ≤ multiplier · θ_k + offset ≤ upper_m;
@@ -77,8 +87,10 @@ def limits_with_mimic(figure: str, lo: np.ndarray, hi: np.ndarray,
         mlo, mhi = j.lower[0], j.upper[0]
         if a == 0.0:
             if not mlo <= b <= mhi:
-                raise FigureError(f"figure {figure!r}: mimic joint {name!r} is held at its "
-                                  f"offset {b}, outside its limits [{mlo}, {mhi}]")
+                raise FigureError(
+                    f"figure {figure!r}: mimic joint {name!r} is held at its "
+                    f"offset {b}, outside its limits [{mlo}, {mhi}]"
+                )
             continue
         ends = sorted(((mlo - b) / a, (mhi - b) / a))
         lo[k], hi[k] = max(lo[k], ends[0]), min(hi[k], ends[1])
@@ -86,7 +98,8 @@ def limits_with_mimic(figure: str, lo: np.ndarray, hi: np.ndarray,
             raise FigureError(
                 f"figure {figure!r}: mimic joint {name!r} ({a:g} × {names[k]} + {b:g}) cannot "
                 f"stay within its limits [{mlo}, {mhi}] while {names[k]} stays within its own: "
-                "no joint vector is feasible")
+                "no joint vector is feasible"
+            )
     return lo, hi
 
 

@@ -69,11 +69,21 @@ def save_figure_toml(figure: Figure, path: str | Path) -> Path:
 
 def figure_to_toml(figure: Figure) -> str:
     """The TOML text of ``figure`` (see the module docstring for the layout)."""
-    out = [f"# nlpik figure: {figure.dof} DoF, {len(figure.joints)} joints, {len(figure.sites)} sites",
-           f"format = {_str(FORMAT_NAME)}", f"version = {FORMAT_VERSION}", "", "[figure]",
-           f"name = {_str(figure.name)}"]
-    meta = {k: v for k, v in figure.meta.items()
-            if k not in ("source", "format") and isinstance(k, str) and isinstance(v, (str, bool, int, float))}
+    out = [
+        f"# nlpik figure: {figure.dof} DoF, {len(figure.joints)} joints, {len(figure.sites)} sites",
+        f"format = {_str(FORMAT_NAME)}",
+        f"version = {FORMAT_VERSION}",
+        "",
+        "[figure]",
+        f"name = {_str(figure.name)}",
+    ]
+    meta = {
+        k: v
+        for k, v in figure.meta.items()
+        if k not in ("source", "format")
+        and isinstance(k, str)
+        and isinstance(v, (str, bool, int, float))
+    }
     if meta:
         out += ["", "[figure.meta]"] + [f"{_key(k)} = {_scalar(v)}" for k, v in meta.items()]
     for j in figure.joints:
@@ -85,11 +95,17 @@ def figure_to_toml(figure: Figure) -> str:
             out.append(f"axes = [{', '.join(_floats(a) for a in j.axes)}]")
         out += [f"xyz = {_floats(j.origin_xyz)}", f"quat = {_floats(j.origin_quat)}"]
         if j.dof:
-            out += [f"lower = {_floats(j.lower)}", f"upper = {_floats(j.upper)}", f"rest = {_floats(j.rest)}"]
+            out += [
+                f"lower = {_floats(j.lower)}",
+                f"upper = {_floats(j.upper)}",
+                f"rest = {_floats(j.rest)}",
+            ]
         if j.mimic is not None:
             src, factor, offset = j.mimic
-            out.append(f"mimic = {{ joint = {_str(src)}, multiplier = {_float(factor)}, "
-                       f"offset = {_float(offset)} }}")
+            out.append(
+                f"mimic = {{ joint = {_str(src)}, multiplier = {_float(factor)}, "
+                f"offset = {_float(offset)} }}"
+            )
     for s in figure.sites:
         out += ["", "[[site]]", f"name = {_str(s.name)}"]
         if s.parent is not None:
@@ -111,7 +127,15 @@ def _floats(xs: Iterable[float]) -> str:
     return "[" + ", ".join(_float(x) for x in xs) + "]"
 
 
-_ESCAPES = {'"': '\\"', "\\": "\\\\", "\b": "\\b", "\t": "\\t", "\n": "\\n", "\f": "\\f", "\r": "\\r"}
+_ESCAPES = {
+    '"': '\\"',
+    "\\": "\\\\",
+    "\b": "\\b",
+    "\t": "\\t",
+    "\n": "\\n",
+    "\f": "\\f",
+    "\r": "\\r",
+}
 
 
 def _str(s: str) -> str:
@@ -168,10 +192,14 @@ def figure_from_dict(doc: dict, where: str = "<dict>") -> Figure:
     _known(doc, _TOP_KEYS, where, "top level")
     fmt = doc.get("format", FORMAT_NAME)
     if fmt != FORMAT_NAME:
-        raise FileFormatError(f"{where}: format = {fmt!r}; an nlpik figure file has format = {FORMAT_NAME!r}")
+        raise FileFormatError(
+            f"{where}: format = {fmt!r}; an nlpik figure file has format = {FORMAT_NAME!r}"
+        )
     version = doc.get("version", FORMAT_VERSION)
     if version != FORMAT_VERSION:
-        raise FileFormatError(f"{where}: version = {version!r}; this nlpik reads version {FORMAT_VERSION}")
+        raise FileFormatError(
+            f"{where}: version = {version!r}; this nlpik reads version {FORMAT_VERSION}"
+        )
     fig_table = _table(doc.get("figure", {}), where, "figure")
     _known(fig_table, _FIGURE_KEYS, where, "figure")
     name = _string(fig_table, "name", where, "figure", default=Path(where).stem)
@@ -196,30 +224,43 @@ def _joint(entry: dict, where: str, key: str) -> Joint:
     parent = _string(entry, "parent", where, key, default=None)
     jtype = _string(entry, "type", where, key, default="revolute")
     if jtype not in JOINT_TYPES:
-        raise FileFormatError(f"{where}: {key}.type = {jtype!r}; valid types: {', '.join(JOINT_TYPES)}")
+        raise FileFormatError(
+            f"{where}: {key}.type = {jtype!r}; valid types: {', '.join(JOINT_TYPES)}"
+        )
     axes: tuple = ()
     if jtype == "ball":
         if "axes" in entry:
-            raise FileFormatError(f"{where}: {key}.axes: a ball joint has no axes (its coordinates "
-                                  "are a rotation vector in the joint frame); remove the key and "
-                                  "orient the joint with quat")
+            raise FileFormatError(
+                f"{where}: {key}.axes: a ball joint has no axes (its coordinates "
+                "are a rotation vector in the joint frame); remove the key and "
+                "orient the joint with quat"
+            )
         axes = ((1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (0.0, 0.0, 1.0))
     elif jtype != "fixed":
         raw = entry.get("axes", "z")
         if isinstance(raw, str):
             if not raw or len(raw) > 3 or any(c not in _LETTERS for c in raw.lower()):
-                raise FileFormatError(f"{where}: {key}.axes = {raw!r}; axis letters are x, y, z "
-                                      "(1 to 3 of them, e.g. \"zxy\"), or give vectors [[0.0, 0.0, 1.0], ...]")
+                raise FileFormatError(
+                    f"{where}: {key}.axes = {raw!r}; axis letters are x, y, z "
+                    '(1 to 3 of them, e.g. "zxy"), or give vectors [[0.0, 0.0, 1.0], ...]'
+                )
             axes = tuple(_LETTERS[c] for c in raw.lower())
-        elif (isinstance(raw, list) and 1 <= len(raw) <= 3
-              and all(isinstance(a, list) and len(a) == 3 and all(_is_num(x) for x in a) for a in raw)):
+        elif (
+            isinstance(raw, list)
+            and 1 <= len(raw) <= 3
+            and all(isinstance(a, list) and len(a) == 3 and all(_is_num(x) for x in a) for a in raw)
+        ):
             axes = tuple(tuple(float(x) for x in a) for a in raw)
         else:
-            raise FileFormatError(f"{where}: {key}.axes = {raw!r}; a {jtype} joint needs 1 to 3 axes: "
-                                  "letters such as \"zxy\" or vectors [[0.0, 0.0, 1.0], ...]")
+            raise FileFormatError(
+                f"{where}: {key}.axes = {raw!r}; a {jtype} joint needs 1 to 3 axes: "
+                'letters such as "zxy" or vectors [[0.0, 0.0, 1.0], ...]'
+            )
     elif "axes" in entry and entry["axes"] not in ([], ""):
-        raise FileFormatError(f"{where}: {key}.axes: a fixed joint has no axes; remove the key or use type = "
-                              "\"revolute\" / \"prismatic\"")
+        raise FileFormatError(
+            f"{where}: {key}.axes: a fixed joint has no axes; remove the key or use type = "
+            '"revolute" / "prismatic"'
+        )
     k = len(axes)
     xyz = _numbers(entry, "xyz", 3, where, key, (0.0, 0.0, 0.0))
     quat = _numbers(entry, "quat", 4, where, key, (1.0, 0.0, 0.0, 0.0))
@@ -233,8 +274,18 @@ def _joint(entry: dict, where: str, key: str) -> Joint:
             limits[lim] = _numbers(entry, lim, k, where, key, None, finite=lim == "rest")
     mimic = _mimic(entry, where, key)
     try:
-        return Joint(name, parent, jtype, axes, xyz, quat, limits["lower"], limits["upper"],
-                     limits["rest"], mimic)
+        return Joint(
+            name,
+            parent,
+            jtype,
+            axes,
+            xyz,
+            quat,
+            limits["lower"],
+            limits["upper"],
+            limits["rest"],
+            mimic,
+        )
     except FigureError as exc:
         raise FileFormatError(f"{where}: {key}: {exc}") from None
 
@@ -246,8 +297,10 @@ def _mimic(entry: dict, where: str, key: str) -> tuple[str, float, float] | None
     table = entry["mimic"]
     at = f"{key}.mimic"
     if not isinstance(table, dict):
-        raise FileFormatError(f"{where}: {at} must be a table {{ joint = \"...\", "
-                              f"multiplier = 1.0, offset = 0.0 }}; got {table!r}")
+        raise FileFormatError(
+            f'{where}: {at} must be a table {{ joint = "...", '
+            f"multiplier = 1.0, offset = 0.0 }}; got {table!r}"
+        )
     _known(table, _MIMIC_KEYS, where, at)
     source = _string(table, "joint", where, at)
     numbers = []
@@ -278,12 +331,16 @@ _MISSING = object()
 def _known(table: dict, keys: tuple[str, ...], where: str, at: str) -> None:
     for k in table:
         if k not in keys:
-            raise FileFormatError(f"{where}: unknown key {k!r} in {at}{did_you_mean(k, keys)}; valid keys: {choices(keys)}")
+            raise FileFormatError(
+                f"{where}: unknown key {k!r} in {at}{did_you_mean(k, keys)}; valid keys: {choices(keys)}"
+            )
 
 
 def _table(value, where: str, key: str) -> dict:
     if not isinstance(value, dict):
-        raise FileFormatError(f"{where}: {key} must be a table ([{key}]); got {type(value).__name__}")
+        raise FileFormatError(
+            f"{where}: {key} must be a table ([{key}]); got {type(value).__name__}"
+        )
     return value
 
 
@@ -316,7 +373,9 @@ def _numbers(table: dict, key: str, n: int, where: str, at: str, default, finite
     ok = isinstance(value, list) and len(value) == n and all(_is_num(x) for x in value)
     if ok:
         floats = tuple(float(x) for x in value)
-        if any(math.isnan(x) for x in floats) or (finite and not all(math.isfinite(x) for x in floats)):
+        if any(math.isnan(x) for x in floats) or (
+            finite and not all(math.isfinite(x) for x in floats)
+        ):
             ok = False
     if not ok:
         kind = "finite numbers" if finite else "numbers (inf and -inf allowed)"

@@ -65,11 +65,17 @@ def load_urdf(source: str | Path, floating_base: bool = False, mimic: bool = Tru
     try:
         root = SafeET.fromstring(text)
     except ParseError as exc:
-        raise FileFormatError(f"{where}: not well-formed XML ({exc}); a URDF file is XML with a <robot> root") from None
+        raise FileFormatError(
+            f"{where}: not well-formed XML ({exc}); a URDF file is XML with a <robot> root"
+        ) from None
     except DefusedXmlException as exc:
-        raise FileFormatError(f"{where}: refused unsafe XML ({type(exc).__name__}: {exc})") from None
+        raise FileFormatError(
+            f"{where}: refused unsafe XML ({type(exc).__name__}: {exc})"
+        ) from None
     if root.tag != "robot":
-        raise FileFormatError(f"{where}: the root element is <{root.tag}>; a URDF file has <robot> at its root")
+        raise FileFormatError(
+            f"{where}: the root element is <{root.tag}>; a URDF file has <robot> at its root"
+        )
     name = root.get("name") or (Path(where).stem if where != "<string>" else "urdf")
     figure = _build(root, name, where, bool(mimic))
     if floating_base:
@@ -101,7 +107,9 @@ def _build(robot: Element, name: str, where: str, honour_mimic: bool) -> Figure:
         if not link:
             raise FileFormatError(f"{where}: <link> number {i + 1} has no name attribute")
         if link in links:
-            raise FileFormatError(f"{where}: link {link!r} is defined twice; link names must be unique")
+            raise FileFormatError(
+                f"{where}: link {link!r} is defined twice; link names must be unique"
+            )
         links.append(link)
     link_set = set(links)
 
@@ -110,7 +118,9 @@ def _build(robot: Element, name: str, where: str, honour_mimic: bool) -> Figure:
     for i, el in enumerate(robot.findall("joint")):
         spec = _joint_spec(el, i, where, link_set)
         if spec["name"] in (p["name"] for p in parsed):
-            raise FileFormatError(f"{where}: joint {spec['name']!r} is defined twice; joint names must be unique")
+            raise FileFormatError(
+                f"{where}: joint {spec['name']!r} is defined twice; joint names must be unique"
+            )
         child = spec["child"]
         if child in child_of:
             raise FileFormatError(
@@ -121,12 +131,16 @@ def _build(robot: Element, name: str, where: str, honour_mimic: bool) -> Figure:
         parsed.append(spec)
 
     if not links:
-        raise FileFormatError(f"{where}: robot {name!r} has no <link> elements; a URDF needs at least one link")
+        raise FileFormatError(
+            f"{where}: robot {name!r} has no <link> elements; a URDF needs at least one link"
+        )
     roots = [link for link in links if link not in child_of]
     if len(roots) != 1:
         if not roots:
-            raise FileFormatError(f"{where}: every link is the child of a joint, so the joints form a cycle; "
-                                  "a URDF tree needs exactly one root link")
+            raise FileFormatError(
+                f"{where}: every link is the child of a joint, so the joints form a cycle; "
+                "a URDF tree needs exactly one root link"
+            )
         raise FileFormatError(
             f"{where}: {len(roots)} root links ({choices(roots)}) are the child of no joint; a URDF tree "
             "has exactly one root link — connect the others with a joint"
@@ -145,8 +159,19 @@ def _build(robot: Element, name: str, where: str, honour_mimic: bool) -> Figure:
             if honour_mimic:
                 follows = _checked_mimic(spec, by_name, where)
         try:
-            joints.append(Joint(spec["name"], parent, spec["type"], spec["axes"], spec["xyz"], spec["quat"],
-                                spec["lower"], spec["upper"], mimic=follows))
+            joints.append(
+                Joint(
+                    spec["name"],
+                    parent,
+                    spec["type"],
+                    spec["axes"],
+                    spec["xyz"],
+                    spec["quat"],
+                    spec["lower"],
+                    spec["upper"],
+                    mimic=follows,
+                )
+            )
         except FigureError as exc:
             raise FileFormatError(f"{where}: joint {spec['name']!r}: {exc}") from None
     sites = [Site(link, child_of.get(link)) for link in links]
@@ -157,10 +182,11 @@ def _build(robot: Element, name: str, where: str, honour_mimic: bool) -> Figure:
         raise FileFormatError(f"{where}: {exc}") from None
 
 
-def _checked_mimic(spec: dict, by_name: dict[str, dict],
-                   where: str) -> tuple[str, float, float] | None:
+def _checked_mimic(
+    spec: dict, by_name: dict[str, dict], where: str
+) -> tuple[str, float, float] | None:
     """The ``(source, multiplier, offset)`` a joint follows, or an error naming it and its tag."""
-    at = f"{where}: joint {spec['name']!r}: <mimic joint=\"{spec['mimic'][0]}\">"
+    at = f'{where}: joint {spec["name"]!r}: <mimic joint="{spec["mimic"][0]}">'
     if spec["type"] == "fixed":
         return None  # a fixed joint has no coordinate to couple; the tag changes nothing
     source = spec["mimic"][0]
@@ -169,8 +195,9 @@ def _checked_mimic(spec: dict, by_name: dict[str, dict],
         moving = sorted(n for n, p in by_name.items() if p["type"] != "fixed")
         raise FileFormatError(f"{at} names no joint of the robot{hint}; valid: {choices(moving)}")
     if by_name[source]["type"] == "fixed":
-        raise FileFormatError(f"{at}: {source!r} is a fixed joint, which has no coordinate "
-                              "to follow")
+        raise FileFormatError(
+            f"{at}: {source!r} is a fixed joint, which has no coordinate to follow"
+        )
     return spec["mimic"]
 
 
@@ -183,15 +210,21 @@ def _joint_spec(el: Element, index: int, where: str, links: set[str]) -> dict:
     jtype = el.get("type")
     if jtype not in URDF_JOINT_TYPES:
         got = "no type attribute" if jtype is None else f"type {jtype!r}"
-        raise FileFormatError(f"{at}: {got} is not supported; valid types: {', '.join(URDF_JOINT_TYPES)}")
+        raise FileFormatError(
+            f"{at}: {got} is not supported; valid types: {', '.join(URDF_JOINT_TYPES)}"
+        )
     ends = {}
     for tag in ("parent", "child"):
         sub = el.find(tag)
         if sub is None or not sub.get("link"):
-            raise FileFormatError(f"{at}: missing <{tag} link=\"...\"/>; every joint names a parent and a child link")
+            raise FileFormatError(
+                f'{at}: missing <{tag} link="..."/>; every joint names a parent and a child link'
+            )
         link = sub.get("link")
         if link not in links:
-            raise FileFormatError(f"{at}: {tag} link {link!r} is not defined; defined links: {choices(sorted(links))}")
+            raise FileFormatError(
+                f"{at}: {tag} link {link!r} is not defined; defined links: {choices(sorted(links))}"
+            )
         ends[tag] = link
     if ends["parent"] == ends["child"]:
         raise FileFormatError(f"{at}: parent and child are the same link {ends['parent']!r}")
@@ -202,7 +235,7 @@ def _joint_spec(el: Element, index: int, where: str, links: set[str]) -> dict:
     quat = tuple(float(x) for x in quat_from_rpy(*rpy))
     axis = _numbers(el.find("axis"), "xyz", 3, f"{at}: <axis>", (1.0, 0.0, 0.0))
     if jtype != "fixed" and np.linalg.norm(axis) < 1e-9:
-        raise FileFormatError(f"{at}: <axis xyz> is zero; give a direction such as \"0 0 1\"")
+        raise FileFormatError(f'{at}: <axis xyz> is zero; give a direction such as "0 0 1"')
 
     lower, upper = -np.inf, np.inf
     limit = el.find("limit")
@@ -210,21 +243,41 @@ def _joint_spec(el: Element, index: int, where: str, links: set[str]) -> dict:
         lower = _numbers(limit, "lower", 1, f"{at}: <limit>", (-np.inf,), allow_inf=True)[0]
         upper = _numbers(limit, "upper", 1, f"{at}: <limit>", (np.inf,), allow_inf=True)[0]
         if lower > upper:
-            raise FileFormatError(f"{at}: <limit> lower {lower} > upper {upper}; need lower <= upper")
+            raise FileFormatError(
+                f"{at}: <limit> lower {lower} > upper {upper}; need lower <= upper"
+            )
 
     mimic = None
     mim = el.find("mimic")
     if mim is not None:
-        mimic = (mim.get("joint", ""), _numbers(mim, "multiplier", 1, f"{at}: <mimic>", (1.0,))[0],
-                 _numbers(mim, "offset", 1, f"{at}: <mimic>", (0.0,))[0])
+        mimic = (
+            mim.get("joint", ""),
+            _numbers(mim, "multiplier", 1, f"{at}: <mimic>", (1.0,))[0],
+            _numbers(mim, "offset", 1, f"{at}: <mimic>", (0.0,))[0],
+        )
     ntype = {"continuous": "revolute"}.get(jtype, jtype)
-    return {"name": name, "type": ntype, "parent": ends["parent"], "child": ends["child"], "xyz": xyz,
-            "quat": quat, "axes": () if ntype == "fixed" else (axis,), "lower": lower, "upper": upper,
-            "mimic": mimic}
+    return {
+        "name": name,
+        "type": ntype,
+        "parent": ends["parent"],
+        "child": ends["child"],
+        "xyz": xyz,
+        "quat": quat,
+        "axes": () if ntype == "fixed" else (axis,),
+        "lower": lower,
+        "upper": upper,
+        "mimic": mimic,
+    }
 
 
-def _numbers(el: Element | None, attr: str, n: int, at: str, default: tuple[float, ...],
-             allow_inf: bool = False) -> tuple[float, ...]:
+def _numbers(
+    el: Element | None,
+    attr: str,
+    n: int,
+    at: str,
+    default: tuple[float, ...],
+    allow_inf: bool = False,
+) -> tuple[float, ...]:
     """Attribute ``attr`` of ``el`` as ``n`` floats (finite unless ``allow_inf``), or ``default`` if absent."""
     if el is None or el.get(attr) is None:
         return default
@@ -233,11 +286,13 @@ def _numbers(el: Element | None, attr: str, n: int, at: str, default: tuple[floa
     try:
         values = tuple(float(p) for p in parts)
     except ValueError:
-        raise FileFormatError(f"{at}: {attr}=\"{text}\" is not {n} number(s)") from None
+        raise FileFormatError(f'{at}: {attr}="{text}" is not {n} number(s)') from None
     if len(values) != n:
-        raise FileFormatError(f"{at}: {attr}=\"{text}\" has {len(values)} number(s); expected {n}")
+        raise FileFormatError(f'{at}: {attr}="{text}" has {len(values)} number(s); expected {n}')
     if np.any(np.isnan(values)) or (not allow_inf and not np.all(np.isfinite(values))):
-        raise FileFormatError(f"{at}: {attr}=\"{text}\" must be {'a number' if allow_inf else 'finite'}")
+        raise FileFormatError(
+            f'{at}: {attr}="{text}" must be {"a number" if allow_inf else "finite"}'
+        )
     return values
 
 
@@ -254,5 +309,7 @@ def _check_connected(parsed: list[dict], root_link: str, where: str) -> None:
             stack.append(spec["child"])
     lost = [spec["name"] for spec in parsed if spec["name"] not in reached]
     if lost:
-        raise FileFormatError(f"{where}: joints {choices(lost)} are not connected to the root link "
-                              f"{root_link!r}; their links form a cycle")
+        raise FileFormatError(
+            f"{where}: joints {choices(lost)} are not connected to the root link "
+            f"{root_link!r}; their links form a cycle"
+        )

@@ -10,6 +10,7 @@ from __future__ import annotations
 # kind is one module plus its name here.
 # isort: off
 from nlpik.goals import position, orientation, pose, aim, line, plane, region, posture  # noqa: F401
+
 # isort: on
 from nlpik.goals.aim import AimGoal
 from nlpik.goals.base import Goal, GoalContext

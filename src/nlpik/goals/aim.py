@@ -40,7 +40,6 @@ class AimGoal(Goal):
     def structure(self):
         return super().structure() + (self.axis,)
 
-
     def residual(self, ctx, v):
         R, p = ctx.frame(self.site)
         a = ca.mtimes(R, ca.DM(self.axis))
@@ -54,7 +53,6 @@ class AimGoal(Goal):
             return {"aim": 0.0}
         # atan2(|a × d|, a·d): accurate near 0 and π, unlike arccos of the cosine
         return {"aim": float(np.arctan2(np.linalg.norm(np.cross(a, d)), a @ d))}
-
 
     @classmethod
     def reachable(cls, figure, site, R, p, rng, weight=1.0, axis=(1.0, 0.0, 0.0), **options):

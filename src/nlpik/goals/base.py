@@ -23,8 +23,7 @@ from __future__ import annotations
 
 import math
 from abc import ABC, abstractmethod
-from dataclasses import dataclass
-from dataclasses import fields
+from dataclasses import dataclass, fields
 from typing import TYPE_CHECKING, Any, ClassVar
 
 import casadi as ca
@@ -78,7 +77,9 @@ class Goal(ABC):
 
     def values(self) -> np.ndarray:
         """The goal's target numbers, packed (what becomes NLP parameters)."""
-        return np.array([x for name, _ in self.value_layout() for x in getattr(self, name)], dtype=float)
+        return np.array(
+            [x for name, _ in self.value_layout() for x in getattr(self, name)], dtype=float
+        )
 
     @abstractmethod
     def residual(self, ctx: GoalContext, v) -> ca.SX:
@@ -120,7 +121,7 @@ class Goal(ABC):
     def _unpacked(self, values) -> dict[str, tuple[float, ...]]:
         out, k = {}, 0
         for name, n in self.value_layout():
-            out[name] = tuple(float(x) for x in values[k:k + n])
+            out[name] = tuple(float(x) for x in values[k : k + n])
             k += n
         return out
 
@@ -173,14 +174,24 @@ class Goal(ABC):
         """Raise :class:`~nlpik.errors.GoalError` if the goal cannot apply to ``figure``
         (default: its site must exist)."""
         if self.site is not None and self.site not in figure.site_index:
-            raise GoalError(f"{self.name}: figure {figure.name!r} has no site {self.site!r}"
-                            f"{did_you_mean(self.site, figure.site_index)}; valid sites: "
-                            f"{closest(self.site, figure.site_index)}")
+            raise GoalError(
+                f"{self.name}: figure {figure.name!r} has no site {self.site!r}"
+                f"{did_you_mean(self.site, figure.site_index)}; valid sites: "
+                f"{closest(self.site, figure.site_index)}"
+            )
 
     # ---- target generation -----------------------------------------------------------------
     @classmethod
-    def reachable(cls, figure: Figure, site: str | None, R: np.ndarray | None, p: np.ndarray | None,
-                  rng: np.random.Generator, weight: float = 1.0, **options) -> Goal:
+    def reachable(
+        cls,
+        figure: Figure,
+        site: str | None,
+        R: np.ndarray | None,
+        p: np.ndarray | None,
+        rng: np.random.Generator,
+        weight: float = 1.0,
+        **options,
+    ) -> Goal:
         """A goal of this kind met exactly by a pose in which ``site`` is at frame (R (3, 3),
         p (3,)) — the FK of a random joint vector (:func:`~nlpik.goals.targets.random_reachable_goals`).
         ``options`` are the template's :attr:`template_keys`; draw any randomness from ``rng``."""
@@ -192,7 +203,9 @@ class Goal(ABC):
         (it implements :meth:`beyond`)."""
         return cls.beyond is not Goal.beyond
 
-    def beyond(self, base: np.ndarray, far: np.ndarray, d: np.ndarray, rng: np.random.Generator) -> Goal:
+    def beyond(
+        self, base: np.ndarray, far: np.ndarray, d: np.ndarray, rng: np.random.Generator
+    ) -> Goal:
         """This goal moved so that what it asks for lies at ``far`` or beyond, as seen from the
         chain's ``base`` (``d`` = unit(far − base)): out of reach."""
         raise NotImplementedError(f"{self.kind} goals have no place in space to move out of reach")
@@ -205,6 +218,7 @@ class Goal(ABC):
 
 
 # ---- validation helpers shared by the goal kinds -------------------------------------------
+
 
 def check_weight(goal: str, weight: float) -> float:
     """A finite weight ≥ 0."""

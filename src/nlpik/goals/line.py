@@ -35,7 +35,6 @@ class LineGoal(Goal):
         object.__setattr__(self, "direction", check_unit(self.name, "direction", self.direction))
         object.__setattr__(self, "weight", check_weight(self.name, self.weight))
 
-
     def residual(self, ctx, v):
         _, p = ctx.frame(self.site)
         d = p - v[0:3]
@@ -60,7 +59,6 @@ class LineGoal(Goal):
         d = p - np.asarray(self.point)
         u = np.asarray(self.direction)
         return {"distance": float(np.linalg.norm(d - u * (u @ d)))}
-
 
     @classmethod
     def reachable(cls, figure, site, R, p, rng, weight=1.0, **options):

@@ -76,7 +76,9 @@ def goal_matrix(x_g, y_g) -> np.ndarray:
 def angle_to(Rg: np.ndarray, R: np.ndarray) -> float:
     """Geodesic angle [rad] between rotation matrices Rg and R (see :func:`geodesic_angle`)."""
     M = Rg.T @ R
-    s = 0.5 * math.sqrt((M[2, 1] - M[1, 2]) ** 2 + (M[0, 2] - M[2, 0]) ** 2 + (M[1, 0] - M[0, 1]) ** 2)
+    s = 0.5 * math.sqrt(
+        (M[2, 1] - M[1, 2]) ** 2 + (M[0, 2] - M[2, 0]) ** 2 + (M[1, 0] - M[0, 1]) ** 2
+    )
     c = (M[0, 0] + M[1, 1] + M[2, 2] - 1.0) / 2.0
     return math.atan2(s, c)
 
@@ -119,11 +121,10 @@ class OrientationGoal(Goal):
         set_orientation_fields(self)
 
     @classmethod
-    def from_quat(cls, site: str, quat, weight: float = 1.0, scale=(1.0, 1.0)) -> "OrientationGoal":
+    def from_quat(cls, site: str, quat, weight: float = 1.0, scale=(1.0, 1.0)) -> OrientationGoal:
         """From a unit quaternion (w, x, y, z)."""
         x, y = axes_from(f"orientation:{site}", quat=quat)
         return cls(site, x, y, weight, scale)
-
 
     def residual(self, ctx, v):
         R, _ = ctx.frame(self.site)
@@ -141,7 +142,6 @@ class OrientationGoal(Goal):
     @cached_property
     def _goal_matrix(self) -> np.ndarray:
         return goal_matrix(self.x_axis, self.y_axis)
-
 
     @classmethod
     def from_inline(cls, site, values, weight):

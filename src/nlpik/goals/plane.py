@@ -31,8 +31,6 @@ class PointNormalGoal(Goal):
         object.__setattr__(self, "normal", check_unit(self.name, "normal", self.normal))
         object.__setattr__(self, "weight", check_weight(self.name, self.weight))
 
-
-
     def signed_distance(self, p: np.ndarray) -> float:
         """n·(p − a) [m] at a numeric position."""
         return float(np.asarray(self.normal) @ (np.asarray(p) - np.asarray(self.point)))
@@ -71,4 +69,9 @@ class PlaneGoal(PointNormalGoal):
     def conflict(self, other):
         """The parallel plane a gap away (the distance between the two random goals' anchors)."""
         gap = float(np.linalg.norm(other.anchor() - self.anchor()))
-        return PlaneGoal(self.site, tuple(self.anchor() + gap * np.asarray(self.normal)), self.normal, other.weight)
+        return PlaneGoal(
+            self.site,
+            tuple(self.anchor() + gap * np.asarray(self.normal)),
+            self.normal,
+            other.weight,
+        )

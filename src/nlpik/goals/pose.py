@@ -50,17 +50,16 @@ class PoseGoal(Goal):
         set_orientation_fields(self)
 
     @classmethod
-    def from_quat(cls, site: str, target, quat, weight: float = 1.0, scale=(0.5, 0.5)) -> "PoseGoal":
+    def from_quat(cls, site: str, target, quat, weight: float = 1.0, scale=(0.5, 0.5)) -> PoseGoal:
         """From a position [m] and a unit quaternion (w, x, y, z)."""
         x, y = axes_from(f"pose:{site}", quat=quat)
         return cls(site, target, x, y, weight, scale)
 
     @classmethod
-    def from_matrix(cls, site: str, T, weight: float = 1.0, scale=(0.5, 0.5)) -> "PoseGoal":
+    def from_matrix(cls, site: str, T, weight: float = 1.0, scale=(0.5, 0.5)) -> PoseGoal:
         """From a homogeneous 4×4 T_world_goal."""
         T = np.asarray(T, dtype=float)
         return cls(site, tuple(T[:3, 3]), tuple(T[:3, 0]), tuple(T[:3, 1]), weight, scale)
-
 
     def residual(self, ctx, v):
         R, p = ctx.frame(self.site)
@@ -87,7 +86,6 @@ class PoseGoal(Goal):
             "position": float(np.linalg.norm(np.asarray(self.target) - p)),
             "orientation": angle_to(self._goal_matrix, R),
         }
-
 
     @classmethod
     def from_inline(cls, site, values, weight):

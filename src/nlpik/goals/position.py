@@ -29,7 +29,6 @@ class PositionGoal(Goal):
         object.__setattr__(self, "target", check_vec(self.name, "target", self.target, 3))
         object.__setattr__(self, "weight", check_weight(self.name, self.weight))
 
-
     def residual(self, ctx, v):
         _, p = ctx.frame(self.site)
         return v[0:3] - p
@@ -40,7 +39,6 @@ class PositionGoal(Goal):
 
     def errors(self, R, p, q):
         return {"position": float(np.linalg.norm(np.asarray(self.target) - p))}
-
 
     @classmethod
     def reachable(cls, figure, site, R, p, rng, weight=1.0, **options):

@@ -41,7 +41,9 @@ class PostureGoal(Goal):
     def __post_init__(self) -> None:
         ref = np.asarray(self.reference, dtype=float).reshape(-1)
         if ref.size == 0 or not np.all(np.isfinite(ref)):
-            raise GoalError(f"posture goal: reference must be a finite joint vector; got {self.reference!r}")
+            raise GoalError(
+                f"posture goal: reference must be a finite joint vector; got {self.reference!r}"
+            )
         k = np.broadcast_to(np.asarray(self.stiffness, dtype=float), ref.shape)
         if not np.all(np.isfinite(k)) or np.any(k < 0):
             raise GoalError("posture goal: stiffness must be finite and >= 0 for every joint")
@@ -49,21 +51,23 @@ class PostureGoal(Goal):
         object.__setattr__(self, "stiffness", tuple(map(float, k)))
         object.__setattr__(self, "weight", check_weight(self.name, self.weight))
 
-
     def residual(self, ctx, v):
         n = len(self.reference)
         if ctx.q.shape[0] != n:
-            raise GoalError(f"posture goal: reference has {n} entries but the figure has {ctx.q.shape[0]} DoF")
-        return ca.sqrt(v[n:2 * n]) * (ctx.q - v[0:n])
+            raise GoalError(
+                f"posture goal: reference has {n} entries but the figure has {ctx.q.shape[0]} DoF"
+            )
+        return ca.sqrt(v[n : 2 * n]) * (ctx.q - v[0:n])
 
     def errors(self, R, p, q):
         return {}
 
-
     def check(self, figure):
         if len(self.reference) != figure.dof:
-            raise GoalError(f"posture goal: reference has {len(self.reference)} entries but {figure.name!r} "
-                            f"has {figure.dof} DoF")
+            raise GoalError(
+                f"posture goal: reference has {len(self.reference)} entries but {figure.name!r} "
+                f"has {figure.dof} DoF"
+            )
 
     @classmethod
     def reachable(cls, figure, site, R, p, rng, weight=1.0, stiffness=1.0, **options):

@@ -80,11 +80,12 @@ class BoxRegionGoal(Goal):
         lo = check_vec(self.name, "lower", self.lower, 3)
         hi = check_vec(self.name, "upper", self.upper, 3)
         if any(a > b for a, b in zip(lo, hi)):
-            raise GoalError(f"{self.name}: lower corner {lo} must be <= upper corner {hi} on every axis")
+            raise GoalError(
+                f"{self.name}: lower corner {lo} must be <= upper corner {hi} on every axis"
+            )
         object.__setattr__(self, "lower", lo)
         object.__setattr__(self, "upper", hi)
         object.__setattr__(self, "weight", check_weight(self.name, self.weight))
-
 
     def residual(self, ctx, v):
         _, p = ctx.frame(self.site)
@@ -99,7 +100,6 @@ class BoxRegionGoal(Goal):
     def errors(self, R, p, q):
         out = np.maximum(0, np.asarray(self.lower) - p) + np.maximum(0, p - np.asarray(self.upper))
         return {"distance": float(np.linalg.norm(out))}
-
 
     def anchor(self) -> np.ndarray:
         """The box's centre (for the gap between conflicting regions)."""
@@ -122,5 +122,9 @@ class BoxRegionGoal(Goal):
         """A box beside it along x, a gap away."""
         gap = float(np.linalg.norm(other.anchor() - self.anchor()))
         shift = np.array([self.upper[0] - self.lower[0] + gap, 0.0, 0.0])
-        return BoxRegionGoal(self.site, tuple(np.asarray(self.lower) + shift), tuple(np.asarray(self.upper) + shift),
-                             other.weight)
+        return BoxRegionGoal(
+            self.site,
+            tuple(np.asarray(self.lower) + shift),
+            tuple(np.asarray(self.upper) + shift),
+            other.weight,
+        )

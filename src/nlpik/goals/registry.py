@@ -23,8 +23,10 @@ def register_goal(cls: G) -> G:
     if not cls.kind or cls.kind == Goal.kind:
         raise GoalError(f"{cls.__name__} sets no kind")
     if cls.kind in GOAL_KINDS and GOAL_KINDS[cls.kind] is not cls:
-        raise GoalError(f"goal kind {cls.kind!r} is registered twice ({GOAL_KINDS[cls.kind].__name__} "
-                        f"and {cls.__name__})")
+        raise GoalError(
+            f"goal kind {cls.kind!r} is registered twice ({GOAL_KINDS[cls.kind].__name__} "
+            f"and {cls.__name__})"
+        )
     GOAL_KINDS[cls.kind] = cls
     return cls
 
@@ -34,8 +36,10 @@ def goal_kind(kind, where: str = "goal") -> type[Goal]:
     try:
         return GOAL_KINDS[kind]
     except (KeyError, TypeError):
-        raise GoalError(f"{where}: unknown goal kind {kind!r}; valid kinds: {choices(GOAL_KINDS)}"
-                        f"{did_you_mean(kind, GOAL_KINDS)}") from None
+        raise GoalError(
+            f"{where}: unknown goal kind {kind!r}; valid kinds: {choices(GOAL_KINDS)}"
+            f"{did_you_mean(kind, GOAL_KINDS)}"
+        ) from None
 
 
 def template_keys() -> dict[str, int]:

@@ -45,7 +45,9 @@ def goal_from_dict(d: dict, where: str = "goal") -> tuple[Goal, bool]:
         if others:
             raise GoalError(f"{where}: {key!r} applies to {' and '.join(others)} goals, not {kind}")
     if unknown:
-        raise GoalError(f"{where}: unknown key(s) {unknown} for a {kind} goal; valid: {sorted(valid)}")
+        raise GoalError(
+            f"{where}: unknown key(s) {unknown} for a {kind} goal; valid: {sorted(valid)}"
+        )
     hard = d.get("hard", False)
     if not isinstance(hard, bool):
         raise GoalError(f"{where}.hard: hard must be true or false; got {hard!r}")
@@ -53,8 +55,11 @@ def goal_from_dict(d: dict, where: str = "goal") -> tuple[Goal, bool]:
     try:
         goal = cls.from_table(args)
     except TypeError as exc:
-        missing = sorted(f.name for f in dataclasses.fields(cls)
-                         if f.default is dataclasses.MISSING and f.name not in args)
+        missing = sorted(
+            f.name
+            for f in dataclasses.fields(cls)
+            if f.default is dataclasses.MISSING and f.name not in args
+        )
         raise GoalError(f"{where}: a {kind} goal needs {missing}: {exc}") from None
     except GoalError as exc:
         raise GoalError(f"{where}: {exc}") from None
@@ -103,7 +108,9 @@ def _nums(text: str, n: int | None, what: str, spec: str) -> list[float]:
     try:
         vals = [float(x) for x in text.split(",")]
     except ValueError:
-        raise GoalError(f"goal {spec!r}: {what} must be comma-separated numbers; got {text!r}") from None
+        raise GoalError(
+            f"goal {spec!r}: {what} must be comma-separated numbers; got {text!r}"
+        ) from None
     if n is not None and len(vals) != n:
         raise GoalError(f"goal {spec!r}: {what} needs {n} numbers; got {len(vals)}")
     if not np.all(np.isfinite(vals)):
@@ -133,10 +140,14 @@ def parse_goal(spec: str) -> tuple[Goal, bool]:
     forms = inline_forms()
     kind = parts[0]
     if kind not in forms:
-        raise GoalError(f"goal {spec!r}: unknown kind {kind!r}; inline forms: {'; '.join(forms.values())}")
+        raise GoalError(
+            f"goal {spec!r}: unknown kind {kind!r}; inline forms: {'; '.join(forms.values())}"
+        )
     form = forms[kind].split(":")
     if len(parts) != len(form):
         raise GoalError(f"goal {spec!r}: expected the form {forms[kind]}")
-    groups = [_nums(text, len(placeholder.split(",")), _LABELS.get(placeholder, placeholder), spec)
-              for text, placeholder in zip(parts[2:], form[2:])]
+    groups = [
+        _nums(text, len(placeholder.split(",")), _LABELS.get(placeholder, placeholder), spec)
+        for text, placeholder in zip(parts[2:], form[2:])
+    ]
     return GOAL_KINDS[kind].from_inline(parts[1], groups, weight), hard

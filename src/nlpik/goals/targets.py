@@ -38,8 +38,10 @@ def goal_structure(template) -> list[dict]:
             d = dict(item)
         kind = d.get("kind")
         if kind not in GOAL_KINDS:
-            raise GoalError(f"goal template [{i}]: unknown kind {kind!r}; valid: {choices(GOAL_KINDS)}"
-                            f"{did_you_mean(kind, GOAL_KINDS)}")
+            raise GoalError(
+                f"goal template [{i}]: unknown kind {kind!r}; valid: {choices(GOAL_KINDS)}"
+                f"{did_you_mean(kind, GOAL_KINDS)}"
+            )
         cls = GOAL_KINDS[kind]
         if cls.takes_site() and not d.get("site"):
             raise GoalError(f"goal template [{i}]: a {d['kind']} goal needs a site")
@@ -49,8 +51,9 @@ def goal_structure(template) -> list[dict]:
     return out
 
 
-def random_reachable_goals(figure: Figure, template, rng=None,
-                           q: np.ndarray | None = None) -> tuple[list[Goal], np.ndarray]:
+def random_reachable_goals(
+    figure: Figure, template, rng=None, q: np.ndarray | None = None
+) -> tuple[list[Goal], np.ndarray]:
     """Goals satisfied exactly by a random joint vector within the limits: (goals, that θ).
 
     ``rng`` is a seed or ``numpy.random.Generator``; record the seed to reproduce a target.
@@ -68,11 +71,15 @@ def random_reachable_goals(figure: Figure, template, rng=None,
         if site is not None:
             i = figure.site_index.get(site)
             if i is None:
-                raise GoalError(f"goal template: figure {figure.name!r} has no site {site!r}"
-                                f"{did_you_mean(site, figure.site_index)}; valid: {closest(site, figure.site_index)}")
+                raise GoalError(
+                    f"goal template: figure {figure.name!r} has no site {site!r}"
+                    f"{did_you_mean(site, figure.site_index)}; valid: {closest(site, figure.site_index)}"
+                )
             frame = (R[i], P[i])
         options = {k: v for k, v in d.items() if k not in ("kind", "site", "weight")}
-        goals.append(cls.reachable(figure, site, *frame, rng, float(d.get("weight", 1.0)), **options))
+        goals.append(
+            cls.reachable(figure, site, *frame, rng, float(d.get("weight", 1.0)), **options)
+        )
     return goals, q
 
 
@@ -85,15 +92,20 @@ def reach(figure: Figure, site: str) -> tuple[np.ndarray, float]:
     if not moving:
         return P[figure.joint_index[chain[-1]]] if chain else np.zeros(3), 0.0
     start = chain.index(moving[0])
-    total = sum(np.linalg.norm(figure.joint(n).origin_xyz) for n in chain[start + 1:])
-    total += sum(abs(u) for n in chain[start:] if figure.joint(n).type == "prismatic"
-                 for u in np.maximum(np.abs(figure.joint(n).lower), np.abs(figure.joint(n).upper)))
+    total = sum(np.linalg.norm(figure.joint(n).origin_xyz) for n in chain[start + 1 :])
+    total += sum(
+        abs(u)
+        for n in chain[start:]
+        if figure.joint(n).type == "prismatic"
+        for u in np.maximum(np.abs(figure.joint(n).lower), np.abs(figure.joint(n).upper))
+    )
     total += float(np.linalg.norm(figure.site(site).xyz))
     return P[figure.joint_index[moving[0]]], float(total)
 
 
-def unreachable_goals(figure: Figure, template, rng=None, mode: str = "beyond",
-                      factor: float = 1.5) -> list[Goal]:
+def unreachable_goals(
+    figure: Figure, template, rng=None, mode: str = "beyond", factor: float = 1.5
+) -> list[Goal]:
     """Goals with no exact solution.
 
     ``mode="beyond"``: every goal with a place in space (:meth:`~nlpik.goals.base.Goal.has_place`:
@@ -110,7 +122,9 @@ def unreachable_goals(figure: Figure, template, rng=None, mode: str = "beyond",
     if mode not in ("beyond", "conflict"):
         raise GoalError(f"unreachable_goals: mode must be 'beyond' or 'conflict'; got {mode!r}")
     if not factor > 1:
-        raise GoalError(f"unreachable_goals: factor must be > 1 (a multiple of the reach); got {factor!r}")
+        raise GoalError(
+            f"unreachable_goals: factor must be > 1 (a multiple of the reach); got {factor!r}"
+        )
     rng = np.random.default_rng(rng)
     goals, _ = random_reachable_goals(figure, template, rng)
     if mode == "conflict":

@@ -91,7 +91,8 @@ def build_joint_axes(kin: Kinematics) -> JointAxes:
             f"figure {figure.name!r} couples coordinates through mimic joints ({pairs}): one "
             "coordinate moves several joints, so it has no single axis to turn about, and the "
             "geometric baselines (ccd, fabrik) cannot take it; load it with its mimic joints free "
-            "(load_urdf(..., mimic=False), nlpik --free-mimic) or use a gradient-based back end")
+            "(load_urdf(..., mimic=False), nlpik --free-mimic) or use a gradient-based back end"
+        )
     q = kin.q
     L, O, W = [], [], []
     revolute, owner, is_ball, ball_axis = [], [], [], []
@@ -114,7 +115,9 @@ def build_joint_axes(kin: Kinematics) -> JointAxes:
             O.append(p)
     PS = [kin.frames.sites[s.name][1] for s in figure.sites]
     cat = lambda xs: ca.densify(ca.horzcat(*xs)) if xs else ca.SX(3, 0)
-    fn = ca.Function("joint_axes", [q], [cat(L), cat(O), cat(W), cat(PS)], ["q"], ["PL", "O", "W", "PS"])
+    fn = ca.Function(
+        "joint_axes", [q], [cat(L), cat(O), cat(W), cat(PS)], ["q"], ["PL", "O", "W", "PS"]
+    )
     # who carries whom: descendants of each joint (topological order: parents first)
     nj = len(figure.joints)
     desc = [set() for _ in range(nj)]
@@ -123,21 +126,37 @@ def build_joint_axes(kin: Kinematics) -> JointAxes:
         if par is not None:
             pi = figure.joint_index[par]
             desc[pi] |= desc[ji] | {ji}
-    site_parent = [figure.joint_index[s.parent] if s.parent is not None else -1 for s in figure.sites]
+    site_parent = [
+        figure.joint_index[s.parent] if s.parent is not None else -1 for s in figure.sites
+    ]
     moves_links, moves_dofs, moves_sites, axes_after = [], [], [], []
     dof_owner = np.array(owner, dtype=int)
     for k in range(figure.dof):
         ji = owner[k]
         carried = desc[ji] | {ji}
         # a ball joint's axes are fixed to its parent: its own turns do not move them
-        later_own = [] if is_ball[k] else [i for i in range(k + 1, figure.dof)
-                                           if dof_owner[i] == ji]
+        later_own = (
+            [] if is_ball[k] else [i for i in range(k + 1, figure.dof) if dof_owner[i] == ji]
+        )
         below = [i for i in range(figure.dof) if dof_owner[i] in desc[ji]]
         links = sorted(desc[ji] | ({ji} if not revolute[k] else set()))
         moves_links.append(np.array(links, dtype=int))
         moves_dofs.append(np.array(below + (later_own if not revolute[k] else []), dtype=int))
-        moves_sites.append(np.array([i for i, sp in enumerate(site_parent) if sp in carried], dtype=int))
-        axes_after.append(np.array(sorted(later_own + below), dtype=int) if revolute[k] else np.zeros(0, int))
-    return JointAxes(figure, BufferedFunction(fn), np.array(revolute, bool), dof_owner,
-                     moves_links, moves_dofs, moves_sites, axes_after, np.array(is_ball, bool),
-                     np.array(ball_axis, dtype=int))
+        moves_sites.append(
+            np.array([i for i, sp in enumerate(site_parent) if sp in carried], dtype=int)
+        )
+        axes_after.append(
+            np.array(sorted(later_own + below), dtype=int) if revolute[k] else np.zeros(0, int)
+        )
+    return JointAxes(
+        figure,
+        BufferedFunction(fn),
+        np.array(revolute, bool),
+        dof_owner,
+        moves_links,
+        moves_dofs,
+        moves_sites,
+        axes_after,
+        np.array(is_ball, bool),
+        np.array(ball_axis, dtype=int),
+    )

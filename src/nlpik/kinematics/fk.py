@@ -70,7 +70,7 @@ def forward_frames(figure: Figure, q) -> Frames:
                 k += 1
             p = p + ca.mtimes(R, t)
         elif j.type == "ball":
-            R = ca.mtimes(R, rotvec_matrix_sym(q[k:k + 3]))
+            R = ca.mtimes(R, rotvec_matrix_sym(q[k : k + 3]))
             k += 3
         links[j.name] = (R, p)
     sites: dict = {}
@@ -124,11 +124,15 @@ class Kinematics:
         S = figure.sites
         P = ca.horzcat(*[frames.sites[s.name][1] for s in S]) if S else ca.SX(3, 0)
         R = ca.horzcat(*[frames.sites[s.name][0] for s in S]) if S else ca.SX(3, 0)
-        self.sites_fn = ca.Function("fk_sites", [self.q], [ca.densify(P), ca.densify(R)], ["q"], ["p", "R"])
+        self.sites_fn = ca.Function(
+            "fk_sites", [self.q], [ca.densify(P), ca.densify(R)], ["q"], ["p", "R"]
+        )
         L = figure.joints
         PL = ca.horzcat(*[frames.links[j.name][1] for j in L])
         RL = ca.horzcat(*[frames.links[j.name][0] for j in L])
-        self.links_fn = ca.Function("fk_links", [self.q], [ca.densify(PL), ca.densify(RL)], ["q"], ["p", "R"])
+        self.links_fn = ca.Function(
+            "fk_links", [self.q], [ca.densify(PL), ca.densify(RL)], ["q"], ["p", "R"]
+        )
         self._site_fns: dict[str, ca.Function] = {}
         self._maps: dict[tuple[str, int], ca.Function] = {}
         self._buffered: dict[str, BufferedFunction] = {}
@@ -157,8 +161,11 @@ class Kinematics:
             self.figure.site(site)
             R, p = self.frames.sites[site]
             self._site_fns[site] = ca.Function(
-                f"fk_{site}", [self.q], [ca.densify(R), ca.densify(p), ca.densify(end_effector_9d(R, p))],
-                ["q"], ["R", "p", "e"],
+                f"fk_{site}",
+                [self.q],
+                [ca.densify(R), ca.densify(p), ca.densify(end_effector_9d(R, p))],
+                ["q"],
+                ["R", "p", "e"],
             )
         return self._site_fns[site]
 
@@ -212,7 +219,9 @@ class Kinematics:
         if key not in self._site_fns:
             f = self.site_function(site)
             e = f(self.q)[2]
-            self._site_fns[key] = ca.Function(f"jac_{site}", [self.q], [ca.densify(ca.jacobian(e, self.q))])
+            self._site_fns[key] = ca.Function(
+                f"jac_{site}", [self.q], [ca.densify(ca.jacobian(e, self.q))]
+            )
         (J,), batched = self._eval(self._site_fns[key], q, key)
         if not batched:
             return J

@@ -11,12 +11,12 @@ their rotation); IK-driven clips re-target one built problem per frame, warm-sta
 
 from __future__ import annotations
 
+from nlpik.errors import MotionError
 from nlpik.motion.animate import animate, clip_from_bvh
 from nlpik.motion.arclength import ArcLengthTable, arc_length_table
 from nlpik.motion.bvh_export import bvh_text, write_bvh
 from nlpik.motion.clip import Clip, read_frames
 from nlpik.motion.config import MotionConfig, load_motion_config
-from nlpik.errors import MotionError
 from nlpik.motion.frames import path_frames
 from nlpik.motion.ik_motion import GoalTrack, goals_per_frame, solve_motion
 from nlpik.motion.inbetween import Inbetweens, inbetween

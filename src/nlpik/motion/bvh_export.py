@@ -28,10 +28,10 @@ from pathlib import Path
 
 import numpy as np
 
+from nlpik.errors import MotionError
 from nlpik.figure.coordinates import joint_rotation
 from nlpik.figure.figure import Figure
 from nlpik.figure.joint import Joint
-from nlpik.errors import MotionError
 from nlpik.motion.joint_rotation import principal_angles, track_angles
 from nlpik.spatial import quat_from_matrix
 

@@ -23,8 +23,8 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from nlpik.figure.figure import Figure
 from nlpik.errors import MotionError
+from nlpik.figure.figure import Figure
 
 FRAME_FORMATS = (".parquet", ".csv")
 

@@ -216,9 +216,7 @@ def _keyframes(
 def _to_units(figure: Figure, units: str) -> np.ndarray:
     """Factors from radians to ``units`` per coordinate (prismatic coordinates stay metres)."""
     f = 180.0 / np.pi if units == "deg" else 1.0
-    return np.array(
-        [f if j.type in ("revolute", "ball") else 1.0 for j in figure.dof_joints]
-    )
+    return np.array([f if j.type in ("revolute", "ball") else 1.0 for j in figure.dof_joints])
 
 
 __all__ = ["MotionConfig", "load_motion_config", "path_motion_of", "velocity_of"]

@@ -17,8 +17,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from nlpik.errors import choices
-from nlpik.errors import MotionError
+from nlpik.errors import MotionError, choices
 
 FRAME_METHODS: tuple[str, ...] = ("rmf", "up")
 

@@ -28,11 +28,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from nlpik.errors import choices
+from nlpik.errors import MotionError, choices
 from nlpik.figure.figure import Figure
 from nlpik.goals import AimGoal, Goal, OrientationGoal, PoseGoal, PositionGoal
 from nlpik.kinematics import kinematics
-from nlpik.errors import MotionError
 from nlpik.motion.trajectory import PathMotion
 from nlpik.problem import build_problem
 from nlpik.solvers import solve

@@ -28,8 +28,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.interpolate import CubicSpline, PchipInterpolator
 
-from nlpik.errors import choices
-from nlpik.errors import MotionError
+from nlpik.errors import MotionError, choices
 from nlpik.figure.coordinates import ball_coordinates
 from nlpik.motion.joint_rotation import angles_near, davenport_ok, joint_quat
 from nlpik.motion.keyframes import KeyframeSet
@@ -114,8 +113,11 @@ def _joint(
         if not m.any():
             continue
         if rotation is not None:
-            key_quats = (rotvec_to_quat(Qk[a : b + 1]) if j.type == "ball"
-                         else joint_quat(j.axes, Qk[a : b + 1]))
+            key_quats = (
+                rotvec_to_quat(Qk[a : b + 1])
+                if j.type == "ball"
+                else joint_quat(j.axes, Qk[a : b + 1])
+            )
             quats[m] = interpolate_keys(key_quats, kappa[m] - a, rotation)
         else:
             out[m] = _scalar(kt[a : b + 1], Qk[a : b + 1], tw[m], scalar)

@@ -15,9 +15,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from nlpik.errors import choices
+from nlpik.errors import MotionError, choices
 from nlpik.figure.figure import Figure
-from nlpik.errors import MotionError
 
 ANGLE_UNITS: tuple[str, ...] = ("rad", "deg")
 
@@ -138,8 +137,10 @@ def _set(figure: Figure, q: np.ndarray, name: str, value, scale: np.ndarray, whe
         if joint.dof == 0:
             raise MotionError(f"{where}: joint {name!r} is fixed (no coordinates to key)")
         if joint.mimic:
-            raise MotionError(f"{where}: joint {name!r} mimics {joint.mimic[0]!r} (no coordinate "
-                              f"of its own); key {joint.mimic[0]!r}")
+            raise MotionError(
+                f"{where}: joint {name!r} mimics {joint.mimic[0]!r} (no coordinate "
+                f"of its own); key {joint.mimic[0]!r}"
+            )
     elif name in figure.dof_index:
         i = figure.dof_index[name]
         sl = slice(i, i + 1)

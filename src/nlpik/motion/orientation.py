@@ -21,8 +21,7 @@ from __future__ import annotations
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from nlpik.errors import choices
-from nlpik.errors import MotionError
+from nlpik.errors import MotionError, choices
 from nlpik.motion.velocity import VelocityCurve
 from nlpik.spatial import quat_normalize, quat_to_matrix, slerp, squad
 

@@ -32,8 +32,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.interpolate import BPoly, BSpline, CubicHermiteSpline, CubicSpline, make_interp_spline
 
-from nlpik.errors import choices
-from nlpik.errors import MotionError
+from nlpik.errors import MotionError, choices
 
 PATH_KINDS: tuple[str, ...] = ("linear", "catmull-rom", "bezier", "bspline", "natural")
 PARAMETERIZATIONS: dict[str, float] = {"uniform": 0.0, "centripetal": 0.5, "chordal": 1.0}

@@ -15,13 +15,13 @@ from __future__ import annotations
 
 import numpy as np
 
+from nlpik.errors import MotionError
+from nlpik.figure.coordinates import ball_coordinates
 from nlpik.figure.figure import Figure
 from nlpik.figure.joint import Joint
-from nlpik.errors import MotionError
 from nlpik.motion.frames import path_frames
 from nlpik.motion.joint_rotation import davenport_ok, joint_quat, track_angles
 from nlpik.motion.trajectory import PathMotion
-from nlpik.figure.coordinates import ball_coordinates
 from nlpik.spatial import quat_from_matrix, quat_multiply, quat_to_matrix, rotvec_to_quat
 
 TAKES_ROOT_PATH = (

@@ -18,8 +18,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from nlpik.motion.arclength import ArcLengthTable, arc_length_table
 from nlpik.errors import MotionError
+from nlpik.motion.arclength import ArcLengthTable, arc_length_table
 from nlpik.motion.paths import MotionPath
 from nlpik.motion.velocity import VelocityCurve
 

@@ -23,8 +23,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.interpolate import PchipInterpolator
 
-from nlpik.errors import choices
-from nlpik.errors import MotionError
+from nlpik.errors import MotionError, choices
 
 VELOCITY_KINDS: tuple[str, ...] = ("constant", "sine", "smoothstep", "trapezoid", "keys")
 EASES: tuple[str, ...] = ("in-out", "in", "out")

@@ -9,7 +9,7 @@ import time
 import casadi as ca
 import numpy as np
 
-from nlpik.errors import GoalError, ProblemError, unknown
+from nlpik.errors import ProblemError, unknown
 from nlpik.figure.figure import Figure
 from nlpik.goals.base import Goal, GoalContext
 from nlpik.kinematics.fk import kinematics
@@ -54,9 +54,16 @@ def build_problem(
     """
     t0 = time.perf_counter()
     goals, constraints = list(goals), list(constraints)
-    recipe = {"figure": figure, "goals": tuple(goals), "constraints": tuple(constraints), "linear": linear,
-              "tolerances": dict(tolerances or {}), "hard_tolerance": hard_tolerance, "limits": limits,
-              "jit": jit}
+    recipe = {
+        "figure": figure,
+        "goals": tuple(goals),
+        "constraints": tuple(constraints),
+        "linear": linear,
+        "tolerances": dict(tolerances or {}),
+        "hard_tolerance": hard_tolerance,
+        "limits": limits,
+        "jit": jit,
+    }
     if not goals and not constraints:
         raise ProblemError("an IK problem needs at least one goal (soft or hard); got none")
     for g in goals + constraints:
@@ -91,7 +98,7 @@ def build_problem(
     for hard, group in ((False, goals), (True, constraints)):
         for goal in group:
             sl = slice(k, k + 1 + goal.n_values)
-            w, v = p[k], p[k + 1:sl.stop]
+            w, v = p[k], p[k + 1 : sl.stop]
             k = sl.stop
             if hard:
                 gi, lo, hi = goal.constraint(ctx, v, hard_tolerance)

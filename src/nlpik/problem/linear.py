@@ -49,7 +49,7 @@ class LinearConstraints:
         return self.A.shape[0]
 
     @staticmethod
-    def from_rows(figure: Figure, rows: list[dict]) -> "LinearConstraints":
+    def from_rows(figure: Figure, rows: list[dict]) -> LinearConstraints:
         """Rows by coordinate name: ``{"coeffs": {"lower_lumbar[0]": 1, "upper_lumbar[0]": -1}, "lb": 0, "ub": 0}``.
 
         Give ``"eq"`` instead of lb/ub for an equality; a missing bound is unbounded.
@@ -58,11 +58,15 @@ class LinearConstraints:
         lb, ub, names = np.full(len(rows), -np.inf), np.full(len(rows), np.inf), []
         for i, row in enumerate(rows):
             if not isinstance(row, dict):
-                raise ProblemError(f"linear constraint row {i}: must be a table; got {type(row).__name__}")
+                raise ProblemError(
+                    f"linear constraint row {i}: must be a table; got {type(row).__name__}"
+                )
             extra = sorted(set(row) - {"coeffs", "lb", "ub", "eq", "name"})
             if extra:
-                raise ProblemError(f"linear constraint row {i}: unknown key(s) {extra}; valid: "
-                                   "'coeffs', 'lb', 'ub', 'eq', 'name'")
+                raise ProblemError(
+                    f"linear constraint row {i}: unknown key(s) {extra}; valid: "
+                    "'coeffs', 'lb', 'ub', 'eq', 'name'"
+                )
             if "eq" in row and ("lb" in row or "ub" in row):
                 raise ProblemError(f"linear constraint row {i}: give 'eq' or 'lb'/'ub', not both")
             for name, c in row.get("coeffs", {}).items():
@@ -73,26 +77,32 @@ class LinearConstraints:
                 try:
                     A[i, figure.dof_index[name]] = float(c)
                 except (TypeError, ValueError):
-                    raise ProblemError(f"linear constraint row {i}: coefficient of {name!r} must be a number; "
-                                       f"got {c!r}") from None
+                    raise ProblemError(
+                        f"linear constraint row {i}: coefficient of {name!r} must be a number; "
+                        f"got {c!r}"
+                    ) from None
             try:
                 if "eq" in row:
                     lb[i] = ub[i] = float(row["eq"])
                 lb[i] = float(row.get("lb", lb[i]))
                 ub[i] = float(row.get("ub", ub[i]))
             except (TypeError, ValueError):
-                raise ProblemError(f"linear constraint row {i}: bounds must be numbers; got {row!r}") from None
+                raise ProblemError(
+                    f"linear constraint row {i}: bounds must be numbers; got {row!r}"
+                ) from None
             names.append(row.get("name", f"row {i}"))
         return LinearConstraints(A, lb, ub, tuple(names))
 
     @staticmethod
-    def equal_coordinates(figure: Figure, groups: list[list[str]]) -> "LinearConstraints":
+    def equal_coordinates(figure: Figure, groups: list[list[str]]) -> LinearConstraints:
         """θ_a = θ_b for every consecutive pair in each group (e.g. vertebrae sharing one rotation)."""
         rows = []
         for group in groups:
             repeated = sorted({c for c in group if list(group).count(c) > 1})
             if repeated:
-                raise ProblemError(f"equal_coordinates: group {list(group)} names {repeated} more than once")
+                raise ProblemError(
+                    f"equal_coordinates: group {list(group)} names {repeated} more than once"
+                )
             for a, b in zip(group, group[1:]):
                 rows.append({"coeffs": {a: 1.0, b: -1.0}, "eq": 0.0, "name": f"{a} = {b}"})
         return LinearConstraints.from_rows(figure, rows)
@@ -100,15 +110,23 @@ class LinearConstraints:
     def check_width(self, dof: int) -> None:
         """A must have one column per coordinate."""
         if self.A.shape[1] != dof:
-            raise ProblemError(f"linear constraints: A has {self.A.shape[1]} columns but the figure has {dof} DoF")
+            raise ProblemError(
+                f"linear constraints: A has {self.A.shape[1]} columns but the figure has {dof} DoF"
+            )
 
     def violation(self, q: np.ndarray) -> float:
         """Largest amount by which q breaks a row (0 when feasible)."""
         Aq = self.A @ q
         return float(max(0.0, np.max(self.lb - Aq, initial=0.0), np.max(Aq - self.ub, initial=0.0)))
 
-    def check_feasible(self, lower: np.ndarray, upper: np.ndarray, tol: float = 1e-9, *,
-                       names: tuple[str, ...] | None = None) -> None:
+    def check_feasible(
+        self,
+        lower: np.ndarray,
+        upper: np.ndarray,
+        tol: float = 1e-9,
+        *,
+        names: tuple[str, ...] | None = None,
+    ) -> None:
         """Raise :class:`ProblemError` naming the rows (and joint limits) that cannot hold together.
 
         Solves the elastic LP  min Σ s  s.t.  lb − s ≤ Aθ ≤ ub + s, lower ≤ θ ≤ upper, s ≥ 0
@@ -143,12 +161,19 @@ class LinearConstraints:
         if res.fun <= tol:
             return
         duals = np.abs(res.ineqlin.marginals)
-        rows = sorted({row_of[k] for k in np.flatnonzero(duals > tol)} | set(np.flatnonzero(res.x[n:] > tol)))
+        rows = sorted(
+            {row_of[k] for k in np.flatnonzero(duals > tol)} | set(np.flatnonzero(res.x[n:] > tol))
+        )
         coord = names or tuple(f"θ[{j}]" for j in range(n))
-        limits = [f"{coord[j]} lower" for j in np.flatnonzero(np.abs(res.lower.marginals[:n]) > tol)]
-        limits += [f"{coord[j]} upper" for j in np.flatnonzero(np.abs(res.upper.marginals[:n]) > tol)]
+        limits = [
+            f"{coord[j]} lower" for j in np.flatnonzero(np.abs(res.lower.marginals[:n]) > tol)
+        ]
+        limits += [
+            f"{coord[j]} upper" for j in np.flatnonzero(np.abs(res.upper.marginals[:n]) > tol)
+        ]
         raise ProblemError(
             "linear constraints are infeasible within the joint limits (violated by "
-            f"{res.fun:.3g} in all); conflicting rows: " + ", ".join(self.names[i] for i in rows)
+            f"{res.fun:.3g} in all); conflicting rows: "
+            + ", ".join(self.names[i] for i in rows)
             + (f"; with the joint limits {', '.join(limits)}" if limits else "")
         )

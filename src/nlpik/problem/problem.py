@@ -156,30 +156,44 @@ class Problem:
     def describe(self) -> str:
         """A short human-readable summary."""
         kinds = ", ".join(f"{'hard ' if b.hard else ''}{b.goal.name}" for b in self.blocks)
-        return (f"IK problem on {self.figure.name}: {self.dof} variables, {len(self.blocks)} goals "
-                f"({kinds}), {self.n_g} constraint rows, {self.p.shape[0]} parameters, built in "
-                f"{self.build_time * 1e3:.1f} ms")
+        return (
+            f"IK problem on {self.figure.name}: {self.dof} variables, {len(self.blocks)} goals "
+            f"({kinds}), {self.n_g} constraint rows, {self.p.shape[0]} parameters, built in "
+            f"{self.build_time * 1e3:.1f} ms"
+        )
 
     # ---- parameters ------------------------------------------------------------------------
     def pack(self, goals=None, hard=None) -> np.ndarray:
         """Parameters p for new goals of the same structure as the built ones (same order)."""
-        return pack_blocks(self.blocks, self.goals if goals is None else goals,
-                           self.hard_goals if hard is None else hard)
+        return pack_blocks(
+            self.blocks,
+            self.goals if goals is None else goals,
+            self.hard_goals if hard is None else hard,
+        )
 
     def goals_at(self, p: np.ndarray | None = None) -> list[tuple[Goal, bool]]:
         """(goal, hard) for every block, with the targets and weights held in ``p``."""
         p = self.p0 if p is None else np.asarray(p, dtype=float)
 
         def make():  # p was packed by the problem or checked finite by solve(): not re-validated
-            return [(b.goal.at_values(p[b.p_slice][1:], p[b.p_slice][0]), b.hard) for b in self.blocks]
+            return [
+                (b.goal.at_values(p[b.p_slice][1:], p[b.p_slice][0]), b.hard) for b in self.blocks
+            ]
 
         return self.cache.goals(p, make)
 
     # ---- compiled functions ----------------------------------------------------------------
-    def _function(self, name: str, ins: list, outs: list, in_names: list[str],
-                  out_names: list[str]) -> ca.Function:
-        return ca.Function(name, ins, [ca.densify(o) if o.is_dense() else o for o in outs],
-                           in_names, out_names, function_options(self.jit))
+    def _function(
+        self, name: str, ins: list, outs: list, in_names: list[str], out_names: list[str]
+    ) -> ca.Function:
+        return ca.Function(
+            name,
+            ins,
+            [ca.densify(o) if o.is_dense() else o for o in outs],
+            in_names,
+            out_names,
+            function_options(self.jit),
+        )
 
     @cached_property
     def f_fn(self) -> ca.Function:
@@ -189,8 +203,13 @@ class Problem:
     @cached_property
     def grad_fn(self) -> ca.Function:
         """(f, ∇f)(x, p) by reverse-mode AD."""
-        return self._function("grad_f", [self.x, self.p],
-                              [self.f, ca.densify(ca.gradient(self.f, self.x))], ["x", "p"], ["f", "grad"])
+        return self._function(
+            "grad_f",
+            [self.x, self.p],
+            [self.f, ca.densify(ca.gradient(self.f, self.x))],
+            ["x", "p"],
+            ["f", "grad"],
+        )
 
     @cached_property
     def hess_fn(self) -> ca.Function:
@@ -199,8 +218,13 @@ class Problem:
         lam = ca.SX.sym("lam", self.n_g)
         L = sigma * self.f + (ca.dot(lam, self.g) if self.n_g else 0)
         H = ca.hessian(L, self.x)[0]
-        return self._function("hess_lag", [self.x, self.p, sigma, lam], [ca.densify(H)],
-                              ["x", "p", "sigma", "lam"], ["H"])
+        return self._function(
+            "hess_lag",
+            [self.x, self.p, sigma, lam],
+            [ca.densify(H)],
+            ["x", "p", "sigma", "lam"],
+            ["H"],
+        )
 
     @cached_property
     def g_fn(self) -> ca.Function:
@@ -210,15 +234,24 @@ class Problem:
     @cached_property
     def jac_g_fn(self) -> ca.Function:
         """(g, ∂g/∂x)(x, p), the Jacobian dense."""
-        return self._function("jac_g", [self.x, self.p],
-                              [self.g, ca.densify(ca.jacobian(self.g, self.x))], ["x", "p"], ["g", "J"])
+        return self._function(
+            "jac_g",
+            [self.x, self.p],
+            [self.g, ca.densify(ca.jacobian(self.g, self.x))],
+            ["x", "p"],
+            ["g", "J"],
+        )
 
     @cached_property
     def residual_fn(self) -> ca.Function:
         """(r, ∂r/∂x)(x, p): the stacked soft residuals sqrt(wᵢ) rᵢ, so f = |r|² (Gauss–Newton, LM)."""
-        return self._function("residual", [self.x, self.p],
-                              [self.residual, ca.densify(ca.jacobian(self.residual, self.x))],
-                              ["x", "p"], ["r", "J"])
+        return self._function(
+            "residual",
+            [self.x, self.p],
+            [self.residual, ca.densify(ca.jacobian(self.residual, self.x))],
+            ["x", "p"],
+            ["r", "J"],
+        )
 
     def fast(self, name: str) -> BufferedFunction:
         """The buffered (allocation-free) form of one of :data:`FUNCTIONS`:
@@ -237,7 +270,9 @@ class Problem:
     def goal_errors(self, q, p: np.ndarray | None = None) -> list[dict[str, float]]:
         """Error measures of every goal at joints q (FK recomputed), in block order."""
         q = self.figure.check_q(q)
-        P, R = self.cache.buffered("fk_sites", lambda: self.kinematics.sites_fn)(q)  # (3, S), (3, 3S)
+        P, R = self.cache.buffered("fk_sites", lambda: self.kinematics.sites_fn)(
+            q
+        )  # (3, S), (3, 3S)
         out = []
         index = self.figure.site_index
         for goal, _ in self.goals_at(p):
@@ -245,7 +280,7 @@ class Problem:
                 out.append(goal.errors(None, None, q))
             else:
                 i = index[goal.site]
-                out.append(goal.errors(R[:, 3 * i:3 * i + 3], P[:, i], q))
+                out.append(goal.errors(R[:, 3 * i : 3 * i + 3], P[:, i], q))
         return out
 
     def violations(self, q, p: np.ndarray | None = None) -> dict[str, float]:
@@ -253,7 +288,9 @@ class Problem:
         (:data:`nlpik.measures.VIOLATIONS`)."""
         q = self.figure.check_q(q)
         p = self.p0 if p is None else p
-        bounds = float(max(0.0, np.max(self.lbx - q, initial=0.0), np.max(q - self.ubx, initial=0.0)))
+        bounds = float(
+            max(0.0, np.max(self.lbx - q, initial=0.0), np.max(q - self.ubx, initial=0.0))
+        )
         out = {"bounds": bounds, "linear": 0.0, "hard": 0.0}
         if self.n_g:
             g = self.fast("g_fn")(q, p)[0].ravel()
@@ -264,8 +301,12 @@ class Problem:
             out["hard"] = float(viol[mask].max(initial=0.0))
         return out
 
-    def assess(self, q, p: np.ndarray | None = None, tolerances: dict | None = None,
-               ) -> tuple[list[dict[str, float]], dict[str, float], bool]:
+    def assess(
+        self,
+        q,
+        p: np.ndarray | None = None,
+        tolerances: dict | None = None,
+    ) -> tuple[list[dict[str, float]], dict[str, float], bool]:
         """(goal errors, violations, success) at joints q, each computed once.
 
         Success: every soft goal's errors within the tolerance of their measure, and no joint
@@ -281,8 +322,9 @@ class Problem:
         errors = self.goal_errors(q, p)
         viol = self.violations(q, p)
         tol = {**self.tolerances, **(tolerances or {})}
-        ok = all(_within(errs, tol) for errs, b in zip(errors, self.blocks, strict=True)
-                 if not b.hard)
+        ok = all(
+            _within(errs, tol) for errs, b in zip(errors, self.blocks, strict=True) if not b.hard
+        )
         # the hard rows' bounds already include the hard tolerance: violations are beyond them
         ctol = tol["constraint"]
         ok = ok and all(v <= ctol for v in viol.values())
@@ -328,8 +370,10 @@ def pack_blocks(blocks: tuple[GoalBlock, ...], soft, hard) -> np.ndarray:
             raise GoalError(f"{what} goals: the problem was built with {len(old)}, got {len(new)}")
         for i, (a, b) in enumerate(zip(new, old)):
             if a.structure() != b.structure():
-                raise GoalError(f"{what} goal {i}: {a.name} does not match the built {b.name}; "
-                                "build a new problem for a different goal structure")
+                raise GoalError(
+                    f"{what} goal {i}: {a.name} does not match the built {b.name}; "
+                    "build a new problem for a different goal structure"
+                )
     n = max((b.p_slice.stop for b in blocks), default=0)
     p = np.empty(n)
     it = {False: iter(soft), True: iter(hard)}

@@ -87,8 +87,12 @@ def to_markdown(blocks: list[Block]) -> str:
         elif isinstance(b, Bullets):
             out.append("\n".join(f"- {item}" for item in b.items))
         elif isinstance(b, Table):
-            lines = ["| " + " | ".join(_md_cell(c) for c in b.columns) + " |",
-                     "|" + "|".join("---:" if i in b.numeric else ":---" for i in range(len(b.columns))) + "|"]
+            lines = [
+                "| " + " | ".join(_md_cell(c) for c in b.columns) + " |",
+                "|"
+                + "|".join("---:" if i in b.numeric else ":---" for i in range(len(b.columns)))
+                + "|",
+            ]
             lines += ["| " + " | ".join(_md_cell(c) for c in row) + " |" for row in b.rows]
             out.append("\n".join(lines))
             if b.caption:
@@ -101,8 +105,11 @@ def to_markdown(blocks: list[Block]) -> str:
             out.append(text + ("\n\n" + " ".join(tail) if tail else ""))
         elif isinstance(b, Details):
             # blank lines around the body, so GitHub renders the Markdown inside the HTML element
-            out.append(f"<details>\n<summary>{html.escape(b.summary)}</summary>\n\n"
-                       + to_markdown(b.blocks) + "\n</details>")
+            out.append(
+                f"<details>\n<summary>{html.escape(b.summary)}</summary>\n\n"
+                + to_markdown(b.blocks)
+                + "\n</details>"
+            )
         else:  # pragma: no cover - the Block union is closed
             raise TypeError(f"unknown block {b!r}")
     return "\n\n".join(out) + "\n"
@@ -125,7 +132,9 @@ code { background: #f4f4f4; padding: 0 0.2em; }
 def _inline(text: str) -> str:
     """Escaped HTML with `code` spans."""
     parts = re.split(r"`([^`]*)`", str(text))
-    return "".join(f"<code>{html.escape(p)}</code>" if i % 2 else html.escape(p) for i, p in enumerate(parts))
+    return "".join(
+        f"<code>{html.escape(p)}</code>" if i % 2 else html.escape(p) for i, p in enumerate(parts)
+    )
 
 
 def _slug(text: str) -> str:
@@ -134,9 +143,12 @@ def _slug(text: str) -> str:
 
 def to_html(blocks: list[Block], title: str) -> str:
     """One self-contained HTML page: inline CSS, PNGs embedded as ``data:image/png;base64``."""
-    return ("<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n"
-            f"<title>{html.escape(title)}</title>\n<style>{_CSS}</style>\n</head>\n<body>\n"
-            + _html_body(blocks) + "\n</body>\n</html>\n")
+    return (
+        '<!DOCTYPE html>\n<html lang="en">\n<head>\n<meta charset="utf-8">\n'
+        f"<title>{html.escape(title)}</title>\n<style>{_CSS}</style>\n</head>\n<body>\n"
+        + _html_body(blocks)
+        + "\n</body>\n</html>\n"
+    )
 
 
 def _html_body(blocks: list[Block]) -> str:
@@ -154,18 +166,29 @@ def _html_body(blocks: list[Block]) -> str:
         elif isinstance(b, Table):
             head = "".join(f"<th>{_inline(c)}</th>" for c in b.columns)
             rows = "".join(
-                "<tr>" + "".join(f'<td class="num">{_inline(c)}</td>' if i in b.numeric else f"<td>{_inline(c)}</td>"
-                                 for i, c in enumerate(row)) + "</tr>"
-                for row in b.rows)
+                "<tr>"
+                + "".join(
+                    f'<td class="num">{_inline(c)}</td>'
+                    if i in b.numeric
+                    else f"<td>{_inline(c)}</td>"
+                    for i, c in enumerate(row)
+                )
+                + "</tr>"
+                for row in b.rows
+            )
             body.append(f"<table><thead><tr>{head}</tr></thead><tbody>{rows}</tbody></table>")
             if b.caption:
                 body.append(f'<p class="caption">{_inline(b.caption)}</p>')
         elif isinstance(b, Image):
             data = base64.b64encode(b.png).decode("ascii")
             cap = f"<figcaption>{_inline(b.caption)}</figcaption>" if b.caption else ""
-            body.append(f'<figure><img alt="{html.escape(b.alt)}" src="data:image/png;base64,{data}">{cap}</figure>')
+            body.append(
+                f'<figure><img alt="{html.escape(b.alt)}" src="data:image/png;base64,{data}">{cap}</figure>'
+            )
         elif isinstance(b, Details):
-            body.append(f"<details><summary>{_inline(b.summary)}</summary>\n{_html_body(b.blocks)}\n</details>")
+            body.append(
+                f"<details><summary>{_inline(b.summary)}</summary>\n{_html_body(b.blocks)}\n</details>"
+            )
         else:  # pragma: no cover
             raise TypeError(f"unknown block {b!r}")
     return "\n".join(body)

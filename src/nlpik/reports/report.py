@@ -16,6 +16,7 @@ from pathlib import Path
 
 import pandas as pd
 
+from nlpik.experiments.problems import with_groups
 from nlpik.reports import fmt
 from nlpik.reports.document import (
     Block,
@@ -36,10 +37,9 @@ from nlpik.reports.plots import (
     TimesPlot,
 )
 from nlpik.reports.plots.base import figure_order, solver_colors
-from nlpik.reports.run_data import ERROR_COLUMNS, VIOLATION_COLUMNS, ReportError, RunData, load_run
 from nlpik.reports.provenance import history_subset, provenance_block, write_data
+from nlpik.reports.run_data import ERROR_COLUMNS, VIOLATION_COLUMNS, ReportError, RunData, load_run
 from nlpik.reports.setup_tables import run_summary, setup_blocks
-from nlpik.experiments.problems import with_groups
 from nlpik.reports.tables import (
     budgets,
     build_times,
@@ -57,10 +57,18 @@ from nlpik.reports.tables import (
 FORMATS = ("md", "html")
 
 
-def write_report(run_dir: str | Path, out_dir: str | Path | None = None, formats=FORMATS, *,
-                 shift: float = 0.010, failures: str = "time_limit", dpi: int = 110,
-                 max_convergence_figures: int = 4, svg: bool = True,
-                 data: bool | str | Path = True) -> Path:
+def write_report(
+    run_dir: str | Path,
+    out_dir: str | Path | None = None,
+    formats=FORMATS,
+    *,
+    shift: float = 0.010,
+    failures: str = "time_limit",
+    dpi: int = 110,
+    max_convergence_figures: int = 4,
+    svg: bool = True,
+    data: bool | str | Path = True,
+) -> Path:
     """Write the report of ``run_dir`` into ``out_dir`` (default ``reports/<run name>``).
 
     Args:
@@ -89,7 +97,11 @@ def write_report(run_dir: str | Path, out_dir: str | Path | None = None, formats
     out = Path(out_dir) if out_dir is not None else Path("reports") / run.name
     out.mkdir(parents=True, exist_ok=True)
     note = ""
-    if data is True and out.resolve() == Path(run_dir).resolve() and not (out / "README.md").exists():
+    if (
+        data is True
+        and out.resolve() == Path(run_dir).resolve()
+        and not (out / "README.md").exists()
+    ):
         data = out  # a report written into its own run directory: its data is there, keep it whole
     if data is True:
         history, note = history_subset(run.history)
@@ -98,8 +110,13 @@ def write_report(run_dir: str | Path, out_dir: str | Path | None = None, formats
     where = "." if data is True else None if data is False else os.path.relpath(Path(data), out)
     if where not in (None, ".") and run.history is not None:
         note = f"`history.parquet` there ({len(run.history)} rows) is what the convergence plots are drawn from."
-    blocks = build_blocks(run, shift=shift, failures=failures, dpi=dpi,
-                          max_convergence_figures=max_convergence_figures)
+    blocks = build_blocks(
+        run,
+        shift=shift,
+        failures=failures,
+        dpi=dpi,
+        max_convergence_figures=max_convergence_figures,
+    )
     blocks.insert(1, provenance_block(run.meta, note, where))
     if not svg:
         blocks = [dataclasses.replace(b, svg=None) if isinstance(b, Image) else b for b in blocks]
@@ -123,19 +140,31 @@ def remove_stale_plots(out: Path, keep: set[str]) -> list[Path]:
     stems = {cls.name for cls in (SuccessPlot, TimesPlot, ProfilePlot, ScalingPlot)}
     removed = []
     for f in [*out.glob("*.png"), *out.glob("*.svg")]:
-        ours = f.stem in stems or f.stem == ConvergencePlot.name or f.stem.startswith(ConvergencePlot.name + "-")
+        ours = (
+            f.stem in stems
+            or f.stem == ConvergencePlot.name
+            or f.stem.startswith(ConvergencePlot.name + "-")
+        )
         if ours and f.stem not in keep:
             f.unlink()
             removed.append(f)
     return removed
 
 
-def build_blocks(data: RunData, *, shift: float = 0.010, failures: str = "time_limit", dpi: int = 110,
-                 max_convergence_figures: int = 4) -> list[Block]:
+def build_blocks(
+    data: RunData,
+    *,
+    shift: float = 0.010,
+    failures: str = "time_limit",
+    dpi: int = 110,
+    max_convergence_figures: int = 4,
+) -> list[Block]:
     """The whole report as blocks (see :mod:`nlpik.reports.document`)."""
     res = data.results
-    blocks: list[Block] = [Heading(1, f"{data.name} — nlpik benchmark report"),
-                           run_summary(data.meta, str(data.path))]
+    blocks: list[Block] = [
+        Heading(1, f"{data.name} — nlpik benchmark report"),
+        run_summary(data.meta, str(data.path)),
+    ]
     blocks += [Note(n) for n in data.notes]
     blocks += setup_blocks(data.meta, res)
     blocks += figure_section(data)
@@ -158,90 +187,170 @@ def figure_section(data: RunData) -> list[Block]:
 def result_blocks(res: pd.DataFrame, shift: float, failures: str) -> list[Block]:
     ran = taken(res)
     refused = len(res) - len(ran)
-    blocks: list[Block] = [Heading(2, "Results"),
-                           Paragraph(f"{len(ran)} solves: {res['figure'].nunique()} figure(s), "
-                                     f"{res['goal_set'].nunique() if 'goal_set' in res else 1} goal set(s), "
-                                     f"{res['solver_label'].nunique()} solver label(s)"
-                                     + (f"; {refused} case(s) refused (not run, not counted as failures: "
-                                        f"see below)." if refused else "."))]
-    head = ["success [%]", "95 % CI [%]", "shifted geom. mean [ms]", "relative [-]", "median time [ms]",
-            "median iterations"]
+    blocks: list[Block] = [
+        Heading(2, "Results"),
+        Paragraph(
+            f"{len(ran)} solves: {res['figure'].nunique()} figure(s), "
+            f"{res['goal_set'].nunique() if 'goal_set' in res else 1} goal set(s), "
+            f"{res['solver_label'].nunique()} solver label(s)"
+            + (
+                f"; {refused} case(s) refused (not run, not counted as failures: see below)."
+                if refused
+                else "."
+            )
+        ),
+    ]
+    head = [
+        "success [%]",
+        "95 % CI [%]",
+        "shifted geom. mean [ms]",
+        "relative [-]",
+        "median time [ms]",
+        "median iterations",
+    ]
 
     def rows(t: pd.DataFrame, keys: list[str]) -> list[list[str]]:
-        return [[*(str(r[k]) for k in keys), str(r["n"]), fmt.pct(r["rate"]), fmt.interval(r["ci_low"], r["ci_high"]),
-                 fmt.ms(r["shgeom"]), fmt.sig(r["relative"]), fmt.ms(r["median"]),
-                 fmt.sig(r.get("median_iterations"))] for _, r in t.iterrows()]
+        return [
+            [
+                *(str(r[k]) for k in keys),
+                str(r["n"]),
+                fmt.pct(r["rate"]),
+                fmt.interval(r["ci_low"], r["ci_high"]),
+                fmt.ms(r["shgeom"]),
+                fmt.sig(r["relative"]),
+                fmt.ms(r["median"]),
+                fmt.sig(r.get("median_iterations")),
+            ]
+            for _, r in t.iterrows()
+        ]
 
     overall, how = summary_table(res, ("solver_label",), shift, failures)
-    caption = (f"Success judged on recomputed forward kinematics, with Wilson 95 % intervals. Times are "
-               f"per solve (setup and build excluded); the shifted geometric mean uses a shift of "
-               f"{shift * 1e3:g} ms and {how}; relative is to the fastest solver (1.0 is the best). The "
-               f"median time is of the measured times of all solves, failures included.")
-    blocks += [Heading(3, "Per solver"),
-               Table(["solver", "solves", *head], rows(overall, ["solver_label"]), caption,
-                     numeric=set(range(1, 8)))]
+    caption = (
+        f"Success judged on recomputed forward kinematics, with Wilson 95 % intervals. Times are "
+        f"per solve (setup and build excluded); the shifted geometric mean uses a shift of "
+        f"{shift * 1e3:g} ms and {how}; relative is to the fastest solver (1.0 is the best). The "
+        f"median time is of the measured times of all solves, failures included."
+    )
+    blocks += [
+        Heading(3, "Per solver"),
+        Table(
+            ["solver", "solves", *head],
+            rows(overall, ["solver_label"]),
+            caption,
+            numeric=set(range(1, 8)),
+        ),
+    ]
     blocks += budget_blocks(res)
     grouped = with_groups(res)
     if grouped["group"].nunique() > 1:
         by_fig, _ = summary_table(grouped, ("group", "solver_label"), shift, failures)
         order = {f: i for i, f in enumerate(figure_order(grouped, "group"))}
-        by_fig = by_fig.sort_values(["group", "solver_label"], key=lambda s: s.map(order) if s.name == "group" else s)
+        by_fig = by_fig.sort_values(
+            ["group", "solver_label"], key=lambda s: s.map(order) if s.name == "group" else s
+        )
         several = (grouped["group"] != grouped["figure"]).any()
         what = "figure and goal set" if several else "figure"
-        blocks += [Heading(3, f"Per solver and {what}"),
-                   Table([what, "solver", "solves", *head], rows(by_fig, ["group", "solver_label"]),
-                         f"As above within each {what} (figure/goal set where a figure has several goal "
-                         f"sets, which are never pooled); relative is to the fastest solver there.",
-                         numeric=set(range(2, 9)))]
+        blocks += [
+            Heading(3, f"Per solver and {what}"),
+            Table(
+                [what, "solver", "solves", *head],
+                rows(by_fig, ["group", "solver_label"]),
+                f"As above within each {what} (figure/goal set where a figure has several goal "
+                f"sets, which are never pooled); relative is to the fastest solver there.",
+                numeric=set(range(2, 9)),
+            ),
+        ]
     counts = status_counts(res)
-    blocks += [Heading(3, "Status counts"),
-               Table(["solver", *counts.columns], [[lab, *map(str, row)] for lab, row in
-                                                   zip(counts.index, counts.to_numpy().tolist())],
-                     "Unified status of every solve (success is judged on recomputed FK; the back end's "
-                     "own status is kept in `raw_status`).", numeric=set(range(1, counts.shape[1] + 1)))]
+    blocks += [
+        Heading(3, "Status counts"),
+        Table(
+            ["solver", *counts.columns],
+            [[lab, *map(str, row)] for lab, row in zip(counts.index, counts.to_numpy().tolist())],
+            "Unified status of every solve (success is judged on recomputed FK; the back end's "
+            "own status is kept in `raw_status`).",
+            numeric=set(range(1, counts.shape[1] + 1)),
+        ),
+    ]
     rf = refusals(res)
     if len(rf):
-        blocks += [Heading(3, "Refused"),
-                   Table(["solver", "goal set", "cases", "reason"],
-                         [[r.solver_label, r.goal_set, str(r.cases), r.reason] for r in rf.itertuples()],
-                         "Cases whose back end does not take the problem (a goal kind, hard goals or "
-                         "constraint rows it cannot handle), found before anything ran. They are not "
-                         "failures: they are left out of the success rates and times above.", numeric={2})]
+        blocks += [
+            Heading(3, "Refused"),
+            Table(
+                ["solver", "goal set", "cases", "reason"],
+                [[r.solver_label, r.goal_set, str(r.cases), r.reason] for r in rf.itertuples()],
+                "Cases whose back end does not take the problem (a goal kind, hard goals or "
+                "constraint rows it cannot handle), found before anything ran. They are not "
+                "failures: they are left out of the success rates and times above.",
+                numeric={2},
+            ),
+        ]
     em = error_messages(res)
     if len(em):
-        blocks.append(Table(["solver", "status", "solves", "message (first line)"],
-                            [[r.solver_label, r.status, str(r.count), r.message] for r in em.itertuples()],
-                            "The commonest messages of solves that raised or were killed.", numeric={2}))
+        blocks.append(
+            Table(
+                ["solver", "status", "solves", "message (first line)"],
+                [[r.solver_label, r.status, str(r.count), r.message] for r in em.itertuples()],
+                "The commonest messages of solves that raised or were killed.",
+                numeric={2},
+            )
+        )
     fe = failure_errors(res)
     units = {**ERROR_COLUMNS, **VIOLATION_COLUMNS}
     cols = [c for c in fe.columns if c != "failures" and fe[c].notna().any()]
-    blocks += [Heading(3, "Errors of the failures"),
-               Table(["solver", "failures", *(f"{c} [{units.get(c, '-')}]" for c in cols)],
-                     [[lab, str(int(r["failures"])), *(fmt.sig(r[c]) for c in cols)] for lab, r in fe.iterrows()],
-                     "Median over the failed solves of each solver of the largest per-goal error "
-                     "(position, orientation, ...) and of the largest violation; – where none failed.",
-                     numeric=set(range(1, len(cols) + 2)))]
+    blocks += [
+        Heading(3, "Errors of the failures"),
+        Table(
+            ["solver", "failures", *(f"{c} [{units.get(c, '-')}]" for c in cols)],
+            [
+                [lab, str(int(r["failures"])), *(fmt.sig(r[c]) for c in cols)]
+                for lab, r in fe.iterrows()
+            ],
+            "Median over the failed solves of each solver of the largest per-goal error "
+            "(position, orientation, ...) and of the largest violation; – where none failed.",
+            numeric=set(range(1, len(cols) + 2)),
+        ),
+    ]
     st = setup_times(res)
     has_setup = "total_setup" in st.columns
-    blocks += [Heading(3, "Setup and build times"),
-               Table(["solver", "solves", *(["total setup [ms]", "largest setup [ms]"] if has_setup else []),
-                      "median solve [ms]"],
-                     [[lab, str(int(r["solves"])),
-                       *([fmt.ms(r["total_setup"]), fmt.ms(r["max_setup"])] if has_setup else []),
-                       fmt.ms(r["median_solve"])] for lab, r in st.iterrows()],
-                     "Preparing a back end for a problem (compilation, solver construction) is timed as "
-                     "setup, apart from the solves; a prepared back end is reused for later solves.",
-                     numeric=set(range(1, 5 if has_setup else 3)))]
+    blocks += [
+        Heading(3, "Setup and build times"),
+        Table(
+            [
+                "solver",
+                "solves",
+                *(["total setup [ms]", "largest setup [ms]"] if has_setup else []),
+                "median solve [ms]",
+            ],
+            [
+                [
+                    lab,
+                    str(int(r["solves"])),
+                    *([fmt.ms(r["total_setup"]), fmt.ms(r["max_setup"])] if has_setup else []),
+                    fmt.ms(r["median_solve"]),
+                ]
+                for lab, r in st.iterrows()
+            ],
+            "Preparing a back end for a problem (compilation, solver construction) is timed as "
+            "setup, apart from the solves; a prepared back end is reused for later solves.",
+            numeric=set(range(1, 5 if has_setup else 3)),
+        ),
+    ]
     blocks += time_split_blocks(res)
     bt = build_times(res)
     if len(bt):
         keys = [c for c in ("figure", "goal_set") if c in bt.columns]
-        blocks.append(Table([*(k.replace("_", " ") for k in keys), "builds", "total build [ms]"],
-                            [[*(str(r[k]) for k in keys), str(int(r["builds"])), fmt.ms(r["total_build"])]
-                             for _, r in bt.iterrows()],
-                            "Building the NLP of a figure × goal set (symbols, CasADi functions) is timed "
-                            "once per build and not included in any solve or setup time.",
-                            numeric={len(keys), len(keys) + 1}))
+        blocks.append(
+            Table(
+                [*(k.replace("_", " ") for k in keys), "builds", "total build [ms]"],
+                [
+                    [*(str(r[k]) for k in keys), str(int(r["builds"])), fmt.ms(r["total_build"])]
+                    for _, r in bt.iterrows()
+                ],
+                "Building the NLP of a figure × goal set (symbols, CasADi functions) is timed "
+                "once per build and not included in any solve or setup time.",
+                numeric={len(keys), len(keys) + 1},
+            )
+        )
     return blocks
 
 
@@ -254,21 +363,48 @@ def time_split_blocks(res: pd.DataFrame) -> list[Block]:
     timed = ts[ts["timed"] > 0]
     untimed = ts[ts["timed"] == 0]["solver_label"].tolist()
     if timed.empty:
-        return blocks + [Note("No solve's evaluations were timed: back ends on CasADi's nlpsol (IPOPT, SQP, "
-                              "fatrop) report theirs, the others with `time_evals = true` in [experiment].")]
-    blocks.append(Table(
-        ["solver", "timed solves", "median solve [ms]", "median in evaluations [ms]", "in evaluations [%]",
-         "largest parts (share of the solve time)"],
-        [[r.solver_label, f"{r.timed}/{r.solves}", fmt.ms(r.median_solve), fmt.ms(r.median_eval),
-          fmt.pct(r.eval_share, 0), r.parts or "–"] for r in timed.itertuples()],
-        "A solve's time split into CasADi function evaluations (f, gradient, Hessian, Jacobians, the residual; "
-        "CasADi's per-function `t_wall_*` for nlpsol back ends, each buffered call timed for the others) and "
-        "the back end's own work (its linear algebra, QPs, line search and bookkeeping, and the history "
-        "callback); the share is the median over solves of evaluation time / solve time. Timing each call "
-        "adds about 0.3 µs to it.", numeric={1, 2, 3, 4}))
+        return blocks + [
+            Note(
+                "No solve's evaluations were timed: back ends on CasADi's nlpsol (IPOPT, SQP, "
+                "fatrop) report theirs, the others with `time_evals = true` in [experiment]."
+            )
+        ]
+    blocks.append(
+        Table(
+            [
+                "solver",
+                "timed solves",
+                "median solve [ms]",
+                "median in evaluations [ms]",
+                "in evaluations [%]",
+                "largest parts (share of the solve time)",
+            ],
+            [
+                [
+                    r.solver_label,
+                    f"{r.timed}/{r.solves}",
+                    fmt.ms(r.median_solve),
+                    fmt.ms(r.median_eval),
+                    fmt.pct(r.eval_share, 0),
+                    r.parts or "–",
+                ]
+                for r in timed.itertuples()
+            ],
+            "A solve's time split into CasADi function evaluations (f, gradient, Hessian, Jacobians, the residual; "
+            "CasADi's per-function `t_wall_*` for nlpsol back ends, each buffered call timed for the others) and "
+            "the back end's own work (its linear algebra, QPs, line search and bookkeeping, and the history "
+            "callback); the share is the median over solves of evaluation time / solve time. Timing each call "
+            "adds about 0.3 µs to it.",
+            numeric={1, 2, 3, 4},
+        )
+    )
     if untimed:
-        blocks.append(Paragraph(f"Not timed: {', '.join(untimed)} (a back end with its own loop is timed with "
-                                f"`time_evals = true`)."))
+        blocks.append(
+            Paragraph(
+                f"Not timed: {', '.join(untimed)} (a back end with its own loop is timed with "
+                f"`time_evals = true`)."
+            )
+        )
     return blocks
 
 
@@ -289,19 +425,30 @@ def budget_blocks(res: pd.DataFrame) -> list[Block]:
     if len(set(pairs)) == 1:
         text = f"Budget: every solver ran with the same budget, {_budget_text(*common)}."
     else:
-        others = [f"{lab}: {_budget_text(m, t)}" for lab, m, t in zip(b.index, b["max_iter"], b["time_limit"], strict=True)
-                  if (m, t) != common]
-        text = (f"Budget: {_budget_text(*common)} for every solver but {len(others)}, whose entries set their own "
-                f"({'; '.join(others)}).")
-    text += (" An iteration is each back end's own (an IPOPT or SQP iteration, a CCD or FABRIK sweep over "
-             "the joints, NLopt's evals_per_iter evaluations; summed over the attempts of restarts).")
+        others = [
+            f"{lab}: {_budget_text(m, t)}"
+            for lab, m, t in zip(b.index, b["max_iter"], b["time_limit"], strict=True)
+            if (m, t) != common
+        ]
+        text = (
+            f"Budget: {_budget_text(*common)} for every solver but {len(others)}, whose entries set their own "
+            f"({'; '.join(others)})."
+        )
+    text += (
+        " An iteration is each back end's own (an IPOPT or SQP iteration, a CCD or FABRIK sweep over "
+        "the joints, NLopt's evals_per_iter evaluations; summed over the attempts of restarts)."
+    )
     blocks: list[Block] = [Paragraph(text)]
     caps = cap_stops(res)
     for lab, r in caps[caps["at_cap"] > 0].iterrows():
-        blocks.append(Note(f"{lab} stopped on its iteration cap (max_iter = {r['max_iter']:.0f}) in "
-                           f"{int(r['at_cap'])} of its {int(r['solves'])} solves ({int(r['at_cap'])} of its "
-                           f"{int(r['failures'])} failures): its success rate is bounded by the budget, "
-                           f"not only by its method."))
+        blocks.append(
+            Note(
+                f"{lab} stopped on its iteration cap (max_iter = {r['max_iter']:.0f}) in "
+                f"{int(r['at_cap'])} of its {int(r['solves'])} solves ({int(r['at_cap'])} of its "
+                f"{int(r['failures'])} failures): its success rate is bounded by the budget, "
+                f"not only by its method."
+            )
+        )
     return blocks
 
 
@@ -341,10 +488,14 @@ def plot_blocks(data: RunData, dpi: int, shift: float, max_convergence_figures: 
     hist = with_groups(hist, like=res)
     groups = [g for g in figure_order(grouped, "group") if g in set(hist["group"])]
     if len(groups) > max_convergence_figures:
-        blocks.append(Note(f"Convergence is drawn for {max_convergence_figures} of {len(groups)} figures "
-                           f"(the smallest and the largest by DoF)."))
+        blocks.append(
+            Note(
+                f"Convergence is drawn for {max_convergence_figures} of {len(groups)} figures "
+                f"(the smallest and the largest by DoF)."
+            )
+        )
         half = max_convergence_figures // 2
-        groups = groups[:max_convergence_figures - half] + groups[len(groups) - half:]
+        groups = groups[: max_convergence_figures - half] + groups[len(groups) - half :]
     for g in groups:
         sub = hist[hist["group"] == g]
         single = grouped["group"].nunique() == 1

@@ -58,13 +58,17 @@ def load_run(run_dir: str | Path) -> RunData:
     if not path.exists():
         raise ReportError(f"run directory {str(path)!r} does not exist")
     if not path.is_dir():
-        raise ReportError(f"{str(path)!r} is not a directory (expected a run directory from 'nlpik run')")
+        raise ReportError(
+            f"{str(path)!r} is not a directory (expected a run directory from 'nlpik run')"
+        )
     notes: list[str] = []
     meta = _read_meta(path, notes)
     results, complete = _read_table(path, "results", notes)
     if results is None:
-        raise ReportError(f"{str(path)!r} holds no results.parquet and no parts/results-*.parquet "
-                          f"(is it a run directory from 'nlpik run'?)")
+        raise ReportError(
+            f"{str(path)!r} holds no results.parquet and no parts/results-*.parquet "
+            f"(is it a run directory from 'nlpik run'?)"
+        )
     _check_columns(results, REQUIRED_RESULTS, path / "results.parquet")
     results = _clean_results(results)
     if results.empty:
@@ -76,12 +80,18 @@ def load_run(run_dir: str | Path) -> RunData:
             history = None
         else:
             history = history.drop_duplicates(["case_id", "iteration"], keep="last")
-            history = history.sort_values(["case_id", "iteration"], kind="stable").reset_index(drop=True)
+            history = history.sort_values(["case_id", "iteration"], kind="stable").reset_index(
+                drop=True
+            )
     if not complete:
         done, total = len(results), meta.get("n_cases")
-        notes.append(f"The run is not complete (no results.parquet): this report covers the {done} "
-                     f"finished case(s) found in parts/" + (f" of {total}." if total else "."))
-    return RunData(path=path, results=results, history=history, meta=meta, complete=complete, notes=notes)
+        notes.append(
+            f"The run is not complete (no results.parquet): this report covers the {done} "
+            f"finished case(s) found in parts/" + (f" of {total}." if total else ".")
+        )
+    return RunData(
+        path=path, results=results, history=history, meta=meta, complete=complete, notes=notes
+    )
 
 
 def _read_meta(path: Path, notes: list[str]) -> dict:
@@ -109,7 +119,9 @@ def _read_table(path: Path, kind: str, notes: list[str]) -> tuple[pd.DataFrame |
             return None, False
         frames = [pd.read_parquet(p) for p in parts]
     except (OSError, ValueError) as exc:  # pyarrow's errors derive from these
-        raise ReportError(f"{path}: cannot read {kind} table: {type(exc).__name__}: {exc}") from None
+        raise ReportError(
+            f"{path}: cannot read {kind} table: {type(exc).__name__}: {exc}"
+        ) from None
     frames = [f for f in frames if len(f)]
     if not frames:
         return pd.DataFrame(), False
@@ -126,8 +138,10 @@ def _check_columns(df: pd.DataFrame, required, where: Path) -> None:
         return
     missing = [c for c in required if c not in df.columns]
     if missing:
-        raise ReportError(f"{where}: missing column(s) {choices(missing)}; the schema "
-                          f"(docs/results-schema.md) needs {choices(required)}")
+        raise ReportError(
+            f"{where}: missing column(s) {choices(missing)}; the schema "
+            f"(docs/results-schema.md) needs {choices(required)}"
+        )
 
 
 def _clean_results(df: pd.DataFrame) -> pd.DataFrame:

@@ -12,8 +12,15 @@ import pandas as pd
 
 from nlpik.experiments.problems import PROBLEM_KEYS, check_one_row_per_problem, problem_keys
 
-__all__ = ["PROBLEM_KEYS", "clip_floor", "fit_power_law", "performance_profile", "performance_ratios",
-           "shifted_geometric_mean", "wilson_interval"]
+__all__ = [
+    "PROBLEM_KEYS",
+    "clip_floor",
+    "fit_power_law",
+    "performance_profile",
+    "performance_ratios",
+    "shifted_geometric_mean",
+    "wilson_interval",
+]
 
 
 def wilson_interval(successes: int, n: int, confidence: float = 0.95) -> tuple[float, float]:
@@ -56,8 +63,12 @@ def shifted_geometric_mean(values, shift: float = 0.010) -> float:
     return float(np.exp(np.mean(np.log(v + shift))) - shift)
 
 
-def performance_ratios(results: pd.DataFrame, solver_col: str = "solver_label",
-                       time_col: str = "solve_time", floor: float = 1e-9) -> pd.DataFrame:
+def performance_ratios(
+    results: pd.DataFrame,
+    solver_col: str = "solver_label",
+    time_col: str = "solve_time",
+    floor: float = 1e-9,
+) -> pd.DataFrame:
     """Dolan–Moré performance ratios r[p, s] = t[p, s] / min_s t[p, s].
 
     A problem is a case without its solver (:data:`~nlpik.experiments.problems.PROBLEM_KEYS`:
@@ -74,9 +85,16 @@ def performance_ratios(results: pd.DataFrame, solver_col: str = "solver_label",
     if not keys:
         raise ValueError(f"results have none of the problem keys {list(PROBLEM_KEYS)}")
     check_one_row_per_problem(results, solver_col)
-    t = results[time_col].astype(float).clip(lower=floor).where(results["success"].astype(bool), np.inf)
+    t = (
+        results[time_col]
+        .astype(float)
+        .clip(lower=floor)
+        .where(results["success"].astype(bool), np.inf)
+    )
     frame = results[keys + [solver_col]].assign(_t=t.to_numpy())
-    table = frame.pivot_table(index=keys, columns=solver_col, values="_t", aggfunc="first", observed=True)
+    table = frame.pivot_table(
+        index=keys, columns=solver_col, values="_t", aggfunc="first", observed=True
+    )
     table = table.fillna(np.inf)
     best = table.min(axis=1)
     with np.errstate(invalid="ignore"):
@@ -98,7 +116,9 @@ def performance_profile(ratios: pd.DataFrame, taus) -> pd.DataFrame:
     n = r.shape[0]
     rho = np.full((taus.size, r.shape[1]), np.nan)
     if n:
-        for j in range(r.shape[1]):  # count of r <= tau by bisection: O((n + taus) log n) memory-light
+        for j in range(
+            r.shape[1]
+        ):  # count of r <= tau by bisection: O((n + taus) log n) memory-light
             rho[:, j] = np.searchsorted(np.sort(r[:, j]), taus, side="right") / n
     return pd.DataFrame(rho, index=pd.Index(taus, name="tau"), columns=ratios.columns)
 

@@ -21,7 +21,16 @@ from nlpik.reports.stats import shifted_geometric_mean, wilson_interval
 #: The status of a case whose back end does not take its problem (nothing ran).
 REFUSED = "refused"
 #: Unified statuses in report order (anything else a runner writes is listed after these).
-STATUS_ORDER = ("success", "max_iter", "time_limit", "infeasible", "local_minimum", "error", "timeout", REFUSED)
+STATUS_ORDER = (
+    "success",
+    "max_iter",
+    "time_limit",
+    "infeasible",
+    "local_minimum",
+    "error",
+    "timeout",
+    REFUSED,
+)
 #: How failed solves enter time statistics.
 FAILURE_POLICIES = ("time_limit", "measured")
 
@@ -42,11 +51,18 @@ def refusals(results: pd.DataFrame) -> pd.DataFrame:
     ref = results[results["status"].astype(str) == REFUSED]
     if ref.empty:
         return pd.DataFrame(columns=cols)
-    reason = ref["message"].fillna("").astype(str).str.split("\n").str[0] if "message" in ref else ""
+    reason = (
+        ref["message"].fillna("").astype(str).str.split("\n").str[0] if "message" in ref else ""
+    )
     goal_set = ref["goal_set"].astype(str) if "goal_set" in ref else "(all)"
-    frame = pd.DataFrame({"solver_label": ref["solver_label"], "goal_set": goal_set, "reason": reason})
-    out = frame.groupby(["solver_label", "goal_set"], sort=True).agg(
-        cases=("reason", "size"), reason=("reason", "first")).reset_index()
+    frame = pd.DataFrame(
+        {"solver_label": ref["solver_label"], "goal_set": goal_set, "reason": reason}
+    )
+    out = (
+        frame.groupby(["solver_label", "goal_set"], sort=True)
+        .agg(cases=("reason", "size"), reason=("reason", "first"))
+        .reset_index()
+    )
     return out[cols]
 
 
@@ -69,9 +85,14 @@ def settings_of(results: pd.DataFrame) -> pd.Series:
 
 def time_limits(results: pd.DataFrame) -> pd.Series:
     """Each row's ``time_limit`` setting [s] (NaN where none was set)."""
+
     def tl(d):
         v = d.get("time_limit")
-        return float(v) if isinstance(v, (int, float)) and not isinstance(v, bool) and v > 0 else math.nan
+        return (
+            float(v)
+            if isinstance(v, (int, float)) and not isinstance(v, bool) and v > 0
+            else math.nan
+        )
 
     return settings_of(results).map(tl).astype(float)
 
@@ -99,7 +120,11 @@ def effective_times(results: pd.DataFrame, failures: str = "time_limit") -> tupl
             out = t.where(~has, np.fmax(t, tl))
             limits = sorted(set(tl[tl.notna()].round(9)))
             shown = ", ".join(f"{v:g} s" for v in limits[:4]) + (" ..." if len(limits) > 4 else "")
-            rest = "" if has.sum() == failed.sum() else "; failures without a limit count at their measured time"
+            rest = (
+                ""
+                if has.sum() == failed.sum()
+                else "; failures without a limit count at their measured time"
+            )
             how = f"failed solves count at the time limit ({shown}){rest}"
     missing = int(out.isna().sum())
     if missing:
@@ -107,7 +132,9 @@ def effective_times(results: pd.DataFrame, failures: str = "time_limit") -> tupl
     return out, how
 
 
-def success_table(results: pd.DataFrame, by=("solver_label",), confidence: float = 0.95) -> pd.DataFrame:
+def success_table(
+    results: pd.DataFrame, by=("solver_label",), confidence: float = 0.95
+) -> pd.DataFrame:
     """Per group: ``n``, ``successes``, ``rate`` and the Wilson interval ``ci_low``, ``ci_high``,
     over the cases that ran (refused ones left out: :func:`taken`)."""
     results = taken(results)
@@ -116,12 +143,22 @@ def success_table(results: pd.DataFrame, by=("solver_label",), confidence: float
         key = key if isinstance(key, tuple) else (key,)
         n, k = len(g), int(g["success"].sum())
         lo, hi = wilson_interval(k, n, confidence)
-        rows.append({**dict(zip(by, key)), "n": n, "successes": k, "rate": k / n, "ci_low": lo, "ci_high": hi})
+        rows.append(
+            {
+                **dict(zip(by, key)),
+                "n": n,
+                "successes": k,
+                "rate": k / n,
+                "ci_low": lo,
+                "ci_high": hi,
+            }
+        )
     return pd.DataFrame(rows)
 
 
-def time_table(results: pd.DataFrame, by=("solver_label",), shift: float = 0.010,
-               failures: str = "time_limit") -> tuple[pd.DataFrame, str]:
+def time_table(
+    results: pd.DataFrame, by=("solver_label",), shift: float = 0.010, failures: str = "time_limit"
+) -> tuple[pd.DataFrame, str]:
     """Shifted geometric mean of solve times [s] per group, failures included, and how they count.
 
     Columns: ``shgeom`` [s], ``relative`` (to the best group; 1.0 is the fastest — within each
@@ -134,8 +171,14 @@ def time_table(results: pd.DataFrame, by=("solver_label",), shift: float = 0.010
     rows = []
     for key, g in frame.groupby(list(by), sort=True):
         key = key if isinstance(key, tuple) else (key,)
-        rows.append({**dict(zip(by, key)), "n": len(g), "shgeom": shifted_geometric_mean(g["_t"].dropna(), shift),
-                     "median": float(g["_measured"].median())})
+        rows.append(
+            {
+                **dict(zip(by, key)),
+                "n": len(g),
+                "shgeom": shifted_geometric_mean(g["_t"].dropna(), shift),
+                "median": float(g["_measured"].median()),
+            }
+        )
     out = pd.DataFrame(rows)
     if out.empty:
         return out, how
@@ -145,14 +188,18 @@ def time_table(results: pd.DataFrame, by=("solver_label",), shift: float = 0.010
     return out, how
 
 
-def summary_table(results: pd.DataFrame, by=("solver_label",), shift: float = 0.010,
-                  failures: str = "time_limit") -> tuple[pd.DataFrame, str]:
+def summary_table(
+    results: pd.DataFrame, by=("solver_label",), shift: float = 0.010, failures: str = "time_limit"
+) -> tuple[pd.DataFrame, str]:
     """Success rates (with Wilson CI) and shifted geometric mean times side by side."""
     s = success_table(results, by)
     t, how = time_table(results, by, shift, failures)
     ran = taken(results)
-    it = ran.groupby(list(by), sort=True)["iterations"].median().rename("median_iterations") \
-        if "iterations" in ran.columns else None
+    it = (
+        ran.groupby(list(by), sort=True)["iterations"].median().rename("median_iterations")
+        if "iterations" in ran.columns
+        else None
+    )
     out = s.merge(t.drop(columns="n"), on=list(by))
     if it is not None:
         out = out.merge(it.reset_index(), on=list(by))
@@ -182,10 +229,14 @@ def error_messages(results: pd.DataFrame, per_solver: int = 3, width: int = 160)
     bad = results[results["status"].isin(["error", "timeout"])]
     if bad.empty:
         return pd.DataFrame(columns=cols)
-    first = bad["message"].fillna("").astype(str).str.strip().str.split("\n").str[0].str.slice(0, width)
+    first = (
+        bad["message"].fillna("").astype(str).str.strip().str.split("\n").str[0].str.slice(0, width)
+    )
     frame = bad[["solver_label", "status"]].assign(message=first.replace("", "(no message)"))
     counts = frame.value_counts(["solver_label", "status", "message"]).rename("count").reset_index()
-    counts = counts.sort_values(["solver_label", "count", "message"], ascending=[True, False, True], kind="stable")
+    counts = counts.sort_values(
+        ["solver_label", "count", "message"], ascending=[True, False, True], kind="stable"
+    )
     return counts.groupby("solver_label", sort=True).head(per_solver)[cols].reset_index(drop=True)
 
 
@@ -200,7 +251,9 @@ def failure_errors(results: pd.DataFrame) -> pd.DataFrame:
     labels = sorted(results["solver_label"].unique())
     med = failed.groupby("solver_label")[cols].median() if cols else pd.DataFrame(index=labels)
     med = med.reindex(labels)
-    med.insert(0, "failures", failed.groupby("solver_label").size().reindex(labels).fillna(0).astype(int))
+    med.insert(
+        0, "failures", failed.groupby("solver_label").size().reindex(labels).fillna(0).astype(int)
+    )
     return med
 
 
@@ -240,7 +293,10 @@ def label_settings(results: pd.DataFrame) -> dict[str, dict[str, str]]:
         row = seen.setdefault(label, {})
         for k, v in d.items():
             row.setdefault(k, set()).add(json.dumps(v, sort_keys=True, default=repr))
-    return {label: {k: " | ".join(sorted(row[k])) for k in sorted(row)} for label, row in sorted(seen.items())}
+    return {
+        label: {k: " | ".join(sorted(row[k])) for k in sorted(row)}
+        for label, row in sorted(seen.items())
+    }
 
 
 def label_backends(results: pd.DataFrame) -> dict[str, str]:
@@ -261,11 +317,15 @@ def reference_settings(solver: str | None) -> dict[str, str]:
         own = get_solver(solver).settings if solver else {}
     except SolverError:
         own = {}
-    return {k: json.dumps(v, sort_keys=True, default=repr) for k, v in {**own, **COMMON_SETTINGS}.items()}
+    return {
+        k: json.dumps(v, sort_keys=True, default=repr)
+        for k, v in {**own, **COMMON_SETTINGS}.items()
+    }
 
 
-def settings_summary(results: pd.DataFrame, swept: dict[str, list[str]] | None = None
-                     ) -> tuple[dict[str, str], dict[str, dict[str, str]]]:
+def settings_summary(
+    results: pd.DataFrame, swept: dict[str, list[str]] | None = None
+) -> tuple[dict[str, str], dict[str, dict[str, str]]]:
     """(common, per label): the settings worth showing — those that differ from
     :func:`reference_settings` of the label's back end (column ``solver``), or that the config
     swept for it (``swept``: label -> keys) — as key -> JSON text.
@@ -279,12 +339,16 @@ def settings_summary(results: pd.DataFrame, swept: dict[str, list[str]] | None =
     shown = {}
     for label, row in full.items():
         ref = reference_settings(backend.get(label))
-        shown[label] = {k: v for k, v in row.items() if ref.get(k) != v or k in swept.get(label, ())}
+        shown[label] = {
+            k: v for k, v in row.items() if ref.get(k) != v or k in swept.get(label, ())
+        }
     common: dict[str, str] = {}
     if len(shown) > 1:
         first, *rest = shown.values()
         common = {k: v for k, v in first.items() if all(r.get(k) == v for r in rest)}
-    return common, {label: {k: v for k, v in row.items() if k not in common} for label, row in shown.items()}
+    return common, {
+        label: {k: v for k, v in row.items() if k not in common} for label, row in shown.items()
+    }
 
 
 def _setting(d: dict, key: str) -> float:
@@ -297,9 +361,13 @@ def budgets(results: pd.DataFrame) -> pd.DataFrame:
     where none was set; the largest where rows differ)."""
     frame = taken(results)
     st = settings_of(frame)
-    out = pd.DataFrame({"solver_label": frame["solver_label"].to_numpy(),
-                        "max_iter": st.map(lambda d: _setting(d, "max_iter")).to_numpy(float),
-                        "time_limit": st.map(lambda d: _setting(d, "time_limit")).to_numpy(float)})
+    out = pd.DataFrame(
+        {
+            "solver_label": frame["solver_label"].to_numpy(),
+            "max_iter": st.map(lambda d: _setting(d, "max_iter")).to_numpy(float),
+            "time_limit": st.map(lambda d: _setting(d, "time_limit")).to_numpy(float),
+        }
+    )
     return out.groupby("solver_label", sort=True).max()
 
 
@@ -313,13 +381,28 @@ def cap_stops(results: pd.DataFrame) -> pd.DataFrame:
     frame = taken(results)
     cap = settings_of(frame).map(lambda d: _setting(d, "max_iter")).to_numpy(float)
     failed = ~frame["success"].astype(bool).to_numpy()
-    it = frame["iterations"].to_numpy(float) if "iterations" in frame else np.full(len(frame), np.nan)
+    it = (
+        frame["iterations"].to_numpy(float)
+        if "iterations" in frame
+        else np.full(len(frame), np.nan)
+    )
     with np.errstate(invalid="ignore"):
         at_cap = failed & ((frame["status"].astype(str).to_numpy() == "max_iter") | (it >= cap))
-    out = pd.DataFrame({"solver_label": frame["solver_label"].to_numpy(), "solves": 1, "failures": failed,
-                        "at_cap": at_cap, "max_iter": cap})
+    out = pd.DataFrame(
+        {
+            "solver_label": frame["solver_label"].to_numpy(),
+            "solves": 1,
+            "failures": failed,
+            "at_cap": at_cap,
+            "max_iter": cap,
+        }
+    )
     return out.groupby("solver_label", sort=True).agg(
-        solves=("solves", "sum"), failures=("failures", "sum"), at_cap=("at_cap", "sum"), max_iter=("max_iter", "max"))
+        solves=("solves", "sum"),
+        failures=("failures", "sum"),
+        at_cap=("at_cap", "sum"),
+        max_iter=("max_iter", "max"),
+    )
 
 
 def _parts(text) -> dict:
@@ -344,18 +427,41 @@ def time_split(results: pd.DataFrame, top: int = 3) -> pd.DataFrame:
     for label, g in ran.groupby("solver_label", sort=True):
         t = g[g["eval_time"].notna() & g["solve_time"].notna()]
         if t.empty:
-            rows.append({"solver_label": label, "solves": len(g), "timed": 0, "median_solve": np.nan,
-                         "median_eval": np.nan, "eval_share": np.nan, "parts": ""})
+            rows.append(
+                {
+                    "solver_label": label,
+                    "solves": len(g),
+                    "timed": 0,
+                    "median_solve": np.nan,
+                    "median_eval": np.nan,
+                    "eval_share": np.nan,
+                    "parts": "",
+                }
+            )
             continue
         totals: dict[str, float] = {}
         for text in t.get("eval_stats", pd.Series(dtype=object)):
             for name, v in _parts(text).items():
                 totals[name] = totals.get(name, 0.0) + float(v.get("t", 0.0))
         whole = float(t["solve_time"].sum())
-        parts = ", ".join(f"{name} {100 * v / whole:.0f} %" for name, v in
-                          sorted(totals.items(), key=lambda kv: -kv[1])[:top]) if whole > 0 else ""
+        parts = (
+            ", ".join(
+                f"{name} {100 * v / whole:.0f} %"
+                for name, v in sorted(totals.items(), key=lambda kv: -kv[1])[:top]
+            )
+            if whole > 0
+            else ""
+        )
         share = (t["eval_time"] / t["solve_time"].where(t["solve_time"] > 0)).median()
-        rows.append({"solver_label": label, "solves": len(g), "timed": len(t),
-                     "median_solve": float(t["solve_time"].median()), "median_eval": float(t["eval_time"].median()),
-                     "eval_share": float(share), "parts": parts})
+        rows.append(
+            {
+                "solver_label": label,
+                "solves": len(g),
+                "timed": len(t),
+                "median_solve": float(t["solve_time"].median()),
+                "median_eval": float(t["eval_time"].median()),
+                "eval_share": float(share),
+                "parts": parts,
+            }
+        )
     return pd.DataFrame(rows, columns=cols)

@@ -104,8 +104,10 @@ class AutoSolver(Solver):
                     f"got {type(st[key]).__name__}"
                 )
         if st["time_limit"] is None:
-            raise SolverError("solver 'auto': time_limit must be a positive number of seconds (the "
-                              "budget of the whole solve); got None")
+            raise SolverError(
+                "solver 'auto': time_limit must be a positive number of seconds (the "
+                "budget of the whole solve); got None"
+            )
         budget = float(st["time_limit"])
         route, why = choose(problem)
         common = {"history": st["history"], "max_iter": st["max_iter"]}

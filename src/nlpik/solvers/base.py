@@ -23,7 +23,6 @@ from nlpik.solvers.eval_timing import EvalTimer, buffered_in, eval_time, merge
 from nlpik.solvers.result import History, RawResult, Recorder, SolveResult, Status
 from nlpik.solvers.takes import ROWS, Demands, Takes, unmet  # noqa: F401  (ROWS, Takes: re-exported)
 
-
 #: Settings every back end accepts.
 COMMON_SETTINGS: dict[str, Any] = {
     "max_iter": 200,  # iteration cap
@@ -43,8 +42,8 @@ COMMON_SETTING_HELP: dict[str, str] = {
     "history_q": "also keep each iterate's joint vector in the history (History.q), for replaying a solve",
     "strict": "raise instead of returning an ERROR result when the back end fails",
     "time_evals": "time each CasADi function evaluation (about 0.3 µs per call on top of its 1-10 µs) to "
-                  "split the solve time into evaluations and the back end's own work; back ends on CasADi's "
-                  "nlpsol (IPOPT, SQP, fatrop) report theirs in any case",
+    "split the solve time into evaluations and the back end's own work; back ends on CasADi's "
+    "nlpsol (IPOPT, SQP, fatrop) report theirs in any case",
 }
 
 
@@ -87,8 +86,15 @@ class Solver(ABC):
         return ()
 
     @abstractmethod
-    def run(self, problem: Problem, prepared: Any, q0: np.ndarray, p: np.ndarray,
-            settings: dict, recorder: Recorder) -> RawResult:
+    def run(
+        self,
+        problem: Problem,
+        prepared: Any,
+        q0: np.ndarray,
+        p: np.ndarray,
+        settings: dict,
+        recorder: Recorder,
+    ) -> RawResult:
         """Solve from ``q0`` with parameters ``p``; honour max_iter and time_limit."""
 
 
@@ -112,7 +118,9 @@ def get_solver(name: str) -> type[Solver]:
     """The back end class registered as ``name``; the error lists the valid names."""
     names = solver_names()
     if name not in _REGISTRY:
-        raise SolverError(f"unknown solver {name!r}{did_you_mean(name, names)}; valid solvers: {choices(names, limit=60)}")
+        raise SolverError(
+            f"unknown solver {name!r}{did_you_mean(name, names)}; valid solvers: {choices(names, limit=60)}"
+        )
     return _REGISTRY[name]
 
 
@@ -122,8 +130,16 @@ def available_solvers() -> list[dict]:
     for name in solver_names():
         cls = _REGISTRY[name]
         ok, why = cls.available()
-        out.append({"name": name, "family": cls.family, "description": cls.description,
-                    "available": ok, "reason": why, "constraints": cls.takes.rows == "all"})
+        out.append(
+            {
+                "name": name,
+                "family": cls.family,
+                "description": cls.description,
+                "available": ok,
+                "reason": why,
+                "constraints": cls.takes.rows == "all",
+            }
+        )
     return out
 
 
@@ -135,12 +151,20 @@ def setting_rows(cls: type[Solver]) -> list[dict]:
     for base in reversed(cls.__mro__):
         meaning.update(getattr(base, "setting_help", {}) or {})
     defaults = {**COMMON_SETTINGS, **cls.settings}
+
     def origin(k: str) -> str:
         if k not in COMMON_SETTINGS:
             return "own"
-        return "common, own default" if k in cls.settings and cls.settings[k] != COMMON_SETTINGS[k] else "common"
+        return (
+            "common, own default"
+            if k in cls.settings and cls.settings[k] != COMMON_SETTINGS[k]
+            else "common"
+        )
 
-    return [{"key": k, "default": v, "meaning": meaning.get(k, ""), "origin": origin(k)} for k, v in defaults.items()]
+    return [
+        {"key": k, "default": v, "meaning": meaning.get(k, ""), "origin": origin(k)}
+        for k, v in defaults.items()
+    ]
 
 
 def canonical_settings(cls: type[Solver], settings: dict | None) -> dict:
@@ -151,8 +175,10 @@ def canonical_settings(cls: type[Solver], settings: dict | None) -> dict:
         if old in out:
             value = out.pop(old)
             if new in out and out[new] != value:
-                raise SolverError(f"solver {cls.name!r}: {old!r} is another name for {new!r}; give one of them "
-                                  f"(got {old}={value!r} and {new}={out[new]!r})")
+                raise SolverError(
+                    f"solver {cls.name!r}: {old!r} is another name for {new!r}; give one of them "
+                    f"(got {old}={value!r} and {new}={out[new]!r})"
+                )
             out[new] = value
     return out
 
@@ -162,19 +188,27 @@ def resolve_settings(cls: type[Solver], settings: dict | None) -> dict:
     merged = {**COMMON_SETTINGS, **cls.settings}
     for k, v in canonical_settings(cls, settings).items():
         if k not in merged:
-            raise SolverError(f"solver {cls.name!r}: unknown setting {k!r}{did_you_mean(k, merged)}; "
-                              f"valid: {choices(sorted(merged), limit=60)}")
+            raise SolverError(
+                f"solver {cls.name!r}: unknown setting {k!r}{did_you_mean(k, merged)}; "
+                f"valid: {choices(sorted(merged), limit=60)}"
+            )
         merged[k] = v
     for k, valid in cls.setting_choices.items():
         if merged.get(k) not in valid:
             shown = [v for v in valid if v is not None]
-            raise SolverError(f"solver {cls.name!r}: unknown {k} {merged.get(k)!r}{did_you_mean(merged.get(k), shown)}; "
-                              f"valid: {choices(valid)}")
+            raise SolverError(
+                f"solver {cls.name!r}: unknown {k} {merged.get(k)!r}{did_you_mean(merged.get(k), shown)}; "
+                f"valid: {choices(valid)}"
+            )
     if not (isinstance(merged["max_iter"], (int, np.integer)) and merged["max_iter"] >= 0):
-        raise SolverError(f"solver {cls.name!r}: max_iter must be an integer >= 0; got {merged['max_iter']!r}")
+        raise SolverError(
+            f"solver {cls.name!r}: max_iter must be an integer >= 0; got {merged['max_iter']!r}"
+        )
     tl = merged["time_limit"]
     if tl is not None and not (isinstance(tl, (int, float)) and tl > 0):
-        raise SolverError(f"solver {cls.name!r}: time_limit must be a positive number of seconds or None; got {tl!r}")
+        raise SolverError(
+            f"solver {cls.name!r}: time_limit must be a positive number of seconds or None; got {tl!r}"
+        )
     return merged
 
 
@@ -187,8 +221,10 @@ def refusal(backend: Solver, settings: dict, demands: Demands) -> str | None:
         return None
     what, has = missing
     who = repr(backend.name) + (f" (inner {decider!r})" if decider != backend.name else "")
-    return (f"solver {who} takes {what}; this problem has {has}. "
-            f"Use one that takes this problem: {choices(takers(demands), limit=60)}")
+    return (
+        f"solver {who} takes {what}; this problem has {has}. "
+        f"Use one that takes this problem: {choices(takers(demands), limit=60)}"
+    )
 
 
 class Refused(SolverError):
@@ -227,8 +263,13 @@ def freeze(v):
     return v
 
 
-def solve(problem: Problem, solver: str = "auto", settings: dict | None = None,
-          q0: np.ndarray | None = None, p: np.ndarray | None = None) -> SolveResult:
+def solve(
+    problem: Problem,
+    solver: str = "auto",
+    settings: dict | None = None,
+    q0: np.ndarray | None = None,
+    p: np.ndarray | None = None,
+) -> SolveResult:
     """Solve ``problem`` with back end ``solver`` (default ``auto``: the compiled fast path for soft
     goals and limits, IPOPT with restarts otherwise) from ``q0`` (default: the rest pose) for parameters
     ``p`` (default: the goals it was built with; see :meth:`Problem.pack`).
@@ -246,7 +287,9 @@ def solve(problem: Problem, solver: str = "auto", settings: dict | None = None,
     q0 = fig.rest.copy() if q0 is None else fig.check_q(q0, "q0").astype(float).copy()
     p = problem.p0 if p is None else np.asarray(p, dtype=float)
     if p.shape != problem.p0.shape:
-        raise SolverError(f"p must have {problem.p0.size} entries for this problem; got shape {p.shape}")
+        raise SolverError(
+            f"p must have {problem.p0.size} entries for this problem; got shape {p.shape}"
+        )
     if not np.all(np.isfinite(p)):
         raise SolverError("p (goal targets and weights) has non-finite entries")
     backend = cls()
@@ -260,7 +303,9 @@ def solve(problem: Problem, solver: str = "auto", settings: dict | None = None,
         check_takes(backend, problem, st)
         return backend.prepare(problem, st)
 
-    timer = EvalTimer() if st["time_evals"] else None  # times the problem's evaluations (eval_timing)
+    timer = (
+        EvalTimer() if st["time_evals"] else None
+    )  # times the problem's evaluations (eval_timing)
     try:
         prepared = problem.cache.prepared(key, prepare)
         setup_time = time.perf_counter() - t_setup
@@ -287,16 +332,31 @@ def solve(problem: Problem, solver: str = "auto", settings: dict | None = None,
         # pose.  The message's first line names the exception even when its text is empty.
         first = f"{type(exc).__name__}: {exc}" if str(exc).strip() else type(exc).__name__
         if isinstance(exc, Refused):  # not a failure of the back end: it was never asked to run
-            raw = RawResult(np.full(problem.dof, np.nan), Status.REFUSED, "refused", message=str(exc))
+            raw = RawResult(
+                np.full(problem.dof, np.nan), Status.REFUSED, "refused", message=str(exc)
+            )
         else:
-            raw = RawResult(np.full(problem.dof, np.nan), Status.ERROR, type(exc).__name__,
-                            message=f"{first}\n{traceback.format_exc(limit=3)}")
+            raw = RawResult(
+                np.full(problem.dof, np.nan),
+                Status.ERROR,
+                type(exc).__name__,
+                message=f"{first}\n{traceback.format_exc(limit=3)}",
+            )
     stats = merge(raw.eval_stats, None if timer is None else timer.result())
     return judge(problem, solver, raw, p, st, recorder, setup_time, solve_time, stats)
 
 
-def judge(problem: Problem, solver: str, raw: RawResult, p: np.ndarray, st: dict, recorder: Recorder,
-          setup_time: float, solve_time: float, eval_stats: dict | None = None) -> SolveResult:
+def judge(
+    problem: Problem,
+    solver: str,
+    raw: RawResult,
+    p: np.ndarray,
+    st: dict,
+    recorder: Recorder,
+    setup_time: float,
+    solve_time: float,
+    eval_stats: dict | None = None,
+) -> SolveResult:
     """Turn a back end's RawResult into a SolveResult judged on recomputed FK and constraints;
     ``eval_stats`` are the solve's timed parts (:mod:`~nlpik.solvers.eval_timing`)."""
     q = np.asarray(raw.q, dtype=float).ravel()
@@ -309,24 +369,50 @@ def judge(problem: Problem, solver: str, raw: RawResult, p: np.ndarray, st: dict
         errors, viol, success = problem.assess(q, p)
         objective = float(problem.fast("f_fn")(q, p)[0].item())
     else:
-        errors, viol, success, objective = [], {"bounds": np.nan, "linear": np.nan, "hard": np.nan}, False, np.nan
+        errors, viol, success, objective = (
+            [],
+            {"bounds": np.nan, "linear": np.nan, "hard": np.nan},
+            False,
+            np.nan,
+        )
     message = raw.message
     if success:
         status = Status.SUCCESS
-    elif raw.status == Status.SUCCESS:  # the back end says it converged; recomputed FK says otherwise
+    elif (
+        raw.status == Status.SUCCESS
+    ):  # the back end says it converged; recomputed FK says otherwise
         status = Status.LOCAL_MINIMUM
-        why = unmet_goals(problem, p, errors, viol) if q_ok else "it returned no finite joint vector"
-        message = (f"the back end reported success ({raw.raw_status}) but the goals are not met: {why}"
-                   + (f"; back end: {raw.message}" if raw.message and raw.message != raw.raw_status else ""))
+        why = (
+            unmet_goals(problem, p, errors, viol) if q_ok else "it returned no finite joint vector"
+        )
+        message = (
+            f"the back end reported success ({raw.raw_status}) but the goals are not met: {why}"
+            + (
+                f"; back end: {raw.message}"
+                if raw.message and raw.message != raw.raw_status
+                else ""
+            )
+        )
     else:
         status = raw.status
     tl = st.get("time_limit")
     if not success and tl is not None and solve_time > tl and status != Status.ERROR:
         status = Status.TIME_LIMIT
     return SolveResult(
-        solver=solver, q=q, status=status, success=success, raw_status=raw.raw_status, message=message,
-        iterations=int(raw.iterations), n_f=int(raw.n_f), n_grad=int(raw.n_grad), solve_time=solve_time,
-        setup_time=setup_time, objective=objective, goal_errors=errors, violations=viol,
+        solver=solver,
+        q=q,
+        status=status,
+        success=success,
+        raw_status=raw.raw_status,
+        message=message,
+        iterations=int(raw.iterations),
+        n_f=int(raw.n_f),
+        n_grad=int(raw.n_grad),
+        solve_time=solve_time,
+        setup_time=setup_time,
+        objective=objective,
+        goal_errors=errors,
+        violations=viol,
         history=_history(problem, recorder, p, bool(st.get("history_q"))),
         settings={k: v for k, v in st.items()},
         eval_time=eval_time(eval_stats) if eval_stats and np.isfinite(solve_time) else float("nan"),
@@ -338,10 +424,17 @@ def unmet_goals(problem: Problem, p: np.ndarray, errors: list[dict], viol: dict)
     """What keeps a solve from success, in words: each goal error above its tolerance and each
     violation above the constraint tolerance (``errors`` and ``viol`` from :meth:`Problem.assess`)."""
     tol = problem.tolerances
-    out = [f"{goal.name} {m} error {v:.3g} > {tol[m]:g}"
-           for (goal, _), e in zip(problem.goals_at(p), errors, strict=False)
-           for m, v in e.items() if m in tol and not v <= tol[m]]
-    out += [f"{k} violation {v:.3g} > {tol['constraint']:g}" for k, v in viol.items() if not v <= tol["constraint"]]
+    out = [
+        f"{goal.name} {m} error {v:.3g} > {tol[m]:g}"
+        for (goal, _), e in zip(problem.goals_at(p), errors, strict=False)
+        for m, v in e.items()
+        if m in tol and not v <= tol[m]
+    ]
+    out += [
+        f"{k} violation {v:.3g} > {tol['constraint']:g}"
+        for k, v in viol.items()
+        if not v <= tol["constraint"]
+    ]
     return ", ".join(out) or "no error above its tolerance (judged unsuccessful)"
 
 

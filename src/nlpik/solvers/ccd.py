@@ -29,8 +29,8 @@ from typing import Any, ClassVar
 import numpy as np
 
 from nlpik.solvers.base import Solver, Takes, register
-from nlpik.solvers.result import RawResult, Recorder, Status
 from nlpik.solvers.loop import IterationLoop
+from nlpik.solvers.result import RawResult, Recorder, Status
 from nlpik.solvers.turns import clamp_turn, position_targets, turn_angle, turn_terms
 from nlpik.spatial.axis_angle import axis_angle_rows
 
@@ -40,7 +40,9 @@ class CCDSolver(Solver):
     """Cyclic coordinate descent with the closed-form per-axis optimum and exact limits."""
 
     name = "ccd"
-    description = "cyclic coordinate descent, closed-form per axis, position goals on chains and trees"
+    description = (
+        "cyclic coordinate descent, closed-form per axis, position goals on chains and trees"
+    )
     family = "baseline"
     takes = Takes(goal_kinds=("position",), rows="none")
     settings: ClassVar[dict[str, Any]] = {
@@ -58,7 +60,9 @@ class CCDSolver(Solver):
         carried = []
         for k in range(fig.dof):
             moved = set(axes.moves_sites[k].tolist())
-            carried.append(np.array([i for i, s in enumerate(site_of_goal) if s in moved], dtype=int))
+            carried.append(
+                np.array([i for i, s in enumerate(site_of_goal) if s in moved], dtype=int)
+            )
         order = [k for k in reversed(range(fig.dof)) if carried[k].size]
         return axes, site_of_goal, [c.tolist() for c in carried], order
 
@@ -89,7 +93,11 @@ class CCDSolver(Solver):
                     num = den = scale = 0.0
                     for i in gi:
                         triple, dots, size = turn_terms(P[i], T[i], o, n)
-                        num, den, scale = num + wl[i] * triple, den + wl[i] * dots, scale + wl[i] * size
+                        num, den, scale = (
+                            num + wl[i] * triple,
+                            den + wl[i] * dots,
+                            scale + wl[i] * size,
+                        )
                     phi = turn_angle(num, den, scale)
                     if not ball[k]:
                         phi = clamp_turn(phi, lol[k] - qs[k], hil[k] - qs[k])
@@ -97,7 +105,10 @@ class CCDSolver(Solver):
                         M = axis_angle_rows(n, phi)
                         for i in gi:
                             v = (P[i][0] - o[0], P[i][1] - o[1], P[i][2] - o[2])
-                            P[i] = [o[r] + M[r][0] * v[0] + M[r][1] * v[1] + M[r][2] * v[2] for r in range(3)]
+                            P[i] = [
+                                o[r] + M[r][0] * v[0] + M[r][1] * v[1] + M[r][2] * v[2]
+                                for r in range(3)
+                            ]
                         axes.turn(qs, k, phi)
                 else:
                     num = sum(wl[i] * sum(n[c] * (T[i][c] - P[i][c]) for c in range(3)) for i in gi)
@@ -117,9 +128,14 @@ class CCDSolver(Solver):
             if done:
                 loop.stop(Status.LOCAL_MINIMUM, "sweep improvement below ftol")
                 break
-        return loop.result(q, n_f=loop.it + 1, n_grad=0, message=f"{loop.reason} after {loop.it} sweeps")
+        return loop.result(
+            q, n_f=loop.it + 1, n_grad=0, message=f"{loop.reason} after {loop.it} sweeps"
+        )
 
 
 def _objective(P, T, w) -> float:
     """Σ wᵢ |pᵢ − tᵢ|² over lists of [x, y, z]."""
-    return sum(wi * ((p[0] - t[0]) ** 2 + (p[1] - t[1]) ** 2 + (p[2] - t[2]) ** 2) for p, t, wi in zip(P, T, w))
+    return sum(
+        wi * ((p[0] - t[0]) ** 2 + (p[1] - t[1]) ** 2 + (p[2] - t[2]) ** 2)
+        for p, t, wi in zip(P, T, w)
+    )

@@ -27,9 +27,9 @@ from typing import Any, ClassVar
 import numpy as np
 
 from nlpik.solvers.base import Solver, Takes, register
-from nlpik.solvers.result import RawResult, Recorder, Status
 from nlpik.solvers.loop import IterationLoop
 from nlpik.solvers.residual import Residual, cap_step
+from nlpik.solvers.result import RawResult, Recorder, Status
 
 
 def damped_step(J: np.ndarray, r: np.ndarray, lam: float) -> np.ndarray:
@@ -69,7 +69,9 @@ class _DLS(Solver):
     }
 
     def prepare(self, problem, st):
-        problem.fast("residual_fn")  # build (r, ∂r/∂θ) here, so it counts as setup, not as the first solve
+        problem.fast(
+            "residual_fn"
+        )  # build (r, ∂r/∂θ) here, so it counts as setup, not as the first solve
 
     def run(self, problem, prepared, q0, p, st, recorder: Recorder) -> RawResult:
         residual = Residual(problem, p)
@@ -103,7 +105,9 @@ class _DLS(Solver):
                 if lam > st["damping_max"]:
                     loop.stop(Status.LOCAL_MINIMUM, "damping above damping_max (no decrease)")
                     break
-        return loop.result(q, n_f=residual.n, n_grad=residual.n, message=f"{loop.reason}; final damping {lam:.3g}")
+        return loop.result(
+            q, n_f=residual.n, n_grad=residual.n, message=f"{loop.reason}; final damping {lam:.3g}"
+        )
 
 
 @register

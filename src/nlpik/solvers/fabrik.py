@@ -41,8 +41,8 @@ from typing import Any, ClassVar
 import numpy as np
 
 from nlpik.solvers.base import Solver, Takes, register
-from nlpik.solvers.result import RawResult, Recorder, Status
 from nlpik.solvers.loop import IterationLoop
+from nlpik.solvers.result import RawResult, Recorder, Status
 from nlpik.solvers.turns import best_turn, clamp_turn, position_targets
 from nlpik.spatial.axis_angle import axis_angle_matrix
 
@@ -58,7 +58,10 @@ class _Skeleton:
         used = sorted({fig.joint_index[j] for g in goals for j in fig.chain_to(g.site)})
         self.joints = np.array(used, dtype=int)
         point_of = {ji: i for i, ji in enumerate(used)}
-        parent = [point_of[fig.joint_index[fig.joints[ji].parent]] if fig.joints[ji].parent else -1 for ji in used]
+        parent = [
+            point_of[fig.joint_index[fig.joints[ji].parent]] if fig.joints[ji].parent else -1
+            for ji in used
+        ]
         self.goal_sites = np.array([fig.site_index[g.site] for g in goals], dtype=int)
         for g in goals:
             sp = fig.site(g.site).parent
@@ -71,15 +74,17 @@ class _Skeleton:
         for i in reversed(range(n)):
             if parent[i] >= 0:
                 below[parent[i]] |= below[i] | {i}
-        self.subtree = [np.array(sorted(b), dtype=int) for b in below[:self.n_joints]]
-        self.dofs = [range(fig.dof_slice(fig.joints[ji].name).start, fig.dof_slice(fig.joints[ji].name).stop)
-                     for ji in used]
+        self.subtree = [np.array(sorted(b), dtype=int) for b in below[: self.n_joints]]
+        self.dofs = [
+            range(fig.dof_slice(fig.joints[ji].name).start, fig.dof_slice(fig.joints[ji].name).stop)
+            for ji in used
+        ]
         self.has_parent = self.parent >= 0
 
     def weights(self, w: np.ndarray) -> np.ndarray:
         """Goal weight carried by each point, for goal weights ``w``."""
         out = np.zeros(len(self.parent))
-        out[self.n_joints:] = w
+        out[self.n_joints :] = w
         for i in reversed(range(len(self.parent))):
             if self.parent[i] >= 0:
                 out[self.parent[i]] += out[i]
@@ -119,7 +124,7 @@ class FabrikSolver(Solver):
         def state(q):
             PL, O, W, PS = axes(q)
             X = np.hstack([PL[:, sk.joints], PS[:, sk.goal_sites]])
-            return X, O, W, float(np.dot(w, np.sum((X[:, sk.n_joints:] - targets) ** 2, axis=0)))
+            return X, O, W, float(np.dot(w, np.sum((X[:, sk.n_joints :] - targets) ** 2, axis=0)))
 
         X, O, W, f = state(q)
         best_q, best_f, stale = q.copy(), f, 0
@@ -138,7 +143,9 @@ class FabrikSolver(Solver):
             if stale >= st["patience"]:
                 loop.stop(Status.LOCAL_MINIMUM, f"no improvement in {st['patience']} iterations")
                 break
-        return loop.result(best_q, n_f=loop.it + 1, n_grad=0, message=f"{loop.reason} after {loop.it} iterations")
+        return loop.result(
+            best_q, n_f=loop.it + 1, n_grad=0, message=f"{loop.reason} after {loop.it} iterations"
+        )
 
     @staticmethod
     def _backward(X: np.ndarray, targets: np.ndarray, sk: _Skeleton, wp: np.ndarray) -> np.ndarray:
@@ -148,7 +155,7 @@ class FabrikSolver(Solver):
         L = np.zeros(X.shape[1])
         L[sk.has_parent] = np.linalg.norm(X[:, sk.has_parent] - X[:, par[sk.has_parent]], axis=0)
         B = X.copy()
-        B[:, sk.n_joints:] = targets
+        B[:, sk.n_joints :] = targets
         for i in reversed(range(sk.n_joints)):
             kids = sk.children[i]
             if kids.size == 0:
@@ -193,7 +200,9 @@ class FabrikSolver(Solver):
                             R, t = M @ R, M @ (t - o) + o
                             A = M @ (A - o[:, None]) + o[:, None]
                         else:
-                            step = float(np.dot(wk, n @ (target - A))) / max(float(wk.sum()), 1e-300)
+                            step = float(np.dot(wk, n @ (target - A))) / max(
+                                float(wk.sum()), 1e-300
+                            )
                             phi = float(np.clip(step, lo[k] - q[k], hi[k] - q[k]))
                             t = t + phi * n
                             A = A + phi * n[:, None]

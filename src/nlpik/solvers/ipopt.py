@@ -52,7 +52,14 @@ class _Ipopt(Solver):
     }
 
     def prepare_key(self, st):
-        return (st["max_iter"], st["time_limit"], st["tol"], st["history"], st["warm_start"], st["options"])
+        return (
+            st["max_iter"],
+            st["time_limit"],
+            st["tol"],
+            st["history"],
+            st["warm_start"],
+            st["options"],
+        )
 
     def prepare(self, problem: Problem, st: dict):
         opts = {
@@ -71,7 +78,9 @@ class _Ipopt(Solver):
             opts[k if "." in k else f"ipopt.{k}"] = v
         cb = None
         if st["history"]:
-            cb = IterationCallback(f"cb_{id(problem)}", problem.dof, problem.n_g, problem.p.shape[0])
+            cb = IterationCallback(
+                f"cb_{id(problem)}", problem.dof, problem.n_g, problem.p.shape[0]
+            )
             opts["iteration_callback"] = cb
         opts.update(function_options(problem.jit))
         solver = ca.nlpsol("ik_" + self.name.replace("-", "_"), "ipopt", problem.nlp(), opts)
@@ -82,7 +91,9 @@ class _Ipopt(Solver):
         if cb is not None:
             cb.recorder = recorder
         try:
-            sol = solver(x0=q0, p=p, lbx=problem.lbx, ubx=problem.ubx, lbg=problem.lbg, ubg=problem.ubg)
+            sol = solver(
+                x0=q0, p=p, lbx=problem.lbx, ubx=problem.ubx, lbg=problem.lbg, ubg=problem.ubg
+            )
         finally:
             if cb is not None:
                 cb.recorder = None

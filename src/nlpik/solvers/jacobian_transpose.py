@@ -20,9 +20,9 @@ from typing import Any, ClassVar
 import numpy as np
 
 from nlpik.solvers.base import Solver, Takes, register
-from nlpik.solvers.result import RawResult, Recorder, Status
 from nlpik.solvers.loop import IterationLoop
 from nlpik.solvers.residual import Residual, cap_step
+from nlpik.solvers.result import RawResult, Recorder, Status
 
 
 @register
@@ -45,7 +45,9 @@ class JacobianTransposeSolver(Solver):
     }
 
     def prepare(self, problem, st):
-        problem.fast("residual_fn")  # build (r, ∂r/∂θ) here, so it counts as setup, not as the first solve
+        problem.fast(
+            "residual_fn"
+        )  # build (r, ∂r/∂θ) here, so it counts as setup, not as the first solve
 
     def run(self, problem, prepared, q0, p, st, recorder: Recorder) -> RawResult:
         residual = Residual(problem, p)

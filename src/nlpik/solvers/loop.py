@@ -60,5 +60,12 @@ class IterationLoop:
 
     def result(self, q: np.ndarray, n_f: int, n_grad: int, message: str | None = None) -> RawResult:
         """The back end's result at joints ``q`` (``message`` defaults to the reason)."""
-        return RawResult(q=q, status=self.status, raw_status=self.reason, iterations=self.it, n_f=n_f,
-                         n_grad=n_grad, message=self.reason if message is None else message)
+        return RawResult(
+            q=q,
+            status=self.status,
+            raw_status=self.reason,
+            iterations=self.it,
+            n_f=n_f,
+            n_grad=n_grad,
+            message=self.reason if message is None else message,
+        )

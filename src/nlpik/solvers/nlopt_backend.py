@@ -83,14 +83,35 @@ except ImportError:  # pragma: no cover - nlopt is a dependency, but keep the re
     nlopt = None
 
 #: Local optimisers AUGLAG and MLSL may use (NLopt names without the prefix module).
-LOCAL_ALGORITHMS = ("LD_LBFGS", "LD_SLSQP", "LD_MMA", "LD_CCSAQ", "LD_TNEWTON_PRECOND_RESTART", "LD_VAR2",
-                    "LN_BOBYQA", "LN_COBYLA", "LN_SBPLX", "LN_NELDERMEAD")
+LOCAL_ALGORITHMS = (
+    "LD_LBFGS",
+    "LD_SLSQP",
+    "LD_MMA",
+    "LD_CCSAQ",
+    "LD_TNEWTON_PRECOND_RESTART",
+    "LD_VAR2",
+    "LN_BOBYQA",
+    "LN_COBYLA",
+    "LN_SBPLX",
+    "LN_NELDERMEAD",
+)
 _CONVERGED = ("SUCCESS", "STOPVAL_REACHED", "FTOL_REACHED", "XTOL_REACHED")
 
 
 def _code_name(code: int) -> str:
-    for name in ("SUCCESS", "STOPVAL_REACHED", "FTOL_REACHED", "XTOL_REACHED", "MAXEVAL_REACHED",
-                 "MAXTIME_REACHED", "FAILURE", "INVALID_ARGS", "OUT_OF_MEMORY", "ROUNDOFF_LIMITED", "FORCED_STOP"):
+    for name in (
+        "SUCCESS",
+        "STOPVAL_REACHED",
+        "FTOL_REACHED",
+        "XTOL_REACHED",
+        "MAXEVAL_REACHED",
+        "MAXTIME_REACHED",
+        "FAILURE",
+        "INVALID_ARGS",
+        "OUT_OF_MEMORY",
+        "ROUNDOFF_LIMITED",
+        "FORCED_STOP",
+    ):
         if getattr(nlopt, name) == code:
             return name
     return f"code {code}"
@@ -99,8 +120,12 @@ def _code_name(code: int) -> str:
 def _status(name: str) -> Status:
     if name in _CONVERGED:
         return Status.SUCCESS
-    return {"MAXEVAL_REACHED": Status.MAX_ITER, "MAX_ITER (forced stop)": Status.MAX_ITER,
-            "MAXTIME_REACHED": Status.TIME_LIMIT, "ROUNDOFF_LIMITED": Status.LOCAL_MINIMUM}.get(name, Status.ERROR)
+    return {
+        "MAXEVAL_REACHED": Status.MAX_ITER,
+        "MAX_ITER (forced stop)": Status.MAX_ITER,
+        "MAXTIME_REACHED": Status.TIME_LIMIT,
+        "ROUNDOFF_LIMITED": Status.LOCAL_MINIMUM,
+    }.get(name, Status.ERROR)
 
 
 @dataclass
@@ -117,8 +142,15 @@ class _Plan:
 class _Tracker:
     """Objective and constraint callbacks over the buffered CasADi functions; keeps the best point."""
 
-    def __init__(self, problem: Problem, plan: _Plan, p: np.ndarray, recorder: Recorder, ctol: float,
-                 max_iter: int) -> None:
+    def __init__(
+        self,
+        problem: Problem,
+        plan: _Plan,
+        p: np.ndarray,
+        recorder: Recorder,
+        ctol: float,
+        max_iter: int,
+    ) -> None:
         self.f_fn, self.grad_fn = problem.fast("f_fn"), problem.fast("grad_fn")
         self.f_fn.inputs[1][:] = p
         self.grad_fn.inputs[1][:] = p
@@ -260,8 +292,16 @@ class _NLopt(Solver):
             return int(st["maxeval"])
         per = st["evals_per_iter"]
         if per is None:
-            kind = "derivative-free" if self.kind == "gradient" and self._derivative_free(st) else self.kind
-            per = {"gradient": 5, "derivative-free": problem.dof + 1, "global": 10 * (problem.dof + 1)}[kind]
+            kind = (
+                "derivative-free"
+                if self.kind == "gradient" and self._derivative_free(st)
+                else self.kind
+            )
+            per = {
+                "gradient": 5,
+                "derivative-free": problem.dof + 1,
+                "global": 10 * (problem.dof + 1),
+            }[kind]
         return max(1, int(st["max_iter"]) * int(per))
 
     def _derivative_free(self, st: dict) -> bool:
@@ -299,8 +339,14 @@ class _NLopt(Solver):
         return opt
 
     def run(self, problem, plan: _Plan, q0, p, st, recorder: Recorder) -> RawResult:
-        tracker = _Tracker(problem, plan, p, recorder, ctol=max(float(st["constraint_tol"]), 1e-9),
-                           max_iter=int(st["max_iter"]))
+        tracker = _Tracker(
+            problem,
+            plan,
+            p,
+            recorder,
+            ctol=max(float(st["constraint_tol"]), 1e-9),
+            max_iter=int(st["max_iter"]),
+        )
         opt = self._make(problem, plan, tracker, st)
         tracker.opt = opt
         x0 = np.clip(np.asarray(q0, dtype=float), plan.lower, plan.upper)
@@ -346,8 +392,10 @@ class _WithLocal(_NLopt):
 
     def _check_local(self, st: dict) -> None:
         if st["local"] not in LOCAL_ALGORITHMS:
-            raise SolverError(f"solver {self.name!r}: unknown local optimiser {st['local']!r}; "
-                              f"valid: {choices(LOCAL_ALGORITHMS)}")
+            raise SolverError(
+                f"solver {self.name!r}: unknown local optimiser {st['local']!r}; "
+                f"valid: {choices(LOCAL_ALGORITHMS)}"
+            )
 
     def _make(self, problem, plan, tracker, st):
         opt = super()._make(problem, plan, tracker, st)
@@ -359,8 +407,15 @@ class _WithLocal(_NLopt):
         return opt
 
 
-def _define(name: str, algorithm: str, description: str, kind: str = "gradient", constraints: str | None = None,
-            base: type = _NLopt, extra: dict | None = None) -> type:
+def _define(
+    name: str,
+    algorithm: str,
+    description: str,
+    kind: str = "gradient",
+    constraints: str | None = None,
+    base: type = _NLopt,
+    extra: dict | None = None,
+) -> type:
     """Register one algorithm; ``constraints`` is the kinds of rows it takes: "both", "inequality" or None."""
     cls = type(
         "NLopt" + "".join(w.capitalize() for w in name.split("-")[1:]) + "Solver",
@@ -370,7 +425,9 @@ def _define(name: str, algorithm: str, description: str, kind: str = "gradient",
             "algorithm": algorithm,
             "description": description,
             "kind": kind,
-            "takes": Takes(rows={"both": "all", "inequality": "inequality", None: "none"}[constraints]),
+            "takes": Takes(
+                rows={"both": "all", "inequality": "inequality", None: "none"}[constraints]
+            ),
             "settings": {**_NLopt.settings, **(extra or {})},
             "__doc__": description,
             "__module__": __name__,
@@ -379,27 +436,69 @@ def _define(name: str, algorithm: str, description: str, kind: str = "gradient",
     return register(cls)
 
 
-NLoptSlsqpSolver = _define("nlopt-slsqp", "LD_SLSQP", "NLopt SLSQP: sequential least-squares QP, BFGS Hessian, "
-                           "equality and inequality constraints", constraints="both")
-NLoptMmaSolver = _define("nlopt-mma", "LD_MMA", "NLopt MMA: method of moving asymptotes (Svanberg), inequality "
-                         "constraints only", constraints="inequality")
-NLoptCcsaqSolver = _define("nlopt-ccsaq", "LD_CCSAQ", "NLopt CCSAQ: conservative convex separable quadratic "
-                           "approximations, inequality constraints only", constraints="inequality")
+NLoptSlsqpSolver = _define(
+    "nlopt-slsqp",
+    "LD_SLSQP",
+    "NLopt SLSQP: sequential least-squares QP, BFGS Hessian, equality and inequality constraints",
+    constraints="both",
+)
+NLoptMmaSolver = _define(
+    "nlopt-mma",
+    "LD_MMA",
+    "NLopt MMA: method of moving asymptotes (Svanberg), inequality constraints only",
+    constraints="inequality",
+)
+NLoptCcsaqSolver = _define(
+    "nlopt-ccsaq",
+    "LD_CCSAQ",
+    "NLopt CCSAQ: conservative convex separable quadratic "
+    "approximations, inequality constraints only",
+    constraints="inequality",
+)
 NLoptLbfgsSolver = _define("nlopt-lbfgs", "LD_LBFGS", "NLopt L-BFGS (bounds only)")
-NLoptTnewtonSolver = _define("nlopt-tnewton", "LD_TNEWTON_PRECOND_RESTART",
-                             "NLopt preconditioned truncated Newton with restarts (bounds only)")
-NLoptVar2Solver = _define("nlopt-var2", "LD_VAR2", "NLopt shifted limited-memory variable metric, rank 2 "
-                          "(bounds only)")
-NLoptBobyqaSolver = _define("nlopt-bobyqa", "LN_BOBYQA", "NLopt BOBYQA: derivative-free quadratic models "
-                            "(bounds only)", kind="derivative-free")
-NLoptCobylaSolver = _define("nlopt-cobyla", "LN_COBYLA", "NLopt COBYLA: derivative-free linear approximations, "
-                            "equality and inequality constraints", kind="derivative-free", constraints="both")
-NLoptSbplxSolver = _define("nlopt-sbplx", "LN_SBPLX", "NLopt Sbplx: derivative-free Nelder-Mead on subspaces "
-                           "(bounds only)", kind="derivative-free")
-NLoptAuglagSolver = _define("nlopt-auglag", "AUGLAG", "NLopt augmented Lagrangian around a local optimiser "
-                            "(default L-BFGS): hard goals and linear constraints for any local method",
-                            constraints="both", base=_WithLocal, extra={"local": "LD_LBFGS", "local_maxeval": None})
-NLoptMlslSolver = _define("nlopt-mlsl", "G_MLSL_LDS", "NLopt MLSL multi-start with low-discrepancy starts and "
-                          "a local optimiser (default L-BFGS), bounds only (±π for unlimited joints); for small "
-                          "figures, with a time limit", kind="global", base=_WithLocal,
-                          extra={"local": "LD_LBFGS", "local_maxeval": None, "stopval": 1e-12})
+NLoptTnewtonSolver = _define(
+    "nlopt-tnewton",
+    "LD_TNEWTON_PRECOND_RESTART",
+    "NLopt preconditioned truncated Newton with restarts (bounds only)",
+)
+NLoptVar2Solver = _define(
+    "nlopt-var2", "LD_VAR2", "NLopt shifted limited-memory variable metric, rank 2 (bounds only)"
+)
+NLoptBobyqaSolver = _define(
+    "nlopt-bobyqa",
+    "LN_BOBYQA",
+    "NLopt BOBYQA: derivative-free quadratic models (bounds only)",
+    kind="derivative-free",
+)
+NLoptCobylaSolver = _define(
+    "nlopt-cobyla",
+    "LN_COBYLA",
+    "NLopt COBYLA: derivative-free linear approximations, equality and inequality constraints",
+    kind="derivative-free",
+    constraints="both",
+)
+NLoptSbplxSolver = _define(
+    "nlopt-sbplx",
+    "LN_SBPLX",
+    "NLopt Sbplx: derivative-free Nelder-Mead on subspaces (bounds only)",
+    kind="derivative-free",
+)
+NLoptAuglagSolver = _define(
+    "nlopt-auglag",
+    "AUGLAG",
+    "NLopt augmented Lagrangian around a local optimiser "
+    "(default L-BFGS): hard goals and linear constraints for any local method",
+    constraints="both",
+    base=_WithLocal,
+    extra={"local": "LD_LBFGS", "local_maxeval": None},
+)
+NLoptMlslSolver = _define(
+    "nlopt-mlsl",
+    "G_MLSL_LDS",
+    "NLopt MLSL multi-start with low-discrepancy starts and "
+    "a local optimiser (default L-BFGS), bounds only (±π for unlimited joints); for small "
+    "figures, with a time limit",
+    kind="global",
+    base=_WithLocal,
+    extra={"local": "LD_LBFGS", "local_maxeval": None, "stopval": 1e-12},
+)

@@ -37,9 +37,13 @@ class RestartsSolver(Solver):
     """Seeded random restarts of an inner back end until success or the budget runs out."""
 
     name = "restarts"
-    description = "TRAC-IK style random restarts of an inner back end (default dls) within a time budget"
+    description = (
+        "TRAC-IK style random restarts of an inner back end (default dls) within a time budget"
+    )
     family = "wrapper"
-    takes = Takes(rows="none")  # the default inner's (dls); what it takes is its inner's: capabilities()
+    takes = Takes(
+        rows="none"
+    )  # the default inner's (dls); what it takes is its inner's: capabilities()
     settings: ClassVar[dict[str, Any]] = {
         "inner": "dls",  # the back end to restart
         "inner_settings": {},  # its settings
@@ -72,13 +76,17 @@ class RestartsSolver(Solver):
         cls = get_solver(st["inner"])
         ok, why = cls.available()
         if not ok:
-            raise SolverError(f"restarts: inner solver {st['inner']!r} is not available here: {why}")
+            raise SolverError(
+                f"restarts: inner solver {st['inner']!r} is not available here: {why}"
+            )
         return cls
 
     def _inner_settings(self, st: dict):
         if not isinstance(st["inner_settings"], dict):
-            raise SolverError(f"restarts: inner_settings must be a table of the inner back end's settings; "
-                              f"got {type(st['inner_settings']).__name__}")
+            raise SolverError(
+                f"restarts: inner_settings must be a table of the inner back end's settings; "
+                f"got {type(st['inner_settings']).__name__}"
+            )
         cls = self._inner_class(st)
         ist = resolve_settings(cls, st["inner_settings"])
         limits = [x for x in (st["time_limit"], ist["time_limit"]) if x is not None]
@@ -88,7 +96,9 @@ class RestartsSolver(Solver):
 
     def prepare(self, problem, st):
         if not (isinstance(st["max_restarts"], (int, np.integer)) and st["max_restarts"] >= 0):
-            raise SolverError(f"restarts: max_restarts must be an integer >= 0; got {st['max_restarts']!r}")
+            raise SolverError(
+                f"restarts: max_restarts must be an integer >= 0; got {st['max_restarts']!r}"
+            )
         cls, ist = self._inner_settings(st)
         inner = cls()
         return inner, inner.prepare(problem, ist), ist
@@ -96,7 +106,9 @@ class RestartsSolver(Solver):
     def run(self, problem, prepared, q0, p, st, recorder: Recorder) -> RawResult:
         inner, inner_prep, ist = prepared
         rng = np.random.default_rng(st["seed"])
-        t_end = time.perf_counter() + (float("inf") if st["time_limit"] is None else float(st["time_limit"]))
+        t_end = time.perf_counter() + (
+            float("inf") if st["time_limit"] is None else float(st["time_limit"])
+        )
         f_fn = problem.fast("f_fn")
         best: tuple | None = None  # (success, f, q)
         iterations = n_f = n_grad = 0
@@ -116,8 +128,11 @@ class RestartsSolver(Solver):
                 break
             sub = recorder.child()
             limit = remaining if ist["time_limit"] is None else min(ist["time_limit"], remaining)
-            attempt_st = {**ist, "time_limit": None if limit == float("inf") else max(limit, 1e-6),
-                          "max_iter": min(int(ist["max_iter"]), iters_left)}
+            attempt_st = {
+                **ist,
+                "time_limit": None if limit == float("inf") else max(limit, 1e-6),
+                "max_iter": min(int(ist["max_iter"]), iters_left),
+            }
             res = inner.run(problem, inner_prep, start, p, attempt_st, sub)
             attempts += 1
             iterations += int(res.iterations)
@@ -139,6 +154,13 @@ class RestartsSolver(Solver):
             if time.perf_counter() > t_end:
                 status, raw = Status.TIME_LIMIT, "time_limit"
         q_best = best[2] if best is not None else np.asarray(q0, dtype=float)
-        return RawResult(q=q_best, status=status, raw_status=raw, iterations=iterations, n_f=n_f, n_grad=n_grad,
-                         message=f"{raw}: {attempts} attempts ({attempts - 1} restarts) of {st['inner']!r}",
-                         eval_stats=inner_stats or None)
+        return RawResult(
+            q=q_best,
+            status=status,
+            raw_status=raw,
+            iterations=iterations,
+            n_f=n_f,
+            n_grad=n_grad,
+            message=f"{raw}: {attempts} attempts ({attempts - 1} restarts) of {st['inner']!r}",
+            eval_stats=inner_stats or None,
+        )

@@ -52,8 +52,12 @@ class History:
         ``docs/results-schema.md``."""
         rows = []
         for i in range(len(self)):
-            row = {"iteration": int(self.iteration[i]), "elapsed": float(self.elapsed[i]),
-                   "objective": float(self.objective[i]), "violation": float(self.violation[i])}
+            row = {
+                "iteration": int(self.iteration[i]),
+                "elapsed": float(self.elapsed[i]),
+                "objective": float(self.objective[i]),
+                "violation": float(self.violation[i]),
+            }
             row.update({MEASURES[k].column: float(v[i]) for k, v in self.errors.items()})
             row.update({k: float(v[i]) for k, v in self.extra.items()})
             rows.append(row)
@@ -110,7 +114,9 @@ class Recorder:
         self.fs += other.fs
         for k in set(self.extra) | set(other.extra) | set(series):
             column = self.extra.setdefault(k, [np.nan] * n0)
-            column += [float(series[k])] * m if k in series else list(other.extra.get(k, [np.nan] * m))
+            column += (
+                [float(series[k])] * m if k in series else list(other.extra.get(k, [np.nan] * m))
+            )
 
 
 @dataclass

@@ -76,14 +76,14 @@ from typing import Any, ClassVar
 import casadi as ca
 import numpy as np
 
-from nlpik.errors import SolverError, choices
 from nlpik.casadi_fast import function_options
+from nlpik.errors import SolverError, choices
 from nlpik.problem.problem import Problem
 from nlpik.solvers.base import Solver, Takes, register
 from nlpik.solvers.casadi_callback import IterationCallback
 from nlpik.solvers.eval_timing import casadi_stats
-from nlpik.solvers.result import RawResult, Recorder, Status
 from nlpik.solvers.projection import LinearProjection
+from nlpik.solvers.result import RawResult, Recorder, Status
 
 #: QP solvers shipped in the casadi wheel that work inside the SQPs here.
 QP_SOLVERS = ("qrqp", "osqp", "qpoases", "daqp", "highs", "proxqp")
@@ -133,12 +133,20 @@ def gauss_newton_hessian(problem: Problem, damping: float, damping_min: float) -
     lam_f = ca.SX.sym("lam_f")
     lam_g = ca.SX.sym("lam_g", problem.n_g)
     J = ca.jacobian(problem.residual, x)
-    H = lam_f * (2 * ca.mtimes(J.T, J) + (damping_min + damping * problem.f) * ca.SX.eye(problem.dof))
+    H = lam_f * (
+        2 * ca.mtimes(J.T, J) + (damping_min + damping * problem.f) * ca.SX.eye(problem.dof)
+    )
     if problem.n_g:
         H = H + ca.hessian(ca.dot(lam_g, problem.g), x)[0]
     opts = function_options(problem.jit)
-    return ca.Function("nlp_hess_l", [x, p, lam_f, lam_g], [ca.densify(H)],
-                       ["x", "p", "lam_f", "lam_g"], ["hess_gamma_x_x"], opts)
+    return ca.Function(
+        "nlp_hess_l",
+        [x, p, lam_f, lam_g],
+        [ca.densify(H)],
+        ["x", "p", "lam_f", "lam_g"],
+        ["hess_gamma_x_x"],
+        opts,
+    )
 
 
 def _check_choice(name: str, key: str, value, valid) -> None:
@@ -170,13 +178,29 @@ class _CasadiSqp(Solver):
         "qpsol": 'QP solver: "qrqp", "osqp", "qpoases", "daqp", "highs" or "proxqp"',
         "options": "options passed to CasADi's nlpsol as they are (plugin options, e.g. {max_iter_ls = 5})",
     }
-    setting_choices: ClassVar[dict[str, tuple]] = {"hessian": HESSIANS, "convexify": CONVEXIFY, "qpsol": QP_SOLVERS}
+    setting_choices: ClassVar[dict[str, tuple]] = {
+        "hessian": HESSIANS,
+        "convexify": CONVEXIFY,
+        "qpsol": QP_SOLVERS,
+    }
     #: Whether the plugin prints to (Python's) stdout regardless of its print options.
     chatty = False
 
     def prepare_key(self, st):
-        return tuple(st[k] for k in ("max_iter", "tol", "hessian", "convexify", "convexify_margin", "damping",
-                                     "damping_min", "qpsol", "options"))
+        return tuple(
+            st[k]
+            for k in (
+                "max_iter",
+                "tol",
+                "hessian",
+                "convexify",
+                "convexify_margin",
+                "damping",
+                "damping_min",
+                "qpsol",
+                "options",
+            )
+        )
 
     def prepare(self, problem: Problem, st: dict):
         _check_choice(self.name, "hessian", st["hessian"], HESSIANS)
@@ -199,7 +223,9 @@ class _CasadiSqp(Solver):
             opts["hessian_approximation"] = "limited-memory"
             convexify = None
         elif hessian == "gauss-newton":
-            opts["hess_lag"] = gauss_newton_hessian(problem, float(st["damping"]), float(st["damping_min"]))
+            opts["hess_lag"] = gauss_newton_hessian(
+                problem, float(st["damping"]), float(st["damping_min"])
+            )
             if problem.hard_goals and convexify is None:
                 convexify = "eigen-clip"  # the hard goals' curvature can make H indefinite
         if convexify is not None:
@@ -209,15 +235,24 @@ class _CasadiSqp(Solver):
             # fails silently beyond about 10 variables, leaving no return status.
             opts["max_iter_eig"] = 100000
         opts.update(function_options(problem.jit))
-        cb = _TimedCallback(f"cb_{self.name.replace('-', '_')}_{id(problem)}", problem.dof, problem.n_g, problem.p.shape[0])
+        cb = _TimedCallback(
+            f"cb_{self.name.replace('-', '_')}_{id(problem)}",
+            problem.dof,
+            problem.n_g,
+            problem.p.shape[0],
+        )
         opts["iteration_callback"] = cb
         opts.update(dict(st["options"]))
         with self._quiet():
-            solver = ca.nlpsol("ik_" + self.name.replace("-", "_"), self.plugin, problem.nlp(), opts)
+            solver = ca.nlpsol(
+                "ik_" + self.name.replace("-", "_"), self.plugin, problem.nlp(), opts
+            )
         return solver, cb
 
     def _quiet(self):
-        return contextlib.redirect_stdout(io.StringIO()) if self.chatty else contextlib.nullcontext()
+        return (
+            contextlib.redirect_stdout(io.StringIO()) if self.chatty else contextlib.nullcontext()
+        )
 
     def run(self, problem, prepared, q0, p, st, recorder: Recorder) -> RawResult:
         solver, cb = prepared
@@ -226,14 +261,18 @@ class _CasadiSqp(Solver):
         cb.deadline = None if st["time_limit"] is None else recorder.t0 + float(st["time_limit"])
         try:
             with self._quiet():
-                sol = solver(x0=q0, p=p, lbx=problem.lbx, ubx=problem.ubx, lbg=problem.lbg, ubg=problem.ubg)
+                sol = solver(
+                    x0=q0, p=p, lbx=problem.lbx, ubx=problem.ubx, lbg=problem.lbg, ubg=problem.ubg
+                )
         finally:
             cb.recorder = None
             cb.deadline = None
         try:
             stats = solver.stats()
         except RuntimeError as exc:  # casadi leaves no return status when convexification fails
-            raise SolverError(f"{self.plugin} stopped without a status (convexification or QP failure): {exc}") from exc
+            raise SolverError(
+                f"{self.plugin} stopped without a status (convexification or QP failure): {exc}"
+            ) from exc
         raw = str(stats.get("return_status", "unknown"))
         status = Status.TIME_LIMIT if cb.timed_out else _STATUS.get(raw, Status.LOCAL_MINIMUM)
         return RawResult(
@@ -264,8 +303,14 @@ class SqpGaussNewtonSolver(_CasadiSqp):
     """CasADi sqpmethod with a damped Gauss–Newton Hessian 2JᵀJ + (damping_min + damping·f) I."""
 
     name = "sqp-gauss-newton"
-    description = "CasADi sqpmethod, Levenberg-Marquardt damped Gauss-Newton Hessian, line search, qrqp"
-    settings: ClassVar[dict[str, Any]] = {**_CasadiSqp.settings, "hessian": "gauss-newton", "convexify": None}
+    description = (
+        "CasADi sqpmethod, Levenberg-Marquardt damped Gauss-Newton Hessian, line search, qrqp"
+    )
+    settings: ClassVar[dict[str, Any]] = {
+        **_CasadiSqp.settings,
+        "hessian": "gauss-newton",
+        "convexify": None,
+    }
 
 
 @register
@@ -274,7 +319,11 @@ class SqpLbfgsSolver(_CasadiSqp):
 
     name = "sqp-lbfgs"
     description = "CasADi sqpmethod, limited-memory BFGS Hessian, line search, qrqp"
-    settings: ClassVar[dict[str, Any]] = {**_CasadiSqp.settings, "hessian": "limited-memory", "convexify": None}
+    settings: ClassVar[dict[str, Any]] = {
+        **_CasadiSqp.settings,
+        "hessian": "limited-memory",
+        "convexify": None,
+    }
 
 
 @register
@@ -287,7 +336,9 @@ class SqpTrustRegionSolver(_CasadiSqp):
     """
 
     name = "sqp-trust-region"
-    description = "CasADi feasiblesqpmethod, trust region, exact Hessian (eigenvalues clipped), qrqp"
+    description = (
+        "CasADi feasiblesqpmethod, trust region, exact Hessian (eigenvalues clipped), qrqp"
+    )
     plugin = "feasiblesqpmethod"
     settings: ClassVar[dict[str, Any]] = {**_CasadiSqp.settings, "convexify": "eigen-clip"}
     chatty = True  # prints ACCEPTED/REJECTED and trust-region diagnostics at every step
@@ -343,8 +394,13 @@ class FatropSolver(Solver):
         iters = int(stats.get("iter_count", 0))
         # fatrop's flag 1 is SOLVER_RET_UNKNOWN, not an iteration cap: call it MAX_ITER only when
         # the cap was in fact reached
-        status = Status.SUCCESS if flag == 0 else \
-            Status.MAX_ITER if iters >= int(st["max_iter"]) else Status.LOCAL_MINIMUM
+        status = (
+            Status.SUCCESS
+            if flag == 0
+            else Status.MAX_ITER
+            if iters >= int(st["max_iter"])
+            else Status.LOCAL_MINIMUM
+        )
         raw = f"fatrop return flag {flag} ({stats.get('unified_return_status', '')})"
         return RawResult(
             q=q,

@@ -35,7 +35,9 @@ def turn_terms(p, t, o, n) -> tuple:
     b0, b1, b2 = t[0] - o0, t[1] - o1, t[2] - o2
     n0, n1, n2 = n[0], n[1], n[2]
     triple = n0 * (a1 * b2 - a2 * b1) + n1 * (a2 * b0 - a0 * b2) + n2 * (a0 * b1 - a1 * b0)
-    dots = a0 * b0 + a1 * b1 + a2 * b2 - (n0 * a0 + n1 * a1 + n2 * a2) * (n0 * b0 + n1 * b1 + n2 * b2)
+    dots = (
+        a0 * b0 + a1 * b1 + a2 * b2 - (n0 * a0 + n1 * a1 + n2 * a2) * (n0 * b0 + n1 * b1 + n2 * b2)
+    )
     return triple, dots, ((a0 * a0 + a1 * a1 + a2 * a2) * (b0 * b0 + b1 * b1 + b2 * b2)) ** 0.5
 
 

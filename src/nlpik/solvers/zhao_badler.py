@@ -58,10 +58,10 @@ import numpy as np
 from nlpik.errors import SolverError
 from nlpik.problem.problem import Problem
 from nlpik.solvers.base import Solver, Takes, register
-from nlpik.solvers.result import RawResult, Recorder, Status
 from nlpik.solvers.loop import IterationLoop
 from nlpik.solvers.projection import LinearProjection
 from nlpik.solvers.residual import cap_step
+from nlpik.solvers.result import RawResult, Recorder, Status
 
 
 class LinearSet:
@@ -146,7 +146,10 @@ class ZhaoBadlerSolver(Solver):
 
     def prepare(self, problem: Problem, st: dict):
         has_rows = problem.linear is not None and problem.linear.m > 0
-        return {"rows": LinearSet(problem), "project": LinearProjection(problem) if has_rows else None}
+        return {
+            "rows": LinearSet(problem),
+            "project": LinearProjection(problem) if has_rows else None,
+        }
 
     # ---- feasible start --------------------------------------------------------------------
     def _feasible(self, problem: Problem, prep: dict, q0: np.ndarray) -> np.ndarray:
@@ -156,8 +159,10 @@ class ZhaoBadlerSolver(Solver):
             return x
         x = prep["project"](x)
         if lin.violation(x) > 1e-9:
-            raise SolverError(f"zhao-badler: could not project the start onto the linear constraints "
-                              f"(violation {lin.violation(x):.3g} after qrqp)")
+            raise SolverError(
+                f"zhao-badler: could not project the start onto the linear constraints "
+                f"(violation {lin.violation(x):.3g} after qrqp)"
+            )
         return x
 
     # ---- the method ------------------------------------------------------------------------
@@ -177,7 +182,9 @@ class ZhaoBadlerSolver(Solver):
         # initial active set: equalities, then inequalities at their bound, kept independent
         active: list[int] = []
         slack = rows.slack(x)
-        for i in list(np.flatnonzero(rows.eq)) + list(np.flatnonzero(~rows.eq & (slack <= st["active_tol"]))):
+        for i in list(np.flatnonzero(rows.eq)) + list(
+            np.flatnonzero(~rows.eq & (slack <= st["active_tol"]))
+        ):
             if _independent(rows.N[active], rows.N[i]):
                 active.append(int(i))
         H = np.eye(n)
@@ -190,7 +197,9 @@ class ZhaoBadlerSolver(Solver):
                 lam_ineq = np.where(rows.eq[active], np.inf, lam)
                 j = int(np.argmin(lam_ineq))
                 lj = lam_ineq[j]
-                if lj < -st["gtol"] and (stat <= st["release_ratio"] * -lj or np.max(np.abs(d)) <= st["xtol"]):
+                if lj < -st["gtol"] and (
+                    stat <= st["release_ratio"] * -lj or np.max(np.abs(d)) <= st["xtol"]
+                ):
                     row = active.pop(j)
                     d2, lam2, stat2 = self._direction(H, g, rows.N[active])
                     if rows.N[row] @ d2 > 0:
@@ -202,18 +211,30 @@ class ZhaoBadlerSolver(Solver):
             else:
                 wrong = False
             if stat <= st["gtol"] and not wrong:
-                loop.stop(Status.SUCCESS, "KKT point (projected gradient below gtol)", counted=False)
+                loop.stop(
+                    Status.SUCCESS, "KKT point (projected gradient below gtol)", counted=False
+                )
                 break
             if float(g @ d) >= 0:  # H has lost its descent property: restart the metric
                 H, scaled = np.eye(n), False
                 d, lam, stat = self._direction(H, g, rows.N[active])
-            d = cap_step(d, st["first_step"] if not scaled else st["max_step"])  # short until H has curvature
+            d = cap_step(
+                d, st["first_step"] if not scaled else st["max_step"]
+            )  # short until H has curvature
             slope = float(g @ d)
             if slope >= 0:  # even steepest descent on the face does not descend: stationary there
                 if wrong:
-                    loop.stop(Status.LOCAL_MINIMUM, "no descent direction on the active face", counted=False)
+                    loop.stop(
+                        Status.LOCAL_MINIMUM,
+                        "no descent direction on the active face",
+                        counted=False,
+                    )
                 else:
-                    loop.stop(Status.SUCCESS, "KKT point (no descent direction on the active face)", counted=False)
+                    loop.stop(
+                        Status.SUCCESS,
+                        "KKT point (no descent direction on the active face)",
+                        counted=False,
+                    )
                 break
             # ratio test against the inactive rows
             nd = rows.N @ d
@@ -234,14 +255,20 @@ class ZhaoBadlerSolver(Solver):
             # Armijo backtracking
             c1 = st["armijo"]
             for _ in range(int(st["max_backtracks"]) + 1):
-                x_new = self._step(x, alpha, d, rows, j_block if alpha == alpha_max else -1, problem)
+                x_new = self._step(
+                    x, alpha, d, rows, j_block if alpha == alpha_max else -1, problem
+                )
                 f_new, g_new = fg(x_new)
                 n_f += 1
                 if np.isfinite(f_new) and f_new <= f + c1 * alpha * slope:
                     break
                 # safeguarded minimiser of the quadratic through f, slope and f_new
                 denom = 2.0 * (f_new - f - alpha * slope)
-                a_q = -slope * alpha * alpha / denom if np.isfinite(f_new) and denom > 0 else 0.5 * alpha
+                a_q = (
+                    -slope * alpha * alpha / denom
+                    if np.isfinite(f_new) and denom > 0
+                    else 0.5 * alpha
+                )
                 alpha = float(np.clip(a_q, 0.1 * alpha, 0.5 * alpha))
             else:
                 if not scaled and np.allclose(H, np.eye(n)):
@@ -262,13 +289,19 @@ class ZhaoBadlerSolver(Solver):
                     scaled = True
                 Hy = H @ y
                 rho = 1.0 / sy
-                H = H + (rho * rho * float(y @ Hy) + rho) * np.outer(s, s) - rho * (np.outer(Hy, s) + np.outer(s, Hy))
+                H = (
+                    H
+                    + (rho * rho * float(y @ Hy) + rho) * np.outer(s, s)
+                    - rho * (np.outer(Hy, s) + np.outer(s, Hy))
+                )
             step = float(np.max(np.abs(s)))
             recorder.record(x, f, active=len(active), step=alpha, stationarity=stat)
             if step <= st["xtol"] and not hit:
                 loop.stop(Status.LOCAL_MINIMUM, "step below xtol")
                 break
-        return loop.result(x, n_f=n_f, n_grad=n_f, message=f"{loop.reason}; {len(active)} active rows at the end")
+        return loop.result(
+            x, n_f=n_f, n_grad=n_f, message=f"{loop.reason}; {len(active)} active rows at the end"
+        )
 
     @staticmethod
     def _direction(H: np.ndarray, g: np.ndarray, N: np.ndarray):

@@ -22,6 +22,8 @@ def axis_angle_rows(axis, angle: float) -> list[list[float]]:
     x, y, z = float(axis[0]), float(axis[1]), float(axis[2])
     c, s = math.cos(angle), math.sin(angle)
     C = 1.0 - c
-    return [[c + x * x * C, x * y * C - z * s, x * z * C + y * s],
-            [y * x * C + z * s, c + y * y * C, y * z * C - x * s],
-            [z * x * C - y * s, z * y * C + x * s, c + z * z * C]]
+    return [
+        [c + x * x * C, x * y * C - z * s, x * z * C + y * s],
+        [y * x * C + z * s, c + y * y * C, y * z * C - x * s],
+        [z * x * C - y * s, z * y * C + x * s, c + z * z * C],
+    ]

@@ -26,7 +26,9 @@ def as_quat(q: ArrayLike) -> Array:
     """``q`` as a float array of quaternions (last axis 4, (w, x, y, z)), or a SpatialError."""
     a = np.asarray(q, dtype=float)
     if a.shape[-1:] != (4,):
-        raise SpatialError(f"a quaternion array must have last axis of length 4 (w, x, y, z); got shape {a.shape}")
+        raise SpatialError(
+            f"a quaternion array must have last axis of length 4 (w, x, y, z); got shape {a.shape}"
+        )
     return a
 
 
@@ -150,20 +152,54 @@ def quat_from_matrix(M: ArrayLike) -> Array:
     """
     M = np.asarray(M, dtype=float)
     if M.shape[-2:] not in ((3, 3), (4, 4)):
-        raise SpatialError(f"a rotation matrix must be (..., 3, 3) or (..., 4, 4); got shape {M.shape}")
+        raise SpatialError(
+            f"a rotation matrix must be (..., 3, 3) or (..., 4, 4); got shape {M.shape}"
+        )
     R = M[..., :3, :3]
     m00, m11, m22 = R[..., 0, 0], R[..., 1, 1], R[..., 2, 2]
     trace4 = m00 + m11 + m22 + 1.0  # M00 + M11 + M22 + M33
     cands = np.stack(
         [
             # seed branch: s dominant
-            np.stack([trace4, R[..., 2, 1] - R[..., 1, 2], R[..., 0, 2] - R[..., 2, 0], R[..., 1, 0] - R[..., 0, 1]], -1),
+            np.stack(
+                [
+                    trace4,
+                    R[..., 2, 1] - R[..., 1, 2],
+                    R[..., 0, 2] - R[..., 2, 0],
+                    R[..., 1, 0] - R[..., 0, 1],
+                ],
+                -1,
+            ),
             # x dominant
-            np.stack([R[..., 2, 1] - R[..., 1, 2], 1 + m00 - m11 - m22, R[..., 0, 1] + R[..., 1, 0], R[..., 0, 2] + R[..., 2, 0]], -1),
+            np.stack(
+                [
+                    R[..., 2, 1] - R[..., 1, 2],
+                    1 + m00 - m11 - m22,
+                    R[..., 0, 1] + R[..., 1, 0],
+                    R[..., 0, 2] + R[..., 2, 0],
+                ],
+                -1,
+            ),
             # y dominant
-            np.stack([R[..., 0, 2] - R[..., 2, 0], R[..., 0, 1] + R[..., 1, 0], 1 - m00 + m11 - m22, R[..., 1, 2] + R[..., 2, 1]], -1),
+            np.stack(
+                [
+                    R[..., 0, 2] - R[..., 2, 0],
+                    R[..., 0, 1] + R[..., 1, 0],
+                    1 - m00 + m11 - m22,
+                    R[..., 1, 2] + R[..., 2, 1],
+                ],
+                -1,
+            ),
             # z dominant
-            np.stack([R[..., 1, 0] - R[..., 0, 1], R[..., 0, 2] + R[..., 2, 0], R[..., 1, 2] + R[..., 2, 1], 1 - m00 - m11 + m22], -1),
+            np.stack(
+                [
+                    R[..., 1, 0] - R[..., 0, 1],
+                    R[..., 0, 2] + R[..., 2, 0],
+                    R[..., 1, 2] + R[..., 2, 1],
+                    1 - m00 - m11 + m22,
+                ],
+                -1,
+            ),
         ],
         axis=-2,
     )

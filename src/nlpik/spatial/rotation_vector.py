@@ -30,8 +30,9 @@ _SMALL = 1e-8  # |sin θ/2| below which the log uses its limit 2/w (the next ter
 def _vectors(v: ArrayLike) -> Array:
     a = np.asarray(v, dtype=float)
     if a.shape[-1:] != (3,):
-        raise SpatialError("a rotation vector array must have last axis of length 3; "
-                           f"got shape {a.shape}")
+        raise SpatialError(
+            f"a rotation vector array must have last axis of length 3; got shape {a.shape}"
+        )
     return a
 
 

@@ -24,8 +24,8 @@ import numpy as np
 
 from nlpik.errors import GoalError
 from nlpik.goals.base import Goal
-from nlpik.measures import DEFAULT_TOLERANCES
 from nlpik.goals.orientation import goal_matrix
+from nlpik.measures import DEFAULT_TOLERANCES
 from nlpik.viz.backend import pyvista
 
 MET_COLOR = (0.05, 0.75, 0.30)

@@ -10,5 +10,12 @@ from nlpik.reports.plots.scaling import ScalingPlot
 from nlpik.reports.plots.success import SuccessPlot
 from nlpik.reports.plots.times import TimesPlot
 
-__all__ = ["ConvergencePlot", "Plot", "ProfilePlot", "ScalingPlot", "SuccessPlot", "TimesPlot",
-           "solver_colors"]
+__all__ = [
+    "ConvergencePlot",
+    "Plot",
+    "ProfilePlot",
+    "ScalingPlot",
+    "SuccessPlot",
+    "TimesPlot",
+    "solver_colors",
+]

@@ -29,8 +29,13 @@ class Plot(ABC):
     #: Which table the plot reads: "results" or "history".
     source: ClassVar[str] = "results"
 
-    def __init__(self, *, name: str | None = None, title: str | None = None,
-                 colors: dict[str, str] | None = None) -> None:
+    def __init__(
+        self,
+        *,
+        name: str | None = None,
+        title: str | None = None,
+        colors: dict[str, str] | None = None,
+    ) -> None:
         self.name = name or type(self).name
         self.title = title or type(self).title
         self.colors = dict(colors or {})
@@ -63,7 +68,13 @@ def solver_colors(labels: Iterable[str]) -> dict[str, str]:
     import matplotlib
 
     labels = list(dict.fromkeys(labels))
-    names = ["tab10"] if len(labels) <= 10 else ["tab20"] if len(labels) <= 20 else ["tab20", "tab20b", "tab20c"]
+    names = (
+        ["tab10"]
+        if len(labels) <= 10
+        else ["tab20"]
+        if len(labels) <= 20
+        else ["tab20", "tab20b", "tab20c"]
+    )
     palette = [matplotlib.colors.to_hex(c) for n in names for c in matplotlib.colormaps[n].colors]
     return {lab: palette[i % len(palette)] for i, lab in enumerate(labels)}
 
@@ -76,8 +87,15 @@ def legend_outside(fig: Figure, ax, title: str, n: int) -> None:
     """The legend of ``ax``'s labelled artists to the right of ``fig`` (in two columns beyond 16
     entries), so that many solvers do not cover the data."""
     handles, labels = ax.get_legend_handles_labels()
-    fig.legend(handles, labels, loc="outside right upper", fontsize=7, title=title, title_fontsize=7,
-               ncols=2 if n > 16 else 1)
+    fig.legend(
+        handles,
+        labels,
+        loc="outside right upper",
+        fontsize=7,
+        title=title,
+        title_fontsize=7,
+        ncols=2 if n > 16 else 1,
+    )
 
 
 def figure_order(df: pd.DataFrame, column: str = "figure") -> list[str]:
@@ -101,6 +119,6 @@ def log_axis(ax, which: str = "y", base: float = 10, numticks: int = 7) -> None:
     getattr(ax, f"set_{which}scale")("log", base=base)
     axis = ax.yaxis if which == "y" else ax.xaxis
     axis.set_major_locator(LogLocator(base=base, numticks=numticks))
-    lo, hi = (ax.get_ylim() if which == "y" else ax.get_xlim())
+    lo, hi = ax.get_ylim() if which == "y" else ax.get_xlim()
     if not (lo > 0 and hi / lo <= base**2):
         axis.set_minor_locator(NullLocator())

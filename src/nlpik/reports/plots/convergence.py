@@ -91,7 +91,9 @@ class ConvergencePlot(Plot):
 
     def metrics(self, hist: pd.DataFrame) -> list[str]:
         """The :data:`METRICS` columns that have at least one finite value."""
-        return [c for c in METRICS if c in hist.columns and np.isfinite(hist[c].to_numpy(float)).any()]
+        return [
+            c for c in METRICS if c in hist.columns and np.isfinite(hist[c].to_numpy(float)).any()
+        ]
 
     def skip_reason(self, df):
         reason = super().skip_reason(df)
@@ -105,7 +107,11 @@ class ConvergencePlot(Plot):
         """Log-spaced wall times [s] spanning the recorded elapsed times (None: none recorded)."""
         elapsed = df["elapsed"].to_numpy(float)
         pos = elapsed[elapsed > 0]
-        return np.geomspace(pos.min(), max(pos.max(), pos.min() * 1.01), self.n_times) if pos.size else None
+        return (
+            np.geomspace(pos.min(), max(pos.max(), pos.min() * 1.01), self.n_times)
+            if pos.size
+            else None
+        )
 
     def faceted(self, df: pd.DataFrame) -> bool:
         """True when there are too many solver labels for one set of axes."""
@@ -132,7 +138,15 @@ class ConvergencePlot(Plot):
                 q1, med, q3 = quartiles(np.maximum(wide.to_numpy(float), self.floor))
                 ax = axes[row, 0]
                 it = wide.columns.to_numpy(float)
-                ax.plot(it, med, color=c, lw=1.5, ls=ls, label=f"{lab} (n={n})", zorder=3 if ls == "--" else 2)
+                ax.plot(
+                    it,
+                    med,
+                    color=c,
+                    lw=1.5,
+                    ls=ls,
+                    label=f"{lab} (n={n})",
+                    zorder=3 if ls == "--" else 2,
+                )
                 ax.fill_between(it, q1, q3, color=c, alpha=0.15, lw=0)
                 if grid is not None:
                     q1, med, q3 = quartiles(np.maximum(on_time_grid(h, col, grid), self.floor))
@@ -183,10 +197,13 @@ class ConvergencePlot(Plot):
             log_axis(ax, "y")
             if grid is not None:
                 log_axis(ax, "x")
-        for ax in list(axes.flat)[len(labels):]:
+        for ax in list(axes.flat)[len(labels) :]:
             ax.set_visible(False)
         for ax in axes[-1, :]:
-            ax.set_xlabel("wall time since solve start [s]" if grid is not None else "iteration [-]", fontsize=7)
+            ax.set_xlabel(
+                "wall time since solve start [s]" if grid is not None else "iteration [-]",
+                fontsize=7,
+            )
         for ax in axes[:, 0]:
             ax.set_ylabel(METRICS["objective"], fontsize=7)
         return fig
@@ -199,14 +216,20 @@ class ConvergencePlot(Plot):
         n = self.clipped(df)
         if self.faceted(df):
             x = "wall time" if self.time_grid(df) is not None else "iteration"
-            text = (f"One panel per solver ({df['solver_label'].nunique()} of them, too many for shared axes): "
-                    f"median (line) and interquartile band of the objective against {x} over its solves, "
-                    "the other solvers' medians in grey behind it")
+            text = (
+                f"One panel per solver ({df['solver_label'].nunique()} of them, too many for shared axes): "
+                f"median (line) and interquartile band of the objective against {x} over its solves, "
+                "the other solvers' medians in grey behind it"
+            )
         else:
             text = "Median (line) and interquartile band over the solves of each solver"
         if wrapper_labels(df):
-            text += "; dashed: a back end wrapping another (restarts), drawn over its inner one's line"
-        text += ("; a solve that has stopped keeps its final value at later iterations and times, and one "
-                 "not yet recorded counts at its first value. Log scale: values "
-                 f"below {self.floor:g} (including exact zeros) are drawn at {self.floor:g}")
+            text += (
+                "; dashed: a back end wrapping another (restarts), drawn over its inner one's line"
+            )
+        text += (
+            "; a solve that has stopped keeps its final value at later iterations and times, and one "
+            "not yet recorded counts at its first value. Log scale: values "
+            f"below {self.floor:g} (including exact zeros) are drawn at {self.floor:g}"
+        )
         return text + (f" — {n} value(s) here." if n else "; none were.")

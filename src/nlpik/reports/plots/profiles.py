@@ -6,8 +6,8 @@ import numpy as np
 import pandas as pd
 from matplotlib.figure import Figure
 
-from nlpik.reports.plots.base import LEGEND_WIDTH, Plot, legend_outside, new_figure
 from nlpik.experiments.problems import PROBLEM_KEYS, problem_keys
+from nlpik.reports.plots.base import LEGEND_WIDTH, Plot, legend_outside, new_figure
 from nlpik.reports.stats import performance_profile, performance_ratios
 
 
@@ -45,8 +45,17 @@ class ProfilePlot(Plot):
         fig = new_figure(6.0 + (LEGEND_WIDTH if len(labels) > 8 else 1.6), 3.8)
         ax = fig.add_subplot()
         widths = np.linspace(3.0, 1.2, len(labels)) if len(labels) > 1 else [1.5]
-        for lab, lw in zip(labels, widths, strict=True):  # widest first: coinciding curves show as stripes
-            ax.step(taus, rho[lab].to_numpy(), where="post", color=self.color(lab, labels), label=lab, lw=lw)
+        for lab, lw in zip(
+            labels, widths, strict=True
+        ):  # widest first: coinciding curves show as stripes
+            ax.step(
+                taus,
+                rho[lab].to_numpy(),
+                where="post",
+                color=self.color(lab, labels),
+                label=lab,
+                lw=lw,
+            )
         ax.set_xscale("log", base=2)
         ax.set_xlim(1.0, tau_max)
         ax.set_ylim(-0.02, 1.02)
@@ -60,7 +69,9 @@ class ProfilePlot(Plot):
         ratios = performance_ratios(df)
         none = int(np.isinf(ratios.to_numpy(float)).all(axis=1).sum())
         keys = ", ".join(k.replace("_", " ") for k in problem_keys(df))
-        return (f"Dolan–Moré profile over {len(ratios)} problems (a problem is a case without its "
-                f"solver: {keys}). Failures, refusals and a solver missing a problem count as an "
-                f"infinite ratio, so each curve ends at the share of the problems that solver "
-                f"solved; {none} problem(s) no solver solved count against all.")
+        return (
+            f"Dolan–Moré profile over {len(ratios)} problems (a problem is a case without its "
+            f"solver: {keys}). Failures, refusals and a solver missing a problem count as an "
+            f"infinite ratio, so each curve ends at the share of the problems that solver "
+            f"solved; {none} problem(s) no solver solved count against all."
+        )

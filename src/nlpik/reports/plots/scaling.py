@@ -28,8 +28,11 @@ def families(df: pd.DataFrame) -> dict[tuple[str, str], str]:
     (two or more sizes of one kind under one goal set): ``chain-N``, ``octopus-8xL`` (arms fixed),
     ``octopus-Ax12`` (links fixed); a ``/goal set`` suffix where families of several goal sets
     exist.  Figures in no family are absent."""
-    pairs = df[["figure", "goal_set"]].drop_duplicates() if "goal_set" in df.columns else \
-        df[["figure"]].drop_duplicates().assign(goal_set="")
+    pairs = (
+        df[["figure", "goal_set"]].drop_duplicates()
+        if "goal_set" in df.columns
+        else df[["figure"]].drop_duplicates().assign(goal_set="")
+    )
     found: dict[tuple[str, str], str] = {}
     chains: dict[str, list[str]] = {}
     octo: dict[str, list[tuple[str, int, int]]] = {}
@@ -59,8 +62,11 @@ def family_column(df: pd.DataFrame) -> pd.Series:
     """Each row's family (:func:`families`), or its figure label where it is in none."""
     fam = families(df)
     gs = df["goal_set"] if "goal_set" in df.columns else pd.Series("", index=df.index)
-    return pd.Series([fam.get((f, g), f) for f, g in zip(df["figure"], gs, strict=True)], index=df.index,
-                     name="family")
+    return pd.Series(
+        [fam.get((f, g), f) for f, g in zip(df["figure"], gs, strict=True)],
+        index=df.index,
+        name="family",
+    )
 
 
 def scaling_points(df: pd.DataFrame, per_iteration: bool = False) -> pd.DataFrame:
@@ -80,12 +86,21 @@ def scaling_points(df: pd.DataFrame, per_iteration: bool = False) -> pd.DataFram
     frame = df[["solver_label", "dof"]].assign(family=family_column(df), t=t.where(ok), failed=~ok)
     keys = ["solver_label", "family", "dof"]
     g = frame.groupby(keys)
-    out = pd.DataFrame({"median": g["t"].median(), "q1": g["t"].quantile(0.25), "q3": g["t"].quantile(0.75),
-                        "n": g["t"].count(), "excluded": g["failed"].sum()}).reset_index()
+    out = pd.DataFrame(
+        {
+            "median": g["t"].median(),
+            "q1": g["t"].quantile(0.25),
+            "q3": g["t"].quantile(0.75),
+            "n": g["t"].count(),
+            "excluded": g["failed"].sum(),
+        }
+    ).reset_index()
     return out
 
 
-def scaling_slopes(df: pd.DataFrame, per_iteration: bool = False) -> dict[tuple[str, str], tuple[float, float]]:
+def scaling_slopes(
+    df: pd.DataFrame, per_iteration: bool = False
+) -> dict[tuple[str, str], tuple[float, float]]:
     """(solver_label, family) -> (k, c) of the fit median time = c·dof^k over the family's DoF
     values (successful solves only; families with fewer than two DoF values with a median are left
     out, and so are figures in no family)."""
@@ -108,7 +123,11 @@ def dof_ticks(ax, dofs) -> None:
     from matplotlib.ticker import FixedLocator, NullFormatter, NullLocator, ScalarFormatter
 
     ax.set_xscale("log")
-    shown = dofs if len(dofs) <= 8 else list(np.unique(np.geomspace(dofs[0], dofs[-1], 8).round().astype(int)))
+    shown = (
+        dofs
+        if len(dofs) <= 8
+        else list(np.unique(np.geomspace(dofs[0], dofs[-1], 8).round().astype(int)))
+    )
     spaced = [shown[-1]]  # labels closer than a factor 1.25 overlap (90, 96, 100): keep the larger
     for d in reversed(shown[:-1]):
         if spaced[0] / d >= MIN_TICK_RATIO:
@@ -147,7 +166,9 @@ class ScalingPlot(Plot):
         panels = [(False, "successful solve time [s]")]
         if "iterations" in df.columns and (df["iterations"] > 0).any():
             panels.append((True, "successful solve time per iteration [s]"))
-        many = len(labels) > 8  # a legend per panel would cover it: panels stacked, legends beside them
+        many = (
+            len(labels) > 8
+        )  # a legend per panel would cover it: panels stacked, legends beside them
         if many:
             fig = new_figure(6.2 + LEGEND_WIDTH, 3.8 * len(panels))
             axes = fig.subplots(len(panels), 1, squeeze=False)[:, 0]
@@ -163,15 +184,30 @@ class ScalingPlot(Plot):
                     continue
                 c = self.color(lab, labels)
                 fits = {f: k for (lb, f), k in slopes.items() if lb == lab}
-                legend = (f"{lab} (slope {next(iter(fits.values()))[0]:.2f})" if len(fits) == 1 else
-                          f"{lab} (" + ", ".join(f"{f} {k:.2f}" for f, (k, _) in sorted(fits.items())) + ")"
-                          if fits else f"{lab} (no fit)")
+                legend = (
+                    f"{lab} (slope {next(iter(fits.values()))[0]:.2f})"
+                    if len(fits) == 1
+                    else f"{lab} ("
+                    + ", ".join(f"{f} {k:.2f}" for f, (k, _) in sorted(fits.items()))
+                    + ")"
+                    if fits
+                    else f"{lab} (no fit)"
+                )
                 first = True
                 for family, g in mine.sort_values("dof").groupby("family", sort=True):
                     err = np.vstack([g["median"] - g["q1"], g["q3"] - g["median"]])
                     member = family in fam
-                    ax.errorbar(g["dof"], g["median"], yerr=err, fmt="o" if member else "s", ms=4, color=c,
-                                mfc=c if member else "none", capsize=2, label=legend if first else None)
+                    ax.errorbar(
+                        g["dof"],
+                        g["median"],
+                        yerr=err,
+                        fmt="o" if member else "s",
+                        ms=4,
+                        color=c,
+                        mfc=c if member else "none",
+                        capsize=2,
+                        label=legend if first else None,
+                    )
                     first = False
                     if family in fits:
                         k, cc = fits[family]
@@ -182,28 +218,42 @@ class ScalingPlot(Plot):
             ax.set_xlabel("degrees of freedom [-]")
             ax.set_ylabel(ylabel)
             ax.grid(which="both", alpha=0.25)
-            ax.legend(fontsize=7, title="solver (fitted slope)", title_fontsize=7, loc="upper left",
-                      bbox_to_anchor=(1.02, 1.0), ncols=2 if len(labels) > 16 else 1)
+            ax.legend(
+                fontsize=7,
+                title="solver (fitted slope)",
+                title_fontsize=7,
+                loc="upper left",
+                bbox_to_anchor=(1.02, 1.0),
+                ncols=2 if len(labels) > 16 else 1,
+            )
         return fig
 
     def caption(self, df: pd.DataFrame) -> str:
         df = taken(df)
         slopes = scaling_slopes(df)
         fam = sorted(set(families(df).values()))
-        fits = ", ".join(f"{lab}{'' if len(fam) == 1 else ' on ' + f}: t ∝ dof^{k:.2f}"
-                         for (lab, f), (k, _) in sorted(slopes.items()))
+        fits = ", ".join(
+            f"{lab}{'' if len(fam) == 1 else ' on ' + f}: t ∝ dof^{k:.2f}"
+            for (lab, f), (k, _) in sorted(slopes.items())
+        )
         failed = int((~df["success"].astype(bool)).sum())
         per = fam[0] if len(fam) == 1 else "each family"
-        text = (f"Median over the successful solves at each DoF, whiskers the quartiles; the {failed} failed "
-                f"solve(s) of {len(df)} are left out (a failure's time says when the back end stopped, often "
-                f"at the time limit, not how its cost grows). ")
+        text = (
+            f"Median over the successful solves at each DoF, whiskers the quartiles; the {failed} failed "
+            f"solve(s) of {len(df)} are left out (a failure's time says when the back end stopped, often "
+            f"at the time limit, not how its cost grows). "
+        )
         if fam:
-            text += (f"Dashed: least-squares fits of log t = k·log dof + log c to the medians along {per} "
-                     f"({', '.join(fam)}: sizes of one figure kind under one goal set), {fits or 'none'}. ")
+            text += (
+                f"Dashed: least-squares fits of log t = k·log dof + log c to the medians along {per} "
+                f"({', '.join(fam)}: sizes of one figure kind under one goal set), {fits or 'none'}. "
+            )
         else:
             text += "No fit: the run sweeps no family of figures (chain-N, octopus-AxL) under one goal set. "
         others = sorted(set(df["figure"]) - {f for f, _ in families(df)})
         if others:
-            text += (f"Figures in no family ({', '.join(others)}) are drawn as hollow squares without a fit: "
-                     f"a slope across unrelated figures is not a scaling law.")
+            text += (
+                f"Figures in no family ({', '.join(others)}) are drawn as hollow squares without a fit: "
+                f"a slope across unrelated figures is not a scaling law."
+            )
         return text.strip()

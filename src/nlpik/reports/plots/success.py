@@ -38,8 +38,15 @@ class SuccessPlot(Plot):
                 if (lab, f) in t.index:
                     r = t.loc[(lab, f)]
                     rate[i, j] = 100 * r["rate"]
-                    ax.text(j, i, f"{int(r['successes'])}/{int(r['n'])}", ha="center", va="center", fontsize=6,
-                            color="white" if not 25 < rate[i, j] < 75 else "black")
+                    ax.text(
+                        j,
+                        i,
+                        f"{int(r['successes'])}/{int(r['n'])}",
+                        ha="center",
+                        va="center",
+                        fontsize=6,
+                        color="white" if not 25 < rate[i, j] < 75 else "black",
+                    )
         image = ax.imshow(rate, cmap="RdYlGn", vmin=0, vmax=100, aspect="auto")
         ax.set_xticks(range(len(figures)), figures, rotation=30, ha="right", fontsize=7)
         ax.set_yticks(range(len(labels)), labels, fontsize=7)
@@ -64,14 +71,35 @@ class SuccessPlot(Plot):
             x = x0 - 0.4 + width * (j + 0.5)
             rate = 100 * t["rate"].to_numpy(float)
             err = 100 * np.vstack([t["rate"] - t["ci_low"], t["ci_high"] - t["rate"]]).astype(float)
-            ax.bar(x, rate, width, yerr=err, capsize=3, color=self.color(label, labels), label=label,
-                   error_kw={"elinewidth": 1})
+            ax.bar(
+                x,
+                rate,
+                width,
+                yerr=err,
+                capsize=3,
+                color=self.color(label, labels),
+                label=label,
+                error_kw={"elinewidth": 1},
+            )
             if len(figures) * len(labels) <= 24:
                 for xi, r in zip(x, t.itertuples()):
                     if np.isfinite(r.rate):
-                        ax.text(xi, 1, f"{r.successes}/{r.n}", ha="center", va="bottom", fontsize=6,
-                                rotation=90, color="white" if r.rate > 0.15 else "black")
-        ax.set_xticks(x0, figures, rotation=20 if len(figures) > 4 else 0, ha="right" if len(figures) > 4 else "center")
+                        ax.text(
+                            xi,
+                            1,
+                            f"{r.successes}/{r.n}",
+                            ha="center",
+                            va="bottom",
+                            fontsize=6,
+                            rotation=90,
+                            color="white" if r.rate > 0.15 else "black",
+                        )
+        ax.set_xticks(
+            x0,
+            figures,
+            rotation=20 if len(figures) > 4 else 0,
+            ha="right" if len(figures) > 4 else "center",
+        )
         ax.set_xlabel("figure (/goal set)")
         ax.set_ylabel("success rate [%]")
         ax.set_ylim(0, 105)
@@ -84,10 +112,14 @@ class SuccessPlot(Plot):
         df = taken(with_groups(df))
         n = df.groupby(["group", "solver_label"]).size()
         span = f"{n.min()}" if n.min() == n.max() else f"{n.min()}–{n.max()}"
-        text = (f"Share of solves judged successful on recomputed forward kinematics, per solver and "
-                f"figure (and goal set, where a figure has several; {span} solves each")
+        text = (
+            f"Share of solves judged successful on recomputed forward kinematics, per solver and "
+            f"figure (and goal set, where a figure has several; {span} solves each"
+        )
         text += f"; {refused} refused case(s) left out)" if refused else ")"
         if df["group"].nunique() * df["solver_label"].nunique() > self.max_bars:
-            return text + ("; each cell gives successes/solves (too many solver × figure pairs for bars: "
-                           "the Wilson intervals are in the per-solver-and-figure table).")
+            return text + (
+                "; each cell gives successes/solves (too many solver × figure pairs for bars: "
+                "the Wilson intervals are in the per-solver-and-figure table)."
+            )
         return text + f"; whiskers are Wilson {100 * self.confidence:g} % confidence intervals."

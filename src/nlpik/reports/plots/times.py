@@ -44,13 +44,25 @@ class TimesPlot(Plot):
         limits = time_limits(df)
         for ax, figure in zip(axes.flat, figures):
             sub = df[df.group == figure]
-            sub = sub[sub["solve_time"].notna()]  # no solve ran: no time to show (the caption counts them)
-            data = [np.maximum(sub.loc[sub.solver_label == lab, "solve_time"].to_numpy(float), TIME_FLOOR)
-                    for lab in labels]
+            sub = sub[
+                sub["solve_time"].notna()
+            ]  # no solve ran: no time to show (the caption counts them)
+            data = [
+                np.maximum(
+                    sub.loc[sub.solver_label == lab, "solve_time"].to_numpy(float), TIME_FLOOR
+                )
+                for lab in labels
+            ]
             pos = np.arange(1, len(labels) + 1)
             keep = [i for i, d in enumerate(data) if d.size]
-            box = ax.boxplot([data[i] for i in keep], positions=pos[keep], widths=0.6, showfliers=False,
-                             patch_artist=True, medianprops={"color": "black"})
+            box = ax.boxplot(
+                [data[i] for i in keep],
+                positions=pos[keep],
+                widths=0.6,
+                showfliers=False,
+                patch_artist=True,
+                medianprops={"color": "black"},
+            )
             for patch, i in zip(box["boxes"], keep):
                 patch.set_facecolor(self.color(labels[i], labels))
                 patch.set_alpha(0.35)
@@ -73,12 +85,16 @@ class TimesPlot(Plot):
             ax.grid(axis="y", which="both", alpha=0.25)
         for ax in axes[:, 0]:
             ax.set_ylabel("solve time [s]")
-        for ax in list(axes.flat)[len(figures):]:
+        for ax in list(axes.flat)[len(figures) :]:
             ax.set_visible(False)
-        handles = [axes.flat[0].plot([], [], ".", color="gray", label="success")[0],
-                   axes.flat[0].plot([], [], "x", color="tab:red", label="failure")[0]]
+        handles = [
+            axes.flat[0].plot([], [], ".", color="gray", label="success")[0],
+            axes.flat[0].plot([], [], "x", color="tab:red", label="failure")[0],
+        ]
         if limits.notna().any():
-            handles.append(axes.flat[0].plot([], [], "--", color="gray", lw=0.8, label="time limit")[0])
+            handles.append(
+                axes.flat[0].plot([], [], "--", color="gray", lw=0.8, label="time limit")[0]
+            )
         fig.legend(handles=handles, loc="outside lower center", ncol=len(handles), fontsize=7)
         return fig
 
@@ -86,10 +102,12 @@ class TimesPlot(Plot):
         df = taken(df)
         failed = int((~df["success"]).sum())
         tiny = int((df["solve_time"] < TIME_FLOOR).sum())
-        text = (f"Wall-clock time of every solve [s], log scale; boxes span the quartiles of all solves "
-                f"with the median as a line, whiskers 1.5 IQR. Failures are included in the boxes and "
-                f"drawn as red crosses ({failed} of {len(df)} solves failed); setup and build times are "
-                f"not included (see the setup table).")
+        text = (
+            f"Wall-clock time of every solve [s], log scale; boxes span the quartiles of all solves "
+            f"with the median as a line, whiskers 1.5 IQR. Failures are included in the boxes and "
+            f"drawn as red crosses ({failed} of {len(df)} solves failed); setup and build times are "
+            f"not included (see the setup table)."
+        )
         if tiny:
             text += f" {tiny} time(s) below {TIME_FLOOR:g} s are drawn at {TIME_FLOOR:g} s."
         untimed = int(df["solve_time"].isna().sum())

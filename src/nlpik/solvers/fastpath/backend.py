@@ -105,7 +105,7 @@ class FastPathSolver(Solver):
     takes = Takes(rows="none")
     setting_help: ClassVar[dict[str, str]] = {
         "time_limit": "wall-clock budget of the whole solve, every restart included [s] (None: "
-                      "until max_restarts)",
+        "until max_restarts)",
         "restarts": "random restarts after the first attempt until success or time_limit",
         "max_restarts": "random starts after the first attempt [-]",
         "attempt_iter": "iterations per attempt, the first one too [-]",
@@ -119,12 +119,12 @@ class FastPathSolver(Solver):
         "max_step": "cap on ‖Δθ‖∞ per step [rad or m]",
         "xtol": "an attempt stalls at a step below this [rad or m]",
         "orientation_first": "each attempt first runs with pose/orientation scales times this, then "
-                             "with the goals' own if it stalls uncertified [-]",
+        "with the goals' own if it stalls uncertified [-]",
         "passes": "1: project the damped step on the limits; 2: re-solve on the face it hits "
-                  "(compiled in)",
+        "(compiled in)",
         "chunk": "iterations per compiled call (compiled in) [-]",
         "compile": "True: generate C and build it (cached on disk); 'always': whatever its size; "
-                   "False: CasADi's virtual machine",
+        "False: CasADi's virtual machine",
     }
     settings: ClassVar[dict[str, Any]] = {
         "restarts": True,  # random restarts after the first attempt until success or the budget

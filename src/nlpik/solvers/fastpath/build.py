@@ -84,7 +84,7 @@ def compiled_loop(
         if compile is True and size > MAX_COMPILE_INSTRUCTIONS:
             cache.warn_once(
                 f"its step has {size} instructions, more than the {MAX_COMPILE_INSTRUCTIONS} "
-                "compiled without asking (gcc takes minutes); set compile = \"always\" to build "
+                'compiled without asking (gcc takes minutes); set compile = "always" to build '
                 "it once (cached)"
             )
         elif compile:
