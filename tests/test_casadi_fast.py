@@ -56,7 +56,7 @@ def test_dense_outputs_equal_direct_call(dense_fn):
         out = b(*args)
         ref = direct(dense_fn, *args)
         assert [o.shape for o in out] == [(2, 1), (3, 2), (1, 1)]
-        for o, r in zip(out, ref):
+        for o, r in zip(out, ref, strict=True):
             np.testing.assert_allclose(o, r, rtol=1e-15, atol=0)
         np.testing.assert_allclose(out[0].ravel(), args[0] @ args[2] * args[1], rtol=1e-13)
         np.testing.assert_allclose(out[1], np.sin(args[0].T) + args[1], rtol=1e-13)
@@ -72,7 +72,7 @@ def test_sparse_outputs_equal_direct_call_with_zeros_outside_the_pattern(sparse_
         out = b(x)
         ref = direct(sparse_fn, x)
         assert [o.shape for o in out] == [(5, 3), (4, 4), (2, 2), (1, 1)]
-        for o, r in zip(out, ref):
+        for o, r in zip(out, ref, strict=True):
             np.testing.assert_array_equal(o, r)
         expected = np.zeros((5, 3))
         expected[0, 0], expected[4, 2], expected[2, 1], expected[3, 0] = (
@@ -94,11 +94,11 @@ def test_repeated_calls_overwrite_buffers_with_the_new_results(dense_fn, sparse_
     kept = [o.copy() for o in first]
     second = bd(*args2)
     # the returned arrays are views of the buffers: the next call overwrites them (documented)
-    for a, b in zip(first, second):
+    for a, b in zip(first, second, strict=True):
         assert np.shares_memory(a, b)
-    for o, r in zip(second, direct(dense_fn, *args2)):
+    for o, r in zip(second, direct(dense_fn, *args2), strict=True):
         np.testing.assert_allclose(o, r, rtol=1e-15)
-    for o, r in zip(kept, direct(dense_fn, *args1)):  # a copy keeps the first result
+    for o, r in zip(kept, direct(dense_fn, *args1), strict=True):  # a copy keeps the first result
         np.testing.assert_allclose(o, r, rtol=1e-15)
     # the sparse path refills the same dense array; nothing from an earlier call lingers
     x1, x2 = rng.normal(size=4), rng.normal(size=4)
@@ -167,5 +167,5 @@ def test_jit_compiled_buffered_function_equals_direct_call(sparse_fn):
     b = BufferedFunction(sparse_fn, jit=True)
     assert b.fn.name() == "sparse_jit"
     x = np.array([0.3, -1.2, 0.8, 2.0])
-    for o, r in zip(b(x), direct(sparse_fn, x)):
+    for o, r in zip(b(x), direct(sparse_fn, x), strict=True):
         np.testing.assert_allclose(o, r, rtol=1e-14, atol=1e-15)

@@ -39,7 +39,7 @@ def test_inputs_eval_and_nz_out_equal_a_direct_call(vec_fn):
         np.testing.assert_allclose(b.nz_out[1], ref[1].ravel(), rtol=1e-15)
         outs = b.outputs()
         assert [o.shape for o in outs] == [(1, 1), (4, 1), (2, 4)]
-        for o, r in zip(outs, ref):
+        for o, r in zip(outs, ref, strict=True):
             np.testing.assert_array_equal(o, r)
 
 
@@ -77,7 +77,7 @@ def test_vector_inputs_take_every_vector_form(vec_fn, x):
     b = BufferedFunction(vec_fn)
     p = np.array([0.5, -1.0, 2.0])
     out = b(x, p)
-    for o, r in zip(out, direct(vec_fn, np.ravel(np.asarray(x, dtype=float)), p)):
+    for o, r in zip(out, direct(vec_fn, np.ravel(np.asarray(x, dtype=float)), p), strict=True):
         np.testing.assert_allclose(o, r, rtol=1e-15)
 
 

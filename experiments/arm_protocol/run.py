@@ -209,7 +209,7 @@ def plot_cdf(df: pd.DataFrame, out: Path, dpi: int = 90) -> str:
     colors = solver_colors(sorted(set(inner.values())))
     fig = Figure(figsize=(11, 4.6), layout="constrained")
     axes = fig.subplots(1, 3, sharey=True)
-    for ax, grp in zip(axes, GROUPS):
+    for ax, grp in zip(axes, GROUPS, strict=True):
         for lab in labels:
             if group_of(lab) != grp:
                 continue
@@ -365,9 +365,8 @@ def write_readme(df: pd.DataFrame, meta: dict, micro: dict, session: dict, out: 
         "",
     ]
     (out / "README.md").write_text("\n".join(text) + "\n")
-    stale = (
-        out / "summary.json"
-    )  # an earlier layout; its numbers are in results.parquet and session.json
+    # an earlier layout; its numbers are in results.parquet and session.json
+    stale = out / "summary.json"
     if stale.exists():
         stale.unlink()
     update_study_readme(s, meta)

@@ -52,9 +52,8 @@ def main(argv: list[str] | None = None) -> int:
                 flush=True,
             )
         # every figure gets its convergence plot (the default draws four of the six)
-        write_report(
-            ROOT / out, ROOT / report, max_convergence_figures=6, svg=False
-        )  # PNG only: small to commit
+        # PNG only: small to commit
+        write_report(ROOT / out, ROOT / report, max_convergence_figures=6, svg=False)
         print(f"report: {report}/README.md", flush=True)
     return 0
 

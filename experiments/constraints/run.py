@@ -150,7 +150,9 @@ def per_solver(df: pd.DataFrame) -> pd.DataFrame:
 
 
 def success_matrix_md(ps: pd.DataFrame) -> str:
-    sets = sorted(dict.fromkeys(zip(ps.figure, ps.goal_set)), key=lambda fs: ORDER.index(fs[1]))
+    sets = sorted(
+        dict.fromkeys(zip(ps.figure, ps.goal_set, strict=True)), key=lambda fs: ORDER.index(fs[1])
+    )
     solvers = list(dict.fromkeys(ps.solver))
     head = (
         "| back end | " + " | ".join(f"{f} {gs}<br>({KIND.get(gs, '')})" for f, gs in sets) + " |"
@@ -276,8 +278,8 @@ def plot_violations(df: pd.DataFrame, out: Path, dpi: int = 90) -> str:
     axes = fig.subplots(3, 1, sharex=True)
     rng = np.random.default_rng(0)
     figures = list(dict.fromkeys(df.figure))
-    markers = {f: m for f, m in zip(figures, "o^sD")}
-    for ax, (col, need) in zip(axes, kinds):
+    markers = {f: m for f, m in zip(figures, "o^sD", strict=False)}  # four markers to spare
+    for ax, (col, need) in zip(axes, kinds, strict=True):
         sub = df if need is None else df[df.goal_set.map(KIND).str.contains(need)]
         for i, s in enumerate(solvers):
             g = sub[sub.solver_label == s]

@@ -59,7 +59,7 @@ def near_limit_q(lower: np.ndarray, upper: np.ndarray, rng: np.random.Generator)
 
 
 def _share(q: np.ndarray, fig, groups, value) -> None:
-    for group, v in zip(groups, value):
+    for group, v in zip(groups, value, strict=True):
         for name in group:
             q[fig.dof_index[name]] = v
 
@@ -112,7 +112,7 @@ def write_targets(path: Path, fig, template, hard, make_q, seed: int, n: int = N
         "",
     ]
     rng = np.random.default_rng(seed)
-    for t in range(n):
+    for _ in range(n):
         q = make_q(fig, rng)
         goals, _ = random_reachable_goals(fig, template, rng, q=q)
         lines.append("[[target]]")
@@ -146,7 +146,10 @@ def main() -> list[Path]:
     out.mkdir(exist_ok=True)
     hum = builtin_figure("humanoid")
     chain = builtin_figure("chain", n=30, limit=CHAIN_LIMIT)
-    plain = lambda f, rng: near_limit_q(f.lower, f.upper, rng)
+
+    def plain(f, rng):
+        return near_limit_q(f.lower, f.upper, rng)
+
     jobs = [
         ("humanoid-near-limits.toml", hum, HUMANOID_GOALS, (), plain, 4000),
         ("humanoid-spine.toml", hum, HUMANOID_GOALS, (), humanoid_spine_q, 4100),

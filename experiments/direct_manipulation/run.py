@@ -418,7 +418,7 @@ def write_report(df: pd.DataFrame, paths: list[Path_], meta: dict, out: Path) ->
         ratio_md(s),
         "",
     ]
-    for p, img in zip(paths, images):
+    for p, img in zip(paths, images, strict=True):
         lines += [
             f"## {p.name}",
             "",

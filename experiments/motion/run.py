@@ -172,9 +172,8 @@ def speed_study() -> pd.DataFrame:
             ("naive u = sigma(t/T)", m.naive_parameter(t)),
         ):
             ds = np.array([_quad_length(path, a, b) for a, b in zip(u[:-1], u[1:], strict=False)])
-            intended = np.diff(m.distance(t)) / np.diff(
-                t
-            )  # the velocity curve's mean over each frame
+            # the velocity curve's mean over each frame
+            intended = np.diff(m.distance(t)) / np.diff(t)
             for k in range(len(mid)):
                 rows.append(
                     {

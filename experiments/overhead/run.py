@@ -176,7 +176,11 @@ def measure_eval(name: str, repeat: int, target: float, jit: bool) -> dict:
     cands["inputs[0][:] = x; eval() (p bound once)"] = low_level
     ev, keep = raw_buffer(fn, [x, p])
     cands["raw buffer() eval, arrays bound once (floor)"] = ev
-    checks = {"fast": max(float(np.abs(np.ravel(a) - r).max()) for a, r in zip(fast(x, p), ref))}
+    checks = {
+        "fast": max(
+            float(np.abs(np.ravel(a) - r).max()) for a, r in zip(fast(x, p), ref, strict=True)
+        )
+    }
     row: dict = {
         "problem": name,
         "dof": problem.dof,
@@ -196,7 +200,9 @@ def measure_eval(name: str, repeat: int, target: float, jit: bool) -> dict:
             evj, keep_jit = raw_buffer(pj.grad_fn, [x, p])
             keep = (keep, keep_jit)
             cands["jit=True: raw buffer() eval (floor)"] = evj
-            checks["jit"] = max(float(np.abs(np.ravel(a) - r).max()) for a, r in zip(fj(x, p), ref))
+            checks["jit"] = max(
+                float(np.abs(np.ravel(a) - r).max()) for a, r in zip(fj(x, p), ref, strict=True)
+            )
     row["max_abs_diff_vs_dm"] = checks
     row["per_call"] = interleaved(cands, repeat, target)
     del keep
@@ -246,8 +252,12 @@ class Clock:
                     "median_s": statistics.median(v),
                     "min_s": min(v),
                     "n": len(v),
-                    "median_pair_ratio": statistics.median(x / y for x, y in zip(v, base)),
-                    "median_pair_diff_s": statistics.median(x - y for x, y in zip(v, base)),
+                    "median_pair_ratio": statistics.median(
+                        x / y for x, y in zip(v, base, strict=True)
+                    ),
+                    "median_pair_diff_s": statistics.median(
+                        x - y for x, y in zip(v, base, strict=True)
+                    ),
                 }
         return out
 

@@ -203,9 +203,8 @@ class Ikpy(Runner):
 
         super().setup(model)
         with tempfile.TemporaryDirectory() as tmp, warnings.catch_warnings():
-            warnings.simplefilter(
-                "ignore"
-            )  # ikpy warns that the fixed links are active in its default mask
+            # ikpy warns that the fixed links are active in its default mask
+            warnings.simplefilter("ignore")
             path = Path(tmp) / "model.urdf"
             path.write_text(model.urdf)
             chain = Chain.from_urdf_file(str(path), base_elements=["world"], symbolic=False)

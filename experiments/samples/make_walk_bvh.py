@@ -46,7 +46,7 @@ SPEED = 120.0  # cm/s
 def pose(t: float) -> dict[str, tuple[float, ...]]:
     """Channel values at time t [s]: root (x, y, z, rz, rx, ry), joints (rz, rx, ry) [cm, deg]."""
     phi = 2.0 * math.pi * t / (N_FRAMES * FRAME_TIME)
-    s, c = math.sin(phi), math.cos(phi)
+    s = math.sin(phi)
     out: dict[str, tuple[float, ...]] = {
         "Hips": (1.5 * s, 92.5 + 1.5 * math.cos(2 * phi), SPEED * t, 2.0 * s, 3.0, 4.0 * s),
         "Spine": (-1.0 * s, 2.0, -3.0 * s),

@@ -72,7 +72,7 @@ def lower_bounds(run_dir: Path) -> pd.DataFrame:
                 * b.weight
                 / (a.weight + b.weight)
                 * float(np.sum((np.subtract(a.target, b.target)) ** 2))
-                for a, b in zip(soft[0::2], soft[1::2])
+                for a, b in zip(soft[0::2], soft[1::2], strict=True)
             )
         else:
             raise SystemExit(

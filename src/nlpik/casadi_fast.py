@@ -62,13 +62,14 @@ class BufferedFunction:
                 self._views.append(dense)
 
     def __call__(self, *args) -> list[np.ndarray]:
+        """The outputs at ``args`` (one per input), shaped and dense."""
         if len(args) != self._n_in:
             # a missing argument would silently reuse the previous call's input
             raise TypeError(
                 f"{self.fn.name()} takes {self._n_in} inputs {self.fn.name_in()}; got {len(args)}"
             )
         try:
-            for (buf, n), a in zip(self._in_spec, args):
+            for (buf, n), a in zip(self._in_spec, args, strict=True):
                 if len(a) != n:
                     raise ValueError
                 buf[...] = a  # an (n, 1) array does not broadcast into (n,): ValueError

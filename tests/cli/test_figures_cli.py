@@ -103,7 +103,7 @@ def test_fk_set_applies_after_q_and_takes_a_whole_joint(capsys):
         ],
     )
     names = doc["dof_names"]
-    q = dict(zip(names, doc["q"]))
+    q = dict(zip(names, doc["q"], strict=True))
     assert q["left_elbow"] == -0.5 and q["left_wrist[0]"] == 0.1 and q["left_wrist[1]"] == 0.2
     assert sum(v != 0 for v in doc["q"]) == 3
     assert set(doc["sites"]) == {"left_hand", "right_hand"}

@@ -78,9 +78,8 @@ def test_solve_floating_humanoid_moves_the_pelvis_to_reach(capsys):
         ],
     )
     assert doc["success"] and doc["dof"] == 56
-    assert (
-        np.linalg.norm(np.array(doc["q"][:3]) - [0.3, 0.2, -0.1]) < 1e-3
-    )  # root_xyz sits at z = 1 at rest
+    # root_xyz sits at z = 1 at rest
+    assert np.linalg.norm(np.array(doc["q"][:3]) - [0.3, 0.2, -0.1]) < 1e-3
 
 
 def test_mimic_joints_follow_or_stay_free_from_the_command_line(capsys, tmp_path):

@@ -69,9 +69,8 @@ def test_solve_position_goal_reaches_a_reachable_target(capsys):
     target, _ = chain3_tip(Q_STAR)
     rc, doc = run(capsys, ["solve", "chain-3", "--goal", f"position:tip:{vec(target)}", "--json"])
     assert rc == 0 and doc["success"] and doc["status"] == "success"
-    assert doc["solver"] == "auto" and doc["raw_status"].startswith(
-        "fastpath/"
-    )  # the default back end
+    # the default back end
+    assert doc["solver"] == "auto" and doc["raw_status"].startswith("fastpath/")
     assert doc["dof_names"] == ["j0", "j1", "j2"]
     assert doc["goals"][0]["name"] == "position:tip" and doc["goals"][0]["hard"] is False
     assert doc["iterations"] > 0 and doc["solve_time"] > 0 and doc["setup_time"] >= 0

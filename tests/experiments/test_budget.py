@@ -62,11 +62,12 @@ def _rows(
 
 
 def test_the_report_states_the_budget_and_who_stopped_on_the_cap():
+    # at the cap, status not max_iter
     res = pd.DataFrame(
         _rows("nlopt-lbfgs", 10, 6, "max_iter", 200, 200)
         + _rows("ipopt", 10, 2, "local_minimum", 200, 40)
         + _rows("dls", 10, 3, "local_minimum", 200, 200)
-    )  # at the cap, status not max_iter
+    )
     blocks = budget_blocks(res)
     (text,) = [b.text for b in blocks if isinstance(b, Paragraph)]
     assert "every solver ran with the same budget, at most 200 iterations and 2 s per solve" in text

@@ -52,9 +52,8 @@ def test_a_missing_site_of_a_figure_with_many_sites_offers_the_closest(tmp_path)
     )
     assert "(33 in all; these are the closest)" in msg
     listed = msg.split("valid sites: ")[1]
-    assert listed.startswith(
-        "'arm15_tip'"
-    )  # the closest first, not the first twenty in figure order
+    # the closest first, not the first twenty in figure order
+    assert listed.startswith("'arm15_tip'")
     with pytest.raises(FigureError, match="did you mean 'arm15_tip'"):
         builtin_figure("octopus-16x3").site("arm15_tpi")
 

@@ -197,9 +197,8 @@ def test_more_errors(tmp_path):
     assert "starts.kinds[1]: unknown start kind 'lucky'" in msg and "'random'" in msg
     path = tmp_path / "no_solvers.toml"
     path.write_text(text.split("[[solvers]]")[0])
-    assert [s.name for s in load_config(path).solvers] == [
-        "auto"
-    ]  # no [[solvers]]: the default back end
+    # no [[solvers]]: the default back end
+    assert [s.name for s in load_config(path).solvers] == ["auto"]
     msg = _error(tmp_path, "solvers = []\n" + text.split("[[solvers]]")[0])
     assert "give at least one [[solvers]] table" in msg
     assert "not valid TOML" in _error(tmp_path, text + "\n[[figures]\n")
@@ -222,9 +221,10 @@ def test_overrides_by_dotted_path(tmp_path):
     )
     assert cfg.experiment.time_limit == 2.0 and cfg.experiment.name == "renamed"
     assert cfg.goal_sets[0].targets == 5
+    # the experiment's cap
     assert (
         cfg.solvers[2].settings["max_iter"] == 50 and base.solvers[2].settings["max_iter"] == 1000
-    )  # the experiment's cap
+    )
     assert {s.settings["tol"] for s in cfg.solvers[:2]} == {1e-6}
     assert len(expand(cfg)) == 5 * 3 and len(expand(base)) == 3 * 3
     assert cfg.overrides[0] == "experiment.time_limit=2"

@@ -28,9 +28,8 @@ settings = { max_iter = [5, 100] }
 
 def test_resume_after_sigkill_equals_a_clean_run(tmp_path):
     # enough cases that a loaded machine (a late poll) still finds the run unfinished
-    cfg = chain3_config(
-        tmp_path, SOLVERS, targets=60, experiment="chunk_seconds = 60"
-    )  # parts of 2 cases
+    # parts of 2 cases
+    cfg = chain3_config(tmp_path, SOLVERS, targets=60, experiment="chunk_seconds = 60")
     total = 120
     out = tmp_path / "killed"
     env = dict(os.environ, PYTHONUNBUFFERED="1")
@@ -118,9 +117,8 @@ def test_resume_where_the_finished_cases_are_not_a_prefix(tmp_path):
     """A process or Dask run killed mid-way leaves finished cases scattered (workers finish out of
     order), or a parts file goes missing: resume must run exactly the cases whose ids it did not
     find, not the first len(finished) of the expansion."""
-    cfg = chain3_config(
-        tmp_path, SOLVERS, targets=5, experiment="chunk_seconds = 60"
-    )  # 10 cases, parts of 2
+    # 10 cases, parts of 2
+    cfg = chain3_config(tmp_path, SOLVERS, targets=5, experiment="chunk_seconds = 60")
     clean = run_experiment(load_config(cfg), tmp_path / "clean", progress=False).results
     out = tmp_path / "holes"
     run_experiment(load_config(cfg), out, progress=False)

@@ -66,16 +66,17 @@ def _expected_world(
     world: dict = {}
     col = 0
     for name, parent, off, chans, end in skeleton:
-        vals = dict(zip(chans, values[col : col + len(chans)]))
+        vals = dict(zip(chans, values[col : col + len(chans)], strict=True))
         col += len(chans)
         rot = [c for c in chans if c.endswith("rotation")]
+        # upper-case letters: intrinsic, in the given order
         R_local = (
             Rotation.from_euler(
                 "".join(c[0] for c in rot), [vals[c] for c in rot], degrees=True
             ).as_matrix()
             if rot
             else np.eye(3)
-        )  # upper-case letters: intrinsic, in the given order
+        )
         t = scale * np.array([off[i] + vals.get(a + "position", 0.0) for i, a in enumerate("XYZ")])
         if parent is None:
             R, p = R_local, t

@@ -395,7 +395,7 @@ def _mirror_map(fig: Figure) -> tuple[np.ndarray, np.ndarray]:
     for j in fig.joints:
         other = fig.joint(_swap(j.name))
         np.testing.assert_allclose(other.origin_xyz, _S @ np.array(j.origin_xyz), err_msg=j.name)
-        for k, (a, b) in enumerate(zip(j.axes, other.axes)):
+        for k, (a, b) in enumerate(zip(j.axes, other.axes, strict=True)):
             d = float(np.array(b) @ _S @ np.array(a))
             assert abs(abs(d) - 1.0) < 1e-12, (
                 f"{j.name}: axis {k} does not mirror onto {other.name}'s"

@@ -85,17 +85,13 @@ def test_ball_joint_fk_is_the_exponential_map():
     [
         (0.0, 0.0, 0.0),
         (1e-7, -3e-8, 2e-7),
-        (
-            0.06,
-            0.06,
-            0.06,
-        ),  # |v|² = 0.0108: just above the switch from the series to the closed form
+        # |v|² = 0.0108: just above the switch from the series to the closed form
+        (0.06, 0.06, 0.06),
         (0.07, 0.07, 0.0),  # |v|² = 0.0098: just below it
         (np.pi - 1e-3, 0.0, 0.0),
         tuple(np.array([1.0, -2.0, 0.5]) / math.sqrt(5.25) * (np.pi - 1e-6)),
-        tuple(
-            np.array([0.3, 0.4, -0.2]) / math.sqrt(0.29) * (np.pi + 0.05)
-        ),  # just past π, still regular
+        # just past π, still regular
+        tuple(np.array([0.3, 0.4, -0.2]) / math.sqrt(0.29) * (np.pi + 0.05)),
     ],
 )
 def test_ball_jacobian_matches_finite_differences_from_zero_to_beyond_pi(v):

@@ -229,9 +229,8 @@ def test_mimic_cycles_and_infeasible_couplings_are_refused():
     with pytest.raises(FigureError, match="cycle: a -> b -> a"):
         Figure("f", (a, b))
     src = Joint("s", None, lower=0.0, upper=1.0)
-    out = Joint(
-        "m", None, lower=5.0, upper=6.0, mimic=("s", 1.0, 0.0)
-    )  # 5 <= θ <= 6 and 0 <= θ <= 1
+    # 5 <= θ <= 6 and 0 <= θ <= 1
+    out = Joint("m", None, lower=5.0, upper=6.0, mimic=("s", 1.0, 0.0))
     with pytest.raises(FigureError, match="no joint vector is feasible"):
         Figure("f", (src, out))
     with pytest.raises(FigureError, match="only a one-axis revolute or prismatic joint can mimic"):
@@ -246,9 +245,8 @@ def test_geometric_baselines_refuse_mimic_joints_with_a_clear_message():
     from nlpik.solvers import solve
 
     fig = load_urdf(GRIPPER)
-    target = gripper_frames(0.7, 0.45)["left_tip"][
-        :3, 3
-    ]  # reachable: the tip at wrist 0.7, knuckle 0.45
+    # reachable: the tip at wrist 0.7, knuckle 0.45
+    target = gripper_frames(0.7, 0.45)["left_tip"][:3, 3]
     problem = build_problem(fig, [PositionGoal("left_tip", tuple(target))])
     result = solve(problem, "ccd")
     assert result.status.value == "error"

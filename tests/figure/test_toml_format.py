@@ -76,7 +76,7 @@ def test_random_figures_round_trip_to_the_last_bits(tmp_path):
     fig = Figure('random "quoted" \\ name ü', tuple(joints), tuple(sites))
     back = load_figure_toml(save_figure_toml(fig, tmp_path / "r.toml"))
     assert back.name == fig.name
-    for a, b in zip(fig.joints, back.joints):
+    for a, b in zip(fig.joints, back.joints, strict=True):
         assert (a.name, a.parent, a.type, a.origin_xyz, a.lower, a.upper, a.rest) == (
             b.name,
             b.parent,

@@ -33,9 +33,8 @@ def potential(goal, R: np.ndarray, p: np.ndarray, q: np.ndarray) -> float:
         n = np.array(goal.normal) / np.linalg.norm(goal.normal)
         return float(max(0.0, n @ (p - np.array(goal.point))) ** 2)
     if kind == "box":
-        return float(
-            np.sum((p - np.clip(p, goal.lower, goal.upper)) ** 2)
-        )  # squared distance to the box
+        # squared distance to the box
+        return float(np.sum((p - np.clip(p, goal.lower, goal.upper)) ** 2))
     if kind == "posture":
         return float(np.sum(np.array(goal.stiffness) * (q - np.array(goal.reference)) ** 2))
     raise AssertionError(f"no reference potential for {kind}")

@@ -108,9 +108,8 @@ def test_aim_along_or_against_the_axis_is_zero_or_pi(seed, sign, distance):
     q = fig.random_q(seed)
     T = kinematics(fig).pose(q, "tip")
     problem = _problem("aim")
-    goal = AimGoal(
-        "tip", tuple(T[:3, 3] + sign * distance * T[:3, 0])
-    )  # the site's x axis, or opposite
+    # the site's x axis, or opposite
+    goal = AimGoal("tip", tuple(T[:3, 3] + sign * distance * T[:3, 0]))
     errors = _assert_finite_everywhere(problem, q, problem.pack([goal]))
     assert errors[0]["aim"] == pytest.approx(0.0 if sign > 0 else math.pi, abs=1e-7)
 
@@ -118,9 +117,8 @@ def test_aim_along_or_against_the_axis_is_zero_or_pi(seed, sign, distance):
 @SETTINGS
 @given(st.sampled_from([0.0, 1e-12, 1e-6, 1.0 - 1e-12, 1.0, 1.0 + 1e-9, 2.0]), directions)
 def test_a_stretched_chain_and_targets_at_the_edge_of_reach_stay_finite(reach_fraction, direction):
-    fig = (
-        _chain()
-    )  # length 1: at q = 0 straight along x, every hinge axis perpendicular to it (singular)
+    # length 1: at q = 0 straight along x, every hinge axis perpendicular to it (singular)
+    fig = _chain()
     kin = kinematics(fig)
     q = np.zeros(fig.dof)
     J = kin.jacobian(q, "tip")[:3]

@@ -83,10 +83,12 @@ def test_goals_round_trip_through_toml_text(tmp_path):
     goals = one_of_each()
     hard = [False, True, False, False, True, False, True, False, False]
     path = tmp_path / "goals.toml"
-    path.write_text("# goals\n" + to_toml([goal_to_dict(g, h) for g, h in zip(goals, hard)]))
+    path.write_text(
+        "# goals\n" + to_toml([goal_to_dict(g, h) for g, h in zip(goals, hard, strict=True)])
+    )
     soft_back, hard_back = goals_from_toml(path)
-    assert soft_back == [g for g, h in zip(goals, hard) if not h]
-    assert hard_back == [g for g, h in zip(goals, hard) if h]
+    assert soft_back == [g for g, h in zip(goals, hard, strict=True) if not h]
+    assert hard_back == [g for g, h in zip(goals, hard, strict=True) if h]
 
 
 def test_toml_written_by_hand_with_quaternions(tmp_path):

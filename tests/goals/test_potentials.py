@@ -214,9 +214,8 @@ def _leaving_direction(goal, fig, site: str, q: np.ndarray, rng) -> np.ndarray:
         m = np.cross(u, _unit(rng))  # a direction off the line
         return Jp.T @ m
     if goal.kind in ("plane", "halfspace"):
-        return Jp.T @ np.array(
-            goal.normal
-        )  # along the normal: off the plane, out of the half-space
+        # along the normal: off the plane, out of the half-space
+        return Jp.T @ np.array(goal.normal)
     if goal.kind == "box":
         return Jp.T @ np.array([1.0, 0.0, 0.0])  # out through the upper x face
     return rng.normal(size=fig.dof)
@@ -327,7 +326,7 @@ def test_goals_on_many_sites_sum_their_weighted_potentials():
     ]
     goals = [
         random_goal(kind, fig, site, q, seed=100 + i)
-        for i, (kind, site) in enumerate(zip(KINDS, sites))
+        for i, (kind, site) in enumerate(zip(KINDS, sites, strict=True))
     ]
     problem = build_problem(fig, goals)
     P, R = kinematics(fig).sites(q)

@@ -137,12 +137,12 @@ def test_beyond_targets_are_farther_than_the_chain_is_long(n, chain5, chain7):
     fig = {5: chain5, 7: chain7}[n]
     goals = unreachable_goals(fig, ["position:tip", "pose:tip", "position:mid"], 3, factor=1.5)
     for g, full in zip(
-        goals, (1.0, 1.0, 1.0 / n * (n // 2 + 1))
+        goals, (1.0, 1.0, 1.0 / n * (n // 2 + 1)), strict=True
     ):  # links of 1/n m; mid is after joint n//2
         assert np.linalg.norm(g.target) == pytest.approx(1.5 * full, rel=1e-12)
     # no sampled pose gets within (factor − 1) × length of a target
     P, _ = kinematics(fig).sites(fig.random_q(0, n=4000))
-    for g, s in zip(goals, ("tip", "tip", "mid")):
+    for g, s in zip(goals, ("tip", "tip", "mid"), strict=True):
         assert np.min(np.linalg.norm(P[:, fig.site_index[s]] - g.target, axis=1)) > 0.49 * (
             1.0 if s == "tip" else (n // 2 + 1) / n
         )
@@ -246,10 +246,9 @@ def test_conflict_pairs_every_template_goal_in_order(human):
     ]
     first, _ = random_reachable_goals(human, template, np.random.default_rng(2))
     assert goals[0::2] == first  # the first of each pair is the reachable goal of the same seed
-    for a, b in zip(goals[0::2], goals[1::2]):
+    for a, b in zip(goals[0::2], goals[1::2], strict=True):
         assert a != b
     plane_a, plane_b = goals[2], goals[3]
-    assert (
-        isinstance(plane_b, PlaneGoal) and plane_b.normal == plane_a.normal
-    )  # parallel: no common point
+    # parallel: no common point
+    assert isinstance(plane_b, PlaneGoal) and plane_b.normal == plane_a.normal
     assert isinstance(goals[0], type(goals[1])) and not isinstance(goals[0], PositionGoal)

@@ -209,9 +209,8 @@ def test_fixed_joint_is_a_rigid_offset():
         (Site("s", "b", (1, 0, 0)),),
     )
     P, R = kinematics(fig).sites(np.array([np.pi / 2]))
-    np.testing.assert_allclose(
-        P[0], [-1.0, 1.0, 0.0], atol=1e-12
-    )  # out along y, then back along −x
+    # out along y, then back along −x
+    np.testing.assert_allclose(P[0], [-1.0, 1.0, 0.0], atol=1e-12)
     np.testing.assert_allclose(R[0], Rotation.from_rotvec([0, 0, np.pi]).as_matrix(), atol=1e-12)
 
 

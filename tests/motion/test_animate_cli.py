@@ -25,11 +25,12 @@ SHORT = [
 @pytest.mark.parametrize(
     "name,short,n",
     [
+        # keys span 4 s
         (
             "keyframes",
             ["--set", "motion.fps=2", "--set", "video.size=[96, 80]", "--quiet"],
             9,
-        ),  # keys span 4 s
+        ),
         ("reach", SHORT, 5),
         ("snake", SHORT, 5),
     ],

@@ -48,9 +48,8 @@ def test_rmf_of_a_planar_curve_keeps_the_plane_normal():
 def test_up_frame_keeps_up_and_refuses_a_vertical_tangent():
     P = np.array([[0, 0, 0], [1, 1, 0.2], [2, 0, 0.4], [3, 1, 0.1]], float)
     F = path_frames(motion_path("catmull-rom", P), np.linspace(0, 1, 30), method="up")
-    assert np.allclose(
-        np.einsum("nij,j->ni", F, [0, 0, 1])[:, 2], 0.0, atol=1e-12
-    )  # up in the (t, n) plane
+    # up in the (t, n) plane
+    assert np.allclose(np.einsum("nij,j->ni", F, [0, 0, 1])[:, 2], 0.0, atol=1e-12)
     vertical = motion_path("linear", [[0, 0, 0], [0, 0, 1]])
     with pytest.raises(MotionError, match="parallel to up"):
         path_frames(vertical, [0.0, 0.5], method="up")

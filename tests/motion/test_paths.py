@@ -27,9 +27,8 @@ def _build(kind, closed=False):
 def test_derivative_matches_finite_differences(kind):
     path = _build(kind)
     u = np.linspace(0.01, 0.99, 37)
-    u = u[
-        np.min(np.abs(u[:, None] - path.breaks[None]), axis=1) > 1e-3
-    ]  # off the joins (linear kinks)
+    # off the joins (linear kinks)
+    u = u[np.min(np.abs(u[:, None] - path.breaks[None]), axis=1) > 1e-3]
     h = 1e-6
     fd = (path.value(u + h) - path.value(u - h)) / (2 * h)
     assert np.allclose(path.derivative(u), fd, atol=1e-5)

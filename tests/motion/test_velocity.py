@@ -53,9 +53,8 @@ def test_keys_pass_through_and_ends_are_added():
     assert v.keys[0] == (0.0, 0.0) and v.keys[-1] == (1.0, 1.0)
     assert np.allclose(v.fraction([0.25, 0.5, 0.8]), [0.1, 0.5, 0.7], atol=1e-15)
     flat = velocity_curve("keys", keys=[[0.0, 0.0], [0.4, 0.5], [0.6, 0.5], [1.0, 1.0]])
-    assert np.all(
-        np.abs(flat.fraction(np.linspace(0.4, 0.6, 9)) - 0.5) < 1e-15
-    )  # a pause stays a pause
+    # a pause stays a pause
+    assert np.all(np.abs(flat.fraction(np.linspace(0.4, 0.6, 9)) - 0.5) < 1e-15)
 
 
 @pytest.mark.parametrize(

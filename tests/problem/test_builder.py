@@ -67,7 +67,7 @@ def test_problem_is_inspectable(chain5):
     assert problem.goals == tuple(soft) and problem.hard_goals == tuple(hard)
     # parameters: per goal its weight, then its packed values
     assert problem.p.shape == (sum(1 + g.n_values for g in soft + hard), 1) == (4 + 11 + 7 + 7, 1)
-    for b, g in zip(problem.blocks, soft + hard):
+    for b, g in zip(problem.blocks, soft + hard, strict=True):
         assert b.goal is g
         assert problem.p0[b.p_slice.start] == g.weight
         np.testing.assert_array_equal(problem.p0[b.p_slice][1:], g.values())
@@ -147,7 +147,10 @@ def test_one_sided_hard_goals_become_inequalities(chain5):
 def test_grad_and_hessian_of_all_kinds_together_match_finite_differences(chain5):
     problem = build_problem(chain5, every_kind(chain5))
     q = chain5.random_q(3)
-    f = lambda x: float(problem.f_fn(x, problem.p0))
+
+    def f(x):
+        return float(problem.f_fn(x, problem.p0))
+
     fv, grad = problem.grad_fn(q, problem.p0)
     assert float(fv) == pytest.approx(f(q), rel=1e-14)
     np.testing.assert_allclose(
@@ -172,13 +175,19 @@ def test_hessian_of_the_lagrangian_and_constraint_jacobian_match_finite_differen
     assert problem.n_g == 6 + 3 + 1 + 2 + 1  # orientation, aim, plane, line, linear row
     q = chain5.random_q(4)
     lam = np.random.default_rng(4).normal(size=problem.n_g)
-    g = lambda x: np.asarray(problem.g_fn(x, problem.p0)).ravel()
+
+    def g(x):
+        return np.asarray(problem.g_fn(x, problem.p0)).ravel()
+
     gv, J = problem.jac_g_fn(q, problem.p0)
     np.testing.assert_allclose(np.asarray(gv).ravel(), g(q), atol=1e-15)
     np.testing.assert_allclose(np.asarray(J), central_jacobian(g, q), rtol=1e-6, atol=1e-8)
     np.testing.assert_allclose(np.asarray(J)[-1], [1, 0, 0, -2, 0], atol=0)  # the linear row is A
     sigma = 0.7
-    L = lambda x: sigma * float(problem.f_fn(x, problem.p0)) + lam @ g(x)
+
+    def L(x):
+        return sigma * float(problem.f_fn(x, problem.p0)) + lam @ g(x)
+
     H = np.asarray(problem.hess_fn(q, problem.p0, sigma, lam))
     np.testing.assert_allclose(H, second_differences(L, q), rtol=1e-4, atol=1e-5)
     # with σ = 0 only the constraints' curvature is left; the linear row adds none
@@ -202,7 +211,10 @@ def test_residual_function_gives_f_as_a_sum_of_squares(human):
     r = np.asarray(r).ravel()
     assert r.size == 9 + 3 + 1 + human.dof
     assert r @ r == pytest.approx(float(problem.f_fn(q, problem.p0)), rel=1e-12)
-    res = lambda x: np.asarray(problem.residual_fn(x, problem.p0)[0]).ravel()
+
+    def res(x):
+        return np.asarray(problem.residual_fn(x, problem.p0)[0]).ravel()
+
     np.testing.assert_allclose(np.asarray(J), central_jacobian(res, q), rtol=1e-6, atol=1e-8)
 
 
@@ -229,17 +241,15 @@ def test_fast_functions_agree_with_the_plain_ones(chain5):
 def test_hard_goal_and_heavily_weighted_soft_goal_reach_the_same_pose(chain7):
     q_star = chain7.random_q(7) * 0.7
     _, target = _site(chain7, q_star, "tip")
-    posture = PostureGoal(
-        tuple(np.zeros(7)), tuple(np.linspace(1.0, 2.0, 7))
-    )  # makes the optimum unique
+    # makes the optimum unique
+    posture = PostureGoal(tuple(np.zeros(7)), tuple(np.linspace(1.0, 2.0, 7)))
     x0 = np.full(7, 0.1)
     q_hard, _ = ipopt(build_problem(chain7, [posture], [PositionGoal("tip", tuple(target))]), x0)
     q_soft, _ = ipopt(build_problem(chain7, [posture, PositionGoal("tip", tuple(target), 1e7)]), x0)
     _, p_hard = _site(chain7, q_hard, "tip")
     assert np.linalg.norm(p_hard - target) < 1e-8  # the hard goal holds
-    assert (
-        np.linalg.norm(q_hard - q_star) > 0.05
-    )  # and the posture term chose a different θ than q*
+    # and the posture term chose a different θ than q*
+    assert np.linalg.norm(q_hard - q_star) > 0.05
     np.testing.assert_allclose(q_soft, q_hard, atol=1e-5)
     # the soft solution's residual shrinks like 1/w
     q_soft3, _ = ipopt(
@@ -252,11 +262,12 @@ def test_hard_goal_and_heavily_weighted_soft_goal_reach_the_same_pose(chain7):
 
 def test_hard_one_sided_goal_is_met_by_the_solver(human):
     q0 = human.rest.copy()
+    # stay above z = 1.2
     problem = build_problem(
         human,
         [PositionGoal("left_hand", (0.4, 0.4, 1.0))],
         [HalfSpaceGoal("left_hand", (0, 0, 1.2), (0, 0, -1.0))],
-    )  # stay above z = 1.2
+    )
     q, _ = ipopt(problem, q0)
     _, p = _site(human, q, "left_hand")
     assert p[2] >= 1.2 - 1e-8
@@ -373,9 +384,8 @@ def test_errors_violations_and_success_at_a_known_pose(chain5):
     assert errs["position"] == pytest.approx(2 * 0.2 * np.sin(0.05), rel=1e-9)
     assert not problem.success(q)
     tip_z = abs((_site(chain5, q, "tip")[1] - p)[2])
-    assert problem.violations(q)["hard"] == pytest.approx(
-        tip_z, rel=1e-9, abs=1e-15
-    )  # the hard plane row
+    # the hard plane row
+    assert problem.violations(q)["hard"] == pytest.approx(tip_z, rel=1e-9, abs=1e-15)
     pose_only = build_problem(chain5, problem.goals)
     assert not pose_only.success(q, tolerances={"orientation": 0.11})
     assert pose_only.success(q, tolerances={"orientation": 0.11, "position": 0.03})
@@ -383,9 +393,8 @@ def test_errors_violations_and_success_at_a_known_pose(chain5):
     q[0] = chain5.upper[0] + 0.3
     v = problem.violations(q)
     assert v["bounds"] == pytest.approx(0.3) and v["linear"] == pytest.approx(q[0] - q_star[0])
-    assert v["hard"] < 1e-12 and not problem.success(
-        q
-    )  # j0 turns about world z: the plane z = const still holds
+    # j0 turns about world z: the plane z = const still holds
+    assert v["hard"] < 1e-12 and not problem.success(q)
     assert problem.violations(q)["linear"] == pytest.approx(lin.violation(q))
 
 
@@ -478,9 +487,8 @@ def test_hard_tolerance_widens_the_rows_once(chain5):
     _, p = _site(chain5, q, "tip")
     tol = {"distance": 1.0}  # judge the rows alone
     for offset, ok in ((0.5e-3, True), (1.5e-3, False)):
-        plane = PlaneGoal(
-            "tip", tuple(p - [0, 0, offset]), (0, 0, 1)
-        )  # the tip is `offset` above it
+        # the tip is `offset` above it
+        plane = PlaneGoal("tip", tuple(p - [0, 0, offset]), (0, 0, 1))
         problem = build_problem(chain5, constraints=[plane], hard_tolerance=1e-3, tolerances=tol)
         assert problem.violations(q)["hard"] == pytest.approx(max(0.0, offset - 1e-3), abs=1e-12)
         assert problem.success(q) is ok
@@ -499,7 +507,10 @@ def test_hard_line_goal_is_two_rows_measuring_the_distance(chain5, u):
     un = np.array(u) / np.linalg.norm(u)
     assert g @ g == pytest.approx(np.sum(np.cross(p - a, un) ** 2), rel=1e-12)
     J = np.asarray(problem.jac_g_fn(q, problem.p0)[1])
-    gf = lambda x: np.asarray(problem.g_fn(x, problem.p0)).ravel()
+
+    def gf(x):
+        return np.asarray(problem.g_fn(x, problem.p0)).ravel()
+
     np.testing.assert_allclose(J, central_jacobian(gf, q), rtol=1e-6, atol=1e-9)
     assert np.linalg.matrix_rank(J, tol=1e-8) == 2
     # the solver puts the tip on the line

@@ -31,10 +31,8 @@ def _tip(fig, q):
         (TOL * (1 - 1e-9), True),  # just inside
         (TOL + 0.5 * CTOL, True),  # outside by less than the constraint tolerance
         (TOL + 2 * CTOL, False),  # outside by more
-        (
-            1.5 * TOL,
-            False,
-        ),  # inside the old box of ±TOL per component (0.87·TOL each), not within TOL
+        # inside the old box of ±TOL per component (0.87·TOL each), not within TOL
+        (1.5 * TOL, False),
     ],
 )
 def test_hard_position_within_tolerance_is_a_distance_on_both_sides_of_the_boundary(

@@ -57,6 +57,7 @@ def test_equal_coordinates_ties_consecutive_pairs(human):
             (spine[2], spine[3]),
             ("left_knee", "right_knee"),
         ],
+        strict=True,
     ):
         assert row @ q == pytest.approx(q[human.dof_index[a]] - q[human.dof_index[b]], abs=1e-15)
     twist = [human.dof_index[n] for n in spine]
@@ -72,13 +73,11 @@ def test_violation_is_the_largest_excess_over_either_bound():
     A = np.array([[1.0, 0.0], [1.0, 1.0], [0.0, -1.0]])
     lin = LinearConstraints(A, [-1.0, -np.inf, 0.0], [1.0, 0.5, 0.0])
     assert lin.violation(np.array([0.5, 0.0])) == 0.0
-    assert lin.violation(np.array([1.25, 0.0])) == pytest.approx(
-        0.75
-    )  # row 1: 1.25 > 0.5 by 0.75, row 0 by 0.25
+    # row 1: 1.25 > 0.5 by 0.75, row 0 by 0.25
+    assert lin.violation(np.array([1.25, 0.0])) == pytest.approx(0.75)
     assert lin.violation(np.array([-3.0, 0.0])) == pytest.approx(2.0)  # row 0: −3 < −1
-    assert lin.violation(np.array([0.0, 0.4])) == pytest.approx(
-        0.4
-    )  # row 2: −0.4 < 0 (an equality)
+    # row 2: −0.4 < 0 (an equality)
+    assert lin.violation(np.array([0.0, 0.4])) == pytest.approx(0.4)
 
 
 def test_infeasible_row_against_the_joint_limits_is_named(chain5):

@@ -90,9 +90,8 @@ def synthetic_history(results: pd.DataFrame) -> pd.DataFrame:
         n = r.iterations
         for i in range(n + 1):
             s = i / n
-            final_obj = (
-                0.0 if r.success and r.target % 3 == 0 else r.objective
-            )  # exact zeros happen
+            # exact zeros happen
+            final_obj = 0.0 if r.success and r.target % 3 == 0 else r.objective
             rows.append(
                 {
                     "case_id": r.case_id,

@@ -42,9 +42,9 @@ def test_success_bars_and_whiskers_match_counts_and_scipy_wilson(results):
     assert sorted(bars) == sorted(SOLVERS)
     figures = ["chain-7", "chain-14", "chain-28"]  # ordered by DoF
     assert [t.get_text() for t in ax.get_xticklabels()] == figures
-    for (label, bc), ec in zip(sorted(bars.items()), errs):
+    for (label, bc), ec in zip(sorted(bars.items()), errs, strict=True):
         segs = ec.lines[2][0].get_segments()
-        for fig_label, patch, seg in zip(figures, bc.patches, segs):
+        for fig_label, patch, seg in zip(figures, bc.patches, segs, strict=True):
             sub = results[(results.figure == fig_label) & (results.solver_label == label)]
             k, n = int(sub.success.sum()), len(sub)
             assert patch.get_height() == pytest.approx(100 * k / n)
@@ -57,7 +57,7 @@ def test_success_bars_and_whiskers_match_counts_and_scipy_wilson(results):
 def test_times_plot_marks_every_failure_with_a_red_cross(results):
     fig = TimesPlot().plot(results)
     labelled_with_units(fig)
-    for ax, figure in zip(fig.axes, ["chain-7", "chain-14", "chain-28"]):
+    for ax, figure in zip(fig.axes, ["chain-7", "chain-14", "chain-28"], strict=True):
         assert ax.get_title() == figure and ax.get_yscale() == "log"
         crosses = sum(len(ln.get_xdata()) for ln in ax.lines if ln.get_marker() == "x")
         dots = sum(len(ln.get_xdata()) for ln in ax.lines if ln.get_marker() == ".")
@@ -138,7 +138,7 @@ def hand_history() -> pd.DataFrame:
         ("a", [1, 0.1, 0.01], [0, 1e-3, 2e-3]),
         ("b", [1, 0.5, 0.0], [0, 3e-3, 4e-3]),
     ):
-        for i, (f, t) in enumerate(zip(fs, ts)):
+        for i, (f, t) in enumerate(zip(fs, ts, strict=True)):
             rows.append(
                 {
                     "case_id": case,
@@ -273,7 +273,7 @@ def test_convergence_of_many_solvers_is_one_panel_per_solver_with_the_others_in_
     fig = ConvergencePlot().plot(hist)
     visible = [ax for ax in fig.axes if ax.get_visible()]
     assert [ax.get_title().split(" (n=")[0] for ax in visible] == labels
-    for ax, lab in zip(visible, labels):
+    for ax, lab in zip(visible, labels, strict=True):
         assert ax.get_legend() is None
         grey = [ln for ln in ax.get_lines() if ln.get_color() == "0.8"]
         own = [ln for ln in ax.get_lines() if ln.get_color() != "0.8"]
@@ -296,9 +296,8 @@ def test_convergence_of_a_few_solvers_keeps_its_legend_off_the_data_and_dashes_w
     (legend,) = fig.legends
     ax0 = fig.axes[0]
     fig.canvas.draw()
-    assert (
-        legend.get_window_extent().x0 >= ax0.get_window_extent().x1
-    )  # beside, not over, the panels
+    # beside, not over, the panels
+    assert legend.get_window_extent().x0 >= ax0.get_window_extent().x1
     styles = {ln.get_label().split(" (n=")[0]: ln.get_linestyle() for ln in ax0.get_lines()}
     assert styles == {"ipopt": "-", "restarts-ipopt": "--"}
 
@@ -306,15 +305,13 @@ def test_convergence_of_a_few_solvers_keeps_its_legend_off_the_data_and_dashes_w
 def test_scaling_plot_of_many_solvers_stacks_its_panels_with_the_slopes_beside_them(many):
     fig = ScalingPlot().plot(many)
     axes = [ax for ax in fig.axes if ax.has_data()]
-    assert (
-        len(axes) == 2 and axes[0].get_position().y0 > axes[1].get_position().y1
-    )  # one above the other
+    # one above the other
+    assert len(axes) == 2 and axes[0].get_position().y0 > axes[1].get_position().y1
     for ax in axes:
         texts = [t.get_text() for t in ax.get_legend().get_texts()]
         assert len(texts) == 25 and all("(slope " in t for t in texts)
-        assert (
-            ax.get_legend().get_bbox_to_anchor().x0 > ax.get_window_extent().x1
-        )  # right of the axes
+        # right of the axes
+        assert ax.get_legend().get_bbox_to_anchor().x0 > ax.get_window_extent().x1
 
 
 def test_profile_is_skipped_when_no_solve_succeeded(results):

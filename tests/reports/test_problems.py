@@ -73,7 +73,7 @@ def test_success_bars_are_the_success_rates_per_figure():
 
     bars = [c for c in ax.containers if isinstance(c, BarContainer)]
     assert [b.get_label() for b in bars] == labels
-    for label, bar in zip(labels, bars):
+    for label, bar in zip(labels, bars, strict=True):
         np.testing.assert_allclose(
             [p.get_height() for p in bar.patches], [100 * rates[(label, f)] for f in figures]
         )
@@ -99,6 +99,5 @@ def test_success_plot_and_tables_do_not_pool_two_goal_sets_of_one_figure():
     tables = [b for b in result_blocks(df, 0.01, "time_limit") if isinstance(b, Table)]
     per_group = next(t for t in tables if t.columns[0] == "figure and goal set")
     hard_rows = [r for r in per_group.rows if r[0] == "chain-7/hard"]
-    assert hard_rows and all(
-        r[3] == "0.0" for r in hard_rows
-    )  # success [%] of the hard goal set alone
+    # success [%] of the hard goal set alone
+    assert hard_rows and all(r[3] == "0.0" for r in hard_rows)

@@ -116,7 +116,7 @@ def test_status_counts_and_success_rates_are_those_of_the_data(report):
         cells = [c.strip() for c in row.strip("|").split("|")]
         header = next(line for line in md.splitlines() if line.startswith("| solver | success | "))
         names = [c.strip() for c in header.strip("|").split("|")]
-        for name, cell in zip(names[1:-1], cells[1:-1]):
+        for name, cell in zip(names[1:-1], cells[1:-1], strict=True):
             assert int(cell) == counts.get(name, 0), (label, name)
         if counts.get("error", 0):
             assert f"| {label} | error | {counts['error']} | RuntimeError: boom |" in md

@@ -103,7 +103,7 @@ def _check_axes(fig):
     kin = kinematics(fig)
     ja = kin.joint_axes()
     q = fig.random_q(0)
-    PL, O, W, PS = ja(q)
+    PL, origins, W, PS = ja(q)
     P_ref, _ = kin.sites(q)
     np.testing.assert_allclose(PS.T, P_ref, atol=1e-12)
     d = 0.3
@@ -118,8 +118,8 @@ def _check_axes(fig):
         _, _, W2, _ = ja(q2)
         moved = ja.moves_sites[k]
         if ja.revolute[k]:
-            exp_s = rotate(PS[:, moved], O[:, k], W[:, k], d)
-            exp_l = rotate(PL[:, ja.moves_links[k]], O[:, k], W[:, k], d)
+            exp_s = rotate(PS[:, moved], origins[:, k], W[:, k], d)
+            exp_l = rotate(PL[:, ja.moves_links[k]], origins[:, k], W[:, k], d)
             np.testing.assert_allclose(
                 turn(W[:, ja.axes_after[k]], W[:, k], d), W2[:, ja.axes_after[k]], atol=1e-12
             )
@@ -259,9 +259,8 @@ def test_restarts_succeed_where_one_dls_run_fails():
 
 def test_restarts_keep_the_best_when_the_budget_runs_out():
     fig = chain(4, length=1.0, axes="z", limit=0.3)
-    pr = build_problem(
-        fig, [PositionGoal("tip", (-0.5, 0.2, 0.0))]
-    )  # unreachable within the limits
+    # unreachable within the limits
+    pr = build_problem(fig, [PositionGoal("tip", (-0.5, 0.2, 0.0))])
     r = solve(pr, "restarts", {"inner": "ccd", "budget": 0.2, "max_restarts": 10**6})
     assert not r.success and r.status.value == "time_limit"
     assert r.solve_time < 1.0

@@ -71,9 +71,8 @@ MUST_SUCCEED = {
 }
 #: Settings for this test (everything else at the back end's defaults).
 SETTINGS = {
-    "nlopt-mma": {
-        "max_iter": 3000
-    },  # conservative steps: about 350–1100 improving evaluations here
+    # conservative steps: about 350–1100 improving evaluations here
+    "nlopt-mma": {"max_iter": 3000},
     "nlopt-ccsaq": {"max_iter": 3000},
     "nlopt-mlsl": {"time_limit": 2.0},  # stops at stopval, maxeval or maxtime only
     # derivative-free: a modest budget (COBYLA's own linear algebra on the humanoid costs ~0.6 ms/eval)
@@ -285,9 +284,8 @@ def test_expected_outcome(name, case_name):
             f"{name} returned f={r.objective:.3e} above the start's {f0:.3e}"
         )
         if name in MUST_SUCCEED[case_name] or get_solver(name).family == "nlopt":
-            assert (
-                r.objective < 0.5 * f0
-            )  # derivative-free included: a modest budget halves f at least
+            # derivative-free included: a modest budget halves f at least
+            assert r.objective < 0.5 * f0
 
 
 @pytest.mark.parametrize(("name", "case_name"), pairs(ALL_CASES))

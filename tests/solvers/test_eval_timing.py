@@ -74,8 +74,7 @@ def test_nlpsol_back_ends_report_casadis_own_per_function_times():
         assert part in r.eval_stats, (name, sorted(r.eval_stats))
         evals = {k for k, v in r.eval_stats.items() if v["eval"]}
         assert evals and all(k.startswith("nlp_") for k in evals)
-        assert not r.eval_stats.get("QP", {"eval": False})[
-            "eval"
-        ]  # a QP is the back end's own work
+        # a QP is the back end's own work
+        assert not r.eval_stats.get("QP", {"eval": False})["eval"]
         assert 0 < r.eval_time < r.solve_time
         assert r.eval_stats["nlp_grad_f" if name == "ipopt" else "nlp_jac_fg"]["n"] >= r.iterations

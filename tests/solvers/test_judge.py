@@ -86,9 +86,8 @@ def test_an_unreachable_target_where_the_back_end_reports_convergence_is_not_a_s
     goals = unreachable_goals(fig, ["position:tip"], 5, mode="beyond", factor=1.5)
     problem = build_problem(fig, goals)
     r = solve(problem, "ipopt", {"max_iter": 500})
-    assert r.raw_status.startswith("Solve_Succeeded") or "Acceptable" in r.raw_status, (
-        r.raw_status
-    )  # it converged
+    # it converged
+    assert r.raw_status.startswith("Solve_Succeeded") or "Acceptable" in r.raw_status, r.raw_status
     assert not r.success and r.status == Status.LOCAL_MINIMUM
     assert "reported success" in r.message and "position:tip position error" in r.message
     assert _position_error(fig, r.q, "tip", goals[0].target) > 0.1 * np.linalg.norm(goals[0].target)

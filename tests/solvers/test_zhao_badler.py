@@ -22,7 +22,10 @@ A_ROW = np.array([1.0, 1.0, -1.0, 2.0, 1.0])
 
 def waterfill(ref, k, a, b, lo, hi) -> np.ndarray:
     """argmin Σ kᵢ(θᵢ − refᵢ)² s.t. aᵀθ = b, lo ≤ θ ≤ hi: θ(μ) = clip(ref + μ a/(2k)), aᵀθ(μ) = b."""
-    theta = lambda mu: np.clip(ref + mu * a / (2 * k), lo, hi)
+
+    def theta(mu):
+        return np.clip(ref + mu * a / (2 * k), lo, hi)
+
     mu = brentq(lambda mu: a @ theta(mu) - b, -1e3, 1e3, xtol=1e-14)
     return theta(mu)
 

@@ -33,9 +33,8 @@ def compose(p, axis, angle) -> np.ndarray:
     """P ⊗ (cos(angle/2), sin(angle/2) axis), by scipy (independent of the code under test)."""
     r = Rotation.from_quat(p, scalar_first=True) * Rotation.from_rotvec(np.asarray(axis) * angle)
     q = r.as_quat(scalar_first=True)
-    return (
-        q if np.dot(q, p) >= 0 else -q
-    )  # the sign on p's hemisphere, so angle <= π stays angle/2 on S³
+    # the sign on p's hemisphere, so angle <= π stays angle/2 on S³
+    return q if np.dot(q, p) >= 0 else -q
 
 
 def sphere_angle(a, b) -> float:
@@ -116,9 +115,8 @@ def test_rotation_angle_between_is_exact_near_a_half_turn(delta):
         axis = rng.normal(size=3)
         q = compose(p, axis / np.linalg.norm(axis), math.pi - delta)
         assert abs(rotation_angle_between(p, q) - (math.pi - delta)) <= 2e-15
-        assert (
-            abs(rotation_angle_between(p, -q) - (math.pi - delta)) <= 2e-15
-        )  # q and −q: one rotation
+        # q and −q: one rotation
+        assert abs(rotation_angle_between(p, -q) - (math.pi - delta)) <= 2e-15
 
 
 @SETTINGS

@@ -258,7 +258,7 @@ def test_squad_control_points_match_shoemakes_formula():
 def test_squad_with_two_keys_is_slerp():
     keys = _random_keys(3, 2)
     t = np.linspace(0, 1, 9)
-    for a, b in zip(squad(keys, t), slerp(keys[0], keys[1], t)):
+    for a, b in zip(squad(keys, t), slerp(keys[0], keys[1], t), strict=True):
         assert_same_rotation(a, b, atol=1e-12)
 
 
@@ -266,7 +266,7 @@ def test_squad_does_not_depend_on_key_signs():
     keys = _random_keys(11, 4)
     flipped = keys * np.array([[1.0], [-1.0], [1.0], [-1.0]])
     t = np.linspace(0, 3, 31)
-    for a, b in zip(squad(keys, t), squad(flipped, t)):
+    for a, b in zip(squad(keys, t), squad(flipped, t), strict=True):
         assert_same_rotation(a, b, atol=1e-12)
 
 

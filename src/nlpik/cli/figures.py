@@ -154,6 +154,7 @@ def figure_rows(**options) -> list[dict]:
 
 
 def cmd_figures(args: argparse.Namespace) -> int:
+    """``nlpik figures``: list the built-in figures (a table, or JSON with ``--json``)."""
     rows = figure_rows(**figure_options(args))
     if args.json:
         print(json.dumps(rows, indent=2))
@@ -310,7 +311,7 @@ def apply_sets(q: np.ndarray, figure, assignments: list[str]) -> np.ndarray:
             raise FigureError(
                 f"--set {item!r}: {name!r} has {len(idx)} coordinate(s); got {len(values)} value(s)"
             )
-        for i, v in zip(idx, values):
+        for i, v in zip(idx, values, strict=True):
             if not math.isfinite(v):
                 raise FigureError(
                     f"--set {item!r}: value for {figure.dof_names[i]!r} is not finite"
@@ -362,6 +363,7 @@ def resolve_q(args: argparse.Namespace, figure) -> np.ndarray:
 
 
 def cmd_fk(args: argparse.Namespace) -> int:
+    """``nlpik fk``: print the world frames of a figure's sites at a joint vector."""
     figure = load_named_figure(args.figure, **figure_options(args))
     q = resolve_q(args, figure)
     wanted = [s.strip() for item in args.site for s in item.split(",") if s.strip()]
@@ -455,6 +457,7 @@ def demo_poses(figure) -> dict[str, np.ndarray]:
 
 
 def cmd_demo(args: argparse.Namespace) -> int:
+    """``nlpik demo``: print the humanoid's end effectors in demonstration poses, render a PNG."""
     from nlpik.viz.image import render_pair, save_png
 
     figure = load_named_figure("humanoid", **figure_options(args))

@@ -77,6 +77,7 @@ def parse_formats(text: str) -> tuple[str, ...]:
 
 
 def cmd_report(args: argparse.Namespace) -> int:
+    """``nlpik report``: write the report of a run directory."""
     from nlpik.reports.report import write_report
 
     formats = parse_formats(args.format)

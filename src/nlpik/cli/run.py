@@ -146,6 +146,7 @@ def _console():
 
 
 def cmd_run(args: argparse.Namespace) -> int:
+    """``nlpik run``: expand a config into cases, run them and write the results (and report)."""
     from nlpik.experiments.cases import expand
     from nlpik.experiments.runner import plan_table, run_experiment
     from nlpik.experiments.summary import summary_table
@@ -235,6 +236,7 @@ def _report(run_dir: Path, out: Path) -> None:
 
 
 def cmd_show(args: argparse.Namespace) -> int:
+    """``nlpik show``: print the summary table of a run directory."""
     from nlpik.experiments.summary import read_results, summary_table
 
     results, complete = read_results(args.run_dir)

@@ -151,6 +151,7 @@ def solver_settings(name: str) -> dict:
 
 
 def cmd_solver_settings(args: argparse.Namespace) -> int:
+    """``nlpik solvers NAME``: print one back end's description and settings."""
     doc = solver_settings(args.name)
     if args.json:
         print(json.dumps(doc, indent=2))
@@ -192,6 +193,7 @@ def cmd_solver_settings(args: argparse.Namespace) -> int:
 
 
 def cmd_solvers(args: argparse.Namespace) -> int:
+    """``nlpik solvers``: list the back ends and whether each is available here."""
     if args.name is not None:
         return cmd_solver_settings(args)
     rows = solver_rows()
@@ -304,6 +306,7 @@ def resolve_q0(text: str, figure) -> tuple[np.ndarray, str]:
 
 # ---- solve ---------------------------------------------------------------------------------
 def cmd_solve(args: argparse.Namespace) -> int:
+    """``nlpik solve``: build the problem of the given goals on a figure, solve it, print the result."""
     from nlpik.cli.figures import figure_options, load_named_figure
     from nlpik.goals.spec import goal_to_dict
     from nlpik.problem.builder import build_problem

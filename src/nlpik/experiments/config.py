@@ -172,19 +172,19 @@ def _figures(src: Source, tables: list, base: Path) -> tuple[FigureSpec, ...]:
             )
         built = []
         for combo in combos:
-            p = dict(zip(keys, combo))
+            p = dict(zip(keys, combo, strict=True))
             try:
                 fig = load_figure(source, **p)
             except NlpikError as exc:
                 raise t.error(key, str(exc)) from None
             except OSError as exc:
                 raise t.error(key, f"cannot read {source}: {exc}") from None
-            swept = {k: v for k, v, g in zip(keys, combo, grids) if len(g) > 1}
+            swept = {k: v for k, v, g in zip(keys, combo, grids, strict=True) if len(g) > 1}
             built.append((fig, p, swept))
         # The figure's own name labels it (chain-3, chain-4) unless a sweep leaves names equal.
         names = [label or fig.name for fig, _, _ in built]
         distinct = len(set(names)) == len(names)
-        for name, (fig, p, swept) in zip(names, built):
+        for name, (fig, p, swept) in zip(names, built, strict=True):
             if swept and not distinct:
                 name += "[" + ",".join(f"{k}={v}" for k, v in swept.items()) + "]"
             out.append(

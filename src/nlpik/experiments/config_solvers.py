@@ -14,6 +14,7 @@ from nlpik.experiments.validate import Source, Table, join, type_name, unique
 
 # ---- solvers ---------------------------------------------------------------------------------
 def solvers(src: Source, tables: list, experiment: ExperimentSpec) -> tuple[SolverSpec, ...]:
+    """The ``[[solvers]]`` tables as solver specs, one per combination of swept settings."""
     from nlpik.solvers import COMMON_SETTINGS, get_solver, resolve_settings, solver_names
     from nlpik.solvers.base import canonical_settings
 
@@ -42,9 +43,8 @@ def solvers(src: Source, tables: list, experiment: ExperimentSpec) -> tuple[Solv
                     f"valid: {choices(sorted(defaults), limit=60)}",
                 )
         try:
-            settings = canonical_settings(
-                cls, raw
-            )  # old names (restarts' budget) as the current ones
+            # old names (restarts' budget) as the current ones
+            settings = canonical_settings(cls, raw)
         except NlpikError as exc:
             raise src.error(spath, str(exc)) from None
         keys = list(settings)
@@ -58,11 +58,10 @@ def solvers(src: Source, tables: list, experiment: ExperimentSpec) -> tuple[Solv
             ),
         )
         for combo in itertools.product(*grids):
-            chosen = dict(zip(keys, combo))
+            chosen = dict(zip(keys, combo, strict=True))
             chosen.setdefault("time_limit", experiment.time_limit)
-            chosen.setdefault(
-                "max_iter", experiment.max_iter
-            )  # one iteration budget for every back end
+            # one iteration budget for every back end
+            chosen.setdefault("max_iter", experiment.max_iter)
             chosen.setdefault("history", experiment.history)
             chosen.setdefault("time_evals", experiment.time_evals)
             try:
@@ -70,7 +69,7 @@ def solvers(src: Source, tables: list, experiment: ExperimentSpec) -> tuple[Solv
             except NlpikError as exc:
                 bad = next((k for k in keys if re.search(rf"\b{re.escape(k)}\b", str(exc))), None)
                 raise src.error(join(spath, bad) if bad else spath, str(exc)) from None
-            swept = {k: v for k, v, g in zip(keys, combo, grids) if len(g) > 1}
+            swept = {k: v for k, v, g in zip(keys, combo, grids, strict=True) if len(g) > 1}
             full = label + (
                 "[" + ",".join(f"{k}={_fmt(v)}" for k, v in swept.items()) + "]" if swept else ""
             )

@@ -158,11 +158,13 @@ def _latest(results: pa.Table, history: pa.Table) -> tuple[pa.Table, pa.Table]:
         return results, history
     parts = results.column("_part").to_pylist()
     latest: dict[str, int] = {}
-    for cid, k in zip(ids, parts):
+    for cid, k in zip(ids, parts, strict=True):
         latest[cid] = max(k, latest.get(cid, -1))
-    keep_r = [latest[c] == k for c, k in zip(ids, parts)]
+    keep_r = [latest[c] == k for c, k in zip(ids, parts, strict=True)]
     keep_h = [
         latest.get(c) == k
-        for c, k in zip(history.column("case_id").to_pylist(), history.column("_part").to_pylist())
+        for c, k in zip(
+            history.column("case_id").to_pylist(), history.column("_part").to_pylist(), strict=True
+        )
     ]
     return results.filter(pa.array(keep_r)), history.filter(pa.array(keep_h))

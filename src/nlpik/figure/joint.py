@@ -64,9 +64,8 @@ def _unit_quat(value, what: str) -> tuple[float, ...]:
     q = np.asarray(_vec(value, 4, what))
     n = np.linalg.norm(q)
     if abs(n - 1.0) <= 4 * np.finfo(float).eps:
-        return tuple(
-            float(x) for x in q
-        )  # already unit: keep the bits, so save/load round-trips exactly
+        # already unit: keep the bits, so save/load round-trips exactly
+        return tuple(float(x) for x in q)
     if n < 1e-9:
         raise FigureError(f"{what} is a zero quaternion; a rotation needs a non-zero (w, x, y, z)")
     q = q / n
@@ -157,7 +156,7 @@ class Joint:
         upper = (np.inf,) * k if self.upper is None else self.upper
         lower = _per_axis(lower, k, f"{where}: lower")
         upper = _per_axis(upper, k, f"{where}: upper")
-        for i, (lo, hi) in enumerate(zip(lower, upper)):
+        for i, (lo, hi) in enumerate(zip(lower, upper, strict=True)):
             if np.isnan(lo) or np.isnan(hi):
                 raise FigureError(f"{where}: limit {i} is NaN")
             if lo > hi:
@@ -165,10 +164,10 @@ class Joint:
                     f"{where}: lower limit {lo} > upper limit {hi} on axis {i}; need lower <= upper"
                 )
         if self.rest is None:
-            rest = tuple(float(np.clip(0.0, lo, hi)) for lo, hi in zip(lower, upper))
+            rest = tuple(float(np.clip(0.0, lo, hi)) for lo, hi in zip(lower, upper, strict=True))
         else:
             rest = _per_axis(self.rest, k, f"{where}: rest")
-        for i, (r, lo, hi) in enumerate(zip(rest, lower, upper)):
+        for i, (r, lo, hi) in enumerate(zip(rest, lower, upper, strict=True)):
             if not np.isfinite(r) or not lo <= r <= hi:
                 raise FigureError(f"{where}: rest value {r} on axis {i} is outside [{lo}, {hi}]")
         if self.type == "ball":

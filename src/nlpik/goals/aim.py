@@ -38,15 +38,18 @@ class AimGoal(Goal):
         object.__setattr__(self, "axis", check_unit(self.name, "axis", self.axis))
 
     def structure(self):
+        """The base structure plus the aim axis (a constant of the built problem)."""
         return super().structure() + (self.axis,)
 
     def residual(self, ctx, v):
+        """The residual r = a − d: the site's world aim axis minus the unit direction to the target."""
         R, p = ctx.frame(self.site)
         a = ca.mtimes(R, ca.DM(self.axis))
         d = v[0:3] - p
         return a - d / safe_norm(d)
 
     def errors(self, R, p, q):
+        """The aim error: the angle [rad] between the aim axis and the direction to the target."""
         a = R @ np.asarray(self.axis)
         d = np.asarray(self.target) - p
         if np.linalg.norm(d) < 1e-12:

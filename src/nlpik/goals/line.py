@@ -36,6 +36,7 @@ class LineGoal(Goal):
         object.__setattr__(self, "weight", check_weight(self.name, self.weight))
 
     def residual(self, ctx, v):
+        """The site's offset from the line, perpendicular to it (3 rows) [m]."""
         _, p = ctx.frame(self.site)
         d = p - v[0:3]
         u = v[3:6]
@@ -56,6 +57,7 @@ class LineGoal(Goal):
         return ca.vertcat(ca.dot(e1, d), ca.dot(e2, d)), np.zeros(2), np.zeros(2)
 
     def errors(self, R, p, q):
+        """The distance [m] from the site to the line."""
         d = p - np.asarray(self.point)
         u = np.asarray(self.direction)
         return {"distance": float(np.linalg.norm(d - u * (u @ d)))}

@@ -127,6 +127,7 @@ class OrientationGoal(Goal):
         return cls(site, x, y, weight, scale)
 
     def residual(self, ctx, v):
+        """The six rows [c_x (x_goal − x); c_y (y_goal − y)] of the goal's and the site's axes."""
         R, _ = ctx.frame(self.site)
         return orientation_residual(R, v[0:3], v[3:6], v[6], v[7])
 
@@ -137,6 +138,7 @@ class OrientationGoal(Goal):
         return r, np.full(6, -band), np.full(6, band)
 
     def errors(self, R, p, q):
+        """The orientation error: the rotation angle [rad] from the goal frame to the site's."""
         return {"orientation": angle_to(self._goal_matrix, R)}
 
     @cached_property
@@ -145,6 +147,7 @@ class OrientationGoal(Goal):
 
     @classmethod
     def from_inline(cls, site, values, weight):
+        """From the inline quaternion (w, x, y, z)."""
         return cls.from_quat(site, values[0], weight)
 
     @classmethod
@@ -160,4 +163,5 @@ class OrientationGoal(Goal):
 
     @classmethod
     def reachable(cls, figure, site, R, p, rng, weight=1.0, scale=(1.0, 1.0), **options):
+        """The site's orientation in frame R."""
         return cls(site, tuple(R[:, 0]), tuple(R[:, 1]), weight, tuple(scale))

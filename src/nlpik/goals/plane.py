@@ -49,10 +49,12 @@ class PlaneGoal(PointNormalGoal):
     inline = "plane:SITE:px,py,pz:nx,ny,nz"
 
     def residual(self, ctx, v):
+        """The site's signed distance n·(p − a) [m] from the plane."""
         _, p = ctx.frame(self.site)
         return ca.dot(v[3:6], p - v[0:3])
 
     def errors(self, R, p, q):
+        """The distance [m] from the site to the plane."""
         return {"distance": abs(self.signed_distance(p))}
 
     @classmethod
@@ -64,6 +66,7 @@ class PlaneGoal(PointNormalGoal):
         return cls(site, tuple(p + 0.3 * v), tuple(u), weight)
 
     def beyond(self, base, far, d, rng):
+        """The plane through ``far`` with normal d, facing away from the base."""
         return PlaneGoal(self.site, tuple(far), tuple(d), self.weight)
 
     def conflict(self, other):

@@ -62,6 +62,7 @@ class PoseGoal(Goal):
         return cls(site, tuple(T[:3, 3]), tuple(T[:3, 0]), tuple(T[:3, 1]), weight, scale)
 
     def residual(self, ctx, v):
+        """The position rows p_goal − p [m] followed by the six orientation rows."""
         R, p = ctx.frame(self.site)
         return ca.vertcat(v[0:3] - p, orientation_residual(R, v[3:6], v[6:9], v[9], v[10]))
 
@@ -82,6 +83,7 @@ class PoseGoal(Goal):
         return goal_matrix(self.x_axis, self.y_axis)
 
     def errors(self, R, p, q):
+        """The position error [m] and the orientation error [rad]."""
         return {
             "position": float(np.linalg.norm(np.asarray(self.target) - p)),
             "orientation": angle_to(self._goal_matrix, R),
@@ -89,6 +91,7 @@ class PoseGoal(Goal):
 
     @classmethod
     def from_inline(cls, site, values, weight):
+        """From the inline position [m] and quaternion (w, x, y, z)."""
         return cls.from_quat(site, values[0], values[1], weight)
 
     @classmethod
@@ -104,7 +107,9 @@ class PoseGoal(Goal):
 
     @classmethod
     def reachable(cls, figure, site, R, p, rng, weight=1.0, scale=(0.5, 0.5), **options):
+        """The site's frame (R, p) itself."""
         return cls(site, tuple(p), tuple(R[:, 0]), tuple(R[:, 1]), weight, tuple(scale))
 
     def beyond(self, base, far, d, rng):
+        """The same orientation with the target moved to ``far``."""
         return PoseGoal(self.site, tuple(far), self.x_axis, self.y_axis, self.weight, self.scale)

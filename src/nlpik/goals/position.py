@@ -30,6 +30,7 @@ class PositionGoal(Goal):
         object.__setattr__(self, "weight", check_weight(self.name, self.weight))
 
     def residual(self, ctx, v):
+        """The residual r = p_goal − p [m]."""
         _, p = ctx.frame(self.site)
         return v[0:3] - p
 
@@ -38,11 +39,14 @@ class PositionGoal(Goal):
         return norm_within(self.residual(ctx, v), tol)
 
     def errors(self, R, p, q):
+        """The position error |p_goal − p| [m]."""
         return {"position": float(np.linalg.norm(np.asarray(self.target) - p))}
 
     @classmethod
     def reachable(cls, figure, site, R, p, rng, weight=1.0, **options):
+        """The site's position p itself."""
         return cls(site, tuple(p), weight)
 
     def beyond(self, base, far, d, rng):
+        """The target moved to ``far``."""
         return PositionGoal(self.site, tuple(far), self.weight)

@@ -30,6 +30,7 @@ class PostureGoal(Goal):
     template_keys = {"stiffness": 1}
 
     def value_layout(self):
+        """(reference, dof) and (stiffness, dof): the packed values."""
         n = len(self.reference)
         return (("reference", n), ("stiffness", n))
 
@@ -52,6 +53,7 @@ class PostureGoal(Goal):
         object.__setattr__(self, "weight", check_weight(self.name, self.weight))
 
     def residual(self, ctx, v):
+        """The residual r = sqrt(k) ⊙ (θ − θ_ref) over the whole joint vector."""
         n = len(self.reference)
         if ctx.q.shape[0] != n:
             raise GoalError(
@@ -60,9 +62,11 @@ class PostureGoal(Goal):
         return ca.sqrt(v[n : 2 * n]) * (ctx.q - v[0:n])
 
     def errors(self, R, p, q):
+        """No error measures (an empty dict): a posture is a preference, not a task."""
         return {}
 
     def check(self, figure):
+        """Raise GoalError unless the reference has one entry per coordinate of ``figure``."""
         if len(self.reference) != figure.dof:
             raise GoalError(
                 f"posture goal: reference has {len(self.reference)} entries but {figure.name!r} "

@@ -31,14 +31,17 @@ class HalfSpaceGoal(PointNormalGoal):
     inline = "halfspace:SITE:px,py,pz:nx,ny,nz"
 
     def residual(self, ctx, v):
+        """The residual r = max(0, n·(p − a)) [m]: zero inside the half-space."""
         _, p = ctx.frame(self.site)
         return ca.fmax(0, ca.dot(v[3:6], p - v[0:3]))
 
     def constraint(self, ctx, v, tol):
+        """The one-sided row n·(p − a) ≤ tol."""
         _, p = ctx.frame(self.site)
         return ca.dot(v[3:6], p - v[0:3]), np.array([-np.inf]), np.array([tol])
 
     def errors(self, R, p, q):
+        """The distance [m] by which the site is outside the half-space (0 inside)."""
         return {"distance": max(0.0, self.signed_distance(p))}
 
     @classmethod
@@ -79,7 +82,7 @@ class BoxRegionGoal(Goal):
         object.__setattr__(self, "site", check_site("box goal", self.site))
         lo = check_vec(self.name, "lower", self.lower, 3)
         hi = check_vec(self.name, "upper", self.upper, 3)
-        if any(a > b for a, b in zip(lo, hi)):
+        if any(a > b for a, b in zip(lo, hi, strict=True)):
             raise GoalError(
                 f"{self.name}: lower corner {lo} must be <= upper corner {hi} on every axis"
             )
@@ -88,16 +91,19 @@ class BoxRegionGoal(Goal):
         object.__setattr__(self, "weight", check_weight(self.name, self.weight))
 
     def residual(self, ctx, v):
+        """The residual max(0, lower − p) + max(0, p − upper) per axis [m]: zero inside the box."""
         _, p = ctx.frame(self.site)
         return ca.fmax(0, v[0:3] - p) + ca.fmax(0, p - v[3:6])
 
     def constraint(self, ctx, v, tol):
+        """The rows lower ≤ p ≤ upper (tol = 0), or the distance outside within tol (one norm row)."""
         if tol > 0:
             return norm_within(self.residual(ctx, v), tol)
         _, p = ctx.frame(self.site)
         return ca.vertcat(p - v[0:3], v[3:6] - p), np.zeros(6), np.full(6, np.inf)
 
     def errors(self, R, p, q):
+        """The distance [m] from the site to the box (0 inside)."""
         out = np.maximum(0, np.asarray(self.lower) - p) + np.maximum(0, p - np.asarray(self.upper))
         return {"distance": float(np.linalg.norm(out))}
 

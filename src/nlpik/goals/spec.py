@@ -148,6 +148,6 @@ def parse_goal(spec: str) -> tuple[Goal, bool]:
         raise GoalError(f"goal {spec!r}: expected the form {forms[kind]}")
     groups = [
         _nums(text, len(placeholder.split(",")), _LABELS.get(placeholder, placeholder), spec)
-        for text, placeholder in zip(parts[2:], form[2:])
+        for text, placeholder in zip(parts[2:], form[2:], strict=True)
     ]
     return GOAL_KINDS[kind].from_inline(parts[1], groups, weight), hard

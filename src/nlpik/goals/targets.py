@@ -129,7 +129,7 @@ def unreachable_goals(
     goals, _ = random_reachable_goals(figure, template, rng)
     if mode == "conflict":
         more, _ = random_reachable_goals(figure, template, rng)
-        return [g for a, b in zip(goals, more) for g in (a, a.conflict(b))]
+        return [g for a, b in zip(goals, more, strict=True) for g in (a, a.conflict(b))]
     out = []
     moved = False
     for g in goals:

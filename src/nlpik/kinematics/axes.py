@@ -94,7 +94,7 @@ def build_joint_axes(kin: Kinematics) -> JointAxes:
             "(load_urdf(..., mimic=False), nlpik --free-mimic) or use a gradient-based back end"
         )
     q = kin.q
-    L, O, W = [], [], []
+    L, origins, W = [], [], []
     revolute, owner, is_ball, ball_axis = [], [], [], []
     for ji, j in enumerate(figure.joints):
         R, p = kin.frames.links[j.name]
@@ -112,11 +112,14 @@ def build_joint_axes(kin: Kinematics) -> JointAxes:
                 W.append(0.5 * sum(ca.cross(R[:, i], dR[i]) for i in range(3)))
             else:
                 W.append(ca.jacobian(p, q[k]))
-            O.append(p)
+            origins.append(p)
     PS = [kin.frames.sites[s.name][1] for s in figure.sites]
-    cat = lambda xs: ca.densify(ca.horzcat(*xs)) if xs else ca.SX(3, 0)
+
+    def cat(xs):
+        return ca.densify(ca.horzcat(*xs)) if xs else ca.SX(3, 0)
+
     fn = ca.Function(
-        "joint_axes", [q], [cat(L), cat(O), cat(W), cat(PS)], ["q"], ["PL", "O", "W", "PS"]
+        "joint_axes", [q], [cat(L), cat(origins), cat(W), cat(PS)], ["q"], ["PL", "O", "W", "PS"]
     )
     # who carries whom: descendants of each joint (topological order: parents first)
     nj = len(figure.joints)

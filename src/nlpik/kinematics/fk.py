@@ -101,7 +101,7 @@ def expand_sym(figure: Figure, q):
 
 
 def end_effector_9d(R, p):
-    """e = (p, R[:, 0], R[:, 1]) as a 9×1 expression."""
+    """The 9×1 end-effector expression e = (p, R[:, 0], R[:, 1])."""
     return ca.vertcat(p, R[:, 0], R[:, 1])
 
 

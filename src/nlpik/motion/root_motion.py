@@ -119,9 +119,8 @@ def follow_angles(
     u = motion.parameter(np.asarray(times, dtype=float))
     F = path_frames(motion.path, np.maximum.accumulate(u))
     turn = quat_from_matrix(F @ F[0].T)  # world turn since the start
-    C = quat_multiply(
-        np.asarray(root.origin_quat), np.asarray(joint.origin_quat)
-    )  # parent frame of the joint
+    # parent frame of the joint
+    C = quat_multiply(np.asarray(root.origin_quat), np.asarray(joint.origin_quat))
     Cinv = C * np.array([1.0, -1.0, -1.0, -1.0])
     local = quat_multiply(quat_multiply(Cinv, turn), C)
     if joint.type == "ball":

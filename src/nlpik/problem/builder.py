@@ -43,6 +43,8 @@ def build_problem(
             <nlpik.goals.base.Goal.constraint>`: a position or distance as one norm row
             |r| ≤ hard_tolerance, r = 0 for 0; one-sided for regions); a hard goal is judged met
             by these rows (:meth:`Problem.assess <nlpik.problem.problem.Problem.assess>`).
+        hard_tolerance: how far a hard goal may miss, in its residual's units ([m] for a
+            position); 0 asks for r = 0.
         linear: lb ≤ Aθ ≤ ub rows, checked for feasibility with the limits here.
         tolerances: success tolerances by measure (position [m], orientation [rad], aim [rad],
             distance [m], and constraint: the largest allowed limit or row violation); defaults

@@ -103,7 +103,7 @@ class LinearConstraints:
                 raise ProblemError(
                     f"equal_coordinates: group {list(group)} names {repeated} more than once"
                 )
-            for a, b in zip(group, group[1:]):
+            for a, b in zip(group, group[1:], strict=False):  # neighbours
                 rows.append({"coeffs": {a: 1.0, b: -1.0}, "eq": 0.0, "name": f"{a} = {b}"})
         return LinearConstraints.from_rows(figure, rows)
 
@@ -142,19 +142,19 @@ class LinearConstraints:
         hi = np.where(np.isfinite(upper), upper, None)
         c = np.concatenate([np.zeros(n), np.ones(m)])
         A_ub, b_ub, row_of = [], [], []
-        I = np.eye(m)
+        eye = np.eye(m)
         for i in range(m):
             if np.isfinite(self.ub[i]):
-                A_ub.append(np.concatenate([self.A[i], -I[i]]))
+                A_ub.append(np.concatenate([self.A[i], -eye[i]]))
                 b_ub.append(self.ub[i])
                 row_of.append(i)
             if np.isfinite(self.lb[i]):
-                A_ub.append(np.concatenate([-self.A[i], -I[i]]))
+                A_ub.append(np.concatenate([-self.A[i], -eye[i]]))
                 b_ub.append(-self.lb[i])
                 row_of.append(i)
         if not A_ub:
             return
-        bounds = list(zip(lo, hi)) + [(0, None)] * m
+        bounds = list(zip(lo, hi, strict=True)) + [(0, None)] * m
         res = linprog(c, A_ub=np.array(A_ub), b_ub=np.array(b_ub), bounds=bounds, method="highs")
         if res.status != 0:
             raise ProblemError(f"linear constraints: feasibility check failed ({res.message})")

@@ -1,4 +1,4 @@
-"""The built IK problem: an inspectable CasADi NLP over the joint vector (Zhao & Badler),
+"""The built IK problem: an inspectable CasADi NLP over the joint vector (Zhao & Badler).
 
     minimise  f(θ; p) = Σ_soft wᵢ |rᵢ(θ; pᵢ)|²
     subject to  lower ≤ θ ≤ upper,   lbg ≤ g(θ; p) ≤ ubg
@@ -270,9 +270,8 @@ class Problem:
     def goal_errors(self, q, p: np.ndarray | None = None) -> list[dict[str, float]]:
         """Error measures of every goal at joints q (FK recomputed), in block order."""
         q = self.figure.check_q(q)
-        P, R = self.cache.buffered("fk_sites", lambda: self.kinematics.sites_fn)(
-            q
-        )  # (3, S), (3, 3S)
+        # (3, S), (3, 3S)
+        P, R = self.cache.buffered("fk_sites", lambda: self.kinematics.sites_fn)(q)
         out = []
         index = self.figure.site_index
         for goal, _ in self.goals_at(p):
@@ -368,7 +367,7 @@ def pack_blocks(blocks: tuple[GoalBlock, ...], soft, hard) -> np.ndarray:
     for what, new, old in (("soft", soft, built_soft), ("hard", hard, built_hard)):
         if len(new) != len(old):
             raise GoalError(f"{what} goals: the problem was built with {len(old)}, got {len(new)}")
-        for i, (a, b) in enumerate(zip(new, old)):
+        for i, (a, b) in enumerate(zip(new, old, strict=True)):
             if a.structure() != b.structure():
                 raise GoalError(
                     f"{what} goal {i}: {a.name} does not match the built {b.name}; "

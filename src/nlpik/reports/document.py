@@ -15,12 +15,16 @@ from dataclasses import dataclass, field
 
 @dataclass
 class Heading:
+    """A section heading of ``level`` (1 is the title)."""
+
     level: int
     text: str
 
 
 @dataclass
 class Paragraph:
+    """A paragraph of text."""
+
     text: str
 
 
@@ -33,6 +37,8 @@ class Note:
 
 @dataclass
 class Bullets:
+    """A bulleted list, one item per entry."""
+
     items: list[str]
 
 

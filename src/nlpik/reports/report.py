@@ -185,6 +185,7 @@ def figure_section(data: RunData) -> list[Block]:
 
 # ---- result tables ---------------------------------------------------------------------------
 def result_blocks(res: pd.DataFrame, shift: float, failures: str) -> list[Block]:
+    """The Results section: counts, per-solver and per-group tables, budgets, statuses, failures."""
     ran = taken(res)
     refused = len(res) - len(ran)
     blocks: list[Block] = [
@@ -265,7 +266,10 @@ def result_blocks(res: pd.DataFrame, shift: float, failures: str) -> list[Block]
         Heading(3, "Status counts"),
         Table(
             ["solver", *counts.columns],
-            [[lab, *map(str, row)] for lab, row in zip(counts.index, counts.to_numpy().tolist())],
+            [
+                [lab, *map(str, row)]
+                for lab, row in zip(counts.index, counts.to_numpy().tolist(), strict=True)
+            ],
             "Unified status of every solve (success is judged on recomputed FK; the back end's "
             "own status is kept in `raw_status`).",
             numeric=set(range(1, counts.shape[1] + 1)),
@@ -477,6 +481,7 @@ def plot_block(plot: Plot, df: pd.DataFrame | None, dpi: int) -> list[Block]:
 
 
 def plot_blocks(data: RunData, dpi: int, shift: float, max_convergence_figures: int) -> list[Block]:
+    """The Plots section: success, times, profile, scaling and convergence figures."""
     res, hist = data.results, data.history
     colors = solver_colors(sorted(res["solver_label"].unique()))
     blocks: list[Block] = [Heading(2, "Plots")]

@@ -107,9 +107,8 @@ def solver_settings_blocks(meta: dict, results: pd.DataFrame) -> list[Block]:
     }
     common, shown = settings_summary(results, swept)
     backend = label_backends(results)
-    named = any(
-        backend.get(label, label) != label for label in shown
-    )  # a label is not its back end's name
+    # a label is not its back end's name
+    named = any(backend.get(label, label) != label for label in shown)
     blocks: list[Block] = []
     if common:
         blocks.append(Paragraph(f"Every solver label ran with {_pairs(common)}."))

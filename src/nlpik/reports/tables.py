@@ -145,7 +145,7 @@ def success_table(
         lo, hi = wilson_interval(k, n, confidence)
         rows.append(
             {
-                **dict(zip(by, key)),
+                **dict(zip(by, key, strict=True)),
                 "n": n,
                 "successes": k,
                 "rate": k / n,
@@ -173,7 +173,7 @@ def time_table(
         key = key if isinstance(key, tuple) else (key,)
         rows.append(
             {
-                **dict(zip(by, key)),
+                **dict(zip(by, key, strict=True)),
                 "n": len(g),
                 "shgeom": shifted_geometric_mean(g["_t"].dropna(), shift),
                 "median": float(g["_measured"].median()),
@@ -289,7 +289,7 @@ def label_settings(results: pd.DataFrame) -> dict[str, dict[str, str]]:
     When one label ran with several settings (it should not), the values are joined by ' | '.
     """
     seen: dict[str, dict[str, set]] = {}
-    for label, d in zip(results["solver_label"], settings_of(results)):
+    for label, d in zip(results["solver_label"], settings_of(results), strict=True):
         row = seen.setdefault(label, {})
         for k, v in d.items():
             row.setdefault(k, set()).add(json.dumps(v, sort_keys=True, default=repr))

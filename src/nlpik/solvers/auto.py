@@ -149,9 +149,8 @@ class AutoSolver(Solver):
 
     def _route(self, problem, prepared: dict, st):
         chosen, why, runner, sub = self._plan(problem, st)
-        key = (
-            None if runner == "fastpath" else sub["time_limit"]
-        )  # IPOPT fixes its wall time when prepared
+        # IPOPT fixes its wall time when prepared
+        key = None if runner == "fastpath" else sub["time_limit"]
         if key not in prepared:
             cls = get_solver(runner)
             ok, reason = cls.available()

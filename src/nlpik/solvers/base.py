@@ -303,9 +303,8 @@ def solve(
         check_takes(backend, problem, st)
         return backend.prepare(problem, st)
 
-    timer = (
-        EvalTimer() if st["time_evals"] else None
-    )  # times the problem's evaluations (eval_timing)
+    # times the problem's evaluations (eval_timing)
+    timer = EvalTimer() if st["time_evals"] else None
     try:
         prepared = problem.cache.prepared(key, prepare)
         setup_time = time.perf_counter() - t_setup

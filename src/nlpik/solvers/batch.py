@@ -50,7 +50,9 @@ def solve_many(
     Args:
         problem: built with goals of the targets' structure (:func:`~nlpik.problem.build_problem`).
         targets: each a list of soft goals, a (soft, hard) pair, or a parameter vector p.
-        solver, settings: as for :func:`~nlpik.solvers.solve`; the back end is prepared once.
+        solver: back-end name, as for :func:`~nlpik.solvers.solve`.
+        settings: back-end settings, as for :func:`~nlpik.solvers.solve`; the back end is prepared
+            once for all targets.
         q0: start of every solve (default: the rest pose), or of the first with ``warm_start``.
         warm_start: start each solve from the previous one's joints (when finite).
 

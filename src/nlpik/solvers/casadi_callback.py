@@ -21,18 +21,23 @@ class IterationCallback(ca.Callback):
         self.construct(name, {})
 
     def get_n_in(self):
+        """Number of inputs: nlpsol's outputs."""
         return ca.nlpsol_n_out()
 
     def get_n_out(self):
+        """Number of outputs: one."""
         return 1
 
     def get_name_in(self, i):
+        """Name of input ``i``: nlpsol's output ``i``."""
         return ca.nlpsol_out(i)
 
     def get_name_out(self, i):
+        """Name of the output."""
         return "ret"
 
     def get_sparsity_in(self, i):
+        """Sparsity of input ``i``: dense vectors of the NLP's sizes, a scalar f."""
         n = ca.nlpsol_out(i)
         if n == "f":
             return ca.Sparsity.scalar()
@@ -45,6 +50,7 @@ class IterationCallback(ca.Callback):
         return ca.Sparsity(0, 0)
 
     def eval(self, arg):
+        """Record x and f of this iteration; return 0 (go on)."""
         if self.recorder is not None:
             self.recorder.record(np.asarray(arg[0]).ravel(), float(arg[1]))
         return [0]

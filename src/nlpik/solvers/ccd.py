@@ -53,6 +53,7 @@ class CCDSolver(Solver):
     }
 
     def prepare(self, problem, st):
+        """The joint axes function, each goal's site, the goals each coordinate carries, the sweep order."""
         fig = problem.figure
         axes = problem.kinematics.joint_axes()
         site_of_goal = np.array([fig.site_index[g.site] for g in problem.goals], dtype=int)
@@ -67,6 +68,7 @@ class CCDSolver(Solver):
         return axes, site_of_goal, [c.tolist() for c in carried], order
 
     def run(self, problem, prepared, q0, p, st, recorder: Recorder) -> RawResult:
+        """Sweep the coordinates, tip to root, turning each to its closed-form optimum."""
         axes, site_of_goal, carried, order = prepared
         lo, hi = problem.lbx, problem.ubx
         targets, w = position_targets(problem, p)
@@ -75,7 +77,7 @@ class CCDSolver(Solver):
 
         # The sweep is scalar Python on lists of [x, y, z]: a coordinate carries few goal sites,
         # where numpy's per-call cost would dominate.
-        _, O, W, PS = axes(q)
+        _, origins, W, PS = axes(q)
         P = PS[:, site_of_goal].T.tolist()
         T = targets.T.tolist()
         wl = w.tolist()
@@ -85,7 +87,7 @@ class CCDSolver(Solver):
         lol, hil = lo.tolist(), hi.tolist()
         ball = axes.ball.tolist()
         while loop.next(f):
-            Ol, Wl = O.T.tolist(), W.T.tolist()
+            Ol, Wl = origins.T.tolist(), W.T.tolist()
             for k in order:
                 gi = carried[k]
                 n, o = Wl[k], Ol[k]
@@ -119,7 +121,7 @@ class CCDSolver(Solver):
                     qs[k] += t
             q = np.clip(np.array(qs), lo, hi)
             qs = q.tolist()
-            _, O, W, PS = axes(q)
+            _, origins, W, PS = axes(q)
             P = PS[:, site_of_goal].T.tolist()
             f_new = _objective(P, T, wl)
             recorder.record(q, f_new)
@@ -137,5 +139,5 @@ def _objective(P, T, w) -> float:
     """Σ wᵢ |pᵢ − tᵢ|² over lists of [x, y, z]."""
     return sum(
         wi * ((p[0] - t[0]) ** 2 + (p[1] - t[1]) ** 2 + (p[2] - t[2]) ** 2)
-        for p, t, wi in zip(P, T, w)
+        for p, t, wi in zip(P, T, w, strict=True)
     )

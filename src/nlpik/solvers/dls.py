@@ -69,9 +69,8 @@ class _DLS(Solver):
     }
 
     def prepare(self, problem, st):
-        problem.fast(
-            "residual_fn"
-        )  # build (r, ∂r/∂θ) here, so it counts as setup, not as the first solve
+        # build (r, ∂r/∂θ) here, so it counts as setup, not as the first solve
+        problem.fast("residual_fn")
 
     def run(self, problem, prepared, q0, p, st, recorder: Recorder) -> RawResult:
         residual = Residual(problem, p)

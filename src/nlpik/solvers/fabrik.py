@@ -111,9 +111,11 @@ class FabrikSolver(Solver):
     }
 
     def prepare(self, problem, st):
+        """The joint axes function and the goal chains' skeleton."""
         return problem.kinematics.joint_axes(), _Skeleton(problem)
 
     def run(self, problem, prepared, q0, p, st, recorder: Recorder) -> RawResult:
+        """FABRIK backward passes, each followed by a fit of the joint angles; the best pose wins."""
         axes, sk = prepared
         lo, hi = problem.lbx, problem.ubx
         targets, w = position_targets(problem, p)
@@ -122,17 +124,22 @@ class FabrikSolver(Solver):
         q = np.clip(np.asarray(q0, dtype=float), lo, hi)
 
         def state(q):
-            PL, O, W, PS = axes(q)
+            PL, origins, W, PS = axes(q)
             X = np.hstack([PL[:, sk.joints], PS[:, sk.goal_sites]])
-            return X, O, W, float(np.dot(w, np.sum((X[:, sk.n_joints :] - targets) ** 2, axis=0)))
+            return (
+                X,
+                origins,
+                W,
+                float(np.dot(w, np.sum((X[:, sk.n_joints :] - targets) ** 2, axis=0))),
+            )
 
-        X, O, W, f = state(q)
+        X, origins, W, f = state(q)
         best_q, best_f, stale = q.copy(), f, 0
         recorder.record(q, f)
         while loop.next(best_f):
             B = self._backward(X, targets, sk, wp)
-            q = self._forward_fit(q, X, O, W, B, sk, wp, axes, lo, hi, int(st["fit_cycles"]))
-            X, O, W, f = state(q)
+            q = self._forward_fit(q, X, origins, W, B, sk, wp, axes, lo, hi, int(st["fit_cycles"]))
+            X, origins, W, f = state(q)
             recorder.record(q, f, best=min(f, best_f))
             if f < best_f * (1 - st["ftol"]):
                 stale = 0
@@ -168,7 +175,9 @@ class FabrikSolver(Solver):
         return B
 
     @staticmethod
-    def _forward_fit(q, X, O, W, B, sk: _Skeleton, wp, axes, lo, hi, cycles: int) -> np.ndarray:
+    def _forward_fit(
+        q, X, origins, W, B, sk: _Skeleton, wp, axes, lo, hi, cycles: int
+    ) -> np.ndarray:
         """The forward pass in joint space (see the module): root out, each joint turns its axes to
         bring its subtree's points (as moved by its ancestors) toward B.  The motion so far is
         carried as one rigid transform x ↦ R x + t per joint point.  A ball joint turns about the
@@ -190,7 +199,7 @@ class FabrikSolver(Solver):
                     for k in dofs:
                         n = (R_entry if ball[k] else R) @ W[:, k]
                         if revolute[k]:
-                            o = R @ O[:, k] + t
+                            o = R @ origins[:, k] + t
                             phi = best_turn(A - o[:, None], target - o[:, None], wk, n)
                             if not ball[k]:
                                 phi = clamp_turn(phi, lo[k] - q[k], hi[k] - q[k])

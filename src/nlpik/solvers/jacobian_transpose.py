@@ -45,11 +45,12 @@ class JacobianTransposeSolver(Solver):
     }
 
     def prepare(self, problem, st):
-        problem.fast(
-            "residual_fn"
-        )  # build (r, ∂r/∂θ) here, so it counts as setup, not as the first solve
+        """Build the buffered residual and its Jacobian (counted as setup)."""
+        # build (r, ∂r/∂θ) here, so it counts as setup, not as the first solve
+        problem.fast("residual_fn")
 
     def run(self, problem, prepared, q0, p, st, recorder: Recorder) -> RawResult:
+        """Steps Δθ = −α Jᵀr (α minimising the linearised residual), halved while f does not drop."""
         residual = Residual(problem, p)
         lo, hi = problem.lbx, problem.ubx
         loop = IterationLoop(st)

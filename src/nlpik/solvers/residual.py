@@ -19,6 +19,7 @@ class Residual:
         self.n = 0
 
     def __call__(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray, float]:
+        """(r (m,), J (m, dof), f = |r|²) at joints q, as copies."""
         fn = self.fn
         fn.inputs[0][:] = q
         fn.eval()

@@ -41,9 +41,8 @@ class RestartsSolver(Solver):
         "TRAC-IK style random restarts of an inner back end (default dls) within a time budget"
     )
     family = "wrapper"
-    takes = Takes(
-        rows="none"
-    )  # the default inner's (dls); what it takes is its inner's: capabilities()
+    # the default inner's (dls); what it takes is its inner's: capabilities()
+    takes = Takes(rows="none")
     settings: ClassVar[dict[str, Any]] = {
         "inner": "dls",  # the back end to restart
         "inner_settings": {},  # its settings
@@ -64,9 +63,11 @@ class RestartsSolver(Solver):
     }
 
     def prepare_key(self, st):
+        """The inner back end, its settings and the time limit."""
         return (st["inner"], freeze(st["inner_settings"]), st["time_limit"])
 
     def capabilities(self, st: dict):
+        """What the inner back end takes with its settings."""
         cls = self._inner_class(st)
         return cls().capabilities(resolve_settings(cls, st["inner_settings"]))
 
@@ -95,6 +96,7 @@ class RestartsSolver(Solver):
         return cls, ist
 
     def prepare(self, problem, st):
+        """The inner back end, prepared, and its resolved settings."""
         if not (isinstance(st["max_restarts"], (int, np.integer)) and st["max_restarts"] >= 0):
             raise SolverError(
                 f"restarts: max_restarts must be an integer >= 0; got {st['max_restarts']!r}"
@@ -104,6 +106,7 @@ class RestartsSolver(Solver):
         return inner, inner.prepare(problem, ist), ist
 
     def run(self, problem, prepared, q0, p, st, recorder: Recorder) -> RawResult:
+        """Run the inner back end from q0, then from random starts, keeping the best result."""
         inner, inner_prep, ist = prepared
         rng = np.random.default_rng(st["seed"])
         t_end = time.perf_counter() + (

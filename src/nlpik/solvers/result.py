@@ -11,7 +11,7 @@ import numpy as np
 from nlpik.measures import MEASURES
 
 
-class Status(str, Enum):
+class Status(str, Enum):  # noqa: UP042  (StrEnum would change str() and format() of a status)
     """Unified outcome.  ``SUCCESS`` is decided by recomputed FK and constraint checks only."""
 
     SUCCESS = "success"
@@ -91,7 +91,7 @@ class Recorder:
         self.fs.append(float(f))
         for k, v in extra.items():
             self.extra.setdefault(k, [np.nan] * (len(self.fs) - 1)).append(float(v))
-        for k, series in self.extra.items():
+        for series in self.extra.values():
             if len(series) < len(self.fs):
                 series.append(np.nan)
 

@@ -345,11 +345,13 @@ class SqpTrustRegionSolver(_CasadiSqp):
     takes = Takes(rows="linear")  # hard goals: no feasible start is known
 
     def prepare(self, problem: Problem, st: dict):
+        """The SQP solver and callback, and a projection onto the linear rows if there are any."""
         solver, cb = super().prepare(problem, st)
         has_rows = problem.linear is not None and problem.linear.m > 0
         return solver, cb, LinearProjection(problem) if has_rows else None
 
     def run(self, problem, prepared, q0, p, st, recorder: Recorder) -> RawResult:
+        """Project q0 onto the linear rows if it violates them (a feasible start), then solve."""
         solver, cb, project = prepared
         if project is not None and problem.linear.violation(q0) > 1e-9:
             q0 = project(q0, x0=np.clip(q0, problem.lbx, problem.ubx))
@@ -373,9 +375,11 @@ class FatropSolver(Solver):
     }
 
     def prepare_key(self, st):
+        """The settings the built fatrop solver depends on."""
         return (st["max_iter"], st["tol"], st["warm_start"], st["options"])
 
     def prepare(self, problem: Problem, st: dict):
+        """The fatrop nlpsol over the problem's NLP."""
         fopts = {"print_level": 0, "max_iter": int(st["max_iter"]), "tol": float(st["tol"])}
         if st["warm_start"]:
             fopts["mu_init"] = 1e-8
@@ -385,6 +389,7 @@ class FatropSolver(Solver):
         return ca.nlpsol("ik_fatrop", "fatrop", problem.nlp(), opts)
 
     def run(self, problem, solver, q0, p, st, recorder: Recorder) -> RawResult:
+        """Solve from q0 and map fatrop's status to a RawResult."""
         recorder.record(q0, float(problem.fast("f_fn")(q0, p)[0][0, 0]))
         sol = solver(x0=q0, p=p, lbx=problem.lbx, ubx=problem.ubx, lbg=problem.lbg, ubg=problem.ubg)
         stats = solver.stats()

@@ -71,19 +71,19 @@ class LinearSet:
     def __init__(self, problem: Problem) -> None:
         n = problem.dof
         N, c, eq, bound = [], [], [], []
-        I = np.eye(n)
+        eye = np.eye(n)
         for i in range(n):
             lo, hi = problem.lbx[i], problem.ubx[i]
             if np.isfinite(lo) and lo == hi:
-                N.append(I[i]), c.append(lo), eq.append(True), bound.append(i)
+                N.append(eye[i]), c.append(lo), eq.append(True), bound.append(i)
                 continue
             if np.isfinite(lo):
-                N.append(I[i]), c.append(lo), eq.append(False), bound.append(i)
+                N.append(eye[i]), c.append(lo), eq.append(False), bound.append(i)
             if np.isfinite(hi):
-                N.append(-I[i]), c.append(-hi), eq.append(False), bound.append(i)
+                N.append(-eye[i]), c.append(-hi), eq.append(False), bound.append(i)
         lin = problem.linear
         if lin is not None:
-            for a, lo, hi in zip(lin.A, lin.lb, lin.ub):
+            for a, lo, hi in zip(lin.A, lin.lb, lin.ub, strict=True):
                 if np.isfinite(lo) and lo == hi:
                     N.append(a), c.append(lo), eq.append(True), bound.append(-1)
                     continue
@@ -145,6 +145,7 @@ class ZhaoBadlerSolver(Solver):
     }
 
     def prepare(self, problem: Problem, st: dict):
+        """The joint-limit and linear rows, and a projection onto the linear rows if there are any."""
         has_rows = problem.linear is not None and problem.linear.m > 0
         return {
             "rows": LinearSet(problem),
@@ -167,6 +168,8 @@ class ZhaoBadlerSolver(Solver):
 
     # ---- the method ------------------------------------------------------------------------
     def run(self, problem, prepared, q0, p, st, recorder: Recorder) -> RawResult:
+        """The paper's method: variable-metric steps on the face of the active rows, releasing rows by
+        their multipliers."""
         rows: LinearSet = prepared["rows"]
         grad = problem.fast("grad_fn")
         loop = IterationLoop(st)
@@ -218,9 +221,8 @@ class ZhaoBadlerSolver(Solver):
             if float(g @ d) >= 0:  # H has lost its descent property: restart the metric
                 H, scaled = np.eye(n), False
                 d, lam, stat = self._direction(H, g, rows.N[active])
-            d = cap_step(
-                d, st["first_step"] if not scaled else st["max_step"]
-            )  # short until H has curvature
+            # short until H has curvature
+            d = cap_step(d, st["first_step"] if not scaled else st["max_step"])
             slope = float(g @ d)
             if slope >= 0:  # even steepest descent on the face does not descend: stationary there
                 if wrong:
@@ -320,7 +322,8 @@ class ZhaoBadlerSolver(Solver):
 
     @staticmethod
     def _step(x, alpha, d, rows: LinearSet, j_block: int, problem: Problem) -> np.ndarray:
-        """x + αd, landing exactly on the blocking row when it is a joint limit, kept within limits."""
+        """The step x + αd, landing exactly on the blocking row when it is a joint limit, kept within
+        limits."""
         z = x + alpha * d
         if j_block >= 0 and rows.bound[j_block] >= 0:
             i = rows.bound[j_block]

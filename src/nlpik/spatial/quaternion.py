@@ -67,7 +67,7 @@ def quat_norm(q: ArrayLike) -> Array:
 
 
 def quat_normalize(q: ArrayLike) -> Array:
-    """q / |q|; raises on a zero quaternion, which represents no rotation."""
+    """The unit quaternion q / |q|; raises on a zero quaternion, which represents no rotation."""
     q = as_quat(q)
     n = quat_norm(q)[..., None]
     if np.any(n < _EPS):

@@ -96,6 +96,7 @@ def run_drag_window(
             "nlpik drag needs a display (DISPLAY/WAYLAND_DISPLAY is not set); "
             "use 'nlpik render' for pictures without one"
         )
+    # speed over smooth edges
     renderer = Renderer(
         session.figure,
         size,
@@ -104,7 +105,7 @@ def run_drag_window(
         off_screen=False,
         tolerances=session.tolerances,
         anti_aliasing=False,
-    )  # speed over smooth edges
+    )
     view = DragView(session, renderer, save_path)
     pl = renderer.plotter
     handles = session.handles()

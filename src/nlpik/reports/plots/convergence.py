@@ -96,6 +96,7 @@ class ConvergencePlot(Plot):
         ]
 
     def skip_reason(self, df):
+        """The base reasons, or no history, or no finite objective or goal-error values."""
         reason = super().skip_reason(df)
         if reason:
             return "the run recorded no per-iteration history"
@@ -118,6 +119,7 @@ class ConvergencePlot(Plot):
         return df["solver_label"].nunique() > self.max_lines
 
     def plot(self, df: pd.DataFrame) -> Figure:
+        """One facet per solver label when there are many, else every label on shared axes."""
         return self.facets(df) if self.faceted(df) else self.overlay(df)
 
     def overlay(self, df: pd.DataFrame) -> Figure:
@@ -183,7 +185,7 @@ class ConvergencePlot(Plot):
                 wide = by_iteration(h, "objective")
                 x, values = wide.columns.to_numpy(float), wide.to_numpy(float)
             curves[lab] = (x, *quartiles(np.maximum(values, self.floor)), h["case_id"].nunique())
-        for ax, lab in zip(axes.flat, labels):
+        for ax, lab in zip(axes.flat, labels, strict=False):  # the grid may have spare cells
             for other, (x, _, med, _, _) in curves.items():
                 if other != lab:
                     ax.plot(x, med, color="0.8", lw=0.8, zorder=1)
@@ -213,6 +215,7 @@ class ConvergencePlot(Plot):
         return sum(clip_floor(df[c].to_numpy(float), self.floor)[1] for c in self.metrics(df))
 
     def caption(self, df: pd.DataFrame) -> str:
+        """What the curves show (median and interquartile band, layout, values drawn at the floor)."""
         n = self.clipped(df)
         if self.faceted(df):
             x = "wall time" if self.time_grid(df) is not None else "iteration"

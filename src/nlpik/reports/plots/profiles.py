@@ -23,6 +23,7 @@ class ProfilePlot(Plot):
     title = "Performance profile"
 
     def skip_reason(self, df):
+        """The base reasons, or a single solver, no problem keys, or no success at all."""
         reason = super().skip_reason(df)
         if reason:
             return reason
@@ -35,6 +36,7 @@ class ProfilePlot(Plot):
         return None
 
     def plot(self, df: pd.DataFrame) -> Figure:
+        """ρ_s(τ) per solver label, τ on a log₂ axis."""
         ratios = performance_ratios(df)
         finite = ratios.to_numpy(float)
         finite = finite[np.isfinite(finite)]
@@ -66,6 +68,7 @@ class ProfilePlot(Plot):
         return fig
 
     def caption(self, df: pd.DataFrame) -> str:
+        """What a problem is, how τ is measured and how many problems no solver solved."""
         ratios = performance_ratios(df)
         none = int(np.isinf(ratios.to_numpy(float)).all(axis=1).sum())
         keys = ", ".join(k.replace("_", " ") for k in problem_keys(df))

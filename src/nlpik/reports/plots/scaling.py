@@ -147,6 +147,7 @@ class ScalingPlot(Plot):
     title = "Scaling with degrees of freedom"
 
     def skip_reason(self, df):
+        """The base reasons, or no dof column, a single DoF, or no successful solve."""
         reason = super().skip_reason(df)
         if reason:
             return reason
@@ -160,15 +161,15 @@ class ScalingPlot(Plot):
         return None
 
     def plot(self, df: pd.DataFrame) -> Figure:
+        """Median successful solve time [s] (and per iteration) against DoF, log–log, with fits."""
         df = taken(df)
         labels = sorted(df["solver_label"].unique())
         fam = set(families(df).values())
         panels = [(False, "successful solve time [s]")]
         if "iterations" in df.columns and (df["iterations"] > 0).any():
             panels.append((True, "successful solve time per iteration [s]"))
-        many = (
-            len(labels) > 8
-        )  # a legend per panel would cover it: panels stacked, legends beside them
+        # a legend per panel would cover it: panels stacked, legends beside them
+        many = len(labels) > 8
         if many:
             fig = new_figure(6.2 + LEGEND_WIDTH, 3.8 * len(panels))
             axes = fig.subplots(len(panels), 1, squeeze=False)[:, 0]
@@ -229,6 +230,7 @@ class ScalingPlot(Plot):
         return fig
 
     def caption(self, df: pd.DataFrame) -> str:
+        """The fitted log–log slopes per solver label and family, and what was left out."""
         df = taken(df)
         slopes = scaling_slopes(df)
         fam = sorted(set(families(df).values()))

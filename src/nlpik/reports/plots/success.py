@@ -56,6 +56,7 @@ class SuccessPlot(Plot):
         return fig
 
     def plot(self, df: pd.DataFrame) -> Figure:
+        """Success-rate bars with Wilson intervals by group, or a grid of counts when bars are too many."""
         df = taken(with_groups(df))
         table = success_table(df, ("group", "solver_label"), self.confidence)
         figures = figure_order(df, "group")
@@ -82,7 +83,7 @@ class SuccessPlot(Plot):
                 error_kw={"elinewidth": 1},
             )
             if len(figures) * len(labels) <= 24:
-                for xi, r in zip(x, t.itertuples()):
+                for xi, r in zip(x, t.itertuples(), strict=True):
                     if np.isfinite(r.rate):
                         ax.text(
                             xi,
@@ -108,6 +109,7 @@ class SuccessPlot(Plot):
         return fig
 
     def caption(self, df: pd.DataFrame) -> str:
+        """How many solves each bar counts, the confidence level and any refused cases."""
         refused = int((df["status"] == REFUSED).sum()) if "status" in df.columns else 0
         df = taken(with_groups(df))
         n = df.groupby(["group", "solver_label"]).size()

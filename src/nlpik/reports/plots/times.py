@@ -32,6 +32,7 @@ class TimesPlot(Plot):
         self.seed = seed
 
     def plot(self, df: pd.DataFrame) -> Figure:
+        """One panel per group: box plots of the solve times [s] per solver label."""
         df = taken(with_groups(df))
         figures = figure_order(df, "group")
         labels = sorted(df["solver_label"].unique())
@@ -42,11 +43,10 @@ class TimesPlot(Plot):
         axes = fig.subplots(nrow, ncol, squeeze=False, sharey=True)
         rng = np.random.default_rng(self.seed)
         limits = time_limits(df)
-        for ax, figure in zip(axes.flat, figures):
+        for ax, figure in zip(axes.flat, figures, strict=False):  # the grid may have spare cells
             sub = df[df.group == figure]
-            sub = sub[
-                sub["solve_time"].notna()
-            ]  # no solve ran: no time to show (the caption counts them)
+            # no solve ran: no time to show (the caption counts them)
+            sub = sub[sub["solve_time"].notna()]
             data = [
                 np.maximum(
                     sub.loc[sub.solver_label == lab, "solve_time"].to_numpy(float), TIME_FLOOR
@@ -63,7 +63,7 @@ class TimesPlot(Plot):
                 patch_artist=True,
                 medianprops={"color": "black"},
             )
-            for patch, i in zip(box["boxes"], keep):
+            for patch, i in zip(box["boxes"], keep, strict=True):
                 patch.set_facecolor(self.color(labels[i], labels))
                 patch.set_alpha(0.35)
             for i, lab in enumerate(labels):
@@ -99,6 +99,7 @@ class TimesPlot(Plot):
         return fig
 
     def caption(self, df: pd.DataFrame) -> str:
+        """What the boxes and dots show, failures, times below the floor and the limit."""
         df = taken(df)
         failed = int((~df["success"]).sum())
         tiny = int((df["solve_time"] < TIME_FLOOR).sum())
