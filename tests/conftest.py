@@ -11,7 +11,8 @@ from nlpik.figure import chain, humanoid
 
 @pytest.fixture(scope="session")
 def chain5():
-    """5 revolute joints (z, y, z, y, z), links 0.2 m along x, limits ±2.6 rad; sites base/mid/tip."""
+    """5 revolute joints (z, y, z, y, z), links 0.2 m along x, limits ±2.6 rad; sites
+    base/mid/tip."""
     return chain(5)
 
 

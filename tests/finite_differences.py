@@ -1,4 +1,5 @@
-"""Central finite differences: the independent reference for gradients and Jacobians in the tests."""
+"""Central finite differences: the independent reference for gradients and Jacobians in the
+tests."""
 
 from __future__ import annotations
 

@@ -89,7 +89,8 @@ def num(cell: str) -> float:
 
 
 def close(shown: str, value: float, digits: int = 3) -> bool:
-    """Whether ``shown`` is ``value`` to the precision it is written with (``digits`` significant)."""
+    """Whether ``shown`` is ``value`` to the precision it is written with (``digits``
+    significant)."""
     x = num(shown)
     if np.isnan(x) or np.isnan(value):
         return np.isnan(x) and np.isnan(value)

@@ -1,7 +1,8 @@
 """No module reaches into another's private names: in the package and the studies, an
 ``_underscore`` attribute is only read on ``self``, ``cls`` or ``super()``, where the module itself
 defines that name (a method or attribute of its own classes), or on a third-party module (such as
-``argparse._SubParsersAction``); and nothing imports an ``_underscore`` name from an nlpik module."""
+``argparse._SubParsersAction``); and nothing imports an ``_underscore`` name from an nlpik
+module."""
 
 from __future__ import annotations
 

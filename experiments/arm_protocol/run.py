@@ -3,8 +3,10 @@
 
 Run from the repository root (``make study-arm_protocol``):
 
-    python experiments/arm_protocol/run.py                 # config.toml (200 poses x 14 solvers), reports
-    python experiments/arm_protocol/run.py --report-only   # the reports again, from their committed data
+    # config.toml (200 poses x 14 solvers), reports
+    python experiments/arm_protocol/run.py
+    # the reports again, from their committed data
+    python experiments/arm_protocol/run.py --report-only
 
 1. ``config.toml`` runs through the experiment runner into ``runs/arm_protocol`` (serial, no
    history; not committed), with the CPU time this process got during the run (its share of
@@ -13,11 +15,11 @@ Run from the repository root (``make study-arm_protocol``):
    problem: the buffered CasADi calls (residual + Jacobian, f + gradient), one numpy damped
    least-squares step, one IPOPT call that stops at once, and the per-iteration time of each
    back end from the run itself (solve time over iterations of the single-shot solves);
-3. ``nlpik.reports.write_report`` writes the standard report into ``reports/arm_protocol/benchmark/``,
-   and this script writes ``reports/arm_protocol/README.md``: success rate (Wilson 95 %
-   interval), time median / p90 / mean over all poses (failures at their measured time), the
-   attempts the restarts made, where the time goes, and a plot of the fraction of poses solved
-   within a time t.
+3. ``nlpik.reports.write_report`` writes the standard report into
+   ``reports/arm_protocol/benchmark/``, and this script writes ``reports/arm_protocol/README.md``:
+   success rate (Wilson 95 % interval), time median / p90 / mean over all poses (failures at their
+   measured time), the attempts the restarts made, where the time goes, and a plot of the fraction
+   of poses solved within a time t.
 """
 
 from __future__ import annotations
@@ -137,8 +139,9 @@ def summary(df: pd.DataFrame) -> pd.DataFrame:
                 "t_mean": float(t.mean()),
                 "t_max": float(t.max()),
                 "t_median_solved": float(np.median(t[ok])) if ok.any() else np.nan,
-                # over the budget by more than 10 %: deadlines are checked between iterations, so a small
-                # overshoot (one iteration) is expected; more means a slow iteration or a preempted process
+                # over the budget by more than 10 %: deadlines are checked between iterations, so a
+                # small overshoot (one iteration) is expected; more means a slow iteration or a
+                # preempted process
                 "over_budget": int(
                     (t > 1.1 * float(json.loads(g.settings.iloc[0])["time_limit"])).sum()
                 ),
@@ -161,9 +164,9 @@ def _ms(x) -> str:
 def table_md(s: pd.DataFrame) -> str:
     lines = [
         (
-            "| back end | group | solved | 95 % CI [%] | median [ms] | p90 [ms] | mean [ms] | max [ms] | "
-            "median of the solved [ms] | over budget | restarts: median / max attempts | median iterations | "
-            "µs per iteration |"
+            "| back end | group | solved | 95 % CI [%] | median [ms] | p90 [ms] | mean [ms] | max "
+            "[ms] | median of the solved [ms] | over budget | restarts: median / max attempts | "
+            "median iterations | µs per iteration |"
         ),
         "|---|---|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|",
     ]
@@ -174,9 +177,10 @@ def table_md(s: pd.DataFrame) -> str:
             else f"{r.attempts_median:.0f} / {r.attempts_max:.0f}"
         )
         lines.append(
-            f"| {r.solver} | {r.group} | {r.solved}/{r.n} | [{100 * r.ci_low:.1f}, {100 * r.ci_high:.1f}] | "
-            f"{_ms(r.t_median)} | {_ms(r.t_p90)} | {_ms(r.t_mean)} | {_ms(r.t_max)} | {_ms(r.t_median_solved)} | "
-            f"{r.over_budget} | {att} | {r.iterations_median:.0f} | {r.us_per_iteration:.0f} |"
+            f"| {r.solver} | {r.group} | {r.solved}/{r.n} | [{100 * r.ci_low:.1f}, "
+            f"{100 * r.ci_high:.1f}] | {_ms(r.t_median)} | {_ms(r.t_p90)} | {_ms(r.t_mean)} | "
+            f"{_ms(r.t_max)} | {_ms(r.t_median_solved)} | {r.over_budget} | {att} | "
+            f"{r.iterations_median:.0f} | {r.us_per_iteration:.0f} |"
         )
     return "\n".join(lines)
 
@@ -189,8 +193,12 @@ def micro_md(m: dict) -> str:
         "damped_step_numpy": "one damped least-squares step in numpy (JJᵀ + λ²I solve)",
         "clip_numpy": "np.clip of q into the limits",
         "assess": "judging a point (FK, errors, violations: Problem.assess)",
-        "ipopt_zero_iterations": "one IPOPT call with max_iter = 0 (set-up of a solve, through solve())",
-        "fastpath_attempt": "one fastpath attempt from rest, at most 10 compiled iterations (back end time)",
+        "ipopt_zero_iterations": (
+            "one IPOPT call with max_iter = 0 (set-up of a solve, through solve())"
+        ),
+        "fastpath_attempt": (
+            "one fastpath attempt from rest, at most 10 compiled iterations (back end time)"
+        ),
     }
     lines = ["| piece | time [µs] |", "|---|---:|"]
     lines += [f"| {names[k]} | {1e6 * v:.1f} |" for k, v in m.items()]
@@ -317,32 +325,37 @@ def write_readme(df: pd.DataFrame, meta: dict, micro: dict, session: dict, out: 
         "# Arm protocol (TRAC-IK style): Panda 6D poses, tolerance 1e-5, 5 ms per pose",
         "",
         (
-            f"Produced by `{meta.get('command') or 'python experiments/arm_protocol/run.py'}` at commit "
-            f"`{(meta.get('git_commit') or '')[:12]}`{' with uncommitted changes' if meta.get('git_dirty') else ''} "
-            "(`make study-arm_protocol`; config `experiments/arm_protocol/config.toml`). The data it was made from is "
-            "beside this report: `results.parquet` (one row per solve, docs/results-schema.md), `run.json` (config, "
-            "settings, seeds, versions, machine) and `session.json` (this session's CPU share and the timings of the "
-            "pieces below); `--report-only` redraws the report from them."
+            f"Produced by `{meta.get('command') or 'python experiments/arm_protocol/run.py'}` at "
+            f"commit `{(meta.get('git_commit') or '')[:12]}`"
+            f"{' with uncommitted changes' if meta.get('git_dirty') else ''} "
+            "(`make study-arm_protocol`; config `experiments/arm_protocol/config.toml`). The data "
+            "it was made from is beside this report: `results.parquet` (one row per solve, "
+            "docs/results-schema.md), `run.json` (config, settings, seeds, versions, machine) and "
+            "`session.json` (this session's CPU share and the timings of the pieces below); "
+            "`--report-only` redraws the report from them."
         ),
         "",
         (
-            f"Run of {meta['finished']}; "
-            f"{m['cpu']}, {m['nproc']} cores shared with other sessions (load average {m.get('loadavg')} at the start, "
-            f"{session.get('load_after')} at the end; this process got {100 * session.get('cpu_share', float('nan')):.0f} % "
-            f"of one core over the run); python {v.get('python')}, casadi {v.get('casadi')}, nlopt {v.get('nlopt')}; "
-            f"{meta['n_cases']} solves, serial, wall time {meta['wall_time']:.0f} s. The standard report of the same "
-            "run: [benchmark/README.md](benchmark/README.md)."
+            f"Run of {meta['finished']}; {m['cpu']}, {m['nproc']} cores shared with other sessions "
+            f"(load average {m.get('loadavg')} at the start, {session.get('load_after')} at the "
+            f"end; this process got {100 * session.get('cpu_share', float('nan')):.0f} % of one "
+            f"core over the run); python {v.get('python')}, casadi {v.get('casadi')}, nlopt "
+            f"{v.get('nlopt')}; {meta['n_cases']} solves, serial, wall time "
+            f"{meta['wall_time']:.0f} s. The standard report of the same run: "
+            "[benchmark/README.md](benchmark/README.md)."
         ),
         "",
         (
-            "Protocol: 200 poses of `panda_hand_tcp` (9D pose goal: position and two axes), each the FK of a "
-            "seeded random joint vector within the limits (seeds 6000–6199), so every pose is reachable. Success: "
-            "position error ≤ 1e-5 m and orientation error ≤ 1e-5 rad, recomputed from the returned joints. "
-            "Every solve starts from the Panda's rest pose; `restarts` then draws seeded random joint vectors "
-            "(seed 0) until an attempt succeeds or the budget is spent. Times are the back end's wall-clock time "
-            "for the pose (restarts: all attempts and their success checks), setup excluded (each back end is "
-            "prepared once), failures included at their measured time. The inner back ends get tol = 1e-14 on "
-            "f = |r|² so that they aim below the 1e-5 tolerance (IPOPT keeps its default tol)."
+            "Protocol: 200 poses of `panda_hand_tcp` (9D pose goal: position and two axes), each "
+            "the FK of a seeded random joint vector within the limits (seeds 6000–6199), so every "
+            "pose is reachable. Success: position error ≤ 1e-5 m and orientation error ≤ 1e-5 "
+            "rad, recomputed from the returned joints. Every solve starts from the Panda's rest "
+            "pose; `restarts` then draws seeded random joint vectors (seed 0) until an attempt "
+            "succeeds or the budget is spent. Times are the back end's wall-clock time for the "
+            "pose (restarts: all attempts and their success checks), setup excluded (each back "
+            "end is prepared once), failures included at their measured time. The inner back ends "
+            "get tol = 1e-14 on f = |r|² so that they aim below the 1e-5 tolerance (IPOPT keeps "
+            "its default tol)."
         ),
         "",
         "## Results",
@@ -350,9 +363,10 @@ def write_readme(df: pd.DataFrame, meta: dict, micro: dict, session: dict, out: 
         table_md(s),
         "",
         (
-            "'over budget': solves that took more than 1.1 × their budget (a back end checks its deadline "
-            "between iterations, so one iteration's overshoot is expected; IPOPT also spends ~0.7 ms per call "
-            "before its first iteration; a preempted process can lose several ms at once on a loaded machine)."
+            "'over budget': solves that took more than 1.1 × their budget (a back end checks its "
+            "deadline between iterations, so one iteration's overshoot is expected; IPOPT also "
+            "spends ~0.7 ms per call before its first iteration; a preempted process can lose "
+            "several ms at once on a loaded machine)."
         ),
         "",
         f"![solved within t]({img})",

@@ -1,4 +1,5 @@
-"""Solver comparison on highly articulated figures: run both configs of this study and write their reports.
+"""Solver comparison on highly articulated figures: run both configs of this study and write
+their reports.
 
 Run from the repository root (``make study-comparison`` does this):
 
@@ -38,7 +39,7 @@ RUNS = (
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument(
         "--report-only", action="store_true", help="write the reports from the existing runs"
     )

@@ -2,8 +2,10 @@
 
 Run from the repository root (``make study-constraints``):
 
-    python experiments/constraints/run.py                 # targets, the sweep, the reports
-    python experiments/constraints/run.py --report-only   # the reports again, from their committed data
+    # targets, the sweep, the reports
+    python experiments/constraints/run.py
+    # the reports again, from their committed data
+    python experiments/constraints/run.py --report-only
 
 1. ``targets.py`` (re)writes the target files (seeded, so the same files every time);
 2. ``config.toml`` runs through the experiment runner into ``runs/constraints`` (the results
@@ -84,7 +86,8 @@ def _ms(x) -> str:
 
 
 def per_set(df: pd.DataFrame) -> pd.DataFrame:
-    """One row per (figure, goal set, solver): counts, violation max/median, time of the solves run."""
+    """One row per (figure, goal set, solver): counts, violation max/median, time of the solves
+    run."""
     keys = problem_keys(df)  # a problem: every case key but the solver (start seeds included)
     best = df[~df.refused].groupby(keys)["objective"].min()
     df = df.join(best.rename("best_objective"), on=keys)
@@ -182,18 +185,19 @@ def success_matrix_md(ps: pd.DataFrame) -> str:
 def per_solver_md(pv: pd.DataFrame) -> str:
     lines = [
         (
-            "| back end | refused | solved (reachable sets) | errors | max viol_bounds | median viol_bounds | "
-            "solves with viol_bounds > 1e-6 | max viol_linear | median viol_linear | max viol_hard | "
-            "median viol_hard | median time [ms] |"
+            "| back end | refused | solved (reachable sets) | errors | max viol_bounds | median "
+            "viol_bounds | solves with viol_bounds > 1e-6 | max viol_linear | median viol_linear "
+            "| max viol_hard | median viol_hard | median time [ms] |"
         ),
         "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|",
     ]
     for r in pv.itertuples():
         ref = f"{r.refused}/{r.n}" + (f" ({', '.join(r.refused_sets)})" if r.refused else "")
         lines.append(
-            f"| {r.solver} | {ref} | {r.solved}/{r.reachable_ran} | {r.errors} | {_e(r.bounds_max)} | "
-            f"{_e(r.bounds_median)} | {r.bounds_above} | {_e(r.linear_max)} | {_e(r.linear_median)} | "
-            f"{_e(r.hard_max)} | {_e(r.hard_median)} | {_ms(r.median_time)} |"
+            f"| {r.solver} | {ref} | {r.solved}/{r.reachable_ran} | {r.errors} | "
+            f"{_e(r.bounds_max)} | {_e(r.bounds_median)} | {r.bounds_above} | {_e(r.linear_max)} | "
+            f"{_e(r.linear_median)} | {_e(r.hard_max)} | {_e(r.hard_median)} | "
+            f"{_ms(r.median_time)} |"
         )
     return "\n".join(lines)
 
@@ -201,23 +205,24 @@ def per_solver_md(pv: pd.DataFrame) -> str:
 def per_set_md(ps: pd.DataFrame) -> str:
     lines = [
         (
-            "| figure | goal set | back end | solved | refused | errors | viol_bounds max / median | "
-            "viol_linear max / median | viol_hard max / median | median time [ms] |"
+            "| figure | goal set | back end | solved | refused | errors | viol_bounds max / "
+            "median | viol_linear max / median | viol_hard max / median | median time [ms] |"
         ),
         "|---|---|---|---:|---:|---:|---:|---:|---:|---:|",
     ]
     for r in ps.itertuples():
         if r.refused == r.n:
             lines.append(
-                f"| {r.figure} | {r.goal_set} | {r.solver} | – | {r.refused}/{r.n} | – | – | – | – | – |"
+                f"| {r.figure} | {r.goal_set} | {r.solver} | – | {r.refused}/{r.n} | – | – | – | – "
+                "| – |"
             )
             continue
         solved = f"({r.at_best} at best f)" if "beyond" in r.kind else f"{r.solved}/{r.ran}"
         lines.append(
-            f"| {r.figure} | {r.goal_set} | {r.solver} | {solved} | {r.refused}/{r.n} | {r.errors} | "
-            f"{_e(r.viol_bounds_max)} / {_e(r.viol_bounds_median)} | "
-            f"{_e(r.viol_linear_max)} / {_e(r.viol_linear_median)} | "
-            f"{_e(r.viol_hard_max)} / {_e(r.viol_hard_median)} | {_ms(r.median_time)} |"
+            f"| {r.figure} | {r.goal_set} | {r.solver} | {solved} | {r.refused}/{r.n} | {r.errors} "
+            f"| {_e(r.viol_bounds_max)} / {_e(r.viol_bounds_median)} | {_e(r.viol_linear_max)} / "
+            f"{_e(r.viol_linear_median)} | {_e(r.viol_hard_max)} / {_e(r.viol_hard_median)} | "
+            f"{_ms(r.median_time)} |"
         )
     return "\n".join(lines)
 
@@ -269,7 +274,8 @@ def other_errors_md(df: pd.DataFrame) -> str:
 
 
 def plot_violations(df: pd.DataFrame, out: Path, dpi: int = 90) -> str:
-    """Strip plot: each solve's violation of each kind (where that kind exists), per back end; refused marked."""
+    """Strip plot: each solve's violation of each kind (where that kind exists), per back end;
+    refused marked."""
     from matplotlib.figure import Figure
 
     solvers = list(dict.fromkeys(df.solver_label))
@@ -361,34 +367,37 @@ def write_readme(df: pd.DataFrame, meta: dict, out: Path) -> None:
         "# Joint limits, linear constraints and hard goals: measured violations per back end",
         "",
         (
-            f"Produced by `{meta.get('command') or 'python experiments/constraints/run.py'}` at commit "
-            f"`{(meta.get('git_commit') or '')[:12]}`{' with uncommitted changes' if meta.get('git_dirty') else ''} "
-            "(`make study-constraints`). The data it was made from is beside this report: `results.parquet` (one "
-            "row per solve, docs/results-schema.md) and `run.json` (config, settings, seeds, versions, machine); "
-            "`--report-only` redraws the report from them."
+            f"Produced by `{meta.get('command') or 'python experiments/constraints/run.py'}` at "
+            f"commit `{(meta.get('git_commit') or '')[:12]}`"
+            f"{' with uncommitted changes' if meta.get('git_dirty') else ''} "
+            "(`make study-constraints`). The data it was made from is beside this report: "
+            "`results.parquet` (one row per solve, docs/results-schema.md) and `run.json` "
+            "(config, settings, seeds, versions, machine); `--report-only` redraws the report "
+            "from them."
         ),
         "",
         (
-            f"Run of {meta['finished']}; {m['cpu']}, "
-            f"{m['nproc']} cores shared with other sessions (load average {m.get('loadavg')} at the start); "
-            f"python {v.get('python')}, casadi {v.get('casadi')}, nlopt {v.get('nlopt')}; {meta['n_cases']} solves, "
-            f"serial, wall time {meta['wall_time']:.0f} s. The standard report of the same run: "
+            f"Run of {meta['finished']}; {m['cpu']}, {m['nproc']} cores shared with other sessions "
+            f"(load average {m.get('loadavg')} at the start); python {v.get('python')}, casadi "
+            f"{v.get('casadi')}, nlopt {v.get('nlopt')}; {meta['n_cases']} solves, serial, wall "
+            f"time {meta['wall_time']:.0f} s. The standard report of the same run: "
             "[benchmark/README.md](benchmark/README.md)."
         ),
         "",
         (
-            "Violations are recomputed from the returned joints (`viol_bounds`: largest excess over a joint "
-            "limit; `viol_linear`: over a linear row's bounds; `viol_hard`: over a hard goal's band), as stored "
-            "in `results.parquet`. Success needs every goal within tolerance and every violation ≤ 1e-6. "
-            "Beyond-reach sets have no exact solution: there the cell counts the solves whose objective is within "
-            "0.1 % of the best any back end found for that target and start."
+            "Violations are recomputed from the returned joints (`viol_bounds`: largest excess "
+            "over a joint limit; `viol_linear`: over a linear row's bounds; `viol_hard`: over a "
+            "hard goal's band), as stored in `results.parquet`. Success needs every goal within "
+            "tolerance and every violation ≤ 1e-6. Beyond-reach sets have no exact solution: "
+            "there the cell counts the solves whose objective is within 0.1 % of the best any "
+            "back end found for that target and start."
         ),
         "",
         "## Success per goal set",
         "",
         (
-            "Solved / solves run (6 targets × 2 starts = 12 per cell); *refused*: the back end raised its "
-            "'does not handle these constraints' error for every solve of the set."
+            "Solved / solves run (6 targets × 2 starts = 12 per cell); *refused*: the back end "
+            "raised its 'does not handle these constraints' error for every solve of the set."
         ),
         "",
         success_matrix_md(ps),
@@ -396,8 +405,8 @@ def write_readme(df: pd.DataFrame, meta: dict, out: Path) -> None:
         "## Violations per back end (all solves it ran)",
         "",
         (
-            "viol_linear over the goal sets with linear rows, viol_hard over those with hard goals; "
-            "'solved' counts the reachable sets only."
+            "viol_linear over the goal sets with linear rows, viol_hard over those with hard "
+            "goals; 'solved' counts the reachable sets only."
         ),
         "",
         per_solver_md(pv),

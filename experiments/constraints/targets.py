@@ -36,8 +36,8 @@ HUMANOID_ROW = {
     "ub": 0.8,
     "name": "spine flexion <= 0.8 rad",
 }
-#: chain-30 (±0.3 rad): the first ten joints bend uniformly (yaw joints j0..j8, pitch joints j1..j9), and
-#: the outer ten yaw joints j10..j28 turn at most 1.2 rad in all (either way).
+#: chain-30 (±0.3 rad): the first ten joints bend uniformly (yaw joints j0..j8, pitch joints
+#: j1..j9), and the outer ten yaw joints j10..j28 turn at most 1.2 rad in all (either way).
 CHAIN_EQUAL = [[f"j{i}" for i in range(0, 10, 2)], [f"j{i}" for i in range(1, 10, 2)]]
 CHAIN_ROW = {
     "coeffs": {f"j{i}": 1.0 for i in range(10, 30, 2)},
@@ -65,7 +65,8 @@ def _share(q: np.ndarray, fig, groups, value) -> None:
 
 
 def humanoid_spine_q(fig, rng) -> np.ndarray:
-    """A near-limit pose whose spine satisfies HUMANOID_EQUAL and HUMANOID_ROW (flexion at or near 0.2 rad each)."""
+    """A near-limit pose whose spine satisfies HUMANOID_EQUAL and HUMANOID_ROW (flexion at or near
+    0.2 rad each)."""
     q = near_limit_q(fig.lower, fig.upper, rng)
     flex = 0.2 if rng.random() < 0.5 else rng.uniform(0.15, 0.2)
     values = [flex]
@@ -92,7 +93,8 @@ def humanoid_feet_q(fig, rng) -> np.ndarray:
 
 
 def chain_linear_q(fig, rng) -> np.ndarray:
-    """A near-limit pose meeting CHAIN_EQUAL and CHAIN_ROW (the outer yaw sum scaled onto the bound if beyond it)."""
+    """A near-limit pose meeting CHAIN_EQUAL and CHAIN_ROW (the outer yaw sum scaled onto the bound
+    if beyond it)."""
     q = near_limit_q(fig.lower, fig.upper, rng)
     _share(q, fig, CHAIN_EQUAL, [q[0], q[1]])
     outer = [fig.dof_index[n] for n in CHAIN_ROW["coeffs"]]
@@ -103,7 +105,8 @@ def chain_linear_q(fig, rng) -> np.ndarray:
 
 
 def write_targets(path: Path, fig, template, hard, make_q, seed: int, n: int = N_TARGETS) -> None:
-    """``n`` targets of ``template`` (goal indices in ``hard`` marked hard) into a [[target]] file."""
+    """``n`` targets of ``template`` (goal indices in ``hard`` marked hard) into a [[target]]
+    file."""
     lines = [
         (
             f"# {fig.name}: {n} targets from poses at or near the joint limits (seed {seed}); "

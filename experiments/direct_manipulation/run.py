@@ -2,9 +2,12 @@
 
 Run from the repository root (``make study-direct_manipulation``):
 
-    python experiments/direct_manipulation/run.py            # both paths, 100 steps each
-    python experiments/direct_manipulation/run.py --steps 20 # a quicker look
-    python experiments/direct_manipulation/run.py --report-only  # the report again, from its committed data
+    # both paths, 100 steps each
+    python experiments/direct_manipulation/run.py
+    # a quicker look
+    python experiments/direct_manipulation/run.py --steps 20
+    # the report again, from its committed data
+    python experiments/direct_manipulation/run.py --report-only
 
 Two paths, each built once (:func:`~nlpik.problem.build_problem`) and re-targeted per step with
 :meth:`~nlpik.problem.Problem.pack`:
@@ -25,13 +28,13 @@ A failed warm step is not repaired: the next step starts from whatever it return
 interactive tool would.
 
 Step 0 is the target at the base pose (warm: from the base pose itself; cold: from rest); the
-statistics are over steps 1..N.  Per step: success (recomputed FK), iterations, solve time (setup excluded: each back end is
-prepared once per problem, before the first step), and the joint jump max|θ_k − θ_{k−1}| between
-consecutive solutions (a jump above ``JUMP`` rad is counted as a branch change).  Writes
-``reports/direct_manipulation/``: README.md with the table of medians and one PNG per path, and
-the data they are made from — ``results.parquet`` (one row per step, back end and start) and
-``run.json`` (command, commit, versions, machine) — so every number can be checked against it
-(``tests/test_committed_reports.py`` does).
+statistics are over steps 1..N.  Per step: success (recomputed FK), iterations, solve time (setup
+excluded: each back end is prepared once per problem, before the first step), and the joint jump
+max|θ_k − θ_{k−1}| between consecutive solutions (a jump above ``JUMP`` rad is counted as a branch
+change).  Writes ``reports/direct_manipulation/``: README.md with the table of medians and one PNG
+per path, and the data they are made from — ``results.parquet`` (one row per step, back end and
+start) and ``run.json`` (command, commit, versions, machine) — so every number can be checked
+against it (``tests/test_committed_reports.py`` does).
 """
 
 from __future__ import annotations
@@ -78,7 +81,8 @@ SOLVERS = [
 
 @dataclasses.dataclass
 class Path_:
-    """One manipulation path: a built problem, the goals of each step, the base pose it starts from."""
+    """One manipulation path: a built problem, the goals of each step, the base pose it starts
+    from."""
 
     name: str
     problem: object
@@ -229,8 +233,9 @@ def _ms(x):
 
 def table_md(s: pd.DataFrame) -> str:
     head = (
-        "| path | solver | start | solved | median iterations | median time [ms] | p90 time [ms] | "
-        "total [s] | median jump [rad] | max jump [rad] | jumps > 0.1 / 0.5 rad | max abs(θ_N − θ_0) [rad] |"
+        "| path | solver | start | solved | median iterations | median time [ms] | p90 time [ms] "
+        "| total [s] | median jump [rad] | max jump [rad] | jumps > 0.1 / 0.5 rad | max abs(θ_N − "
+        "θ_0) [rad] |"
     )
     lines = [head, "|" + "---|" * 2 + "---|" + "---:|" * 9]
     for r in s.itertuples():
@@ -244,7 +249,8 @@ def table_md(s: pd.DataFrame) -> str:
 
 def ratio_md(s: pd.DataFrame) -> str:
     lines = [
-        "| path | solver | cold/warm median iterations | cold/warm median time | jumps > 0.1 rad warm / cold | jumps > 0.5 rad warm / cold |",
+        "| path | solver | cold/warm median iterations | cold/warm median time | jumps > 0.1 rad "
+        "warm / cold | jumps > 0.5 rad warm / cold |",
         "|---|---|---:|---:|---:|---:|",
     ]
     for (path, solver), g in s.groupby(["path", "solver"], sort=False):
@@ -254,7 +260,8 @@ def ratio_md(s: pd.DataFrame) -> str:
         w, c = m.loc["warm"], m.loc["cold"]
         it = c.med_iter / w.med_iter if w.med_iter else float("inf")
         lines.append(
-            f"| {path} | {solver} | {it:.3g} | {c.med_time / w.med_time:.3g} | {w.small_jumps} / {c.small_jumps} | {w.jumps} / {c.jumps} |"
+            f"| {path} | {solver} | {it:.3g} | {c.med_time / w.med_time:.3g} | {w.small_jumps} / "
+            f"{c.small_jumps} | {w.jumps} / {c.jumps} |"
         )
     return "\n".join(lines)
 
@@ -269,7 +276,8 @@ HEADLINE = (
 def headline_md(s: pd.DataFrame) -> str:
     """The study README's table: medians over the steps, warm / cold, per path and back end."""
     lines = [
-        "| path | back end | iterations | time [ms] | solved | max jump [rad] | jumps > 0.1 rad | jumps > 0.5 rad |",
+        "| path | back end | iterations | time [ms] | solved | max jump [rad] | jumps > 0.1 rad | "
+        "jumps > 0.5 rad |",
         "|---|---|---:|---:|---:|---:|---:|---:|",
     ]
     for (path, solver), g in s.groupby(["path", "solver"], sort=False):
@@ -278,9 +286,9 @@ def headline_md(s: pd.DataFrame) -> str:
             continue
         w, c = m.loc["warm"], m.loc["cold"]
         lines.append(
-            f"| {path} | {solver} | {w.med_iter:g} / {c.med_iter:g} | {_ms(w.med_time)} / {_ms(c.med_time)} | "
-            f"{w.solved} / {c.solved} | {w.max_jump:.2g} / {c.max_jump:.2g} | {w.small_jumps} / {c.small_jumps} | "
-            f"{w.jumps} / {c.jumps} |"
+            f"| {path} | {solver} | {w.med_iter:g} / {c.med_iter:g} | {_ms(w.med_time)} / "
+            f"{_ms(c.med_time)} | {w.solved} / {c.solved} | {w.max_jump:.2g} / {c.max_jump:.2g} | "
+            f"{w.small_jumps} / {c.small_jumps} | {w.jumps} / {c.jumps} |"
         )
     return "\n".join(lines)
 
@@ -373,19 +381,20 @@ def write_report(df: pd.DataFrame, paths: list[Path_], meta: dict, out: Path) ->
         "# Direct manipulation: warm-started steps against cold starts",
         "",
         (
-            f"Produced by `{meta.get('command', 'python experiments/direct_manipulation/run.py')}` at commit "
-            f"`{meta['git_commit'][:12]}`{dirty} (`make study-direct_manipulation`). The data it was made from "
-            f"is beside this report: `results.parquet` (one row per step, back end and start: success, "
-            f"iterations, solve time, joint jump, joints) and `run.json` (command, commit, versions, machine); "
-            f"`--report-only` redraws the report from them."
+            f"Produced by `{meta.get('command', 'python experiments/direct_manipulation/run.py')}` "
+            f"at commit `{meta['git_commit'][:12]}`{dirty} (`make study-direct_manipulation`). The "
+            "data it was made from is beside this report: `results.parquet` (one row per step, "
+            "back end and start: success, iterations, solve time, joint jump, joints) and "
+            "`run.json` (command, commit, versions, machine); `--report-only` redraws the report "
+            "from them."
         ),
         "",
         (
-            f"Run of {meta['finished']}, serial; "
-            f"{meta['machine']['cpu']}, {meta['machine']['nproc']} cores, shared with other sessions "
-            f"(load average {meta['load_before']:.2f} before, {meta['load_after']:.2f} after); "
-            f"python {meta['versions'].get('python')}, casadi {meta['versions'].get('casadi')}, "
-            f"nlopt {meta['versions'].get('nlopt')}; wall time {meta['wall_time']:.0f} s."
+            f"Run of {meta['finished']}, serial; {meta['machine']['cpu']}, "
+            f"{meta['machine']['nproc']} cores, shared with other sessions (load average "
+            f"{meta['load_before']:.2f} before, {meta['load_after']:.2f} after); python "
+            f"{meta['versions'].get('python')}, casadi {meta['versions'].get('casadi')}, nlopt "
+            f"{meta['versions'].get('nlopt')}; wall time {meta['wall_time']:.0f} s."
         ),
         "",
         "Paths:",
@@ -399,14 +408,16 @@ def write_report(df: pd.DataFrame, paths: list[Path_], meta: dict, out: Path) ->
     lines += [
         "",
         (
-            f"Every solve: max_iter {MAX_ITER}, time limit {TIME_LIMIT:g} s, no history; success on "
-            "recomputed FK (position 1e-3 m, orientation 1e-2 rad, aim 1e-2 rad). Warm: from the previous "
-            "step's solution (IPOPT with `warm_start=True`); cold: from the rest pose. A jump is "
-            f"max|θ_k − θ_(k−1)| over the joints between consecutive solutions; above {JUMP} rad (and, as a finer count, above {SMALL_JUMP} rad) it is counted. "
-            "Step 0 is the target at the base pose (warm: solved from the base pose itself; cold: from rest); "
-            "the statistics are over steps 1..N, the jumps of step 1 measured from the same mode's step 0. "
-            "The last column compares the final posture with step 0's: on the closed circle a nonzero gap "
-            "means the figure did not come back to the posture it started from."
+            f"Every solve: max_iter {MAX_ITER}, time limit {TIME_LIMIT:g} s, no history; success "
+            "on recomputed FK (position 1e-3 m, orientation 1e-2 rad, aim 1e-2 rad). Warm: from "
+            "the previous step's solution (IPOPT with `warm_start=True`); cold: from the rest "
+            "pose. A jump is max|θ_k − θ_(k−1)| over the joints between consecutive solutions; "
+            f"above {JUMP} rad (and, as a finer count, above {SMALL_JUMP} rad) it is counted. Step "
+            "0 is the target at the base pose (warm: solved from the base pose itself; cold: from "
+            "rest); the statistics are over steps 1..N, the jumps of step 1 measured from the "
+            "same mode's step 0. The last column compares the final posture with step 0's: on the "
+            "closed circle a nonzero gap means the figure did not come back to the posture it "
+            "started from."
         ),
         "",
         "## Medians per path, back end and start",
@@ -425,8 +436,9 @@ def write_report(df: pd.DataFrame, paths: list[Path_], meta: dict, out: Path) ->
             f"![{p.name}]({img})",
             "",
             (
-                "Rows: iterations, solve time [ms], joint jump to the previous step [rad] (dashed: "
-                f"{JUMP} rad, dotted: {SMALL_JUMP} rad), per step on log axes; blue warm, orange cold; × marks a step not solved."
+                "Rows: iterations, solve time [ms], joint jump to the previous step [rad] "
+                f"(dashed: {JUMP} rad, dotted: {SMALL_JUMP} rad), per step on log axes; blue warm, "
+                "orange cold; × marks a step not solved."
             ),
             "",
         ]

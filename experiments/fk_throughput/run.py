@@ -53,7 +53,8 @@ def per_call(fn, repeat: int, target: float) -> dict:
 
 
 def raw_buffer(fn: ca.Function, q: np.ndarray):
-    """The bare ``Function.buffer()`` evaluation with numpy arrays bound once (no copies, no reshape)."""
+    """The bare ``Function.buffer()`` evaluation with numpy arrays bound once (no copies, no
+    reshape)."""
     buf, ev = fn.buffer()
     arg = np.ascontiguousarray(q, dtype=float)
     res = [np.zeros(fn.nnz_out(i)) for i in range(fn.n_out())]
@@ -191,7 +192,8 @@ def to_markdown(doc: dict) -> str:
         "# FK throughput",
         "",
         "Configurations per second, median over repeated `timeit` runs (µs per call in brackets).",
-        f"Produced by `python experiments/fk_throughput/run.py{doc['argv']}` at nlpik {m['nlpik_commit']}.",
+        f"Produced by `python experiments/fk_throughput/run.py{doc['argv']}` at nlpik "
+        f"{m['nlpik_commit']}.",
         "",
         "| machine | |",
         "|---|---|",
@@ -209,10 +211,12 @@ def to_markdown(doc: dict) -> str:
     ):
         out.append(f"| {k} | {m[k]} |")
     out.append(
-        f"| load average (1 min) before / after | {doc['load_before'][0]:.2f} / {doc['load_after'][0]:.2f} |"
+        f"| load average (1 min) before / after | {doc['load_before'][0]:.2f} / "
+        f"{doc['load_after'][0]:.2f} |"
     )
     out.append(
-        f"| timing | median of {doc['repeat']} runs of ~{doc['target']} s each; total {doc['total_s']:.0f} s |"
+        f"| timing | median of {doc['repeat']} runs of ~{doc['target']} s each; total "
+        f"{doc['total_s']:.0f} s |"
     )
     out += [
         "",
@@ -269,7 +273,8 @@ def to_markdown(doc: dict) -> str:
     out += [
         "",
         "Checks: the buffered and JIT outputs equal the plain call's to within "
-        f"{max(max(r['max_abs_diff_vs_plain'].values()) for r in rows):.1e} m on a random configuration.",
+        f"{max(max(r['max_abs_diff_vs_plain'].values()) for r in rows):.1e} m on a random "
+        "configuration.",
         "",
     ]
     return "\n".join(out)

@@ -211,7 +211,8 @@ def measure_eval(name: str, repeat: int, target: float, jit: bool) -> dict:
 
 # ---- (b) per solve -------------------------------------------------------------------------
 def ipopt_options(problem, st: dict) -> dict:
-    """The nlpsol options nlpik's ``ipopt`` back end uses for settings ``st``, without the callback."""
+    """The nlpsol options nlpik's ``ipopt`` back end uses for settings ``st``, without the
+    callback."""
     opts = {
         "ipopt.print_level": 0,
         "ipopt.sb": "yes",
@@ -271,7 +272,8 @@ def compare_solves(
     settings: dict | None = None,
 ) -> dict:
     """Time ``direct_run(q0, p) -> (x, count)`` against ``solve(problem, backend, settings)`` with
-    history off and on, target by target and round by round (the caller repeats), from the rest pose.
+    history off and on, target by target and round by round (the caller repeats), from the rest
+    pose.
 
     ``count`` is the direct call's iteration count (IPOPT) or evaluation count (NLopt), compared
     with nlpik's ``iterations`` or ``n_f``."""
@@ -369,7 +371,8 @@ def nlopt_backend() -> str | None:
 
 
 def direct_nlopt(problem, algorithm: int, st: dict, nlopt_settings: dict):
-    """A hand-written NLopt loop over the buffered (f, ∇f): returns ``run(q0, p) -> (x, n_evals)``."""
+    """A hand-written NLopt loop over the buffered (f, ∇f): returns
+    ``run(q0, p) -> (x, n_evals)``."""
     import nlopt
 
     bf = BufferedFunction(problem.grad_fn)
@@ -436,9 +439,9 @@ def measure_nlopt(name: str, backend: str, rounds: int, n_targets: int) -> dict:
 
 
 def nlopt_mapping(cls, st: dict) -> tuple[int, dict]:
-    """(NLopt algorithm, stopping settings) of the nlpik gradient back end ``cls`` at settings ``st``,
-    as ``nlpik.solvers.nlopt_backend`` documents them: ``tol`` → ftol_abs unless given, maxeval
-    = max_iter × evals_per_iter (5 for gradient methods) unless given."""
+    """(NLopt algorithm, stopping settings) of the nlpik gradient back end ``cls`` at settings
+    ``st``, as ``nlpik.solvers.nlopt_backend`` documents them: ``tol`` → ftol_abs unless given,
+    maxeval = max_iter × evals_per_iter (5 for gradient methods) unless given."""
     import nlopt
 
     algorithm = getattr(nlopt, cls.algorithm)
@@ -518,8 +521,9 @@ def to_markdown(doc: dict) -> str:
         "# Framework overhead",
         "",
         (
-            f"Produced by `python experiments/overhead/run.py{doc['argv']}` at nlpik {m['nlpik_commit'][:12]} "
-            f"(work tree {m['worktree']}). All numbers below come from this one run."
+            f"Produced by `python experiments/overhead/run.py{doc['argv']}` at nlpik "
+            f"{m['nlpik_commit'][:12]} (work tree {m['worktree']}). All numbers below come from "
+            "this one run."
         ),
         "",
         "| machine | |",
@@ -540,19 +544,20 @@ def to_markdown(doc: dict) -> str:
     ):
         out.append(f"| {k} | {m[k]} |")
     out.append(
-        f"| load average (1 min) before / after | {doc['load_before'][0]:.2f} / {doc['load_after'][0]:.2f} |"
+        f"| load average (1 min) before / after | {doc['load_before'][0]:.2f} / "
+        f"{doc['load_after'][0]:.2f} |"
     )
     out.append(
-        f"| timing | per evaluation: median of {doc['repeat']} interleaved runs of ~{doc['target']} s; "
-        f"total {doc['total_s']:.0f} s |"
+        f"| timing | per evaluation: median of {doc['repeat']} interleaved runs of "
+        f"~{doc['target']} s; total {doc['total_s']:.0f} s |"
     )
     out += [
         "",
         "## (a) Per evaluation of (f, ∇f) = `grad_fn(x, p)`",
         "",
         (
-            "µs of process CPU time per call, median and min of the interleaved runs, and the wall-clock "
-            "median; overhead = CPU median − the floor's CPU median."
+            "µs of process CPU time per call, median and min of the interleaved runs, and the "
+            "wall-clock median; overhead = CPU median − the floor's CPU median."
         ),
         "",
     ]
@@ -563,7 +568,8 @@ def to_markdown(doc: dict) -> str:
         out += [
             f"### {row['problem']} ({row['dof']} DoF, {row['n_p']} parameters)",
             "",
-            "| call path | µs per call (CPU) | min | wall | overhead over the floor [µs] | × floor |",
+            "| call path | µs per call (CPU) | min | wall | overhead over the floor [µs] | × "
+            "floor |",
             "|---|---:|---:|---:|---:|---:|",
         ]
         for k, v in pc.items():
@@ -590,8 +596,9 @@ def to_markdown(doc: dict) -> str:
         "## (b) Per solve",
         "",
         (
-            "Time per solve around the call (wall clock and process CPU), median over every (target, round) "
-            "pair; ratios and differences are taken pair by pair against the direct call, then the median."
+            "Time per solve around the call (wall clock and process CPU), median over every "
+            "(target, round) pair; ratios and differences are taken pair by pair against the "
+            "direct call, then the median."
         ),
         "",
     ]
@@ -607,8 +614,8 @@ def to_markdown(doc: dict) -> str:
         )
         out += [
             (
-                f"### {row['problem']}, {row['solver']} ({row['targets']} targets × {row['rounds']} rounds, "
-                f"start at the rest pose{extra})"
+                f"### {row['problem']}, {row['solver']} ({row['targets']} targets × "
+                f"{row['rounds']} rounds, start at the rest pose{extra})"
             ),
             "",
             (
@@ -620,8 +627,9 @@ def to_markdown(doc: dict) -> str:
         for k, v in row["per_solve"].items():
             w, c = v["wall"], v["cpu"]
             out.append(
-                f"| {k} | {ms(w['median_s'])} | {ms(c['median_s'])} | {w['median_pair_ratio']:.3f} | "
-                f"{c['median_pair_ratio']:.3f} | {ms(w['median_pair_diff_s'])} | {ms(c['median_pair_diff_s'])} |"
+                f"| {k} | {ms(w['median_s'])} | {ms(c['median_s'])} | {w['median_pair_ratio']:.3f} "
+                f"| {c['median_pair_ratio']:.3f} | {ms(w['median_pair_diff_s'])} | "
+                f"{ms(c['median_pair_diff_s'])} |"
             )
         a = row["agreement"]
         b, o = row["backend_run_median_s"], row["outside_backend_median_s"]
@@ -629,9 +637,10 @@ def to_markdown(doc: dict) -> str:
         out.append("")
         out.append(
             f"Inside `solve` (wall), the back end's run took {ms(b[off])} ms with history off and "
-            f"{ms(b[on])} ms with history on (median); outside it — setting validation, cache lookup, "
-            f"judging the result on recomputed FK, and with history on building the History from "
-            f"{a['median_history_length']:g} recorded iterates (median) — {ms(o[off])} ms and {ms(o[on])} ms."
+            f"{ms(b[on])} ms with history on (median); outside it — setting validation, cache "
+            "lookup, judging the result on recomputed FK, and with history on building the "
+            f"History from {a['median_history_length']:g} recorded iterates (median) — "
+            f"{ms(o[off])} ms and {ms(o[on])} ms."
         )
         out.append(
             "Judging one result, per call: "
@@ -639,8 +648,9 @@ def to_markdown(doc: dict) -> str:
             + "."
         )
         out.append(
-            f"Agreement: max |Δq| against the direct call {a['max_abs_dq']:.1e}; same {row['count']} "
-            f"counts in every solve: {a['same_counts']}; {a['successes']} of {a['solves']} solves succeeded."
+            f"Agreement: max |Δq| against the direct call {a['max_abs_dq']:.1e}; same "
+            f"{row['count']} counts in every solve: {a['same_counts']}; {a['successes']} of "
+            f"{a['solves']} solves succeeded."
         )
         out.append("")
     return "\n".join(out)

@@ -83,15 +83,16 @@ def summary(runs: list[tuple[str, pd.DataFrame, dict]]) -> str:
         "# Scaling with DoF — summary of the three runs",
         "",
         (
-            "Written by `experiments/scaling/run.py` from `runs/scaling*/results.parquet`. Times are wall "
-            "clock [s] on a machine shared with other sessions (load average at each run's start below). "
-            "`setup` is preparing the back end for the figure (IPOPT/fatrop: building the CasADi derivative "
-            "functions, with the exact Hessian, and the nlpsol; charged to the first solve of each problem), "
-            "`build` is building the NLP of the figure × goal set (symbols and functions, once per problem); "
-            "neither is in the solve times. Slopes k are least-squares fits of log(median) = k log(dof) + c "
-            "over the DoF values, as in the reports' scaling plots; the medians are of the successful solves "
-            "(failures are left out: their times say when a back end stopped, not how its cost grows); a "
-            "setup slope is – where the setup stays below 1 ms."
+            "Written by `experiments/scaling/run.py` from `runs/scaling*/results.parquet`. Times "
+            "are wall clock [s] on a machine shared with other sessions (load average at each "
+            "run's start below). `setup` is preparing the back end for the figure (IPOPT/fatrop: "
+            "building the CasADi derivative functions, with the exact Hessian, and the nlpsol; "
+            "charged to the first solve of each problem), `build` is building the NLP of the "
+            "figure × goal set (symbols and functions, once per problem); neither is in the solve "
+            "times. Slopes k are least-squares fits of log(median) = k log(dof) + c over the DoF "
+            "values, as in the reports' scaling plots; the medians are of the successful solves "
+            "(failures are left out: their times say when a back end stopped, not how its cost "
+            "grows); a setup slope is – where the setup stays below 1 ms."
         ),
         "",
     ]
@@ -109,15 +110,16 @@ def summary(runs: list[tuple[str, pd.DataFrame, dict]]) -> str:
         t = per_dof(res)
         lines += [
             (
-                "| solver | DoF | solves | successes | median solve [s] | median per iteration [s] | "
-                "median iterations | setup [s] | build [s] |"
+                "| solver | DoF | solves | successes | median solve [s] | median per iteration "
+                "[s] | median iterations | setup [s] | build [s] |"
             ),
             "|---|---:|---:|---:|---:|---:|---:|---:|---:|",
         ]
         for r in t.itertuples():
             lines.append(
-                f"| {r.solver_label} | {r.dof} | {r.solves} | {int(r.successes)} | {r.median_solve_s:.3g} | "
-                f"{r.median_per_iter_s:.3g} | {r.median_iterations:.0f} | {r.setup_s:.3g} | {r.build_s:.3g} |"
+                f"| {r.solver_label} | {r.dof} | {r.solves} | {int(r.successes)} | "
+                f"{r.median_solve_s:.3g} | {r.median_per_iter_s:.3g} | {r.median_iterations:.0f} | "
+                f"{r.setup_s:.3g} | {r.build_s:.3g} |"
             )
         # one family here (chains of one goal set): key the fits by solver label
         slopes = {lab: v for (lab, _), v in scaling_slopes(res).items()}
@@ -127,14 +129,15 @@ def summary(runs: list[tuple[str, pd.DataFrame, dict]]) -> str:
         lines += [
             "",
             (
-                f"Slopes: the fit over every DoF value (as in the plot), and the local slope between the two "
-                f"largest ({top[0]} and {top[1]} DoF), which shows the asymptotic cost better where a fixed "
-                f"per-solve or per-iteration overhead flattens the small sizes."
+                "Slopes: the fit over every DoF value (as in the plot), and the local slope "
+                f"between the two largest ({top[0]} and {top[1]} DoF), which shows the asymptotic "
+                "cost better where a fixed per-solve or per-iteration overhead flattens the small "
+                "sizes."
             ),
             "",
             (
-                "| solver | time per solve | time per iteration | setup | "
-                f"per solve, {top[0]}→{top[1]} | per iteration, {top[0]}→{top[1]} | setup, {top[0]}→{top[1]} |"
+                "| solver | time per solve | time per iteration | setup | per solve, "
+                f"{top[0]}→{top[1]} | per iteration, {top[0]}→{top[1]} | setup, {top[0]}→{top[1]} |"
             ),
             "|---|---:|---:|---:|---:|---:|---:|",
         ]

@@ -90,7 +90,8 @@ def relative(res: pd.DataFrame) -> pd.DataFrame:
     best = res[ok].groupby(keys)["objective"].min().rename("f_best")
     out = res.join(best, on=keys)
     out["rel"] = np.where(ok, out["objective"] / out["f_best"] - 1.0, np.nan)
-    # the largest position error over the goals, against the least any back end reached on the target [m]
+    # the largest position error over the goals, against the least any back end reached on the
+    # target [m]
     e_best = res[ok].groupby(keys)["err_position"].min().rename("e_best")
     out = out.join(e_best, on=keys)
     out["d_err"] = np.where(ok, out["err_position"] - out["e_best"], np.nan)
@@ -188,32 +189,34 @@ def tables(rel: pd.DataFrame, lb: pd.DataFrame, meta: dict) -> str:
         "# Unreachable and conflicting goals — objective against the best, time to stop",
         "",
         (
-            f"Written by `experiments/unreachable/analyse.py` from `results.parquet` and `run.json` beside it "
-            f"(the data of the report in README.md: {len(rel)} solves, produced by `{meta.get('command')}` at "
-            f"commit `{str(meta.get('git_commit'))[:12]}`; load average at the start "
-            f"{load} on a {meta.get('machine', {}).get('nproc')}-core machine shared with other sessions)."
+            "Written by `experiments/unreachable/analyse.py` from `results.parquet` and "
+            f"`run.json` beside it (the data of the report in README.md: {len(rel)} solves, "
+            f"produced by `{meta.get('command')}` at commit `{str(meta.get('git_commit'))[:12]}`; "
+            f"load average at the start {load} on a {meta.get('machine', {}).get('nproc')}-core "
+            "machine shared with other sessions)."
         ),
         "",
         (
-            "f_best is the least final objective any back end reached on the same target (over both starts); "
-            "rel = f / f_best − 1 (0: the best; 1: twice the best); Δerr_position is the largest position error "
-            "over the goals minus the least any back end reached on the same target. A success is impossible by "
-            "construction, so "
-            "every solve ends in a failure status; `max_iter` and `time_limit` are back ends that did not "
-            "detect that they had stopped making progress."
+            "f_best is the least final objective any back end reached on the same target (over "
+            "both starts); rel = f / f_best − 1 (0: the best; 1: twice the best); Δerr_position "
+            "is the largest position error over the goals minus the least any back end reached on "
+            "the same target. A success is impossible by construction, so every solve ends in a "
+            "failure status; `max_iter` and `time_limit` are back ends that did not detect that "
+            "they had stopped making progress."
         ),
         "",
         "## Per back end, over all problem sets",
         "",
-        "| solver | solves | median rel | 3rd quartile rel | within 1 % of best | median Δerr_position [mm] | "
-        "3rd quartile Δerr_position [mm] | median time [s] | "
-        "max time [s] | median iterations | " + " | ".join(cols) + " |",
+        "| solver | solves | median rel | 3rd quartile rel | within 1 % of best | median "
+        "Δerr_position [mm] | 3rd quartile Δerr_position [mm] | median time [s] | max time [s] | "
+        "median iterations | " + " | ".join(cols) + " |",
         "|---|" + "---:|" * (9 + len(cols)),
     ]
     for lab, r in per.iterrows():
         out.append(
-            f"| {lab} | {int(r.solves)} | {r.median_rel:.3g} | {r.q3_rel:.3g} | {100 * r.within_1pct:.0f} % | "
-            f"{1e3 * r.median_d_err:.3g} | {1e3 * r.q3_d_err:.3g} | {r.median_time:.3g} | {r.max_time:.3g} | {r.median_iter:.0f} | "
+            f"| {lab} | {int(r.solves)} | {r.median_rel:.3g} | {r.q3_rel:.3g} | "
+            f"{100 * r.within_1pct:.0f} % | {1e3 * r.median_d_err:.3g} | {1e3 * r.q3_d_err:.3g} | "
+            f"{r.median_time:.3g} | {r.max_time:.3g} | {r.median_iter:.0f} | "
             + " | ".join(str(int(r[c])) for c in cols)
             + " |"
         )
@@ -241,14 +244,14 @@ def tables(rel: pd.DataFrame, lb: pd.DataFrame, meta: dict) -> str:
         "## Best objective against the independent lower bound",
         "",
         (
-            "Per figure × goal set over its targets: the best objective reached and the lower bound from the "
-            "goals alone (see the script's docstring); a ratio of 1 means the best back ends found the "
-            "global optimum."
+            "Per figure × goal set over its targets: the best objective reached and the lower "
+            "bound from the goals alone (see the script's docstring); a ratio of 1 means the best "
+            "back ends found the global optimum."
         ),
         "",
         (
-            "| figure | goal set | targets | median lower bound | median f_best | f_best / bound (min–max) | "
-            "back ends at the best on some target |"
+            "| figure | goal set | targets | median lower bound | median f_best | f_best / bound "
+            "(min–max) | back ends at the best on some target |"
         ),
         "|---|---|---:|---:|---:|---|---:|",
     ]

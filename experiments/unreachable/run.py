@@ -9,9 +9,10 @@ The report writes its data (results.parquet, run.json, history.parquet) beside i
 analysis reads that committed copy, so both can be checked against and redrawn from it.
 
 The run is ``nlpik run experiments/unreachable/config.toml --out runs/unreachable``; the report
-``nlpik report runs/unreachable --out reports/unreachable --no-svg`` (PNG only, small to commit); then ``analyse.py`` adds
-``objective-vs-best.png`` and ``analysis.md`` (each back end's final objective against the best
-over back ends on the same target, and the best against a lower bound from the goals alone).
+``nlpik report runs/unreachable --out reports/unreachable --no-svg`` (PNG only, small to commit);
+then ``analyse.py`` adds ``objective-vs-best.png`` and ``analysis.md`` (each back end's final
+objective against the best over back ends on the same target, and the best against a lower bound
+from the goals alone).
 """
 
 from __future__ import annotations

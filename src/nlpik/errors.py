@@ -60,7 +60,8 @@ def did_you_mean(name: str, valid: Iterable[str]) -> str:
 
 def closest(name: str, valid: Iterable[str], limit: int = 20) -> str:
     """The valid names for a message about a misspelt ``name``: all of them when there are at most
-    ``limit``, else the ``limit`` closest to ``name`` (most similar first) and how many there are."""
+    ``limit``, else the ``limit`` closest to ``name`` (most similar first) and how many there
+    are."""
     names = [str(v) for v in valid]
     if len(names) <= limit:
         return choices(names, limit)

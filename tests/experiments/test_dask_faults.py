@@ -104,7 +104,8 @@ def test_crashed_worker_marks_its_case_and_a_resumed_run_has_every_case_once(
     solvers = (
         '[[solvers]]\nname = "ipopt"\nsettings = { max_iter = [3, 5, 10, 20, 50, 100] }\n\n'
         '[[solvers]]\nname = "test-exit"\n\n'
-        '[[solvers]]\nname = "test-slow"\nsettings = { tol = [1, 2, 3] }\n'  # 3 s of cases after the others
+        # 3 s of cases after the others
+        '[[solvers]]\nname = "test-slow"\nsettings = { tol = [1, 2, 3] }\n'
     )
     cfg = chain3_config(tmp_path, solvers, targets=2)
     total = 2 * 10

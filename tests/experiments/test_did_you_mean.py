@@ -47,8 +47,8 @@ def test_a_missing_site_of_a_figure_with_many_sites_offers_the_closest(tmp_path)
     assert len(sites) == 33
     msg = _error(tmp_path, goal="position:arm15_tpi")
     assert (
-        "goal_sets[0].goals[0]: figure 'octopus-16x3' has no site 'arm15_tpi' (did you mean 'arm15_tip'?)"
-        in msg
+        "goal_sets[0].goals[0]: figure 'octopus-16x3' has no site 'arm15_tpi' (did you mean "
+        "'arm15_tip'?)" in msg
     )
     assert "(33 in all; these are the closest)" in msg
     listed = msg.split("valid sites: ")[1]

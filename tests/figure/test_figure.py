@@ -1,4 +1,5 @@
-"""Joints, sites and figures: validation errors, ordering, the θ layout, and the built-in figures."""
+"""Joints, sites and figures: validation errors, ordering, the θ layout, and the built-in
+figures."""
 
 from __future__ import annotations
 
@@ -56,7 +57,8 @@ NAN, INF = float("nan"), float("inf")
         (dict(origin_quat=(1.0, NAN, 0.0, 0.0)), r"joint 'elbow': origin_quat must be finite"),
         (
             dict(type="spherical"),
-            r"joint 'elbow': unknown type 'spherical'; valid types: revolute, prismatic, ball, fixed",
+            r"joint 'elbow': unknown type 'spherical'; "
+            r"valid types: revolute, prismatic, ball, fixed",
         ),
     ],
 )
@@ -136,7 +138,8 @@ def _two_links():
         (
             _two_links(),
             [Site("tip", "bb")],
-            r"site 'tip' has unknown parent joint 'bb' \(did you mean 'b'\?\); valid: None .*'a', 'b'",
+            r"site 'tip' has unknown parent joint 'bb' \(did you mean 'b'\?\); "
+            r"valid: None .*'a', 'b'",
         ),
         (
             [revolute("a", "b"), revolute("b", "c"), revolute("c", "a")],

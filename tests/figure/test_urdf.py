@@ -148,9 +148,11 @@ def test_default_axis_is_x_and_prismatic_slides():
 def test_mimic_kept_free_is_recorded_but_not_enforced():
     fig = load_urdf(
         """<robot name="r"><link name="a"/><link name="b"/><link name="c"/>
-        <joint name="f1" type="prismatic"><parent link="a"/><child link="b"/><limit lower="0" upper="1"/></joint>
-        <joint name="f2" type="prismatic"><parent link="a"/><child link="c"/><limit lower="0" upper="1"/>
-          <mimic joint="f1" multiplier="-1" offset="0.5"/></joint></robot>""",
+        <joint name="f1" type="prismatic"><parent link="a"/><child link="b"/>
+          <limit lower="0" upper="1"/></joint>
+        <joint name="f2" type="prismatic"><parent link="a"/><child link="c"/>
+          <limit lower="0" upper="1"/><mimic joint="f1" multiplier="-1" offset="0.5"/></joint>
+        </robot>""",
         mimic=False,
     )
     assert fig.dof == 2 and fig.joint("f2").mimic is None
@@ -200,14 +202,14 @@ LINKS2 = '<link name="a"/><link name="b"/>'
         ),
         (LINKS2 + '<link name="c"/>', ["3 root links", "'a', 'b', 'c'"]),
         (
-            LINKS2
-            + '<link name="c"/><joint name="j1" type="fixed"><parent link="a"/><child link="b"/></joint>'
+            LINKS2 + '<link name="c"/><joint name="j1" type="fixed">'
+            '<parent link="a"/><child link="b"/></joint>'
             '<joint name="j2" type="fixed"><parent link="c"/><child link="b"/></joint>',
             ["joint 'j2'", "link 'b' is already the child of joint 'j1'"],
         ),
         (
-            LINKS2
-            + '<link name="c"/><joint name="j1" type="fixed"><parent link="b"/><child link="c"/></joint>'
+            LINKS2 + '<link name="c"/><joint name="j1" type="fixed">'
+            '<parent link="b"/><child link="c"/></joint>'
             '<joint name="j2" type="fixed"><parent link="c"/><child link="b"/></joint>',
             ["'j1', 'j2'", "not connected to the root link 'a'"],
         ),

@@ -1,4 +1,5 @@
-"""Independent references for the goal tests: central finite differences and closed-form potentials."""
+"""Independent references for the goal tests: central finite differences and closed-form
+potentials."""
 
 from __future__ import annotations
 
@@ -6,7 +7,8 @@ import numpy as np
 
 
 def potential(goal, R: np.ndarray, p: np.ndarray, q: np.ndarray) -> float:
-    """The potential P of ``goal`` at a numeric frame, written from the issue's formulas in numpy."""
+    """The potential P of ``goal`` at a numeric frame, written from the issue's formulas in
+    numpy."""
     kind = goal.kind
     if kind == "position":
         return float(np.sum((np.array(goal.target) - p) ** 2))

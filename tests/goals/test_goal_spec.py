@@ -1,4 +1,5 @@
-"""Goals from plain data: dict/TOML tables (round trip through TOML text) and inline ``kind:site:...`` strings."""
+"""Goals from plain data: dict/TOML tables (round trip through TOML text) and inline
+``kind:site:...`` strings."""
 
 from __future__ import annotations
 
@@ -94,8 +95,9 @@ def test_goals_round_trip_through_toml_text(tmp_path):
 def test_toml_written_by_hand_with_quaternions(tmp_path):
     path = tmp_path / "g.toml"
     path.write_text(
-        '[[goal]]\nkind = "pose"\nsite = "right_hand"\ntarget = [0.3, -0.2, 1.1]\nquat = [0.5, 0.5, -0.5, 0.5]\n'
-        'weight = 2.0\n\n[[goal]]\nkind = "orientation"\nsite = "eyes"\nquat = [1, 0, 0, 0]\nhard = true\n'
+        '[[goal]]\nkind = "pose"\nsite = "right_hand"\ntarget = [0.3, -0.2, 1.1]\n'
+        "quat = [0.5, 0.5, -0.5, 0.5]\nweight = 2.0\n\n"
+        '[[goal]]\nkind = "orientation"\nsite = "eyes"\nquat = [1, 0, 0, 0]\nhard = true\n'
         'scale = [0.2, 0.2]\n\n[[goal]]\nkind = "position"\nsite = "tip"\ntarget = [1, 2, 3]\n'
     )
     soft, hard = goals_from_toml(path)

@@ -1,4 +1,5 @@
-"""Forward kinematics against closed forms, an independent numpy/scipy FK, and finite differences."""
+"""Forward kinematics against closed forms, an independent numpy/scipy FK, and finite
+differences."""
 
 from __future__ import annotations
 

@@ -20,7 +20,8 @@ def second_differences(f, x: np.ndarray, h: float = 1e-4) -> np.ndarray:
 
 
 def ipopt(problem, x0: np.ndarray, p: np.ndarray | None = None) -> tuple[np.ndarray, float]:
-    """Solve ``problem`` with casadi.nlpsol('ipopt') directly (not through nlpik's back ends): (x, f)."""
+    """Solve ``problem`` with casadi.nlpsol('ipopt') directly (not through nlpik's back ends):
+    (x, f)."""
     opts = {
         "ipopt.print_level": 0,
         "ipopt.sb": "yes",

@@ -91,7 +91,8 @@ def test_profile_ends_at_each_solvers_success_rate(results):
         y = lines[label].get_ydata()
         assert y[-1] == pytest.approx(results[results.solver_label == label].success.mean())
         assert np.all(np.diff(y) >= 0)
-    # at tau = 1 the shares of problems on which each solver is (one of) the fastest sum to at least the share solved
+    # at tau = 1 the shares of problems on which each solver is (one of) the fastest sum to at least
+    # the share solved
     at1 = sum(lines[s].get_ydata()[0] for s in SOLVERS)
     keys = ["figure", "target"]
     solved_by_any = results.groupby(keys).success.any().mean()
@@ -132,7 +133,8 @@ def test_scaling_is_skipped_for_a_single_dof(results):
 
 
 def hand_history() -> pd.DataFrame:
-    """Case a: f = 1, 0.1, 0.01 at t = 0, 1, 2 ms; case b: f = 1, 0.5, 0 (an exact zero) at t = 0, 3, 4 ms."""
+    """Case a: f = 1, 0.1, 0.01 at t = 0, 1, 2 ms; case b: f = 1, 0.5, 0 (an exact zero)
+    at t = 0, 3, 4 ms."""
     rows = []
     for case, fs, ts in (
         ("a", [1, 0.1, 0.01], [0, 1e-3, 2e-3]),
@@ -166,7 +168,8 @@ def test_convergence_medians_by_hand_with_zero_clipped_at_the_floor():
     np.testing.assert_allclose(line.get_xdata(), [0, 1, 2])
     np.testing.assert_allclose(line.get_ydata(), [1.0, (0.1 + 0.5) / 2, (0.01 + 1e-16) / 2])
     t, y = by_time.lines[0].get_xdata(), by_time.lines[0].get_ydata()
-    # at 2.5 ms: a holds 0.01, b holds 1 (its t=0 value) -> median 0.505; after 4 ms: (0.01 + 1e-16) / 2
+    # at 2.5 ms: a holds 0.01, b holds 1 (its t=0 value) -> median 0.505;
+    # after 4 ms: (0.01 + 1e-16) / 2
     i = np.searchsorted(t, 2.5e-3)
     assert y[i] == pytest.approx((0.01 + 1.0) / 2)
     assert y[-1] == pytest.approx((0.01 + 1e-16) / 2)

@@ -1,5 +1,5 @@
-"""End to end: ``nlpik run`` on a tiny config (one figure, so no scaling plot), then ``nlpik report``
-on its run directory."""
+"""End to end: ``nlpik run`` on a tiny config (one figure, so no scaling plot), then
+``nlpik report`` on its run directory."""
 
 from __future__ import annotations
 

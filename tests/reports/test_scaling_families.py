@@ -59,7 +59,8 @@ def test_only_sizes_of_one_figure_kind_under_one_goal_set_form_a_family():
     assert fam[("octopus-8x3", "tips")].startswith("octopus-8xL")
     for alone in (("arm", "tcp"), ("humanoid-hands", "hands"), ("chain-100", "other")):
         assert alone not in fam  # no second size under its goal set
-    # octopus-4x6's only partner (8x6, links fixed) is in the arms-fixed family already: one family each
+    # octopus-4x6's only partner (8x6, links fixed) is in the arms-fixed family already: one family
+    # each
     assert ("octopus-4x6", "tips") not in fam
     slopes = scaling_slopes(df)
     assert {f for _, f in slopes} == {fam[("chain-7", "reach")], fam[("octopus-8x3", "tips")]}

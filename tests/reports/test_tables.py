@@ -25,7 +25,8 @@ from nlpik.reports.tables import (
 
 
 def tiny() -> pd.DataFrame:
-    """Solver A: 2 ms success, 0.1 s failure (limit 1 s).  Solver B: 5 ms and 20 ms successes, no limit."""
+    """Solver A: 2 ms success, 0.1 s failure (limit 1 s).  Solver B: 5 ms and 20 ms successes, no
+    limit."""
     a = json.dumps({"time_limit": 1.0, "max_iter": 100})
     b = json.dumps({"time_limit": None, "max_iter": 50, "damping": 0.1})
     return pd.DataFrame(

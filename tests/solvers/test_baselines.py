@@ -23,7 +23,8 @@ POSITION_SOLVERS = ["jacobian-transpose", "dls", "dls-fixed", "ccd", "fabrik"]
 
 
 def rotate(points: np.ndarray, origin: np.ndarray, axis: np.ndarray, angle: float) -> np.ndarray:
-    """Points (3, K) turned by ``angle`` about the line through ``origin`` along unit ``axis`` (scipy)."""
+    """Points (3, K) turned by ``angle`` about the line through ``origin`` along unit ``axis``
+    (scipy)."""
     R = Rotation.from_rotvec(np.asarray(axis) * angle).as_matrix()
     return origin[:, None] + R @ (points - origin[:, None])
 

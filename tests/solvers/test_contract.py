@@ -75,7 +75,8 @@ SETTINGS = {
     "nlopt-mma": {"max_iter": 3000},
     "nlopt-ccsaq": {"max_iter": 3000},
     "nlopt-mlsl": {"time_limit": 2.0},  # stops at stopval, maxeval or maxtime only
-    # derivative-free: a modest budget (COBYLA's own linear algebra on the humanoid costs ~0.6 ms/eval)
+    # derivative-free: a modest budget (COBYLA's own linear algebra on the humanoid costs
+    # ~0.6 ms/eval)
     "nlopt-bobyqa": {"maxeval": 1500},
     "nlopt-cobyla": {"maxeval": 1500},
     "nlopt-sbplx": {"maxeval": 1500},

@@ -21,7 +21,8 @@ A_ROW = np.array([1.0, 1.0, -1.0, 2.0, 1.0])
 
 
 def waterfill(ref, k, a, b, lo, hi) -> np.ndarray:
-    """argmin Σ kᵢ(θᵢ − refᵢ)² s.t. aᵀθ = b, lo ≤ θ ≤ hi: θ(μ) = clip(ref + μ a/(2k)), aᵀθ(μ) = b."""
+    """argmin Σ kᵢ(θᵢ − refᵢ)² s.t. aᵀθ = b, lo ≤ θ ≤ hi: θ(μ) = clip(ref + μ a/(2k)),
+    aᵀθ(μ) = b."""
 
     def theta(mu):
         return np.clip(ref + mu * a / (2 * k), lo, hi)

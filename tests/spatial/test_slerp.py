@@ -185,7 +185,8 @@ def _random_keys(seed: int, n: int, max_step: float = 1.5) -> np.ndarray:
 
 
 def _body_angular_velocity(curve, t: float, h: float, side: int) -> np.ndarray:
-    """One-sided finite difference ω ≈ rotvec(R(t)⁻¹ R(t ± h)) / ±h of a quaternion curve [rad/unit t]."""
+    """One-sided finite difference ω ≈ rotvec(R(t)⁻¹ R(t ± h)) / ±h of a quaternion curve
+    [rad/unit t]."""
     a, b = (t - h, t) if side < 0 else (t, t + h)
     return (rot(curve(a)).inv() * rot(curve(b))).as_rotvec() / h
 

@@ -14,8 +14,14 @@ from nlpik.errors import NlpikError
 #: Exit codes of every subcommand (``nlpik --help`` lists them).
 EXIT_CODES = {
     0: "success",
-    1: "the command ran but its goals were not met (nlpik solve; nlpik animate: a frame's IK failed)",
-    2: "bad input or usage: one line names the file, the place (key path, element or line) and the cause",
+    1: (
+        "the command ran but its goals were not met (nlpik solve; nlpik animate: a frame's IK "
+        "failed)"
+    ),
+    2: (
+        "bad input or usage: one line names the file, the place (key path, element or line) and "
+        "the cause"
+    ),
     3: "a file or directory could not be read or written (the operating system's reason)",
     130: "interrupted (Ctrl-C); finished cases of a run are kept (nlpik run --resume)",
 }

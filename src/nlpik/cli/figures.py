@@ -229,7 +229,8 @@ def load_q_file(path: Path, figure) -> np.ndarray:
             a = a.T
         if a.shape[0] != 1:
             raise FigureError(
-                f"--q-file {path}: holds {a.shape[0]} rows (shape {a.shape}); fk takes one joint vector"
+                f"--q-file {path}: holds {a.shape[0]} rows (shape {a.shape}); fk takes one joint "
+                "vector"
             )
         a = a.reshape(-1)
     return check_joint_vector(a, figure, f"--q-file {path}")
@@ -275,7 +276,8 @@ def check_joint_vector(q: np.ndarray, figure, what: str) -> np.ndarray:
 
 
 def apply_sets(q: np.ndarray, figure, assignments: list[str]) -> np.ndarray:
-    """Copy of ``q`` with ``NAME=VALUE`` assignments applied (a joint name takes one value per axis)."""
+    """Copy of ``q`` with ``NAME=VALUE`` assignments applied (a joint name takes one value per
+    axis)."""
     q = q.copy()
     for item in assignments:
         name, sep, value = item.partition("=")
@@ -439,7 +441,8 @@ DEMO_SITES = ("head_top", "left_hand", "right_hand", "left_foot")
 
 
 def demo_poses(figure) -> dict[str, np.ndarray]:
-    """The demo's joint vectors: the rest pose and a wave (left arm up, right elbow bent, a step)."""
+    """The demo's joint vectors: the rest pose and a wave (left arm up, right elbow bent, a
+    step)."""
     wave = apply_sets(
         figure.rest,
         figure,

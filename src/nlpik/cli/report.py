@@ -13,11 +13,13 @@ def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser(
         "report",
         help="write the Markdown/HTML report of a run directory",
-        description="Read a run directory written by 'nlpik run' (results.parquet, history.parquet, "
-        "run.json; or the parts/ of an unfinished run) and write README.md with PNG/SVG "
-        "plots beside it and a self-contained report.html: versions, machine, settings "
-        "and tolerances, success rates with Wilson intervals, shifted geometric mean "
-        "times, status counts, performance profiles, scaling and convergence plots.",
+        description=(
+            "Read a run directory written by 'nlpik run' (results.parquet, history.parquet, "
+            "run.json; or the parts/ of an unfinished run) and write README.md with PNG/SVG plots "
+            "beside it and a self-contained report.html: versions, machine, settings and "
+            "tolerances, success rates with Wilson intervals, shifted geometric mean times, "
+            "status counts, performance profiles, scaling and convergence plots."
+        ),
     )
     p.add_argument(
         "run_dir", metavar="RUN_DIR", type=Path, help="the run directory ('nlpik run --out DIR')"

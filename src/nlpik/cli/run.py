@@ -1,9 +1,9 @@
 """``nlpik run`` (an experiment config → a run directory) and ``nlpik show`` (a run's summary).
 
-``nlpik run`` with no CONFIG runs the embedded ``quickstart`` config (``nlpik/data/quickstart.toml``).
-``--resume`` continues the run in ``--out`` (with the config stored in its run.json unless
-CONFIG is given); ``--dry-run`` prints the expanded cases and exits; ``--report DIR`` writes a
-report with :func:`nlpik.reports.write_report` at the end.
+``nlpik run`` with no CONFIG runs the embedded ``quickstart`` config
+(``nlpik/data/quickstart.toml``). ``--resume`` continues the run in ``--out`` (with the config
+stored in its run.json unless CONFIG is given); ``--dry-run`` prints the expanded cases and exits;
+``--report DIR`` writes a report with :func:`nlpik.reports.write_report` at the end.
 """
 
 from __future__ import annotations
@@ -24,9 +24,11 @@ def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser(
         "run",
         help="run an experiment config (default: the embedded quickstart)",
-        description="Expand an experiment config (TOML) into cases (figure x goal set x target x start x "
-        "solver setting x repetition), run them and store results.parquet, history.parquet and "
-        "run.json in --out. Without CONFIG the embedded 'quickstart' config runs.",
+        description=(
+            "Expand an experiment config (TOML) into cases (figure x goal set x target x start x "
+            "solver setting x repetition), run them and store results.parquet, history.parquet "
+            "and run.json in --out. Without CONFIG the embedded 'quickstart' config runs."
+        ),
     )
     p.add_argument(
         "config",
@@ -52,7 +54,10 @@ def register(sub: argparse._SubParsersAction) -> None:
         "--workers",
         type=_workers,
         metavar="N",
-        help="worker processes (process, dask LocalCluster); default: the config's experiment.workers, 0 = all cores",
+        help=(
+            "worker processes (process, dask LocalCluster); default: the config's "
+            "experiment.workers, 0 = all cores"
+        ),
     )
     p.add_argument(
         "--scheduler",
@@ -206,7 +211,8 @@ def cmd_run(args: argparse.Namespace) -> int:
             summary_table(res.results, title=f"{config.experiment.name}: {res.n_done} cases")
         )
     print(
-        f"{res.n_run} cases run in {res.wall_time:.1f} s; {res.n_done}/{res.n_cases} done; results in {res.out}"
+        f"{res.n_run} cases run in {res.wall_time:.1f} s; {res.n_done}/{res.n_cases} done; results "
+        f"in {res.out}"
     )
     if args.report is not None:
         _report(res.out, args.report)

@@ -75,7 +75,10 @@ def register(sub: argparse._SubParsersAction) -> None:
         "--solver",
         default="auto",
         metavar="NAME",
-        help="back end (default: auto, which picks the compiled fast path or IPOPT; see 'nlpik solvers')",
+        help=(
+            "back end (default: auto, which picks the compiled fast path or IPOPT; see 'nlpik "
+            "solvers')"
+        ),
     )
     p.add_argument(
         "--set",
@@ -104,7 +107,8 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 # ---- solvers -------------------------------------------------------------------------------
 def solver_rows() -> list[dict]:
-    """Every registered back end: name, family, description, constraints, goal_kinds, available, reason."""
+    """Every registered back end: name, family, description, constraints, goal_kinds, available,
+    reason."""
     from nlpik.solvers import available_solvers, get_solver
 
     rows = []
@@ -164,7 +168,8 @@ def cmd_solver_settings(args: argparse.Namespace) -> int:
         "available" if doc["available"] else f"[red]not available[/red] ({escape(doc['reason'])})"
     )
     con.print(
-        f"[bold]{escape(doc['name'])}[/bold] ({escape(doc['family'] or '-')}): {escape(doc['description'])}; {avail}"
+        f"[bold]{escape(doc['name'])}[/bold] ({escape(doc['family'] or '-')}): "
+        f"{escape(doc['description'])}; {avail}"
     )
     con.print(f"takes: {escape(doc['takes'])}")
     table = Table(
@@ -226,7 +231,8 @@ def cmd_solvers(args: argparse.Namespace) -> int:
 
 # ---- solve: reading the arguments ----------------------------------------------------------
 def parse_setting_value(text: str):
-    """A setting value: JSON (numbers, true/false, null, lists, objects), else a TOML value, else the text."""
+    """A setting value: JSON (numbers, true/false, null, lists, objects), else a TOML value, else
+    the text."""
     import tomllib
 
     try:
@@ -306,7 +312,7 @@ def resolve_q0(text: str, figure) -> tuple[np.ndarray, str]:
 
 # ---- solve ---------------------------------------------------------------------------------
 def cmd_solve(args: argparse.Namespace) -> int:
-    """``nlpik solve``: build the problem of the given goals on a figure, solve it, print the result."""
+    """``nlpik solve``: build the goals' problem on a figure, solve it, print the result."""
     from nlpik.cli.figures import figure_options, load_named_figure
     from nlpik.goals.spec import goal_to_dict
     from nlpik.problem.builder import build_problem
@@ -376,14 +382,15 @@ def print_solve(
     con = _console()
     colour = "green" if result.success else "red"
     con.print(
-        f"figure {escape(figure.name)!r}: {figure.dof} DoF; solver {escape(result.solver)!r} from the "
-        f"{q0_desc} start"
+        f"figure {escape(figure.name)!r}: {figure.dof} DoF; solver {escape(result.solver)!r} from "
+        f"the {q0_desc} start"
     )
     con.print(
-        f"status [{colour}]{result.status.value}[/{colour}] (back end: {escape(str(result.raw_status))}); "
-        f"{result.iterations} iterations, {result.n_f} f / {result.n_grad} gradient evaluations; "
-        f"solve {result.solve_time * 1e3:.2f} ms, setup {result.setup_time * 1e3:.2f} ms, "
-        f"problem build {build_time * 1e3:.2f} ms; objective {result.objective:.3e}"
+        f"status [{colour}]{result.status.value}[/{colour}] (back end: "
+        f"{escape(str(result.raw_status))}); {result.iterations} iterations, {result.n_f} f / "
+        f"{result.n_grad} gradient evaluations; solve {result.solve_time * 1e3:.2f} ms, setup "
+        f"{result.setup_time * 1e3:.2f} ms, problem build {build_time * 1e3:.2f} ms; objective "
+        f"{result.objective:.3e}"
     )
     if result.message and result.message != result.raw_status:
         con.print(f"message: {escape(result.message.strip().splitlines()[0])}")
@@ -431,12 +438,14 @@ def print_solve(
     v = result.violations
     if any(not (x <= 1e-6) for x in v.values()):
         con.print(
-            f"[red]violations[/red]: bounds {v['bounds']:.3e}, linear {v['linear']:.3e}, hard {v['hard']:.3e}"
+            f"[red]violations[/red]: bounds {v['bounds']:.3e}, linear {v['linear']:.3e}, hard "
+            f"{v['hard']:.3e}"
         )
 
 
 def _jsonable(v):
-    """``v`` with numpy scalars/arrays as plain Python and non-finite floats as None (strict JSON)."""
+    """``v`` with numpy scalars/arrays as plain Python and non-finite floats as None (strict
+    JSON)."""
     if isinstance(v, dict):
         return {str(k): _jsonable(x) for k, x in v.items()}
     if isinstance(v, (list, tuple)):

@@ -70,7 +70,8 @@ def settings_json(settings: dict) -> str:
 
 
 def target_seed(goal_set: GoalSetSpec, target: int) -> int:
-    """The seed target ``target`` is generated from: the goal set's seed + the target index (-1 for file targets)."""
+    """The seed target ``target`` is generated from: the goal set's seed + the target index (-1 for
+    file targets)."""
     return -1 if goal_set.generator == "file" else goal_set.seed + target
 
 

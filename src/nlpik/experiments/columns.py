@@ -37,7 +37,8 @@ class Column:
 
     @property
     def type_name(self) -> str:
-        """The type as the docs write it (``str``, ``int``, ``float``, ``bool``, ``list<float>``)."""
+        """The type as the docs write it (``str``, ``int``, ``float``, ``bool``,
+        ``list<float>``)."""
         return _TYPE_NAMES[self.type]
 
 

@@ -2,16 +2,17 @@
 
 ::
 
-    [experiment]            name, description, repetitions, time_limit [s], max_iter, tolerances, executor, ...
-    [[figures]]             name = "chain-7" (built-in, params = {...}) or file = "arm.urdf" (relative
-                            to the config file); optional label
-    [[goal_sets]]           name, figures (labels; default all), goals (template: "kind:site" or tables),
-                            generator = reachable | beyond | conflict | file, targets, seed, hard (goal
-                            indices), linear (rows by coordinate name), equal (coordinate groups),
-                            tolerances, hard_tolerance
-    [starts]                kinds = ["rest", "random", "given"], seeds (one random start each), q
-    [[solvers]]             name (default "auto"), settings (a list value is a sweep), label;
-                            no [[solvers]] at all runs auto alone
+    [experiment]      name, description, repetitions, time_limit [s], max_iter, tolerances,
+                      executor, ...
+    [[figures]]       name = "chain-7" (built-in, params = {...}) or file = "arm.urdf" (relative
+                      to the config file); optional label
+    [[goal_sets]]     name, figures (labels; default all), goals (template: "kind:site" or
+                      tables), generator = reachable | beyond | conflict | file, targets, seed,
+                      hard (goal indices), linear (rows by coordinate name), equal (coordinate
+                      groups), tolerances, hard_tolerance
+    [starts]          kinds = ["rest", "random", "given"], seeds (one random start each), q
+    [[solvers]]       name (default "auto"), settings (a list value is a sweep), label;
+                      no [[solvers]] at all runs auto alone
 
 List-valued figure params and solver settings expand to a cartesian product (a setting whose
 default is itself a list sweeps only over a list of lists).  Every error names the file, the key

@@ -74,7 +74,8 @@ def _template(src: Source, t: Table, key: str) -> tuple[dict, ...]:
 
 
 def _file_targets(src: Source, t: Table, base: Path) -> tuple[str, tuple[tuple[dict, ...], ...]]:
-    """Targets from a TOML file: ``[[target]]`` tables each with ``[[target.goal]]``, or ``[[goal]]`` (one target)."""
+    """Targets from a TOML file: ``[[target]]`` tables each with ``[[target.goal]]``, or
+    ``[[goal]]`` (one target)."""
     from nlpik.goals import goal_from_dict
 
     if "file" not in t:
@@ -279,6 +280,7 @@ def _check_linear(src: Source, t: Table, spec: GoalSetSpec, fig: FigureSpec) -> 
         if name not in fig.dof_names:
             raise src.error(
                 where,
-                f"figure {fig.label!r} has no coordinate {name!r}{did_you_mean(name, fig.dof_names)}; "
-                f"valid: {closest(name, fig.dof_names)}",
+                f"figure {fig.label!r} has no coordinate "
+                f"{name!r}{did_you_mean(name, fig.dof_names)}; valid: "
+                f"{closest(name, fig.dof_names)}",
             )

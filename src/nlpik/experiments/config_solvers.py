@@ -125,5 +125,6 @@ def _check_setting(src: Source, path: str, value: Any, default: Any) -> None:
     if not ok:
         raise src.error(
             path,
-            f"must be {type_name(default)} like the default {default!r}; got {type_name(value)} {value!r}",
+            f"must be {type_name(default)} like the default {default!r}; got {type_name(value)} "
+            f"{value!r}",
         )

@@ -79,7 +79,8 @@ def machine() -> dict:
 
 
 def git_commit(path: str | Path | None = None) -> tuple[str | None, bool | None]:
-    """(commit, dirty) of the git checkout holding ``path`` (default: the nlpik source), or (None, None)."""
+    """(commit, dirty) of the git checkout holding ``path`` (default: the nlpik source), or
+    (None, None)."""
     import nlpik
 
     where = Path(path or Path(nlpik.__file__).parent)
@@ -91,7 +92,8 @@ def git_commit(path: str | Path | None = None) -> tuple[str | None, bool | None]
             timeout=10,
             check=True,
         ).stdout.strip()
-        # the code's state: reports a study writes (tracked files under reports/) do not make it dirty
+        # the code's state: reports a study writes (tracked files under reports/) do not make it
+        # dirty
         top = subprocess.run(
             ["git", "-C", str(where), "rev-parse", "--show-toplevel"],
             capture_output=True,

@@ -26,7 +26,8 @@ def parse_value(text: str) -> Any:
 
 
 def split_path(key: str) -> list[str | int]:
-    """``"solvers[1].settings.max_iter"`` or ``"solvers.1.settings.max_iter"`` → ``["solvers", 1, "settings", "max_iter"]``."""
+    """``"solvers[1].settings.max_iter"`` or ``"solvers.1.settings.max_iter"`` →
+    ``["solvers", 1, "settings", "max_iter"]``."""
     parts: list[str | int] = []
     for piece in re.sub(r"\[(\d+)\]", r".\1", key).split("."):
         if not piece:
@@ -43,7 +44,8 @@ def apply_overrides(data: dict, overrides: list[str] | tuple[str, ...], src: Sou
         key = key.strip()
         if not sep or not key:
             raise ConfigError(
-                f"--set {item!r}: expected KEY=VALUE, e.g. experiment.time_limit=5 or solvers.0.settings.max_iter=50"
+                f"--set {item!r}: expected KEY=VALUE, e.g. experiment.time_limit=5 or "
+                "solvers.0.settings.max_iter=50"
             )
         parts = split_path(key)
         node: Any = data
@@ -54,14 +56,14 @@ def apply_overrides(data: dict, overrides: list[str] | tuple[str, ...], src: Sou
                 if not isinstance(node, list):
                     raise src.error(
                         path,
-                        f"--set {key}: {path or 'the top level'} is a {type_name(node)}, not an array; "
-                        "index it by key",
+                        f"--set {key}: {path or 'the top level'} is a {type_name(node)}, not an "
+                        "array; index it by key",
                     )
                 if not 0 <= part < len(node):
                     raise src.error(
                         path,
-                        f"--set {key}: index {part} is out of range; {path} has {len(node)} entries "
-                        + (f"(valid indices 0..{len(node) - 1})" if node else ""),
+                        f"--set {key}: index {part} is out of range; {path} has {len(node)} "
+                        "entries " + (f"(valid indices 0..{len(node) - 1})" if node else ""),
                     )
             else:
                 if not isinstance(node, dict):
@@ -69,7 +71,8 @@ def apply_overrides(data: dict, overrides: list[str] | tuple[str, ...], src: Sou
                         path, f"--set {key}: {path} is a {type_name(node)}, not a table"
                     )
                 if not last and part not in node:
-                    # Create intermediate tables ([experiment] may be absent); validation then judges the keys.
+                    # Create intermediate tables ([experiment] may be absent); validation then
+                    # judges the keys.
                     node[part] = [] if isinstance(parts[j + 1], int) else {}
             path = join(path, part)
             if last:

@@ -101,8 +101,8 @@ class Progress:
             pct = 100 * self.done / self.total if self.total else 100.0
             fails = self._fails()
             print(
-                f"nlpik run: {self.done}/{self.total} cases ({pct:.0f}%), {self.rate():.1f} cases/s, "
-                f"ETA {_eta(self.eta())}" + (f", {fails}" if fails else ""),
+                f"nlpik run: {self.done}/{self.total} cases ({pct:.0f}%), {self.rate():.1f} "
+                f"cases/s, ETA {_eta(self.eta())}" + (f", {fails}" if fails else ""),
                 file=self.stream,
                 flush=True,
             )

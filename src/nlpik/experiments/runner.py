@@ -27,7 +27,8 @@ from nlpik.experiments.worker import failed_row
 
 
 class RunError(NlpikError, RuntimeError):
-    """A run cannot start or continue: an output directory that holds another run, a changed config."""
+    """A run cannot start or continue: an output directory that holds another run, a changed
+    config."""
 
 
 @dataclass
@@ -78,7 +79,8 @@ def _case_list(cases: list[Case]) -> list[dict]:
 def _open_out(
     out: Path, config: Config, cases: list[Case], resume: bool
 ) -> tuple[dict, ResultStore]:
-    """Check ``out`` against ``resume``; write cases.json and a first run.json; return (meta, store)."""
+    """Check ``out`` against ``resume``; write cases.json and a first run.json; return
+    (meta, store)."""
     run_json, cases_json = out / "run.json", out / "cases.json"
     exists = (
         cases_json.exists()
@@ -93,10 +95,11 @@ def _open_out(
         prev = json.loads(run_json.read_text()) if run_json.exists() else {}
         if not prev.get("finished"):
             raise RunError(
-                f"{out} holds an unfinished run ({_n_parts_rows(out)} cases done); continue it with "
-                "--resume, or choose another --out"
+                f"{out} holds an unfinished run ({_n_parts_rows(out)} cases done); continue it "
+                "with --resume, or choose another --out"
             )
-        # A finished run is kept, moved aside, and a fresh one starts (``make quickstart`` twice works).
+        # A finished run is kept, moved aside, and a fresh one starts (``make quickstart`` twice
+        # works).
         aside = out.with_name(f"{out.name}.{prev['finished'].replace(':', '-')}")
         out.rename(aside)
         print(f"nlpik run: note: {out} held a finished run; moved it to {aside}", file=sys.stderr)
@@ -108,9 +111,10 @@ def _open_out(
                 before, now = {c["case_id"]: c for c in old}, {c["case_id"]: c for c in listed}
                 changed = sum(1 for k in now.keys() & before.keys() if now[k] != before[k])
                 raise RunError(
-                    f"{out}: the config does not match the run being resumed ({len(now.keys() - before.keys())} cases "
-                    f"added, {len(before.keys() - now.keys())} removed, {changed} changed in settings or seeds); "
-                    "resume with the same config, or choose another --out"
+                    f"{out}: the config does not match the run being resumed "
+                    f"({len(now.keys() - before.keys())} cases added, "
+                    f"{len(before.keys() - now.keys())} removed, {changed} changed in settings or "
+                    "seeds); resume with the same config, or choose another --out"
                 )
         if run_json.exists():
             meta = json.loads(run_json.read_text())
@@ -176,8 +180,9 @@ def run_experiment(
     if refused:
         pairs = "; ".join(f"{s} on {f}/{g}" for f, g, s in refused)
         print(
-            f"nlpik run: note: {len(refused)} (solver, goal set) pair(s) refused: the back end does not take "
-            f"the problem, so their cases are recorded as 'refused' and not run: {pairs}",
+            f"nlpik run: note: {len(refused)} (solver, goal set) pair(s) refused: the back end "
+            "does not take the problem, so their cases are recorded as 'refused' and not run: "
+            f"{pairs}",
             file=sys.stderr,
         )
     name = executor or exp.executor

@@ -1,4 +1,5 @@
-"""The validated form of an experiment config: frozen dataclasses (see :mod:`nlpik.experiments.config`)."""
+"""The validated form of an experiment config: frozen dataclasses (see
+:mod:`nlpik.experiments.config`)."""
 
 from __future__ import annotations
 
@@ -17,7 +18,8 @@ class ExperimentSpec:
     description: str = ""
     repetitions: int = 1
     time_limit: float = 10.0  # [s] per solve, passed to every back end as its time_limit setting
-    max_iter: int = 1000  # iteration cap of every back end whose [[solvers]] entry sets none: one budget for all
+    # iteration cap of every back end whose [[solvers]] entry sets none: one budget for all
+    max_iter: int = 1000
     tolerances: dict = field(default_factory=dict)  # success tolerances by error measure
     executor: str = "serial"
     workers: int = 0  # 0: all cores
@@ -99,7 +101,8 @@ class SolverSpec:
 
 @dataclass(frozen=True)
 class Config:
-    """A validated experiment config.  ``text`` is the TOML as given; ``raw`` the data after overrides."""
+    """A validated experiment config.  ``text`` is the TOML as given; ``raw`` the data after
+    overrides."""
 
     path: str
     text: str

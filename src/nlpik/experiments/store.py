@@ -82,7 +82,8 @@ class ResultStore:
         return ids
 
     def remove_orphans(self) -> list[str]:
-        """Delete history parts without their results part and stale temporary files (from a kill)."""
+        """Delete history parts without their results part and stale temporary files (from a
+        kill)."""
         keep = set(self.part_numbers())
         gone = []
         for p in self.parts.iterdir():

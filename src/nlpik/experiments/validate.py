@@ -35,7 +35,8 @@ def type_name(value: Any) -> str:
 
 
 def join(path: str, key: str | int) -> str:
-    """``join("solvers", 2) == "solvers[2]"``, ``join("solvers[2]", "name") == "solvers[2].name"``."""
+    """``join("solvers", 2) == "solvers[2]"``,
+    ``join("solvers[2]", "name") == "solvers[2].name"``."""
     if isinstance(key, int):
         return f"{path}[{key}]"
     return f"{path}.{key}" if path else key
@@ -86,8 +87,8 @@ class Table:
         default: Any = _REQUIRED,
         check: Callable[[Any], str | None] | None = None,
     ) -> Any:
-        """The value of ``key`` checked as ``kind`` (``str``, ``int``, ``float``, ``bool``, ``table``,
-        ``list``, ``any``); ``check(value)`` returns an error message or None."""
+        """The value of ``key`` checked as ``kind`` (``str``, ``int``, ``float``, ``bool``,
+        ``table``, ``list``, ``any``); ``check(value)`` returns an error message or None."""
         if key not in self.data:
             if default is _REQUIRED:
                 raise self.error(None, f"missing required key {key!r}")
@@ -165,7 +166,8 @@ def numbers(src: Source, path: str, value: Any, n: int | None = None) -> tuple[f
 def unique(
     src: Source, items: list[tuple[str, str]], what: str, fix: str = "names must be unique"
 ) -> None:
-    """Raise when a name repeats (``items`` are (key path, name)); ``what`` says what the names are."""
+    """Raise when a name repeats (``items`` are (key path, name)); ``what`` says what the names
+    are."""
     seen: dict[str, str] = {}
     for path, name in items:
         if name in seen:
@@ -174,7 +176,8 @@ def unique(
 
 
 def tolerances(src: Source, t: Table, key: str) -> dict:
-    """The success-tolerance table at ``key`` (a measure of :mod:`nlpik.measures` each), each > 0."""
+    """The success-tolerance table at ``key`` (a measure of :mod:`nlpik.measures` each),
+    each > 0."""
     from nlpik.measures import MEASURES
 
     tol = Table(src, t.get(key, "table", {}), t.at(key), tuple(MEASURES))

@@ -59,7 +59,8 @@ def clear_cache() -> None:
 
 # ---- building --------------------------------------------------------------------------------
 def target_goals(spec: ProblemSpec, figure, target: int) -> tuple[list, list]:
-    """(soft goals, hard goals) of target ``target`` (regenerated from its seed, or read from the file)."""
+    """(soft goals, hard goals) of target ``target`` (regenerated from its seed, or read from the
+    file)."""
     from nlpik.experiments.cases import target_seed
     from nlpik.goals import goal_from_dict, random_reachable_goals, unreachable_goals
 
@@ -117,7 +118,8 @@ def build(spec: ProblemSpec) -> BuiltProblem:
 
 
 def problem_for(spec: ProblemSpec) -> BuiltProblem:
-    """This thread's built problem for ``spec`` (built on first use; a build error is cached and re-raised)."""
+    """This thread's built problem for ``spec`` (built on first use; a build error is cached and
+    re-raised)."""
     cache = _cache()
     if spec.key not in cache:
         try:

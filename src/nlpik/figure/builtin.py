@@ -62,7 +62,8 @@ def _side(s: float, side: str, hands: bool) -> tuple[list[Joint], list[Site]]:
     """One arm and one leg; s = +1 for the left (y > 0), -1 for the right."""
     J, S = [], []
     # Arm: clavicle (2), shoulder ball (3), elbow (1), forearm twist (1), wrist (2).
-    # About +x a positive angle swings a hanging left limb outward (abduction); mirrored on the right.
+    # About +x a positive angle swings a hanging left limb outward (abduction); mirrored on the
+    # right.
     cz, cx = _mirror(_d(-15), _d(15), s), _mirror(_d(-10), _d(30), s)
     J.append(
         revolute(
@@ -353,7 +354,8 @@ _NAME = re.compile(r"^(?P<base>[a-z-]+?)(?:-(?P<n>\d+)(?:x(?P<m>\d+))?)?$")
 
 
 def builtin_figure(spec: str, **params) -> Figure:
-    """A built-in figure by name: ``chain-30``, ``humanoid``, ``humanoid-hands``, ``octopus-8x12``, ``panda``.
+    """A built-in figure by name: ``chain-30``, ``humanoid``, ``humanoid-hands``, ``octopus-8x12``,
+    ``panda``.
 
     Keyword ``params`` go to the builder (``builtin_figure("chain", n=30, length=2.0)``);
     ``floating_base=True`` puts any of them on a free root (the humanoid's own, at the pelvis;
@@ -363,8 +365,9 @@ def builtin_figure(spec: str, **params) -> Figure:
     base = m.group("base") if m else spec
     if base not in BUILTIN_FIGURES:
         raise FigureError(
-            f"unknown built-in figure {spec!r}{did_you_mean(base, BUILTIN_FIGURES)}; valid: {choices(BUILTIN_FIGURES)} "
-            "(chain-N for N joints, octopus-AxL for A arms of L links), or a .urdf/.bvh/.toml file"
+            f"unknown built-in figure {spec!r}{did_you_mean(base, BUILTIN_FIGURES)}; valid: "
+            f"{choices(BUILTIN_FIGURES)} (chain-N for N joints, octopus-AxL for A arms of L "
+            "links), or a .urdf/.bvh/.toml file"
         )
     if m and m.group("n"):
         if base == "chain":

@@ -282,7 +282,8 @@ class _HierarchyParser:
             if tok.lower() not in _CHANNEL_BY_LOWER:
                 raise self.fail(
                     tline,
-                    f"unknown channel {tok!r} in {inside}; valid channels: {', '.join(BVH_CHANNELS)}",
+                    f"unknown channel {tok!r} in {inside}; valid channels: "
+                    f"{', '.join(BVH_CHANNELS)}",
                 )
             out.append(_CHANNEL_BY_LOWER[tok.lower()])
         return tuple(out)
@@ -312,9 +313,9 @@ def _build_figure(
         clash = made.get(name, bvh_names.get(name) if name != node.name else None)
         if clash is not None:
             raise FileFormatError(
-                f"{where}: line {node.line}: the name {name!r} that nlpik makes for {node.name!r} is already "
-                f"taken (line {clash}); nlpik adds joints '<name>_position' and sites '<name>_site', "
-                "'<name>_end' to the BVH joint names, so rename one of them"
+                f"{where}: line {node.line}: the name {name!r} that nlpik makes for {node.name!r} "
+                f"is already taken (line {clash}); nlpik adds joints '<name>_position' and sites "
+                "'<name>_site', '<name>_end' to the BVH joint names, so rename one of them"
             )
         made[name] = node.line
         return name

@@ -174,8 +174,9 @@ class Figure:
             return self.joints[self.joint_index[name]]
         except KeyError:
             raise FigureError(
-                f"figure {self.name!r} has no joint {name!r}{did_you_mean(name, self.joint_index)}; "
-                f"valid joints: {closest(name, self.joint_index)}"
+                f"figure {self.name!r} has no joint "
+                f"{name!r}{did_you_mean(name, self.joint_index)}; valid joints: "
+                f"{closest(name, self.joint_index)}"
             ) from None
 
     def site(self, name: str) -> Site:
@@ -253,7 +254,8 @@ class Figure:
         n: int | None = None,
         unbounded_range: float = np.pi,
     ) -> np.ndarray:
-        """Uniform random joint vector(s) within the limits; unlimited axes use ±``unbounded_range``."""
+        """Uniform random joint vector(s) within the limits;
+        unlimited axes use ±``unbounded_range``."""
         rng = np.random.default_rng(rng)
         lo = np.where(np.isfinite(self.lower), self.lower, -unbounded_range)
         hi = np.where(np.isfinite(self.upper), self.upper, unbounded_range)
@@ -270,7 +272,10 @@ class Figure:
         }
 
     def __repr__(self) -> str:
-        return f"Figure({self.name!r}, dof={self.dof}, joints={len(self.joints)}, sites={len(self.sites)})"
+        return (
+            f"Figure({self.name!r}, dof={self.dof}, joints={len(self.joints)}, "
+            f"sites={len(self.sites)})"
+        )
 
 
 def _topological(figure: str, joints: tuple[Joint, ...]) -> tuple[Joint, ...]:

@@ -30,7 +30,8 @@ FILE_OPTIONS: dict[str, tuple[str, ...]] = {
 
 
 def load_figure(spec: str | Path, **params) -> Figure:
-    """A figure from a built-in name (``chain-30``, ``humanoid``...) or a ``.urdf``/``.bvh``/``.toml`` path.
+    """A figure from a built-in name (``chain-30``, ``humanoid``...) or a
+    ``.urdf``/``.bvh``/``.toml`` path.
 
     ``params`` go to the built-in builder; ``floating_base=True`` puts a built-in, URDF or TOML
     figure on a free root (:func:`~nlpik.figure.floating.with_floating_base`), and ``mimic=False``

@@ -332,7 +332,8 @@ def _known(table: dict, keys: tuple[str, ...], where: str, at: str) -> None:
     for k in table:
         if k not in keys:
             raise FileFormatError(
-                f"{where}: unknown key {k!r} in {at}{did_you_mean(k, keys)}; valid keys: {choices(keys)}"
+                f"{where}: unknown key {k!r} in {at}{did_you_mean(k, keys)}; valid keys: "
+                f"{choices(keys)}"
             )
 
 

@@ -142,8 +142,8 @@ def _build(robot: Element, name: str, where: str, honour_mimic: bool) -> Figure:
                 "a URDF tree needs exactly one root link"
             )
         raise FileFormatError(
-            f"{where}: {len(roots)} root links ({choices(roots)}) are the child of no joint; a URDF tree "
-            "has exactly one root link — connect the others with a joint"
+            f"{where}: {len(roots)} root links ({choices(roots)}) are the child of no joint; a "
+            "URDF tree has exactly one root link — connect the others with a joint"
         )
     root_link = roots[0]
     _check_connected(parsed, root_link, where)
@@ -278,7 +278,8 @@ def _numbers(
     default: tuple[float, ...],
     allow_inf: bool = False,
 ) -> tuple[float, ...]:
-    """Attribute ``attr`` of ``el`` as ``n`` floats (finite unless ``allow_inf``), or ``default`` if absent."""
+    """Attribute ``attr`` of ``el`` as ``n`` floats (finite unless ``allow_inf``), or ``default`` if
+    absent."""
     if el is None or el.get(attr) is None:
         return default
     text = el.get(attr, "")

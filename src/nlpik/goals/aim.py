@@ -18,7 +18,8 @@ from nlpik.goals.registry import register_goal
 @register_goal
 @dataclass(frozen=True)
 class AimGoal(Goal):
-    """Point ``site``'s local ``axis`` (default x, the gaze of the ``eyes`` site) at ``target`` [m]."""
+    """Point ``site``'s local ``axis`` (default x, the gaze of the ``eyes`` site) at ``target``
+    [m]."""
 
     site: str
     target: tuple[float, float, float]
@@ -42,7 +43,7 @@ class AimGoal(Goal):
         return super().structure() + (self.axis,)
 
     def residual(self, ctx, v):
-        """The residual r = a − d: the site's world aim axis minus the unit direction to the target."""
+        """The residual r = a − d: the world aim axis minus the unit direction to the target."""
         R, p = ctx.frame(self.site)
         a = ca.mtimes(R, ca.DM(self.axis))
         d = v[0:3] - p
@@ -65,7 +66,8 @@ class AimGoal(Goal):
         return cls(site, tuple(p + dist * (R @ axis) / np.linalg.norm(axis)), weight, tuple(axis))
 
     def conflict(self, other):
-        """A perpendicular axis aimed at the same target: R·axis ⟂ R·axis' cannot both point at it."""
+        """A perpendicular axis aimed at the same target: R·axis ⟂ R·axis' cannot both point at
+        it."""
         axis = np.asarray(self.axis)
         perp = np.cross(axis, np.eye(3)[int(np.argmin(np.abs(axis)))])
         return AimGoal(self.site, self.target, other.weight, tuple(perp / np.linalg.norm(perp)))

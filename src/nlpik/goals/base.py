@@ -58,7 +58,8 @@ class Goal(ABC):
     """
 
     kind: ClassVar[str] = "goal"
-    #: The inline form (``nlpik solve --goal``), e.g. ``"position:SITE:x,y,z"``; None: no inline form.
+    #: The inline form (``nlpik solve --goal``), e.g. ``"position:SITE:x,y,z"``; None: no inline
+    #: form.
     inline: ClassVar[str | None] = None
     #: Table keys beside the dataclass fields (``quat`` for orientation and pose).
     table_extras: ClassVar[tuple[str, ...]] = ()
@@ -115,7 +116,8 @@ class Goal(ABC):
         return int(self.values().size)
 
     def structure(self) -> tuple:
-        """What must match for two goals to share one built problem (kind, site, sizes, constants)."""
+        """What must match for two goals to share one built problem (kind, site, sizes,
+        constants)."""
         return (self.kind, self.site, self.n_values)
 
     def _unpacked(self, values) -> dict[str, tuple[float, ...]]:
@@ -193,8 +195,9 @@ class Goal(ABC):
         **options,
     ) -> Goal:
         """A goal of this kind met exactly by a pose in which ``site`` is at frame (R (3, 3),
-        p (3,)) — the FK of a random joint vector (:func:`~nlpik.goals.targets.random_reachable_goals`).
-        ``options`` are the template's :attr:`template_keys`; draw any randomness from ``rng``."""
+        p (3,)) — the FK of a random joint vector
+        (:func:`~nlpik.goals.targets.random_reachable_goals`). ``options`` are the template's
+        :attr:`template_keys`; draw any randomness from ``rng``."""
         raise NotImplementedError(f"{cls.kind} goals have no target generator")
 
     @classmethod

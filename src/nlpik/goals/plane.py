@@ -1,4 +1,5 @@
-"""Plane goal: the site's origin lies on the plane through ``point`` with normal n: r = n·(p − a)."""
+"""Plane goal: the site's origin lies on the plane through ``point`` with normal n:
+r = n·(p − a)."""
 
 from __future__ import annotations
 

@@ -28,7 +28,8 @@ from nlpik.goals.registry import register_goal
 @register_goal
 @dataclass(frozen=True)
 class PoseGoal(Goal):
-    """Put ``site`` at ``target`` [m] with axes (x_axis, y_axis); :meth:`from_quat` takes (w, x, y, z)."""
+    """Put ``site`` at ``target`` [m] with axes (x_axis, y_axis); :meth:`from_quat` takes
+    (w, x, y, z)."""
 
     site: str
     target: tuple[float, float, float]

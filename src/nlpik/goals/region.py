@@ -25,7 +25,8 @@ from nlpik.goals.registry import register_goal
 @register_goal
 @dataclass(frozen=True)
 class HalfSpaceGoal(PointNormalGoal):
-    """Keep ``site`` on the side of the plane (``point``, ``normal``) that the normal points away from."""
+    """Keep ``site`` on the side of the plane (``point``, ``normal``) that the normal points away
+    from."""
 
     kind = "halfspace"
     inline = "halfspace:SITE:px,py,pz:nx,ny,nz"
@@ -96,7 +97,7 @@ class BoxRegionGoal(Goal):
         return ca.fmax(0, v[0:3] - p) + ca.fmax(0, p - v[3:6])
 
     def constraint(self, ctx, v, tol):
-        """The rows lower ≤ p ≤ upper (tol = 0), or the distance outside within tol (one norm row)."""
+        """Rows lower ≤ p ≤ upper (tol = 0), or the distance outside within tol (one norm row)."""
         if tol > 0:
             return norm_within(self.residual(ctx, v), tol)
         _, p = ctx.frame(self.site)

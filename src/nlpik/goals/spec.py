@@ -6,12 +6,12 @@ Each goal kind says how it is written (:attr:`~nlpik.goals.base.Goal.inline`,
 TOML::
 
     [[goal]]
-    kind = "pose"            # position, orientation, pose, aim, line, plane, halfspace, box, posture
+    kind = "pose"           # position, orientation, pose, aim, line, plane, halfspace, box, posture
     site = "right_hand"
     target = [0.3, -0.2, 1.1]
-    quat = [1, 0, 0, 0]      # or x_axis / y_axis
+    quat = [1, 0, 0, 0]     # or x_axis / y_axis
     weight = 1.0
-    hard = false             # a constraint instead of an objective term
+    hard = false            # a constraint instead of an objective term
 """
 
 from __future__ import annotations
@@ -32,7 +32,8 @@ COMMON_KEYS = ("kind", "hard")
 
 
 def goal_from_dict(d: dict, where: str = "goal") -> tuple[Goal, bool]:
-    """(goal, hard) from a table such as ``{"kind": "position", "site": "tip", "target": [...]}``."""
+    """(goal, hard) from a table such as
+    ``{"kind": "position", "site": "tip", "target": [...]}``."""
     if not isinstance(d, dict):
         raise GoalError(f"{where}: a goal must be a table; got {type(d).__name__}")
     kind = d.get("kind")

@@ -72,8 +72,9 @@ def random_reachable_goals(
             i = figure.site_index.get(site)
             if i is None:
                 raise GoalError(
-                    f"goal template: figure {figure.name!r} has no site {site!r}"
-                    f"{did_you_mean(site, figure.site_index)}; valid: {closest(site, figure.site_index)}"
+                    f"goal template: figure {figure.name!r} has no site "
+                    f"{site!r}{did_you_mean(site, figure.site_index)}; valid: "
+                    f"{closest(site, figure.site_index)}"
                 )
             frame = (R[i], P[i])
         options = {k: v for k, v in d.items() if k not in ("kind", "site", "weight")}
@@ -144,7 +145,7 @@ def unreachable_goals(
     if not moved:
         placed = [k for k, cls in GOAL_KINDS.items() if cls.has_place()]
         raise GoalError(
-            "unreachable_goals(mode='beyond'): no goal of the template has a place in space to move "
-            f"out of reach ({', '.join(placed)}); use mode='conflict'"
+            "unreachable_goals(mode='beyond'): no goal of the template has a place in space to "
+            f"move out of reach ({', '.join(placed)}); use mode='conflict'"
         )
     return out

@@ -44,7 +44,8 @@ class Frames:
 
 
 def forward_frames(figure: Figure, q) -> Frames:
-    """World frames of every link and site of ``figure`` at joint vector ``q`` (SX or MX, (dof, 1))."""
+    """World frames of every link and site of ``figure`` at joint vector ``q``
+    (SX or MX, (dof, 1))."""
     links: dict = {}
     before: dict = {}
     k = 0
@@ -185,7 +186,8 @@ class Kinematics:
         return [np.asarray(o) for o in self._maps[mkey].call([q.T])], True
 
     def sites(self, q) -> tuple[np.ndarray, np.ndarray]:
-        """Positions ``(..., S, 3)`` and rotations ``(..., S, 3, 3)`` of all sites, in figure order."""
+        """Positions ``(..., S, 3)`` and rotations ``(..., S, 3, 3)`` of all sites, in figure
+        order."""
         (P, R), batched = self._eval(self.sites_fn, q, "sites")
         return _unpack(P, R, len(self.figure.sites), batched)
 

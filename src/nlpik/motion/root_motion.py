@@ -6,9 +6,9 @@ Its link origin is p = o + R₀ A θ (o, R₀ the joint's origin, A its axes as 
 coordinates for a path point p are θ = (R₀ A)⁻¹ (p − o).
 
 With ``follow`` the root also turns with the path: the revolute 3-DoF joint (or the ball joint,
-as on the floating humanoid) right below the root translation gets the rotation F(t) F(0)ᵀ composed with its keyed rotation, F the path's
-rotation-minimising frame (:mod:`nlpik.motion.frames`), so the body keeps its keyed heading
-relative to the path's direction and does not roll.
+as on the floating humanoid) right below the root translation gets the rotation F(t) F(0)ᵀ composed
+with its keyed rotation, F the path's rotation-minimising frame (:mod:`nlpik.motion.frames`), so the
+body keeps its keyed heading relative to the path's direction and does not roll.
 """
 
 from __future__ import annotations

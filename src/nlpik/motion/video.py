@@ -22,8 +22,8 @@ def _captions(clip) -> list[str]:
     ok = clip.diagnostics.get("ok")
     flag = "IK FAILED" if "status" in clip.diagnostics else "clamped"
     return [
-        f"{clip.name} · {clip.figure.name} · t = {clip.times[k]:.2f} s · frame {k + 1}/{clip.n_frames}"
-        + ("" if ok is None or ok[k] else f"   {flag}")
+        f"{clip.name} · {clip.figure.name} · t = {clip.times[k]:.2f} s · frame "
+        f"{k + 1}/{clip.n_frames}" + ("" if ok is None or ok[k] else f"   {flag}")
         for k in range(clip.n_frames)
     ]
 

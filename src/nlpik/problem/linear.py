@@ -50,7 +50,8 @@ class LinearConstraints:
 
     @staticmethod
     def from_rows(figure: Figure, rows: list[dict]) -> LinearConstraints:
-        """Rows by coordinate name: ``{"coeffs": {"lower_lumbar[0]": 1, "upper_lumbar[0]": -1}, "lb": 0, "ub": 0}``.
+        """Rows by coordinate name:
+        ``{"coeffs": {"lower_lumbar[0]": 1, "upper_lumbar[0]": -1}, "lb": 0, "ub": 0}``.
 
         Give ``"eq"`` instead of lb/ub for an equality; a missing bound is unbounded.
         """
@@ -72,7 +73,8 @@ class LinearConstraints:
             for name, c in row.get("coeffs", {}).items():
                 if name not in figure.dof_index:
                     raise ProblemError(
-                        f"linear constraint row {i}: {unknown('coordinate', name, figure.dof_names)}"
+                        f"linear constraint row {i}: "
+                        f"{unknown('coordinate', name, figure.dof_names)}"
                     )
                 try:
                     A[i, figure.dof_index[name]] = float(c)
@@ -95,7 +97,8 @@ class LinearConstraints:
 
     @staticmethod
     def equal_coordinates(figure: Figure, groups: list[list[str]]) -> LinearConstraints:
-        """θ_a = θ_b for every consecutive pair in each group (e.g. vertebrae sharing one rotation)."""
+        """θ_a = θ_b for every consecutive pair in each group (e.g. vertebrae sharing one
+        rotation)."""
         rows = []
         for group in groups:
             repeated = sorted({c for c in group if list(group).count(c) > 1})

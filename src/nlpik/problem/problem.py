@@ -36,7 +36,8 @@ FUNCTIONS = ("f_fn", "grad_fn", "hess_fn", "g_fn", "jac_g_fn", "residual_fn")
 
 @dataclass(frozen=True)
 class GoalBlock:
-    """Where one goal sits: its parameter slice (weight first, then values) and, if hard, its g rows."""
+    """Where one goal sits: its parameter slice (weight first, then values) and, if hard, its g
+    rows."""
 
     goal: Goal
     hard: bool
@@ -244,7 +245,8 @@ class Problem:
 
     @cached_property
     def residual_fn(self) -> ca.Function:
-        """(r, ∂r/∂x)(x, p): the stacked soft residuals sqrt(wᵢ) rᵢ, so f = |r|² (Gauss–Newton, LM)."""
+        """(r, ∂r/∂x)(x, p): the stacked soft residuals sqrt(wᵢ) rᵢ, so f = |r|²
+        (Gauss–Newton, LM)."""
         return self._function(
             "residual",
             [self.x, self.p],
@@ -350,7 +352,8 @@ class Problem:
         return out
 
     def success(self, q, p: np.ndarray | None = None, tolerances: dict | None = None) -> bool:
-        """True when every goal's errors are within tolerance and no limit or constraint is broken."""
+        """True when every goal's errors are within tolerance and no limit or constraint is
+        broken."""
         return self.assess(q, p, tolerances)[2]
 
 

@@ -189,7 +189,8 @@ def _html_body(blocks: list[Block]) -> str:
             data = base64.b64encode(b.png).decode("ascii")
             cap = f"<figcaption>{_inline(b.caption)}</figcaption>" if b.caption else ""
             body.append(
-                f'<figure><img alt="{html.escape(b.alt)}" src="data:image/png;base64,{data}">{cap}</figure>'
+                f'<figure><img alt="{html.escape(b.alt)}" '
+                f'src="data:image/png;base64,{data}">{cap}</figure>'
             )
         elif isinstance(b, Details):
             body.append(

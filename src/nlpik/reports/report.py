@@ -109,7 +109,10 @@ def write_report(
         write_data(out, run.results, run.history, run.meta)
     where = "." if data is True else None if data is False else os.path.relpath(Path(data), out)
     if where not in (None, ".") and run.history is not None:
-        note = f"`history.parquet` there ({len(run.history)} rows) is what the convergence plots are drawn from."
+        note = (
+            f"`history.parquet` there ({len(run.history)} rows) is what the convergence plots are "
+            "drawn from."
+        )
     blocks = build_blocks(
         run,
         shift=shift,
@@ -394,11 +397,12 @@ def time_split_blocks(res: pd.DataFrame) -> list[Block]:
                 ]
                 for r in timed.itertuples()
             ],
-            "A solve's time split into CasADi function evaluations (f, gradient, Hessian, Jacobians, the residual; "
-            "CasADi's per-function `t_wall_*` for nlpsol back ends, each buffered call timed for the others) and "
-            "the back end's own work (its linear algebra, QPs, line search and bookkeeping, and the history "
-            "callback); the share is the median over solves of evaluation time / solve time. Timing each call "
-            "adds about 0.3 µs to it.",
+            "A solve's time split into CasADi function evaluations (f, gradient, Hessian, "
+            "Jacobians, the residual; CasADi's per-function `t_wall_*` for nlpsol back ends, each "
+            "buffered call timed for the others) and the back end's own work (its linear algebra, "
+            "QPs, line search and bookkeeping, and the history callback); the share is the median "
+            "over solves of evaluation time / solve time. Timing each call adds about 0.3 µs to "
+            "it.",
             numeric={1, 2, 3, 4},
         )
     )
@@ -435,12 +439,13 @@ def budget_blocks(res: pd.DataFrame) -> list[Block]:
             if (m, t) != common
         ]
         text = (
-            f"Budget: {_budget_text(*common)} for every solver but {len(others)}, whose entries set their own "
-            f"({'; '.join(others)})."
+            f"Budget: {_budget_text(*common)} for every solver but {len(others)}, whose entries "
+            f"set their own ({'; '.join(others)})."
         )
     text += (
-        " An iteration is each back end's own (an IPOPT or SQP iteration, a CCD or FABRIK sweep over "
-        "the joints, NLopt's evals_per_iter evaluations; summed over the attempts of restarts)."
+        " An iteration is each back end's own (an IPOPT or SQP iteration, a CCD or FABRIK sweep "
+        "over the joints, NLopt's evals_per_iter evaluations; summed over the attempts of "
+        "restarts)."
     )
     blocks: list[Block] = [Paragraph(text)]
     caps = cap_stops(res)

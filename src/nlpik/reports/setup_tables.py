@@ -81,9 +81,9 @@ def tolerance_table(meta: dict) -> tuple[Table, str]:
     if any(gs.get("tolerances") for gs in goal_sets):
         src.append("each goal set's own `tolerances`")
     how = (
-        "A solve succeeds when, on forward kinematics recomputed at the returned joints, every goal's "
-        "error is within these tolerances and no joint limit or constraint is violated by more than the "
-        "`constraint` tolerance. Tolerances: " + ", overridden by ".join(src) + "."
+        "A solve succeeds when, on forward kinematics recomputed at the returned joints, every "
+        "goal's error is within these tolerances and no joint limit or constraint is violated by "
+        "more than the `constraint` tolerance. Tolerances: " + ", overridden by ".join(src) + "."
     )
     if not cr:
         how += " run.json records no resolved config, so the defaults are shown."
@@ -120,10 +120,12 @@ def solver_settings_blocks(meta: dict, results: pd.DataFrame) -> list[Block]:
         Table(
             ["solver", *(["back end"] if named else []), "settings"],
             rows,
-            caption="Settings that differ from the defaults (nlpik's common defaults for `max_iter`, "
-            "`time_limit`, `tol`, `history` and `strict`; the back end's own for the others) or that "
-            "the config sweeps; values as JSON, `time_limit` [s] per solve. Every resolved setting "
-            "is listed below.",
+            caption=(
+                "Settings that differ from the defaults (nlpik's common defaults for `max_iter`, "
+                "`time_limit`, `tol`, `history` and `strict`; the back end's own for the others) "
+                "or that the config sweeps; values as JSON, `time_limit` [s] per solve. Every "
+                "resolved setting is listed below."
+            ),
         )
     )
     blocks.append(

@@ -207,7 +207,8 @@ def summary_table(
 
 
 def status_counts(results: pd.DataFrame) -> pd.DataFrame:
-    """Solves per solver_label (rows) and status (columns, :data:`STATUS_ORDER` first), with a total."""
+    """Solves per solver_label (rows) and status (columns, :data:`STATUS_ORDER` first), with a
+    total."""
     counts = pd.crosstab(results["solver_label"], results["status"])
     known = [s for s in STATUS_ORDER if s in counts.columns]
     other = sorted(c for c in counts.columns if c not in STATUS_ORDER)

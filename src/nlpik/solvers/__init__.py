@@ -1,4 +1,5 @@
-"""Solver back ends behind one contract: ``solve(problem, solver=..., settings=...) -> SolveResult``.
+"""Solver back ends behind one contract:
+``solve(problem, solver=..., settings=...) -> SolveResult``.
 
 Every back-end module is imported here and registers its :class:`Solver` classes by name, so the
 registry is complete whenever :mod:`nlpik.solvers` is imported; a module that fails to import

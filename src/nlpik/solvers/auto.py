@@ -8,8 +8,9 @@ The choice, made once per problem when it is prepared:
   setting), IPOPT from q0 and then from seeded random starts while the budget lasts.
 
 ``time_limit`` is the wall-clock budget of the whole solve, restarts included (auto's default is
-1 s, not None: a default back end must end; ``budget`` is accepted as an old name for it).  Settings for the chosen back end go in ``fast_settings`` or
-``nlp_settings``; ``restarts = false`` makes one attempt from q0.
+1 s, not None: a default back end must end; ``budget`` is accepted as an old name for it).  Settings
+for the chosen back end go in ``fast_settings`` or ``nlp_settings``; ``restarts = false`` makes one
+attempt from q0.
 
 What it chose is recorded in the result: ``raw_status`` is ``"<chosen>/<its raw status>"``
 (``"fastpath/certified"``, ``"ipopt/Solve_Succeeded"``), ``message`` starts with

@@ -31,19 +31,31 @@ COMMON_SETTINGS: dict[str, Any] = {
     "history": True,  # record per-iteration history
     "history_q": False,  # also keep each iterate's joint vector in History.q
     "strict": False,  # raise instead of returning an ERROR status
-    "time_evals": False,  # time every CasADi evaluation of a back end with its own loop (eval_timing)
+    # time every CasADi evaluation of a back end with its own loop (eval_timing)
+    "time_evals": False,
 }
 #: What each common setting means (``nlpik solvers NAME`` prints it).
 COMMON_SETTING_HELP: dict[str, str] = {
-    "max_iter": "iteration cap; the back end stops there (status max_iter when the goals are not met)",
-    "time_limit": "wall-clock limit of the whole solve [s] (every attempt of a wrapper); null for none",
-    "tol": "the back end's own convergence tolerance (on f or the step); success is judged apart, on FK",
+    "max_iter": (
+        "iteration cap; the back end stops there (status max_iter when the goals are not met)"
+    ),
+    "time_limit": (
+        "wall-clock limit of the whole solve [s] (every attempt of a wrapper); null for none"
+    ),
+    "tol": (
+        "the back end's own convergence tolerance (on f or the step); success is judged apart, on "
+        "FK"
+    ),
     "history": "record every iterate (objective, goal errors, violations) in the result's history",
-    "history_q": "also keep each iterate's joint vector in the history (History.q), for replaying a solve",
+    "history_q": (
+        "also keep each iterate's joint vector in the history (History.q), for replaying a solve"
+    ),
     "strict": "raise instead of returning an ERROR result when the back end fails",
-    "time_evals": "time each CasADi function evaluation (about 0.3 µs per call on top of its 1-10 µs) to "
-    "split the solve time into evaluations and the back end's own work; back ends on CasADi's "
-    "nlpsol (IPOPT, SQP, fatrop) report theirs in any case",
+    "time_evals": (
+        "time each CasADi function evaluation (about 0.3 µs per call on top of its 1-10 µs) to "
+        "split the solve time into evaluations and the back end's own work; back ends on CasADi's "
+        "nlpsol (IPOPT, SQP, fatrop) report theirs in any case"
+    ),
 }
 
 
@@ -59,7 +71,8 @@ class Solver(ABC):
     settings: ClassVar[dict[str, Any]] = {}
     #: What each own setting means (subclasses add to their bases'; see :func:`setting_rows`).
     setting_help: ClassVar[dict[str, str]] = {}
-    #: Old setting names still accepted, and the setting each now is (``resolve_settings`` maps them).
+    #: Old setting names still accepted, and the setting each now is (``resolve_settings`` maps
+    #: them).
     aliases: ClassVar[dict[str, str]] = {}
     #: Settings whose value is one of a few names: setting -> the valid values (checked by
     #: ``resolve_settings``, with the closest name offered for a misspelt one).
@@ -119,7 +132,8 @@ def get_solver(name: str) -> type[Solver]:
     names = solver_names()
     if name not in _REGISTRY:
         raise SolverError(
-            f"unknown solver {name!r}{did_you_mean(name, names)}; valid solvers: {choices(names, limit=60)}"
+            f"unknown solver {name!r}{did_you_mean(name, names)}; valid solvers: "
+            f"{choices(names, limit=60)}"
         )
     return _REGISTRY[name]
 
@@ -197,8 +211,8 @@ def resolve_settings(cls: type[Solver], settings: dict | None) -> dict:
         if merged.get(k) not in valid:
             shown = [v for v in valid if v is not None]
             raise SolverError(
-                f"solver {cls.name!r}: unknown {k} {merged.get(k)!r}{did_you_mean(merged.get(k), shown)}; "
-                f"valid: {choices(valid)}"
+                f"solver {cls.name!r}: unknown {k} "
+                f"{merged.get(k)!r}{did_you_mean(merged.get(k), shown)}; valid: {choices(valid)}"
             )
     if not (isinstance(merged["max_iter"], (int, np.integer)) and merged["max_iter"] >= 0):
         raise SolverError(
@@ -207,7 +221,8 @@ def resolve_settings(cls: type[Solver], settings: dict | None) -> dict:
     tl = merged["time_limit"]
     if tl is not None and not (isinstance(tl, (int, float)) and tl > 0):
         raise SolverError(
-            f"solver {cls.name!r}: time_limit must be a positive number of seconds or None; got {tl!r}"
+            f"solver {cls.name!r}: time_limit must be a positive number of seconds or None; got "
+            f"{tl!r}"
         )
     return merged
 
@@ -228,7 +243,8 @@ def refusal(backend: Solver, settings: dict, demands: Demands) -> str | None:
 
 
 class Refused(SolverError):
-    """A back end does not take a problem (:func:`check_takes`); :func:`solve` returns ``REFUSED``."""
+    """A back end does not take a problem (:func:`check_takes`); :func:`solve` returns
+    ``REFUSED``."""
 
 
 def check_takes(backend: Solver, problem: Problem, settings: dict) -> None:
@@ -271,8 +287,8 @@ def solve(
     p: np.ndarray | None = None,
 ) -> SolveResult:
     """Solve ``problem`` with back end ``solver`` (default ``auto``: the compiled fast path for soft
-    goals and limits, IPOPT with restarts otherwise) from ``q0`` (default: the rest pose) for parameters
-    ``p`` (default: the goals it was built with; see :meth:`Problem.pack`).
+    goals and limits, IPOPT with restarts otherwise) from ``q0`` (default: the rest pose) for
+    parameters ``p`` (default: the goals it was built with; see :meth:`Problem.pack`).
 
     A back end that does not take the problem (:func:`check_takes`) returns a ``REFUSED`` result,
     one that raises an ``ERROR`` result, each with the message, unless ``settings["strict"]`` is
@@ -421,7 +437,8 @@ def judge(
 
 def unmet_goals(problem: Problem, p: np.ndarray, errors: list[dict], viol: dict) -> str:
     """What keeps a solve from success, in words: each goal error above its tolerance and each
-    violation above the constraint tolerance (``errors`` and ``viol`` from :meth:`Problem.assess`)."""
+    violation above the constraint tolerance (``errors`` and ``viol`` from
+    :meth:`Problem.assess`)."""
     tol = problem.tolerances
     out = [
         f"{goal.name} {m} error {v:.3g} > {tol[m]:g}"

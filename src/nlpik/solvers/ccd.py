@@ -53,7 +53,7 @@ class CCDSolver(Solver):
     }
 
     def prepare(self, problem, st):
-        """The joint axes function, each goal's site, the goals each coordinate carries, the sweep order."""
+        """The joint axes function, goal sites, the goals each coordinate carries, sweep order."""
         fig = problem.figure
         axes = problem.kinematics.joint_axes()
         site_of_goal = np.array([fig.site_index[g.site] for g in problem.goals], dtype=int)

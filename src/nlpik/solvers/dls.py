@@ -15,8 +15,8 @@ system for that step, so the others are not dragged by a step that clipping woul
 ``dls-fixed`` is the classical method: constant λ = ``damping``, every step taken, plain
 clipping.  Both cap ‖Δθ‖∞ at ``max_step`` (0.2 rad): a Gauss–Newton step from a singular pose
 (a straight arm) is huge, and clipping it slams every joint against a limit — measured on a
-5-link planar arm, the cap raised success from 5/10 to 10/10.  Neither handles hard goals or linear constraints
-(``Takes(rows="none")``: :func:`~nlpik.solvers.solve` refuses them, naming the back ends
+5-link planar arm, the cap raised success from 5/10 to 10/10.  Neither handles hard goals or linear
+constraints (``Takes(rows="none")``: :func:`~nlpik.solvers.solve` refuses them, naming the back ends
 that take the problem).
 """
 
@@ -58,7 +58,10 @@ class _DLS(Solver):
         "freeze_limits": True,  # leave coordinates pushed against a limit out of the step
     }
     setting_help: ClassVar[dict[str, str]] = {
-        "damping": "λ of the damped step (JᵀJ + λ²I)Δθ = −Jᵀr: the initial λ (dls), the constant λ (dls-fixed) [residual units per rad]",
+        "damping": (
+            "λ of the damped step (JᵀJ + λ²I)Δθ = −Jᵀr: the initial λ (dls), the constant λ "
+            "(dls-fixed) [residual units per rad]"
+        ),
         "damping_up": "factor λ grows by after a step that does not lower f (dls) [-]",
         "damping_down": "factor λ shrinks by after a step that lowers f (dls) [-]",
         "damping_min": "smallest λ (dls)",

@@ -96,7 +96,10 @@ class FabrikSolver(Solver):
     """FABRIK's backward pass on joint positions, its forward pass as a per-joint angle fit."""
 
     name = "fabrik"
-    description = "FABRIK (Aristidou & Lasenby): backward pass on positions, forward pass as a joint-angle fit"
+    description = (
+        "FABRIK (Aristidou & Lasenby): backward pass on positions, forward pass as a joint-angle "
+        "fit"
+    )
     family = "baseline"
     takes = Takes(goal_kinds=("position",), rows="none")
     settings: ClassVar[dict[str, Any]] = {
@@ -105,7 +108,9 @@ class FabrikSolver(Solver):
         "patience": 10,  # iterations without such an improvement before stopping
     }
     setting_help: ClassVar[dict[str, str]] = {
-        "fit_cycles": "cycles over a multi-axis joint's axes when fitting its angles to the moved chain [-]",
+        "fit_cycles": (
+            "cycles over a multi-axis joint's axes when fitting its angles to the moved chain [-]"
+        ),
         "ftol": "relative improvement of the best f that resets the patience count [-]",
         "patience": "iterations without such an improvement before stopping [-]",
     }
@@ -115,7 +120,7 @@ class FabrikSolver(Solver):
         return problem.kinematics.joint_axes(), _Skeleton(problem)
 
     def run(self, problem, prepared, q0, p, st, recorder: Recorder) -> RawResult:
-        """FABRIK backward passes, each followed by a fit of the joint angles; the best pose wins."""
+        """FABRIK backward passes, each followed by a joint-angle fit; the best pose wins."""
         axes, sk = prepared
         lo, hi = problem.lbx, problem.ubx
         targets, w = position_targets(problem, p)

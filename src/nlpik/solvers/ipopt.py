@@ -47,7 +47,9 @@ class _Ipopt(Solver):
         "options": {},  # passed through as ipopt.<key>
     }
     setting_help: ClassVar[dict[str, str]] = {
-        "warm_start": "q0 is near a solution: start the barrier at mu_init = 1e-8 instead of IPOPT's 0.1",
+        "warm_start": (
+            "q0 is near a solution: start the barrier at mu_init = 1e-8 instead of IPOPT's 0.1"
+        ),
         "options": 'IPOPT options passed through as ipopt.<key> (e.g. {mu_strategy = "adaptive"})',
     }
 

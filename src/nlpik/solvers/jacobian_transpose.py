@@ -50,7 +50,7 @@ class JacobianTransposeSolver(Solver):
         problem.fast("residual_fn")
 
     def run(self, problem, prepared, q0, p, st, recorder: Recorder) -> RawResult:
-        """Steps Δθ = −α Jᵀr (α minimising the linearised residual), halved while f does not drop."""
+        """Steps Δθ = −α Jᵀr, α minimising the linearised residual, halved until f drops."""
         residual = Residual(problem, p)
         lo, hi = problem.lbx, problem.ubx
         loop = IterationLoop(st)

@@ -140,7 +140,8 @@ class _Plan:
 
 
 class _Tracker:
-    """Objective and constraint callbacks over the buffered CasADi functions; keeps the best point."""
+    """Objective and constraint callbacks over the buffered CasADi functions; keeps the best
+    point."""
 
     def __init__(
         self,
@@ -244,7 +245,8 @@ class _NLopt(Solver):
     kind: ClassVar[str] = "gradient"  # "gradient" | "derivative-free" | "global"
     settings: ClassVar[dict[str, Any]] = {
         "maxeval": None,  # objective evaluations; None: max_iter × evals_per_iter
-        "evals_per_iter": None,  # None: 5 (gradient), dof + 1 (derivative-free), 10 (dof + 1) (MLSL)
+        # None: 5 (gradient), dof + 1 (derivative-free), 10 (dof + 1) (MLSL)
+        "evals_per_iter": None,
         "ftol_abs": None,  # None: tol
         "ftol_rel": None,
         "xtol_rel": 1e-8,
@@ -254,12 +256,20 @@ class _NLopt(Solver):
         "constraint_tol": 1e-8,  # NLopt's tolerance on each constraint row
     }
     setting_help: ClassVar[dict[str, str]] = {
-        "maxeval": "objective evaluations allowed; null: max_iter × evals_per_iter (NLopt counts evaluations, not iterations)",
-        "evals_per_iter": "evaluations counted as one iteration; null: 5 (gradient), dof + 1 (derivative-free), 10 (dof + 1) (MLSL)",
+        "maxeval": (
+            "objective evaluations allowed; null: max_iter × evals_per_iter (NLopt counts "
+            "evaluations, not iterations)"
+        ),
+        "evals_per_iter": (
+            "evaluations counted as one iteration; null: 5 (gradient), dof + 1 (derivative-free), "
+            "10 (dof + 1) (MLSL)"
+        ),
         "ftol_abs": "stop when f changes by less than this; null: tol",
         "ftol_rel": "stop when f changes by less than this fraction of |f|; null for none",
         "xtol_rel": "stop when every coordinate changes by less than this fraction of its value",
-        "xtol_abs": "stop when every coordinate changes by less than this [rad or m]; null for none",
+        "xtol_abs": (
+            "stop when every coordinate changes by less than this [rad or m]; null for none"
+        ),
         "stopval": "stop as soon as f is below this; null for none",
         "initial_step": "derivative-free: the first step [rad or m]; null for NLopt's choice",
         "constraint_tol": "NLopt's tolerance on each constraint row",
@@ -416,7 +426,8 @@ def _define(
     base: type = _NLopt,
     extra: dict | None = None,
 ) -> type:
-    """Register one algorithm; ``constraints`` is the kinds of rows it takes: "both", "inequality" or None."""
+    """Register one algorithm; ``constraints`` is the kinds of rows it takes: "both", "inequality"
+    or None."""
     cls = type(
         "NLopt" + "".join(w.capitalize() for w in name.split("-")[1:]) + "Solver",
         (base,),

@@ -59,7 +59,10 @@ class RestartsSolver(Solver):
         "inner_settings": "the inner back end's settings (its max_iter caps each attempt)",
         "max_restarts": "random starts after the first attempt [-]",
         "seed": "seed of the random starts [-]",
-        "max_iter": "inner iterations summed over all attempts (each attempt is also capped by inner_settings.max_iter)",
+        "max_iter": (
+            "inner iterations summed over all attempts (each attempt is also capped by "
+            "inner_settings.max_iter)"
+        ),
     }
 
     def prepare_key(self, st):

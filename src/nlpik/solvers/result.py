@@ -20,7 +20,8 @@ class Status(str, Enum):  # noqa: UP042  (StrEnum would change str() and format(
     INFEASIBLE = "infeasible"  # the back end reports infeasible constraints
     LOCAL_MINIMUM = "local_minimum"  # the back end stopped (converged/stalled), goals not met
     ERROR = "error"  # the back end raised or crashed
-    REFUSED = "refused"  # the back end does not take the problem (goal kinds, constraint rows): nothing ran
+    # the back end does not take the problem (goal kinds, constraint rows): nothing ran
+    REFUSED = "refused"
 
 
 @dataclass
@@ -65,7 +66,8 @@ class History:
 
 
 class Recorder:
-    """Collects iterates cheaply during a solve; :func:`nlpik.solvers.solve` turns them into a History.
+    """Collects iterates cheaply during a solve; :func:`nlpik.solvers.solve`
+    turns them into a History.
 
     Back ends call :meth:`record` once per iteration (the start point as iteration 0 is welcome).
     Goal errors are computed after the solve, so recording costs a copy, not an FK evaluation.
@@ -100,7 +102,8 @@ class Recorder:
         return time.perf_counter() - self.t0
 
     def child(self) -> Recorder:
-        """An empty recorder on this one's clock, for an inner solve (merge it with :meth:`extend`)."""
+        """An empty recorder on this one's clock, for an inner solve (merge it with
+        :meth:`extend`)."""
         rec = Recorder(enabled=self.enabled)
         rec.t0 = self.t0
         return rec

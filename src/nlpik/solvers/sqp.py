@@ -124,7 +124,8 @@ class _TimedCallback(IterationCallback):
 
 
 def gauss_newton_hessian(problem: Problem, damping: float, damping_min: float) -> ca.Function:
-    """``nlp_hess_l(x, p, lam_f, lam_g)``: lam_f (2 JᵀJ + (damping_min + damping·f) I) + Σ lam_g ∇²g.
+    """``nlp_hess_l(x, p, lam_f, lam_g)``: lam_f (2 JᵀJ + (damping_min + damping·f) I)
+    + Σ lam_g ∇²g.
 
     J is the Jacobian of the stacked soft residuals (f = |r|²); the constraint curvature is exact
     (zero for the linear rows).  Shape dof × dof, dense.
@@ -170,13 +171,21 @@ class _CasadiSqp(Solver):
         "options": {},  # passed to nlpsol as they are (plugin options, e.g. {"max_iter_ls": 5})
     }
     setting_help: ClassVar[dict[str, str]] = {
-        "hessian": 'Hessian of the QPs: "exact" (Lagrangian), "gauss-newton" (damped 2JᵀJ) or "limited-memory" (BFGS)',
-        "convexify": 'how an indefinite exact Hessian is made convex (CasADi convexify_strategy): "eigen-clip", "eigen-reflect", "regularize" or null',
+        "hessian": (
+            'Hessian of the QPs: "exact" (Lagrangian), "gauss-newton" (damped 2JᵀJ) or '
+            '"limited-memory" (BFGS)'
+        ),
+        "convexify": (
+            "how an indefinite exact Hessian is made convex (CasADi convexify_strategy): "
+            '"eigen-clip", "eigen-reflect", "regularize" or null'
+        ),
         "convexify_margin": "smallest eigenvalue after convexification",
         "damping": "Gauss–Newton: the Levenberg–Marquardt term proportional to f [-]",
         "damping_min": "Gauss–Newton: the constant floor of the damping",
         "qpsol": 'QP solver: "qrqp", "osqp", "qpoases", "daqp", "highs" or "proxqp"',
-        "options": "options passed to CasADi's nlpsol as they are (plugin options, e.g. {max_iter_ls = 5})",
+        "options": (
+            "options passed to CasADi's nlpsol as they are (plugin options, e.g. {max_iter_ls = 5})"
+        ),
     }
     setting_choices: ClassVar[dict[str, tuple]] = {
         "hessian": HESSIANS,
@@ -328,7 +337,8 @@ class SqpLbfgsSolver(_CasadiSqp):
 
 @register
 class SqpTrustRegionSolver(_CasadiSqp):
-    """CasADi feasiblesqpmethod: trust-region SQP, exact Lagrangian Hessian with clipped eigenvalues.
+    """CasADi feasiblesqpmethod: trust-region SQP, exact Lagrangian Hessian
+    with clipped eigenvalues.
 
     Its iterates stay feasible, so it needs a feasible start: a start that breaks the linear rows
     is first projected onto them (the nearest point in the Euclidean norm within the limits, one

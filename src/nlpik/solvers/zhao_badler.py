@@ -119,7 +119,10 @@ class ZhaoBadlerSolver(Solver):
     """Zhao & Badler's BFGS method with gradient projection on the linear constraints."""
 
     name = "zhao-badler"
-    description = "the paper's method: BFGS variable metric, active-set gradient projection on limits and linear rows"
+    description = (
+        "the paper's method: BFGS variable metric, active-set gradient projection on limits and "
+        "linear rows"
+    )
     family = "paper"
     takes = Takes(rows="linear")  # joint limits and linear rows; hard (nonlinear) goals: no
     settings: ClassVar[dict[str, Any]] = {
@@ -138,14 +141,19 @@ class ZhaoBadlerSolver(Solver):
         "xtol": "stop when the step ‖Δθ‖∞ is below this [rad or m]",
         "armijo": "sufficient-decrease constant c₁ of the line search [-]",
         "max_backtracks": "step halvings of the line search before it fails [-]",
-        "release_ratio": "drop an active row once ‖g − Nᵀλ‖∞ ≤ ratio · |λⱼ| (inf: as soon as λⱼ has the wrong sign) [-]",
+        "release_ratio": (
+            "drop an active row once ‖g − Nᵀλ‖∞ ≤ ratio · |λⱼ| (inf: as soon as λⱼ has the wrong "
+            "sign) [-]"
+        ),
         "active_tol": "a limit or linear row is active at the start when its slack is below this",
-        "first_step": "largest ‖Δθ‖∞ of a trial step while the BFGS matrix is still the identity [rad or m]",
+        "first_step": (
+            "largest ‖Δθ‖∞ of a trial step while the BFGS matrix is still the identity [rad or m]"
+        ),
         "max_step": "largest ‖Δθ‖∞ of any trial step [rad or m]; null for none",
     }
 
     def prepare(self, problem: Problem, st: dict):
-        """The joint-limit and linear rows, and a projection onto the linear rows if there are any."""
+        """The limit and linear rows, and a projection onto the linear rows if there are any."""
         has_rows = problem.linear is not None and problem.linear.m > 0
         return {
             "rows": LinearSet(problem),
@@ -168,8 +176,8 @@ class ZhaoBadlerSolver(Solver):
 
     # ---- the method ------------------------------------------------------------------------
     def run(self, problem, prepared, q0, p, st, recorder: Recorder) -> RawResult:
-        """The paper's method: variable-metric steps on the face of the active rows, releasing rows by
-        their multipliers."""
+        """The paper's method: variable-metric steps on the face of the active rows, releasing rows
+        by their multipliers."""
         rows: LinearSet = prepared["rows"]
         grad = problem.fast("grad_fn")
         loop = IterationLoop(st)
@@ -322,8 +330,8 @@ class ZhaoBadlerSolver(Solver):
 
     @staticmethod
     def _step(x, alpha, d, rows: LinearSet, j_block: int, problem: Problem) -> np.ndarray:
-        """The step x + αd, landing exactly on the blocking row when it is a joint limit, kept within
-        limits."""
+        """The step x + αd, landing exactly on the blocking row when it is a joint limit, kept
+        within limits."""
         z = x + alpha * d
         if j_block >= 0 and rows.bound[j_block] >= 0:
             i = rows.bound[j_block]

@@ -123,7 +123,8 @@ def quat_to_axis_angle(q: ArrayLike) -> tuple[Array, Array]:
 
 
 def quat_to_matrix(q: ArrayLike) -> Array:
-    """The seed's matrix M (upper-left 3×3 block), shape ``(..., 3, 3)``, for unit q = (s, x, y, z)."""
+    """The seed's matrix M (upper-left 3×3 block), shape ``(..., 3, 3)``,
+    for unit q = (s, x, y, z)."""
     q = as_quat(q)
     s, x, y, z = q[..., 0], q[..., 1], q[..., 2], q[..., 3]
     rows = [

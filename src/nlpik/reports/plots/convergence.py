@@ -51,8 +51,8 @@ def quartiles(values: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
 
 
 def wrapper_labels(df: pd.DataFrame) -> set[str]:
-    """Solver labels whose back end (column ``solver``) wraps another (``restarts`` around ``ipopt``):
-    drawn dashed so the inner back end's line stays visible where the two coincide.
+    """Solver labels whose back end (column ``solver``) wraps another (``restarts`` around
+    ``ipopt``): drawn dashed so the inner back end's line stays visible where the two coincide.
     """
     if "solver" not in df.columns:
         return set()
@@ -215,14 +215,14 @@ class ConvergencePlot(Plot):
         return sum(clip_floor(df[c].to_numpy(float), self.floor)[1] for c in self.metrics(df))
 
     def caption(self, df: pd.DataFrame) -> str:
-        """What the curves show (median and interquartile band, layout, values drawn at the floor)."""
+        """What the curves show: median and interquartile band, layout, values at the floor."""
         n = self.clipped(df)
         if self.faceted(df):
             x = "wall time" if self.time_grid(df) is not None else "iteration"
             text = (
-                f"One panel per solver ({df['solver_label'].nunique()} of them, too many for shared axes): "
-                f"median (line) and interquartile band of the objective against {x} over its solves, "
-                "the other solvers' medians in grey behind it"
+                f"One panel per solver ({df['solver_label'].nunique()} of them, too many for "
+                f"shared axes): median (line) and interquartile band of the objective against {x} "
+                "over its solves, the other solvers' medians in grey behind it"
             )
         else:
             text = "Median (line) and interquartile band over the solves of each solver"
@@ -231,8 +231,8 @@ class ConvergencePlot(Plot):
                 "; dashed: a back end wrapping another (restarts), drawn over its inner one's line"
             )
         text += (
-            "; a solve that has stopped keeps its final value at later iterations and times, and one "
-            "not yet recorded counts at its first value. Log scale: values "
-            f"below {self.floor:g} (including exact zeros) are drawn at {self.floor:g}"
+            "; a solve that has stopped keeps its final value at later iterations and times, and "
+            "one not yet recorded counts at its first value. Log scale: values below "
+            f"{self.floor:g} (including exact zeros) are drawn at {self.floor:g}"
         )
         return text + (f" — {n} value(s) here." if n else "; none were.")

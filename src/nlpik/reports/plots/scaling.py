@@ -241,21 +241,25 @@ class ScalingPlot(Plot):
         failed = int((~df["success"].astype(bool)).sum())
         per = fam[0] if len(fam) == 1 else "each family"
         text = (
-            f"Median over the successful solves at each DoF, whiskers the quartiles; the {failed} failed "
-            f"solve(s) of {len(df)} are left out (a failure's time says when the back end stopped, often "
-            f"at the time limit, not how its cost grows). "
+            f"Median over the successful solves at each DoF, whiskers the quartiles; the {failed} "
+            f"failed solve(s) of {len(df)} are left out (a failure's time says when the back end "
+            "stopped, often at the time limit, not how its cost grows). "
         )
         if fam:
             text += (
-                f"Dashed: least-squares fits of log t = k·log dof + log c to the medians along {per} "
-                f"({', '.join(fam)}: sizes of one figure kind under one goal set), {fits or 'none'}. "
+                "Dashed: least-squares fits of log t = k·log dof + log c to the medians along "
+                f"{per} ({', '.join(fam)}: sizes of one figure kind under one goal set), "
+                f"{fits or 'none'}. "
             )
         else:
-            text += "No fit: the run sweeps no family of figures (chain-N, octopus-AxL) under one goal set. "
+            text += (
+                "No fit: the run sweeps no family of figures (chain-N, octopus-AxL) under one "
+                "goal set. "
+            )
         others = sorted(set(df["figure"]) - {f for f, _ in families(df)})
         if others:
             text += (
-                f"Figures in no family ({', '.join(others)}) are drawn as hollow squares without a fit: "
-                f"a slope across unrelated figures is not a scaling law."
+                f"Figures in no family ({', '.join(others)}) are drawn as hollow squares without a "
+                "fit: a slope across unrelated figures is not a scaling law."
             )
         return text.strip()

@@ -56,7 +56,7 @@ class SuccessPlot(Plot):
         return fig
 
     def plot(self, df: pd.DataFrame) -> Figure:
-        """Success-rate bars with Wilson intervals by group, or a grid of counts when bars are too many."""
+        """Success-rate bars with Wilson intervals by group; a grid of counts when bars are many."""
         df = taken(with_groups(df))
         table = success_table(df, ("group", "solver_label"), self.confidence)
         figures = figure_order(df, "group")

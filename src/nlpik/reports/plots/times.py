@@ -20,8 +20,9 @@ MAX_WIDTH = 16.0
 
 
 class TimesPlot(Plot):
-    """One panel per group (figure, or figure/goal set where a figure has several); per solver a box plot of all solve times [s] (failures included),
-    with each solve as a dot (success) or a red cross (failure); dashed: the time limit."""
+    """One panel per group (figure, or figure/goal set where a figure has several); per solver a box
+    plot of all solve times [s] (failures included), with each solve as a dot (success) or a red
+    cross (failure); dashed: the time limit."""
 
     name = "times"
     title = "Solve times"
@@ -104,10 +105,10 @@ class TimesPlot(Plot):
         failed = int((~df["success"]).sum())
         tiny = int((df["solve_time"] < TIME_FLOOR).sum())
         text = (
-            f"Wall-clock time of every solve [s], log scale; boxes span the quartiles of all solves "
-            f"with the median as a line, whiskers 1.5 IQR. Failures are included in the boxes and "
-            f"drawn as red crosses ({failed} of {len(df)} solves failed); setup and build times are "
-            f"not included (see the setup table)."
+            "Wall-clock time of every solve [s], log scale; boxes span the quartiles of all "
+            "solves with the median as a line, whiskers 1.5 IQR. Failures are included in the "
+            f"boxes and drawn as red crosses ({failed} of {len(df)} solves failed); setup and "
+            "build times are not included (see the setup table)."
         )
         if tiny:
             text += f" {tiny} time(s) below {TIME_FLOOR:g} s are drawn at {TIME_FLOOR:g} s."

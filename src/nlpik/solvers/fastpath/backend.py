@@ -118,8 +118,10 @@ class FastPathSolver(Solver):
         "lam_max": "an attempt stalls when λ exceeds this [residual² units]",
         "max_step": "cap on ‖Δθ‖∞ per step [rad or m]",
         "xtol": "an attempt stalls at a step below this [rad or m]",
-        "orientation_first": "each attempt first runs with pose/orientation scales times this, then "
-        "with the goals' own if it stalls uncertified [-]",
+        "orientation_first": (
+            "each attempt first runs with pose/orientation scales times this, then with the "
+            "goals' own if it stalls uncertified [-]"
+        ),
         "passes": "1: project the damped step on the limits; 2: re-solve on the face it hits "
         "(compiled in)",
         "chunk": "iterations per compiled call (compiled in) [-]",
