@@ -25,14 +25,7 @@ from scipy.stats import binomtest
 ROOT = Path(__file__).resolve().parents[1]
 REPORTS = ROOT / "reports"
 #: Reports not yet rerun with their data committed (the rerun of every study removes them).
-PENDING = {
-    "comparison",
-    "comparison/position",
-    "scaling",
-    "scaling/exact-hessian",
-    "scaling/position",
-    "unreachable",
-}
+PENDING: set[str] = set()
 
 
 def report_dirs() -> list[Path]:
@@ -203,7 +196,8 @@ def chain_slopes(res: pd.DataFrame) -> dict[str, float]:
 @pytest.mark.parametrize("d", [d for d in CHECKED if standard(d)], ids=rel)
 def test_scaling_slopes_in_a_report_are_the_slopes_of_its_data(d):
     text = (d / "README.md").read_text()
-    shown = dict(re.findall(r"([\w\-\[\]=.,']+)(?: on chain-N)?: t ∝ dof\^(-?[\d.]+)", text))
+    label = r"[\w\-\[\]=.,']+(?: \([\w ]+\))?"  # a solver label, maybe with a note: "x (one start)"
+    shown = dict(re.findall(rf"({label})(?: on chain-N)?: t ∝ dof\^(-?\d+(?:\.\d+)?)", text))
     if not shown:
         pytest.skip("no scaling fit in this report")
     expected = chain_slopes(results_of(d))

@@ -274,7 +274,15 @@ HEADLINE_COLUMNS = (
     ("5 ms, single shot from rest", "{}"),
     ("50 ms, restarts", "restarts-{}-50ms"),
 )
-HEADLINE_BACKENDS = ("nlopt-lbfgs", "sqp-gauss-newton", "ipopt", "zhao-badler", "dls")
+HEADLINE_BACKENDS = (
+    "auto",
+    "fastpath",
+    "nlopt-lbfgs",
+    "sqp-gauss-newton",
+    "ipopt",
+    "zhao-badler",
+    "dls",
+)
 
 
 def headline_md(s: pd.DataFrame) -> str:
