@@ -11,6 +11,8 @@ LocalCluster with ``processes=False`` shares this process's registry.
 from __future__ import annotations
 
 import os
+import signal
+import subprocess
 import time
 from pathlib import Path
 
@@ -113,3 +115,30 @@ class SlowSolver(_Fake):
 
 
 FAKES = (RaisingSolver, HangingSolver, ExitingSolver, SlowSolver)
+
+
+def run_and_kill(argv: list[str], out: Path, parts: int, timeout: float = 60.0) -> None:
+    """Start ``argv`` (a command that writes a run directory ``out``) and SIGKILL it once
+    ``parts`` results parts are on disk; fails if it ends first."""
+    proc = subprocess.Popen(
+        argv,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.PIPE,
+        env=dict(os.environ, PYTHONUNBUFFERED="1"),
+    )
+    try:
+        deadline = time.monotonic() + timeout
+        while time.monotonic() < deadline and proc.poll() is None:
+            if (out / "parts").is_dir() and len(
+                list((out / "parts").glob("results-*.parquet"))
+            ) >= parts:
+                break
+            time.sleep(0.01)
+        assert proc.poll() is None, (
+            f"the run ended before it could be killed: {proc.stderr.read().decode()}"
+        )
+        proc.send_signal(signal.SIGKILL)
+        proc.wait(10)
+    finally:
+        if proc.poll() is None:
+            proc.kill()

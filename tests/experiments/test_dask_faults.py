@@ -8,15 +8,12 @@ every case exactly once.
 from __future__ import annotations
 
 import json
-import os
-import signal
-import subprocess
 import time
 from pathlib import Path
 
 import pandas as pd
 import pytest
-from experiment_helpers import chain3_config
+from experiment_helpers import chain3_config, run_and_kill
 
 from nlpik.cli import main
 from nlpik.experiments.config import load_config
@@ -121,28 +118,7 @@ def test_crashed_worker_marks_its_case_and_a_resumed_run_has_every_case_once(
         "--set",
         "experiment.chunk_size=1",
     ]
-    proc = subprocess.Popen(
-        driver_command(str(HERE)) + args,
-        stdout=subprocess.DEVNULL,
-        stderr=subprocess.PIPE,
-        env=dict(os.environ, PYTHONUNBUFFERED="1"),
-    )
-    try:
-        deadline = time.monotonic() + 60
-        while time.monotonic() < deadline and proc.poll() is None:
-            if (out / "parts").is_dir() and len(
-                list((out / "parts").glob("results-*.parquet"))
-            ) >= 4:
-                break
-            time.sleep(0.01)
-        assert proc.poll() is None, (
-            f"the run ended before it could be killed: {proc.stderr.read().decode()}"
-        )
-        proc.send_signal(signal.SIGKILL)
-        proc.wait(10)
-    finally:
-        if proc.poll() is None:
-            proc.kill()
+    run_and_kill(driver_command(str(HERE)) + args, out, 4)
     done_before = ResultStore(out).finished_ids()
     assert 4 <= len(done_before) < total
     assert _n_workers(client, 2) == 2  # crashed workers are back

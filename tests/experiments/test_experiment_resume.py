@@ -4,14 +4,10 @@ run (timing and worker columns aside), without running a finished case twice."""
 from __future__ import annotations
 
 import json
-import os
-import signal
-import subprocess
 import sys
-import time
 
 import pandas as pd
-from experiment_helpers import chain3_config
+from experiment_helpers import chain3_config, run_and_kill
 
 from nlpik.cli import main
 from nlpik.experiments.cases import expand
@@ -32,29 +28,9 @@ def test_resume_after_sigkill_equals_a_clean_run(tmp_path):
     cfg = chain3_config(tmp_path, SOLVERS, targets=60, experiment="chunk_seconds = 60")
     total = 120
     out = tmp_path / "killed"
-    env = dict(os.environ, PYTHONUNBUFFERED="1")
-    proc = subprocess.Popen(
-        [sys.executable, "-m", "nlpik", "run", str(cfg), "--out", str(out), "--quiet"],
-        stdout=subprocess.DEVNULL,
-        stderr=subprocess.PIPE,
-        env=env,
+    run_and_kill(
+        [sys.executable, "-m", "nlpik", "run", str(cfg), "--out", str(out), "--quiet"], out, 3
     )
-    try:
-        deadline = time.monotonic() + 60
-        while time.monotonic() < deadline and proc.poll() is None:
-            if (out / "parts").is_dir() and len(
-                list((out / "parts").glob("results-*.parquet"))
-            ) >= 3:
-                break
-            time.sleep(0.01)
-        assert proc.poll() is None, (
-            f"the run ended before it could be killed: {proc.stderr.read().decode()}"
-        )
-        proc.send_signal(signal.SIGKILL)
-        proc.wait(10)
-    finally:
-        if proc.poll() is None:
-            proc.kill()
     assert not (out / "results.parquet").exists()
     done_before = ResultStore(out).finished_ids()
     assert 6 <= len(done_before) < total
