@@ -372,10 +372,38 @@ def plot_path(df: pd.DataFrame, path: str, out: Path, dpi: int = 90) -> str:
     return f"{name}.png"
 
 
+def render_figures(paths: list[Path_], out: Path) -> list[str]:
+    """Markdown lines showing each path's figure at rest and at its base pose (step 0) with the
+    goals of step 0 (nlpik.viz, off screen); a note where this machine cannot render."""
+    from nlpik.viz import render_pair, save_png
+    from nlpik.viz.backend import rendering_problem
+
+    why = rendering_problem()
+    if why:
+        return [f"(The figures are not rendered here: {why}.)", ""]
+    lines = []
+    for p in paths:
+        fig = p.problem.figure
+        goals = p.problem.goals_at(p.steps[0])
+        img = render_pair(
+            fig,
+            fig.rest,
+            p.q_base,
+            goals,
+            size=(960, 360),
+            captions=("rest pose", "base pose: step 0 solved"),
+        )
+        name = f"figure-{p.name.replace(' ', '_')}.png"
+        save_png(img, out / name)
+        lines += [f"![{p.name}: rest and base pose]({name})", ""]
+    return lines
+
+
 def write_report(df: pd.DataFrame, paths: list[Path_], meta: dict, out: Path) -> None:
     out.mkdir(parents=True, exist_ok=True)
     s = summary(df)
     images = [plot_path(df, p.name, out) for p in paths]
+    figures = render_figures(paths, out)
     dirty = " with uncommitted changes" if meta["git_dirty"] else ""
     lines = [
         "# Direct manipulation: warm-started steps against cold starts",
@@ -400,6 +428,7 @@ def write_report(df: pd.DataFrame, paths: list[Path_], meta: dict, out: Path) ->
         "Paths:",
         "",
     ]
+    lines += figures
     lines += [
         f"- **{p.name}** ({p.problem.dof} DoF, {len(p.steps) - 1} steps of "
         f"{1e3 * np.linalg.norm(p.targets[1] - p.targets[0]):.1f} mm): {p.moved}."

@@ -152,6 +152,27 @@ HEADER = (
 )
 
 
+def render_figure(n: int) -> str:
+    """Render the humanoid at rest and at the drag's base pose with its five goals into
+    ``figure-humanoid.png``; the Markdown that shows it (or a note where rendering fails)."""
+    from nlpik.viz import render_pair, rendering_problem, save_png
+
+    why = rendering_problem()
+    if why:
+        return f"(The figure is not rendered here: {why}.)"
+    fig, goals, q_base, _ = goals_and_path(n)
+    img = render_pair(
+        fig,
+        fig.rest,
+        q_base,
+        goals,
+        size=(960, 360),
+        captions=("rest pose", "base pose, goals met"),
+    )
+    save_png(img, OUT / "figure-humanoid.png")
+    return "![the humanoid at rest and at the base pose of the drag](figure-humanoid.png)"
+
+
 def report(df: pd.DataFrame, meta: dict) -> str:
     """The README from the events table (every number is a statistic of events.csv)."""
     g = df.groupby(["solver", "size", "msaa", "readback"], sort=False)
@@ -178,6 +199,8 @@ def report(df: pd.DataFrame, meta: dict) -> str:
             "",
             INTRO.format(events=meta["events"]),
             "",
+            render_figure(meta["events"]),
+            "",
             *lines,
             "",
             f"Reading: with dls at 640×480 the redraw is {share:.0%} of an event's median time. "
@@ -191,8 +214,9 @@ def report(df: pd.DataFrame, meta: dict) -> str:
             "Raw data: [events.csv](events.csv) (one row per event).",
             "",
             f"Machine: {m['cpu']}, {m['nproc']} cores, {m['memory_gb']} GB, {m['platform']}; "
-            f"**shared with other sessions** (load average {m['loadavg']} at the start, "
-            f"{meta['loadavg_end']} at the end), serial, "
+            f"load average {m['loadavg']} at the start, "
+            f"{meta['loadavg_end']} at the end (above about 1, other processes shared the two "
+            "cores), serial, "
             f"one process. Python {v['python']}, casadi {v['casadi']}, pyvista {meta['pyvista']}, "
             f"VTK {meta['vtk']}.",
             "",

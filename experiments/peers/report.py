@@ -89,6 +89,50 @@ def plot(df: pd.DataFrame, path: Path) -> None:
     plt.close(fig)
 
 
+#: (model, figure, goal frames, seed) of the figures the race names (models.models' specs).
+FIGURES = (
+    ("panda", "panda", ("panda_hand_tcp",), 20001),
+    (
+        "humanoid",
+        "humanoid",
+        ("left_hand", "right_hand", "left_foot", "right_foot", "head_top"),
+        20002,
+    ),
+    ("chain-100", "chain-100", ("tip",), 20003),
+    ("chain-1000", "chain-1000", ("tip",), 20004),
+)
+
+
+def render_figures(out: Path) -> list[str]:
+    """Each model's figure at rest and at its first target's pose (the FK of the seeded joint
+    vector that made the target, so a solved pose), with the pose goals, as PNGs beside the
+    report; Markdown lines that show them, or a note where this machine cannot render."""
+    from nlpik.figure import builtin_figure
+    from nlpik.goals import PoseGoal
+    from nlpik.kinematics import kinematics
+    from nlpik.viz import render_pair, rendering_problem, save_png
+
+    why = rendering_problem()
+    if why:
+        return [f"(The figures are not rendered here: {why}.)", ""]
+    lines = ["## The figures", ""]
+    for model, spec, frames, seed in FIGURES:
+        fig = builtin_figure(spec)
+        q = fig.random_q(np.random.default_rng(seed))  # as models.Model draws its first target
+        goals = [PoseGoal.from_matrix(f, kinematics(fig).pose(q, f)) for f in frames]
+        img = render_pair(
+            fig,
+            fig.rest,
+            q,
+            goals,
+            size=(720, 300),
+            captions=(f"{model}: rest pose", "target 0's pose"),
+        )
+        save_png(img, out / f"figure-{model}.png")
+        lines += [f"![{model} at rest and at its first target](figure-{model}.png)", ""]
+    return lines
+
+
 def write_report(out: Path) -> None:
     """README.md and solved_within_t.png of ``out`` from its results.csv and machine.json."""
     df = pd.read_csv(out / "results.csv")
@@ -101,7 +145,7 @@ def write_report(out: Path) -> None:
         "",
         "Produced by `python experiments/peers/run.py` at commit "
         f"`{info['commit'][:12]}`{' (work tree modified)' if info.get('dirty') else ''} "
-        f"on {info['date']}; {info['cpu']}, {info['nproc']} cores, **shared** with other sessions "
+        f"on {info['date']}; {info['cpu']}, {info['nproc']} cores "
         f"(load average {info['load_before']:.2f} before, {info['load_after']:.2f} after the "
         f"run, {info['run_seconds'] / 60:.0f} minutes of perf_counter time). "
         "Every number below is computed from `results.csv` beside this file (one row per model × "
@@ -186,6 +230,7 @@ def write_report(out: Path) -> None:
             f"{r.median_ms:.3f} | {r.p90_ms:.3f} | {back} | {r.iterations:.0f} | "
             f"{r.attempts:.0f} | {r.setup_s:.2f} |"
         )
+    lines += render_figures(out)
     (out / "README.md").write_text("\n".join(lines) + "\n")
 
 
