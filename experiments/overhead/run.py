@@ -210,22 +210,6 @@ def measure_eval(name: str, repeat: int, target: float, jit: bool) -> dict:
 
 
 # ---- (b) per solve -------------------------------------------------------------------------
-def ipopt_options(problem, st: dict) -> dict:
-    """The nlpsol options nlpik's ``ipopt`` back end uses for settings ``st``, without the
-    callback."""
-    opts = {
-        "ipopt.print_level": 0,
-        "ipopt.sb": "yes",
-        "print_time": False,
-        "ipopt.max_iter": int(st["max_iter"]),
-        "ipopt.tol": float(st["tol"]),
-        "ipopt.hessian_approximation": "exact",
-    }
-    if st["time_limit"] is not None:
-        opts["ipopt.max_wall_time"] = float(st["time_limit"])
-    return opts
-
-
 class Clock:
     """Wall and process-CPU seconds per named path, one entry per timed solve."""
 
@@ -340,7 +324,8 @@ def compare_solves(
 def measure_ipopt(name: str, rounds: int, n_targets: int) -> dict:
     problem, ps = make_problem(name, n_targets=n_targets)
     st = resolve_settings(get_solver("ipopt"), {"history": False})
-    direct = ca.nlpsol("direct_ipopt", "ipopt", problem.nlp(), ipopt_options(problem, st))
+    options = get_solver("ipopt")().nlpsol_options(st)  # the same options nlpik's back end sets
+    direct = ca.nlpsol("direct_ipopt", "ipopt", problem.nlp(), options)
     bounds = {"lbx": problem.lbx, "ubx": problem.ubx, "lbg": problem.lbg, "ubg": problem.ubg}
 
     def run(q0, p):

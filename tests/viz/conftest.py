@@ -1,16 +1,10 @@
-"""Shared helpers of the rendering tests: skip when this machine cannot render off screen, and
-project world points to pixels with the VTK camera's own view/projection matrices.
-"""
+"""The rendering tests skip when this machine cannot render off screen."""
 
 from __future__ import annotations
 
-import numpy as np
 import pytest
 
 from nlpik.viz.backend import rendering_problem
-
-#: Every rendering test is small: the whole folder should stay well under a minute.
-SIZE = (160, 120)
 
 
 @pytest.fixture(autouse=True)
@@ -18,24 +12,3 @@ def _needs_rendering():
     problem = rendering_problem()
     if problem:
         pytest.skip(f"off-screen rendering unavailable: {problem}")
-
-
-def project(renderer, points) -> np.ndarray:
-    """Pixel (column, row) of world points (n, 3) through ``renderer``'s camera, computed from
-    VTK's composite projection matrix (view and perspective) — not from nlpik's camera code.
-    """
-    w, h = renderer.size
-    cam = renderer.plotter.renderer.GetActiveCamera()
-    m = cam.GetCompositeProjectionTransformMatrix(w / h, -1, 1)
-    M = np.array([[m.GetElement(i, j) for j in range(4)] for i in range(4)])
-    P = np.c_[np.asarray(points, dtype=float).reshape(-1, 3), np.ones(len(np.atleast_2d(points)))]
-    ndc = (M @ P.T).T
-    ndc = ndc[:, :3] / ndc[:, 3:4]
-    col = (ndc[:, 0] + 1) / 2 * w
-    row = (1 - (ndc[:, 1] + 1) / 2) * h
-    return np.stack([col, row], axis=1)
-
-
-def foreground(img: np.ndarray, tol: int = 12) -> np.ndarray:
-    """Mask of pixels that are not the white background."""
-    return np.any(np.abs(img.astype(int) - 255) > tol, axis=-1)

@@ -8,7 +8,7 @@ import json
 
 import numpy as np
 import pytest
-from conftest import SIZE
+from viz_helpers import SIZE
 
 from nlpik.cli import main
 from nlpik.figure import builtin_figure

@@ -6,7 +6,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from conftest import SIZE, foreground, project
+from viz_helpers import SIZE, foreground, project
 
 from nlpik.figure import builtin_figure, load_figure, sample_path
 from nlpik.goals import PositionGoal

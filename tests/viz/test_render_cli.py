@@ -5,7 +5,7 @@ from __future__ import annotations
 import imageio.v2 as imageio
 import matplotlib.image
 import numpy as np
-from conftest import foreground
+from viz_helpers import foreground
 
 from nlpik.cli import main
 

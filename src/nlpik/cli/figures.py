@@ -28,6 +28,15 @@ BUILTIN_EXAMPLES: tuple[tuple[str, str], ...] = (
 )
 
 
+def add_figure_argument(p: argparse.ArgumentParser) -> None:
+    """The positional FIGURE argument every command that loads a figure takes."""
+    p.add_argument(
+        "figure",
+        metavar="FIGURE",
+        help="built-in name (chain-7, humanoid, ...) or a .urdf/.bvh/.toml file",
+    )
+
+
 def register(sub: argparse._SubParsersAction) -> None:
     """Add the ``figures``, ``fk`` and ``demo`` subcommands."""
     p = sub.add_parser(
@@ -48,11 +57,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         "prismatic joints); a 'deg' suffix (e.g. 90deg) converts degrees. Write a "
         "list that starts with a minus sign as --q=-0.5,1,0.",
     )
-    p.add_argument(
-        "figure",
-        metavar="FIGURE",
-        help="built-in name (chain-7, humanoid, ...) or a .urdf/.bvh/.toml file",
-    )
+    add_figure_argument(p)
     src = p.add_mutually_exclusive_group()
     src.add_argument(
         "--q", metavar="V1,V2,...", help="the whole joint vector, comma separated (dof values)"

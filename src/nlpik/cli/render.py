@@ -12,6 +12,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from nlpik.cli.figures import add_figure_argument
 from nlpik.errors import NlpikError
 
 GOAL_FORMS = (
@@ -22,11 +23,7 @@ GOAL_FORMS = (
 
 
 def _pose_args(p: argparse.ArgumentParser) -> None:
-    p.add_argument(
-        "figure",
-        metavar="FIGURE",
-        help="built-in name (chain-7, humanoid, ...) or a .urdf/.bvh/.toml file",
-    )
+    add_figure_argument(p)
     src = p.add_mutually_exclusive_group()
     src.add_argument(
         "--q", metavar="V1,V2,...", help="the joint vector (write --q=-0.5,... for a leading minus)"

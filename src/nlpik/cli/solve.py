@@ -18,7 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
-from nlpik.cli.figures import add_figure_options
+from nlpik.cli.figures import add_figure_argument, add_figure_options
 from nlpik.errors import FigureError, GoalError, SolverError, choices
 
 Q0_FORMS = "'rest', 'random:SEED' or a comma-separated joint vector v1,v2,..."
@@ -53,11 +53,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         "halfspace:SITE:p:n  box:SITE:lo:hi; append @W for a weight and ! for a hard goal "
         "(a constraint). Exit code 0 on success, 1 when the goals were not met, 2 on bad input.",
     )
-    p.add_argument(
-        "figure",
-        metavar="FIGURE",
-        help="built-in name (chain-7, humanoid, ...) or a .urdf/.bvh/.toml file",
-    )
+    add_figure_argument(p)
     p.add_argument(
         "--goal",
         action="append",

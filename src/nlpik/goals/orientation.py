@@ -44,6 +44,18 @@ def axes_from(goal: str, quat=None, x_axis=None, y_axis=None, tol: float = 1e-6)
     return tuple(map(float, x)), tuple(map(float, y))
 
 
+def from_quat_table(cls, table: dict, leading: tuple[str, ...]):
+    """A goal of ``cls`` from its table: its fields, or ``quat`` = (w, x, y, z) instead of
+    x_axis/y_axis, given to ``cls.from_quat`` after the ``leading`` fields (orientation, pose)."""
+    if "quat" not in table:
+        return cls(**table)
+    table = dict(table)
+    quat = table.pop("quat")
+    if "x_axis" in table or "y_axis" in table:
+        raise GoalError(f"{cls.kind}: give either a quaternion or x_axis/y_axis, not both")
+    return cls.from_quat(*(table.pop(k, None) for k in leading), quat, **table)
+
+
 def set_orientation_fields(goal) -> None:
     """Validate and normalise a goal's ``x_axis``, ``y_axis``, ``weight`` and ``scale`` in place
     (shared by the orientation and pose goals; for frozen dataclasses' ``__post_init__``)."""
@@ -153,13 +165,7 @@ class OrientationGoal(Goal):
     @classmethod
     def from_table(cls, table):
         """Fields, or ``quat`` = (w, x, y, z) instead of x_axis/y_axis."""
-        if "quat" not in table:
-            return cls(**table)
-        table = dict(table)
-        quat = table.pop("quat")
-        if "x_axis" in table or "y_axis" in table:
-            raise GoalError(f"{cls.kind}: give either a quaternion or x_axis/y_axis, not both")
-        return cls.from_quat(table.pop("site", None), quat, **table)
+        return from_quat_table(cls, table, ("site",))
 
     @classmethod
     def reachable(cls, figure, site, R, p, rng, weight=1.0, scale=(1.0, 1.0), **options):

@@ -12,12 +12,12 @@ from functools import cached_property
 import casadi as ca
 import numpy as np
 
-from nlpik.errors import GoalError
 from nlpik.goals.base import Goal, check_site, check_vec, norm_within
 from nlpik.goals.orientation import (
     MIN_ORIENTATION_BAND,
     angle_to,
     axes_from,
+    from_quat_table,
     goal_matrix,
     orientation_residual,
     set_orientation_fields,
@@ -98,13 +98,7 @@ class PoseGoal(Goal):
     @classmethod
     def from_table(cls, table):
         """Fields, or ``quat`` = (w, x, y, z) instead of x_axis/y_axis."""
-        if "quat" not in table:
-            return cls(**table)
-        table = dict(table)
-        quat = table.pop("quat")
-        if "x_axis" in table or "y_axis" in table:
-            raise GoalError(f"{cls.kind}: give either a quaternion or x_axis/y_axis, not both")
-        return cls.from_quat(table.pop("site", None), table.pop("target", None), quat, **table)
+        return from_quat_table(cls, table, ("site", "target"))
 
     @classmethod
     def reachable(cls, figure, site, R, p, rng, weight=1.0, scale=(0.5, 0.5), **options):

@@ -14,6 +14,7 @@ from pathlib import Path
 import numpy as np
 
 from nlpik.errors import MotionError, NlpikError
+from nlpik.viz import write_video
 
 VIDEO_FORMATS = (".mp4", ".gif")
 
@@ -68,33 +69,16 @@ def write_clip_video(
         raise MotionError(f"video: size must be at least 16 x 16 pixels; got {size!r}")
     if suffix == ".mp4":
         w, h = w + w % 2, h + h % 2
-    fig = clip.figure
-    for s in trail:
-        fig.site(s)  # an unknown site: the error lists the valid ones
     try:
-        import pyvista
-
-        from nlpik.kinematics import kinematics
-        from nlpik.viz.camera import frame_points
-        from nlpik.viz.image import Renderer
-        from nlpik.viz.scene import figure_points
-        from nlpik.viz.video import video_writer
-
-        writer = video_writer(path, rate)
-        try:
-            with Renderer(fig, (w, h), poses=clip.frames) as r:
-                r.set_camera(frame_points(figure_points(fig, clip.frames), r.up, w / h, azim, elev))
-                if trail:
-                    S, _ = kinematics(fig).sites(clip.frames)  # (N, S, 3)
-                    for s in trail:
-                        line = pyvista.lines_from_points(S[:, fig.site_index[s]])
-                        r.plotter.add_mesh(line, color="#7f7f7f", line_width=2)
-                for q, caption in zip(clip.frames, _captions(clip), strict=True):
-                    writer.append_data(r.frame(q, caption=caption))
-        finally:
-            writer.close()
-    except NlpikError as exc:
-        if isinstance(exc, MotionError):
-            raise
+        return write_video(
+            clip.figure,
+            clip.frames,
+            path,
+            rate,
+            (w, h),
+            captions=_captions(clip),
+            view=(azim, elev),
+            trails=tuple(trail),
+        )
+    except NlpikError as exc:  # the renderer's or the figure's (an unknown trail site)
         raise MotionError(f"{path}: {exc}") from None
-    return path

@@ -23,20 +23,11 @@ from __future__ import annotations
 from typing import Any, ClassVar
 
 from nlpik.errors import SolverError
-from nlpik.solvers.base import Solver, get_solver, register, resolve_settings
+from nlpik.solvers.base import Solver, freeze, get_solver, register, resolve_settings
 from nlpik.solvers.result import RawResult, Recorder
 
 #: NLP back ends auto may hand constrained problems to.
 NLP_CHOICES = ("ipopt", "ipopt-lbfgs", "sqp-gauss-newton", "fatrop", "nlopt-slsqp")
-
-
-def _frozen(v):
-    """``v`` with dicts and lists as sorted tuples (hashable, for the prepare key)."""
-    if isinstance(v, dict):
-        return tuple(sorted((k, _frozen(x)) for k, x in v.items()))
-    if isinstance(v, (list, tuple)):
-        return tuple(_frozen(x) for x in v)
-    return v
 
 
 def choose(problem) -> tuple[str, str]:
@@ -87,8 +78,8 @@ class AutoSolver(Solver):
             st["restarts"],
             st["seed"],
             st["nlp"],
-            _frozen(st["fast_settings"]),
-            _frozen(st["nlp_settings"]),
+            freeze(st["fast_settings"]),
+            freeze(st["nlp_settings"]),
             st["history"],
             st["max_iter"],
             st["tol"],

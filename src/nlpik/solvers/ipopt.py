@@ -63,7 +63,8 @@ class _Ipopt(Solver):
             st["options"],
         )
 
-    def prepare(self, problem: Problem, st: dict):
+    def nlpsol_options(self, st: dict) -> dict:
+        """The ``casadi.nlpsol`` options for settings ``st`` (no iteration callback, no JIT)."""
         opts = {
             "ipopt.print_level": 0,
             "ipopt.sb": "yes",
@@ -78,6 +79,11 @@ class _Ipopt(Solver):
             opts["ipopt.mu_init"] = 1e-8
         for k, v in dict(st["options"]).items():
             opts[k if "." in k else f"ipopt.{k}"] = v
+        return opts
+
+    def prepare(self, problem: Problem, st: dict):
+        """The nlpsol of ``problem`` with these settings, and its iteration callback."""
+        opts = self.nlpsol_options(st)
         cb = None
         if st["history"]:
             cb = IterationCallback(

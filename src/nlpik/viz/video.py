@@ -14,8 +14,11 @@ import numpy as np
 
 from nlpik.figure.figure import Figure
 from nlpik.goals.base import Goal
-from nlpik.viz.backend import VizError, check_size
+from nlpik.kinematics import kinematics
+from nlpik.viz.backend import VizError, check_size, pyvista
+from nlpik.viz.camera import frame_points
 from nlpik.viz.image import Renderer
+from nlpik.viz.scene import figure_points
 
 VIDEO_SUFFIXES = (".mp4", ".gif")
 
@@ -30,6 +33,8 @@ def write_video(
     captions=None,
     tolerances: dict | None = None,
     panel=None,
+    view: tuple[float, float] | None = None,
+    trails=(),
 ) -> Path:
     """Render ``frames`` (N, dof) joint vectors [rad or m] of ``figure`` into ``path``.
 
@@ -44,6 +49,9 @@ def write_video(
         captions: None or N strings, written at the top left of each frame.
         tolerances: success tolerances for the goal markers' met / missed colours.
         panel: optional ``callable(i) -> (height, w, 3) uint8`` drawn right of frame ``i``.
+        view: (azimuth, elevation) [deg] of the camera about the figure's up axis from its front
+            and above the horizontal; default the framing camera's.
+        trails: site names whose paths over all frames are drawn as grey polylines.
 
     Returns:
         ``path``.  Raises :class:`VizError` for a bad suffix, size, fps, frame array or list length.
@@ -71,11 +79,20 @@ def write_video(
             f"captions must be a list of {n} strings (one per frame); got "
             f"{'a string' if isinstance(captions, str) else len(captions)}"
         )
+    for site in trails:
+        figure.site(site)  # an unknown site: the error lists the valid ones
     writer = video_writer(path, fps)
     try:
         with Renderer(
             figure, (w, h), per_frame[0] if per_frame else None, poses=q, tolerances=tolerances
         ) as r:
+            if view is not None:
+                r.set_camera(frame_points(figure_points(figure, q), r.up, w / h, *view))
+            if trails:
+                S, _ = kinematics(figure).sites(q)  # (N, S, 3)
+                for site in trails:
+                    line = pyvista().lines_from_points(S[:, figure.site_index[site]])
+                    r.plotter.add_mesh(line, color="#7f7f7f", line_width=2)
             for i in range(n):
                 img = r.frame(
                     q[i],
