@@ -107,7 +107,7 @@ def _step_problem():
 
 
 def _one_step(pr, q, lo, hi, lam):
-    init, stp, lay = step.build_step(pr, passes=1)
+    init, stp, lay, _ = step.build_step(pr, passes=1)
     opts = dict(
         lam0=lam, lam_up=4.0, lam_down=1.0, lam_min=lam, lam_max=1e30, max_step=1e9, xtol=0.0
     )

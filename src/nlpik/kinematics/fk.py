@@ -36,11 +36,17 @@ class Frames:
     """Symbolic world frames: ``links[name] = (R, p)`` and ``sites[name] = (R, p)``.
 
     ``before[name] = (R, p)`` is a joint's frame before its own motion (parent · T_parent_joint).
+    ``coords[k] = (type, w, o)`` says what coordinate k does, in world coordinates: a revolute
+    coordinate turns everything its joint carries about the axis w through the point o
+    (∂R/∂θ_k = [w]× R, ∂p/∂θ_k = w × (p − o) for every frame it carries); a prismatic one slides
+    it along w (o is None); a ball joint's three coordinates have w = o = None (a rotation vector
+    is no fixed axis).  Without mimic joints, coordinate k is entry k of q.
     """
 
     links: dict
     sites: dict
     before: dict = field(default_factory=dict)
+    coords: list = field(default_factory=list)
 
 
 def forward_frames(figure: Figure, q) -> Frames:
@@ -48,6 +54,7 @@ def forward_frames(figure: Figure, q) -> Frames:
     (SX or MX, (dof, 1))."""
     links: dict = {}
     before: dict = {}
+    coords: list = []
     k = 0
     if figure.mimics:
         q = expand_sym(figure, q)
@@ -62,15 +69,20 @@ def forward_frames(figure: Figure, q) -> Frames:
         before[j.name] = (R, p)
         if j.type == "revolute":
             for a in j.axes:
+                # R · Rot(a, θ) turns about R a, which its own turn leaves where it is
+                coords.append(("revolute", ca.mtimes(R, ca.DM(np.array(a).reshape(3, 1))), p))
                 R = ca.mtimes(R, axis_angle_matrix_sym(np.array(a), q[k]))
                 k += 1
         elif j.type == "prismatic":
             t = 0
             for a in j.axes:
-                t = t + ca.DM(np.array(a).reshape(3, 1)) * q[k]
+                a = ca.DM(np.array(a).reshape(3, 1))
+                coords.append(("prismatic", ca.mtimes(R, a), None))
+                t = t + a * q[k]
                 k += 1
             p = p + ca.mtimes(R, t)
         elif j.type == "ball":
+            coords += [("ball", None, None)] * 3
             R = ca.mtimes(R, rotvec_matrix_sym(q[k : k + 3]))
             k += 3
         links[j.name] = (R, p)
@@ -82,7 +94,7 @@ def forward_frames(figure: Figure, q) -> Frames:
         else:
             Rp, pp = links[s.parent]
             sites[s.name] = (ca.mtimes(Rp, Rs), pp + ca.mtimes(Rp, ps))
-    return Frames(links, sites, before)
+    return Frames(links, sites, before, coords)
 
 
 def expand_sym(figure: Figure, q):

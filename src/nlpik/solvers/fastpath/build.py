@@ -12,7 +12,7 @@ from dataclasses import dataclass
 
 import casadi as ca
 
-from nlpik.problem import Problem
+from nlpik.problem import Problem, jacobian
 from nlpik.solvers.fastpath import cache, certificate, loop, step
 
 #: Steps of more CasADi instructions than this are not compiled unless asked (``compile="always"``):
@@ -48,7 +48,7 @@ class CompiledLoop:
 def _key(problem: Problem, passes: int, chunk: int) -> str:
     res = ca.Function("r", [problem.x, problem.p], [problem.residual]).serialize()
     kinds = ",".join(f"{b.goal.kind}{'!' if b.hard else ''}" for b in problem.blocks)
-    src = cache.source_digest(step, loop, certificate)
+    src = cache.source_digest(step, loop, certificate, jacobian)
     return cache.artefact_key(res, kinds, src, f"passes={passes}", f"chunk={chunk}")
 
 
@@ -75,12 +75,11 @@ def compiled_loop(
     )
     compiled = fns is not None
     if fns is None:
-        init, stp, lay = step.build_step(problem, passes)
+        init, stp, lay, size = step.build_step(problem, passes)
         start, run = loop.build_loop(init, stp, lay, chunk)
         _, one = loop.build_loop(init, stp, lay, 1)
         one = ca.Function("run_one", one.mx_in(), one.call(one.mx_in()), ["X", "P"], ["X_next"])
         fns = [start, run, one]
-        size = stp.n_instructions()
         if compile is True and size > MAX_COMPILE_INSTRUCTIONS:
             cache.warn_once(
                 f"its step has {size} instructions, more than the {MAX_COMPILE_INSTRUCTIONS} "

@@ -32,6 +32,7 @@ from dataclasses import dataclass
 import casadi as ca
 
 from nlpik.problem import Problem
+from nlpik.problem.jacobian import residual_jacobian
 from nlpik.solvers.fastpath.certificate import MEASURES, certificate
 
 #: The numeric settings the compiled functions take, in this order.
@@ -155,17 +156,21 @@ def damped_step(J: ca.SX, r: ca.SX, free: ca.SX, lam: ca.SX) -> ca.SX:
     return -cholesky_solve(A, ca.mtimes(JF.T, r))
 
 
-def build_step(problem: Problem, passes: int = 2) -> tuple[ca.Function, ca.Function, Layout]:
-    """The SX Functions (init, step) and the layout.
+def build_step(problem: Problem, passes: int = 2) -> tuple[ca.Function, ca.Function, Layout, int]:
+    """The Functions (init, step), the layout and the step's size.
 
     ``init(θ₀, P) -> X``: θ₀ clipped into the limits, r and J there, λ₀; ``step(X, P) -> X``:
-    one iteration as in the module docstring.
+    one iteration as in the module docstring.  The step is an MX Function calling three SX
+    pieces: the first damped step, a re-solve on the face it hits (run only when some free
+    coordinate would cross a limit: a branch in the generated C, not a multiplication by zero),
+    and the trial point's accept or reject.  The size is their CasADi instructions with every
+    re-solve run (what decides the C code's length).
     """
     x, p_sym = problem.x, problem.p
-    jac = ca.jacobian(problem.residual, x)
+    res, jac = residual_jacobian(problem)
     lay = layout(problem, jac.sparsity())
     n = lay.n
-    rj = ca.Function("rj", [x, p_sym], [problem.residual, jac])
+    rj = ca.Function("rj", [x, p_sym], [res, jac])
     P = ca.SX.sym("P", lay.n_par)
     p, lo, hi, tol, opt = lay.split_p(P)
     o = dict(zip(OPTIONS, ca.vertsplit(opt), strict=True))
@@ -183,24 +188,34 @@ def build_step(problem: Problem, passes: int = 2) -> tuple[ca.Function, ca.Funct
     X0 = ca.vertcat(qc, r0, J0.nz[:], o["lam0"], ca.if_else(met(r0), MET, RUNNING), 0)
     init = ca.Function("init", [q0, P], [X0], ["q0", "P"], ["X0"])
 
-    # step
     X = ca.SX.sym("X", lay.n_x)
     q, r, J, lam, _, its = lay.split_x(X)
+
+    def capped(d):
+        return d * ca.fmin(1, o["max_step"] / ca.fmax(ca.mmax(ca.fabs(d)), 1e-300))
+
+    def crosses(d, free):
+        return ca.mmax(free * ca.logic_or(q + d < lo, q + d > hi))
+
+    # 1. active set and the damped step on the free coordinates
     g = ca.mtimes(J.T, r)
     held = ca.logic_or(ca.logic_and(q <= lo, g > 0), ca.logic_and(q >= hi, g < 0))
     free = 1 - held
-    d = damped_step(J, r, free, lam)
-    big = ca.mmax(ca.fabs(d))
-    d = d * ca.fmin(1, o["max_step"] / ca.fmax(big, 1e-300))
-    for _ in range(passes - 1):
-        target = q + d
-        out = free * ca.logic_or(target < lo, target > hi)
-        d_fixed = out * (ca.fmin(ca.fmax(target, lo), hi) - q)
-        free2 = free * (1 - out)
-        d2 = damped_step(J, r + ca.mtimes(J, d_fixed), free2, lam)
-        big2 = ca.mmax(ca.fabs(d2))
-        d = d_fixed + d2 * ca.fmin(1, o["max_step"] / ca.fmax(big2, 1e-300))
-    q_try = ca.fmin(ca.fmax(q + d, lo), hi)
+    d = capped(damped_step(J, r, free, lam))
+    first = ca.Function(
+        "first", [X, P], [d, free, crosses(d, free)], ["X", "P"], ["d", "free", "c"]
+    )
+    # 2. free coordinates the step carries past a limit stop on it; the rest is solved again
+    d_in, free_in = ca.SX.sym("d", n), ca.SX.sym("free", n)
+    target = q + d_in
+    out = free_in * ca.logic_or(target < lo, target > hi)
+    d_fixed = out * (ca.fmin(ca.fmax(target, lo), hi) - q)
+    d2 = d_fixed + capped(damped_step(J, r + ca.mtimes(J, d_fixed), free_in * (1 - out), lam))
+    names = (["X", "P", "d", "free"], ["d_next", "c"])
+    repass = ca.Function("repass", [X, P, d_in, free_in], [d2, crosses(d2, free_in)], *names)
+    keep = ca.Function("keep", [X, P, d_in, free_in], [d_in, ca.SX(0)], *names)
+    # 3. the trial point, accepted if it lowers f
+    q_try = ca.fmin(ca.fmax(q + d_in, lo), hi)
     r_try, J_try = rj(q_try, p)
     f, f_try = ca.sumsqr(r), ca.sumsqr(r_try)
     accept = f_try < f
@@ -214,5 +229,13 @@ def build_step(problem: Problem, passes: int = 2) -> tuple[ca.Function, ca.Funct
         ca.logic_and(accept, met(r_try)), MET, ca.if_else(stalled, STALLED, RUNNING)
     )
     X_new = ca.vertcat(q_new, r_new, J_new, lam_new, status, its + 1)
-    step_fn = ca.Function("step", [X, P], [X_new], ["X", "P"], ["X_next"])
-    return init, step_fn, lay
+    finish = ca.Function("finish", [X, P, d_in], [X_new], ["X", "P", "d"], ["X_next"])
+    # the step: first, (passes − 1) conditional re-solves, finish
+    Xm, Pm = ca.MX.sym("X", lay.n_x), ca.MX.sym("P", lay.n_par)
+    dm, fm, cm = first(Xm, Pm)
+    branch = ca.Function.conditional("resolve", [keep], repass)  # 0: keep the step, else re-solve
+    for _ in range(passes - 1):
+        dm, cm = branch(cm, Xm, Pm, dm, fm)
+    step_fn = ca.Function("step", [Xm, Pm], [finish(Xm, Pm, dm)], ["X", "P"], ["X_next"])
+    size = first.n_instructions() + (passes - 1) * repass.n_instructions()
+    return init, step_fn, lay, size + finish.n_instructions()
