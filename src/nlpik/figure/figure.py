@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from functools import cached_property
 
@@ -242,7 +243,9 @@ class Figure:
             raise FigureError(
                 f"{what} must have {self.dof} entries for figure {self.name!r}; got shape {a.shape}"
             )
-        if not np.all(np.isfinite(a)):
+        # a finite sum means every entry is finite (the cheap test; an overflowing sum of finite
+        # entries is caught by the exact one)
+        if not math.isfinite(a.sum()) and not np.all(np.isfinite(a)):
             raise FigureError(
                 f"{what} has non-finite entries at {np.flatnonzero(~np.isfinite(a)).tolist()[:10]}"
             )

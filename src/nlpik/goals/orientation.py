@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from functools import cached_property
 
 import casadi as ca
 import numpy as np
@@ -87,12 +86,24 @@ def goal_matrix(x_g, y_g) -> np.ndarray:
 
 def angle_to(Rg: np.ndarray, R: np.ndarray) -> float:
     """Geodesic angle [rad] between rotation matrices Rg and R (see :func:`geodesic_angle`)."""
-    M = Rg.T @ R
+    return _angle_of((Rg.T @ R).tolist())
+
+
+def _angle_of(M: list) -> float:
+    """The rotation angle of M (nested lists, 3×3): atan2 of its skew part's size and trace."""
     s = 0.5 * math.sqrt(
-        (M[2, 1] - M[1, 2]) ** 2 + (M[0, 2] - M[2, 0]) ** 2 + (M[1, 0] - M[0, 1]) ** 2
+        (M[2][1] - M[1][2]) ** 2 + (M[0][2] - M[2][0]) ** 2 + (M[1][0] - M[0][1]) ** 2
     )
-    c = (M[0, 0] + M[1, 1] + M[2, 2] - 1.0) / 2.0
+    c = (M[0][0] + M[1][1] + M[2][2] - 1.0) / 2.0
     return math.atan2(s, c)
+
+
+def angle_to_axes(x_g, y_g, R: np.ndarray) -> float:
+    """:func:`geodesic_angle` from the goal axes as given (sequences of 3), without building R_g."""
+    x0, x1, x2 = x_g
+    y0, y1, y2 = y_g
+    Rg_t = ((x0, x1, x2), (y0, y1, y2), (x1 * y2 - x2 * y1, x2 * y0 - x0 * y2, x0 * y1 - x1 * y0))
+    return _angle_of((np.array(Rg_t) @ R).tolist())
 
 
 #: Smallest tolerance band [unit-axis difference] of a hard orientation row.  The six rows
@@ -151,11 +162,7 @@ class OrientationGoal(Goal):
 
     def errors(self, R, p, q):
         """The orientation error: the rotation angle [rad] from the goal frame to the site's."""
-        return {"orientation": angle_to(self._goal_matrix, R)}
-
-    @cached_property
-    def _goal_matrix(self) -> np.ndarray:
-        return goal_matrix(self.x_axis, self.y_axis)
+        return {"orientation": angle_to_axes(self.x_axis, self.y_axis, R)}
 
     @classmethod
     def from_inline(cls, site, values, weight):

@@ -6,8 +6,8 @@ combined, with the scale factors c_x, c_y [m] making one radian-ish of turn wort
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
-from functools import cached_property
 
 import casadi as ca
 import numpy as np
@@ -15,10 +15,9 @@ import numpy as np
 from nlpik.goals.base import Goal, check_site, check_vec, norm_within
 from nlpik.goals.orientation import (
     MIN_ORIENTATION_BAND,
-    angle_to,
+    angle_to_axes,
     axes_from,
     from_quat_table,
-    goal_matrix,
     orientation_residual,
     set_orientation_fields,
 )
@@ -79,15 +78,11 @@ class PoseGoal(Goal):
         rows = ca.vertcat(gp, orientation_residual(R, v[3:6], v[6:9], v[9], v[10]))
         return rows, np.concatenate([lo, np.full(6, -band)]), np.concatenate([hi, np.full(6, band)])
 
-    @cached_property
-    def _goal_matrix(self) -> np.ndarray:
-        return goal_matrix(self.x_axis, self.y_axis)
-
     def errors(self, R, p, q):
         """The position error [m] and the orientation error [rad]."""
         return {
-            "position": float(np.linalg.norm(np.asarray(self.target) - p)),
-            "orientation": angle_to(self._goal_matrix, R),
+            "position": math.dist(self.target, p),
+            "orientation": angle_to_axes(self.x_axis, self.y_axis, R),
         }
 
     @classmethod

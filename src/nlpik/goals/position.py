@@ -2,9 +2,8 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
-
-import numpy as np
 
 from nlpik.goals.base import Goal, check_site, check_vec, check_weight, norm_within
 from nlpik.goals.registry import register_goal
@@ -40,7 +39,7 @@ class PositionGoal(Goal):
 
     def errors(self, R, p, q):
         """The position error |p_goal − p| [m]."""
-        return {"position": float(np.linalg.norm(np.asarray(self.target) - p))}
+        return {"position": math.dist(self.target, p)}
 
     @classmethod
     def reachable(cls, figure, site, R, p, rng, weight=1.0, **options):

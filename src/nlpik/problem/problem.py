@@ -129,12 +129,12 @@ class Problem:
         return (_rebuild, (build_problem, self.recipe))
 
     # ---- structure -------------------------------------------------------------------------
-    @property
+    @cached_property
     def dof(self) -> int:
         """Number of decision variables (joint coordinates)."""
         return int(self.x.shape[0])
 
-    @property
+    @cached_property
     def n_g(self) -> int:
         """Number of constraint rows (hard goals, then linear rows)."""
         return int(self.g.shape[0])
@@ -271,7 +271,9 @@ class Problem:
     # call path: one site-FK evaluation and one g evaluation, no DM conversion.
     def goal_errors(self, q, p: np.ndarray | None = None) -> list[dict[str, float]]:
         """Error measures of every goal at joints q (FK recomputed), in block order."""
-        q = self.figure.check_q(q)
+        return self._goal_errors(self.figure.check_q(q), p)
+
+    def _goal_errors(self, q: np.ndarray, p: np.ndarray | None) -> list[dict[str, float]]:
         # (3, S), (3, 3S)
         P, R = self.cache.buffered("fk_sites", lambda: self.kinematics.sites_fn)(q)
         out = []
@@ -287,13 +289,15 @@ class Problem:
     def violations(self, q, p: np.ndarray | None = None) -> dict[str, float]:
         """Largest violation of the joint limits, the linear rows and the hard-goal rows
         (:data:`nlpik.measures.VIOLATIONS`)."""
-        q = self.figure.check_q(q)
-        p = self.p0 if p is None else p
-        bounds = float(
-            max(0.0, np.max(self.lbx - q, initial=0.0), np.max(q - self.ubx, initial=0.0))
+        return self._violations(self.figure.check_q(q), p)
+
+    def _violations(self, q: np.ndarray, p: np.ndarray | None) -> dict[str, float]:
+        bounds = max(
+            0.0, float((self.lbx - q).max(initial=0.0)), float((q - self.ubx).max(initial=0.0))
         )
         out = {"bounds": bounds, "linear": 0.0, "hard": 0.0}
         if self.n_g:
+            p = self.p0 if p is None else p
             g = self.fast("g_fn")(q, p)[0].ravel()
             viol = np.maximum(0.0, np.maximum(self.lbg - g, g - self.ubg))
             out["linear"] = float(viol[self.linear_rows].max(initial=0.0))
@@ -320,9 +324,10 @@ class Problem:
         judged are the problem's bounds: a problem built with ``limits=False`` has none, and its
         success ignores the figure's limits as its solvers did.
         """
-        errors = self.goal_errors(q, p)
-        viol = self.violations(q, p)
-        tol = {**self.tolerances, **(tolerances or {})}
+        q = self.figure.check_q(q)
+        errors = self._goal_errors(q, p)
+        viol = self._violations(q, p)
+        tol = self.tolerances if tolerances is None else {**self.tolerances, **tolerances}
         ok = all(
             _within(errs, tol) for errs, b in zip(errors, self.blocks, strict=True) if not b.hard
         )

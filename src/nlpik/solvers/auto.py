@@ -140,6 +140,12 @@ class AutoSolver(Solver):
         return prepared
 
     def _route(self, problem, prepared: dict, st):
+        fast = prepared.get(None)
+        if fast is not None:  # the fast path was chosen when prepared: only the budget is new
+            if st["time_limit"] is None:
+                self._plan(problem, st)  # raises with the message
+            chosen, why, backend, resolved, inner = fast
+            return chosen, why, backend, {**resolved, "time_limit": float(st["time_limit"])}, inner
         chosen, why, runner, sub = self._plan(problem, st)
         # IPOPT fixes its wall time when prepared
         key = None if runner == "fastpath" else sub["time_limit"]

@@ -10,6 +10,7 @@ prepares the back end once per problem (timed as setup, kept in the problem's
 
 from __future__ import annotations
 
+import math
 import time
 import traceback
 from abc import ABC, abstractmethod
@@ -272,6 +273,8 @@ def takers(demands: Demands) -> list[str]:
 
 def freeze(v):
     """``v`` with dicts and lists turned into (sorted) tuples: hashable, for cache keys."""
+    if isinstance(v, (str, int, float, bool)) or v is None:
+        return v
     if isinstance(v, dict):
         return tuple(sorted((k, freeze(x)) for k, x in v.items()))
     if isinstance(v, (list, tuple)):
@@ -306,14 +309,19 @@ def solve(
         raise SolverError(
             f"p must have {problem.p0.size} entries for this problem; got shape {p.shape}"
         )
-    if not np.all(np.isfinite(p)):
+    if not math.isfinite(p.sum()) and not np.all(np.isfinite(p)):
         raise SolverError("p (goal targets and weights) has non-finite entries")
     backend = cls()
-    key = (solver, freeze(backend.prepare_key(st)))
+    prep_key = backend.prepare_key(st)
+    try:  # most back ends' keys are hashable already
+        hash(prep_key)
+    except TypeError:
+        prep_key = freeze(prep_key)
+    key = (solver, prep_key)
     t_setup = time.perf_counter()
     setup_time: float | None = None
     raw: RawResult
-    recorder = Recorder(enabled=bool(st["history"]))
+    recorder = None
 
     def prepare():
         check_takes(backend, problem, st)
@@ -343,6 +351,8 @@ def solve(
             setup_time, solve_time = time.perf_counter() - t_setup, float("nan")
         else:
             solve_time = recorder.elapsed()
+        if recorder is None:
+            recorder = Recorder(enabled=False)
         # No answer came back: q is NaN, so no goal errors or violations are credited to the start
         # pose.  The message's first line names the exception even when its text is empty.
         first = f"{type(exc).__name__}: {exc}" if str(exc).strip() else type(exc).__name__
@@ -375,7 +385,8 @@ def judge(
     """Turn a back end's RawResult into a SolveResult judged on recomputed FK and constraints;
     ``eval_stats`` are the solve's timed parts (:mod:`~nlpik.solvers.eval_timing`)."""
     q = np.asarray(raw.q, dtype=float).ravel()
-    if q.shape != (problem.dof,) or not np.all(np.isfinite(q)):
+    finite = math.isfinite(q.sum()) or bool(np.all(np.isfinite(q)))  # the sum: the cheap test
+    if q.shape != (problem.dof,) or not finite:
         q_ok = False
         q = np.full(problem.dof, np.nan) if q.shape != (problem.dof,) else q
     else:
@@ -429,7 +440,7 @@ def judge(
         goal_errors=errors,
         violations=viol,
         history=_history(problem, recorder, p, bool(st.get("history_q"))),
-        settings={k: v for k, v in st.items()},
+        settings=dict(st),
         eval_time=eval_time(eval_stats) if eval_stats and np.isfinite(solve_time) else float("nan"),
         eval_stats=dict(eval_stats or {}),
     )

@@ -24,6 +24,17 @@ class Status(str, Enum):  # noqa: UP042  (StrEnum would change str() and format(
     REFUSED = "refused"
 
 
+def _empty(dtype) -> np.ndarray:
+    a = np.zeros(0, dtype)
+    a.flags.writeable = False
+    return a
+
+
+#: The series of an empty History: one read-only empty array each, shared (a solve without a
+#: history builds none).
+_EMPTY_INT, _EMPTY = _empty(int), _empty(float)
+
+
 @dataclass
 class History:
     """Per-iteration record of one solve (arrays of equal length).
@@ -37,10 +48,10 @@ class History:
     ``nlpik render --iterations`` draws it.
     """
 
-    iteration: np.ndarray = field(default_factory=lambda: np.zeros(0, int))
-    elapsed: np.ndarray = field(default_factory=lambda: np.zeros(0))
-    objective: np.ndarray = field(default_factory=lambda: np.zeros(0))
-    violation: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    iteration: np.ndarray = field(default_factory=lambda: _EMPTY_INT)
+    elapsed: np.ndarray = field(default_factory=lambda: _EMPTY)
+    objective: np.ndarray = field(default_factory=lambda: _EMPTY)
+    violation: np.ndarray = field(default_factory=lambda: _EMPTY)
     errors: dict[str, np.ndarray] = field(default_factory=dict)
     extra: dict[str, np.ndarray] = field(default_factory=dict)
     q: np.ndarray | None = None

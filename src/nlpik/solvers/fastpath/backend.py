@@ -37,6 +37,13 @@ from nlpik.solvers.fastpath.step import MET, OPTIONS, RUNNING
 from nlpik.solvers.result import RawResult, Recorder, Status
 
 _POSITIVE = ("lam0", "lam_up", "lam_down", "lam_min", "lam_max", "max_step")
+#: The unified status of each way a solve ends (any other: a local minimum).
+_STATUS = {
+    "certified": Status.SUCCESS,
+    "success": Status.SUCCESS,
+    "time_limit": Status.TIME_LIMIT,
+    "max_iter": Status.MAX_ITER,
+}
 
 
 class Prepared:
@@ -53,6 +60,7 @@ class Prepared:
         t0 = loop.n_p + 2 * n
         self.P[t0 : t0 + len(MEASURES)] = [problem.tolerances.get(k, math.inf) for k in MEASURES]
         self.opt = slice(t0 + len(MEASURES), t0 + len(MEASURES) + len(OPTIONS))
+        self.options: list | None = None  # the option values P holds
         self.q0 = np.zeros(n)
         self.A, self.B = np.zeros(loop.n_x), np.zeros(loop.n_x)
         self.start = self._bind(loop.start, self.q0, self.A)
@@ -188,7 +196,10 @@ class FastPathSolver(Solver):
         loop = pr.loop
         P = pr.P
         P[: loop.n_p] = p
-        P[pr.opt] = [st[k] for k in OPTIONS]
+        options = [st[k] for k in OPTIONS]
+        if options != pr.options:  # written once per change of settings
+            P[pr.opt] = options
+            pr.options = options
         t0 = recorder.t0
         tl = st["time_limit"]
         deadline = math.inf if tl is None else t0 + float(tl)
@@ -256,16 +267,10 @@ class FastPathSolver(Solver):
             if clock() > deadline:
                 reason = "time_limit"
                 break
-        status = {
-            "certified": Status.SUCCESS,
-            "success": Status.SUCCESS,
-            "time_limit": Status.TIME_LIMIT,
-            "max_iter": Status.MAX_ITER,
-        }.get(reason, Status.LOCAL_MINIMUM)
         how = "compiled" if loop.compiled else "CasADi VM"
         return RawResult(
             q=best_q,
-            status=status,
+            status=_STATUS.get(reason, Status.LOCAL_MINIMUM),
             raw_status=reason,
             iterations=iterations,
             n_f=iterations + attempts,
