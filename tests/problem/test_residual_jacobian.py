@@ -18,7 +18,7 @@ from nlpik.goals import PostureGoal
 from nlpik.goals.targets import random_reachable_goals
 from nlpik.kinematics import kinematics
 from nlpik.problem import build_problem
-from nlpik.problem.jacobian import geometric, residual_jacobian
+from nlpik.problem.jacobian import geometric, residual_factors, residual_jacobian
 
 
 def slider_arm() -> Figure:
@@ -128,3 +128,34 @@ def test_the_joint_axes_turn_the_frames_the_fk_moves():
             rev += 1
             np.testing.assert_allclose(P2[tool], o + turn @ (P0[tool] - o), atol=1e-12)
             np.testing.assert_allclose(R2[tool], turn @ R0[tool], atol=1e-12)
+
+
+@pytest.mark.parametrize(
+    ("name", "template"),
+    [("chain-30", ["pose:tip"]), ("panda", ["pose:panda_hand_tcp", "aim:panda_hand_tcp"])],
+)
+def test_the_factors_of_a_one_site_problem_multiply_to_the_finite_difference_jacobian(
+    name, template
+):
+    fig = builtin_figure(name)
+    goals, _ = random_reachable_goals(fig, template, 5)
+    pr = build_problem(fig, goals)
+    r_sym, T_sym, K_sym = residual_factors(pr)
+    assert T_sym.shape == (pr.residual.shape[0], 6) and K_sym.shape == (6, fig.dof)
+    fn = ca.Function("f", [pr.x, pr.p], [r_sym, T_sym, K_sym])
+    q = fig.random_q(np.random.default_rng(6))
+    r, T, K = (np.asarray(a) for a in fn(q, pr.p0))
+    r_fn = ca.Function("r", [pr.x, pr.p], [pr.residual])
+    np.testing.assert_allclose(r.ravel(), np.asarray(r_fn(q, pr.p0)).ravel(), atol=1e-12)
+    reference = central_jacobian(lambda th: r_fn(th, pr.p0), q)
+    np.testing.assert_allclose(T @ K, reference, atol=1e-6)
+
+
+def test_no_factors_for_two_sites_or_a_posture_goal():
+    fig = slider_arm()
+    two, _ = random_reachable_goals(fig, ["pose:tool", "position:elbow"], 2)
+    assert residual_factors(build_problem(fig, two)) is None
+    one, q = random_reachable_goals(fig, ["pose:tool"], 2)
+    assert residual_factors(build_problem(fig, one)) is not None
+    posture = [*one, PostureGoal(tuple(q), weight=0.1)]
+    assert residual_factors(build_problem(fig, posture)) is None

@@ -235,3 +235,35 @@ def test_refuses_hard_goals_and_bad_settings():
     assert res.status.value == "refused" and "soft goals and joint limits" in res.message
     res = solve(build_problem(fig, [goal]), "fastpath", {**QUIET, "max_step": -1.0})
     assert res.status.value == "error" and "max_step" in res.message
+
+
+@pytest.mark.parametrize("orientation_first", [0.5, 1.0])
+def test_the_objective_reported_is_f_at_the_returned_joints(orientation_first):
+    fig = chain(12, axes="zy")
+    goals, _ = random_reachable_goals(fig, ["pose:tip"], 31)
+    pr = build_problem(fig, goals)
+    res = solve(pr, "fastpath", {**QUIET, "orientation_first": orientation_first})
+    assert res.success
+    f = ca.Function("f", [pr.x, pr.p], [pr.f])  # evaluated apart from the problem's cache
+    assert res.objective == pytest.approx(float(f(res.q, pr.p0)), rel=1e-9, abs=1e-300)
+    T = np.eye(4)
+    T[:3, 3] = (3.0, 0.5, 0.0)  # out of the chain's reach (length 1): f stays positive
+    p_far = pr.pack([PoseGoal.from_matrix("tip", T)])
+    settings = {**QUIET, "orientation_first": orientation_first, "max_restarts": 2}
+    far = solve(pr, "fastpath", settings, p=p_far)
+    assert not far.success and far.objective > 1.0
+    assert far.objective == pytest.approx(float(f(far.q, p_far)), rel=1e-9)
+
+
+def test_the_judge_takes_the_compiled_fk_and_it_agrees_with_the_vm():
+    fig = chain(9, axes="zy")
+    goals, _ = random_reachable_goals(fig, ["position:tip"], 4)
+    pr = build_problem(fig, goals)
+    solve(pr, "fastpath", QUIET)
+    judge_fk = pr.cache.functions()["fk_sites"].fn
+    assert judge_fk.class_name() == "External"  # loaded from the compiled library
+    vm = kinematics(fig).sites_fn
+    for seed in range(3):
+        q = fig.random_q(seed)
+        for a, b in zip(judge_fk(q), vm(q), strict=True):
+            np.testing.assert_allclose(np.asarray(a), np.asarray(b), atol=1e-14)

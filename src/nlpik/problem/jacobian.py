@@ -19,9 +19,18 @@ where ∂h/∂(p, R) is taken by AD of h with the site frames as free symbols �
 numbers — and a site contributes only to the columns of the coordinates that carry it (the
 tree's sparsity).  Figures with ball or mimic joints keep the AD Jacobian (a rotation vector
 has no fixed axis; a mimic coordinate moves several joints).
+
+When every goal reads one site and nothing else, J factors as T K: K (6 × n) stacks the site's
+motion per coordinate, (∂p/∂θ_k; w_k) — zero in the columns of the coordinates that do not carry
+it — and T = [∂h/∂p, −Σ_i ∂h/∂R[:, i] [R[:, i]]×] (m × 6), since w × R[:, i] = −[R[:, i]]× w.
+A long chain with a pose goal has m = 9 rows but only six motions per coordinate, so products
+with J cost a third less through the factors and J Jᵀ = T (K Kᵀ) Tᵀ half
+(:func:`residual_factors`).
 """
 
 from __future__ import annotations
+
+from dataclasses import dataclass
 
 import casadi as ca
 
@@ -35,6 +44,63 @@ def geometric(problem: Problem) -> bool:
     return not fig.mimics and all(j.type != "ball" for j in fig.joints)
 
 
+@dataclass
+class _Terms:
+    """The goals' residual h with free symbols for the site frames, and what the FK says."""
+
+    h: ca.SX
+    site_sym: dict  # site -> (R, p) symbols
+    frame_vals: dict  # site -> (R, p) in problem.x
+    W: ca.SX  # (3, n) axes (revolute) or directions (prismatic)
+    origin: ca.SX  # (3, n) the points revolute axes pass through
+    direct: ca.SX  # ∂h/∂θ with the site frames held (posture goals)
+
+    def substitute(self, exprs: list[ca.SX]) -> list[ca.SX]:
+        """``exprs`` with the site symbols replaced by the FK's frames."""
+        frm, to = [], []
+        for s, (Rs, ps) in self.site_sym.items():
+            Rv, pv = self.frame_vals[s]
+            frm += [ca.vec(Rs), ps]
+            to += [ca.vec(Rv), pv]
+        return ca.substitute(exprs, frm, to)
+
+
+def _terms(problem: Problem) -> _Terms:
+    x, p = problem.x, problem.p
+    frames = problem.kinematics.frames
+    site_sym: dict[str, tuple[ca.SX, ca.SX]] = {}
+
+    def frame_of(site: str):
+        if site not in site_sym:
+            site_sym[site] = (ca.SX.sym(f"R_{site}", 3, 3), ca.SX.sym(f"p_{site}", 3, 1))
+        return site_sym[site]
+
+    ctx = GoalContext(frame_of, x)
+    h = ca.vertcat(
+        *[
+            ca.sqrt(p[b.p_slice.start])
+            * b.goal.residual(ctx, p[b.p_slice.start + 1 : b.p_slice.stop])
+            for b in problem.blocks
+            if not b.hard
+        ]
+    )
+    # what the kinematics say, as a Function of the kinematics' own symbol, called on x
+    names = list(site_sym)
+    outs = [e for s in names for e in frames.sites[s]]
+    ws = [w if w is not None else ca.SX.zeros(3, 1) for _, w, _ in frames.coords]
+    os_ = [o if o is not None else ca.SX.zeros(3, 1) for _, _, o in frames.coords]
+    fk = ca.Function("fk_axes", [problem.kinematics.q], [*outs, ca.horzcat(*ws), ca.horzcat(*os_)])
+    vals = fk(x)
+    frame_vals = {s: (vals[2 * i], vals[2 * i + 1]) for i, s in enumerate(names)}
+    return _Terms(h, site_sym, frame_vals, vals[-2], vals[-1], ca.jacobian(h, x))
+
+
+def _carried(problem: Problem, site: str) -> list[int]:
+    """The coordinates whose motion carries ``site``."""
+    parent = problem.figure.site(site).parent
+    return [] if parent is None else _carriers(problem.figure)[parent]
+
+
 def residual_jacobian(problem: Problem) -> tuple[ca.SX, ca.SX]:
     """(r, ∂r/∂θ) of ``problem``'s stacked soft residual, as SX in ``problem.x`` and ``problem.p``.
 
@@ -44,66 +110,54 @@ def residual_jacobian(problem: Problem) -> tuple[ca.SX, ca.SX]:
     x, r = problem.x, problem.residual
     if not geometric(problem) or r.shape[0] == 0:
         return r, ca.jacobian(r, x)
-    fig = problem.figure
-    kin = problem.kinematics
-    frames = kin.frames
-    # the goals' residuals with free symbols for the site frames they read
-    site_sym: dict[str, tuple[ca.SX, ca.SX]] = {}
-
-    def frame_of(site: str):
-        if site not in site_sym:
-            site_sym[site] = (ca.SX.sym(f"R_{site}", 3, 3), ca.SX.sym(f"p_{site}", 3, 1))
-        return site_sym[site]
-
-    ctx = GoalContext(frame_of, x)
-    p = problem.p
-    h = ca.vertcat(
-        *[
-            ca.sqrt(p[b.p_slice.start])
-            * b.goal.residual(ctx, p[b.p_slice.start + 1 : b.p_slice.stop])
-            for b in problem.blocks
-            if not b.hard
-        ]
-    )
-    m = h.shape[0]
-    # what the kinematics say, as a Function of the kinematics' own symbol
-    names = list(site_sym)
-    outs = []
-    for s in names:
-        R, pos = frames.sites[s]
-        outs += [R, pos]
-    ws = [w if w is not None else ca.SX.zeros(3, 1) for _, w, _ in frames.coords]
-    os_ = [o if o is not None else ca.SX.zeros(3, 1) for _, _, o in frames.coords]
-    fk = ca.Function("fk_axes", [kin.q], [*outs, ca.horzcat(*ws), ca.horzcat(*os_)])
-    vals = fk(x)
-    W, origin = vals[-2], vals[-1]
-    frame_vals = {s: (vals[2 * i], vals[2 * i + 1]) for i, s in enumerate(names)}
-    # ∂h/∂θ directly (posture goals), and ∂h/∂(p, R columns) of every site
-    direct = ca.jacobian(h, x)
-    carriers = _carriers(fig)
-    cols = [direct[:, k] for k in range(fig.dof)]
-    subst_from, subst_to = [], []
-    for s in names:
-        Rs, ps = site_sym[s]
-        Rv, pv = frame_vals[s]
-        subst_from += [ca.vec(Rs), ps]
-        subst_to += [ca.vec(Rv), pv]
+    t = _terms(problem)
+    h, m = t.h, t.h.shape[0]
+    kinds = [c[0] for c in problem.kinematics.frames.coords]
+    cols = [t.direct[:, k] for k in range(problem.dof)]
+    for s, (Rs, ps) in t.site_sym.items():
         Hp = ca.jacobian(h, ps)
         HR = [ca.jacobian(h, Rs[:, i]) for i in range(3)]
         used_R = [i for i in range(3) if HR[i].nnz() > 0]
-        for k in carriers[fig.site(s).parent] if fig.site(s).parent is not None else ():
-            kind = frames.coords[k][0]
-            w = W[:, k]
-            if kind == "revolute":
-                col = ca.mtimes(Hp, ca.cross(w, ps - origin[:, k])) if Hp.nnz() else ca.SX(m, 1)
+        for k in _carried(problem, s):
+            w = t.W[:, k]
+            if kinds[k] == "revolute":
+                col = ca.mtimes(Hp, ca.cross(w, ps - t.origin[:, k])) if Hp.nnz() else ca.SX(m, 1)
                 for i in used_R:
                     col = col + ca.mtimes(HR[i], ca.cross(w, Rs[:, i]))
             else:  # prismatic
                 col = ca.mtimes(Hp, w) if Hp.nnz() else ca.SX(m, 1)
             cols[k] = cols[k] + col
-    J = ca.horzcat(*cols)
-    r_out, J_out = ca.substitute([h, J], subst_from, subst_to)
+    r_out, J_out = t.substitute([h, ca.horzcat(*cols)])
     return r_out, J_out
+
+
+def residual_factors(problem: Problem) -> tuple[ca.SX, ca.SX, ca.SX] | None:
+    """(r, T, K) with ∂r/∂θ = T K (see the module docstring), as SX in ``problem.x`` and
+    ``problem.p``; None unless the figure is :func:`geometric` and every goal reads the same
+    one site and nothing else (no posture goal)."""
+    if not geometric(problem) or problem.residual.shape[0] == 0:
+        return None
+    t = _terms(problem)
+    if len(t.site_sym) != 1 or t.direct.nnz() > 0:
+        return None
+    ((s, (Rs, ps)),) = t.site_sym.items()
+    h = t.h
+    TR = ca.SX(h.shape[0], 3)
+    for i in range(3):
+        HR = ca.jacobian(h, Rs[:, i])
+        if HR.nnz():
+            TR = TR - ca.mtimes(HR, ca.skew(Rs[:, i]))
+    T = ca.horzcat(ca.jacobian(h, ps), TR)
+    kinds = [c[0] for c in problem.kinematics.frames.coords]
+    cols = [ca.SX(6, 1) for _ in range(problem.dof)]
+    for k in _carried(problem, s):
+        w = t.W[:, k]
+        if kinds[k] == "revolute":
+            cols[k] = ca.vertcat(ca.cross(w, ps - t.origin[:, k]), w)
+        else:  # prismatic
+            cols[k] = ca.vertcat(w, ca.SX(3, 1))
+    r_out, T_out, K_out = t.substitute([h, T, ca.horzcat(*cols)])
+    return r_out, T_out, K_out
 
 
 def _carriers(fig) -> dict[str, list[int]]:

@@ -69,6 +69,12 @@ class ProblemCache:
                 self.timer.wrap(name, self._buffered[name])
         return self._buffered[name]
 
+    def offer(self, name: str, fn: ca.Function) -> None:
+        """Use ``fn`` — the same function as ``name`` compiled, say — from now on."""
+        self._buffered[name] = BufferedFunction(fn)
+        if self.timer is not None:
+            self.timer.wrap(name, self._buffered[name])
+
     def functions(self) -> dict[str, BufferedFunction]:
         """The buffered Functions built so far, by name."""
         return dict(self._buffered)

@@ -393,7 +393,9 @@ def judge(
         q_ok = True
     if q_ok:
         errors, viol, success = problem.assess(q, p)
-        objective = float(problem.fast("f_fn")(q, p)[0].item())
+        objective = (
+            float(problem.fast("f_fn")(q, p)[0].item()) if raw.objective is None else raw.objective
+        )
     else:
         errors, viol, success, objective = (
             [],

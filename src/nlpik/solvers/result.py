@@ -146,6 +146,8 @@ class RawResult:
     message: str = ""
     #: Timed parts the back end reports itself ({part: {"n", "t" [s], "eval"}}; nlpsol's stats).
     eval_stats: dict | None = None
+    #: f(q) if the back end evaluated it at the q it returns (else the judge evaluates it).
+    objective: float | None = None
 
 
 @dataclass

@@ -186,9 +186,10 @@ class FastPathSolver(Solver):
                 and math.isfinite(v)
             ):
                 raise SolverError(f"solver 'fastpath': {k} must be a positive number; got {v!r}")
-        return Prepared(
-            problem, compiled_loop(problem, int(st["passes"]), int(st["chunk"]), st["compile"])
-        )
+        loop = compiled_loop(problem, int(st["passes"]), int(st["chunk"]), st["compile"])
+        if loop.compiled:  # the judge recomputes the FK with the compiled copy
+            problem.cache.offer("fk_sites", loop.fk_sites)
+        return Prepared(problem, loop)
 
     def run(self, problem, prepared: Prepared, q0, p, st, recorder: Recorder) -> RawResult:
         """Run the attempts within the budget; return the best point."""
@@ -211,6 +212,7 @@ class FastPathSolver(Solver):
         si, n = loop.status_index, loop.n
         starts = None
         best_q, best_f, best_ok = None, math.inf, False
+        best_objective = None
         iterations = attempts = 0
         reason = "max_restarts"
         clock = time.perf_counter
@@ -258,6 +260,8 @@ class FastPathSolver(Solver):
             ok = X[si] == MET if loop.certified else problem.success(X[:n], p)
             if best_q is None or (ok and not best_ok) or (ok == best_ok and f < best_f):
                 best_q, best_f, best_ok = X[:n].copy(), f, bool(ok)
+                # f is the problem's own objective unless the orientation rows were scaled
+                best_objective = f if not scaled or phase == 1 else None
             if ok:
                 reason = "certified" if loop.certified else "success"
                 break
@@ -275,6 +279,7 @@ class FastPathSolver(Solver):
             iterations=iterations,
             n_f=iterations + attempts,
             n_grad=iterations + attempts,
+            objective=best_objective,
             message=f"{reason}: {attempts} attempts ({attempts - 1} restarts), {iterations} "
             f"iterations, {how}",
         )

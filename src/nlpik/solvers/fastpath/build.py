@@ -2,8 +2,9 @@
 
 :func:`compiled_loop` returns a :class:`CompiledLoop`: ``start(θ₀, P) -> X``, ``run(X, P) -> X``
 (``chunk`` iterations, early exit) and ``one(X, P) -> X`` (a single iteration, for recorded
-histories), with the sizes needed to read X.  On a cache hit nothing symbolic is built beyond
-the hash of the problem's residual.
+histories), with the sizes needed to read X, and the figure's site FK built into the same library
+(the judge's FK: :meth:`~nlpik.problem.ProblemCache.offer`).  On a cache hit nothing symbolic is
+built beyond the hash of the problem's residual.
 """
 
 from __future__ import annotations
@@ -29,6 +30,7 @@ class CompiledLoop:
     start: ca.Function
     run: ca.Function
     one: ca.Function
+    fk_sites: ca.Function  # the kinematics' site FK, compiled with the loop (for the judge)
     n: int
     m: int
     n_x: int
@@ -47,6 +49,7 @@ class CompiledLoop:
 
 def _key(problem: Problem, passes: int, chunk: int) -> str:
     res = ca.Function("r", [problem.x, problem.p], [problem.residual]).serialize()
+    res += problem.kinematics.sites_fn.serialize()  # the judge's FK is in the library too
     kinds = ",".join(f"{b.goal.kind}{'!' if b.hard else ''}" for b in problem.blocks)
     src = cache.source_digest(step, loop, certificate, jacobian)
     return cache.artefact_key(res, kinds, src, f"passes={passes}", f"chunk={chunk}")
@@ -62,7 +65,7 @@ def compiled_loop(
     ``"always"`` builds it whatever its size; ``False`` keeps CasADi's virtual machine.
     """
     key = _key(problem, passes, chunk)
-    names = ["start", "run_chunk", "run_one"]
+    names = ["start", "run_chunk", "run_one", "fk_sites"]
     fns = cache.load("fastpath", key, names) if compile else None
     certified = (
         certificate.certificate(
@@ -79,7 +82,7 @@ def compiled_loop(
         start, run = loop.build_loop(init, stp, lay, chunk)
         _, one = loop.build_loop(init, stp, lay, 1)
         one = ca.Function("run_one", one.mx_in(), one.call(one.mx_in()), ["X", "P"], ["X_next"])
-        fns = [start, run, one]
+        fns = [start, run, one, problem.kinematics.sites_fn]
         if compile is True and size > MAX_COMPILE_INSTRUCTIONS:
             cache.warn_once(
                 f"its step has {size} instructions, more than the {MAX_COMPILE_INSTRUCTIONS} "
@@ -88,12 +91,13 @@ def compiled_loop(
             )
         elif compile:
             fns, compiled = cache.compile_functions("fastpath", key, fns)
-    start, run, one = fns
+    start, run, one, fk_sites = fns
     n, m = problem.dof, int(problem.residual.shape[0])
     return CompiledLoop(
         start,
         run,
         one,
+        fk_sites,
         n,
         m,
         int(start.nnz_out(0)),

@@ -23,6 +23,11 @@ The state the compiled loop carries is one vector (see :class:`Layout`): θ, r(�
 status (0 running, 1 goals met by the certificate, 2 stalled: λ beyond ``lam_max`` or a step
 below ``xtol``) and the iteration count.  The settings are inputs, not constants, so one
 compiled artefact serves every setting.
+
+J is kept as its structural nonzeros, or — for a long chain whose goals read one site — as the
+factors T (m × 6) and K (6 × n) of J = T K (:func:`~nlpik.problem.jacobian.residual_factors`),
+when rows < columns: then J_F J_Fᵀ = T (K_F K_Fᵀ) Tᵀ takes 21 sums over the columns instead of
+m(m + 1)/2, and every product with J goes through six rows instead of m (:class:`Jac`).
 """
 
 from __future__ import annotations
@@ -32,7 +37,7 @@ from dataclasses import dataclass
 import casadi as ca
 
 from nlpik.problem import Problem
-from nlpik.problem.jacobian import residual_jacobian
+from nlpik.problem.jacobian import residual_factors, residual_jacobian
 from nlpik.solvers.fastpath.certificate import MEASURES, certificate
 
 #: The numeric settings the compiled functions take, in this order.
@@ -45,20 +50,20 @@ RUNNING, MET, STALLED = 0, 1, 2
 class Layout:
     """Where things sit in the state vector X and the parameter vector P.
 
-    X = [θ (n), r (m), the nonzeros of J (column-major), λ, status, iterations];
-    P = [p (n_p), lower (n), upper (n), tolerances (4, :data:`MEASURES`),
-    options (:data:`OPTIONS`)].
+    X = [θ (n), r (m), the nonzeros of J's parts (column-major, each of ``parts`` in turn), λ,
+    status, iterations]; P = [p (n_p), lower (n), upper (n), tolerances (4, :data:`MEASURES`),
+    options (:data:`OPTIONS`)].  ``parts`` is (J,) or (T, K), by sparsity.
     """
 
     n: int
     m: int
     n_p: int
-    jac: ca.Sparsity  # of J = ∂r/∂θ (m×n)
+    parts: tuple[ca.Sparsity, ...]
 
     @property
     def nnz(self) -> int:
-        """Structural nonzeros of J."""
-        return int(self.jac.nnz())
+        """Structural nonzeros of J's parts."""
+        return sum(int(sp.nnz()) for sp in self.parts)
 
     @property
     def n_x(self) -> int:
@@ -70,12 +75,15 @@ class Layout:
         """Length of P."""
         return self.n_p + 2 * self.n + len(MEASURES) + len(OPTIONS)
 
-    def split_x(self, X):
-        """(θ, r, J, λ, status, iterations) views of X (symbolic or numeric)."""
-        n, m, k = self.n, self.m, self.n + self.m + self.nnz
-        q, r, nz = X[0:n], X[n : n + m], X[n + m : k]
-        J = ca.SX(self.jac, nz) if isinstance(X, ca.SX) else nz
-        return q, r, J, X[k], X[k + 1], X[k + 2]
+    def split_x(self, X: ca.SX):
+        """(θ, r, :class:`Jac`, λ, status, iterations) of a symbolic X."""
+        n, m = self.n, self.m
+        k = n + m
+        mats = []
+        for sp in self.parts:
+            mats.append(ca.SX(sp, X[k : k + sp.nnz()]))
+            k += sp.nnz()
+        return X[0:n], X[n : n + m], Jac(*mats), X[k], X[k + 1], X[k + 2]
 
     @property
     def status_index(self) -> int:
@@ -91,9 +99,41 @@ class Layout:
         return P[0:a], P[a:b], P[b:c], P[c:d], P[d : d + len(OPTIONS)]
 
 
-def layout(problem: Problem, jac: ca.Sparsity) -> Layout:
-    """The :class:`Layout` of ``problem``'s compiled loop, J of sparsity ``jac``."""
-    return Layout(problem.dof, int(problem.residual.shape[0]), int(problem.p.shape[0]), jac)
+class Jac:
+    """J = ∂r/∂θ as itself, or as its factors T (m × 6) and K (6 × n) with J = T K."""
+
+    def __init__(self, *parts: ca.SX) -> None:
+        """``Jac(J)`` or ``Jac(T, K)``."""
+        self.parts = parts
+        self.factored = len(parts) == 2
+        self.shape = (parts[0].shape[0], parts[-1].shape[1])
+
+    def nz(self) -> ca.SX:
+        """The nonzeros of every part, one column (their place in X)."""
+        return ca.vertcat(*[P.nz[:] for P in self.parts])
+
+    def tmul(self, v: ca.SX) -> ca.SX:
+        """Jᵀ v."""
+        if self.factored:
+            T, K = self.parts
+            return ca.mtimes(K.T, ca.mtimes(T.T, v))
+        return ca.mtimes(self.parts[0].T, v)
+
+    def mul(self, d: ca.SX) -> ca.SX:
+        """J d."""
+        if self.factored:
+            T, K = self.parts
+            return ca.mtimes(T, ca.mtimes(K, d))
+        return ca.mtimes(self.parts[0], d)
+
+    def if_else(self, cond, other: Jac) -> Jac:
+        """This J where ``cond``, else ``other`` (same structure)."""
+        return Jac(*[ca.if_else(cond, a, b) for a, b in zip(self.parts, other.parts, strict=True)])
+
+
+def layout(problem: Problem, parts: tuple[ca.Sparsity, ...]) -> Layout:
+    """The :class:`Layout` of ``problem``'s compiled loop, J in parts of sparsities ``parts``."""
+    return Layout(problem.dof, int(problem.residual.shape[0]), int(problem.p.shape[0]), parts)
 
 
 def _dot(pairs) -> ca.SX:
@@ -138,13 +178,31 @@ def cholesky_solve(A: list[list[ca.SX]], b: ca.SX) -> ca.SX:
     return ca.vertcat(*x)
 
 
-def damped_step(J: ca.SX, r: ca.SX, free: ca.SX, lam: ca.SX) -> ca.SX:
+def damped_step(J: Jac | ca.SX, r: ca.SX, free: ca.SX, lam: ca.SX) -> ca.SX:
     """The damped step −(J_Fᵀ J_F + λI)⁻¹ J_Fᵀ r over the columns where ``free`` is 1.
 
-    Held columns get 0; J may be sparse, and the smaller normal system is solved.
+    Held columns get 0; J may be sparse or factored (:class:`Jac`), and the smaller normal
+    system is solved.
     """
+    if not isinstance(J, Jac):
+        J = Jac(J)
     m, n = J.shape
-    JF = J * ca.repmat(free.T, m, 1)
+    if J.factored:  # J_F J_Fᵀ = T (K_F K_Fᵀ) Tᵀ; the factors are only kept when m < n
+        T, K = J.parts
+        KF = K * ca.repmat(free.T, K.shape[0], 1)
+        low = gram(KF)
+        k = len(low)
+        G = ca.SX(k, k)
+        for i in range(k):
+            for j in range(i + 1):
+                G[i, j] = low[i][j]
+                G[j, i] = low[i][j]
+        TG = ca.mtimes(T, G)
+        A = [[ca.mtimes(TG[i, :], T[j, :].T) for j in range(i + 1)] for i in range(m)]
+        for i in range(m):
+            A[i][i] = A[i][i] + lam
+        return -ca.mtimes(KF.T, ca.mtimes(T.T, cholesky_solve(A, r)))
+    JF = J.parts[0] * ca.repmat(free.T, m, 1)
     if m < n:
         A = gram(JF)
         for i in range(m):
@@ -154,6 +212,16 @@ def damped_step(J: ca.SX, r: ca.SX, free: ca.SX, lam: ca.SX) -> ca.SX:
     for i in range(n):
         A[i][i] = A[i][i] + lam
     return -cholesky_solve(A, ca.mtimes(JF.T, r))
+
+
+def residual_parts(problem: Problem) -> tuple[ca.SX, tuple[ca.SX, ...]]:
+    """(r, J's parts) as the fast path keeps them: (J,), or (T, K) where that is cheaper."""
+    factors = residual_factors(problem)
+    if factors is not None and factors[1].shape[0] < problem.dof:
+        r, T, K = factors
+        return r, (T, K)
+    r, J = residual_jacobian(problem)
+    return r, (J,)
 
 
 def build_step(problem: Problem, passes: int = 2) -> tuple[ca.Function, ca.Function, Layout, int]:
@@ -167,10 +235,10 @@ def build_step(problem: Problem, passes: int = 2) -> tuple[ca.Function, ca.Funct
     re-solve run (what decides the C code's length).
     """
     x, p_sym = problem.x, problem.p
-    res, jac = residual_jacobian(problem)
-    lay = layout(problem, jac.sparsity())
+    res, parts = residual_parts(problem)
+    lay = layout(problem, tuple(a.sparsity() for a in parts))
     n = lay.n
-    rj = ca.Function("rj", [x, p_sym], [res, jac])
+    rj = ca.Function("rj", [x, p_sym], [res, *parts])
     P = ca.SX.sym("P", lay.n_par)
     p, lo, hi, tol, opt = lay.split_p(P)
     o = dict(zip(OPTIONS, ca.vertsplit(opt), strict=True))
@@ -184,8 +252,8 @@ def build_step(problem: Problem, passes: int = 2) -> tuple[ca.Function, ca.Funct
     # init
     q0 = ca.SX.sym("q0", n)
     qc = ca.fmin(ca.fmax(q0, lo), hi)
-    r0, J0 = rj(qc, p)
-    X0 = ca.vertcat(qc, r0, J0.nz[:], o["lam0"], ca.if_else(met(r0), MET, RUNNING), 0)
+    r0, *J0 = rj(qc, p)
+    X0 = ca.vertcat(qc, r0, Jac(*J0).nz(), o["lam0"], ca.if_else(met(r0), MET, RUNNING), 0)
     init = ca.Function("init", [q0, P], [X0], ["q0", "P"], ["X0"])
 
     X = ca.SX.sym("X", lay.n_x)
@@ -198,7 +266,7 @@ def build_step(problem: Problem, passes: int = 2) -> tuple[ca.Function, ca.Funct
         return ca.mmax(free * ca.logic_or(q + d < lo, q + d > hi))
 
     # 1. active set and the damped step on the free coordinates
-    g = ca.mtimes(J.T, r)
+    g = J.tmul(r)
     held = ca.logic_or(ca.logic_and(q <= lo, g > 0), ca.logic_and(q >= hi, g < 0))
     free = 1 - held
     d = capped(damped_step(J, r, free, lam))
@@ -210,20 +278,20 @@ def build_step(problem: Problem, passes: int = 2) -> tuple[ca.Function, ca.Funct
     target = q + d_in
     out = free_in * ca.logic_or(target < lo, target > hi)
     d_fixed = out * (ca.fmin(ca.fmax(target, lo), hi) - q)
-    d2 = d_fixed + capped(damped_step(J, r + ca.mtimes(J, d_fixed), free_in * (1 - out), lam))
+    d2 = d_fixed + capped(damped_step(J, r + J.mul(d_fixed), free_in * (1 - out), lam))
     names = (["X", "P", "d", "free"], ["d_next", "c"])
     repass = ca.Function("repass", [X, P, d_in, free_in], [d2, crosses(d2, free_in)], *names)
     keep = ca.Function("keep", [X, P, d_in, free_in], [d_in, ca.SX(0)], *names)
     # 3. the trial point, accepted if it lowers f
     q_try = ca.fmin(ca.fmax(q + d_in, lo), hi)
-    r_try, J_try = rj(q_try, p)
+    r_try, *J_try = rj(q_try, p)
     f, f_try = ca.sumsqr(r), ca.sumsqr(r_try)
     accept = f_try < f
     step = ca.mmax(ca.fabs(q_try - q))
     lam_new = ca.if_else(accept, ca.fmax(lam / o["lam_down"], o["lam_min"]), lam * o["lam_up"])
     q_new = ca.if_else(accept, q_try, q)
     r_new = ca.if_else(accept, r_try, r)
-    J_new = ca.if_else(accept, J_try.nz[:], J.nz[:])
+    J_new = Jac(*J_try).if_else(accept, J).nz()
     stalled = ca.logic_or(lam_new > o["lam_max"], step < o["xtol"])
     status = ca.if_else(
         ca.logic_and(accept, met(r_try)), MET, ca.if_else(stalled, STALLED, RUNNING)
