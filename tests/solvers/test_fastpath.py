@@ -100,14 +100,14 @@ def test_bound_active_solution_satisfies_kkt():
     assert g[1] * np.sign(q[1]) < -1e-3
 
 
-def _step_problem():
-    fig = chain(4, axes="zy", limit=3.0)
+def _step_problem(n=4):
+    fig = chain(n, axes="zy", limit=3.0)
     goals, q_star = random_reachable_goals(fig, ["pose:tip"], 5)
     return build_problem(fig, goals), q_star
 
 
-def _one_step(pr, q, lo, hi, lam):
-    init, stp, lay, _ = step.build_step(pr, passes=1)
+def _one_step(pr, q, lo, hi, lam, form="sx"):
+    init, stp, lay, _ = step.build_step(pr, passes=1, form=form)
     opts = dict(
         lam0=lam, lam_up=4.0, lam_down=1.0, lam_min=lam, lam_max=1e30, max_step=1e9, xtol=0.0
     )
@@ -119,30 +119,32 @@ def _one_step(pr, q, lo, hi, lam):
     return X1[: pr.dof]
 
 
-def test_step_is_the_damped_gauss_newton_step_of_a_finite_difference_jacobian():
-    pr, q_star = _step_problem()
+@pytest.mark.parametrize("form", ["sx", "mx"])
+@pytest.mark.parametrize("n", [4, 12])  # 9 rows: J itself (n = 4), its factors T K (n = 12)
+def test_step_is_the_damped_gauss_newton_step_of_a_finite_difference_jacobian(form, n):
+    pr, q_star = _step_problem(n)
     rfun = ca.Function("r", [pr.x, pr.p], [pr.residual])
-    q = q_star + np.array([0.05, -0.04, 0.03, 0.05])  # near the solution: the step is accepted
+    q = q_star + 0.05 * np.cos(np.arange(n))  # near the solution: the step is accepted
 
     def r(th):
         return np.asarray(rfun(th, pr.p0)).ravel()
 
     J = central_jacobian(r, q)
     lam = 1e-3
-    lo, hi = np.full(4, -3.0), np.full(4, 3.0)
-    expected = q - np.linalg.solve(J.T @ J + lam * np.eye(4), J.T @ r(q))
-    np.testing.assert_allclose(_one_step(pr, q, lo, hi, lam), expected, atol=1e-7)
+    lo, hi = np.full(n, -3.0), np.full(n, 3.0)
+    expected = q - np.linalg.solve(J.T @ J + lam * np.eye(n), J.T @ r(q))
+    np.testing.assert_allclose(_one_step(pr, q, lo, hi, lam, form), expected, atol=1e-7)
     # coordinate 2 on a limit with the gradient pushing it outward: held, the others re-solved
     g = J.T @ r(q)
     if g[2] < 0:
         hi[2] = q[2]
     else:
         lo[2] = q[2]
-    free = [0, 1, 3]
+    free = [k for k in range(n) if k != 2]
     Jf = J[:, free]
     expected = q.copy()
-    expected[free] -= np.linalg.solve(Jf.T @ Jf + lam * np.eye(3), Jf.T @ r(q))
-    got = _one_step(pr, q, lo, hi, lam)
+    expected[free] -= np.linalg.solve(Jf.T @ Jf + lam * np.eye(n - 1), Jf.T @ r(q))
+    got = _one_step(pr, q, lo, hi, lam, form)
     np.testing.assert_allclose(got, expected, atol=1e-7)
     assert got[2] == q[2]
 
@@ -267,3 +269,26 @@ def test_the_judge_takes_the_compiled_fk_and_it_agrees_with_the_vm():
         q = fig.random_q(seed)
         for a, b in zip(judge_fk(q), vm(q), strict=True):
             np.testing.assert_allclose(np.asarray(a), np.asarray(b), atol=1e-14)
+
+
+def test_a_step_too_long_to_write_out_takes_the_matrix_form(cache_dir, monkeypatch):
+    """Beyond the size limit the loop is built from matrix operations; it still solves the
+    planar arm of the closed form, compiled (on request) and in the VM."""
+    monkeypatch.setattr(build, "MAX_COMPILE_INSTRUCTIONS", 10)
+    fig = chain(12, axes="zy")
+    goals, _ = random_reachable_goals(fig, ["pose:tip"], 8)
+    pr = build_problem(fig, goals)
+    loop = build.compiled_loop(pr, compile="always")
+    assert loop.compiled and loop.form == "mx"
+    res = solve(pr, "fastpath", {**QUIET, "compile": "always"})
+    assert res.success
+    T = kinematics(fig).pose(res.q, "tip")
+    goal = goals[0]
+    assert np.linalg.norm(T[:3, 3] - np.asarray(goal.target)) <= pr.tolerances["position"]
+    for f in cache_dir.glob("*.so"):
+        f.unlink()
+    cache.forget_warnings()
+    with pytest.warns(RuntimeWarning, match="more than the 10"):
+        vm = build.compiled_loop(pr)
+    assert not vm.compiled and vm.form == "mx"
+    assert solve(pr, "fastpath", QUIET).success

@@ -271,7 +271,9 @@ class FastPathSolver(Solver):
             if clock() > deadline:
                 reason = "time_limit"
                 break
-        how = "compiled" if loop.compiled else "CasADi VM"
+        how = ("compiled" if loop.compiled else "CasADi VM") + (
+            ", matrix form" if loop.form == "mx" else ""
+        )
         return RawResult(
             q=best_q,
             status=_STATUS.get(reason, Status.LOCAL_MINIMUM),

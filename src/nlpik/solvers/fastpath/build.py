@@ -16,10 +16,12 @@ import casadi as ca
 from nlpik.problem import Problem, jacobian
 from nlpik.solvers.fastpath import cache, certificate, loop, step
 
-#: Steps of more CasADi instructions than this are not compiled unless asked (``compile="always"``):
-#: gcc -O2 took 2 s for the Panda's step (4 k instructions), 21–33 s for the 50-DoF humanoid
-#: with five pose goals (68 k) and 45 s for a chain of 100 (52 k), and more than 12 minutes for
-#: a chain of 1000 (520 k; 19 MB of C).  Above the limit the loop runs in CasADi's VM.
+#: Steps written out scalar by scalar with more CasADi instructions than this take the matrix
+#: form, and code of more than this is not compiled unless asked (``compile="always"``): gcc -O2
+#: took 2 s for the Panda's step (4 k instructions), 21–33 s for the 50-DoF humanoid with five
+#: pose goals (68 k), 45 s for a chain of 100 (52 k), and more than 12 minutes for a chain of 1000
+#: written out (520 k; 19 MB of C); that chain's matrix form (its r and J, 51 k) took 100 s.
+#: Above the limit the loop runs in CasADi's VM.
 MAX_COMPILE_INSTRUCTIONS = 100_000
 
 
@@ -40,6 +42,7 @@ class CompiledLoop:
     certified: bool
     compiled: bool
     key: str
+    form: str  # "sx": the step written out scalar by scalar; "mx": matrix operations
 
     @property
     def status_index(self) -> int:
@@ -47,12 +50,12 @@ class CompiledLoop:
         return self.n_x - 2
 
 
-def _key(problem: Problem, passes: int, chunk: int) -> str:
+def _key(problem: Problem, passes: int, chunk: int, form: str) -> str:
     res = ca.Function("r", [problem.x, problem.p], [problem.residual]).serialize()
     res += problem.kinematics.sites_fn.serialize()  # the judge's FK is in the library too
     kinds = ",".join(f"{b.goal.kind}{'!' if b.hard else ''}" for b in problem.blocks)
     src = cache.source_digest(step, loop, certificate, jacobian)
-    return cache.artefact_key(res, kinds, src, f"passes={passes}", f"chunk={chunk}")
+    return cache.artefact_key(res, kinds, src, f"passes={passes}", f"chunk={chunk}", f"form={form}")
 
 
 def compiled_loop(
@@ -60,13 +63,23 @@ def compiled_loop(
 ) -> CompiledLoop:
     """The fast path's functions for ``problem`` (see the module docstring).
 
-    ``compile=True`` loads the cached library or builds it when the step has at most
+    The step is written scalar by scalar (:func:`~nlpik.solvers.fastpath.step.build_step`'s
+    ``"sx"`` form) unless that has more than :data:`MAX_COMPILE_INSTRUCTIONS` instructions; then
+    its matrix form (``"mx"``: loops in C, r and J written once).  ``compile=True`` loads the
+    cached library or builds it when the form's code has at most
     :data:`MAX_COMPILE_INSTRUCTIONS` instructions (else the VM, with a warning once);
     ``"always"`` builds it whatever its size; ``False`` keeps CasADi's virtual machine.
     """
-    key = _key(problem, passes, chunk)
     names = ["start", "run_chunk", "run_one", "fk_sites"]
-    fns = cache.load("fastpath", key, names) if compile else None
+    keys = {form: _key(problem, passes, chunk, form) for form in ("sx", "mx")}
+    fns, form = None, "sx"
+    if compile:
+        for form in keys:  # noqa: B007  (the form found is the one used)
+            fns = cache.load("fastpath", keys[form], names)
+            if fns is not None:
+                break
+        else:
+            form = "sx"
     certified = (
         certificate.certificate(
             problem,
@@ -78,7 +91,10 @@ def compiled_loop(
     )
     compiled = fns is not None
     if fns is None:
-        init, stp, lay, size = step.build_step(problem, passes)
+        init, stp, lay, size = step.build_step(problem, passes, "sx")
+        if size > MAX_COMPILE_INSTRUCTIONS:
+            form = "mx"
+            init, stp, lay, size = step.build_step(problem, passes, form)
         start, run = loop.build_loop(init, stp, lay, chunk)
         _, one = loop.build_loop(init, stp, lay, 1)
         one = ca.Function("run_one", one.mx_in(), one.call(one.mx_in()), ["X", "P"], ["X_next"])
@@ -90,7 +106,7 @@ def compiled_loop(
                 "it once (cached)"
             )
         elif compile:
-            fns, compiled = cache.compile_functions("fastpath", key, fns)
+            fns, compiled = cache.compile_functions("fastpath", keys[form], fns)
     start, run, one, fk_sites = fns
     n, m = problem.dof, int(problem.residual.shape[0])
     return CompiledLoop(
@@ -106,5 +122,6 @@ def compiled_loop(
         chunk,
         certified,
         compiled,
-        key,
+        keys[form],
+        form,
     )

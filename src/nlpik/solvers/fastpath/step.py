@@ -75,13 +75,13 @@ class Layout:
         """Length of P."""
         return self.n_p + 2 * self.n + len(MEASURES) + len(OPTIONS)
 
-    def split_x(self, X: ca.SX):
-        """(θ, r, :class:`Jac`, λ, status, iterations) of a symbolic X."""
+    def split_x(self, X: ca.SX | ca.MX):
+        """(θ, r, :class:`Jac`, λ, status, iterations) of a symbolic X (SX or MX)."""
         n, m = self.n, self.m
         k = n + m
         mats = []
         for sp in self.parts:
-            mats.append(ca.SX(sp, X[k : k + sp.nnz()]))
+            mats.append(type(X)(sp, X[k : k + sp.nnz()]))
             k += sp.nnz()
         return X[0:n], X[n : n + m], Jac(*mats), X[k], X[k + 1], X[k + 2]
 
@@ -224,39 +224,56 @@ def residual_parts(problem: Problem) -> tuple[ca.SX, tuple[ca.SX, ...]]:
     return r, (J,)
 
 
-def build_step(problem: Problem, passes: int = 2) -> tuple[ca.Function, ca.Function, Layout, int]:
-    """The Functions (init, step), the layout and the step's size.
+def build_step(
+    problem: Problem, passes: int = 2, form: str = "sx"
+) -> tuple[ca.Function, ca.Function, Layout, int]:
+    """The Functions (init, step), the layout and the size of the code to compile.
 
     ``init(θ₀, P) -> X``: θ₀ clipped into the limits, r and J there, λ₀; ``step(X, P) -> X``:
-    one iteration as in the module docstring.  The step is an MX Function calling three SX
-    pieces: the first damped step, a re-solve on the face it hits (run only when some free
-    coordinate would cross a limit: a branch in the generated C, not a multiplication by zero),
-    and the trial point's accept or reject.  The size is their CasADi instructions with every
-    re-solve run (what decides the C code's length).
+    one iteration as in the module docstring.  The step is an MX Function calling three pieces:
+    the first damped step, a re-solve on the face it hits (run only when some free coordinate
+    would cross a limit: a branch in the generated C, not a multiplication by zero), and the trial
+    point's accept or reject.
+
+    ``form="sx"`` writes each piece out scalar by scalar (structural zeros skipped; fastest for
+    up to a few hundred coordinates); the size is the pieces' CasADi instructions with every
+    re-solve run.  ``form="mx"`` keeps the pieces matrix operations — loops in the generated C —
+    and calls r and J (:func:`residual_parts`) and the Cholesky solve as functions, each written
+    once: the C stays small for a chain of a thousand joints, and the size is those two
+    functions' instructions.
     """
+    if form not in ("sx", "mx"):
+        raise ValueError(f"form must be 'sx' or 'mx'; got {form!r}")
+    S = ca.SX if form == "sx" else ca.MX
     x, p_sym = problem.x, problem.p
     res, parts = residual_parts(problem)
     lay = layout(problem, tuple(a.sparsity() for a in parts))
     n = lay.n
     rj = ca.Function("rj", [x, p_sym], [res, *parts])
-    P = ca.SX.sym("P", lay.n_par)
+    P = S.sym("P", lay.n_par)
     p, lo, hi, tol, opt = lay.split_p(P)
     o = dict(zip(OPTIONS, ca.vertsplit(opt), strict=True))
     cert_r, tol_s = ca.SX.sym("r", lay.m), ca.SX.sym("tol", len(MEASURES))
     cert = certificate(problem, cert_r, p_sym, tol_s)
     cert_fn = None if cert is None else ca.Function("cert", [cert_r, p_sym, tol_s], [cert])
+    solve_fn = _solver_for(lay) if form == "mx" else None
 
     def met(r):
-        return ca.SX(0) if cert_fn is None else cert_fn(r, p, tol)
+        return S(0) if cert_fn is None else cert_fn(r, p, tol)
+
+    def damped(J, r, free, lam):
+        if solve_fn is None:
+            return damped_step(J, r, free, lam)
+        return _damped_step_mx(J, r, free, lam, solve_fn)
 
     # init
-    q0 = ca.SX.sym("q0", n)
+    q0 = S.sym("q0", n)
     qc = ca.fmin(ca.fmax(q0, lo), hi)
     r0, *J0 = rj(qc, p)
     X0 = ca.vertcat(qc, r0, Jac(*J0).nz(), o["lam0"], ca.if_else(met(r0), MET, RUNNING), 0)
     init = ca.Function("init", [q0, P], [X0], ["q0", "P"], ["X0"])
 
-    X = ca.SX.sym("X", lay.n_x)
+    X = S.sym("X", lay.n_x)
     q, r, J, lam, _, its = lay.split_x(X)
 
     def capped(d):
@@ -269,19 +286,19 @@ def build_step(problem: Problem, passes: int = 2) -> tuple[ca.Function, ca.Funct
     g = J.tmul(r)
     held = ca.logic_or(ca.logic_and(q <= lo, g > 0), ca.logic_and(q >= hi, g < 0))
     free = 1 - held
-    d = capped(damped_step(J, r, free, lam))
+    d = capped(damped(J, r, free, lam))
     first = ca.Function(
         "first", [X, P], [d, free, crosses(d, free)], ["X", "P"], ["d", "free", "c"]
     )
     # 2. free coordinates the step carries past a limit stop on it; the rest is solved again
-    d_in, free_in = ca.SX.sym("d", n), ca.SX.sym("free", n)
+    d_in, free_in = S.sym("d", n), S.sym("free", n)
     target = q + d_in
     out = free_in * ca.logic_or(target < lo, target > hi)
     d_fixed = out * (ca.fmin(ca.fmax(target, lo), hi) - q)
-    d2 = d_fixed + capped(damped_step(J, r + J.mul(d_fixed), free_in * (1 - out), lam))
+    d2 = d_fixed + capped(damped(J, r + J.mul(d_fixed), free_in * (1 - out), lam))
     names = (["X", "P", "d", "free"], ["d_next", "c"])
     repass = ca.Function("repass", [X, P, d_in, free_in], [d2, crosses(d2, free_in)], *names)
-    keep = ca.Function("keep", [X, P, d_in, free_in], [d_in, ca.SX(0)], *names)
+    keep = ca.Function("keep", [X, P, d_in, free_in], [d_in, S(0)], *names)
     # 3. the trial point, accepted if it lowers f
     q_try = ca.fmin(ca.fmax(q + d_in, lo), hi)
     r_try, *J_try = rj(q_try, p)
@@ -305,5 +322,32 @@ def build_step(problem: Problem, passes: int = 2) -> tuple[ca.Function, ca.Funct
     for _ in range(passes - 1):
         dm, cm = branch(cm, Xm, Pm, dm, fm)
     step_fn = ca.Function("step", [Xm, Pm], [finish(Xm, Pm, dm)], ["X", "P"], ["X_next"])
+    if form == "mx":
+        return init, step_fn, lay, rj.n_instructions() + solve_fn.n_instructions()
     size = first.n_instructions() + (passes - 1) * repass.n_instructions()
     return init, step_fn, lay, size + finish.n_instructions()
+
+
+def _solver_for(lay: Layout) -> ca.Function:
+    """``solve(A, b) = A⁻¹ b`` for the symmetric positive definite normal matrix of the step's
+    size (the smaller of rows and columns), by :func:`cholesky_solve` on a dense A."""
+    k = min(lay.m, lay.n)
+    A, b = ca.SX.sym("A", k, k), ca.SX.sym("b", k)
+    low = [[A[i, j] for j in range(i + 1)] for i in range(k)]
+    return ca.Function("spd_solve", [A, b], [cholesky_solve(low, b)], ["A", "b"], ["x"])
+
+
+def _damped_step_mx(J: Jac, r, free, lam, spd_solve: ca.Function):
+    """:func:`damped_step` with matrix products (MX), the Cholesky solve a called function."""
+    m, n = J.shape
+    if J.factored:
+        T, K = J.parts
+        KF = K * ca.repmat(free.T, K.shape[0], 1)
+        A = ca.mtimes(ca.mtimes(T, ca.mtimes(KF, KF.T)), T.T) + lam * ca.DM.eye(m)
+        return -ca.mtimes(KF.T, ca.mtimes(T.T, spd_solve(ca.densify(A), r)))
+    JF = J.parts[0] * ca.repmat(free.T, m, 1)
+    if m < n:
+        A = ca.mtimes(JF, JF.T) + lam * ca.DM.eye(m)
+        return -ca.mtimes(JF.T, spd_solve(ca.densify(A), r))
+    A = ca.mtimes(JF.T, JF) + lam * ca.DM.eye(n)
+    return -spd_solve(ca.densify(A), ca.mtimes(JF.T, r))
