@@ -248,6 +248,7 @@ def test_the_objective_reported_is_f_at_the_returned_joints(orientation_first):
     assert res.success
     f = ca.Function("f", [pr.x, pr.p], [pr.f])  # evaluated apart from the problem's cache
     assert res.objective == pytest.approx(float(f(res.q, pr.p0)), rel=1e-9, abs=1e-300)
+    assert "f_fn" not in pr.cache.functions()  # the back end's value, not the judge's
     T = np.eye(4)
     T[:3, 3] = (3.0, 0.5, 0.0)  # out of the chain's reach (length 1): f stays positive
     p_far = pr.pack([PoseGoal.from_matrix("tip", T)])

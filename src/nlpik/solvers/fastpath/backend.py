@@ -32,7 +32,7 @@ import numpy as np
 from nlpik.errors import SolverError
 from nlpik.solvers.base import Solver, Takes, register
 from nlpik.solvers.fastpath.build import CompiledLoop, compiled_loop
-from nlpik.solvers.fastpath.certificate import MEASURES
+from nlpik.solvers.fastpath.certificate import MEASURES, residual_rows
 from nlpik.solvers.fastpath.step import MET, OPTIONS, RUNNING
 from nlpik.solvers.result import RawResult, Recorder, Status
 
@@ -80,6 +80,15 @@ class Prepared:
             ],
             dtype=int,
         )
+        # the residual rows those scales multiply (pose: rows 3-8 of its block; orientation: 0-5)
+        first = {"pose": 3, "orientation": 0}
+        rows, k = [], 0
+        soft = [b for b in problem.blocks if not b.hard]
+        for b, count in zip(soft, residual_rows(problem), strict=True):
+            if b.goal.kind in first:
+                rows += range(k + first[b.goal.kind], k + first[b.goal.kind] + 6)
+            k += count
+        self.scaled_rows = np.array(rows, dtype=int)
 
     def _bind(self, fn, x_in: np.ndarray, x_out: np.ndarray):
         buf, ev = fn.buffer()
@@ -212,7 +221,7 @@ class FastPathSolver(Solver):
         si, n = loop.status_index, loop.n
         starts = None
         best_q, best_f, best_ok = None, math.inf, False
-        best_objective = None
+        best_objective = math.nan
         iterations = attempts = 0
         reason = "max_restarts"
         clock = time.perf_counter
@@ -260,8 +269,10 @@ class FastPathSolver(Solver):
             ok = X[si] == MET if loop.certified else problem.success(X[:n], p)
             if best_q is None or (ok and not best_ok) or (ok == best_ok and f < best_f):
                 best_q, best_f, best_ok = X[:n].copy(), f, bool(ok)
-                # f is the problem's own objective unless the orientation rows were scaled
-                best_objective = f if not scaled or phase == 1 else None
+                best_objective = f
+                if scaled and phase == 0:  # the orientation rows ran at orientation_first × scale
+                    ro = r[pr.scaled_rows]
+                    best_objective = f + float(ro @ ro) * (1.0 / weight**2 - 1.0)
             if ok:
                 reason = "certified" if loop.certified else "success"
                 break
