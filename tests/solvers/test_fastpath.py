@@ -130,9 +130,10 @@ def test_step_is_the_damped_gauss_newton_step_of_a_finite_difference_jacobian(fo
         return np.asarray(rfun(th, pr.p0)).ravel()
 
     J = central_jacobian(r, q)
-    lam = 1e-3
+    mu = 0.05  # the damping μ = λ f: λ chosen so that μ is 0.05
+    lam = mu / float(r(q) @ r(q))
     lo, hi = np.full(n, -3.0), np.full(n, 3.0)
-    expected = q - np.linalg.solve(J.T @ J + lam * np.eye(n), J.T @ r(q))
+    expected = q - np.linalg.solve(J.T @ J + mu * np.eye(n), J.T @ r(q))
     np.testing.assert_allclose(_one_step(pr, q, lo, hi, lam, form), expected, atol=1e-7)
     # coordinate 2 on a limit with the gradient pushing it outward: held, the others re-solved
     g = J.T @ r(q)
@@ -143,7 +144,7 @@ def test_step_is_the_damped_gauss_newton_step_of_a_finite_difference_jacobian(fo
     free = [k for k in range(n) if k != 2]
     Jf = J[:, free]
     expected = q.copy()
-    expected[free] -= np.linalg.solve(Jf.T @ Jf + lam * np.eye(n - 1), Jf.T @ r(q))
+    expected[free] -= np.linalg.solve(Jf.T @ Jf + mu * np.eye(n - 1), Jf.T @ r(q))
     got = _one_step(pr, q, lo, hi, lam, form)
     np.testing.assert_allclose(got, expected, atol=1e-7)
     assert got[2] == q[2]

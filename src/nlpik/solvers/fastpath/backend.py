@@ -128,11 +128,11 @@ class FastPathSolver(Solver):
         "attempt_iter": "iterations per attempt, the first one too [-]",
         "seed": "seed of the random starts [-]",
         "max_iter": "iterations summed over all attempts [-]",
-        "lam0": "initial Levenberg–Marquardt damping λ [residual² units]",
+        "lam0": "initial Levenberg–Marquardt damping λ; the step is damped by λ·f [1/rad²]",
         "lam_up": "λ is multiplied by this after a rejected step [-]",
         "lam_down": "λ is divided by this after an accepted step [-]",
-        "lam_min": "smallest damping [residual² units]",
-        "lam_max": "an attempt stalls when λ exceeds this [residual² units]",
+        "lam_min": "smallest λ [1/rad²]",
+        "lam_max": "an attempt stalls when λ exceeds this [1/rad²]",
         "max_step": "cap on ‖Δθ‖∞ per step [rad or m]",
         "xtol": "an attempt stalls at a step below this [rad or m]",
         "orientation_first": (
@@ -151,9 +151,9 @@ class FastPathSolver(Solver):
         "attempt_iter": 30,  # iterations per attempt (the first one too)
         "seed": 0,  # seed of the random starts
         "max_iter": 1_000_000,  # iterations summed over all attempts
-        "lam0": 0.1,  # initial damping λ [residual² units]
+        "lam0": 1.0,  # initial damping λ; the step is damped by λ·f [1/rad²]
         "lam_up": 4.0,  # λ × this after a rejected step
-        "lam_down": 3.0,  # λ / this after an accepted step
+        "lam_down": 1.2,  # λ / this after an accepted step
         "lam_min": 1e-9,
         "lam_max": 1e8,  # an attempt stalls when λ exceeds this
         "max_step": 1.0,  # cap on ‖Δθ‖∞ per step [rad or m]

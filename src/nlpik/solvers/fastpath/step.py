@@ -9,15 +9,18 @@ limits [l, u]:
 1. **Active set.** A coordinate is held when it sits on a limit and the gradient pushes it out:
    θᵢ ≤ lᵢ with gᵢ > 0, or θᵢ ≥ uᵢ with gᵢ < 0.  Every other coordinate is free — a coordinate on
    a limit whose gradient points inward is *released* and moves off it.
-2. **Damped step on the free set.** d = −(J_Fᵀ J_F + λI)⁻¹ J_Fᵀ r over the free columns J_F
-   (through the smaller of the two normal systems: −J_Fᵀ(J_F J_Fᵀ + λI)⁻¹ r when rows < columns),
-   held coordinates fixed; ‖d‖∞ capped at ``max_step``.
+2. **Damped step on the free set.** d = −(J_Fᵀ J_F + μI)⁻¹ J_Fᵀ r over the free columns J_F
+   (through the smaller of the two normal systems: −J_Fᵀ(J_F J_Fᵀ + μI)⁻¹ r when rows < columns),
+   held coordinates fixed; ‖d‖∞ capped at ``max_step``.  The damping is μ = λ f, proportional
+   to the residual (Yamashita & Fukushima's choice): strong far from the goals, where the linear
+   model is poor and a bold step runs into a limit, and vanishing at them, where the step
+   becomes Gauss–Newton's and converges quadratically.
 3. **Projection with re-solve.** Free coordinates the step would carry past a limit stop on it
    (their displacement fixed at the limit), and the step of the remaining free coordinates is
    solved again for the residual r + J_B d_B those displacements leave (``passes`` − 1 times):
    the step is the subspace minimiser on the new face, not the clipped full step.
 4. **Accept or reject.** The trial point is taken if it lowers f; then λ ← max(λ/``down``,
-   ``lam_min``), else λ ← λ·``up``.
+   ``lam_min``), else λ ← λ·``up``.  λ itself is relative (μ = λ f: units 1/rad²).
 
 The state the compiled loop carries is one vector (see :class:`Layout`): θ, r(θ), J(θ), λ, a
 status (0 running, 1 goals met by the certificate, 2 stalled: λ beyond ``lam_max`` or a step
@@ -283,10 +286,11 @@ def build_step(
         return ca.mmax(free * ca.logic_or(q + d < lo, q + d > hi))
 
     # 1. active set and the damped step on the free coordinates
+    mu = lam * ca.sumsqr(r)  # the damping, proportional to the residual
     g = J.tmul(r)
     held = ca.logic_or(ca.logic_and(q <= lo, g > 0), ca.logic_and(q >= hi, g < 0))
     free = 1 - held
-    d = capped(damped(J, r, free, lam))
+    d = capped(damped(J, r, free, mu))
     first = ca.Function(
         "first", [X, P], [d, free, crosses(d, free)], ["X", "P"], ["d", "free", "c"]
     )
@@ -295,7 +299,7 @@ def build_step(
     target = q + d_in
     out = free_in * ca.logic_or(target < lo, target > hi)
     d_fixed = out * (ca.fmin(ca.fmax(target, lo), hi) - q)
-    d2 = d_fixed + capped(damped(J, r + J.mul(d_fixed), free_in * (1 - out), lam))
+    d2 = d_fixed + capped(damped(J, r + J.mul(d_fixed), free_in * (1 - out), mu))
     names = (["X", "P", "d", "free"], ["d_next", "c"])
     repass = ca.Function("repass", [X, P, d_in, free_in], [d2, crosses(d2, free_in)], *names)
     keep = ca.Function("keep", [X, P, d_in, free_in], [d_in, S(0)], *names)
