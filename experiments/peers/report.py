@@ -20,8 +20,11 @@ TARGETS = [
 
 
 def summary(df: pd.DataFrame) -> pd.DataFrame:
-    """Solve rate, median and p90 time (failures included) and median iterations per group."""
-    g = df.groupby(["model", "protocol", "runner"], sort=False)
+    """Solve rate, median and p90 time (failures included) and median iterations per group (model,
+    protocol, library and order: ``block`` or ``interleaved``)."""
+    if "order" not in df:  # a run from before the block pass: everything interleaved
+        df = df.assign(order="interleaved")
+    g = df.groupby(["model", "protocol", "runner", "order"], sort=False)
     out = g.agg(
         n=("success", "size"),
         solved=("success", "sum"),
@@ -136,10 +139,16 @@ def render_figures(out: Path) -> list[str]:
 def write_report(out: Path) -> None:
     """README.md and solved_within_t.png of ``out`` from its results.csv and machine.json."""
     df = pd.read_csv(out / "results.csv")
+    if "order" not in df:
+        df = df.assign(order="interleaved")
     info = json.loads((out / "machine.json").read_text())
     s = summary(df)
     s.to_csv(out / "summary.csv", index=False)
-    plot(df, out / "solved_within_t.png")
+    # the headline order: in a block where the run has one, else interleaved
+    head = "block" if (df.order == "block").any() else "interleaved"
+    plot(df[df.order == head], out / "solved_within_t.png")
+    inter = s[s.order == "interleaved"].set_index(["model", "protocol", "runner"])
+    s = s[s.order == head]
     lines = [
         "# The race: nlpik against the peer IK libraries",
         "",
@@ -179,6 +188,15 @@ def write_report(out: Path) -> None:
         "end's median is nlpik's `result.solve_time`, the back end alone, or drake's SNOPT "
         "`Solve` alone).",
         "",
+        "Each library ran every target twice: **interleaved** (every library on target k before "
+        "any on target k + 1, so that a change of load hits all alike — and each call finds the "
+        "caches full of the other libraries' code) and **in a block** (one library on all the "
+        "targets in a row, as an application solving one query after another calls it, and as "
+        "TRAC-IK's published figures are timed). The tables and the plot are the block pass"
+        + (" (the column *interleaved* gives that pass's median)" if head == "block" else "")
+        + "; a library's successes are the same in both passes unless its restarts are random "
+        "or bounded by the clock.",
+        "",
         "![fraction solved within a time budget](solved_within_t.png)",
         "",
         "## Targets",
@@ -193,12 +211,19 @@ def write_report(out: Path) -> None:
             continue
         r = row.iloc[0]
         ok = r.rate >= rate and r.median_ms <= med
+        other = ""
+        if head == "block" and (model, protocol, runner) in inter.index:
+            other = f"; interleaved {inter.loc[(model, protocol, runner), 'median_ms']:.3f} ms"
         lines.append(
             f"| {text}: ≥ {rate:.1%}, median ≤ {med} ms | {int(r.solved)}/{int(r.n)} "
-            f"({r.rate:.1%}), median {r.median_ms:.3f} ms (back end {r.backend_median_ms:.3f} ms) "
-            f"| {'yes' if ok else '**no**'} |"
+            f"({r.rate:.1%}), median {r.median_ms:.3f} ms (back end {r.backend_median_ms:.3f} ms"
+            f"{other}) | {'yes' if ok else '**no**'} |"
         )
-    ip = df[(df.protocol == "one-start") & df.runner.isin(["nlpik-ipopt", "casadi-ipopt"])]
+    ip = df[
+        (df.order == head)
+        & (df.protocol == "one-start")
+        & df.runner.isin(["nlpik-ipopt", "casadi-ipopt"])
+    ]
     if not ip.empty:
         lines += [
             "",
@@ -219,15 +244,20 @@ def write_report(out: Path) -> None:
         "## Every library, every model",
         "",
         "| model | protocol | library | solved | median [ms] | p90 [ms] | back end median [ms] "
-        "| iterations | attempts | setup [s] |",
-        "|---|---|---|---|---:|---:|---:|---:|---:|---:|",
+        "| interleaved: solved, median [ms] | iterations | attempts | setup [s] |",
+        "|---|---|---|---|---:|---:|---:|---:|---:|---:|---:|",
     ]
     for r in s.itertuples():
         name = f"**{r.runner}**" if r.runner.startswith("nlpik") else r.runner
         back = "–" if np.isnan(r.backend_median_ms) else f"{r.backend_median_ms:.3f}"
+        key = (r.model, r.protocol, r.runner)
+        other = "–"
+        if head == "block" and key in inter.index:
+            o = inter.loc[key]
+            other = f"{int(o.solved)}/{int(o.n)}, {o.median_ms:.3f}"
         lines.append(
             f"| {r.model} | {r.protocol} | {name} | {int(r.solved)}/{int(r.n)} ({r.rate:.1%}) | "
-            f"{r.median_ms:.3f} | {r.p90_ms:.3f} | {back} | {r.iterations:.0f} | "
+            f"{r.median_ms:.3f} | {r.p90_ms:.3f} | {back} | {other} | {r.iterations:.0f} | "
             f"{r.attempts:.0f} | {r.setup_s:.2f} |"
         )
     lines += render_figures(out)

@@ -212,19 +212,28 @@ def main(argv=None) -> int:
         for protocol, members in (("one-start", ONE_START), ("restarts", RESTARTS)):
             group = [(r, s) for r, s in chosen if r.name in members]
             # interleaved: every library on target k before any on target k + 1, so that a change
-            # of load on the shared machine hits all of them alike
-            got: dict[str, list[dict]] = {r.name: [] for r, _ in group}
+            # of load on the shared machine hits all of them alike (and each call finds the
+            # caches full of the other libraries' code and data)
+            got: dict[tuple[str, str], list[dict]] = {}
             for k in range(len(model.targets)):
                 for runner, setup in group:
                     row = one_target(model, runner, protocol, k)
-                    row["setup_time"] = setup
-                    got[runner.name].append(row)
-            for name, rs in got.items():
+                    row["setup_time"], row["order"] = setup, "interleaved"
+                    got.setdefault((runner.name, "interleaved"), []).append(row)
+            # in a block: each library on all the targets in a row, as an application solving one
+            # query after another calls it (and as TRAC-IK's published figures are timed)
+            for runner, setup in group:
+                for k in range(len(model.targets)):
+                    row = one_target(model, runner, protocol, k)
+                    row["setup_time"], row["order"] = setup, "block"
+                    got.setdefault((runner.name, "block"), []).append(row)
+            for (name, order), rs in got.items():
                 rows += rs
                 ok = sum(r["success"] for r in rs)
                 med = np.median([r["time"] for r in rs]) * 1e3
                 print(
-                    f"{model.name:11s} {protocol:9s} {name:22s} {ok}/{len(rs)} median {med:.3f} ms",
+                    f"{model.name:11s} {protocol:9s} {name:22s} {order:11s} {ok}/{len(rs)} median "
+                    f"{med:.3f} ms",
                     flush=True,
                 )
     info["load_after"] = os.getloadavg()[0]
