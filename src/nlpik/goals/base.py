@@ -35,6 +35,10 @@ if TYPE_CHECKING:
     from nlpik.figure.figure import Figure
 
 
+#: Each goal class's field names, read once (:meth:`Goal.field_names`).
+_FIELD_NAMES: dict[type, tuple[str, ...]] = {}
+
+
 class GoalContext:
     """What a goal's residual may use: symbolic site frames and the joint vector."""
 
@@ -121,9 +125,10 @@ class Goal(ABC):
         return (self.kind, self.site, self.n_values)
 
     def _unpacked(self, values) -> dict[str, tuple[float, ...]]:
+        flat = np.asarray(values, dtype=float).tolist()  # Python floats, one conversion
         out, k = {}, 0
         for name, n in self.value_layout():
-            out[name] = tuple(float(x) for x in values[k : k + n])
+            out[name] = tuple(flat[k : k + n])
             k += n
         return out
 
@@ -136,7 +141,8 @@ class Goal(ABC):
         """A copy with new packed targets and weight, *not* validated again: for parameters the
         problem packed itself (:meth:`nlpik.problem.Problem.goals_at`, once per solve)."""
         new = object.__new__(type(self))
-        new.__dict__.update({name: getattr(self, name) for name in self.field_names()})
+        now = self.__dict__
+        new.__dict__.update({name: now[name] for name in self.field_names()})
         new.__dict__.update(self._unpacked(values))
         new.__dict__["weight"] = float(weight)
         return new
@@ -150,7 +156,10 @@ class Goal(ABC):
     def field_names(cls) -> tuple[str, ...]:
         """The dataclass fields: the keys of its table form (beside ``kind``, ``hard`` and
         :attr:`table_extras`)."""
-        return tuple(f.name for f in fields(cls))
+        names = _FIELD_NAMES.get(cls)
+        if names is None:
+            names = _FIELD_NAMES[cls] = tuple(f.name for f in fields(cls))
+        return names
 
     # ---- written forms ---------------------------------------------------------------------
     @classmethod
