@@ -219,8 +219,9 @@ def write_report(out: Path) -> None:
             f"({r.rate:.1%}), median {r.median_ms:.3f} ms (back end {r.backend_median_ms:.3f} ms"
             f"{other}) | {'yes' if ok else '**no**'} |"
         )
+    # pairwise per target: from the interleaved pass, where the two calls of a pair are adjacent
     ip = df[
-        (df.order == head)
+        (df.order == "interleaved")
         & (df.protocol == "one-start")
         & df.runner.isin(["nlpik-ipopt", "casadi-ipopt"])
     ]
@@ -228,7 +229,8 @@ def write_report(out: Path) -> None:
         lines += [
             "",
             "IPOPT through nlpik against IPOPT called directly on the same NLP (one start, same "
-            "options, pairwise per target, median of the ratio of wall times):",
+            "options, pairwise per target in the interleaved pass, where the two calls of a pair "
+            "run one after the other; median of the ratio of wall times):",
             "",
         ]
         for m, g in ip.groupby("model", sort=False):
