@@ -214,9 +214,12 @@ def main(argv=None) -> int:
             # interleaved: every library on target k before any on target k + 1, so that a change
             # of load on the shared machine hits all of them alike (and each call finds the
             # caches full of the other libraries' code and data)
+            # The order alternates between targets (reversed on odd k), so that no library always
+            # follows the same one: a call right after another library's call of the same code
+            # (IPOPT through nlpik, then IPOPT directly) finds it warm in the caches.
             got: dict[tuple[str, str], list[dict]] = {}
             for k in range(len(model.targets)):
-                for runner, setup in group:
+                for runner, setup in group if k % 2 == 0 else group[::-1]:
                     row = one_target(model, runner, protocol, k)
                     row["setup_time"], row["order"] = setup, "interleaved"
                     got.setdefault((runner.name, "interleaved"), []).append(row)

@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import re
 
+import casadi as ca
 import numpy as np
 import pytest
 
@@ -91,3 +92,15 @@ def test_an_unreachable_target_where_the_back_end_reports_convergence_is_not_a_s
     assert not r.success and r.status == Status.LOCAL_MINIMUM
     assert "reported success" in r.message and "position:tip position error" in r.message
     assert _position_error(fig, r.q, "tip", goals[0].target) > 0.1 * np.linalg.norm(goals[0].target)
+
+
+@pytest.mark.parametrize("solver", ["ipopt", "fastpath", "dls"])
+def test_the_objective_of_a_result_is_f_at_its_joints(solver):
+    """Whether the back end reports f (ipopt, fastpath) or the judge evaluates it (dls), the
+    result's objective is f at the returned joints, evaluated here apart from the problem."""
+    fig = chain(8, axes="zy")
+    pr = build_problem(fig, unreachable_goals(fig, ["pose:tip"], 3))
+    res = solve(pr, solver, {"history": False})
+    f = ca.Function("f", [pr.x, pr.p], [pr.f])
+    assert res.objective > 1e-6  # out of reach: a nonzero residual is left
+    assert res.objective == pytest.approx(float(f(res.q, pr.p0)), rel=1e-9)

@@ -121,6 +121,7 @@ class _Ipopt(Solver):
             n_grad=int(stats.get("n_call_nlp_grad_f", 0)),
             message=raw,
             eval_stats=casadi_stats(stats),
+            objective=float(sol["f"]),  # IPOPT's f at the x it returns
         )
 
 
