@@ -13,6 +13,7 @@ from dataclasses import dataclass
 
 import casadi as ca
 
+from nlpik.kinematics import fk
 from nlpik.problem import Problem, jacobian
 from nlpik.solvers.fastpath import cache, certificate, loop, step
 
@@ -54,7 +55,8 @@ def _key(problem: Problem, passes: int, chunk: int, form: str) -> str:
     res = ca.Function("r", [problem.x, problem.p], [problem.residual]).serialize()
     res += problem.kinematics.sites_fn.serialize()  # the judge's FK is in the library too
     kinds = ",".join(f"{b.goal.kind}{'!' if b.hard else ''}" for b in problem.blocks)
-    src = cache.source_digest(step, loop, certificate, jacobian)
+    # the joint axes the Jacobian is made of come from fk.py, beside the residual
+    src = cache.source_digest(step, loop, certificate, jacobian, fk)
     return cache.artefact_key(res, kinds, src, f"passes={passes}", f"chunk={chunk}", f"form={form}")
 
 
