@@ -75,13 +75,9 @@ def compiled_loop(
     names = ["start", "run_chunk", "run_one", "fk_sites"]
     keys = {form: _key(problem, passes, chunk, form) for form in ("sx", "mx")}
     fns, form = None, "sx"
-    if compile:
-        for form in keys:  # noqa: B007  (the form found is the one used)
-            fns = cache.load("fastpath", keys[form], names)
-            if fns is not None:
-                break
-        else:
-            form = "sx"
+    if compile:  # a library built earlier, of either form
+        hits = ((f, cache.load("fastpath", k, names)) for f, k in keys.items())
+        form, fns = next(((f, h) for f, h in hits if h is not None), ("sx", None))
     certified = (
         certificate.certificate(
             problem,
