@@ -21,7 +21,7 @@ import pytest
 from finite_differences import central_gradient, central_jacobian
 from scipy.spatial.transform import Rotation
 
-from nlpik.figure.builtin import chain, panda
+from nlpik.figure.builtin import chain, octopus, panda
 from nlpik.goals import PoseGoal, PositionGoal, random_reachable_goals
 from nlpik.kinematics.fk import kinematics
 from nlpik.problem.builder import build_problem
@@ -101,8 +101,12 @@ def test_bound_active_solution_satisfies_kkt():
 
 
 def _step_problem(n=4):
-    fig = chain(n, axes="zy", limit=3.0)
-    goals, q_star = random_reachable_goals(fig, ["pose:tip"], 5)
+    if n == "tree":  # two arms, a position goal on each: 6 rows, 8 columns, J itself
+        fig = octopus(2, 4)
+        goals, q_star = random_reachable_goals(fig, ["position:arm0_tip", "position:arm1_tip"], 5)
+    else:
+        fig = chain(n, axes="zy", limit=3.0)
+        goals, q_star = random_reachable_goals(fig, ["pose:tip"], 5)
     return build_problem(fig, goals), q_star
 
 
@@ -120,9 +124,12 @@ def _one_step(pr, q, lo, hi, lam, form="sx"):
 
 
 @pytest.mark.parametrize("form", ["sx", "mx"])
-@pytest.mark.parametrize("n", [4, 12])  # 9 rows: J itself (n = 4), its factors T K (n = 12)
+# 9 rows: J itself (n = 4: the columns' normal system), its factors T K (n = 12); a tree: J
+# itself through the rows' normal system
+@pytest.mark.parametrize("n", [4, 12, "tree"])
 def test_step_is_the_damped_gauss_newton_step_of_a_finite_difference_jacobian(form, n):
     pr, q_star = _step_problem(n)
+    n = pr.dof
     rfun = ca.Function("r", [pr.x, pr.p], [pr.residual])
     q = q_star + 0.05 * np.cos(np.arange(n))  # near the solution: the step is accepted
 
