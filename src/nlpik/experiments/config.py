@@ -22,14 +22,13 @@ path (``solvers[2].settings.max_iter``) and the valid choices.
 from __future__ import annotations
 
 import itertools
-import tomllib
 from pathlib import Path
 from typing import Any
 
-from nlpik.errors import ConfigError, NlpikError, choices, did_you_mean, unknown
+from nlpik.errors import NlpikError, choices, did_you_mean, unknown
 from nlpik.experiments.config_goals import goal_set
 from nlpik.experiments.config_solvers import solvers as _solvers
-from nlpik.experiments.overrides import apply_overrides
+from nlpik.experiments.overrides import read_config
 from nlpik.experiments.specs import (
     EXECUTORS,
     START_KINDS,
@@ -69,18 +68,7 @@ def load_config(
     path: str | Path, overrides: list[str] | tuple[str, ...] = (), text: str | None = None
 ) -> Config:
     """Read ``path`` (or ``text`` standing for it), apply ``--set`` overrides, validate."""
-    path = Path(path)
-    src = Source(str(path))
-    if text is None:
-        try:
-            text = path.read_text()
-        except OSError as exc:
-            raise ConfigError(f"{path}: cannot read the config: {exc.strerror or exc}") from None
-    try:
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise ConfigError(f"{path}: not valid TOML: {exc}") from None
-    data = apply_overrides(data, overrides, src)
+    path, src, text, data = read_config(path, overrides, text)
     return _validate(src, path, text, tuple(overrides), data)
 
 

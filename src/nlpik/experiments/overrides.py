@@ -11,6 +11,7 @@ from __future__ import annotations
 import copy
 import re
 import tomllib
+from pathlib import Path
 from typing import Any
 
 from nlpik.errors import ConfigError
@@ -80,3 +81,24 @@ def apply_overrides(data: dict, overrides: list[str] | tuple[str, ...], src: Sou
             else:
                 node = node[part]
     return data
+
+
+def read_config(
+    path: str | Path, overrides, text: str | None, what: str = "config"
+) -> tuple[Path, Source, str, dict]:
+    """(path, its Source, its text, its TOML data with ``overrides`` applied) of a config file;
+    ``text`` stands for the file's contents when given.  Unreadable files and invalid TOML are a
+    one-line :class:`ConfigError` naming the file (``what``: the kind of config, for the
+    message)."""
+    path = Path(path)
+    src = Source(str(path))
+    if text is None:
+        try:
+            text = path.read_text()
+        except OSError as exc:
+            raise ConfigError(f"{path}: cannot read the {what}: {exc.strerror or exc}") from None
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise ConfigError(f"{path}: not valid TOML: {exc}") from None
+    return path, src, text, apply_overrides(data, list(overrides), src)

@@ -19,14 +19,13 @@ with a "did you mean" for misspelt keys (:mod:`nlpik.experiments.validate`).
 
 from __future__ import annotations
 
-import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
 from nlpik.errors import ConfigError, NlpikError
-from nlpik.experiments.overrides import apply_overrides
+from nlpik.experiments.overrides import read_config
 from nlpik.experiments.validate import Source, Table, join, numbers, one_of, positive, type_name
 from nlpik.figure.figure import Figure
 from nlpik.motion.config_parts import (
@@ -71,20 +70,7 @@ class MotionConfig:
 
 def load_motion_config(path: str | Path, overrides=(), text: str | None = None) -> MotionConfig:
     """Read ``path`` (or ``text`` standing for it), apply ``--set`` overrides, validate."""
-    path = Path(path)
-    src = Source(str(path))
-    if text is None:
-        try:
-            text = path.read_text()
-        except OSError as exc:
-            raise ConfigError(
-                f"{path}: cannot read the motion config: {exc.strerror or exc}"
-            ) from None
-    try:
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise ConfigError(f"{path}: not valid TOML: {exc}") from None
-    data = apply_overrides(data, list(overrides), src)
+    path, src, text, data = read_config(path, overrides, text, "motion config")
     try:
         return _validate(src, path, text, data)
     except ConfigError:
