@@ -13,6 +13,13 @@ from nlpik.figure.joint import Joint, Site
 from nlpik.figure.mimic import limits_with_mimic, resolve_mimic
 
 
+def all_finite(a: np.ndarray) -> bool:
+    """Whether every entry of ``a`` is finite: a finite sum says so at once (the cheap test, a few
+    hundred ns on a solve's hot path); an overflowing sum of finite entries falls back to the
+    entrywise one."""
+    return math.isfinite(a.sum()) or bool(np.all(np.isfinite(a)))
+
+
 @dataclass(frozen=True)
 class Figure:
     """A hierarchical model: joints in topological order (parents first) and sites.
@@ -243,9 +250,7 @@ class Figure:
             raise FigureError(
                 f"{what} must have {self.dof} entries for figure {self.name!r}; got shape {a.shape}"
             )
-        # a finite sum means every entry is finite (the cheap test; an overflowing sum of finite
-        # entries is caught by the exact one)
-        if not math.isfinite(a.sum()) and not np.all(np.isfinite(a)):
+        if not all_finite(a):
             raise FigureError(
                 f"{what} has non-finite entries at {np.flatnonzero(~np.isfinite(a)).tolist()[:10]}"
             )

@@ -10,7 +10,6 @@ prepares the back end once per problem (timed as setup, kept in the problem's
 
 from __future__ import annotations
 
-import math
 import time
 import traceback
 from abc import ABC, abstractmethod
@@ -19,6 +18,7 @@ from typing import Any, ClassVar
 import numpy as np
 
 from nlpik.errors import SolverError, choices, did_you_mean
+from nlpik.figure.figure import all_finite
 from nlpik.problem.problem import Problem
 from nlpik.solvers.eval_timing import EvalTimer, buffered_in, eval_time, merge
 from nlpik.solvers.result import History, RawResult, Recorder, SolveResult, Status
@@ -309,7 +309,7 @@ def solve(
         raise SolverError(
             f"p must have {problem.p0.size} entries for this problem; got shape {p.shape}"
         )
-    if not math.isfinite(p.sum()) and not np.all(np.isfinite(p)):
+    if not all_finite(p):
         raise SolverError("p (goal targets and weights) has non-finite entries")
     backend = cls()
     prep_key = backend.prepare_key(st)
@@ -385,8 +385,7 @@ def judge(
     """Turn a back end's RawResult into a SolveResult judged on recomputed FK and constraints;
     ``eval_stats`` are the solve's timed parts (:mod:`~nlpik.solvers.eval_timing`)."""
     q = np.asarray(raw.q, dtype=float).ravel()
-    finite = math.isfinite(q.sum()) or bool(np.all(np.isfinite(q)))  # the sum: the cheap test
-    if q.shape != (problem.dof,) or not finite:
+    if q.shape != (problem.dof,) or not all_finite(q):
         q_ok = False
         q = np.full(problem.dof, np.nan) if q.shape != (problem.dof,) else q
     else:

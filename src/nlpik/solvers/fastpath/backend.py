@@ -69,25 +69,18 @@ class Prepared:
         self.one_ab = self._bind(loop.one, self.A, self.B)
         self.one_ba = self._bind(loop.one, self.B, self.A)
         self.starts: dict[int, np.ndarray] = {}
-        # where the orientation scales (c_x, c_y) of the soft pose and orientation goals sit in p
-        at = {"pose": (10, 11), "orientation": (7, 8)}
-        self.scales = np.array(
-            [
-                b.p_slice.start + i
-                for b in problem.blocks
-                if not b.hard
-                for i in at.get(b.goal.kind, ())
-            ],
-            dtype=int,
-        )
-        # the residual rows those scales multiply (pose: rows 3-8 of its block; orientation: 0-5)
-        first = {"pose": 3, "orientation": 0}
-        rows, k = [], 0
+        # Per soft pose and orientation goal: where its orientation scales (c_x, c_y) sit in p,
+        # and the six residual rows they multiply (after the position rows of a pose).
+        at = {"pose": ((10, 11), 3), "orientation": ((7, 8), 0)}
+        scales, rows, k = [], [], 0
         soft = [b for b in problem.blocks if not b.hard]
         for b, count in zip(soft, residual_rows(problem), strict=True):
-            if b.goal.kind in first:
-                rows += range(k + first[b.goal.kind], k + first[b.goal.kind] + 6)
+            if b.goal.kind in at:
+                (cx, cy), first = at[b.goal.kind]
+                scales += [b.p_slice.start + cx, b.p_slice.start + cy]
+                rows += range(k + first, k + first + 6)
             k += count
+        self.scales = np.array(scales, dtype=int)
         self.scaled_rows = np.array(rows, dtype=int)
 
     def _bind(self, fn, x_in: np.ndarray, x_out: np.ndarray):
