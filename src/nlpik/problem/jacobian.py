@@ -101,33 +101,43 @@ def _carried(problem: Problem, site: str) -> list[int]:
     return [] if parent is None else _carriers(problem.figure)[parent]
 
 
+def _site_factors(problem: Problem, t: _Terms, site: str) -> tuple[ca.SX, ca.SX]:
+    """(T, K) of one site: ∂h/∂θ through that site's frame is T K (the module docstring)."""
+    Rs, ps = t.site_sym[site]
+    h = t.h
+    TR = ca.SX(h.shape[0], 3)
+    for i in range(3):
+        HR = ca.jacobian(h, Rs[:, i])
+        if HR.nnz():
+            TR = TR - ca.mtimes(HR, ca.skew(Rs[:, i]))
+    T = ca.horzcat(ca.jacobian(h, ps), TR)
+    kinds = [c[0] for c in problem.kinematics.frames.coords]
+    cols = [ca.SX(6, 1) for _ in range(problem.dof)]
+    for k in _carried(problem, site):
+        w = t.W[:, k]
+        if kinds[k] == "revolute":
+            cols[k] = ca.vertcat(ca.cross(w, ps - t.origin[:, k]), w)
+        else:  # prismatic
+            cols[k] = ca.vertcat(w, ca.SX(3, 1))
+    return T, ca.horzcat(*cols)
+
+
 def residual_jacobian(problem: Problem) -> tuple[ca.SX, ca.SX]:
     """(r, ∂r/∂θ) of ``problem``'s stacked soft residual, as SX in ``problem.x`` and ``problem.p``.
 
     r is the residual the problem was built with (√wᵢ rᵢ stacked over the soft goals); the
-    Jacobian comes from the joint axes where :func:`geometric` says so, else from AD.
+    Jacobian comes from the joint axes where :func:`geometric` says so (∂h/∂θ + Σ_sites T K),
+    else from AD.
     """
     x, r = problem.x, problem.residual
     if not geometric(problem) or r.shape[0] == 0:
         return r, ca.jacobian(r, x)
     t = _terms(problem)
-    h, m = t.h, t.h.shape[0]
-    kinds = [c[0] for c in problem.kinematics.frames.coords]
-    cols = [t.direct[:, k] for k in range(problem.dof)]
-    for s, (Rs, ps) in t.site_sym.items():
-        Hp = ca.jacobian(h, ps)
-        HR = [ca.jacobian(h, Rs[:, i]) for i in range(3)]
-        used_R = [i for i in range(3) if HR[i].nnz() > 0]
-        for k in _carried(problem, s):
-            w = t.W[:, k]
-            if kinds[k] == "revolute":
-                col = ca.mtimes(Hp, ca.cross(w, ps - t.origin[:, k])) if Hp.nnz() else ca.SX(m, 1)
-                for i in used_R:
-                    col = col + ca.mtimes(HR[i], ca.cross(w, Rs[:, i]))
-            else:  # prismatic
-                col = ca.mtimes(Hp, w) if Hp.nnz() else ca.SX(m, 1)
-            cols[k] = cols[k] + col
-    r_out, J_out = t.substitute([h, ca.horzcat(*cols)])
+    J = t.direct
+    for site in t.site_sym:
+        T, K = _site_factors(problem, t, site)
+        J = J + ca.mtimes(T, K)
+    r_out, J_out = t.substitute([t.h, J])
     return r_out, J_out
 
 
@@ -140,23 +150,9 @@ def residual_factors(problem: Problem) -> tuple[ca.SX, ca.SX, ca.SX] | None:
     t = _terms(problem)
     if len(t.site_sym) != 1 or t.direct.nnz() > 0:
         return None
-    ((s, (Rs, ps)),) = t.site_sym.items()
-    h = t.h
-    TR = ca.SX(h.shape[0], 3)
-    for i in range(3):
-        HR = ca.jacobian(h, Rs[:, i])
-        if HR.nnz():
-            TR = TR - ca.mtimes(HR, ca.skew(Rs[:, i]))
-    T = ca.horzcat(ca.jacobian(h, ps), TR)
-    kinds = [c[0] for c in problem.kinematics.frames.coords]
-    cols = [ca.SX(6, 1) for _ in range(problem.dof)]
-    for k in _carried(problem, s):
-        w = t.W[:, k]
-        if kinds[k] == "revolute":
-            cols[k] = ca.vertcat(ca.cross(w, ps - t.origin[:, k]), w)
-        else:  # prismatic
-            cols[k] = ca.vertcat(w, ca.SX(3, 1))
-    r_out, T_out, K_out = t.substitute([h, T, ca.horzcat(*cols)])
+    (site,) = t.site_sym
+    T, K = _site_factors(problem, t, site)
+    r_out, T_out, K_out = t.substitute([t.h, T, K])
     return r_out, T_out, K_out
 
 
