@@ -84,43 +84,22 @@ def git_commit(path: str | Path | None = None) -> tuple[str | None, bool | None]
     import nlpik
 
     where = Path(path or Path(nlpik.__file__).parent)
+
+    def git(*args: str, at: str | Path = where) -> str:
+        out = subprocess.run(
+            ["git", "-C", str(at), *args], capture_output=True, text=True, timeout=10, check=True
+        )
+        return out.stdout.strip()
+
     try:
-        commit = subprocess.run(
-            ["git", "-C", str(where), "rev-parse", "HEAD"],
-            capture_output=True,
-            text=True,
-            timeout=10,
-            check=True,
-        ).stdout.strip()
+        commit = git("rev-parse", "HEAD")
         # the code's state: reports a study writes (tracked files under reports/) do not make it
         # dirty
-        top = subprocess.run(
-            ["git", "-C", str(where), "rev-parse", "--show-toplevel"],
-            capture_output=True,
-            text=True,
-            timeout=10,
-            check=True,
-        ).stdout.strip()
-        dirty = (
-            subprocess.run(
-                [
-                    "git",
-                    "-C",
-                    top,
-                    "status",
-                    "--porcelain",
-                    "--untracked-files=no",
-                    "--",
-                    ".",
-                    ":(exclude)reports",
-                ],
-                capture_output=True,
-                text=True,
-                timeout=10,
-                check=True,
-            ).stdout.strip()
-            != ""
+        top = git("rev-parse", "--show-toplevel")
+        status = git(
+            "status", "--porcelain", "--untracked-files=no", "--", ".", ":(exclude)reports", at=top
         )
+        dirty = status != ""
     except (OSError, subprocess.SubprocessError):
         return None, None
     return commit or None, dirty
