@@ -141,3 +141,77 @@ def test_problem_goal_errors_recompute_fk_for_every_goal():
     gaze = R[k][:, 0]
     assert errs[2]["aim"] == pytest.approx(np.arctan2(np.linalg.norm(np.cross(gaze, d)), gaze @ d))
     assert errs[3] == {}
+
+
+def _frames(n: int, seed: int) -> tuple[np.ndarray, np.ndarray]:
+    R = Rotation.random(n, random_state=seed).as_matrix()
+    return R, np.random.default_rng(seed).normal(size=(n, 3))
+
+
+def test_errors_at_many_frames_are_the_independent_measures_at_each():
+    """errors_many at 25 frames against scipy's angles and closed-form distances per frame."""
+    n = 25
+    R, p = _frames(n, 11)
+    rng = np.random.default_rng(111)  # not the frames' stream
+    a, u = rng.normal(size=3), rng.normal(size=3)
+    un = u / np.linalg.norm(u)
+    Rg = Rotation.random(random_state=12)
+    lo, hi = a - 0.4, a + np.array([0.3, 0.5, 0.7])
+    axis = np.array([0.0, 0.6, 0.8])
+    t = rng.normal(size=3)
+    Rs = Rotation.from_matrix(R)
+    angle = (Rg.inv() * Rs).magnitude()
+    gaze = R @ axis
+    to_t = t - p
+    expected = {
+        PositionGoal("s", tuple(a)): {"position": np.linalg.norm(p - a, axis=1)},
+        OrientationGoal("s", tuple(Rg.as_matrix()[:, 0]), tuple(Rg.as_matrix()[:, 1])): {
+            "orientation": angle
+        },
+        PoseGoal("s", tuple(a), tuple(Rg.as_matrix()[:, 0]), tuple(Rg.as_matrix()[:, 1])): {
+            "position": np.linalg.norm(p - a, axis=1),
+            "orientation": angle,
+        },
+        AimGoal("s", tuple(t), axis=tuple(axis)): {
+            "aim": [
+                np.arccos(np.clip(g @ d / np.linalg.norm(d), -1, 1))
+                for g, d in zip(gaze, to_t, strict=True)
+            ]
+        },
+        LineGoal("s", tuple(a), tuple(u)): {
+            "distance": np.linalg.norm(np.cross(p - a, un), axis=1)
+        },
+        PlaneGoal("s", tuple(a), tuple(u)): {"distance": np.abs((p - a) @ un)},
+        HalfSpaceGoal("s", tuple(a), tuple(u)): {"distance": np.maximum(0.0, (p - a) @ un)},
+        BoxRegionGoal("s", tuple(lo), tuple(hi)): {
+            "distance": np.linalg.norm(p - np.clip(p, lo, hi), axis=1)
+        },
+    }
+    for goal, want in expected.items():
+        got = goal.errors_many(R, p, np.zeros((n, 2)))
+        assert set(got) == set(want), goal.kind
+        for k, v in want.items():
+            assert got[k].shape == (n,)
+            np.testing.assert_allclose(got[k], v, rtol=1e-7, atol=1e-12, err_msg=goal.kind)
+    assert PostureGoal((0.0, 0.0)).errors_many(None, None, np.zeros((n, 2))) == {}
+
+
+def test_aim_error_at_many_frames_is_zero_on_the_target():
+    R, p = _frames(3, 5)
+    goal = AimGoal("s", tuple(p[1]))
+    assert goal.errors_many(R, p, np.zeros((3, 1)))["aim"][1] == 0.0
+
+
+def test_a_kind_without_its_own_errors_many_is_measured_frame_by_frame():
+    """The default errors_many calls errors once per frame (a kind registered elsewhere)."""
+
+    class Height(PositionGoal):
+        def errors(self, R, p, q):
+            return {"distance": abs(float(p[2]) - self.target[2]), "position": float(q[0])}
+
+    Height.errors_many = PositionGoal.__mro__[1].errors_many  # the base class's default
+    R, p = _frames(4, 2)
+    q = np.arange(8.0).reshape(4, 2)
+    got = Height("s", (0.0, 0.0, 0.5)).errors_many(R, p, q)
+    np.testing.assert_allclose(got["distance"], np.abs(p[:, 2] - 0.5))
+    np.testing.assert_allclose(got["position"], q[:, 0])

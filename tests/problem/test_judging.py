@@ -112,3 +112,58 @@ def test_without_limits_success_ignores_the_figures_limits(chain5):
     held = solve(build_problem(chain5, [posture, *goals]), "ipopt")
     assert free.success and free.q[0] > chain5.upper[0]
     assert held.q[0] <= chain5.upper[0] + CTOL
+
+
+def test_errors_and_violations_of_many_iterates_recompute_fk_at_each(chain7):
+    """goal_errors_many / violations_many at 30 joint vectors, some beyond the limits, against FK
+    of each one and the limits read off the figure."""
+    from scipy.spatial.transform import Rotation
+
+    from nlpik.goals import OrientationGoal
+    from nlpik.problem import LinearConstraints
+
+    fig = chain7
+    rng = np.random.default_rng(3)
+    lo, hi = fig.lower, fig.upper
+    Q = rng.uniform(lo - 0.3, hi + 0.3, size=(30, fig.dof))
+    Rg = Rotation.random(random_state=3)
+    target = rng.normal(size=3)
+    goals = [
+        PositionGoal("tip", tuple(target)),
+        OrientationGoal("tip", tuple(Rg.as_matrix()[:, 0]), tuple(Rg.as_matrix()[:, 1])),
+    ]
+    names = fig.dof_names
+    linear = LinearConstraints.from_rows(fig, [{"coeffs": {names[0]: 1.0}, "ub": 0.1}])
+    hard = [PositionGoal("tip", tuple(target + 0.01))]
+    pb = build_problem(fig, goals, constraints=hard, linear=linear, hard_tolerance=TOL)
+    errs = pb.goal_errors_many(Q)
+    viol = pb.violations_many(Q)
+    for i, q in enumerate(Q):
+        R, p = _tip(fig, q)
+        assert errs[0]["position"][i] == pytest.approx(np.linalg.norm(p - target))
+        assert errs[1]["orientation"][i] == pytest.approx(
+            (Rg.inv() * Rotation.from_matrix(R)).magnitude()
+        )
+        assert errs[2]["position"][i] == pytest.approx(np.linalg.norm(p - target - 0.01))
+        assert viol["bounds"][i] == pytest.approx(max(0.0, *(lo - q), *(q - hi)))
+        assert viol["linear"][i] == pytest.approx(max(0.0, q[0] - 0.1))
+        d = np.linalg.norm(p - target - 0.01)  # the hard row is (d² − tol²) / (2 tol) ≤ 0
+        assert viol["hard"][i] == pytest.approx(max(0.0, (d * d - TOL * TOL) / (2 * TOL)))
+
+
+def test_a_solve_history_holds_the_errors_of_its_iterates(chain7):
+    """Each recorded iterate's position error (the larger of two goals') and bounds violation,
+    from FK of the iterate."""
+    fig = chain7
+    a, b = _tip(fig, fig.random_q(8))[1], _tip(fig, fig.random_q(9))[1]
+    pb = build_problem(fig, [PositionGoal("tip", tuple(a)), PositionGoal("tip", tuple(b))])
+    r = solve(pb, "ipopt", {"history_q": True})
+    h = r.history
+    assert len(h) > 3
+    for i, q in enumerate(h.q):
+        p = _tip(fig, q)[1]
+        want = max(np.linalg.norm(p - a), np.linalg.norm(p - b))
+        assert h.errors["position"][i] == pytest.approx(want)
+        assert h.violation[i] == pytest.approx(
+            max(0.0, *(fig.lower - q), *(q - fig.upper)), abs=1e-15
+        )

@@ -58,6 +58,13 @@ class AimGoal(Goal):
         # atan2(|a × d|, a·d): accurate near 0 and π, unlike arccos of the cosine
         return {"aim": float(np.arctan2(np.linalg.norm(np.cross(a, d)), a @ d))}
 
+    def errors_many(self, R, p, q):
+        """:meth:`errors` at n frames (0 where the site is on the target)."""
+        a = R @ np.asarray(self.axis)  # (n, 3)
+        d = np.asarray(self.target) - p
+        angle = np.arctan2(np.linalg.norm(np.cross(a, d), axis=1), np.einsum("ij,ij->i", a, d))
+        return {"aim": np.where(np.linalg.norm(d, axis=1) < 1e-12, 0.0, angle)}
+
     @classmethod
     def reachable(cls, figure, site, R, p, rng, weight=1.0, axis=(1.0, 0.0, 0.0), **options):
         """The target 0.5–1.5 m along the site's aim axis."""

@@ -95,6 +95,22 @@ class Goal(ABC):
         """Error measures (names of :data:`nlpik.measures.GOAL_MEASURES`) at a numeric frame (R, p)
         and joints q."""
 
+    def errors_many(
+        self, R: np.ndarray | None, p: np.ndarray | None, q: np.ndarray
+    ) -> dict[str, np.ndarray]:
+        """:meth:`errors` at n frames at once: R ``(n, 3, 3)``, p ``(n, 3)`` (None for a goal
+        without a site), q ``(n, dof)``; each measure an ``(n,)`` array.
+
+        Default: :meth:`errors` frame by frame (right for every kind); the built-in kinds
+        override it with array arithmetic, which histories of thousands of iterates need.
+        """
+        rows = [
+            self.errors(None if R is None else R[i], None if p is None else p[i], q[i])
+            for i in range(q.shape[0])
+        ]
+        keys = rows[0].keys() if rows else ()
+        return {k: np.array([r[k] for r in rows], dtype=float) for k in keys}
+
     def constraint(self, ctx: GoalContext, v, tol: float) -> tuple[ca.SX, np.ndarray, np.ndarray]:
         """Hard form: (g, lbg, ubg) with lbg ≤ g ≤ ubg.
 

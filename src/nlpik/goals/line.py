@@ -62,6 +62,12 @@ class LineGoal(Goal):
         u = np.asarray(self.direction)
         return {"distance": float(np.linalg.norm(d - u * (u @ d)))}
 
+    def errors_many(self, R, p, q):
+        """:meth:`errors` at n frames."""
+        d = p - np.asarray(self.point)
+        u = np.asarray(self.direction)
+        return {"distance": np.linalg.norm(d - np.outer(d @ u, u), axis=1)}
+
     @classmethod
     def reachable(cls, figure, site, R, p, rng, weight=1.0, **options):
         """A line of random direction through the site, its point up to 0.5 m along it."""

@@ -106,6 +106,18 @@ def angle_to_axes(x_g, y_g, R: np.ndarray) -> float:
     return _angle_of((np.array(Rg_t) @ R).tolist())
 
 
+def angles_to_axes(x_g, y_g, R: np.ndarray) -> np.ndarray:
+    """:func:`angle_to_axes` at n rotations at once: R ``(n, 3, 3)`` → ``(n,)`` [rad]."""
+    M = goal_matrix(x_g, y_g).T @ R  # (n, 3, 3): R_gᵀ R
+    s = 0.5 * np.sqrt(
+        (M[:, 2, 1] - M[:, 1, 2]) ** 2
+        + (M[:, 0, 2] - M[:, 2, 0]) ** 2
+        + (M[:, 1, 0] - M[:, 0, 1]) ** 2
+    )
+    c = (M[:, 0, 0] + M[:, 1, 1] + M[:, 2, 2] - 1.0) / 2.0
+    return np.arctan2(s, c)
+
+
 #: Smallest tolerance band [unit-axis difference] of a hard orientation row.  The six rows
 #: x_g − x_e, y_g − y_e express only three rotational conditions; as exact equalities an
 #: interior-point method counts more equalities than freedoms (IPOPT stops with
@@ -163,6 +175,10 @@ class OrientationGoal(Goal):
     def errors(self, R, p, q):
         """The orientation error: the rotation angle [rad] from the goal frame to the site's."""
         return {"orientation": angle_to_axes(self.x_axis, self.y_axis, R)}
+
+    def errors_many(self, R, p, q):
+        """:meth:`errors` at n frames."""
+        return {"orientation": angles_to_axes(self.x_axis, self.y_axis, R)}
 
     @classmethod
     def from_inline(cls, site, values, weight):

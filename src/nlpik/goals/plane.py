@@ -36,6 +36,10 @@ class PointNormalGoal(Goal):
         """n·(p − a) [m] at a numeric position."""
         return float(np.asarray(self.normal) @ (np.asarray(p) - np.asarray(self.point)))
 
+    def signed_distances(self, p: np.ndarray) -> np.ndarray:
+        """:meth:`signed_distance` at n positions ``(n, 3)``."""
+        return (np.asarray(p) - np.asarray(self.point)) @ np.asarray(self.normal)
+
     def anchor(self) -> np.ndarray:
         """The plane's reference point (for the gap between conflicting regions)."""
         return np.asarray(self.point)
@@ -57,6 +61,10 @@ class PlaneGoal(PointNormalGoal):
     def errors(self, R, p, q):
         """The distance [m] from the site to the plane."""
         return {"distance": abs(self.signed_distance(p))}
+
+    def errors_many(self, R, p, q):
+        """:meth:`errors` at n frames."""
+        return {"distance": np.abs(self.signed_distances(p))}
 
     @classmethod
     def reachable(cls, figure, site, R, p, rng, weight=1.0, **options):

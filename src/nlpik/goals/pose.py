@@ -16,6 +16,7 @@ from nlpik.goals.base import Goal, check_site, check_vec, norm_within
 from nlpik.goals.orientation import (
     MIN_ORIENTATION_BAND,
     angle_to_axes,
+    angles_to_axes,
     axes_from,
     from_quat_table,
     orientation_residual,
@@ -83,6 +84,13 @@ class PoseGoal(Goal):
         return {
             "position": math.dist(self.target, p),
             "orientation": angle_to_axes(self.x_axis, self.y_axis, R),
+        }
+
+    def errors_many(self, R, p, q):
+        """:meth:`errors` at n frames."""
+        return {
+            "position": np.linalg.norm(p - np.asarray(self.target), axis=1),
+            "orientation": angles_to_axes(self.x_axis, self.y_axis, R),
         }
 
     @classmethod

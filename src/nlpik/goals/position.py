@@ -5,6 +5,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+import numpy as np
+
 from nlpik.goals.base import Goal, check_site, check_vec, check_weight, norm_within
 from nlpik.goals.registry import register_goal
 
@@ -40,6 +42,10 @@ class PositionGoal(Goal):
     def errors(self, R, p, q):
         """The position error |p_goal − p| [m]."""
         return {"position": math.dist(self.target, p)}
+
+    def errors_many(self, R, p, q):
+        """:meth:`errors` at n frames."""
+        return {"position": np.linalg.norm(p - np.asarray(self.target), axis=1)}
 
     @classmethod
     def reachable(cls, figure, site, R, p, rng, weight=1.0, **options):

@@ -65,6 +65,10 @@ class PostureGoal(Goal):
         """No error measures (an empty dict): a posture is a preference, not a task."""
         return {}
 
+    def errors_many(self, R, p, q):
+        """No error measures at any frame."""
+        return {}
+
     def check(self, figure):
         """Raise GoalError unless the reference has one entry per coordinate of ``figure``."""
         if len(self.reference) != figure.dof:

@@ -45,6 +45,10 @@ class HalfSpaceGoal(PointNormalGoal):
         """The distance [m] by which the site is outside the half-space (0 inside)."""
         return {"distance": max(0.0, self.signed_distance(p))}
 
+    def errors_many(self, R, p, q):
+        """:meth:`errors` at n frames."""
+        return {"distance": np.maximum(0.0, self.signed_distances(p))}
+
     @classmethod
     def reachable(cls, figure, site, R, p, rng, weight=1.0, **options):
         """A half-space of random normal whose boundary is up to 5 cm beyond the site."""
@@ -107,6 +111,12 @@ class BoxRegionGoal(Goal):
         """The distance [m] from the site to the box (0 inside)."""
         out = np.maximum(0, np.asarray(self.lower) - p) + np.maximum(0, p - np.asarray(self.upper))
         return {"distance": float(np.linalg.norm(out))}
+
+    def errors_many(self, R, p, q):
+        """:meth:`errors` at n frames."""
+        lo, hi = np.asarray(self.lower), np.asarray(self.upper)
+        out = np.maximum(0, lo - p) + np.maximum(0, p - hi)
+        return {"distance": np.linalg.norm(out, axis=1)}
 
     def anchor(self) -> np.ndarray:
         """The box's centre (for the gap between conflicting regions)."""

@@ -292,6 +292,55 @@ class Problem:
                 out.append(goal.errors(R[:, 3 * i : 3 * i + 3], P[:, i], q))
         return out
 
+    def goal_errors_many(self, Q: np.ndarray, p: np.ndarray | None = None) -> list[dict]:
+        """:meth:`goal_errors` at n joint vectors ``Q`` ``(n, dof)`` at once (finite, within the
+        figure's size): per goal, each measure an ``(n,)`` array."""
+        P, R = self._many("fk_sites", lambda: self.kinematics.sites_fn, Q, None)
+        n, S = Q.shape[0], len(self.figure.sites)
+        P = P.transpose(0, 2, 1)  # (n, 3, S) -> (n, S, 3)
+        R = R.reshape(n, 3, S, 3).transpose(0, 2, 1, 3)  # (n, 3, 3S) -> (n, S, 3, 3)
+        index = self.figure.site_index
+        out = []
+        for goal, _ in self.goals_at(p):
+            i = None if goal.site is None else index[goal.site]
+            out.append(
+                goal.errors_many(None if i is None else R[:, i], None if i is None else P[:, i], Q)
+            )
+        return out
+
+    def violations_many(self, Q: np.ndarray, p: np.ndarray | None = None) -> dict[str, np.ndarray]:
+        """:meth:`violations` at n joint vectors ``Q`` ``(n, dof)`` at once."""
+        n = Q.shape[0]
+        out = {
+            "bounds": np.maximum(
+                0.0, np.maximum(self.lbx - Q, Q - self.ubx).max(axis=1, initial=0.0)
+            ),
+            "linear": np.zeros(n),
+            "hard": np.zeros(n),
+        }
+        if self.n_g:
+            (g,) = self._many("g_fn", lambda: self.g_fn, Q, self.p0 if p is None else p)
+            g = g.reshape(n, self.n_g)
+            viol = np.maximum(0.0, np.maximum(self.lbg - g, g - self.ubg))
+            mask = np.zeros(self.n_g, bool)
+            mask[self.linear_rows] = True
+            out["linear"] = viol[:, mask].max(axis=1, initial=0.0)
+            out["hard"] = viol[:, ~mask].max(axis=1, initial=0.0)
+        return out
+
+    def _many(self, name: str, fn: Callable[[], ca.Function], Q: np.ndarray, p) -> list:
+        """The buffered ``name`` (see :meth:`ProblemCache.buffered`) at every row of ``Q`` (and
+        ``p`` if given): each output stacked along a new first axis.  One buffered call per row
+        (a few µs, on the compiled form where a back end offered one) beats a mapped Function."""
+        f = self.cache.buffered(name, fn)
+        args = [] if p is None else [p]
+        first = f(Q[0], *args)
+        out = [np.empty((Q.shape[0], *o.shape)) for o in first]
+        for i, q in enumerate(Q):
+            for o, val in zip(out, first if i == 0 else f(q, *args), strict=True):
+                o[i] = val  # copied: the buffers are reused by the next call
+        return out
+
     def violations(self, q, p: np.ndarray | None = None) -> dict[str, float]:
         """Largest violation of the joint limits, the linear rows and the hard-goal rows
         (:data:`nlpik.measures.VIOLATIONS`)."""

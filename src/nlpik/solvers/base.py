@@ -471,18 +471,18 @@ def _history(problem: Problem, rec: Recorder, p: np.ndarray, keep_q: bool = Fals
     iterates themselves as ``q`` when ``keep_q``)."""
     if not rec.xs:
         return History()
-    n = len(rec.xs)
+    X = np.array(rec.xs, dtype=float).reshape(len(rec.xs), -1)
+    n = X.shape[0]
     errors: dict[str, np.ndarray] = {}
     viol = np.full(n, np.nan)
-    for i, x in enumerate(rec.xs):
-        if not np.all(np.isfinite(x)):
-            continue
-        errs, v, _ = problem.assess(x, p)
-        for e in errs:
-            for k, val in e.items():
+    ok = np.isfinite(X).all(axis=1) & (X.shape[1] == problem.dof)
+    if ok.any():
+        at = np.flatnonzero(ok)
+        for errs in problem.goal_errors_many(X[at], p):
+            for k, vals in errs.items():
                 arr = errors.setdefault(k, np.full(n, np.nan))
-                arr[i] = val if np.isnan(arr[i]) else max(arr[i], val)
-        viol[i] = max(v.values())
+                arr[at] = np.fmax(arr[at], vals)  # the largest over the goals of each measure
+        viol[at] = np.max(list(problem.violations_many(X[at], p).values()), axis=0)
     return History(
         iteration=np.arange(n),
         elapsed=np.array(rec.times),
