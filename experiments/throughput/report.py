@@ -14,17 +14,24 @@ def _by(runs: list[dict], label: str) -> list[dict]:
     return sorted((r for r in runs if r["label"] == label), key=lambda r: r["round"])
 
 
+def _per_case(r: dict, key: str) -> float:
+    return r[key] / r["cases"]
+
+
 def speedups(runs: list[dict], label: str) -> list[float]:
-    """Serial wall time over ``label``'s, round by round (the two ran minutes apart at most)."""
-    serial = {r["round"]: r["wall_s"] for r in _by(runs, "serial")}
-    return [serial[r["round"]] / r["wall_s"] for r in _by(runs, label) if r["round"] in serial]
+    """Serial wall time over ``label``'s per case, round by round (the two ran minutes apart at
+    most); per case, since the serial pair runs the sweep twice."""
+    serial = {r["round"]: _per_case(r, "wall_s") for r in _by(runs, "serial")}
+    return [
+        serial[r["round"]] / _per_case(r, "wall_s") for r in _by(runs, label) if r["round"] in serial
+    ]
 
 
 def quiet_speedups(runs: list[dict], label: str) -> list[float]:
     """:func:`speedups` of the rounds where neither run had other processes on the cores."""
     serial = {r["round"]: r for r in _by(runs, "serial")}
     return [
-        serial[r["round"]]["wall_s"] / r["wall_s"]
+        _per_case(serial[r["round"]], "wall_s") / _per_case(r, "wall_s")
         for r in _by(runs, label)
         if r["round"] in serial
         and max(r["others_cores"], serial[r["round"]]["others_cores"]) <= LOADED_CORES
@@ -32,9 +39,13 @@ def quiet_speedups(runs: list[dict], label: str) -> list[float]:
 
 
 def cpu_ratios(runs: list[dict], label: str) -> list[float]:
-    """CPU time of ``label``'s run (all its processes) over serial's, round by round."""
-    serial = {r["round"]: r["run_cpu_s"] for r in _by(runs, "serial")}
-    return [r["run_cpu_s"] / serial[r["round"]] for r in _by(runs, label) if r["round"] in serial]
+    """CPU time per case of ``label``'s run (all its processes) over serial's, round by round."""
+    serial = {r["round"]: _per_case(r, "run_cpu_s") for r in _by(runs, "serial")}
+    return [
+        _per_case(r, "run_cpu_s") / serial[r["round"]]
+        for r in _by(runs, label)
+        if r["round"] in serial
+    ]
 
 
 def median_run(runs: list[dict], label: str) -> dict:
@@ -95,15 +106,18 @@ def markdown(runs: list[dict], meta: dict) -> str:
         r = median_run(runs, label)
         sp = speedups(runs, label)
         tasks = "-" if r.get("tasks") is None else str(r["tasks"])
-        name = {"dask-2": "dask (scheduler)", "dask-local-2": "dask (own LocalCluster)"}.get(
-            label, r["executor"]
-        )
+        first = "-" if r["first_result_s"] != r["first_result_s"] else f"{r['first_result_s']:.2f}"
+        name = {
+            "dask-2": "dask (scheduler)",
+            "dask-local-2": "dask (own LocalCluster)",
+            "serial-pair": "two serial sweeps side by side",
+        }.get(label, r["executor"])
         lines.append(
             f"| {name} | {r['workers']} | {r['wall_s']:.2f} | {r['cases_per_s']:.1f} | "
             f"{statistics.median(sp):.2f}× | {', '.join(f'{s:.2f}' for s in sp)} | "
             f"{', '.join(f'{s:.2f}' for s in quiet_speedups(runs, label)) or '-'} | "
             f"{statistics.median(cpu_ratios(runs, label)):.2f} | "
-            f"{r['first_result_s']:.2f} | {100 * r['case_cpu_share']:.0f}% | "
+            f"{first} | {100 * r['case_cpu_share']:.0f}% | "
             f"{r['median_case_wall_ms']:.1f} | {tasks} | {r['others_cores']:.2f} | "
             f"{r['load_before']:.2f} → {r['load_after']:.2f} |"
         )
@@ -122,6 +136,14 @@ def markdown(runs: list[dict], meta: dict) -> str:
                     f"other processes on the cores ({'meets' if q >= TARGET else 'misses'} it)"
                 )
             lines.append(line + ".")
+    if "serial-pair" in labels:
+        c = statistics.median(speedups(runs, "serial-pair"))
+        lines.append(
+            f"\nThe ceiling, two serial sweeps side by side in two processes (nothing shared but "
+            f"the machine): {c:.2f}× serial per case (median of rounds), CPU per case "
+            f"{statistics.median(cpu_ratios(runs, 'serial-pair')):.2f}× serial's. No executor "
+            "spreads one sweep over two cores faster than this."
+        )
     lines += [
         "",
         f"Results identical across executors and rounds (timing and worker columns aside): "

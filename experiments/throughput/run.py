@@ -53,7 +53,11 @@ VARIANTS = (
     ("process-2", "process", 2, False),
     ("dask-2", "dask", 2, True),
     ("dask-local-2", "dask", 2, False),
+    ("serial-pair", "serial-pair", 2, False),
 )
+#: The ceiling: two serial sweeps side by side in two processes, sharing nothing but the machine.
+#: No executor spreads the sweep over two cores faster than they run (per case).
+PAIR = "serial-pair"
 
 
 def _cpu_self_children() -> float:
@@ -149,19 +153,24 @@ def run_variant(
     ours0, busy0 = _cpu_self_children(), _busy_core_seconds()
     cl0 = cluster.cpu() if cluster else 0.0
     t0 = time.perf_counter()
-    res = run_experiment(
-        config,
-        out,
-        executor=executor,
-        workers=workers,
-        progress=False,
-        scheduler=cluster.address if cluster else None,
-    )
+    if executor == PAIR:
+        df, stats = run_pair(config, out)
+        first = float("nan")
+    else:
+        res = run_experiment(
+            config,
+            out,
+            executor=executor,
+            workers=workers,
+            progress=False,
+            scheduler=cluster.address if cluster else None,
+        )
+        df, first = res.results, res.first_result
     wall = time.perf_counter() - t0
     ours = _cpu_self_children() - ours0 + ((cluster.cpu() - cl0) if cluster else 0.0)
     busy = _busy_core_seconds() - busy0
-    stats = json.loads((out / "run.json").read_text()).get("executor_stats", {})
-    df = res.results
+    if executor != PAIR:
+        stats = json.loads((out / "run.json").read_text()).get("executor_stats", {})
     ncores = os.cpu_count() or 1
     return {
         "label": label,
@@ -170,7 +179,7 @@ def run_variant(
         "cases": len(df),
         "wall_s": wall,
         "cases_per_s": len(df) / wall,
-        "first_result_s": res.first_result,
+        "first_result_s": first,
         "solve_time_sum_s": float(df.solve_time.sum()),
         "success_rate": float(df.success.mean()),
         "statuses": df.status.value_counts().to_dict(),
@@ -188,6 +197,42 @@ def run_variant(
         "load_after": os.getloadavg()[0],
         "results": df.drop(columns=list(TIMING_COLUMNS)),
     }
+
+
+def _serial_child(config, out: Path) -> None:
+    run_experiment(config, out, executor="serial", progress=False)
+
+
+def run_pair(config, out: Path):
+    """The sweep run serially in two processes at once (into ``out``/a and ``out``/b): the rows
+    of both, and their case times summed as one executor's."""
+    import multiprocessing as mp
+
+    import pandas as pd
+
+    ctx = mp.get_context("fork")
+    procs = [ctx.Process(target=_serial_child, args=(config, out / n)) for n in "ab"]
+    for pr in procs:
+        pr.start()
+    for pr in procs:
+        pr.join()
+        if pr.exitcode != 0:
+            raise RuntimeError(f"a serial sweep of the pair ended with exit code {pr.exitcode}")
+    both = [json.loads((out / n / "run.json").read_text())["executor_stats"] for n in "ab"]
+    wall, cpu = sum(s["case_wall_s"] for s in both), sum(s["case_cpu_s"] for s in both)
+    stats = {
+        "case_wall_s": wall,
+        "case_cpu_s": cpu,
+        "case_cpu_share": cpu / wall,
+        "median_case_wall_s": sum(s["median_case_wall_s"] for s in both) / 2,
+    }
+    df = pd.concat([pd.read_parquet(out / n / "results.parquet") for n in "ab"], ignore_index=True)
+    return df, stats
+
+
+def _copies(df, n: int) -> list:
+    """The sweep's result tables in ``df``: itself, or each n-row copy (the pair's two sweeps)."""
+    return [df.iloc[i : i + n].reset_index(drop=True) for i in range(0, len(df), n)]
 
 
 def same_results(a, b) -> bool:
@@ -224,6 +269,8 @@ def main(argv: list[str] | None = None) -> int:
         run_experiment(
             warm, args.runs / "warm-up", executor="dask", scheduler=cluster.address, progress=False
         )
+        # and this process (imports, first builds), where serial runs and the pool forks from
+        run_experiment(warm, args.runs / "warm-up-serial", executor="serial", progress=False)
         runs: dict[str, list[dict]] = {v[0]: [] for v in VARIANTS}
         for k in range(rounds):
             for label, executor, workers, on_cluster in VARIANTS:
@@ -240,7 +287,12 @@ def main(argv: list[str] | None = None) -> int:
     finally:
         cluster.close()
     everything = [r for rs in runs.values() for r in rs]
-    identical = all(same_results(everything[0]["results"], r["results"]) for r in everything[1:])
+    first = everything[0]["results"]
+    identical = all(
+        same_results(first, part)
+        for r in everything[1:]
+        for part in _copies(r["results"], len(first))
+    )
     meta = {
         "date": metadata.now(),
         "versions": metadata.versions(),
