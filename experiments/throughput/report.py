@@ -23,7 +23,9 @@ def speedups(runs: list[dict], label: str) -> list[float]:
     most); per case, since the serial pair runs the sweep twice."""
     serial = {r["round"]: _per_case(r, "wall_s") for r in _by(runs, "serial")}
     return [
-        serial[r["round"]] / _per_case(r, "wall_s") for r in _by(runs, label) if r["round"] in serial
+        serial[r["round"]] / _per_case(r, "wall_s")
+        for r in _by(runs, label)
+        if r["round"] in serial
     ]
 
 
