@@ -11,8 +11,9 @@ Zhao & Badler's method and damped least squares on chain-7 and the humanoid) wit
 256 cases.  It runs it with ``serial``, ``process`` on 1 and 2 workers, ``dask`` on a scheduler
 with two single-threaded workers (``dask scheduler`` and ``dask worker --nworkers 2 --nthreads 1``
 started here on 127.0.0.1 before the rounds and warmed up by one small run, as a cluster would
-be) and ``dask`` with the LocalCluster it makes itself (start-up included), each into a fresh
-directory under ``runs/throughput/``, in interleaved rounds; the median round is reported.
+be), ``dask`` with the LocalCluster it makes itself (start-up included) and, as the ceiling,
+the serial sweep in two processes at once, each into a fresh directory under
+``runs/throughput/``, in interleaved rounds; the median round is reported.
 
 For each run it records what the machine was doing: the 1-minute load average before and after,
 the CPU time of every core over the run from /proc/stat minus the CPU time of the processes of
