@@ -144,3 +144,20 @@ def test_fatrop_history_holds_the_start_and_the_end():
     assert len(r.history) == 2
     assert np.isclose(r.history.objective[0], float(problem.f_fn(q0, problem.p0)))
     assert np.isclose(r.history.objective[-1], r.objective, rtol=1e-6, atol=1e-14)
+
+
+@pytest.mark.parametrize("name", ["ipopt", "sqp-gauss-newton"])
+def test_the_iteration_callback_records_each_iterate_with_its_objective(name):
+    """Read from nlpsol's buffers: every recorded (x, f) agrees with f recomputed at that x, the
+    first is near the start (IPOPT pushes it off the bounds) and the last is the answer."""
+    problem, q_true = humanoid_problem()
+    q0 = np.clip(
+        q_true + np.random.default_rng(4).normal(0, 0.25, q_true.size), problem.lbx, problem.ubx
+    )
+    r = solve(problem, name, {"history_q": True}, q0=q0)
+    h = r.history
+    assert len(h) > 3
+    assert np.max(np.abs(h.q[0] - q0)) < 0.05
+    np.testing.assert_allclose(h.q[-1], r.q, atol=1e-12)
+    f = [float(problem.f_fn(q, problem.p0)) for q in h.q]
+    np.testing.assert_allclose(h.objective, f, rtol=1e-9, atol=1e-14)

@@ -9,7 +9,8 @@ from nlpik.solvers.result import Recorder
 
 
 class IterationCallback(ca.Callback):
-    """Receives nlpsol's outputs (x, f, g, ...) once per iteration and records x and f.
+    """Receives nlpsol's outputs (x, f, g, ...) once per iteration and records x and f, through
+    CasADi's buffer interface (no DM made of its six inputs at every iteration).
 
     One instance serves every solve of a prepared solver; set :attr:`recorder` before each.
     """
@@ -49,8 +50,21 @@ class IterationCallback(ca.Callback):
             return ca.Sparsity.dense(self.np_)
         return ca.Sparsity(0, 0)
 
-    def eval(self, arg):
-        """Record x and f of this iteration; return 0 (go on)."""
+    def has_eval_buffer(self):
+        """Yes: :meth:`eval_buffer` reads nlpsol's buffers in place."""
+        return True
+
+    def eval_buffer(self, arg, res):
+        """Record x and f of this iteration (copied); return 1 (stop) if :meth:`stop` says so,
+        else 0 (go on)."""
         if self.recorder is not None:
-            self.recorder.record(np.asarray(arg[0]).ravel(), float(arg[1]))
-        return [0]
+            f = np.frombuffer(arg[1], dtype=np.float64)
+            self.recorder.record(
+                np.frombuffer(arg[0], dtype=np.float64), f[0] if f.size else np.nan
+            )
+        np.frombuffer(res[0], dtype=np.float64)[0] = 1.0 if self.stop() else 0.0
+        return 0
+
+    def stop(self) -> bool:
+        """Whether to stop the solve after this iteration (here: never)."""
+        return False

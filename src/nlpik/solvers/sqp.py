@@ -115,12 +115,11 @@ class _TimedCallback(IterationCallback):
         self.timed_out = False
         super().__init__(name, nx, ng, np_)
 
-    def eval(self, arg):
-        super().eval(arg)
+    def stop(self) -> bool:
+        """Past the deadline: stop (and say so in :attr:`timed_out`)."""
         if self.deadline is not None and time.perf_counter() > self.deadline:
             self.timed_out = True
-            return [1]
-        return [0]
+        return self.timed_out
 
 
 def gauss_newton_hessian(problem: Problem, damping: float, damping_min: float) -> ca.Function:
