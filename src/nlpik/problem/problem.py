@@ -273,8 +273,8 @@ class Problem:
         return {"x": self.x, "p": self.p, "f": self.f, "g": self.g}
 
     # ---- numeric evaluation ----------------------------------------------------------------
-    # These run after every solve (and per iterate for histories), so they use the buffered
-    # call path: one site-FK evaluation and one g evaluation, no DM conversion.
+    # These run after every solve (the ``*_many`` forms over a history's iterates), so they use
+    # the buffered call path: one site-FK evaluation and one g evaluation, no DM conversion.
     def goal_errors(self, q, p: np.ndarray | None = None) -> list[dict[str, float]]:
         """Error measures of every goal at joints q (FK recomputed), in block order."""
         return self._goal_errors(self.figure.check_q(q), p)
