@@ -302,7 +302,9 @@ def main(argv: list[str] | None = None) -> int:
         "git_dirty": dirty,
         "identical": identical,
         "rounds": rounds,
-        "command": "python experiments/throughput/run.py" + (" --quick" if args.quick else ""),
+        "command": "python experiments/throughput/run.py"
+        + (" --quick" if args.quick else "")
+        + (f" --repeat {args.repeat}" if args.repeat else ""),
         "sweep": f"configs/quickstart.toml with experiment.repetitions={reps}",
     }
     clean = [{k: v for k, v in r.items() if k != "results"} for r in everything]
