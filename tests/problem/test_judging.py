@@ -167,3 +167,19 @@ def test_a_solve_history_holds_the_errors_of_its_iterates(chain7):
         assert h.violation[i] == pytest.approx(
             max(0.0, *(fig.lower - q), *(q - fig.upper)), abs=1e-15
         )
+
+
+@pytest.mark.parametrize("side", ["below", "above"])
+def test_the_bounds_violation_is_the_distance_past_either_limit(chain5, side):
+    """One joint 0.2 past its lower or its upper limit, the others inside: violation 0.2, and the
+    solve is judged unsuccessful for it."""
+    fig = chain5
+    pb = build_problem(fig, [PositionGoal("tip", tuple(_tip(fig, fig.rest)[1]))])
+    q = (fig.lower + fig.upper) / 2
+    q[2] = fig.lower[2] - 0.2 if side == "below" else fig.upper[2] + 0.2
+    assert pb.violations(q)["bounds"] == pytest.approx(0.2)
+    q_in = q.copy()
+    q_in[2] = (fig.lower[2] + fig.upper[2]) / 2
+    assert pb.violations(q_in)["bounds"] == 0.0
+    errors, viol, ok = pb.assess(q)
+    assert viol["bounds"] == pytest.approx(0.2) and not ok

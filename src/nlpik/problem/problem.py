@@ -347,9 +347,7 @@ class Problem:
         return self._violations(self.figure.check_q(q), p)
 
     def _violations(self, q: np.ndarray, p: np.ndarray | None) -> dict[str, float]:
-        bounds = max(
-            0.0, float((self.lbx - q).max(initial=0.0)), float((q - self.ubx).max(initial=0.0))
-        )
+        bounds = max(0.0, float(np.maximum(self.lbx - q, q - self.ubx).max(initial=0.0)))
         out = {"bounds": bounds, "linear": 0.0, "hard": 0.0}
         if self.n_g:
             p = self.p0 if p is None else p
@@ -366,6 +364,7 @@ class Problem:
         q,
         p: np.ndarray | None = None,
         tolerances: dict | None = None,
+        checked: bool = False,
     ) -> tuple[list[dict[str, float]], dict[str, float], bool]:
         """(goal errors, violations, success) at joints q, each computed once.
 
@@ -377,9 +376,11 @@ class Problem:
         norm row), so a solve that meets the constraint is a success and one that misses it by
         more than the constraint tolerance is not; its errors are still reported.  The limits
         judged are the problem's bounds: a problem built with ``limits=False`` has none, and its
-        success ignores the figure's limits as its solvers did.
+        success ignores the figure's limits as its solvers did.  ``checked``: q is already a
+        finite float vector of the figure's size (the judge's), so it is not checked again.
         """
-        q = self.figure.check_q(q)
+        if not checked:
+            q = self.figure.check_q(q)
         errors = self._goal_errors(q, p)
         viol = self._violations(q, p)
         tol = self.tolerances if tolerances is None else {**self.tolerances, **tolerances}

@@ -391,7 +391,7 @@ def judge(
     else:
         q_ok = True
     if q_ok:
-        errors, viol, success = problem.assess(q, p)
+        errors, viol, success = problem.assess(q, p, checked=True)  # q checked just above
         objective = (
             float(problem.fast("f_fn")(q, p)[0].item()) if raw.objective is None else raw.objective
         )
