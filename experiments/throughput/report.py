@@ -8,6 +8,9 @@ import statistics
 LOADED_CORES = 0.15
 TARGET = 1.8  # speed-up on 2 workers over serial the project aims at
 QUIET_COMMAND = "python experiments/throughput/run.py"
+#: The ceiling's label: two serial sweeps side by side in two processes, sharing nothing but the
+#: machine.  No executor spreads the sweep over two cores faster than they run (per case).
+PAIR = "serial-pair"
 
 
 def _by(runs: list[dict], label: str) -> list[dict]:
@@ -112,7 +115,7 @@ def markdown(runs: list[dict], meta: dict) -> str:
         name = {
             "dask-2": "dask (scheduler)",
             "dask-local-2": "dask (own LocalCluster)",
-            "serial-pair": "two serial sweeps side by side",
+            PAIR: "two serial sweeps side by side",
         }.get(label, r["executor"])
         lines.append(
             f"| {name} | {r['workers']} | {r['wall_s']:.2f} | {r['cases_per_s']:.1f} | "
@@ -138,12 +141,12 @@ def markdown(runs: list[dict], meta: dict) -> str:
                     f"other processes on the cores ({'meets' if q >= TARGET else 'misses'} it)"
                 )
             lines.append(line + ".")
-    if "serial-pair" in labels:
-        c = statistics.median(speedups(runs, "serial-pair"))
+    if PAIR in labels:
+        c = statistics.median(speedups(runs, PAIR))
         lines.append(
             f"\nThe ceiling, two serial sweeps side by side in two processes (nothing shared but "
             f"the machine): {c:.2f}× serial per case (median of rounds), CPU per case "
-            f"{statistics.median(cpu_ratios(runs, 'serial-pair')):.2f}× serial's. No executor "
+            f"{statistics.median(cpu_ratios(runs, PAIR)):.2f}× serial's. No executor "
             "spreads one sweep over two cores faster than this."
         )
     lines += [

@@ -36,7 +36,7 @@ import sys
 import time
 from pathlib import Path
 
-from report import markdown
+from report import PAIR, markdown
 
 from nlpik.experiments import metadata
 from nlpik.experiments.columns import TIMING_COLUMNS
@@ -54,11 +54,8 @@ VARIANTS = (
     ("process-2", "process", 2, False),
     ("dask-2", "dask", 2, True),
     ("dask-local-2", "dask", 2, False),
-    ("serial-pair", "serial-pair", 2, False),
+    (PAIR, PAIR, 2, False),
 )
-#: The ceiling: two serial sweeps side by side in two processes, sharing nothing but the machine.
-#: No executor spreads the sweep over two cores faster than they run (per case).
-PAIR = "serial-pair"
 
 
 def _cpu_self_children() -> float:
@@ -170,7 +167,7 @@ def run_variant(
     wall = time.perf_counter() - t0
     ours = _cpu_self_children() - ours0 + ((cluster.cpu() - cl0) if cluster else 0.0)
     busy = _busy_core_seconds() - busy0
-    if executor != PAIR:
+    if executor != PAIR:  # read after the clock stopped
         stats = json.loads((out / "run.json").read_text()).get("executor_stats", {})
     ncores = os.cpu_count() or 1
     return {

@@ -68,15 +68,6 @@ def set_orientation_fields(goal) -> None:
     object.__setattr__(goal, "scale", sc)
 
 
-def geodesic_angle(R: np.ndarray, x_g, y_g) -> float:
-    """Angle [rad] of the rotation between frame R and the goal frame (x_g, y_g, x_g × y_g).
-
-    atan2(sin, cos) of M = R_gᵀ R (sin from its skew part, cos from its trace): accurate down to
-    round-off near 0 as well as near π, where arccos of the trace alone bottoms out near 1e-8 rad.
-    """
-    return angle_to(goal_matrix(x_g, y_g), R)
-
-
 def goal_matrix(x_g, y_g) -> np.ndarray:
     """R_g = [x_g, y_g, x_g × y_g] (3×3)."""
     x, y = np.asarray(x_g, dtype=float), np.asarray(y_g, dtype=float)
@@ -84,26 +75,21 @@ def goal_matrix(x_g, y_g) -> np.ndarray:
     return np.column_stack([x, y, z])
 
 
-def angle_to(Rg: np.ndarray, R: np.ndarray) -> float:
-    """Geodesic angle [rad] between rotation matrices Rg and R (see :func:`geodesic_angle`)."""
-    return _angle_of((Rg.T @ R).tolist())
-
-
-def _angle_of(M: list) -> float:
-    """The rotation angle of M (nested lists, 3×3): atan2 of its skew part's size and trace."""
-    s = 0.5 * math.sqrt(
-        (M[2][1] - M[1][2]) ** 2 + (M[0][2] - M[2][0]) ** 2 + (M[1][0] - M[0][1]) ** 2
-    )
-    c = (M[0][0] + M[1][1] + M[2][2] - 1.0) / 2.0
-    return math.atan2(s, c)
-
-
 def angle_to_axes(x_g, y_g, R: np.ndarray) -> float:
-    """:func:`geodesic_angle` from the goal axes as given (sequences of 3), without building R_g."""
+    """Angle [rad] of the rotation between frame R and the goal frame (x_g, y_g, x_g × y_g), from
+    the goal axes as given (sequences of 3).
+
+    atan2(sin, cos) of M = R_gᵀ R (sin from its skew part, cos from its trace): accurate down to
+    round-off near 0 as well as near π, where arccos of the trace alone bottoms out near 1e-8 rad.
+    """
     x0, x1, x2 = x_g
     y0, y1, y2 = y_g
     Rg_t = ((x0, x1, x2), (y0, y1, y2), (x1 * y2 - x2 * y1, x2 * y0 - x0 * y2, x0 * y1 - x1 * y0))
-    return _angle_of((np.array(Rg_t) @ R).tolist())
+    M = (np.array(Rg_t) @ R).tolist()  # Python floats: the rest is scalar arithmetic
+    s = 0.5 * math.sqrt(
+        (M[2][1] - M[1][2]) ** 2 + (M[0][2] - M[2][0]) ** 2 + (M[1][0] - M[0][1]) ** 2
+    )
+    return math.atan2(s, (M[0][0] + M[1][1] + M[2][2] - 1.0) / 2.0)
 
 
 def angles_to_axes(x_g, y_g, R: np.ndarray) -> np.ndarray:

@@ -34,10 +34,10 @@ class PointNormalGoal(Goal):
 
     def signed_distance(self, p: np.ndarray) -> float:
         """n·(p − a) [m] at a numeric position."""
-        return float(np.asarray(self.normal) @ (np.asarray(p) - np.asarray(self.point)))
+        return float(self.signed_distances(p))
 
     def signed_distances(self, p: np.ndarray) -> np.ndarray:
-        """:meth:`signed_distance` at n positions ``(n, 3)``."""
+        """:meth:`signed_distance` at n positions ``(n, 3)`` (or one, ``(3,)``)."""
         return (np.asarray(p) - np.asarray(self.point)) @ np.asarray(self.normal)
 
     def anchor(self) -> np.ndarray:

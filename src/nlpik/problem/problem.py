@@ -322,10 +322,8 @@ class Problem:
             (g,) = self._many("g_fn", lambda: self.g_fn, Q, self.p0 if p is None else p)
             g = g.reshape(n, self.n_g)
             viol = np.maximum(0.0, np.maximum(self.lbg - g, g - self.ubg))
-            mask = np.zeros(self.n_g, bool)
-            mask[self.linear_rows] = True
-            out["linear"] = viol[:, mask].max(axis=1, initial=0.0)
-            out["hard"] = viol[:, ~mask].max(axis=1, initial=0.0)
+            out["linear"] = viol[:, self.linear_rows].max(axis=1, initial=0.0)
+            out["hard"] = viol[:, self._hard_rows].max(axis=1, initial=0.0)
         return out
 
     def _many(self, name: str, fn: Callable[[], ca.Function], Q: np.ndarray, p) -> list:
@@ -346,6 +344,13 @@ class Problem:
         (:data:`nlpik.measures.VIOLATIONS`)."""
         return self._violations(self.figure.check_q(q), p)
 
+    @cached_property
+    def _hard_rows(self) -> np.ndarray:
+        """Mask of the rows of g outside :attr:`linear_rows`: the hard goals'."""
+        mask = np.ones(self.n_g, bool)
+        mask[self.linear_rows] = False
+        return mask
+
     def _violations(self, q: np.ndarray, p: np.ndarray | None) -> dict[str, float]:
         bounds = max(0.0, float(np.maximum(self.lbx - q, q - self.ubx).max(initial=0.0)))
         out = {"bounds": bounds, "linear": 0.0, "hard": 0.0}
@@ -354,9 +359,7 @@ class Problem:
             g = self.fast("g_fn")(q, p)[0].ravel()
             viol = np.maximum(0.0, np.maximum(self.lbg - g, g - self.ubg))
             out["linear"] = float(viol[self.linear_rows].max(initial=0.0))
-            mask = np.ones(self.n_g, bool)
-            mask[self.linear_rows] = False
-            out["hard"] = float(viol[mask].max(initial=0.0))
+            out["hard"] = float(viol[self._hard_rows].max(initial=0.0))
         return out
 
     def assess(

@@ -58,10 +58,8 @@ class IterationCallback(ca.Callback):
         """Record x and f of this iteration (copied); return 1 (stop) if :meth:`stop` says so,
         else 0 (go on)."""
         if self.recorder is not None:
-            f = np.frombuffer(arg[1], dtype=np.float64)
-            self.recorder.record(
-                np.frombuffer(arg[0], dtype=np.float64), f[0] if f.size else np.nan
-            )
+            f = np.frombuffer(arg[1], dtype=np.float64)[0]  # a dense scalar (get_sparsity_in)
+            self.recorder.record(np.frombuffer(arg[0], dtype=np.float64), f)
         np.frombuffer(res[0], dtype=np.float64)[0] = 1.0 if self.stop() else 0.0
         return 0
 
