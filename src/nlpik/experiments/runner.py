@@ -204,7 +204,7 @@ def run_experiment(
     first = float("nan")
     try:
         for c in [c for c in todo if (*c.key, c.solver.label) in refused]:
-            store.add(failed_row(c, "runner", "refused", refused[(*c.key, c.solver.label)]), [])
+            store.add(failed_row(c, "runner", "refused", refused[(*c.key, c.solver.label)]))
             bar.advance("refused")  # recorded, not run: not counted in n_run
         todo = [c for c in todo if (*c.key, c.solver.label) not in refused]
         gen = ex.run(todo) if todo else iter(())

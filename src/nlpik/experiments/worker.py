@@ -21,7 +21,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from nlpik.experiments.cases import Case, ProblemSpec
-from nlpik.experiments.columns import HISTORY_KEYS, empty_row
+from nlpik.experiments.columns import empty_row
 from nlpik.measures import GOAL_MEASURES, VIOLATIONS
 
 _LOCAL = threading.local()
@@ -29,10 +29,11 @@ _LOCAL = threading.local()
 
 @dataclass
 class Outcome:
-    """One finished case: its results row and its history rows."""
+    """One finished case: its results row and the measured columns of its history rows
+    (:func:`history_columns`; None when nothing was recorded)."""
 
     row: dict
-    history: list[dict] = field(default_factory=list)
+    history: dict[str, np.ndarray] | None = None
 
 
 @dataclass
@@ -214,27 +215,25 @@ def run_case(
         }
     )
     built.build_reported = True
-    return Outcome(row, history_rows(case, res.history))
+    return Outcome(row, history_columns(res.history))
 
 
-def history_rows(case: Case, history) -> list[dict]:
-    """One row per recorded iteration (``docs/results-schema.md``)."""
+def history_columns(history) -> dict[str, np.ndarray] | None:
+    """The measured columns of one row per recorded iteration (``docs/results-schema.md``), as
+    arrays; the store repeats the case keys beside them from the results row.  Arrays pickle in a
+    few microseconds where one dict per row costs the process that stores every case far more.
+    None when nothing was recorded."""
     n = len(history)
     if not n:
-        return []
-    keys = {k: v for k, v in case.keys().items() if k in HISTORY_KEYS}
+        return None
     nan = np.full(n, math.nan)
-    cols = {
-        m.column: np.asarray(history.errors.get(m.name, nan), dtype=float) for m in GOAL_MEASURES
+    return {
+        "iteration": np.asarray(history.iteration, dtype=np.int64),
+        "elapsed": np.asarray(history.elapsed, dtype=float),
+        "objective": np.asarray(history.objective, dtype=float),
+        "violation": np.asarray(history.violation, dtype=float),
+        **{
+            m.column: np.asarray(history.errors.get(m.name, nan), dtype=float)
+            for m in GOAL_MEASURES
+        },
     }
-    return [
-        {
-            **keys,
-            "iteration": int(history.iteration[i]),
-            "elapsed": float(history.elapsed[i]),
-            "objective": float(history.objective[i]),
-            "violation": float(history.violation[i]),
-            **{k: float(v[i]) for k, v in cols.items()},
-        }
-        for i in range(n)
-    ]
