@@ -23,13 +23,13 @@ only the back ends that importing nlpik registers.
 from __future__ import annotations
 
 import multiprocessing as mp
+import selectors
 import signal
 import sys
 import time
 from collections import deque
 from collections.abc import Iterator
 from dataclasses import dataclass, field
-from multiprocessing.connection import wait
 
 from nlpik.errors import NlpikError
 from nlpik.experiments.case_timing import CaseTimes, timed_run_case
@@ -57,8 +57,19 @@ class Budget:
 
 
 def _worker_main(conn, label: str) -> None:
-    """A worker process: run the cases sent down ``conn`` until it sends None."""
+    """A worker process: run the cases sent down ``conn`` until it sends None.
+
+    It reports ``start`` only for the first case of each problem, the one that built it: the
+    parent starts the clock of every later case when the one before it is done.
+    """
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the parent's to handle
+    built: set[tuple] = set()
+
+    def started(case: Case) -> None:
+        if case.key not in built:
+            built.add(case.key)
+            conn.send(("start", case.case_id))
+
     while True:
         try:
             case = conn.recv()
@@ -66,9 +77,7 @@ def _worker_main(conn, label: str) -> None:
             return
         if case is None:
             return
-        outcome, wall, cpu = timed_run_case(
-            case, label, on_start=lambda cid=case.case_id: conn.send(("start", cid))
-        )
+        outcome, wall, cpu = timed_run_case(case, label, on_start=lambda c=case: started(c))
         conn.send(("done", case.case_id, outcome, wall, cpu))
 
 
@@ -121,6 +130,7 @@ class ProcessExecutor:
         method = start_method or ("fork" if sys.platform.startswith("linux") else "spawn")
         self._ctx = mp.get_context(method)
         self._spawned = 0
+        self._sel: selectors.BaseSelector | None = None  # the workers' pipes and sentinels
 
     def _spawn(self) -> _Slot:
         parent, child = self._ctx.Pipe()
@@ -131,9 +141,16 @@ class ProcessExecutor:
         )
         proc.start()
         child.close()
-        return _Slot(label, proc, parent)
+        slot = _Slot(label, proc, parent)
+        if self._sel is not None:
+            self._sel.register(parent, selectors.EVENT_READ, label)
+            self._sel.register(proc.sentinel, selectors.EVENT_READ, label)
+        return slot
 
     def _replace(self, slots: list[_Slot], slot: _Slot) -> None:
+        if self._sel is not None:
+            self._sel.unregister(slot.conn)
+            self._sel.unregister(slot.proc.sentinel)
         if slot.proc.is_alive():
             slot.proc.kill()
         slot.proc.join(5)
@@ -216,17 +233,16 @@ class ProcessExecutor:
         for c in cases:
             pending.setdefault(c.key, deque()).append(c)
         left = len(cases)
+        self._sel = selectors.DefaultSelector()  # kept for the run: no new one per wake-up
         slots = [self._spawn() for _ in range(min(self.workers, max(left, 1)))]
         idle_deaths = 0
         try:
             while left:
                 self._feed(slots, pending)
-                ready = wait(
-                    [s.conn for s in slots] + [s.proc.sentinel for s in slots], timeout=0.25
-                )
+                ready = {key.data for key, _ in self._sel.select(timeout=0.25)}
                 for slot in list(slots):
                     died = False
-                    if slot.conn in ready or slot.proc.sentinel in ready:
+                    if slot.label in ready:
                         outs, died = self._receive(slot)
                         for out in outs:
                             left -= 1
@@ -261,6 +277,8 @@ class ProcessExecutor:
                         yield Outcome(failed_row(case, slot.label, "timeout", msg, budget))
                 yield None
         finally:
+            self._sel.close()
+            self._sel = None
             self._shutdown(slots)
 
     def stats(self) -> dict:
