@@ -127,7 +127,7 @@ def _experiment(src: Source, data: Any, path: Path) -> ExperimentSpec:
         ),
         timeout_margin=t.get("timeout_margin", "float", 10.0, non_negative),
         build_timeout=t.get("build_timeout", "float", 600.0, positive),
-        chunk_size=t.get("chunk_size", "int", 50, lambda v: None if v >= 1 else "must be >= 1"),
+        chunk_size=t.get("chunk_size", "int", 500, lambda v: None if v >= 1 else "must be >= 1"),
         chunk_seconds=t.get("chunk_seconds", "float", 5.0, positive),
         history=t.get("history", "bool", True),
         time_evals=t.get("time_evals", "bool", False),

@@ -28,7 +28,7 @@ class ExperimentSpec:
     )
     timeout_margin: float = 10.0  # [s]
     build_timeout: float = 600.0  # [s] allowed for building one problem in a worker
-    chunk_size: int = 50  # result rows per part file (a part is also written every chunk_seconds)
+    chunk_size: int = 500  # result rows per part file (a part is also written every chunk_seconds)
     chunk_seconds: float = 5.0
     history: bool = True  # record per-iteration history
     time_evals: bool = False  # time every CasADi evaluation (nlpsol back ends report theirs anyway)
