@@ -114,7 +114,20 @@ class SlowSolver(_Fake):
         return RawResult(q0, Status.MAX_ITER, "slow")
 
 
-FAKES = (RaisingSolver, HangingSolver, ExitingSolver, SlowSolver)
+class FreezeCountSolver(_Fake):
+    """Returns its start, with the number of objects the garbage collector leaves alone."""
+
+    name = "test-freeze-count"
+
+    def run(self, problem, prepared, q0, p, settings, recorder):
+        import gc
+
+        from nlpik.solvers.result import RawResult, Status
+
+        return RawResult(q0, Status.MAX_ITER, "frozen", message=f"{gc.get_freeze_count()}")
+
+
+FAKES = (RaisingSolver, HangingSolver, ExitingSolver, SlowSolver, FreezeCountSolver)
 
 
 def run_and_kill(argv: list[str], out: Path, parts: int, timeout: float = 60.0) -> None:

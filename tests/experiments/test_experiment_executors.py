@@ -3,6 +3,7 @@ process pool and a Dask LocalCluster give the serial executor's results (timing 
 
 from __future__ import annotations
 
+import sys
 import time
 
 import pandas as pd
@@ -77,6 +78,20 @@ def test_process_results_equal_serial(tmp_path):
     pd.testing.assert_frame_equal(comparable(hs), comparable(hp))
     # each worker built the one problem at most once
     assert (pool.results.build_time > 0).sum() <= 2
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="workers are forked on Linux")
+def test_forked_workers_collector_leaves_the_parents_objects_alone(tmp_path, fake_solvers):
+    import gc
+
+    path = chain3_config(tmp_path, '[[solvers]]\nname = "test-freeze-count"\n', targets=2)
+    res = run_experiment(
+        load_config(path), tmp_path / "pool", executor="process", workers=2, progress=False
+    ).results
+    assert gc.get_freeze_count() == 0  # the parent froze its objects only while forking
+    inherited = len(gc.get_objects())
+    counts = [int(m) for m in res.message]
+    assert len(counts) == 2 and min(counts) > inherited // 2, (counts, inherited)
 
 
 @pytest.fixture(scope="module")

@@ -22,6 +22,7 @@ only the back ends that importing nlpik registers.
 
 from __future__ import annotations
 
+import gc
 import multiprocessing as mp
 import selectors
 import signal
@@ -139,7 +140,14 @@ class ProcessExecutor:
         proc = self._ctx.Process(
             target=_worker_main, args=(child, label), name=f"nlpik-{label}", daemon=True
         )
-        proc.start()
+        # A forked worker's garbage collector then leaves the objects it inherits alone: it does
+        # not walk them (the parent may hold a large heap: a notebook, a study's earlier runs)
+        # nor write their pages, which stay shared (the gc.freeze recipe of the Python docs).
+        gc.freeze()
+        try:
+            proc.start()
+        finally:
+            gc.unfreeze()
         child.close()
         slot = _Slot(label, proc, parent)
         if self._sel is not None:
