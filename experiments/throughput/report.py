@@ -53,6 +53,23 @@ def cpu_ratios(runs: list[dict], label: str) -> list[float]:
     ]
 
 
+def ceiling_shares(runs: list[dict], label: str) -> list[float]:
+    """``label``'s speed-up over the ceiling's in the same round, round by round."""
+    pair = dict(zip((r["round"] for r in _by(runs, PAIR)), speedups(runs, PAIR), strict=True))
+    own = zip((r["round"] for r in _by(runs, label)), speedups(runs, label), strict=True)
+    return [s / pair[k] for k, s in own if k in pair]
+
+
+def case_cpu_ratios(runs: list[dict], label: str) -> list[float]:
+    """CPU time per case of ``label``'s cases in its workers over serial's, round by round."""
+    serial = {r["round"]: _per_case(r, "case_cpu_s") for r in _by(runs, "serial")}
+    return [
+        _per_case(r, "case_cpu_s") / serial[r["round"]]
+        for r in _by(runs, label)
+        if r["round"] in serial
+    ]
+
+
 def median_run(runs: list[dict], label: str) -> dict:
     """The run of ``label`` with the median wall time."""
     rs = sorted(_by(runs, label), key=lambda r: r["wall_s"])
@@ -149,6 +166,15 @@ def markdown(runs: list[dict], meta: dict) -> str:
             f"{statistics.median(cpu_ratios(runs, PAIR)):.2f}× serial's. No executor "
             "spreads one sweep over two cores faster than this."
         )
+        for label, what in (("process-2", "The process pool"), ("dask-2", "Dask on a scheduler")):
+            if label in labels:
+                lines.append(
+                    f"{what} reaches {100 * statistics.median(ceiling_shares(runs, label)):.0f} % "
+                    "of it (median over rounds of its speed-up over the ceiling's in the same "
+                    "round); its cases took "
+                    f"{statistics.median(case_cpu_ratios(runs, label)):.3f}× serial's CPU time "
+                    f"(the ceiling's {statistics.median(case_cpu_ratios(runs, PAIR)):.3f}×)."
+                )
     lines += [
         "",
         f"Results identical across executors and rounds (timing and worker columns aside): "
