@@ -5,6 +5,7 @@ Run from the repository root (a few minutes; ``--quick`` about one):
     python experiments/throughput/run.py              # quickstart x 4, 3 interleaved rounds
     python experiments/throughput/run.py --quick      # quickstart x 1, one round (smoke run)
     python experiments/throughput/run.py --repeat 5
+    python experiments/throughput/run.py --repetitions 16 --out reports/throughput/x16  # 4x longer
 
 The sweep is the embedded quickstart config (``configs/quickstart.toml``: IPOPT, NLopt SLSQP,
 Zhao & Badler's method and damped least squares on chain-7 and the humanoid) with 4 repetitions,
@@ -241,11 +242,25 @@ def same_results(a, b) -> bool:
     )
 
 
+def _shown(path: Path) -> str:
+    """``path`` relative to the repository where it is inside it."""
+    try:
+        return str(path.resolve().relative_to(ROOT))
+    except ValueError:
+        return str(path)
+
+
 def main(argv: list[str] | None = None) -> int:
     """Run the rounds and write the report."""
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--quick", action="store_true", help="quickstart x 1, one round")
     ap.add_argument("--repeat", type=int, default=None, help="interleaved rounds (default 3)")
+    ap.add_argument(
+        "--repetitions",
+        type=int,
+        default=4,
+        help="repetitions of the quickstart in the sweep (default 4: 256 cases)",
+    )
     ap.add_argument("--out", type=Path, default=ROOT / "reports" / "throughput", help="report dir")
     ap.add_argument("--runs", type=Path, default=ROOT / "runs" / "throughput", help="run dirs")
     ap.add_argument(
@@ -257,7 +272,9 @@ def main(argv: list[str] | None = None) -> int:
         meta = {k: v for k, v in data.items() if k != "runs"} | {"rewritten": metadata.now()}
         (args.out / "results.md").write_text(markdown(data["runs"], meta))
         return 0
-    reps = 1 if args.quick else 4
+    if args.repetitions < 1:
+        ap.error(f"--repetitions must be at least 1; got {args.repetitions}")
+    reps = 1 if args.quick else args.repetitions
     config = load_config(CONFIG, [f"experiment.repetitions={reps}"])
     rounds = args.repeat or (1 if args.quick else 3)
     commit, dirty = metadata.git_commit()
@@ -301,7 +318,9 @@ def main(argv: list[str] | None = None) -> int:
         "rounds": rounds,
         "command": "python experiments/throughput/run.py"
         + (" --quick" if args.quick else "")
-        + (f" --repeat {args.repeat}" if args.repeat else ""),
+        + (f" --repeat {args.repeat}" if args.repeat else "")
+        + (f" --repetitions {reps}" if not args.quick and reps != 4 else "")
+        + (f" --out {_shown(args.out)}" if args.out != ROOT / "reports" / "throughput" else ""),
         "sweep": f"configs/quickstart.toml with experiment.repetitions={reps}",
     }
     clean = [{k: v for k, v in r.items() if k != "results"} for r in everything]
