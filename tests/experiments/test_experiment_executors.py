@@ -92,6 +92,16 @@ def test_forked_workers_collector_leaves_the_parents_objects_alone(tmp_path, fak
     inherited = len(gc.get_objects())
     counts = [int(m) for m in res.message]
     assert len(counts) == 2 and min(counts) > inherited // 2, (counts, inherited)
+    # a caller's own freeze stays in place
+    gc.freeze()
+    try:
+        frozen = gc.get_freeze_count()
+        run_experiment(
+            load_config(path), tmp_path / "again", executor="process", workers=1, progress=False
+        )
+        assert gc.get_freeze_count() >= frozen > 0
+    finally:
+        gc.unfreeze()
 
 
 @pytest.fixture(scope="module")

@@ -143,11 +143,14 @@ class ProcessExecutor:
         # A forked worker's garbage collector then leaves the objects it inherits alone: it does
         # not walk them (the parent may hold a large heap: a notebook, a study's earlier runs)
         # nor write their pages, which stay shared (the gc.freeze recipe of the Python docs).
+        # A caller's own freeze is left in place.
+        outer = gc.get_freeze_count() > 0
         gc.freeze()
         try:
             proc.start()
         finally:
-            gc.unfreeze()
+            if not outer:
+                gc.unfreeze()
         child.close()
         slot = _Slot(label, proc, parent)
         if self._sel is not None:
