@@ -28,6 +28,7 @@ from __future__ import annotations
 
 import argparse
 import csv
+import gc
 import json
 import os
 import resource
@@ -145,7 +146,23 @@ class Cluster:
 def run_variant(
     config, label: str, executor: str, workers: int, cluster: Cluster | None, out_root: Path
 ) -> dict:
-    """One timed run of the sweep on one executor, with the load it saw."""
+    """One timed run of the sweep on one executor, with the load it saw.
+
+    The objects of the study's earlier runs are frozen meanwhile: as in a fresh process, no
+    executor's garbage collector (nor a forked child's) walks them.
+    """
+    gc.collect()
+    gc.freeze()
+    try:
+        return _run_variant(config, label, executor, workers, cluster, out_root)
+    finally:
+        gc.unfreeze()
+
+
+def _run_variant(
+    config, label: str, executor: str, workers: int, cluster: Cluster | None, out_root: Path
+) -> dict:
+    """:func:`run_variant` without the freeze."""
     out = out_root / label
     shutil.rmtree(out, ignore_errors=True)
     load0 = os.getloadavg()[0]
