@@ -21,15 +21,21 @@ def _per_case(r: dict, key: str) -> float:
     return r[key] / r["cases"]
 
 
-def speedups(runs: list[dict], label: str) -> list[float]:
-    """Serial wall time over ``label``'s per case, round by round (the two ran minutes apart at
-    most); per case, since the serial pair runs the sweep twice."""
-    serial = {r["round"]: _per_case(r, "wall_s") for r in _by(runs, "serial")}
-    return [
-        serial[r["round"]] / _per_case(r, "wall_s")
+def _over_serial(runs: list[dict], label: str, key: str) -> dict[int, float]:
+    """``label``'s ``key`` per case over serial's in the same round, by round (per case, since
+    the serial pair runs the sweep twice)."""
+    serial = {r["round"]: _per_case(r, key) for r in _by(runs, "serial")}
+    return {
+        r["round"]: _per_case(r, key) / serial[r["round"]]
         for r in _by(runs, label)
         if r["round"] in serial
-    ]
+    }
+
+
+def speedups(runs: list[dict], label: str) -> list[float]:
+    """Serial wall time over ``label``'s per case, round by round (the two ran minutes apart at
+    most)."""
+    return [1 / x for x in _over_serial(runs, label, "wall_s").values()]
 
 
 def quiet_speedups(runs: list[dict], label: str) -> list[float]:
@@ -45,29 +51,18 @@ def quiet_speedups(runs: list[dict], label: str) -> list[float]:
 
 def cpu_ratios(runs: list[dict], label: str) -> list[float]:
     """CPU time per case of ``label``'s run (all its processes) over serial's, round by round."""
-    serial = {r["round"]: _per_case(r, "run_cpu_s") for r in _by(runs, "serial")}
-    return [
-        _per_case(r, "run_cpu_s") / serial[r["round"]]
-        for r in _by(runs, label)
-        if r["round"] in serial
-    ]
-
-
-def ceiling_shares(runs: list[dict], label: str) -> list[float]:
-    """``label``'s speed-up over the ceiling's in the same round, round by round."""
-    pair = dict(zip((r["round"] for r in _by(runs, PAIR)), speedups(runs, PAIR), strict=True))
-    own = zip((r["round"] for r in _by(runs, label)), speedups(runs, label), strict=True)
-    return [s / pair[k] for k, s in own if k in pair]
+    return list(_over_serial(runs, label, "run_cpu_s").values())
 
 
 def case_cpu_ratios(runs: list[dict], label: str) -> list[float]:
     """CPU time per case of ``label``'s cases in its workers over serial's, round by round."""
-    serial = {r["round"]: _per_case(r, "case_cpu_s") for r in _by(runs, "serial")}
-    return [
-        _per_case(r, "case_cpu_s") / serial[r["round"]]
-        for r in _by(runs, label)
-        if r["round"] in serial
-    ]
+    return list(_over_serial(runs, label, "case_cpu_s").values())
+
+
+def ceiling_shares(runs: list[dict], label: str) -> list[float]:
+    """``label``'s speed-up over the ceiling's in the same round, round by round."""
+    own, pair = _over_serial(runs, label, "wall_s"), _over_serial(runs, PAIR, "wall_s")
+    return [pair[k] / t for k, t in own.items() if k in pair]
 
 
 def median_run(runs: list[dict], label: str) -> dict:
