@@ -134,7 +134,7 @@ def test_bad_drag_input_names_the_problem():
 
 
 def test_error_labels_read_in_sensible_units():
-    from nlpik.viz.goals import format_errors
+    from nlpik.goals.marker import format_errors
 
     assert format_errors({"position": 1.28}) == "pos 1.28 m"
     assert format_errors({"position": 0.0023, "orientation": 0.5}) == "pos 2.3 mm, rot 28.6°"

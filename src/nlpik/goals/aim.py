@@ -6,12 +6,13 @@ from the site to the target, r = a − d, so P = |a − d|² = 2 − 2 cos(angle
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import casadi as ca
 import numpy as np
 
 from nlpik.goals.base import Goal, check_site, check_unit, check_vec, check_weight, safe_norm
+from nlpik.goals.marker import Marker, segments, sphere
 from nlpik.goals.registry import register_goal
 
 
@@ -64,6 +65,29 @@ class AimGoal(Goal):
         d = np.asarray(self.target) - p
         angle = np.arctan2(np.linalg.norm(np.cross(a, d), axis=1), np.einsum("ij,ij->i", a, d))
         return {"aim": np.where(np.linalg.norm(d, axis=1) < 1e-12, 0.0, angle)}
+
+    def marker(self, view):
+        """The target sphere, the ray from the site to it, and the site's current aim axis
+        (grey, as long as the ray)."""
+        R, p = view.frame(self.site)
+        t = np.asarray(self.target)
+        gaze = p + np.linalg.norm(t - p) * (R @ np.asarray(self.axis))
+        return Marker(
+            (
+                sphere("target", t, view.radius),
+                segments("ray", p, t),
+                segments("gaze", p, gaze, width=2.0, status=False),
+            ),
+            t,
+        )
+
+    def handle(self):
+        """The target."""
+        return np.asarray(self.target, dtype=float)
+
+    def moved(self, shift):
+        """The target moved by ``shift``."""
+        return replace(self, target=tuple(np.add(self.target, shift)))
 
     @classmethod
     def reachable(cls, figure, site, R, p, rng, weight=1.0, axis=(1.0, 0.0, 0.0), **options):

@@ -14,9 +14,9 @@ problem serves any number of targets.
 A goal kind is one module: a :class:`Goal` subclass registered with
 :func:`nlpik.goals.registry.register_goal` (and imported in ``nlpik/goals/__init__.py``).  The
 class describes itself — how it is written inline and as a table, how it checks itself against a
-figure, how a reachable or unreachable target is drawn for it, whether it reads a site — and the
-parsers, the target generators, the problem builder and the experiment configs ask it, never a
-list of kinds.
+figure, how a reachable or unreachable target is drawn for it, whether it reads a site, what a
+picture shows of it (:meth:`Goal.marker`) — and the parsers, the target generators, the problem
+builder, the experiment configs and the renderer ask it, never a list of kinds.
 """
 
 from __future__ import annotations
@@ -30,9 +30,11 @@ import casadi as ca
 import numpy as np
 
 from nlpik.errors import GoalError, closest, did_you_mean
+from nlpik.goals.marker import Marker, format_errors
 
 if TYPE_CHECKING:
     from nlpik.figure.figure import Figure
+    from nlpik.goals.marker import MarkerView
 
 
 #: Each goal class's field names, read once (:meth:`Goal.field_names`).
@@ -243,6 +245,35 @@ class Goal(ABC):
         the same template goal drawn from another random pose (default: ``other`` itself — two
         points, frames or lines of two random poses)."""
         return other
+
+    # ---- drawing (what a picture shows; no renderer is imported here) -----------------------
+    def marker(self, view: MarkerView) -> Marker:
+        """What to draw for this goal at the pose in ``view``
+        (:class:`~nlpik.goals.marker.MarkerView`: the figure, q, every site's frame, the scene's
+        size [m]).
+
+        Contract: a :class:`~nlpik.goals.marker.Marker` of shapes in world coordinates
+        (:func:`~nlpik.goals.marker.sphere`, :func:`~nlpik.goals.marker.segments`,
+        :func:`~nlpik.goals.marker.polygon`, ...) and the label's anchor point (None: no label).
+        Shapes with ``status=True`` are coloured met / missed by the renderer, the rest grey.
+        Every call for one goal returns the same tags in the same order (the renderer builds the
+        meshes once and moves their points).  Numpy only, cheap: it runs once per video frame.
+        Default: nothing to draw (a preference such as posture has no place).
+        """
+        return Marker()
+
+    def marker_label(self, errors: dict[str, float], hard: bool) -> str:
+        """The label written at the marker's anchor, from this goal's :meth:`errors` (default:
+        the errors in readable units, ``"hard "`` first for a hard goal)."""
+        return ("hard " if hard else "") + (format_errors(errors) or self.kind)
+
+    def handle(self) -> np.ndarray | None:
+        """The point [m] a user drags to move the goal (and a camera frames), or None."""
+        return None
+
+    def moved(self, shift: np.ndarray) -> Goal:
+        """A copy moved rigidly by ``shift`` (3,) [m], so that :meth:`handle` moves by it."""
+        raise GoalError(f"{self.name}: a {self.kind} goal has no point to move")
 
 
 # ---- validation helpers shared by the goal kinds -------------------------------------------

@@ -5,12 +5,13 @@ r = (I − u uᵀ)(p − a), the component of p − a perpendicular to the unit 
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import casadi as ca
 import numpy as np
 
 from nlpik.goals.base import Goal, check_site, check_unit, check_vec, check_weight, norm_within
+from nlpik.goals.marker import Marker, segments, sphere
 from nlpik.goals.registry import register_goal
 
 
@@ -67,6 +68,30 @@ class LineGoal(Goal):
         d = p - np.asarray(self.point)
         u = np.asarray(self.direction)
         return {"distance": np.linalg.norm(d - np.outer(d @ u, u), axis=1)}
+
+    def marker(self, view):
+        """The line (a long segment through the site's foot point), a dot at its point, and the
+        site's offset from it."""
+        _, p = view.frame(self.site)
+        a, u = np.asarray(self.point), np.asarray(self.direction)
+        foot = a + u * (u @ (p - a))
+        L = view.size
+        return Marker(
+            (
+                sphere("point", a, 0.6 * view.radius),
+                segments("line", foot - L * u, foot + L * u),
+                segments("error", p, foot, width=2.0),
+            ),
+            foot,
+        )
+
+    def handle(self):
+        """The line's point."""
+        return np.asarray(self.point, dtype=float)
+
+    def moved(self, shift):
+        """The line moved by ``shift`` (its direction kept)."""
+        return replace(self, point=tuple(np.add(self.point, shift)))
 
     @classmethod
     def reachable(cls, figure, site, R, p, rng, weight=1.0, **options):

@@ -16,6 +16,7 @@ import numpy as np
 
 from nlpik.errors import GoalError
 from nlpik.goals.base import Goal, check_site, check_vec, check_weight
+from nlpik.goals.marker import Marker, triad
 from nlpik.goals.registry import register_goal
 from nlpik.spatial.quaternion import quat_to_matrix
 
@@ -165,6 +166,11 @@ class OrientationGoal(Goal):
     def errors_many(self, R, p, q):
         """:meth:`errors` at n frames."""
         return {"orientation": angles_to_axes(self.x_axis, self.y_axis, R)}
+
+    def marker(self, view):
+        """The goal's axes as a triad at the site (x longest, then y, then z)."""
+        _, p = view.frame(self.site)
+        return Marker((triad("triad", p, goal_matrix(self.x_axis, self.y_axis), view.size),), p)
 
     @classmethod
     def from_inline(cls, site, values, weight):

@@ -3,12 +3,13 @@ r = n·(p − a)."""
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import casadi as ca
 import numpy as np
 
 from nlpik.goals.base import Goal, check_site, check_unit, check_vec, check_weight
+from nlpik.goals.marker import Marker, perpendicular, polygon, segments, sphere
 from nlpik.goals.registry import register_goal
 
 
@@ -43,6 +44,32 @@ class PointNormalGoal(Goal):
     def anchor(self) -> np.ndarray:
         """The plane's reference point (for the gap between conflicting regions)."""
         return np.asarray(self.point)
+
+    def marker(self, view):
+        """A square of the plane around the site's foot point, a dot at the plane's point, and
+        the site's offset from the plane."""
+        _, p = view.frame(self.site)
+        a, n = np.asarray(self.point), np.asarray(self.normal)
+        foot = p - n * (n @ (p - a))
+        e1, e2 = perpendicular(n)
+        h = 0.25 * view.size
+        square = [foot + h * (s1 * e1 + s2 * e2) for s1, s2 in ((-1, -1), (1, -1), (1, 1), (-1, 1))]
+        return Marker(
+            (
+                sphere("point", a, 0.6 * view.radius),
+                polygon("plane", square),
+                segments("error", p, foot, width=2.0),
+            ),
+            foot,
+        )
+
+    def handle(self):
+        """The plane's point."""
+        return np.asarray(self.point, dtype=float)
+
+    def moved(self, shift):
+        """The plane moved by ``shift`` (its normal kept)."""
+        return replace(self, point=tuple(np.add(self.point, shift)))
 
 
 @register_goal

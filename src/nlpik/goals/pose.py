@@ -7,18 +7,20 @@ combined, with the scale factors c_x, c_y [m] making one radian-ish of turn wort
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import casadi as ca
 import numpy as np
 
 from nlpik.goals.base import Goal, check_site, check_vec, norm_within
+from nlpik.goals.marker import Marker, segments, sphere, triad
 from nlpik.goals.orientation import (
     MIN_ORIENTATION_BAND,
     angle_to_axes,
     angles_to_axes,
     axes_from,
     from_quat_table,
+    goal_matrix,
     orientation_residual,
     set_orientation_fields,
 )
@@ -92,6 +94,28 @@ class PoseGoal(Goal):
             "position": np.linalg.norm(p - np.asarray(self.target), axis=1),
             "orientation": angles_to_axes(self.x_axis, self.y_axis, R),
         }
+
+    def marker(self, view):
+        """The target sphere, the goal's triad at the target and the error segment to it."""
+        _, p = view.frame(self.site)
+        t = np.asarray(self.target)
+        Rg = goal_matrix(self.x_axis, self.y_axis)
+        return Marker(
+            (
+                sphere("target", t, view.radius),
+                triad("triad", t, Rg, view.size),
+                segments("error", p, t),
+            ),
+            t,
+        )
+
+    def handle(self):
+        """The target position."""
+        return np.asarray(self.target, dtype=float)
+
+    def moved(self, shift):
+        """The target moved by ``shift`` (its orientation kept)."""
+        return replace(self, target=tuple(np.add(self.target, shift)))
 
     @classmethod
     def from_inline(cls, site, values, weight):

@@ -3,11 +3,12 @@
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
 from nlpik.goals.base import Goal, check_site, check_vec, check_weight, norm_within
+from nlpik.goals.marker import Marker, segments, sphere
 from nlpik.goals.registry import register_goal
 
 
@@ -46,6 +47,20 @@ class PositionGoal(Goal):
     def errors_many(self, R, p, q):
         """:meth:`errors` at n frames."""
         return {"position": np.linalg.norm(p - np.asarray(self.target), axis=1)}
+
+    def marker(self, view):
+        """A sphere at the target and the error segment from the site to it."""
+        _, p = view.frame(self.site)
+        t = np.asarray(self.target)
+        return Marker((sphere("target", t, view.radius), segments("error", p, t)), t)
+
+    def handle(self):
+        """The target."""
+        return np.asarray(self.target, dtype=float)
+
+    def moved(self, shift):
+        """The target moved by ``shift``."""
+        return replace(self, target=tuple(np.add(self.target, shift)))
 
     @classmethod
     def reachable(cls, figure, site, R, p, rng, weight=1.0, **options):

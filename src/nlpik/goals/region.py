@@ -11,13 +11,14 @@ a distance of √3·tol).
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import casadi as ca
 import numpy as np
 
 from nlpik.errors import GoalError
 from nlpik.goals.base import Goal, check_site, check_vec, check_weight, norm_within
+from nlpik.goals.marker import BOX_FACES, Marker, Shape, box_corners, segments
 from nlpik.goals.plane import PointNormalGoal
 from nlpik.goals.registry import register_goal
 
@@ -48,6 +49,15 @@ class HalfSpaceGoal(PointNormalGoal):
     def errors_many(self, R, p, q):
         """:meth:`errors` at n frames."""
         return {"distance": np.maximum(0.0, self.signed_distances(p))}
+
+    def marker(self, view):
+        """The plane's marker and an arrow along the normal, pointing to the forbidden side."""
+        base = super().marker(view)
+        foot = base.anchor
+        arrow = segments(
+            "normal", foot, foot + 0.12 * view.size * np.asarray(self.normal), width=4.0
+        )
+        return Marker((*base.shapes, arrow), foot)
 
     @classmethod
     def reachable(cls, figure, site, R, p, rng, weight=1.0, **options):
@@ -121,6 +131,29 @@ class BoxRegionGoal(Goal):
     def anchor(self) -> np.ndarray:
         """The box's centre (for the gap between conflicting regions)."""
         return (np.asarray(self.lower) + np.asarray(self.upper)) / 2
+
+    def marker(self, view):
+        """The box's edges and a faint fill, and the site's offset from the box."""
+        _, p = view.frame(self.site)
+        corners = box_corners(self.lower, self.upper)
+        return Marker(
+            (
+                Shape("edges", "surface", corners, faces=BOX_FACES, wireframe=True),
+                Shape("fill", "surface", corners, faces=BOX_FACES, opacity=0.12),
+                segments("error", p, np.clip(p, self.lower, self.upper), width=2.0),
+            ),
+            np.asarray(self.upper, dtype=float),
+        )
+
+    def handle(self):
+        """The box's centre."""
+        return self.anchor()
+
+    def moved(self, shift):
+        """The box moved by ``shift`` (its size kept)."""
+        return replace(
+            self, lower=tuple(np.add(self.lower, shift)), upper=tuple(np.add(self.upper, shift))
+        )
 
     @classmethod
     def reachable(cls, figure, site, R, p, rng, weight=1.0, half_size=0.05, **options):

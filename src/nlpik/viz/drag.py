@@ -22,12 +22,13 @@ import numpy as np
 from nlpik.errors import GoalError, SolverError, choices
 from nlpik.figure.figure import Figure
 from nlpik.goals.base import Goal
+from nlpik.goals.marker import format_errors
 from nlpik.problem import Problem, build_problem
 from nlpik.solvers import get_solver, resolve_settings, solve
 from nlpik.solvers.base import check_takes
 from nlpik.solvers.result import SolveResult
 from nlpik.viz.backend import VizError
-from nlpik.viz.goals import format_errors, goal_pairs, handle_point, is_met, with_handle
+from nlpik.viz.goals import goal_pairs, handle_point, is_met, with_handle
 
 #: Back ends ``nlpik drag`` cycles through, fastest warm-started first (see
 #: reports/direct_manipulation); those unavailable or not taking the problem are skipped.
