@@ -11,6 +11,7 @@ from dataclasses import dataclass, replace
 import casadi as ca
 import numpy as np
 
+from nlpik.goals import verdict
 from nlpik.goals.base import Goal, check_site, check_unit, check_vec, check_weight, safe_norm
 from nlpik.goals.marker import Marker, segments, sphere
 from nlpik.goals.registry import register_goal
@@ -49,6 +50,10 @@ class AimGoal(Goal):
         a = ca.mtimes(R, ca.DM(self.axis))
         d = v[0:3] - p
         return a - d / safe_norm(d)
+
+    def certificate(self, r, v, w, tol):
+        """For unit vectors |a − d̂| = 2 sin(θ/2), the chord of the aim error θ."""
+        return verdict.within(ca.sumsqr(r), w * verdict.chord(tol["aim"]) ** 2)
 
     def errors(self, R, p, q):
         """The aim error: the angle [rad] between the aim axis and the direction to the target."""

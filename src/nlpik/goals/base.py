@@ -126,6 +126,39 @@ class Goal(ABC):
         n = r.shape[0]
         return r, np.full(n, -tol), np.full(n, tol)
 
+    # ---- the compiled fast path (nlpik.solvers.fastpath) -----------------------------------
+    def certificate(self, r, v, w, tol: dict[str, Any]) -> ca.SX | None:
+        """The fast path's verdict on this goal, from its rows of the stacked residual; None for
+        a kind without one.
+
+        Arguments, all CasADi SX: ``r`` this goal's rows as the fast path stacks them,
+        √w · :meth:`residual` (a column); ``v`` its packed values (:meth:`values`) and ``w`` its
+        weight, both parameters of the compiled code; ``tol`` the tolerance of every goal
+        measure by name (:data:`nlpik.measures.GOAL_MEASURES`).  Returns an SX scalar worth
+        :data:`~nlpik.goals.verdict.MET` only where the judge (:meth:`errors` against ``tol``,
+        in :meth:`~nlpik.problem.Problem.assess`) accepts the goal,
+        :data:`~nlpik.goals.verdict.UNMET` only where it rejects it, and
+        :data:`~nlpik.goals.verdict.UNDECIDED` where the rows cannot tell (a weight or scale of
+        0, a value within round-off of its bound); build it from
+        :func:`~nlpik.goals.verdict.within` and :func:`~nlpik.goals.verdict.combine`, and test
+        it against :meth:`errors` on both sides of every bound.
+
+        The compiled loop stops when every soft goal's verdict is MET and asks the judge when
+        the rest are UNDECIDED.  Default None: the fast path judges each attempt of a problem
+        with this kind in Python — the same answers, slower.
+        """
+        return None
+
+    def relaxed_scales(self) -> tuple[tuple[int, range], ...]:
+        """Values that multiply rows of :meth:`residual` and that the fast path relaxes first:
+        (index into :meth:`values`, the rows that value multiplies) pairs.
+
+        The fast path's continuation (its ``orientation_first`` setting) runs each attempt first
+        with these values times a factor below 1 and then with the goal's own.  Default (): no
+        such values; orientation and pose goals give their orientation scales (c_x, c_y).
+        """
+        return ()
+
     # ---- identity --------------------------------------------------------------------------
     @property
     def name(self) -> str:

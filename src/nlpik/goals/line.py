@@ -10,6 +10,7 @@ from dataclasses import dataclass, replace
 import casadi as ca
 import numpy as np
 
+from nlpik.goals import verdict
 from nlpik.goals.base import Goal, check_site, check_unit, check_vec, check_weight, norm_within
 from nlpik.goals.marker import Marker, segments, sphere
 from nlpik.goals.registry import register_goal
@@ -42,6 +43,10 @@ class LineGoal(Goal):
         d = p - v[0:3]
         u = v[3:6]
         return d - u * ca.dot(u, d)
+
+    def certificate(self, r, v, w, tol):
+        """The distance is the norm of the residual."""
+        return verdict.distance(r, w, tol["distance"])
 
     def constraint(self, ctx, v, tol):
         """The distance from the line within tol.

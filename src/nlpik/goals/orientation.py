@@ -15,6 +15,7 @@ import casadi as ca
 import numpy as np
 
 from nlpik.errors import GoalError
+from nlpik.goals import verdict
 from nlpik.goals.base import Goal, check_site, check_vec, check_weight
 from nlpik.goals.marker import Marker, triad
 from nlpik.goals.registry import register_goal
@@ -117,6 +118,25 @@ def orientation_residual(R, x_g, y_g, c_x, c_y):
     return ca.vertcat(c_x * (x_g - R[:, 0]), c_y * (y_g - R[:, 1]))
 
 
+def orientation_verdict(r, w, x_g, y_g, c_x, c_y, tau):
+    """The verdict (:mod:`~nlpik.goals.verdict`) on the orientation error from the six rows
+    r = √w [c_x (x_g − x_e); c_y (y_g − y_e)], against the tolerance ``tau`` [rad].
+
+    With a = x_g − x_e and b = y_g − y_e read off the rows, the third axes z = x × y differ by
+    Δz = z_g − z_e = x_g × b + a × y_g − a × b, and for the rotation M = R_gᵀR_e by θ,
+    |a|² + |b|² + |Δz|² = ‖R_g − R_e‖²_F = 2(3 − tr M) = 8 sin²(θ/2) = 2 chord(θ)²: the angle
+    itself, about every axis (differences, not a cosine: accurate at small angles too).
+    UNDECIDED where √w c_x or √w c_y is 0 (the rows say nothing then).
+    """
+    kx, ky = ca.sqrt(w) * c_x, ca.sqrt(w) * c_y
+    a = r[0:3] / ca.fmax(kx, 1e-300)
+    b = r[3:6] / ca.fmax(ky, 1e-300)
+    dz = ca.cross(x_g, b) + ca.cross(a, y_g) - ca.cross(a, b)
+    s = ca.sumsqr(a) + ca.sumsqr(b) + ca.sumsqr(dz)
+    decided = ca.logic_and(kx > 0, ky > 0)
+    return ca.if_else(decided, verdict.within(s, 2 * verdict.chord(tau) ** 2), verdict.UNDECIDED)
+
+
 @register_goal
 @dataclass(frozen=True)
 class OrientationGoal(Goal):
@@ -158,6 +178,14 @@ class OrientationGoal(Goal):
         r = self.residual(ctx, v)
         band = max(tol, MIN_ORIENTATION_BAND)
         return r, np.full(6, -band), np.full(6, band)
+
+    def certificate(self, r, v, w, tol):
+        """The angle from the rows (:func:`orientation_verdict`)."""
+        return orientation_verdict(r, w, v[0:3], v[3:6], v[6], v[7], tol["orientation"])
+
+    def relaxed_scales(self):
+        """c_x (value 6) multiplies rows 0–2, c_y (value 7) rows 3–5."""
+        return ((6, range(0, 3)), (7, range(3, 6)))
 
     def errors(self, R, p, q):
         """The orientation error: the rotation angle [rad] from the goal frame to the site's."""

@@ -8,6 +8,7 @@ from dataclasses import dataclass, replace
 import casadi as ca
 import numpy as np
 
+from nlpik.goals import verdict
 from nlpik.goals.base import Goal, check_site, check_unit, check_vec, check_weight
 from nlpik.goals.marker import Marker, perpendicular, polygon, segments, sphere
 from nlpik.goals.registry import register_goal
@@ -84,6 +85,10 @@ class PlaneGoal(PointNormalGoal):
         """The site's signed distance n·(p − a) [m] from the plane."""
         _, p = ctx.frame(self.site)
         return ca.dot(v[3:6], p - v[0:3])
+
+    def certificate(self, r, v, w, tol):
+        """The distance is the norm of the residual."""
+        return verdict.distance(r, w, tol["distance"])
 
     def errors(self, R, p, q):
         """The distance [m] from the site to the plane."""

@@ -12,6 +12,7 @@ from dataclasses import dataclass, replace
 import casadi as ca
 import numpy as np
 
+from nlpik.goals import verdict
 from nlpik.goals.base import Goal, check_site, check_vec, norm_within
 from nlpik.goals.marker import Marker, segments, sphere, triad
 from nlpik.goals.orientation import (
@@ -22,6 +23,7 @@ from nlpik.goals.orientation import (
     from_quat_table,
     goal_matrix,
     orientation_residual,
+    orientation_verdict,
     set_orientation_fields,
 )
 from nlpik.goals.registry import register_goal
@@ -80,6 +82,19 @@ class PoseGoal(Goal):
         band = max(tol, MIN_ORIENTATION_BAND)
         rows = ca.vertcat(gp, orientation_residual(R, v[3:6], v[6:9], v[9], v[10]))
         return rows, np.concatenate([lo, np.full(6, -band)]), np.concatenate([hi, np.full(6, band)])
+
+    def certificate(self, r, v, w, tol):
+        """The position error from rows 0–2, the angle from rows 3–8."""
+        return verdict.combine(
+            [
+                verdict.distance(r[0:3], w, tol["position"]),
+                orientation_verdict(r[3:9], w, v[3:6], v[6:9], v[9], v[10], tol["orientation"]),
+            ]
+        )
+
+    def relaxed_scales(self):
+        """c_x (value 9) multiplies rows 3–5, c_y (value 10) rows 6–8."""
+        return ((9, range(3, 6)), (10, range(6, 9)))
 
     def errors(self, R, p, q):
         """The position error [m] and the orientation error [rad]."""

@@ -7,6 +7,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
+from nlpik.goals import verdict
 from nlpik.goals.base import Goal, check_site, check_vec, check_weight, norm_within
 from nlpik.goals.marker import Marker, segments, sphere
 from nlpik.goals.registry import register_goal
@@ -39,6 +40,10 @@ class PositionGoal(Goal):
     def constraint(self, ctx, v, tol):
         """|p_goal − p| ≤ tol (:func:`~nlpik.goals.base.norm_within`): the error judged."""
         return norm_within(self.residual(ctx, v), tol)
+
+    def certificate(self, r, v, w, tol):
+        """The position error is the norm of the residual."""
+        return verdict.distance(r, w, tol["position"])
 
     def errors(self, R, p, q):
         """The position error |p_goal − p| [m]."""

@@ -13,6 +13,7 @@ import casadi as ca
 import numpy as np
 
 from nlpik.errors import GoalError
+from nlpik.goals import verdict
 from nlpik.goals.base import Goal, check_weight
 from nlpik.goals.registry import register_goal
 
@@ -60,6 +61,10 @@ class PostureGoal(Goal):
                 f"posture goal: reference has {n} entries but the figure has {ctx.q.shape[0]} DoF"
             )
         return ca.sqrt(v[n : 2 * n]) * (ctx.q - v[0:n])
+
+    def certificate(self, r, v, w, tol):
+        """Always met: a posture has no error measure."""
+        return ca.SX(verdict.MET)
 
     def errors(self, R, p, q):
         """No error measures (an empty dict): a posture is a preference, not a task."""

@@ -17,6 +17,7 @@ import casadi as ca
 import numpy as np
 
 from nlpik.errors import GoalError
+from nlpik.goals import verdict
 from nlpik.goals.base import Goal, check_site, check_vec, check_weight, norm_within
 from nlpik.goals.marker import BOX_FACES, Marker, Shape, box_corners, segments
 from nlpik.goals.plane import PointNormalGoal
@@ -36,6 +37,10 @@ class HalfSpaceGoal(PointNormalGoal):
         """The residual r = max(0, n·(p − a)) [m]: zero inside the half-space."""
         _, p = ctx.frame(self.site)
         return ca.fmax(0, ca.dot(v[3:6], p - v[0:3]))
+
+    def certificate(self, r, v, w, tol):
+        """The distance is the norm of the residual."""
+        return verdict.distance(r, w, tol["distance"])
 
     def constraint(self, ctx, v, tol):
         """The one-sided row n·(p − a) ≤ tol."""
@@ -109,6 +114,10 @@ class BoxRegionGoal(Goal):
         """The residual max(0, lower − p) + max(0, p − upper) per axis [m]: zero inside the box."""
         _, p = ctx.frame(self.site)
         return ca.fmax(0, v[0:3] - p) + ca.fmax(0, p - v[3:6])
+
+    def certificate(self, r, v, w, tol):
+        """The distance is the norm of the residual."""
+        return verdict.distance(r, w, tol["distance"])
 
     def constraint(self, ctx, v, tol):
         """Rows lower ≤ p ≤ upper (tol = 0), or the distance outside within tol (one norm row)."""

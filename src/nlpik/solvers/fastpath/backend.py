@@ -30,10 +30,13 @@ from typing import Any, ClassVar
 import numpy as np
 
 from nlpik.errors import SolverError
+from nlpik.goals.verdict import MET as PROVED
+from nlpik.goals.verdict import UNDECIDED
 from nlpik.solvers.base import Solver, Takes, register
 from nlpik.solvers.fastpath.build import CompiledLoop, compiled_loop
-from nlpik.solvers.fastpath.certificate import MEASURES, residual_rows
-from nlpik.solvers.fastpath.step import MET, OPTIONS, RUNNING
+from nlpik.solvers.fastpath.certificate import MEASURES
+from nlpik.solvers.fastpath.goal_rows import relaxed_scales
+from nlpik.solvers.fastpath.step import JUDGE, MET, OPTIONS, RUNNING
 from nlpik.solvers.result import RawResult, Recorder, Status
 
 _POSITIVE = ("lam0", "lam_up", "lam_down", "lam_min", "lam_max", "max_step")
@@ -69,19 +72,9 @@ class Prepared:
         self.one_ab = self._bind(loop.one, self.A, self.B)
         self.one_ba = self._bind(loop.one, self.B, self.A)
         self.starts: dict[int, np.ndarray] = {}
-        # Per soft pose and orientation goal: where its orientation scales (c_x, c_y) sit in p,
-        # and the six residual rows they multiply (after the position rows of a pose).
-        at = {"pose": ((10, 11), 3), "orientation": ((7, 8), 0)}
-        scales, rows, k = [], [], 0
-        soft = [b for b in problem.blocks if not b.hard]
-        for b, count in zip(soft, residual_rows(problem), strict=True):
-            if b.goal.kind in at:
-                (cx, cy), first = at[b.goal.kind]
-                scales += [b.p_slice.start + cx, b.p_slice.start + cy]
-                rows += range(k + first, k + first + 6)
-            k += count
-        self.scales = np.array(scales, dtype=int)
-        self.scaled_rows = np.array(rows, dtype=int)
+        self.judge = loop.n_par - 1  # P's judge flag (step.Layout)
+        # the goals' relaxed scales (Goal.relaxed_scales): where they sit in p, the rows they scale
+        self.scales, self.scaled_rows = relaxed_scales(problem)
 
     def _bind(self, fn, x_in: np.ndarray, x_out: np.ndarray):
         buf, ev = fn.buffer()
@@ -189,8 +182,6 @@ class FastPathSolver(Solver):
             ):
                 raise SolverError(f"solver 'fastpath': {k} must be a positive number; got {v!r}")
         loop = compiled_loop(problem, int(st["passes"]), int(st["chunk"]), st["compile"])
-        if loop.compiled:  # the judge recomputes the FK with the compiled copy
-            problem.cache.offer("fk_sites", loop.fk_sites)
         return Prepared(problem, loop)
 
     def run(self, problem, prepared: Prepared, q0, p, st, recorder: Recorder) -> RawResult:
@@ -212,6 +203,7 @@ class FastPathSolver(Solver):
         per_call = 1 if history else loop.chunk
         calls = (pr.one_ab, pr.one_ba) if history else (pr.run_ab, pr.run_ba)
         si, n = loop.status_index, loop.n
+        vi = si - 1  # the verdict at X's point
         starts = None
         best_q, best_f, best_ok = None, math.inf, False
         best_objective = math.nan
@@ -221,6 +213,14 @@ class FastPathSolver(Solver):
         weight = float(st["orientation_first"])
         scaled = pr.scales.size > 0 and weight != 1.0
         phases = (0, 1) if scaled else (1,)
+
+        def judged(X) -> bool:
+            """The judge's verdict at X's point: the certificate's where it decides."""
+            if not loop.certified:
+                return problem.success(X[:n], p)
+            v = X[vi]
+            return v == PROVED or (v == UNDECIDED and problem.success(X[:n], p))
+
         for attempt in range(attempts_max):
             if attempt:
                 if clock() > deadline:
@@ -232,10 +232,10 @@ class FastPathSolver(Solver):
             else:
                 pr.q0[:] = q0
             attempts += 1
+            P[pr.judge] = 1.0  # an undecided verdict stops the loop for the judge
+            ok = False
             for phase in phases:
-                if (
-                    scaled
-                ):  # phase 0: orientation scales × orientation_first; phase 1: the goals' own
+                if scaled:  # phase 0: orientation scales × orientation_first; 1: the goals' own
                     P[pr.scales] = p[pr.scales] * (weight if phase == 0 else 1.0)
                 pr.start[1]()
                 X = pr.A
@@ -244,22 +244,35 @@ class FastPathSolver(Solver):
                     recorder.record(X[:n], float(r @ r), restart=attempt)
                 budget = min(attempt_iter, iter_cap - iterations)
                 k = 0
-                while X[si] == RUNNING and k * per_call < budget:
-                    calls[k & 1][1]()
-                    X = pr.B if k & 1 == 0 else pr.A
-                    k += 1
-                    if history:
-                        r = X[n : n + loop.m]
-                        recorder.record(X[:n], float(r @ r), restart=attempt)
+                while True:
+                    while X[si] == RUNNING and k * per_call < budget:
+                        calls[k & 1][1]()
+                        X = pr.B if k & 1 == 0 else pr.A
+                        k += 1
+                        if history:
+                            r = X[n : n + loop.m]
+                            recorder.record(X[:n], float(r @ r), restart=attempt)
+                        if clock() > deadline:
+                            break
+                    if X[si] != JUDGE:
+                        break
+                    if problem.success(X[:n], p):  # the judge accepts what the rows cannot tell
+                        ok = True
+                        break
+                    P[pr.judge] = 0.0  # rejected: run on, the judge is asked at the end
+                    X[si] = RUNNING
                     if clock() > deadline:
                         break
                 iterations += int(X[-1])
-                if X[si] == MET or clock() > deadline or iterations >= iter_cap:
+                ok = ok or X[si] == MET
+                if ok or clock() > deadline or iterations >= iter_cap:
                     break
                 pr.q0[:] = X[:n]  # phase 1 goes on from where phase 0 stalled
+            if not ok:
+                ok = judged(X)
             r = X[n : n + loop.m]
             f = float(r @ r)
-            ok = X[si] == MET if loop.certified else problem.success(X[:n], p)
+            # a judged success is never displaced; among failures the lowest f is kept
             if best_q is None or (ok and not best_ok) or (ok == best_ok and f < best_f):
                 best_q, best_f, best_ok = X[:n].copy(), f, bool(ok)
                 best_objective = f

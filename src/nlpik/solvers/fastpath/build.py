@@ -2,20 +2,22 @@
 
 :func:`compiled_loop` returns a :class:`CompiledLoop`: ``start(θ₀, P) -> X``, ``run(X, P) -> X``
 (``chunk`` iterations, early exit) and ``one(X, P) -> X`` (a single iteration, for recorded
-histories), with the sizes needed to read X, and the figure's site FK built into the same library
-(the judge's FK: :meth:`~nlpik.problem.ProblemCache.offer`).  On a cache hit nothing symbolic is
-built beyond the hash of the problem's residual.
+histories), with the sizes needed to read X.  On a cache hit nothing symbolic is built beyond the
+hash of the problem's residual.  The judge does not use this code: it evaluates the kinematics'
+own FK (a back end is not judged by its own code).
 """
 
 from __future__ import annotations
 
+import sys
 from dataclasses import dataclass
 
 import casadi as ca
 
+from nlpik.goals import verdict
 from nlpik.kinematics import fk
 from nlpik.problem import Problem, jacobian
-from nlpik.solvers.fastpath import cache, certificate, loop, step
+from nlpik.solvers.fastpath import cache, certificate, goal_rows, loop, step
 
 #: Steps written out scalar by scalar with more CasADi instructions than this take the matrix
 #: form, and code of more than this is not compiled unless asked (``compile="always"``): gcc -O2
@@ -33,7 +35,6 @@ class CompiledLoop:
     start: ca.Function
     run: ca.Function
     one: ca.Function
-    fk_sites: ca.Function  # the kinematics' site FK, compiled with the loop (for the judge)
     n: int
     m: int
     n_x: int
@@ -53,10 +54,13 @@ class CompiledLoop:
 
 def _key(problem: Problem, passes: int, chunk: int, form: str) -> str:
     res = ca.Function("r", [problem.x, problem.p], [problem.residual]).serialize()
-    res += problem.kinematics.sites_fn.serialize()  # the judge's FK is in the library too
     kinds = ",".join(f"{b.goal.kind}{'!' if b.hard else ''}" for b in problem.blocks)
-    # the joint axes the Jacobian is made of come from fk.py, beside the residual
-    src = cache.source_digest(step, loop, certificate, jacobian, fk)
+    # the joint axes the Jacobian is made of come from fk.py, beside the residual; each goal
+    # kind's module writes its certificate into the loop
+    goal_modules = sorted({sys.modules[type(b.goal).__module__] for b in problem.blocks}, key=str)
+    src = cache.source_digest(
+        step, loop, certificate, goal_rows, verdict, jacobian, fk, *goal_modules
+    )
     return cache.artefact_key(res, kinds, src, f"passes={passes}", f"chunk={chunk}", f"form={form}")
 
 
@@ -72,7 +76,7 @@ def compiled_loop(
     :data:`MAX_COMPILE_INSTRUCTIONS` instructions (else the VM, with a warning once);
     ``"always"`` builds it whatever its size; ``False`` keeps CasADi's virtual machine.
     """
-    names = ["start", "run_chunk", "run_one", "fk_sites"]
+    names = ["start", "run_chunk", "run_one"]
     keys = {form: _key(problem, passes, chunk, form) for form in ("sx", "mx")}
     fns, form = None, "sx"
     if compile:  # a library built earlier, of either form
@@ -96,7 +100,7 @@ def compiled_loop(
         start, run = loop.build_loop(init, stp, lay, chunk)
         _, one = loop.build_loop(init, stp, lay, 1)
         one = ca.Function("run_one", one.mx_in(), one.call(one.mx_in()), ["X", "P"], ["X_next"])
-        fns = [start, run, one, problem.kinematics.sites_fn]
+        fns = [start, run, one]
         if compile is True and size > MAX_COMPILE_INSTRUCTIONS:
             cache.warn_once(
                 f"its step has {size} instructions, more than the {MAX_COMPILE_INSTRUCTIONS} "
@@ -105,13 +109,12 @@ def compiled_loop(
             )
         elif compile:
             fns, compiled = cache.compile_functions("fastpath", keys[form], fns)
-    start, run, one, fk_sites = fns
+    start, run, one = fns
     n, m = problem.dof, int(problem.residual.shape[0])
     return CompiledLoop(
         start,
         run,
         one,
-        fk_sites,
         n,
         m,
         int(start.nnz_out(0)),

@@ -22,10 +22,11 @@ limits [l, u]:
 4. **Accept or reject.** The trial point is taken if it lowers f; then λ ← max(λ/``down``,
    ``lam_min``), else λ ← λ·``up``.  λ itself is relative (μ = λ f: units 1/rad²).
 
-The state the compiled loop carries is one vector (see :class:`Layout`): θ, r(θ), J(θ), λ, a
-status (0 running, 1 goals met by the certificate, 2 stalled: λ beyond ``lam_max`` or a step
-below ``xtol``) and the iteration count.  The settings are inputs, not constants, so one
-compiled artefact serves every setting.
+The state the compiled loop carries is one vector (see :class:`Layout`): θ, r(θ), J(θ), λ, the
+certificate's verdict at θ (:mod:`nlpik.goals.verdict`), a status (0 running, 1 goals met by
+the certificate, 2 stalled: λ beyond ``lam_max`` or a step below ``xtol``, 3 the certificate
+cannot tell — the caller asks the judge) and the iteration count.  The settings are inputs, not
+constants, so one compiled artefact serves every setting.
 
 J is kept as its structural nonzeros, or — for a long chain whose goals read one site — as the
 factors T (m × 6) and K (6 × n) of J = T K (:func:`~nlpik.problem.jacobian.residual_factors`),
@@ -39,6 +40,8 @@ from dataclasses import dataclass
 
 import casadi as ca
 
+from nlpik.goals.verdict import MET as PROVED
+from nlpik.goals.verdict import UNDECIDED, UNMET
 from nlpik.problem import Problem
 from nlpik.problem.jacobian import residual_factors, residual_jacobian
 from nlpik.solvers.fastpath.certificate import MEASURES, certificate
@@ -46,7 +49,7 @@ from nlpik.solvers.fastpath.certificate import MEASURES, certificate
 #: The numeric settings the compiled functions take, in this order.
 OPTIONS: tuple[str, ...] = ("lam0", "lam_up", "lam_down", "lam_min", "lam_max", "max_step", "xtol")
 
-RUNNING, MET, STALLED = 0, 1, 2
+RUNNING, MET, STALLED, JUDGE = 0, 1, 2, 3
 
 
 @dataclass(frozen=True)
@@ -54,8 +57,9 @@ class Layout:
     """Where things sit in the state vector X and the parameter vector P.
 
     X = [θ (n), r (m), the nonzeros of J's parts (column-major, each of ``parts`` in turn), λ,
-    status, iterations]; P = [p (n_p), lower (n), upper (n), tolerances (4, :data:`MEASURES`),
-    options (:data:`OPTIONS`)].  ``parts`` is (J,) or (T, K), by sparsity.
+    verdict, status, iterations]; P = [p (n_p), lower (n), upper (n), tolerances (4,
+    :data:`MEASURES`), options (:data:`OPTIONS`), judge (1: an undecided verdict stops the loop
+    with status JUDGE; 0: it runs on)].  ``parts`` is (J,) or (T, K), by sparsity.
     """
 
     n: int
@@ -71,35 +75,36 @@ class Layout:
     @property
     def n_x(self) -> int:
         """Length of X."""
-        return self.n + self.m + self.nnz + 3
+        return self.n + self.m + self.nnz + 4
 
     @property
     def n_par(self) -> int:
         """Length of P."""
-        return self.n_p + 2 * self.n + len(MEASURES) + len(OPTIONS)
+        return self.n_p + 2 * self.n + len(MEASURES) + len(OPTIONS) + 1
 
     def split_x(self, X: ca.SX | ca.MX):
-        """(θ, r, :class:`Jac`, λ, status, iterations) of a symbolic X (SX or MX)."""
+        """(θ, r, :class:`Jac`, λ, verdict, status, iterations) of a symbolic X (SX or MX)."""
         n, m = self.n, self.m
         k = n + m
         mats = []
         for sp in self.parts:
             mats.append(type(X)(sp, X[k : k + sp.nnz()]))
             k += sp.nnz()
-        return X[0:n], X[n : n + m], Jac(*mats), X[k], X[k + 1], X[k + 2]
+        return X[0:n], X[n : n + m], Jac(*mats), X[k], X[k + 1], X[k + 2], X[k + 3]
 
     @property
     def status_index(self) -> int:
         """Index of the status entry of X."""
-        return self.n + self.m + self.nnz + 1
+        return self.n + self.m + self.nnz + 2
 
     def split_p(self, P):
-        """(p, lower, upper, tolerances, options) of P."""
+        """(p, lower, upper, tolerances, options, judge) of P."""
         a = self.n_p
         b = a + self.n
         c = b + self.n
         d = c + len(MEASURES)
-        return P[0:a], P[a:b], P[b:c], P[c:d], P[d : d + len(OPTIONS)]
+        e = d + len(OPTIONS)
+        return P[0:a], P[a:b], P[b:c], P[c:d], P[d:e], P[e]
 
 
 class Jac:
@@ -254,15 +259,20 @@ def build_step(
     n = lay.n
     rj = ca.Function("rj", [x, p_sym], [res, *parts])
     P = S.sym("P", lay.n_par)
-    p, lo, hi, tol, opt = lay.split_p(P)
+    p, lo, hi, tol, opt, judge = lay.split_p(P)
     o = dict(zip(OPTIONS, ca.vertsplit(opt), strict=True))
     cert_r, tol_s = ca.SX.sym("r", lay.m), ca.SX.sym("tol", len(MEASURES))
     cert = certificate(problem, cert_r, p_sym, tol_s)
     cert_fn = None if cert is None else ca.Function("cert", [cert_r, p_sym, tol_s], [cert])
     solve_fn = _solver_for(lay) if form == "mx" else None
 
-    def met(r):
-        return S(0) if cert_fn is None else cert_fn(r, p, tol)
+    def verdict(r):
+        return S(UNMET) if cert_fn is None else cert_fn(r, p, tol)
+
+    def status_of(v, otherwise):
+        """MET where the verdict is, JUDGE where it is undecided and the judge is wanted."""
+        ask = ca.logic_and(v == UNDECIDED, judge)
+        return ca.if_else(v == PROVED, MET, ca.if_else(ask, JUDGE, otherwise))
 
     def damped(J, r, free, lam):
         if solve_fn is None:
@@ -273,11 +283,12 @@ def build_step(
     q0 = S.sym("q0", n)
     qc = ca.fmin(ca.fmax(q0, lo), hi)
     r0, *J0 = rj(qc, p)
-    X0 = ca.vertcat(qc, r0, Jac(*J0).nz(), o["lam0"], ca.if_else(met(r0), MET, RUNNING), 0)
+    v0 = verdict(r0)
+    X0 = ca.vertcat(qc, r0, Jac(*J0).nz(), o["lam0"], v0, status_of(v0, RUNNING), 0)
     init = ca.Function("init", [q0, P], [X0], ["q0", "P"], ["X0"])
 
     X = S.sym("X", lay.n_x)
-    q, r, J, lam, _, its = lay.split_x(X)
+    q, r, J, lam, v_now, _, its = lay.split_x(X)
 
     def capped(d):
         return d * ca.fmin(1, o["max_step"] / ca.fmax(ca.mmax(ca.fabs(d)), 1e-300))
@@ -314,10 +325,11 @@ def build_step(
     r_new = ca.if_else(accept, r_try, r)
     J_new = Jac(*J_try).if_else(accept, J).nz()
     stalled = ca.logic_or(lam_new > o["lam_max"], step < o["xtol"])
-    status = ca.if_else(
-        ca.logic_and(accept, met(r_try)), MET, ca.if_else(stalled, STALLED, RUNNING)
-    )
-    X_new = ca.vertcat(q_new, r_new, J_new, lam_new, status, its + 1)
+    v_try = verdict(r_try)
+    v_new = ca.if_else(accept, v_try, v_now)
+    going = ca.if_else(stalled, STALLED, RUNNING)
+    status = ca.if_else(accept, status_of(v_try, going), going)
+    X_new = ca.vertcat(q_new, r_new, J_new, lam_new, v_new, status, its + 1)
     finish = ca.Function("finish", [X, P, d_in], [X_new], ["X", "P", "d"], ["X_next"])
     # the step: first, (passes − 1) conditional re-solves, finish
     Xm, Pm = ca.MX.sym("X", lay.n_x), ca.MX.sym("P", lay.n_par)
