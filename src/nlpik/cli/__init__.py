@@ -8,7 +8,7 @@ import argparse
 import sys
 
 import nlpik
-from nlpik.cli import animate, figures, render, report, run, solve
+from nlpik.cli import animate, demo, figures, fk, render, report, run, solve
 from nlpik.errors import NlpikError
 
 #: Exit codes of every subcommand (``nlpik --help`` lists them).
@@ -28,7 +28,9 @@ EXIT_CODES = {
 
 # Modules that contribute subcommands, in the order ``nlpik --help`` lists them.
 COMMAND_MODULES = (
-    figures,  # figures, fk, demo
+    figures,  # figures
+    fk,  # fk
+    demo,  # demo
     solve,  # solvers, solve
     run,  # run, show
     report,  # report

@@ -12,7 +12,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from nlpik.cli.figures import add_figure_argument
+from nlpik.cli.options import add_figure_argument
 from nlpik.errors import NlpikError
 
 GOAL_FORMS = (
@@ -146,7 +146,7 @@ def _goals(args: argparse.Namespace) -> list:
 
 def cmd_render(args: argparse.Namespace) -> int:
     """``nlpik render``: a PNG of a pose, of a solve's start and result, or a solve video."""
-    from nlpik.cli.figures import load_named_figure, resolve_q
+    from nlpik.cli.options import load_named_figure, resolve_q
     from nlpik.viz.backend import VizError
 
     suffix = args.out.suffix.lower()
@@ -238,7 +238,7 @@ def cmd_drag(args: argparse.Namespace) -> int:
             "nlpik drag needs a display (DISPLAY/WAYLAND_DISPLAY is not set); "
             "use 'nlpik render' for pictures without one"
         )
-    from nlpik.cli.figures import load_named_figure, resolve_q
+    from nlpik.cli.options import load_named_figure, resolve_q
     from nlpik.viz.drag import DragSession
     from nlpik.viz.viewer import KEYS, run_drag_window
 

@@ -18,7 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
-from nlpik.cli.figures import add_figure_argument, add_figure_options
+from nlpik.cli.options import add_figure_argument, add_figure_options
 from nlpik.errors import FigureError, GoalError, SolverError, choices
 
 Q0_FORMS = "'rest', 'random:SEED' or a comma-separated joint vector v1,v2,..."
@@ -286,7 +286,7 @@ def read_goals(args: argparse.Namespace, figure=None) -> tuple[list, list]:
 
 def resolve_q0(text: str, figure) -> tuple[np.ndarray, str]:
     """(start joint vector, description) from ``--q0``."""
-    from nlpik.cli.figures import check_joint_vector, parse_value
+    from nlpik.cli.options import check_joint_vector, parse_value
 
     s = text.strip()
     if s == "rest":
@@ -309,7 +309,7 @@ def resolve_q0(text: str, figure) -> tuple[np.ndarray, str]:
 # ---- solve ---------------------------------------------------------------------------------
 def cmd_solve(args: argparse.Namespace) -> int:
     """``nlpik solve``: build the goals' problem on a figure, solve it, print the result."""
-    from nlpik.cli.figures import figure_options, load_named_figure
+    from nlpik.cli.options import figure_options, load_named_figure
     from nlpik.goals.spec import goal_to_dict
     from nlpik.problem.builder import build_problem
     from nlpik.solvers import get_solver, resolve_settings, solve

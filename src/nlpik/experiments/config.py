@@ -25,21 +25,8 @@ import itertools
 from pathlib import Path
 from typing import Any
 
-from nlpik.errors import NlpikError, choices, did_you_mean, unknown
-from nlpik.experiments.config_goals import goal_set
-from nlpik.experiments.config_solvers import solvers as _solvers
-from nlpik.experiments.overrides import read_config
-from nlpik.experiments.specs import (
-    EXECUTORS,
-    START_KINDS,
-    Config,
-    ExperimentSpec,
-    FigureSpec,
-    GoalSetSpec,
-    SolverSpec,
-    StartSpec,
-)
-from nlpik.experiments.validate import (
+from nlpik.config.overrides import read_config
+from nlpik.config.validate import (
     Source,
     Table,
     join,
@@ -50,6 +37,19 @@ from nlpik.experiments.validate import (
     tolerances,
     type_name,
     unique,
+)
+from nlpik.errors import NlpikError, choices, did_you_mean, unknown
+from nlpik.experiments.config_goals import goal_set
+from nlpik.experiments.config_solvers import solvers as _solvers
+from nlpik.experiments.specs import (
+    EXECUTORS,
+    START_KINDS,
+    Config,
+    ExperimentSpec,
+    FigureSpec,
+    GoalSetSpec,
+    SolverSpec,
+    StartSpec,
 )
 
 __all__ = [

@@ -6,10 +6,7 @@ from __future__ import annotations
 import tomllib
 from pathlib import Path
 
-from nlpik.errors import ConfigError, NlpikError, choices, closest, did_you_mean
-from nlpik.experiments.goal_sweeps import expand, numbers_or_sweep, swept_tolerances
-from nlpik.experiments.specs import GENERATORS, FigureSpec, GoalSetSpec
-from nlpik.experiments.validate import (
+from nlpik.config.validate import (
     Source,
     Table,
     join,
@@ -18,6 +15,9 @@ from nlpik.experiments.validate import (
     one_of,
     type_name,
 )
+from nlpik.errors import ConfigError, NlpikError, choices, closest, did_you_mean
+from nlpik.experiments.goal_sweeps import expand, numbers_or_sweep, swept_tolerances
+from nlpik.experiments.specs import GENERATORS, FigureSpec, GoalSetSpec
 
 
 # ---- goal sets -------------------------------------------------------------------------------

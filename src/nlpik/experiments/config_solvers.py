@@ -7,9 +7,9 @@ import itertools
 import re
 from typing import Any
 
+from nlpik.config.validate import Source, Table, join, type_name, unique
 from nlpik.errors import NlpikError, choices, did_you_mean
 from nlpik.experiments.specs import ExperimentSpec, SolverSpec
-from nlpik.experiments.validate import Source, Table, join, type_name, unique
 
 
 # ---- solvers ---------------------------------------------------------------------------------

@@ -17,8 +17,8 @@ import dataclasses
 import itertools
 from typing import Any
 
+from nlpik.config.validate import Source, Table, join, type_name
 from nlpik.experiments.specs import GoalSetSpec
-from nlpik.experiments.validate import Source, Table, join, type_name
 
 
 def numbers_or_sweep(

@@ -14,7 +14,7 @@
 
 A config is keyframed (``[[keyframes]]``, optionally with ``[root]``) or IK-driven (``[ik]``).
 Errors are :class:`~nlpik.errors.ConfigError` naming the file, the key path and what is valid,
-with a "did you mean" for misspelt keys (:mod:`nlpik.experiments.validate`).
+with a "did you mean" for misspelt keys (:mod:`nlpik.config.validate`).
 """
 
 from __future__ import annotations
@@ -24,9 +24,9 @@ from pathlib import Path
 
 import numpy as np
 
+from nlpik.config.overrides import read_config
+from nlpik.config.validate import Source, Table, join, numbers, one_of, positive, type_name
 from nlpik.errors import ConfigError, NlpikError
-from nlpik.experiments.overrides import read_config
-from nlpik.experiments.validate import Source, Table, join, numbers, one_of, positive, type_name
 from nlpik.figure.figure import Figure
 from nlpik.motion.config_parts import (
     IKSpec,

@@ -9,8 +9,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from nlpik.config.validate import Source, Table, join, numbers, one_of, tolerances, type_name
 from nlpik.errors import NlpikError
-from nlpik.experiments.validate import Source, Table, join, numbers, one_of, tolerances, type_name
 from nlpik.figure.figure import Figure
 from nlpik.goals.spec import goal_from_dict
 from nlpik.motion.ik_motion import GoalTrack, check_tracks

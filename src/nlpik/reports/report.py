@@ -177,10 +177,10 @@ def build_blocks(
 
 
 def figure_section(data: RunData) -> list[Block]:
-    """Each figure rendered at rest and at a solved pose (:func:`nlpik.viz.figure_blocks`), or a
-    note saying why not."""
+    """Each figure rendered at rest and at a solved pose
+    (:func:`nlpik.reports.figure_renders.figure_blocks`), or a note saying why not."""
     try:
-        from nlpik.viz.report_figures import figure_blocks
+        from nlpik.reports.figure_renders import figure_blocks
     except ImportError as exc:  # pyvista missing: the rest of the report does not need it
         return [Heading(2, "Figures"), Note(f"The figures are not drawn: {exc}.")]
     return figure_blocks(data)

@@ -24,7 +24,6 @@ _EXPORTS = {
     "write_video": "nlpik.viz.video",
     "write_solve_video": "nlpik.viz.video",
     "DragSession": "nlpik.viz.drag",
-    "figure_blocks": "nlpik.viz.report_figures",
 }
 
 __all__ = sorted(_EXPORTS)

@@ -14,8 +14,8 @@ import tomllib
 from pathlib import Path
 from typing import Any
 
+from nlpik.config.validate import Source, join, type_name
 from nlpik.errors import ConfigError
-from nlpik.experiments.validate import Source, join, type_name
 
 
 def parse_value(text: str) -> Any:
