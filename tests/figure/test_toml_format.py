@@ -178,6 +178,12 @@ xyz = [0.25, 0.0, 0.0]
         ),
         ('[[site]]\nname = "s"\nxyz = [1.0]\n', ["site[0].xyz", "list of 3"]),
         ("[[site]]\nname = 5\n", ["site[0].name = 5", "non-empty string"]),
+        (
+            '[[shape]]\nname = "c"\nradius = -0.1\n',
+            ["shape[0]", "capsule 'c': radius must be finite and >= 0 [m]; got -0.1"],
+        ),
+        ('[[mass]]\nname = "m"\nmass = -1.0\n', ["mass[0]", "mass must be finite and >= 0"]),
+        ('[[mass]]\nname = "m"\nmass = 1.0\nparent = "ghost"\n', ["unknown parent joint"]),
         ("joints = []\n", ["unknown key 'joints' in top level", "'joint'"]),
         ('format = "urdf"\n', ["format = 'urdf'", "'nlpik-figure'"]),
         ("version = 7\n", ["version = 7", "reads version 1"]),

@@ -24,7 +24,7 @@ def add_figure_argument(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "figure",
         metavar="FIGURE",
-        help="built-in name (chain-7, humanoid, ...) or a .urdf/.bvh/.toml file",
+        help="built-in name (chain-7, humanoid, ...) or a .urdf/.xml (MJCF)/.bvh/.toml file",
     )
 
 

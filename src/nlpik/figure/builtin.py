@@ -11,8 +11,11 @@ import re
 from collections.abc import Callable
 
 from nlpik.errors import FigureError, choices, did_you_mean
+from nlpik.figure.anthropometry import DEFAULT_TOTAL_MASS, humanoid_capsules, humanoid_masses
 from nlpik.figure.figure import Figure
 from nlpik.figure.joint import Joint, Site, ball, fixed, prismatic, revolute
+from nlpik.figure.mass import LinkMass
+from nlpik.figure.shapes import Capsule, sphere
 
 
 def _d(deg: float) -> float:
@@ -50,7 +53,27 @@ def chain(n: int = 7, length: float = 1.0, limit: float = 2.6, axes: str = "zy")
         Site("mid", f"j{n // 2}", (step, 0, 0)),
         Site("tip", parent, (step, 0, 0)),
     ]
-    return Figure(f"chain-{n}", tuple(joints), tuple(sites), meta={"builtin": "chain", "n": n})
+    names = [j.name for j in joints]
+    return Figure(
+        f"chain-{n}",
+        tuple(joints),
+        tuple(sites),
+        meta={"builtin": "chain", "n": n},
+        masses=rod_masses(names, step),
+        shapes=rod_capsules(names, step),
+    )
+
+
+def rod_masses(links: list[str], step: float, density: float = 1.0) -> tuple[LinkMass, ...]:
+    """A uniform rod per link along its x axis: ``density`` [kg/m] × ``step``, CM at mid-link."""
+    return tuple(LinkMass(f"{j}_rod", j, density * step, (step / 2, 0, 0)) for j in links)
+
+
+def rod_capsules(links: list[str], step: float) -> tuple[Capsule, ...]:
+    """A capsule per link along its x axis, radius a quarter of the link (at most 5 cm): links two
+    apart are half a link apart at rest."""
+    r = min(0.25 * step, 0.05)
+    return tuple(Capsule(f"{j}_rod", j, (0, 0, 0), (step, 0, 0), r) for j in links)
 
 
 def _mirror(lo: float, hi: float, s: float) -> tuple[float, float]:
@@ -214,7 +237,12 @@ def _hand(s: float, side: str) -> tuple[list[Joint], list[Site]]:
     return J, S
 
 
-def humanoid(hands: bool = False, root: str = "fixed", floating_base: bool = False) -> Figure:
+def humanoid(
+    hands: bool = False,
+    root: str = "fixed",
+    floating_base: bool = False,
+    total_mass: float = DEFAULT_TOTAL_MASS,
+) -> Figure:
     """A Jack-like human: segmented spine, neck, head with eyes, arms, legs; 50 DoF (90 with hands).
 
     Spine: four vertebra groups (lower/upper lumbar, lower/upper thoracic) of 3 DoF each;
@@ -224,12 +252,16 @@ def humanoid(hands: bool = False, root: str = "fixed", floating_base: bool = Fal
     ``root="floating"`` (or ``floating_base=True``) prepends a 6-DoF free base at the pelvis:
     ``root_xyz``, 3 translations (±2 m about the rest position), and ``root_rot``, a ball joint
     whose rotation vector turns the whole body about the pelvis without gimbal lock.  The
-    standing rest pose has the pelvis 1.0 m above the world origin.
+    standing rest pose has the pelvis 1.0 m above the world origin.  Its segment masses are de
+    Leva's (1996) fractions of ``total_mass`` [kg] (default 73 kg), and its segments carry
+    capsules for collision avoidance (:mod:`nlpik.figure.anthropometry`).
     """
     if floating_base:
         root = "floating"
     if root not in ("fixed", "floating"):
         raise FigureError(f"humanoid(root): valid values are 'fixed' and 'floating'; got {root!r}")
+    if not (isinstance(total_mass, (int, float)) and 0 < total_mass < math.inf):
+        raise FigureError(f"humanoid(total_mass): must be a number > 0 [kg]; got {total_mass!r}")
     J: list[Joint] = []
     if root == "floating":
         J.append(prismatic("root_xyz", None, "xyz", xyz=(0, 0, 1.0), lower=-2.0, upper=2.0))
@@ -288,10 +320,18 @@ def humanoid(hands: bool = False, root: str = "fixed", floating_base: bool = Fal
         J += j
         S += s
     name = ("humanoid-hands" if hands else "humanoid") + ("-floating" if root == "floating" else "")
-    meta = {"builtin": "humanoid", "hands": hands, "root": root}
+    meta = {"builtin": "humanoid", "hands": hands, "root": root, "total_mass": float(total_mass)}
     if root == "floating":
         meta["floating_base"] = True
-    return Figure(name, tuple(J), tuple(S), meta=meta)
+    sides = ("left", "right")
+    return Figure(
+        name,
+        tuple(J),
+        tuple(S),
+        meta=meta,
+        masses=humanoid_masses(sides, float(total_mass)),
+        shapes=humanoid_capsules(sides),
+    )
 
 
 def octopus(arms: int = 8, links: int = 12, arm_length: float = 0.9) -> Figure:
@@ -326,11 +366,14 @@ def octopus(arms: int = 8, links: int = 12, arm_length: float = 0.9) -> Figure:
             if k == links // 2:
                 S.append(Site(f"arm{a}_mid", name, (step, 0, 0)))
         S.append(Site(f"arm{a}_tip", parent, (step, 0, 0)))
+    arm_links = [j.name for j in J[1:]]
     return Figure(
         f"octopus-{arms}x{links}",
         tuple(J),
         tuple(S),
         meta={"builtin": "octopus", "arms": arms, "links": links},
+        masses=(LinkMass("body", "body_link", 1.0), *rod_masses(arm_links, step)),
+        shapes=(sphere("body", "body_link", (0, 0, 0), 0.12), *rod_capsules(arm_links, step)),
     )
 
 
@@ -367,7 +410,7 @@ def builtin_figure(spec: str, **params) -> Figure:
         raise FigureError(
             f"unknown built-in figure {spec!r}{did_you_mean(base, BUILTIN_FIGURES)}; valid: "
             f"{choices(BUILTIN_FIGURES)} (chain-N for N joints, octopus-AxL for A arms of L "
-            "links), or a .urdf/.bvh/.toml file"
+            "links), or a .urdf/.xml (MJCF)/.bvh/.toml file"
         )
     if m and m.group("n"):
         if base == "chain":

@@ -10,7 +10,9 @@ import numpy as np
 
 from nlpik.errors import FigureError, choices, closest, did_you_mean
 from nlpik.figure.joint import Joint, Site
+from nlpik.figure.mass import LinkMass, check_masses
 from nlpik.figure.mimic import limits_with_mimic, resolve_mimic
+from nlpik.figure.shapes import Capsule, check_shapes
 
 
 def all_finite(a: np.ndarray) -> bool:
@@ -39,12 +41,18 @@ class Figure:
     one graph.  A free coordinate's limits are its own joint's intersected with those its mimic
     joints imply (lower_m ≤ multiplier · θ + offset ≤ upper_m), so every θ within the limits puts
     every joint within its own.  Without mimic joints φ = θ.
+
+    ``masses`` (:class:`~nlpik.figure.mass.LinkMass`, the mass model behind the centre of mass) and
+    ``shapes`` (:class:`~nlpik.figure.shapes.Capsule`, collision primitives) hang from joints as
+    sites do; both may be empty.
     """
 
     name: str
     joints: tuple[Joint, ...]
     sites: tuple[Site, ...] = ()
     meta: dict = field(default_factory=dict, compare=False, hash=False)
+    masses: tuple[LinkMass, ...] = ()
+    shapes: tuple[Capsule, ...] = ()
 
     def __post_init__(self) -> None:
         joints = tuple(self.joints)
@@ -76,6 +84,10 @@ class Figure:
                 )
         object.__setattr__(self, "joints", _topological(self.name, joints))
         object.__setattr__(self, "sites", sites)
+        object.__setattr__(self, "masses", tuple(self.masses))
+        object.__setattr__(self, "shapes", tuple(self.shapes))
+        check_masses(self.name, self.masses, names)
+        check_shapes(self.name, self.shapes, names)
         if any(j.mimic for j in self.joints):
             _ = self._limits  # resolves the mimic joints: raises on a bad source, cycle, no room
 
@@ -216,6 +228,11 @@ class Figure:
             path.append(parent)
             parent = self.joints[self.joint_index[parent]].parent
         return tuple(reversed(path))
+
+    @property
+    def total_mass(self) -> float:
+        """Σ of the link masses [kg] (0 without a mass model)."""
+        return float(sum(m.mass for m in self.masses))
 
     # ---- vectors ---------------------------------------------------------------------------
     @cached_property

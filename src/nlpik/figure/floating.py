@@ -3,11 +3,11 @@
 Whole-body IK — feet planted, pelvis free — needs the figure's root to move.
 :func:`with_floating_base` puts two joints between the world and the figure: a prismatic joint
 ``<name>_xyz`` sliding along the world's x, y and z, and a ball joint ``<name>_rot`` whose three
-coordinates are a rotation vector (no gimbal lock; see :mod:`nlpik.figure.joint`).  Every joint
-and site that hung from the world hangs from ``<name>_rot`` instead, so the whole figure moves
-rigidly with the base and turns about the world origin of the fixed figure (for a URDF robot: its
-root link's origin).  θ gains six coordinates at its front: ``<name>_xyz[0..2]`` [m], then
-``<name>_rot[0..2]`` [rad].
+coordinates are a rotation vector (no gimbal lock; see :mod:`nlpik.figure.joint`).  Every joint,
+site, link mass and collision shape that hung from the world hangs from ``<name>_rot`` instead,
+so the whole figure moves rigidly with the base and turns about the world origin of the fixed
+figure (for a URDF robot: its root link's origin).  θ gains six coordinates at its front:
+``<name>_xyz[0..2]`` [m], then ``<name>_rot[0..2]`` [rad].
 """
 
 from __future__ import annotations
@@ -61,5 +61,18 @@ def with_floating_base(
         dataclasses.replace(j, parent=r_name) if j.parent is None else j for j in figure.joints
     ]
     sites = [dataclasses.replace(s, parent=r_name) if s.parent is None else s for s in figure.sites]
+    masses = [
+        dataclasses.replace(m, parent=r_name) if m.parent is None else m for m in figure.masses
+    ]
+    shapes = [
+        dataclasses.replace(c, parent=r_name) if c.parent is None else c for c in figure.shapes
+    ]
     meta = {**figure.meta, "floating_base": True}
-    return Figure(f"{figure.name}-floating", tuple(base + joints), tuple(sites), meta=meta)
+    return Figure(
+        f"{figure.name}-floating",
+        tuple(base + joints),
+        tuple(sites),
+        meta=meta,
+        masses=tuple(masses),
+        shapes=tuple(shapes),
+    )

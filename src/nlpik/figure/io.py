@@ -9,7 +9,7 @@ from nlpik.errors import FigureError, FileFormatError, choices, did_you_mean
 from nlpik.figure.figure import Figure
 from nlpik.figure.mimic import with_free_mimic_joints
 
-FILE_FORMATS = {".urdf": "URDF", ".bvh": "BVH", ".toml": "nlpik TOML"}
+FILE_FORMATS = {".urdf": "URDF", ".xml": "MJCF", ".bvh": "BVH", ".toml": "nlpik TOML"}
 
 
 def sample_path(name: str) -> Path:
@@ -23,7 +23,8 @@ def sample_path(name: str) -> Path:
 
 #: Keyword options a figure file takes, by format (built-ins take their builder's parameters).
 FILE_OPTIONS: dict[str, tuple[str, ...]] = {
-    ".urdf": ("floating_base", "mimic"),
+    ".urdf": ("floating_base", "mimic", "massless"),
+    ".xml": ("floating_base",),
     ".bvh": (),
     ".toml": ("floating_base", "mimic"),
 }
@@ -31,7 +32,7 @@ FILE_OPTIONS: dict[str, tuple[str, ...]] = {
 
 def load_figure(spec: str | Path, **params) -> Figure:
     """A figure from a built-in name (``chain-30``, ``humanoid``...) or a
-    ``.urdf``/``.bvh``/``.toml`` path.
+    ``.urdf``/``.xml`` (MJCF)/``.bvh``/``.toml`` path.
 
     ``params`` go to the built-in builder; ``floating_base=True`` puts a built-in, URDF or TOML
     figure on a free root (:func:`~nlpik.figure.floating.with_floating_base`), and ``mimic=False``
@@ -64,6 +65,10 @@ def load_figure(spec: str | Path, **params) -> Figure:
             from nlpik.figure.urdf import load_urdf
 
             return load_urdf(path, **params)
+        if suffix == ".xml":
+            from nlpik.figure.mjcf import load_mjcf
+
+            return load_mjcf(path, **params)
         if suffix == ".bvh":
             from nlpik.figure.bvh import load_bvh
 

@@ -113,4 +113,4 @@ def with_free_mimic_joints(figure: Figure) -> Figure:
     coupled = {j.name: j.mimic for j in figure.joints if j.mimic}
     meta = {**figure.meta, "mimic": {**figure.meta.get("mimic", {}), **coupled}}
     joints = tuple(dataclasses.replace(j, mimic=None) if j.mimic else j for j in figure.joints)
-    return type(figure)(figure.name, joints, figure.sites, meta=meta)
+    return dataclasses.replace(figure, joints=joints, meta=meta)

@@ -29,6 +29,20 @@ Layout (every number a TOML float, angles in radians, lengths in metres)::
     xyz = [0.33, 0.0, 0.0]
     quat = [1.0, 0.0, 0.0, 0.0]
 
+    [[mass]]                 # optional: the mass model (nlpik.figure.mass)
+    name = "link2"
+    parent = "j2"
+    mass = 1.5               # [kg]
+    com = [0.15, 0.0, 0.0]   # centre of mass in the parent joint's frame
+    # declared = false       # a moving link its source gave no mass
+
+    [[shape]]                # optional: collision capsules (nlpik.figure.shapes); a = b: sphere
+    name = "link2"
+    parent = "j2"
+    a = [0.0, 0.0, 0.0]
+    b = [0.33, 0.0, 0.0]
+    radius = 0.03
+
 On reading, only ``name`` is required for a joint (``type`` defaults to revolute, ``axes`` to
 z, ``xyz``/``quat`` to the identity, limits to none, ±π per component for a ball joint) and a
 single number may stand for a one-axis ``lower``/``upper``/``rest``.  A ball joint has three
@@ -48,15 +62,19 @@ from pathlib import Path
 from nlpik.errors import FigureError, FileFormatError, choices, did_you_mean
 from nlpik.figure.figure import Figure
 from nlpik.figure.joint import JOINT_TYPES, Joint, Site
+from nlpik.figure.mass import LinkMass
+from nlpik.figure.shapes import Capsule
 
 FORMAT_NAME = "nlpik-figure"
 FORMAT_VERSION = 1
 _LETTERS = {"x": (1.0, 0.0, 0.0), "y": (0.0, 1.0, 0.0), "z": (0.0, 0.0, 1.0)}
-_TOP_KEYS = ("format", "version", "figure", "joint", "site")
+_TOP_KEYS = ("format", "version", "figure", "joint", "site", "mass", "shape")
 _FIGURE_KEYS = ("name", "meta")
 _JOINT_KEYS = ("name", "parent", "type", "axes", "xyz", "quat", "lower", "upper", "rest", "mimic")
 _MIMIC_KEYS = ("joint", "multiplier", "offset")
 _SITE_KEYS = ("name", "parent", "xyz", "quat")
+_MASS_KEYS = ("name", "parent", "mass", "com", "declared")
+_SHAPE_KEYS = ("name", "parent", "a", "b", "radius")
 
 
 # ---- writing --------------------------------------------------------------------------------
@@ -111,6 +129,18 @@ def figure_to_toml(figure: Figure) -> str:
         if s.parent is not None:
             out.append(f"parent = {_str(s.parent)}")
         out += [f"xyz = {_floats(s.xyz)}", f"quat = {_floats(s.quat)}"]
+    for m in figure.masses:
+        out += ["", "[[mass]]", f"name = {_str(m.name)}"]
+        if m.parent is not None:
+            out.append(f"parent = {_str(m.parent)}")
+        out += [f"mass = {_float(m.mass)}", f"com = {_floats(m.com)}"]
+        if not m.declared:
+            out.append("declared = false")
+    for c in figure.shapes:
+        out += ["", "[[shape]]", f"name = {_str(c.name)}"]
+        if c.parent is not None:
+            out.append(f"parent = {_str(c.parent)}")
+        out += [f"a = {_floats(c.a)}", f"b = {_floats(c.b)}", f"radius = {_float(c.radius)}"]
     return "\n".join(out) + "\n"
 
 
@@ -212,8 +242,16 @@ def figure_from_dict(doc: dict, where: str = "<dict>") -> Figure:
     sites = []
     for i, entry in enumerate(_array_of_tables(doc, "site", where)):
         sites.append(_site(entry, where, f"site[{i}]"))
+    masses = [
+        _mass(e, where, f"mass[{i}]") for i, e in enumerate(_array_of_tables(doc, "mass", where))
+    ]
+    shapes = [
+        _shape(e, where, f"shape[{i}]") for i, e in enumerate(_array_of_tables(doc, "shape", where))
+    ]
     try:
-        return Figure(name, tuple(joints), tuple(sites), meta=meta)
+        return Figure(
+            name, tuple(joints), tuple(sites), meta=meta, masses=tuple(masses), shapes=tuple(shapes)
+        )
     except FigureError as exc:
         raise FileFormatError(f"{where}: {exc}") from None
 
@@ -320,6 +358,45 @@ def _site(entry: dict, where: str, key: str) -> Site:
     quat = _numbers(entry, "quat", 4, where, key, (1.0, 0.0, 0.0, 0.0))
     try:
         return Site(name, parent, xyz, quat)
+    except FigureError as exc:
+        raise FileFormatError(f"{where}: {key}: {exc}") from None
+
+
+def _scalar_number(entry: dict, key: str, where: str, at: str) -> float:
+    value = entry.get(key)
+    if not _is_num(value) or not math.isfinite(float(value)):
+        raise FileFormatError(f"{where}: {at}.{key} = {value!r}; it must be a finite number")
+    return float(value)
+
+
+def _mass(entry: dict, where: str, key: str) -> LinkMass:
+    _known(entry, _MASS_KEYS, where, key)
+    declared = entry.get("declared", True)
+    if not isinstance(declared, bool):
+        raise FileFormatError(f"{where}: {key}.declared = {declared!r}; it must be true or false")
+    try:
+        return LinkMass(
+            _string(entry, "name", where, key),
+            _string(entry, "parent", where, key, default=None),
+            _scalar_number(entry, "mass", where, key),
+            _numbers(entry, "com", 3, where, key, (0.0, 0.0, 0.0)),
+            declared,
+        )
+    except FigureError as exc:
+        raise FileFormatError(f"{where}: {key}: {exc}") from None
+
+
+def _shape(entry: dict, where: str, key: str) -> Capsule:
+    _known(entry, _SHAPE_KEYS, where, key)
+    a = _numbers(entry, "a", 3, where, key, (0.0, 0.0, 0.0))
+    try:
+        return Capsule(
+            _string(entry, "name", where, key),
+            _string(entry, "parent", where, key, default=None),
+            a,
+            _numbers(entry, "b", 3, where, key, a),
+            _scalar_number(entry, "radius", where, key),
+        )
     except FigureError as exc:
         raise FileFormatError(f"{where}: {key}: {exc}") from None
 

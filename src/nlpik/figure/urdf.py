@@ -21,7 +21,9 @@ Mapping (URDF → nlpik):
 * ``floating_base=True`` puts the robot on a free root at its root link
   (:func:`~nlpik.figure.floating.with_floating_base`: ``root_xyz``, 3 translations, and
   ``root_rot``, a ball joint), for whole-body IK of humanoids and legged robots.
-* visual, collision, inertial, transmission and gazebo elements are ignored.
+* ``<inertial>`` masses and ``<collision>`` geometry become the figure's link masses and capsules
+  (:mod:`nlpik.figure.urdf_body`; ``massless=True`` takes a moving link without ``<inertial>`` as
+  massless on purpose); visual, transmission and gazebo elements are ignored.
 
 Errors are :class:`~nlpik.errors.FileFormatError` and name the file, the joint or link, and what
 is wrong.  Units: metres, radians.
@@ -39,12 +41,15 @@ from defusedxml import DefusedXmlException
 from nlpik.errors import FigureError, FileFormatError, choices, did_you_mean
 from nlpik.figure.figure import Figure
 from nlpik.figure.joint import Joint, Site
+from nlpik.figure.urdf_body import link_bodies
 from nlpik.spatial.quaternion import quat_from_rpy
 
 URDF_JOINT_TYPES: tuple[str, ...] = ("revolute", "continuous", "prismatic", "fixed")
 
 
-def load_urdf(source: str | Path, floating_base: bool = False, mimic: bool = True) -> Figure:
+def load_urdf(
+    source: str | Path, floating_base: bool = False, mimic: bool = True, massless: bool = False
+) -> Figure:
     """Load a URDF robot as a figure.
 
     Args:
@@ -52,6 +57,8 @@ def load_urdf(source: str | Path, floating_base: bool = False, mimic: bool = Tru
         floating_base: put the root link on a free root (3 translations and a ball joint).
         mimic: honour ``<mimic>`` tags (a mimicking joint follows its source); False keeps
             every joint a free coordinate.
+        massless: a link moved by a joint but without ``<inertial>`` is massless on purpose
+            (default: undeclared, and a centre-of-mass goal is refused naming it).
 
     Returns:
         The figure, named after ``<robot name>``, with ``meta = {"source": ..., "format": "urdf",
@@ -77,7 +84,7 @@ def load_urdf(source: str | Path, floating_base: bool = False, mimic: bool = Tru
             f"{where}: the root element is <{root.tag}>; a URDF file has <robot> at its root"
         )
     name = root.get("name") or (Path(where).stem if where != "<string>" else "urdf")
-    figure = _build(root, name, where, bool(mimic))
+    figure = _build(root, name, where, bool(mimic), bool(massless))
     if floating_base:
         from nlpik.figure.floating import with_floating_base
 
@@ -100,7 +107,7 @@ def _read(source: str | Path) -> tuple[str, str]:
         raise FileFormatError(f"{path}: cannot read URDF file ({exc})") from None
 
 
-def _build(robot: Element, name: str, where: str, honour_mimic: bool) -> Figure:
+def _build(robot: Element, name: str, where: str, honour_mimic: bool, massless: bool) -> Figure:
     links: list[str] = []
     for i, el in enumerate(robot.findall("link")):
         link = el.get("name")
@@ -175,9 +182,14 @@ def _build(robot: Element, name: str, where: str, honour_mimic: bool) -> Figure:
         except FigureError as exc:
             raise FileFormatError(f"{where}: joint {spec['name']!r}: {exc}") from None
     sites = [Site(link, child_of.get(link)) for link in links]
+    fixed = {spec["name"] for spec in parsed if spec["type"] == "fixed"}
+    parent_joint = {link: child_of.get(link) for link in links}
+    masses, shapes, meshes = link_bodies(robot, parent_joint, fixed, where, _numbers, massless)
     meta = {"source": where, "format": "urdf", "root_link": root_link, "mimic": mimic}
+    if meshes:
+        meta["collision_meshes_skipped"] = meshes
     try:
-        return Figure(name, tuple(joints), tuple(sites), meta=meta)
+        return Figure(name, tuple(joints), tuple(sites), meta=meta, masses=masses, shapes=shapes)
     except FigureError as exc:
         raise FileFormatError(f"{where}: {exc}") from None
 

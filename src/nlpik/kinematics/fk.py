@@ -27,6 +27,7 @@ from nlpik.casadi_fast import BufferedFunction
 from nlpik.errors import FigureError
 from nlpik.figure.figure import Figure
 from nlpik.kinematics.axes import JointAxes, build_joint_axes
+from nlpik.kinematics.com import com_function
 from nlpik.spatial.quaternion import quat_to_matrix
 from nlpik.spatial.symbolic import axis_angle_matrix_sym, rotvec_matrix_sym
 
@@ -150,6 +151,7 @@ class Kinematics:
         self._maps: dict[tuple[str, int], ca.Function] = {}
         self._buffered: dict[str, BufferedFunction] = {}
         self._joint_axes: JointAxes | None = None
+        self._com_fn: ca.Function | None = None
 
     def __reduce__(self):
         return (Kinematics, (self.figure,))
@@ -182,7 +184,23 @@ class Kinematics:
             )
         return self._site_fns[site]
 
+    def com_function(self) -> ca.Function:
+        """``Function('com', [q], [c])``, the centre of mass [m] (:mod:`nlpik.kinematics.com`);
+        an error for a figure without masses."""
+        if self._com_fn is None:
+            self._com_fn = com_function(self.figure, self.q, self.frames.links)
+        return self._com_fn
+
+    def com_sym(self, q):
+        """The centre of mass (3×1) as an expression of a caller's symbol ``q``."""
+        return self.com_function()(q)
+
     # ---- numeric ---------------------------------------------------------------------------
+    def com(self, q) -> np.ndarray:
+        """The figure's centre of mass [m], ``(3,)`` or ``(N, 3)`` for a batch ``(N, dof)``."""
+        (c,), batched = self._eval(self.com_function(), q, "com")
+        return c.T if batched else c.ravel()
+
     def _eval(self, fn: ca.Function, q, key: str):
         q = self.figure.check_q(q)
         if q.ndim == 1:  # the buffered call path (no DM conversion); copies, as buffers are reused
