@@ -34,6 +34,11 @@ class SolverError(NlpikError, RuntimeError):
     """A solver back end is unknown, unavailable, or failed in strict mode."""
 
 
+class BatchError(NlpikError, ValueError):
+    """Bad input to a batch solve (targets of the wrong width, non-finite rows, a results file of
+    another batch); the message names the rows or the setting and what is valid."""
+
+
 class MotionError(NlpikError, ValueError):
     """Bad motion input (paths, velocity curves, keyframes, clips, motion configs); the message
     names the item or key, what is wrong and what is valid."""

@@ -113,6 +113,25 @@ class Goal(ABC):
         keys = rows[0].keys() if rows else ()
         return {k: np.array([r[k] for r in rows], dtype=float) for k in keys}
 
+    def errors_rows(
+        self, values: np.ndarray, R: np.ndarray | None, p: np.ndarray | None, q: np.ndarray
+    ) -> dict[str, np.ndarray]:
+        """:meth:`errors_many` with a target of its own at every frame: row i of ``values``
+        ``(n, n_values)`` holds the packed targets (:meth:`values`) that frame i is measured
+        against (a batch of targets, :mod:`nlpik.batch`).
+
+        Default: :meth:`errors` of :meth:`at_values` row by row (right for every kind); the
+        built-in point and frame kinds override it with array arithmetic.
+        """
+        rows = [
+            self.at_values(values[i], self.weight).errors(
+                None if R is None else R[i], None if p is None else p[i], q[i]
+            )
+            for i in range(q.shape[0])
+        ]
+        keys = rows[0].keys() if rows else ()
+        return {k: np.array([r[k] for r in rows], dtype=float) for k in keys}
+
     def constraint(self, ctx: GoalContext, v, tol: float) -> tuple[ca.SX, np.ndarray, np.ndarray]:
         """Hard form: (g, lbg, ubg) with lbg ≤ g ≤ ubg.
 

@@ -96,7 +96,19 @@ def angle_to_axes(x_g, y_g, R: np.ndarray) -> float:
 
 def angles_to_axes(x_g, y_g, R: np.ndarray) -> np.ndarray:
     """:func:`angle_to_axes` at n rotations at once: R ``(n, 3, 3)`` → ``(n,)`` [rad]."""
-    M = goal_matrix(x_g, y_g).T @ R  # (n, 3, 3): R_gᵀ R
+    return rotation_angles(goal_matrix(x_g, y_g).T @ R)  # R_gᵀ R (n, 3, 3)
+
+
+def angles_to_axes_rows(x_g: np.ndarray, y_g: np.ndarray, R: np.ndarray) -> np.ndarray:
+    """:func:`angles_to_axes` with goal axes of their own per rotation: x_g, y_g ``(n, 3)``, R
+    ``(n, 3, 3)`` → ``(n,)`` [rad]."""
+    Rg_t = np.stack([x_g, y_g, np.cross(x_g, y_g)], axis=1)  # (n, 3, 3): rows x_g, y_g, z_g
+    return rotation_angles(Rg_t @ R)
+
+
+def rotation_angles(M: np.ndarray) -> np.ndarray:
+    """Rotation angles [rad] of n rotation matrices ``M`` ``(n, 3, 3)``: atan2 of the skew part's
+    norm and the trace's cosine (as :func:`angle_to_axes`)."""
     s = 0.5 * np.sqrt(
         (M[:, 2, 1] - M[:, 1, 2]) ** 2
         + (M[:, 0, 2] - M[:, 2, 0]) ** 2
@@ -199,6 +211,10 @@ class OrientationGoal(Goal):
         """The goal's axes as a triad at the site (x longest, then y, then z)."""
         _, p = view.frame(self.site)
         return Marker((triad("triad", p, goal_matrix(self.x_axis, self.y_axis), view.size),), p)
+
+    def errors_rows(self, values, R, p, q):
+        """:meth:`errors` at n frames, each against its own packed targets (n, 8)."""
+        return {"orientation": angles_to_axes_rows(values[:, 0:3], values[:, 3:6], R)}
 
     @classmethod
     def from_inline(cls, site, values, weight):

@@ -19,6 +19,7 @@ from nlpik.goals.orientation import (
     MIN_ORIENTATION_BAND,
     angle_to_axes,
     angles_to_axes,
+    angles_to_axes_rows,
     axes_from,
     from_quat_table,
     goal_matrix,
@@ -131,6 +132,13 @@ class PoseGoal(Goal):
     def moved(self, shift):
         """The target moved by ``shift`` (its orientation kept)."""
         return replace(self, target=tuple(np.add(self.target, shift)))
+
+    def errors_rows(self, values, R, p, q):
+        """:meth:`errors` at n frames, each against its own packed targets (n, 11)."""
+        return {
+            "position": np.linalg.norm(p - values[:, 0:3], axis=1),
+            "orientation": angles_to_axes_rows(values[:, 3:6], values[:, 6:9], R),
+        }
 
     @classmethod
     def from_inline(cls, site, values, weight):

@@ -67,6 +67,10 @@ class PositionGoal(Goal):
         """The target moved by ``shift``."""
         return replace(self, target=tuple(np.add(self.target, shift)))
 
+    def errors_rows(self, values, R, p, q):
+        """:meth:`errors` at n frames, each against its own target (values (n, 3))."""
+        return {"position": np.linalg.norm(p - values[:, 0:3], axis=1)}
+
     @classmethod
     def reachable(cls, figure, site, R, p, rng, weight=1.0, **options):
         """The site's position p itself."""

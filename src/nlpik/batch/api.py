@@ -1,0 +1,279 @@
+"""Many targets of one problem at once: :func:`solve_batch` (in memory) and :func:`write_batch`
+(streamed to Parquet, resumable).
+
+Both check everything before anything is solved — the targets' width, bad rows, q0, the solver
+and its settings, the batch options — then solve the targets in blocks of ``block`` on
+``workers`` processes (:mod:`.engine`), each block judged at once on recomputed FK
+(:mod:`.judge`).  See :mod:`.plan` for the route a solver takes and its per-target budget and
+:mod:`.starts` for where attempts start.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import os
+import platform
+import time
+from collections.abc import Callable
+
+import casadi as ca
+import numpy as np
+
+import nlpik
+from nlpik.batch import targets as tg
+from nlpik.batch.engine import blocks_of, run_blocks
+from nlpik.batch.judge import goal_columns
+from nlpik.batch.plan import plan
+from nlpik.batch.result import BatchResult
+from nlpik.batch.starts import STARTS
+from nlpik.batch.store import PartStore
+from nlpik.batch.worker import BlockSolver, Job
+from nlpik.errors import BatchError
+
+Progress = Callable[[int, int], None]
+
+
+def _positive(name: str, v, low: int = 1) -> int:
+    if not (isinstance(v, (int, np.integer)) and not isinstance(v, bool) and v >= low):
+        raise BatchError(f"{name} must be an integer >= {low}; got {v!r}")
+    return int(v)
+
+
+def make_job(
+    problem, targets, q0, solver, settings, *, starts, library, neighbours, slots, bad_rows
+) -> Job:
+    """Check every input and return the :class:`~nlpik.batch.worker.Job` (nothing solved)."""
+    if starts not in STARTS:
+        raise BatchError(f"starts must be one of {STARTS}; got {starts!r}")
+    P = tg.parameters(problem, targets)
+    Q0 = tg.starts(problem, q0, P.shape[0])
+    mask = tg.check_rows(problem, P, Q0, bad_rows)
+    why = None
+    if mask.any():
+        why = np.full(P.shape[0], "", dtype=object)
+        for reason, rows in tg.bad_rows(problem, P, Q0).items():
+            why[rows] = reason
+    pl = plan(problem, solver, settings)
+    return Job(
+        problem,
+        P,
+        Q0,
+        mask,
+        pl,
+        starts,
+        _positive("library", library),
+        _positive("neighbours", neighbours, 0),
+        _positive("slots", slots),
+        why,
+    )
+
+
+def _meta(job: Job, block: int, workers: int) -> dict:
+    pl, pr = job.plan, job.problem
+    return {
+        "solver": pl.solver,
+        "route": pl.route,
+        "why": pl.why,
+        "figure": pr.figure.name,
+        "goals": goal_columns(pr),
+        "targets": int(job.P.shape[0]),
+        "settings": pl.fast_settings if pl.route == "compiled" else pl.settings,
+        "attempts": None if pl.rules is None else pl.rules.attempts,
+        "starts": job.starts,
+        "seed": pl.seed,
+        "library": job.library,
+        "neighbours": job.neighbours,
+        "block": block,
+        "workers": workers,
+        "slots": job.slots,
+        "tolerances": dict(pr.tolerances),
+        "nlpik": nlpik.__version__,
+        "casadi": ca.__version__,
+        "machine": platform.machine(),
+        "cpus": os.cpu_count(),
+        "load_start": list(os.getloadavg()),
+    }
+
+
+def _run(job, todo, block, workers, on_block, progress, total, done0=0):
+    t0 = time.perf_counter()
+    solver = BlockSolver(job)
+    setup = time.perf_counter() - t0
+    done = [done0]
+
+    def each(lo, hi, res):
+        on_block(lo, hi, res)
+        done[0] += hi - lo
+        if progress is not None:
+            progress(done[0], total)
+
+    if progress is not None:
+        progress(done0, total)
+    run_blocks(job, blocks_of(todo, block), each, workers, solver)
+    return setup, time.perf_counter() - t0 - setup
+
+
+def solve_batch(
+    problem,
+    targets,
+    q0=None,
+    solver: str = "auto",
+    settings: dict | None = None,
+    *,
+    block: int = 4096,
+    workers: int = 1,
+    starts: str = "library",
+    library: int = 16384,
+    neighbours: int = 8,
+    slots: int = 1024,
+    bad_rows: str = "refuse",
+    progress: Progress | None = None,
+) -> BatchResult:
+    """Solve ``problem`` for every row of ``targets`` at once; the result is columnar.
+
+    Args:
+        problem: built with goals of the targets' structure (:func:`~nlpik.problem.build_problem`).
+        targets: an ``(N, p)`` array of parameter vectors (:meth:`~nlpik.problem.Problem.pack`)
+            or a sequence of N goal lists (each packed once).
+        q0: the first start of every target (one joint vector), of each (``(N, dof)``), or None:
+            chosen by ``starts``.
+        solver: the back end, as for :func:`~nlpik.solvers.solve` (default ``auto``).
+        settings: its settings (see :mod:`nlpik.batch.plan` for what the compiled route takes
+            from them).
+        block: targets per block (the unit handed to a worker and, in :func:`write_batch`, of a
+            results part); the answers do not depend on it.
+        workers: processes (1: this one); the answers do not depend on it.
+        starts: where attempts start: ``"library"``, ``"random"`` or ``"shared"``
+            (:mod:`nlpik.batch.starts`).
+        library: the library's size (``starts="library"``).
+        neighbours: the library's configurations tried, nearest first, before random starts.
+        slots: targets in flight per process in the compiled loop.
+        bad_rows: ``"refuse"`` (raise, naming the rows) or ``"mark"`` (status ``refused``, the
+            rest solved).
+        progress: called with (targets done, targets) after each block.
+
+    Returns:
+        A :class:`~nlpik.batch.BatchResult` in target order; ``result[i]`` is target i's
+        :class:`~nlpik.solvers.SolveResult`.
+    """
+    block, workers = _positive("block", block), _positive("workers", workers)
+    job = make_job(
+        problem,
+        targets,
+        q0,
+        solver,
+        settings,
+        starts=starts,
+        library=library,
+        neighbours=neighbours,
+        slots=slots,
+        bad_rows=bad_rows,
+    )
+    n = job.P.shape[0]
+    meta = _meta(job, block, workers)
+    if n == 0:
+        raise BatchError("targets is empty; give at least one row")
+    parts: list[BatchResult] = []
+    setup, wall = _run(
+        job, [(0, n)], block, workers, lambda lo, hi, r: parts.append(r), progress, n
+    )
+    meta.update(setup_time=setup, wall_time=wall, load_end=list(os.getloadavg()))
+    return BatchResult.concat(parts, meta).sorted()
+
+
+def digest(*arrays) -> str:
+    """A short hash of arrays' shapes and bytes (the manifest's record of targets and starts)."""
+    h = hashlib.sha256()
+    for a in arrays:
+        if a is None:
+            h.update(b"none")
+            continue
+        a = np.ascontiguousarray(a)
+        h.update(str(a.shape).encode())
+        h.update(a.tobytes())
+    return h.hexdigest()[:20]
+
+
+def write_batch(
+    problem,
+    targets,
+    out,
+    q0=None,
+    solver: str = "auto",
+    settings: dict | None = None,
+    *,
+    block: int = 4096,
+    workers: int = 1,
+    starts: str = "library",
+    library: int = 16384,
+    neighbours: int = 8,
+    slots: int = 1024,
+    bad_rows: str = "refuse",
+    resume: bool = False,
+    progress: Progress | None = None,
+) -> dict:
+    """:func:`solve_batch` streamed to the Parquet file ``out``, block by block
+    (:mod:`nlpik.batch.store`); ``resume`` goes on with an interrupted batch of the same targets
+    and settings.  Returns the summary (targets, success rate, statuses, times, the path)."""
+    block, workers = _positive("block", block), _positive("workers", workers)
+    job = make_job(
+        problem,
+        targets,
+        q0,
+        solver,
+        settings,
+        starts=starts,
+        library=library,
+        neighbours=neighbours,
+        slots=slots,
+        bad_rows=bad_rows,
+    )
+    n = job.P.shape[0]
+    if n == 0:
+        raise BatchError("targets is empty; give at least one row")
+    meta = _meta(job, block, workers)
+    keys = (
+        "solver",
+        "route",
+        "figure",
+        "goals",
+        "targets",
+        "settings",
+        "attempts",
+        "starts",
+        "seed",
+        "library",
+        "neighbours",
+        "tolerances",
+    )
+    manifest = {k: meta[k] for k in keys}
+    manifest.update(
+        targets_digest=digest(job.P), q0_digest=digest(job.Q0), bad_rows=bad_rows, dof=problem.dof
+    )
+    store = PartStore(out, manifest, resume)
+    todo = store.todo(n)
+    done0 = n - sum(hi - lo for lo, hi in todo)
+    counts = {"success": 0, "time_sum": 0.0}
+
+    def each(lo, hi, res):
+        store.write(lo, hi, res)
+        counts["success"] += int(res.success.sum())
+        counts["time_sum"] += float(res.time.sum())
+
+    setup = wall = 0.0
+    if todo:
+        setup, wall = _run(job, todo, block, workers, each, progress, n, done0)
+    meta.update(
+        setup_time=setup, wall_time=wall, load_end=list(os.getloadavg()), resumed_targets=done0
+    )
+    store.finalize(meta)
+    return {
+        "out": str(out),
+        "targets": n,
+        "solved_now": n - done0,
+        "resumed": done0,
+        "success_now": counts["success"],
+        "setup_time": setup,
+        "wall_time": wall,
+        "time_sum_now": counts["time_sum"],
+    }

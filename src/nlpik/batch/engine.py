@@ -1,0 +1,139 @@
+"""Running a batch's blocks on every core: in this process, or in forked worker processes.
+
+One worker solves the blocks in this process.  With more, the driver builds the
+:class:`~nlpik.batch.worker.BlockSolver` (so the compiled code is loaded or built once), forks
+the workers (each inherits it: nothing is pickled or compiled again), hands out block numbers on
+a queue — a worker takes another whenever its slots have room — and receives each finished block
+on a second queue, in whatever order they finish; ``on_block`` sees each exactly once.
+
+Threads are not used: CasADi's buffered evaluators release the GIL, but two threads evaluating
+mapped calls of the same compiled library at once corrupted the heap (measured, casadi 3.8.2);
+processes share nothing.  A target's answer does not depend on where it runs (see
+:mod:`.attempts`), so the results are the same for any number of workers.
+
+A worker that dies (killed, out of memory) ends the batch with a :class:`~nlpik.errors.BatchError`
+naming its blocks, after every block that finished has been handed to ``on_block``; Ctrl-C in the
+driver stops the workers the same way.
+"""
+
+from __future__ import annotations
+
+import gc
+import multiprocessing as mp
+import os
+import queue
+import signal
+import traceback
+from collections.abc import Callable
+
+from nlpik.batch.worker import BlockSolver, Job
+from nlpik.errors import BatchError
+
+#: The solver a forked worker inherits from the driver (set just before forking).
+_INHERITED: dict = {}
+
+
+def blocks_of(todo: list[tuple[int, int]], block: int) -> list[tuple[int, int, int]]:
+    """Blocks (b, lo, hi) of at most ``block`` targets covering the ranges ``todo`` [lo, hi);
+    b numbers them from 0."""
+    out = []
+    for lo, hi in todo:
+        for a in range(lo, hi, block):
+            out.append((len(out), a, min(hi, a + block)))
+    return out
+
+
+def run_blocks(
+    job: Job,
+    blocks: list[tuple[int, int, int]],
+    on_block: Callable,
+    workers: int = 1,
+    solver: BlockSolver | None = None,
+) -> None:
+    """Solve ``blocks`` of ``job`` on ``workers`` processes; ``on_block(lo, hi, result)`` gets
+    every finished block (in the order they finish)."""
+    solver = BlockSolver(job) if solver is None else solver
+    if workers <= 1 or len(blocks) <= 1:
+        it = iter(blocks)
+        for b, res in solver.blocks(lambda: next(it, None)):
+            _, lo, hi = blocks[b]
+            on_block(lo, hi, res)
+        return
+    _forked(solver, blocks, on_block, min(workers, len(blocks)))
+
+
+def _forked(solver: BlockSolver, blocks, on_block, workers: int) -> None:
+    ctx = mp.get_context("fork")
+    tasks, results = ctx.Queue(), ctx.Queue()
+    for blk in blocks:
+        tasks.put(blk)
+    for _ in range(workers):
+        tasks.put(None)
+    _INHERITED["solver"] = solver
+    gc.collect()
+    gc.freeze()  # the workers' collectors leave the inherited objects alone (copy on write)
+    procs = []
+    try:
+        for w in range(workers):
+            proc = ctx.Process(target=_worker, args=(w, tasks, results), daemon=True)
+            proc.start()
+            procs.append(proc)
+    finally:
+        gc.unfreeze()
+        _INHERITED.clear()
+    taken: dict[int, int] = {}  # block -> worker
+    left = len(blocks)
+    try:
+        while left:
+            try:
+                msg = results.get(timeout=1.0)
+            except queue.Empty:
+                dead = [p for p in procs if p.exitcode not in (None, 0)]
+                if dead:
+                    lost = sorted(b for b, w in taken.items() if procs[w] in dead)
+                    raise BatchError(
+                        f"a batch worker died (exit code {dead[0].exitcode}) while solving blocks "
+                        f"{lost[:10]}; every finished block is kept — run again to resume"
+                    ) from None
+                continue
+            kind = msg[0]
+            if kind == "took":
+                taken[msg[1]] = msg[2]
+            elif kind == "done":
+                b, res = msg[1], msg[2]
+                taken.pop(b, None)
+                _, lo, hi = blocks[b]
+                on_block(lo, hi, res)
+                left -= 1
+            else:  # "fatal": the worker could not start
+                raise BatchError(f"a batch worker failed: {msg[1]}")
+    finally:
+        for p in procs:
+            if p.is_alive():
+                p.terminate()
+        for p in procs:
+            p.join(timeout=5)
+        tasks.close()
+        results.close()
+
+
+def _worker(w: int, tasks, results) -> None:
+    """A worker process: solve the blocks taken from ``tasks``, report them on ``results``."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the driver's to handle
+    try:
+        solver = _INHERITED["solver"]
+
+        def take():
+            blk = tasks.get()
+            if blk is not None:
+                results.put(("took", blk[0], w))
+            return blk
+
+        for b, res in solver.blocks(take):
+            results.put(("done", b, res))
+    except BaseException:  # noqa: BLE001  (reported to the driver, which ends the batch)
+        results.put(("fatal", traceback.format_exc(limit=5)))
+    finally:
+        results.close()
+        results.join_thread()
+        os._exit(0)
