@@ -24,3 +24,13 @@ def test_build_once_solve_many_example_runs_and_reuses_the_problem(capsys):
     assert sum(r.setup_time > 1e-3 for r in results) <= 1
     solved = int(re.search(r"(\d+) of 20 solved", capsys.readouterr().out).group(1))
     assert solved == sum(r.success for r in results) >= 15
+
+
+def test_many_targets_at_once_example_runs_on_the_solve_many_problem(capsys):
+    scope: dict = {}
+    exec(compile(_block("### Build once, solve many"), "README.md", "exec"), scope)  # noqa: S102
+    exec(compile(_block("### Many targets at once"), "README.md", "exec"), scope)  # noqa: S102
+    res = scope["res"]
+    assert len(res) == 500 and res.q.shape == (500, scope["problem"].dof)
+    assert res.success_rate >= 0.99
+    assert f"{res.success_rate:.1%} solved" in capsys.readouterr().out

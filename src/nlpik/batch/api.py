@@ -31,6 +31,21 @@ from nlpik.batch.worker import BlockSolver, Job
 from nlpik.errors import BatchError
 
 Progress = Callable[[int, int], None]
+#: What must match for a batch to resume from the parts of an interrupted one.
+MANIFEST = (
+    "solver",
+    "route",
+    "figure",
+    "goals",
+    "targets",
+    "settings",
+    "attempts",
+    "starts",
+    "seed",
+    "library",
+    "neighbours",
+    "tolerances",
+)
 
 
 def _positive(name: str, v, low: int = 1) -> int:
@@ -40,9 +55,21 @@ def _positive(name: str, v, low: int = 1) -> int:
 
 
 def make_job(
-    problem, targets, q0, solver, settings, *, starts, library, neighbours, slots, bad_rows
+    problem,
+    targets,
+    q0,
+    solver,
+    settings,
+    *,
+    starts,
+    library,
+    neighbours,
+    slots,
+    bad_rows,
+    faults=None,
 ) -> Job:
-    """Check every input and return the :class:`~nlpik.batch.worker.Job` (nothing solved)."""
+    """Check every input and return the :class:`~nlpik.batch.worker.Job` (nothing solved);
+    ``faults`` are rows already found bad, by why (a target file's rows, say): marked with it."""
     if starts not in STARTS:
         raise BatchError(f"starts must be one of {STARTS}; got {starts!r}")
     P = tg.parameters(problem, targets)
@@ -52,6 +79,8 @@ def make_job(
     if mask.any():
         why = np.full(P.shape[0], "", dtype=object)
         for reason, rows in tg.bad_rows(problem, P, Q0).items():
+            why[rows] = reason
+        for reason, rows in (faults or {}).items():
             why[rows] = reason
     pl = plan(problem, solver, settings)
     return Job(
@@ -211,10 +240,18 @@ def write_batch(
     bad_rows: str = "refuse",
     resume: bool = False,
     progress: Progress | None = None,
+    columns: dict | None = None,
+    faults: dict | None = None,
 ) -> dict:
     """:func:`solve_batch` streamed to the Parquet file ``out``, block by block
     (:mod:`nlpik.batch.store`); ``resume`` goes on with an interrupted batch of the same targets
-    and settings.  Returns the summary (targets, success rate, statuses, times, the path)."""
+    and settings.  ``columns`` (name: ``(N,)`` array) are written beside each target's row (a
+    target file's own columns); ``faults`` are rows known bad, by why (marked with that reason).
+
+    Returns:
+        The summary: ``targets``, ``success_rate`` and ``statuses`` of the whole file, what was
+        solved now (``solved_now``, ``wall_time``, ``setup_time``), ``resumed`` and ``out``.
+    """
     block, workers = _positive("block", block), _positive("workers", workers)
     job = make_job(
         problem,
@@ -227,38 +264,26 @@ def write_batch(
         neighbours=neighbours,
         slots=slots,
         bad_rows=bad_rows,
+        faults=faults,
     )
     n = job.P.shape[0]
     if n == 0:
         raise BatchError("targets is empty; give at least one row")
+    extra = {k: np.asarray(v) for k, v in (columns or {}).items()}
+    for k, v in extra.items():
+        if v.shape != (n,):
+            raise BatchError(f"columns[{k!r}] must have one entry per target ({n}); got {v.shape}")
     meta = _meta(job, block, workers)
-    keys = (
-        "solver",
-        "route",
-        "figure",
-        "goals",
-        "targets",
-        "settings",
-        "attempts",
-        "starts",
-        "seed",
-        "library",
-        "neighbours",
-        "tolerances",
-    )
-    manifest = {k: meta[k] for k in keys}
+    manifest = {k: meta[k] for k in MANIFEST}
     manifest.update(
         targets_digest=digest(job.P), q0_digest=digest(job.Q0), bad_rows=bad_rows, dof=problem.dof
     )
     store = PartStore(out, manifest, resume)
     todo = store.todo(n)
     done0 = n - sum(hi - lo for lo, hi in todo)
-    counts = {"success": 0, "time_sum": 0.0}
 
     def each(lo, hi, res):
-        store.write(lo, hi, res)
-        counts["success"] += int(res.success.sum())
-        counts["time_sum"] += float(res.time.sum())
+        store.write(lo, hi, res, {k: v[lo:hi] for k, v in extra.items()})
 
     setup = wall = 0.0
     if todo:
@@ -270,10 +295,9 @@ def write_batch(
     return {
         "out": str(out),
         "targets": n,
+        **store.summary(),
         "solved_now": n - done0,
         "resumed": done0,
-        "success_now": counts["success"],
         "setup_time": setup,
         "wall_time": wall,
-        "time_sum_now": counts["time_sum"],
     }

@@ -3,17 +3,20 @@
 Each target goes through the attempts ``fastpath`` makes for one solve (its ``run``), in the same
 order and with the same compiled calls: the first attempt from the target's start, the next ones
 from the starts a :class:`~nlpik.batch.starts.Starts` gives for (target, attempt); each attempt
-first with the pose and orientation scales times ``orientation_first``, then, if that phase ends
-uncertified, with the goals' own scales from where it stopped; a phase runs compiled chunks until
-the certificate says the goals are met, the step stalls, or ``attempt_iter`` iterations (at
-least: whole chunks) are spent.  The best attempt is kept (certified, else the lowest f), and a
-target ends at its first certified attempt, after ``attempts`` attempts, or at ``max_iter``
-iterations summed over them.  No wall clock is read: a target's answer depends on the target, its
-start and the settings only — not on the other targets, the slot count or the machine's load.
+first with the goals' relaxed scales times ``orientation_first``, then, if that phase ends unmet,
+with the goals' own scales from where it stopped; a phase runs compiled chunks until the certificate
+says the goals are met, the step stalls, or ``attempt_iter`` iterations (at least: whole chunks) are
+spent. Where the certificate cannot tell (its verdict undecided) the loop stops with status
+``JUDGE`` and the judge decides: accepted, the attempt has met the goals; rejected, the phase runs
+on with the judge asked only at the attempt's end. The best attempt is kept (accepted, else the
+lowest f), and a target ends at its first accepted attempt, after ``attempts`` attempts, or at
+``max_iter`` iterations summed over them. No wall clock is read: a target's answer depends on the
+target, its start and the settings only — not on the other targets, the slot count or the machine's
+load.
 
-:class:`Attempts` keeps up to ``slots`` targets in flight: every round runs one chunk of all
-running slots in one :meth:`~nlpik.batch.compiled.BlockLoop.run` call, then starts the slots
-whose phase or attempt ended, and fills the slots of finished targets from the queue.
+:class:`Attempts` keeps up to ``slots`` targets in flight: every round runs one chunk of all running
+slots in one :meth:`~nlpik.batch.compiled.BlockLoop.run` call, then starts the slots whose phase or
+attempt ended, and fills the slots of finished targets from the queue.
 """
 
 from __future__ import annotations
@@ -25,7 +28,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from nlpik.batch.compiled import MET, RUNNING, BlockLoop
+from nlpik.batch.compiled import JUDGE, MET, PROVED, RUNNING, UNDECIDED, BlockLoop
 
 #: Why a target ended (the ``reason`` column): goals met, attempts spent, iterations spent.
 REASONS = ("met", "max_restarts", "max_iter")
@@ -62,7 +65,7 @@ class Attempts:
 
     ``starts(ids, attempt, p)`` gives the starts of attempts ``attempt`` (≥ 1) of the targets
     ``ids`` with parameters ``p``;
-    ``accept(Q, p)`` judges an attempt's joints where the loop has no certificate.
+    ``accept(Q, p)`` judges points where the certificate cannot tell (the batch's judge).
     """
 
     def __init__(
@@ -85,6 +88,7 @@ class Attempts:
         self.X[:, lp.status] = MET
         self.q_next = np.zeros((S, lp.n))
         self.to_start = np.zeros(S, bool)
+        self.phase_ok = np.zeros(S, bool)  # the judge accepted the phase's point
         z = {"dtype": np.int64}
         self.phase, self.attempt = np.zeros(S, **z), np.zeros(S, **z)
         self.iters, self.chunks, self.budget = np.zeros(S, **z), np.zeros(S, **z), np.zeros(S, **z)
@@ -118,10 +122,13 @@ class Attempts:
             self.attempt[s] = self.iters[s] = 0
             self.has_best[s] = False
             self.spent[s] = 0.0
-            self._begin(s, q0[:k], phase=0 if self.scaled else 1)
+            self._begin(s, q0[:k], phase=0 if self.scaled else 1, attempt=True)
 
-    def _begin(self, s: np.ndarray, q0: np.ndarray, phase: int) -> None:
-        """Mark slots ``s`` to start a phase from ``q0`` in the next round."""
+    def _begin(self, s: np.ndarray, q0: np.ndarray, phase: int, attempt: bool) -> None:
+        """Mark slots ``s`` to start a phase (the first of an ``attempt``) from ``q0`` in the next
+        round."""
+        if attempt:  # an undecided verdict stops the loop for the judge
+            self.P[s, self.loop.judge] = 1.0
         if self.scaled:
             sc = self.loop.scales
             factor = self.weight if phase == 0 else 1.0
@@ -130,6 +137,7 @@ class Attempts:
         self.q_next[s] = q0
         self.to_start[s] = True
         self.chunks[s] = 0
+        self.phase_ok[s] = False
         self.budget[s] = np.minimum(self.rules.attempt_iter, self.rules.max_iter - self.iters[s])
 
     def step(self) -> Finished | None:
@@ -147,9 +155,17 @@ class Attempts:
         if run.size:
             X[run] = lp.run(X[run], self.P[run])
             self.chunks[run] += 1
+        ask = np.flatnonzero(self.used & (X[:, si] == JUDGE))
+        if ask.size:  # the judge decides what the rows cannot tell
+            ok = self._accept(ask)
+            self.phase_ok[ask[ok]] = True
+            no = ask[~ok]
+            self.P[no, lp.judge] = 0.0  # rejected: run on, the judge is asked at the end
+            X[no, si] = RUNNING
         took = np.union1d(s, run)
         ended = np.flatnonzero(
-            self.used & ~((X[:, si] == RUNNING) & (self.chunks * lp.chunk < self.budget))
+            self.used
+            & (self.phase_ok | ~((X[:, si] == RUNNING) & (self.chunks * lp.chunk < self.budget)))
         )
         done = self._end(ended) if ended.size else None
         if took.size:
@@ -163,20 +179,25 @@ class Attempts:
         """End the phases of slots ``e``; returns the slots whose target is done."""
         lp, rules, X = self.loop, self.rules, self.X
         self.iters[e] += X[e, lp.iterations].astype(np.int64)
-        met = X[e, lp.status] == MET
+        met = self.phase_ok[e] | (X[e, lp.status] == MET)
         go_on = ~met & (self.phase[e] == 0) & (self.iters[e] < rules.max_iter)
         if go_on.any():  # phase 1 goes on from where phase 0 stopped
             c = e[go_on]
-            self._begin(c, X[c, : lp.n], phase=1)
+            self._begin(c, X[c, : lp.n], phase=1, attempt=False)
         a = e[~go_on]  # these attempts end
         if not a.size:
             return None
         r = X[a, lp.n : lp.n + lp.m]
         f = np.einsum("ij,ij->i", r, r)
-        if lp.certified or self.accept is None:
-            ok = X[a, lp.status] == MET
-        else:
-            ok = np.asarray(self.accept(X[a, : lp.n], self.p[a]), bool)
+        ok = met[~go_on]
+        if not ok.all():  # the judge's verdict: the certificate's where it decides
+            u = np.flatnonzero(~ok)
+            if lp.certified:
+                v = X[a[u], lp.verdict]
+                ok[u[v == PROVED]] = True
+                u = u[v == UNDECIDED]
+            if u.size:
+                ok[u] = self._accept(a[u])
         had, bok, bf = self.has_best[a], self.best_ok[a], self.best_f[a]
         better = ~had | (ok & ~bok) | ((ok == bok) & (f < bf))
         b = a[better]
@@ -193,8 +214,14 @@ class Attempts:
         again = a[~stop]
         if again.size:
             q0 = self.starts(self.ids[again], self.attempt[again], self.p[again])
-            self._begin(again, q0, phase=0 if self.scaled else 1)
+            self._begin(again, q0, phase=0 if self.scaled else 1, attempt=True)
         return a[stop]
+
+    def _accept(self, s: np.ndarray) -> np.ndarray:
+        """The judge's success at the points of slots ``s``."""
+        if self.accept is None:
+            return np.zeros(s.size, bool)
+        return np.asarray(self.accept(self.X[s, : self.loop.n], self.p[s]), bool)
 
     def _finish(self, d: np.ndarray) -> Finished:
         reason = np.where(

@@ -17,10 +17,13 @@ from __future__ import annotations
 
 import numpy as np
 
+import nlpik.solvers  # noqa: F401  (the registry complete)
+from nlpik.goals.verdict import MET as PROVED
+from nlpik.goals.verdict import UNDECIDED
 from nlpik.solvers.base import check_takes, get_solver, resolve_settings
-from nlpik.solvers.fastpath.step import MET, OPTIONS, RUNNING, STALLED
+from nlpik.solvers.fastpath.step import JUDGE, MET, OPTIONS, RUNNING, STALLED
 
-__all__ = ["MET", "RUNNING", "STALLED", "BlockLoop"]
+__all__ = ["JUDGE", "MET", "PROVED", "RUNNING", "STALLED", "UNDECIDED", "BlockLoop"]
 
 #: The largest map: a block runs in pieces of at most this many targets per call.
 MAX_MAP = 4096
@@ -30,10 +33,12 @@ class BlockLoop:
     """The compiled fast path of one problem, called on rows of targets.
 
     Attributes: ``n`` joints, ``m`` residual rows, ``n_x`` and ``n_par`` the lengths of X and P,
-    ``n_p`` the problem's parameters (first in P), ``status`` and ``iterations`` the indices of
-    those entries in X, ``chunk`` iterations per call, ``certified`` whether the compiled
-    certificate decides success, ``scales`` the indices of the pose and orientation scales in p,
-    ``scaled_rows`` the residual rows they multiply, ``settings`` the resolved fastpath settings.
+    ``n_p`` the problem's parameters (first in P), ``status``, ``verdict`` and ``iterations`` the
+    indices of those entries in X (the verdict: the certificate's at X's point), ``judge`` the
+    index of P's flag that makes an undecided verdict stop the loop with status ``JUDGE``,
+    ``chunk`` iterations per call, ``certified`` whether the goal kinds give a certificate,
+    ``scales`` the indices in p of the scales the first phase relaxes, ``scaled_rows`` the
+    residual rows they multiply, ``settings`` the resolved fastpath settings.
     """
 
     def __init__(self, problem, settings: dict | None = None) -> None:
@@ -54,6 +59,7 @@ class BlockLoop:
             loop.n_p,
         )
         self.status, self.iterations = loop.status_index, loop.n_x - 1
+        self.verdict, self.judge = loop.status_index - 1, int(prepared.judge)
         self.chunk, self.certified, self.compiled = loop.chunk, loop.certified, loop.compiled
         self.scales = np.array(prepared.scales, dtype=int)
         self.scaled_rows = np.array(prepared.scaled_rows, dtype=int)

@@ -16,6 +16,8 @@ import re
 import shutil
 from pathlib import Path
 
+import pyarrow as pa
+import pyarrow.compute as pc
 import pyarrow.parquet as pq
 
 from nlpik.batch.result import BatchResult
@@ -80,10 +82,13 @@ class PartStore:
             gaps.append((at, n))
         return gaps
 
-    def write(self, lo: int, hi: int, result: BatchResult) -> None:
-        """Write the rows of targets lo … hi − 1 as one part."""
+    def write(self, lo: int, hi: int, result: BatchResult, columns: dict | None = None) -> None:
+        """Write the rows of targets lo … hi − 1 as one part (``columns`` after ``target``: the
+        targets' own numbers)."""
         path = self.dir / f"part-{lo:012d}-{hi:012d}.parquet"
         table = result.table()
+        for i, (name, values) in enumerate((columns or {}).items()):
+            table = table.add_column(1 + i, name, pa.array(values))
         atomic_write(path, lambda tmp: pq.write_table(table, tmp))
 
     def parts(self) -> list[Path]:
@@ -114,6 +119,14 @@ class PartStore:
 
         atomic_write(self.out, merge)
         shutil.rmtree(self.dir)
+
+    def summary(self) -> dict:
+        """Success rate and status counts of the merged file (two columns read)."""
+        t = pq.read_table(self.out, columns=["success", "status"])
+        counts = pc.value_counts(t.column("status").cast(pa.string()).combine_chunks())
+        statuses = {str(c["values"]): int(c["counts"]) for c in counts.to_pylist()}
+        ok = t.column("success").to_numpy()
+        return {"success_rate": float(ok.mean()) if ok.size else float("nan"), "statuses": statuses}
 
 
 def read_batch(path) -> BatchResult:

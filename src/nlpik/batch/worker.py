@@ -55,8 +55,9 @@ class BlockSolver:
         if job.plan.route == "compiled":
             self.loop = BlockLoop(pr, job.plan.fast_settings)
             self.starts = Starts(pr, job.starts, job.plan.seed, job.library, job.neighbours)
-            accept = None if self.loop.certified else self.judge.accept
-            self.attempts = Attempts(self.loop, job.plan.rules, self.starts, accept, job.slots)
+            self.attempts = Attempts(
+                self.loop, job.plan.rules, self.starts, self.judge.accept, job.slots
+            )
 
     def blocks(self, take: Callable[[], tuple | None]) -> Iterator[tuple[int, BatchResult]]:
         """Solve the blocks ``take()`` hands out (None: no more); yield (b, its result)."""

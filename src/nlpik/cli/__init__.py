@@ -8,7 +8,7 @@ import argparse
 import sys
 
 import nlpik
-from nlpik.cli import animate, demo, figures, fk, render, report, run, solve
+from nlpik.cli import animate, batch, demo, figures, fk, render, report, run, solve
 from nlpik.errors import NlpikError
 
 #: Exit codes of every subcommand (``nlpik --help`` lists them).
@@ -32,6 +32,7 @@ COMMAND_MODULES = (
     fk,  # fk
     demo,  # demo
     solve,  # solvers, solve
+    batch,  # batch
     run,  # run, show
     report,  # report
     animate,  # animate

@@ -1,0 +1,85 @@
+"""write_batch: parts on disk, nothing lost when interrupted, resume by target index."""
+
+from __future__ import annotations
+
+import numpy as np
+import pyarrow.parquet as pq
+import pytest
+
+from nlpik.batch import read_batch, solve_batch, write_batch
+from nlpik.batch.store import PartStore
+from nlpik.errors import BatchError
+from nlpik.goals import random_reachable_goals
+from nlpik.problem.builder import build_problem
+
+TEMPLATE = ["pose:tip"]
+
+
+@pytest.fixture(scope="module")
+def batch(chain7):
+    pr = build_problem(chain7, random_reachable_goals(chain7, TEMPLATE, 0)[0])
+    P = np.array([pr.pack(random_reachable_goals(chain7, TEMPLATE, 900 + s)[0]) for s in range(50)])
+    return pr, P, solve_batch(pr, P, starts="random")
+
+
+def _same(a, b):
+    np.testing.assert_array_equal(a.index, b.index)
+    np.testing.assert_array_equal(a.q, b.q)
+    np.testing.assert_array_equal(a.status, b.status)
+    np.testing.assert_array_equal(a.iterations, b.iterations)
+    for g in a.errors:
+        for k in a.errors[g]:
+            np.testing.assert_array_equal(a.errors[g][k], b.errors[g][k])
+
+
+def test_the_file_holds_what_solve_batch_returns(batch, tmp_path):
+    pr, P, want = batch
+    out = tmp_path / "r.parquet"
+    cols = {"tag": np.arange(len(P)) * 10}
+    summary = write_batch(pr, P, out, starts="random", block=16, columns=cols)
+    assert summary["targets"] == 50 and summary["success_rate"] == want.success_rate
+    assert not (tmp_path / "r.parquet.parts").exists()
+    got = read_batch(out)
+    _same(got, want)
+    assert got.meta["route"] == "compiled" and got.meta["block"] == 16
+    np.testing.assert_array_equal(pq.read_table(out, columns=["tag"]).column(0), cols["tag"])
+
+
+def test_an_interrupted_batch_keeps_its_blocks_and_resumes(batch, tmp_path, monkeypatch):
+    pr, P, want = batch
+    out = tmp_path / "r.parquet"
+    real, written = PartStore.write, []
+
+    def write_two(self, lo, hi, result, columns=None):
+        if len(written) == 2:
+            raise KeyboardInterrupt
+        written.append((lo, hi))
+        real(self, lo, hi, result, columns)
+
+    monkeypatch.setattr(PartStore, "write", write_two)
+    with pytest.raises(KeyboardInterrupt):
+        write_batch(pr, P, out, starts="random", block=8)
+    monkeypatch.setattr(PartStore, "write", real)
+    parts = sorted(p.name for p in (tmp_path / "r.parquet.parts").glob("part-*.parquet"))
+    assert len(parts) == 2 and not out.exists()  # no half-written results file
+    with pytest.raises(BatchError, match="resume"):
+        write_batch(pr, P, out, starts="random", block=8)
+    with pytest.raises(BatchError, match="starts"):  # other terms: not the same batch
+        write_batch(pr, P, out, starts="library", block=8, resume=True)
+    summary = write_batch(pr, P, out, starts="random", block=13, resume=True)
+    assert summary["resumed"] == 16 and summary["solved_now"] == 34
+    _same(read_batch(out), want)
+
+
+def test_a_bad_row_is_marked_in_the_file(batch, tmp_path):
+    pr, P, _ = batch
+    P = P.copy()
+    P[[3, 30], 2] = np.nan
+    with pytest.raises(BatchError, match=r"rows 3, 30"):
+        write_batch(pr, P, tmp_path / "x.parquet")
+    assert not (tmp_path / "x.parquet.parts").exists()  # refused before any work
+    write_batch(pr, P, tmp_path / "x.parquet", bad_rows="mark", starts="random")
+    got = read_batch(tmp_path / "x.parquet")
+    assert list(got.statuses[[3, 30]]) == ["refused", "refused"]
+    assert got.reason[3] == "bad input: non-finite target" and np.isnan(got.q[3]).all()
+    assert got.success[np.setdiff1d(np.arange(50), [3, 30])].all()
