@@ -18,6 +18,7 @@ LAYERS = (
     ("goals",),
     ("problem",),
     ("solvers",),
+    ("batch",),
     ("viz",),
     ("experiments", "motion"),
     ("reports",),

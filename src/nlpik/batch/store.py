@@ -12,8 +12,10 @@ figure, goals, solver or settings) is refused, naming what differs.
 from __future__ import annotations
 
 import json
+import os
 import re
 import shutil
+import tempfile
 from pathlib import Path
 
 import pyarrow as pa
@@ -22,9 +24,20 @@ import pyarrow.parquet as pq
 
 from nlpik.batch.result import BatchResult
 from nlpik.errors import BatchError
-from nlpik.experiments.store import atomic_write, write_json
 
 _PART = re.compile(r"^part-(\d+)-(\d+)\.parquet$")
+
+
+def atomic_write(path: Path, write) -> None:
+    """``write(tmp)`` to a temporary file beside ``path``, then rename it into place."""
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    os.close(fd)
+    try:
+        write(tmp)
+        os.replace(tmp, path)
+    finally:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
 
 
 class PartStore:
@@ -45,7 +58,8 @@ class PartStore:
             self._check_manifest()
         else:
             self.dir.mkdir()
-            write_json(self.dir / "batch.json", self.manifest)
+            text = json.dumps(self.manifest, indent=2) + "\n"
+            atomic_write(self.dir / "batch.json", lambda tmp: Path(tmp).write_text(text))
 
     def _check_manifest(self) -> None:
         path = self.dir / "batch.json"

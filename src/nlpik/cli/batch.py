@@ -17,7 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
-from nlpik.cli.figures import add_figure_argument, add_figure_options
+from nlpik.cli.options import add_figure_argument, add_figure_options
 from nlpik.cli.solve import Q0_FORMS, parse_settings, resolve_q0
 from nlpik.errors import BatchError
 
@@ -147,7 +147,7 @@ def cmd_batch(args: argparse.Namespace) -> int:
     """``nlpik batch``: solve the targets, stream the rows to --out, print the summary."""
     from nlpik.batch import table as tb
     from nlpik.batch import write_batch
-    from nlpik.cli.figures import figure_options, load_named_figure
+    from nlpik.cli.options import figure_options, load_named_figure
     from nlpik.goals.targets import random_reachable_goals
     from nlpik.problem.builder import build_problem
     from nlpik.solvers import get_solver
