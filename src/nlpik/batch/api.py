@@ -67,9 +67,11 @@ def make_job(
     slots,
     bad_rows,
     faults=None,
+    index=None,
 ) -> Job:
     """Check every input and return the :class:`~nlpik.batch.worker.Job` (nothing solved);
-    ``faults`` are rows already found bad, by why (a target file's rows, say): marked with it."""
+    ``faults`` are rows already found bad, by why (a target file's rows, say): marked with it;
+    ``index`` the targets' own indices (see :func:`solve_batch`)."""
     if starts not in STARTS:
         raise BatchError(f"starts must be one of {STARTS}; got {starts!r}")
     P = tg.parameters(problem, targets)
@@ -82,6 +84,14 @@ def make_job(
             why[rows] = reason
         for reason, rows in (faults or {}).items():
             why[rows] = reason
+    if index is not None:
+        index = np.asarray(index)
+        if index.shape != (P.shape[0],) or index.dtype.kind not in "iu" or (index < 0).any():
+            raise BatchError(
+                f"index must hold one integer >= 0 per target ({P.shape[0]}); got "
+                f"{index.dtype} of shape {index.shape}"
+            )
+        index = index.astype(np.int64)
     pl = plan(problem, solver, settings)
     return Job(
         problem,
@@ -90,10 +100,11 @@ def make_job(
         mask,
         pl,
         starts,
-        _positive("library", library),
+        None if library is None else _positive("library", library),
         _positive("neighbours", neighbours, 0),
         _positive("slots", slots),
         why,
+        index,
     )
 
 
@@ -152,11 +163,12 @@ def solve_batch(
     block: int = 4096,
     workers: int = 1,
     starts: str = "library",
-    library: int = 16384,
+    library: int | None = None,
     neighbours: int = 8,
     slots: int = 1024,
     bad_rows: str = "refuse",
     progress: Progress | None = None,
+    index=None,
 ) -> BatchResult:
     """Solve ``problem`` for every row of ``targets`` at once; the result is columnar.
 
@@ -180,10 +192,13 @@ def solve_batch(
         bad_rows: ``"refuse"`` (raise, naming the rows) or ``"mark"`` (status ``refused``, the
             rest solved).
         progress: called with (targets done, targets) after each block.
+        index: each row's target index (default 0 … N − 1), what its random restarts are drawn
+            from and what the result's ``index`` holds: a subset of a larger set of targets
+            solved with their own indices gets the answers the whole set gives them.
 
     Returns:
-        A :class:`~nlpik.batch.BatchResult` in target order; ``result[i]`` is target i's
-        :class:`~nlpik.solvers.SolveResult`.
+        A :class:`~nlpik.batch.BatchResult`, a row per target in the order given; ``result[i]``
+        is row i's :class:`~nlpik.solvers.SolveResult`.
     """
     block, workers = _positive("block", block), _positive("workers", workers)
     job = make_job(
@@ -197,17 +212,18 @@ def solve_batch(
         neighbours=neighbours,
         slots=slots,
         bad_rows=bad_rows,
+        index=index,
     )
     n = job.P.shape[0]
     meta = _meta(job, block, workers)
     if n == 0:
         raise BatchError("targets is empty; give at least one row")
-    parts: list[BatchResult] = []
+    parts: list[tuple[int, BatchResult]] = []
     setup, wall = _run(
-        job, [(0, n)], block, workers, lambda lo, hi, r: parts.append(r), progress, n
+        job, [(0, n)], block, workers, lambda lo, hi, r: parts.append((lo, r)), progress, n
     )
     meta.update(setup_time=setup, wall_time=wall, load_end=list(os.getloadavg()))
-    return BatchResult.concat(parts, meta).sorted()
+    return BatchResult.concat([r for _, r in sorted(parts, key=lambda x: x[0])], meta)
 
 
 def digest(*arrays) -> str:
@@ -234,7 +250,7 @@ def write_batch(
     block: int = 4096,
     workers: int = 1,
     starts: str = "library",
-    library: int = 16384,
+    library: int | None = None,
     neighbours: int = 8,
     slots: int = 1024,
     bad_rows: str = "refuse",

@@ -52,6 +52,7 @@ class BatchResult:
         reason: why each target ended (``met``, ``max_restarts``, ``max_iter``, the back end's raw
             status on the per-target route, ``bad input`` for a marked row) ``(N,)``.
         errors: ``{goal label: {measure: (N,)}}`` on recomputed FK, goals in block order.
+        violations: ``{name: (N,)}`` of :data:`nlpik.measures.VIOLATIONS` (bounds, linear, hard).
         meta: the run's terms: solver, route, settings, starts, seed, block, workers, times.
     """
 
@@ -66,6 +67,7 @@ class BatchResult:
     time: np.ndarray
     reason: np.ndarray
     errors: dict[str, dict[str, np.ndarray]] = field(default_factory=dict)
+    violations: dict[str, np.ndarray] = field(default_factory=dict)
     meta: dict = field(default_factory=dict)
 
     def __len__(self) -> int:
@@ -107,7 +109,7 @@ class BatchResult:
             setup_time=float(self.meta.get("setup_time", float("nan"))),
             objective=float(self.objective[i]),
             goal_errors=errs,
-            violations={"largest": float(self.violation[i])},
+            violations={k: float(v[i]) for k, v in self.violations.items()},
             history=History(),
             settings=dict(self.meta.get("settings", {})),
         )
@@ -115,7 +117,10 @@ class BatchResult:
     def take(self, rows) -> BatchResult:
         """The rows ``rows`` (indices or a mask) as a new result."""
         errors = {g: {k: v[rows] for k, v in m.items()} for g, m in self.errors.items()}
-        return replace(self, **{k: getattr(self, k)[rows] for k in _ROWS}, errors=errors)
+        viol = {k: v[rows] for k, v in self.violations.items()}
+        return replace(
+            self, **{k: getattr(self, k)[rows] for k in _ROWS}, errors=errors, violations=viol
+        )
 
     @classmethod
     def concat(cls, parts: list[BatchResult], meta: dict | None = None) -> BatchResult:
@@ -128,7 +133,10 @@ class BatchResult:
             g: {k: np.concatenate([p.errors[g][k] for p in parts]) for k in m}
             for g, m in first.errors.items()
         }
-        return cls(**cols, errors=errors, meta=dict(first.meta if meta is None else meta))
+        viol = {k: np.concatenate([p.violations[k] for p in parts]) for k in first.violations}
+        return cls(
+            **cols, errors=errors, violations=viol, meta=dict(first.meta if meta is None else meta)
+        )
 
     def sorted(self) -> BatchResult:
         """The rows in target order."""
@@ -166,6 +174,8 @@ class BatchResult:
         for m in MEASURES:
             if any(m in e for e in self.errors.values()):
                 cols[MEASURES[m].column] = pa.array(self.max_error(m), pa.float64())
+        for k, v in self.violations.items():
+            cols[f"viol_{k}"] = pa.array(v, pa.float64())
         for g, errs in self.errors.items():
             for k, v in errs.items():
                 cols[f"{g}.{k}"] = pa.array(v, pa.float64())
@@ -197,6 +207,9 @@ class BatchResult:
             time=col["time"].to_numpy(),
             reason=np.asarray(col["reason"].cast(pa.string()).to_numpy(zero_copy_only=False)),
             errors={g: {k: col[f"{g}.{k}"].to_numpy() for k in ms} for g, ms in goals.items()},
+            violations={
+                n[5:]: col[n].to_numpy() for n in table.column_names if n.startswith("viol_")
+            },
             meta=meta,
         )
 

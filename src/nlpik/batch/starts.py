@@ -10,7 +10,8 @@ Three ways (``starts``):
   random starts that ``fastpath`` draws for every solve (``numpy.random.default_rng(seed)``), so
   each target is solved exactly as :func:`~nlpik.solvers.solve` solves it alone.
 - ``"library"``: attempts 0 … ``neighbours`` − 1 from the ``neighbours`` configurations of a
-  seeded library of ``library`` random joint vectors whose goal sites come nearest the target (a
+  seeded library of random joint vectors (:class:`Library`: 16 384, or 4096 where the goals
+  have more than 12 numbers to compare) whose goal sites come nearest the target (a
   k-d tree on the sites' frames), the next ones as ``"random"``; a q0 given by the caller
   replaces the nearest.  Nearness is the residual of the problem's position, orientation and pose
   goals at their built weights and scales (their residuals are linear in the site's frame, so
@@ -26,6 +27,8 @@ from scipy.spatial import cKDTree
 from nlpik.batch.judge import SiteFK
 
 STARTS = ("random", "shared", "library")
+#: Library sizes: for features of at most LOW_DIMENSIONS numbers, and for more.
+LIBRARY_LOW, LIBRARY_HIGH, LOW_DIMENSIONS = 16384, 4096, 12
 
 _GOLDEN = np.uint64(0x9E3779B97F4A7C15)
 _M1, _M2 = np.uint64(0xBF58476D1CE4E5B9), np.uint64(0x94D049BB133111EB)
@@ -49,18 +52,22 @@ def hashed_uniform(seed: int, ids: np.ndarray, attempt: np.ndarray, n: int) -> n
 
 
 class Starts:
-    """Starts of a problem's targets: :meth:`first` and the restarts (call)."""
+    """Starts of a problem's targets: :meth:`first` and the restarts (call).  Targets are rows of
+    the batch; ``index`` (one per row) is what the random starts are drawn from (default: the
+    row)."""
 
     def __init__(
         self,
         problem,
         how: str = "random",
         seed: int = 0,
-        library: int = 16384,
+        library: int | None = None,
         neighbours: int = 8,
+        index: np.ndarray | None = None,
     ) -> None:
         fig = problem.figure
         self.how, self.seed, self.dof = how, int(seed), problem.dof
+        self.index = None if index is None else np.asarray(index, np.int64)
         self.rest = fig.rest.astype(float)
         self.lo = np.where(np.isfinite(fig.lower), fig.lower, -np.pi)
         self.hi = np.where(np.isfinite(fig.upper), fig.upper, np.pi)
@@ -89,7 +96,9 @@ class Starts:
                 rng = np.random.default_rng(self.seed)
                 self.table = np.array([rng.uniform(self.lo, self.hi) for _ in range(size)])
             return self.table[attempt - 1]
-        u = hashed_uniform(self.seed, ids, attempt, self.dof)
+        u = hashed_uniform(
+            self.seed, ids if self.index is None else self.index[ids], attempt, self.dof
+        )
         out = self.lo + u * (self.hi - self.lo)
         near = attempt < self.neighbours
         if near.any():
@@ -99,29 +108,44 @@ class Starts:
 
 class Library:
     """Seeded random joint vectors and the frames of the problem's goal sites there (a k-d tree
-    over the features of the position, orientation and pose goals)."""
+    over the features of the position, orientation and pose goals).
 
-    def __init__(self, problem, size: int, seed: int) -> None:
-        rng = np.random.default_rng([int(seed), 0x5EED])
-        self.Q = problem.figure.random_q(rng, int(size))
-        fk = SiteFK(problem)
-        P, R = fk(self.Q)
+    ``size`` None: :data:`LIBRARY_LOW` configurations where the features have at most
+    :data:`LOW_DIMENSIONS` numbers (one pose goal: 9), else :data:`LIBRARY_HIGH` — a k-d tree
+    query in 39 dimensions (the humanoid's four poses and a position) over 16 384 points took
+    270 µs here, over 4096 points 87 µs, for the same 18 iterations per target on average.
+    """
+
+    def __init__(self, problem, size: int | None, seed: int) -> None:
         p0 = problem.p0
-        self.features = []  # (p slice start, kind, site column, √w, c_x, c_y)
-        parts = []
+        self.features = []  # (p slice start, kind, √w, c_x, c_y)
         for b in problem.blocks:
             kind, a = b.goal.kind, b.p_slice.start
             if b.hard or kind not in ("position", "orientation", "pose"):
                 continue
-            w = np.sqrt(max(p0[a], 0.0))
+            w = float(np.sqrt(max(p0[a], 0.0)))
             c = {"pose": p0[a + 10 : a + 12], "orientation": p0[a + 7 : a + 9]}.get(kind, (0, 0))
-            i = fk.column[b.goal.site]
             self.features.append((a, kind, w, float(c[0]), float(c[1])))
+        dim = sum({"position": 3, "orientation": 6, "pose": 9}[f[1]] for f in self.features)
+        if size is None:
+            size = LIBRARY_LOW if dim <= LOW_DIMENSIONS else LIBRARY_HIGH
+        self.size = int(size)
+        rng = np.random.default_rng([int(seed), 0x5EED])
+        self.Q = problem.figure.random_q(rng, self.size)
+        self.tree = None
+        if not self.features:
+            return
+        fk = SiteFK(problem)
+        P, R = fk(self.Q)
+        sites = {b.p_slice.start: fk.column[b.goal.site] for b in problem.blocks if b.goal.site}
+        parts = []
+        for a, kind, w, cx, cy in self.features:
+            i = sites[a]
             if kind in ("position", "pose"):
                 parts.append(w * P[:, i])
             if kind in ("orientation", "pose"):
-                parts += [w * c[0] * R[:, i, :, 0], w * c[1] * R[:, i, :, 1]]
-        self.tree = cKDTree(np.hstack(parts)) if parts else None
+                parts += [w * cx * R[:, i, :, 0], w * cy * R[:, i, :, 1]]
+        self.tree = cKDTree(np.hstack(parts))
 
     def target_features(self, p: np.ndarray) -> np.ndarray:
         """The same features of the targets ``p`` ``(k, n_p)``."""

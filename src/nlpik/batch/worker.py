@@ -23,6 +23,7 @@ from nlpik.batch.judge import BatchJudge, goal_columns
 from nlpik.batch.plan import Plan
 from nlpik.batch.result import CODE, BatchResult
 from nlpik.batch.starts import Starts, hashed_uniform
+from nlpik.measures import VIOLATIONS
 from nlpik.solvers import Status, solve
 
 
@@ -37,10 +38,11 @@ class Job:
     bad: np.ndarray
     plan: Plan
     starts: str = "library"
-    library: int = 16384
+    library: int | None = None  # None: by the goals (starts.Library)
     neighbours: int = 8
     slots: int = 1024
     bad_reason: np.ndarray | None = None  # why each bad row is bad
+    index: np.ndarray | None = None  # each row's target index (seeds; default: the row)
 
 
 class BlockSolver:
@@ -54,7 +56,9 @@ class BlockSolver:
         self.attempts = None
         if job.plan.route == "compiled":
             self.loop = BlockLoop(pr, job.plan.fast_settings)
-            self.starts = Starts(pr, job.starts, job.plan.seed, job.library, job.neighbours)
+            self.starts = Starts(
+                pr, job.starts, job.plan.seed, job.library, job.neighbours, job.index
+            )
             self.attempts = Attempts(
                 self.loop, job.plan.rules, self.starts, self.judge.accept, job.slots
             )
@@ -163,12 +167,12 @@ class BlockSolver:
             reason,
             errors,
         )
-        return self._mark_bad(res)
+        return self._mark_bad(res, lo, hi)
 
     def _failed(self, o: dict, msg: str) -> BatchResult:
         k = o["hi"] - o["lo"]
         res = self._empty(o["lo"], o["hi"], Status.ERROR, f"error: {msg.strip().splitlines()[-1]}")
-        return self._mark_bad(res) if k else res
+        return self._mark_bad(res, o["lo"], o["hi"]) if k else res
 
     # ---- per-target route --------------------------------------------------------------
     def _per_target(self, b: int, lo: int, hi: int) -> BatchResult:
@@ -176,12 +180,8 @@ class BlockSolver:
         k, dof = hi - lo, job.problem.dof
         q = np.full((k, dof), np.nan)
         status = np.full(k, CODE[Status.REFUSED], np.int8)
-        ok, obj, viol_max, t = (
-            np.zeros(k, bool),
-            np.full(k, np.nan),
-            np.full(k, np.nan),
-            np.zeros(k),
-        )
+        ok, obj, t = np.zeros(k, bool), np.full(k, np.nan), np.zeros(k)
+        viol = {v.name: np.full(k, np.nan) for v in VIOLATIONS}
         iters, att = np.zeros(k, np.int64), np.zeros(k, np.int64)
         reason = np.full(k, "", dtype=object)
         errs = {g: {} for g in self.labels}
@@ -192,26 +192,27 @@ class BlockSolver:
                 continue
             st = dict(settings, history=False)
             if seeded:
-                st["seed"] = int(hashed_uniform(job.plan.seed, [i], [0], 1)[0, 0] * 2**31)
+                at = i if job.index is None else int(job.index[i])
+                st["seed"] = int(hashed_uniform(job.plan.seed, [at], [0], 1)[0, 0] * 2**31)
             q0 = None if job.Q0 is None else np.array(job.Q0[i])
             r = solve(job.problem, job.plan.solver, st, q0=q0, p=job.P[i])
             q[j], status[j], ok[j], obj[j] = r.q, CODE[r.status], r.success, r.objective
-            viol_max[j] = max(r.violations.values()) if r.violations else np.nan
+            for name, v in viol.items():
+                v[j] = r.violations.get(name, np.nan)
             iters[j], att[j], t[j], reason[j] = r.iterations, 1, r.solve_time, r.raw_status
             for g, e in zip(self.labels, r.goal_errors or [{}] * len(self.labels), strict=True):
                 for m, v in e.items():
                     errs[g].setdefault(m, np.full(k, np.nan))[j] = v
         errors = [errs[g] for g in self.labels]
-        res = self._result(
-            lo, hi, q, status, ok, iters, att, obj, {"largest": viol_max}, t, reason, errors
-        )
-        return self._mark_bad(res)
+        res = self._result(lo, hi, q, status, ok, iters, att, obj, viol, t, reason, errors)
+        return self._mark_bad(res, lo, hi)
 
     # ---- rows --------------------------------------------------------------------------
     def _result(self, lo, hi, q, status, ok, iters, att, obj, viol, t, reason, errors):
-        largest = np.max(np.vstack(list(viol.values())), axis=0)
+        largest = np.max(np.vstack(list(viol.values())), axis=0)  # NaN where any is NaN
+        rows = np.arange(lo, hi, dtype=np.int64)
         return BatchResult(
-            index=np.arange(lo, hi, dtype=np.int64),
+            index=rows if self.job.index is None else self.job.index[lo:hi].copy(),
             q=q,
             status=status,
             success=ok,
@@ -222,6 +223,7 @@ class BlockSolver:
             time=t,
             reason=np.asarray(reason, dtype=object),
             errors={g: e for g, e in zip(self.labels, errors, strict=True)},
+            violations=dict(viol),
         )
 
     def _empty(self, lo: int, hi: int, status: Status, reason: str) -> BatchResult:
@@ -242,20 +244,21 @@ class BlockSolver:
             np.zeros(k, np.int64),
             np.zeros(k, np.int64),
             nan.copy(),
-            {"largest": nan.copy()},
+            {v.name: nan.copy() for v in VIOLATIONS},
             np.zeros(k),
             np.full(k, reason, object),
             errs,
         )
 
-    def _mark_bad(self, res: BatchResult) -> BatchResult:
-        lo, hi = int(res.index[0]), int(res.index[-1]) + 1
+    def _mark_bad(self, res: BatchResult, lo: int, hi: int) -> BatchResult:
         bad = self.job.bad[lo:hi]
         if bad.any():
             res.q[bad] = np.nan
             res.status[bad] = CODE[Status.REFUSED]
             res.success[bad] = False
             res.objective[bad] = res.violation[bad] = np.nan
+            for v in res.violations.values():
+                v[bad] = np.nan
             why = self.job.bad_reason
             res.reason[bad] = [
                 "bad input" if why is None else f"bad input: {why[i]}"
@@ -264,4 +267,5 @@ class BlockSolver:
             for e in res.errors.values():
                 for v in e.values():
                     v[bad] = np.nan
+        res.reason = np.array(res.reason.tolist(), dtype=str)  # one buffer, not N objects
         return res

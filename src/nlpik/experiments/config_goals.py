@@ -143,6 +143,7 @@ def goal_set(
             "hard_tolerance",
             "factor",
             "file",
+            "batch",
         ),
     )
     name = t.get(
@@ -202,6 +203,7 @@ def goal_set(
         ),
         file=file,
         file_targets=file_targets,
+        batch=_batch(src, t),
     )
     hard = t.get("hard", "list", [])
     for i, h in enumerate(hard):
@@ -233,6 +235,25 @@ def goal_set(
     }
     hard_tol = numbers_or_sweep(src, t.at("hard_tolerance"), t.data.get("hard_tolerance", 0.0))
     return expand(spec, weights, swept_tolerances(src, t, "tolerances"), hard_tol)
+
+
+def _batch(src: Source, t: Table) -> dict:
+    """``batch = true`` or ``batch = {block = N, starts = "random"}``: {} for no batch."""
+    from nlpik.batch.starts import STARTS
+    from nlpik.experiments.batches import DEFAULTS
+
+    v = t.data.get("batch", False)
+    if isinstance(v, bool):
+        return dict(DEFAULTS) if v else {}
+    if not isinstance(v, dict):
+        raise t.error("batch", f"must be true, false or a table {{block, starts}}; got {v!r}")
+    b = Table(src, v, t.at("batch"), ("block", "starts"))
+    return {
+        "block": b.get(
+            "block", "int", DEFAULTS["block"], lambda n: None if n >= 1 else "must be >= 1"
+        ),
+        "starts": b.get("starts", "str", DEFAULTS["starts"], one_of(STARTS)),
+    }
 
 
 def _linear_rows(src: Source, t: Table) -> list[dict]:

@@ -15,7 +15,7 @@ from pathlib import Path
 import pandas as pd
 
 from nlpik.errors import NlpikError
-from nlpik.experiments import metadata
+from nlpik.experiments import batches, metadata
 from nlpik.experiments.cases import Case, count_table, expand
 from nlpik.experiments.executors import make_executor
 from nlpik.experiments.process_pool import Budget
@@ -207,6 +207,15 @@ def run_experiment(
             store.add(failed_row(c, "runner", "refused", refused[(*c.key, c.solver.label)]))
             bar.advance("refused")  # recorded, not run: not counted in n_run
         todo = [c for c in todo if (*c.key, c.solver.label) not in refused]
+        groups, todo = batches.split(todo)  # goal sets with batch = true: one batch per group
+
+        def add(row):
+            store.add(row)
+            bar.advance(row["status"])
+
+        batch_workers = 1 if name == "serial" else (n_workers or os.cpu_count() or 1)
+        batches.run_groups(groups, batch_workers, add)
+        n_run += sum(len(g) for g in groups)
         gen = ex.run(todo) if todo else iter(())
         try:
             for outcome in gen:

@@ -66,6 +66,9 @@ class GoalSetSpec:
     file_targets: tuple[tuple[dict, ...], ...] = ()
     #: What this goal set's entry swept, and to what ({"w0": 10.0, "position": 1e-4}); {} for none.
     swept: dict = field(default_factory=dict)
+    #: Run its targets as batches (:mod:`~nlpik.experiments.batches`): {} for no, else the batch's
+    #: options (``block``, ``starts``).
+    batch: dict = field(default_factory=dict)
 
     @property
     def n_goals(self) -> int:

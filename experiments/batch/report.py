@@ -1,0 +1,216 @@
+"""The batch study's report: README.md and figures from results.json (the study's one run).
+
+python experiments/batch/report.py [reports/batch]     # rewrite the report from the data
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+
+ROOT = Path(__file__).resolve().parents[2]
+TARGETS = {
+    "panda_one": 20_000,
+    "panda_ratio": 1.8,
+    "success": 0.999,
+    "humanoid_one": 1500,
+    "memory": 2**30,
+}
+
+
+def yes(ok: bool) -> str:
+    return "yes" if ok else "no"
+
+
+def _k(x: float) -> str:
+    return f"{x:,.0f}"
+
+
+def _row(rows, **match):
+    got = [r for r in rows if all(r[k] == v for k, v in match.items())]
+    return got[0] if got else None
+
+
+def headline(d: dict) -> list[str]:
+    thr, mem = d["throughput"], d["memory"]
+    n = max(r["n"] for r in thr if r["problem"] == "panda" and r["n"] <= 100_000)
+    one, two = (
+        _row(thr, problem="panda", n=n, workers=1),
+        _row(thr, problem="panda", n=n, workers=2),
+    )
+    hn = max(r["n"] for r in thr if r["problem"] == "humanoid")
+    hum = _row(thr, problem="humanoid", n=hn, workers=1)
+    big = max(mem, key=lambda r: r["n"])
+    same = d["identity_equal"]["panda"]
+    lines = [
+        "| target | measured | load (1 min) before / after | met |",
+        "|---|---:|---|---|",
+        f"| Panda 6D pose, {_k(n)} targets, 1 worker: ≥ 20,000 solves/s | {_k(one['solves_per_s'])}"
+        f" | {one['load_before']:.2f} / {one['load_after']:.2f} | "
+        f"{'yes' if one['solves_per_s'] >= TARGETS['panda_one'] else 'no'} |",
+        f"| the same on 2 workers: ≥ 1.8× | {two['solves_per_s'] / one['solves_per_s']:.2f}× "
+        f"({_k(two['solves_per_s'])}) | {two['load_before']:.2f} / {two['load_after']:.2f} | "
+        f"{yes(two['solves_per_s'] >= TARGETS['panda_ratio'] * one['solves_per_s'])} |",
+        f"| success on recomputed FK: ≥ 99.9 % | {one['success']:.3%} ({one['failed']} of {_k(n)}"
+        f" not met) | | {'yes' if one['success'] >= TARGETS['success'] else 'no'} |",
+        f"| identical joints for 1 and 2 workers, blocks 64 and 4096 | "
+        f"{', '.join(f'{k}: {v}' for k, v in same.items())} | | "
+        f"{'yes' if all(same.values()) else 'no'} |",
+        f"| humanoid, five goals, 1 worker: ≥ 1500 solves/s | {_k(hum['solves_per_s'])} "
+        f"({_k(hn)} targets) | {hum['load_before']:.2f} / {hum['load_after']:.2f} | "
+        f"{'yes' if hum['solves_per_s'] >= TARGETS['humanoid_one'] else 'no'} |",
+        f"| {_k(big['n'])} targets streamed to Parquet: driver ≤ 1 GiB | "
+        f"{big['driver_peak_rss'] / 2**20:,.0f} MiB | {big['load_before']:.2f} / "
+        f"{big['load_after']:.2f} | {yes(big['driver_peak_rss'] <= TARGETS['memory'])} |",
+    ]
+    return lines
+
+
+def throughput_table(d: dict, problem: str) -> list[str]:
+    many = {r["n"]: r for r in d["solve_many"] if r["problem"] == problem}
+    lines = [
+        "| N | batch, 1 worker [solves/s] | batch, 2 workers [solves/s] | 2 / 1 | solve_many "
+        "[solves/s] | N / Σ solve_many's solve times [solves/s] | batch success "
+        "| loads (1 w; 2 w) |",
+        "|---:|---:|---:|---:|---:|---:|---:|---|",
+    ]
+    for n in sorted({r["n"] for r in d["throughput"] if r["problem"] == problem}):
+        a = _row(d["throughput"], problem=problem, n=n, workers=1)
+        b = _row(d["throughput"], problem=problem, n=n, workers=2)
+        m = many.get(n)
+        lines.append(
+            f"| {_k(n)} | {_k(a['solves_per_s'])} | {_k(b['solves_per_s'])} | "
+            f"{b['solves_per_s'] / a['solves_per_s']:.2f} | "
+            f"{_k(m['solves_per_s']) if m else '—'} | {_k(m['limit_per_s']) if m else '—'} | "
+            f"{a['success']:.4%} | {a['load_before']:.2f}→{a['load_after']:.2f}; "
+            f"{b['load_before']:.2f}→{b['load_after']:.2f} |"
+        )
+    return lines
+
+
+def figures(d: dict, out: Path) -> None:
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4.2), constrained_layout=True)
+    for ax, problem in zip(axes, ("panda", "humanoid"), strict=True):
+        rows = [r for r in d["throughput"] if r["problem"] == problem]
+        for w, style in ((1, "o-"), (2, "s-")):
+            pts = sorted((r["n"], r["solves_per_s"]) for r in rows if r["workers"] == w)
+            ax.plot(*zip(*pts, strict=True), style, label=f"solve_batch, {w} worker{'s' * (w > 1)}")
+        many = sorted(
+            (r["n"], r["solves_per_s"], r["limit_per_s"])
+            for r in d["solve_many"]
+            if r["problem"] == problem
+        )
+        if many:
+            ax.plot([m[0] for m in many], [m[1] for m in many], "^--", label="solve_many")
+            ax.plot(
+                [m[0] for m in many],
+                [m[2] for m in many],
+                "v:",
+                label="N / Σ solve_many's solve times",
+            )
+        ax.set_xscale("log")
+        ax.set_yscale("log")
+        ax.set_xlabel("targets N")
+        ax.set_ylabel("solves per second (wall)")
+        ax.set_title(
+            {"panda": "Panda, 6D pose", "humanoid": "humanoid, 4 poses + 1 position"}[problem]
+        )
+        ax.grid(True, which="both", alpha=0.3)
+        ax.legend(fontsize=8)
+    fig.savefig(out / "solves_per_s.png", dpi=110)
+    plt.close(fig)
+    fig, ax = plt.subplots(figsize=(5.5, 4), constrained_layout=True)
+    pts = sorted((r["n"], r["driver_peak_rss"] / 2**20) for r in d["memory"])
+    ax.plot(*zip(*pts, strict=True), "o-", label="driver peak RSS (nlpik batch, 2 workers)")
+    ax.axhline(1024, color="grey", ls="--", label="1 GiB")
+    ax.set_xscale("log")
+    ax.set_xlabel("targets N (Panda, 6D pose)")
+    ax.set_ylabel("MiB")
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend(fontsize=8)
+    fig.savefig(out / "memory.png", dpi=110)
+    plt.close(fig)
+
+
+def write_report(out: Path) -> None:
+    d = json.loads((out / "results.json").read_text())
+    meta = d["meta"]
+    figures(d, out)
+    m = meta["machine"]
+    dirty = " (with uncommitted changes)" if meta.get("git_dirty") else ""
+    ident = [r for r in d["identity"] if r["problem"] == "panda"]
+    same = d["identity_equal"]["panda"]
+    lines = [
+        "# Batch solve: solves per second against N and workers, and the driver's memory",
+        "",
+        "`solve_batch` (compiled route: `auto` picks the fast path; starts from the nearest of a "
+        "seeded library, then seeded random restarts; at most 64 attempts per target, no time "
+        "limit; success judged on FK recomputed from the returned joints) against `solve_many` "
+        "(`auto` with its defaults — the fast path from the rest pose with random restarts, a 1 s "
+        "budget per target — history off) on the same reachable targets (the FK of seeded random "
+        "joints). *N / Σ solve times* is N over the sum of `solve_many`'s own per-solve times: "
+        "the compiled path's rate if nothing else cost anything. Wall times exclude the one-off "
+        "setup (loading the compiled code, building the start library), reported in "
+        "results.json. Setup: [experiments/batch](../../experiments/batch/README.md).",
+        "",
+        "## Targets of the issue",
+        "",
+        *headline(d),
+        "",
+        "## Throughput against N",
+        "",
+        "![solves per second against N](solves_per_s.png)",
+        "",
+        "### Panda, 6D pose of panda_hand_tcp",
+        "",
+        *throughput_table(d, "panda"),
+        "",
+        "### Humanoid, poses of both hands and feet and the head's position",
+        "",
+        *throughput_table(d, "humanoid"),
+        "",
+        f"## Workers and block sizes (Panda, {_k(ident[0]['n'])} targets)",
+        "",
+        "| workers | block | solves/s | success | joints identical to 1 worker, block 4096 "
+        "| load |",
+        "|---:|---:|---:|---:|---|---|",
+        *[
+            f"| {r['workers']} | {r['block']} | {_k(r['solves_per_s'])} | {r['success']:.4%} | "
+            f"{same[str(r['workers']) + 'x' + str(r['block'])]} | "
+            f"{r['load_before']:.2f}→{r['load_after']:.2f} |"
+            for r in ident
+        ],
+        "",
+        "## Driver memory against N (`nlpik batch panda --random N --workers 2`, streamed)",
+        "",
+        "![driver memory against N](memory.png)",
+        "",
+        "| N | driver peak RSS [MiB] | results file [MiB] | solve wall [s] | success | load |",
+        "|---:|---:|---:|---:|---:|---|",
+        *[
+            f"| {_k(r['n'])} | {r['driver_peak_rss'] / 2**20:,.0f} | "
+            f"{r['file_bytes'] / 2**20:,.1f} | {r['solve_wall']:.1f} | {r['success']:.4%} | "
+            f"{r['load_before']:.2f}→{r['load_after']:.2f} |"
+            for r in d["memory"]
+        ],
+        "",
+        f"Command: `{meta['command']}` at commit `{(meta['git_commit'] or '')[:12]}`{dirty}, "
+        f"{meta['date']}. Raw data: [results.json](results.json) (every measurement, with the "
+        "load average before and after it).",
+        "",
+        f"Machine: {m.get('cpu')}, {m.get('nproc')} cores shared with other sessions; load "
+        f"average {meta['load_start']} at the start, {meta['load_end']} at the end (above about "
+        "1, other processes shared the two cores during the measurement).",
+        "",
+    ]
+    (out / "README.md").write_text("\n".join(lines))
+
+
+if __name__ == "__main__":
+    write_report(Path(sys.argv[1]) if len(sys.argv) > 1 else ROOT / "reports" / "batch")

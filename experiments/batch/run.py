@@ -1,0 +1,205 @@
+"""Batch throughput: solves/s of solve_batch against N and workers, beside solve_many and the
+sum of its per-solve times, and the driver's memory against N (streamed to Parquet).
+
+Run from the repository root:
+
+    python experiments/batch/run.py            # the full study, about 10 minutes
+    python experiments/batch/run.py --quick    # N up to 10^3, a few seconds of timing
+
+Every number comes from this one run; the load average is recorded before and after each
+measurement.  Writes reports/batch/README.md, results.json (every measurement) and the figures.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import resource
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+from nlpik.batch import solve_batch
+from nlpik.batch import table as tb
+from nlpik.experiments import metadata
+from nlpik.figure import builtin_figure
+from nlpik.goals import random_reachable_goals
+from nlpik.problem.builder import build_problem
+from nlpik.solvers import solve_many
+
+ROOT = Path(__file__).resolve().parents[2]
+PROBLEMS = {
+    "panda": ("panda", ["pose:panda_hand_tcp"]),
+    "humanoid": (
+        "humanoid",
+        [
+            "pose:left_hand",
+            "pose:right_hand",
+            "pose:left_foot",
+            "pose:right_foot",
+            "position:head_top",
+        ],
+    ),
+}
+#: N per problem: the batch's sweep and the largest N solve_many runs (its time grows as N).
+FULL = {
+    "panda": ([100, 1000, 10_000, 100_000, 1_000_000], 100_000),
+    "humanoid": ([100, 1000, 10_000], 10_000),
+}
+QUICK = {"panda": ([100, 1000], 1000), "humanoid": ([100], 100)}
+SEED = 2024
+
+
+def load() -> float:
+    return os.getloadavg()[0]
+
+
+def targets(name: str, n: int):
+    fig_name, template = PROBLEMS[name]
+    fig = builtin_figure(fig_name)
+    problem = build_problem(fig, random_reachable_goals(fig, template, 0)[0])
+    slots = tb.template_slots(template)
+    P, faults = tb.to_parameters(problem, slots, tb.reachable_columns(fig, problem, slots, n, SEED))
+    assert not faults
+    return problem, P
+
+
+def run_batch(problem, P, workers: int, block: int = 4096) -> tuple[dict, np.ndarray]:
+    l0 = load()
+    res = solve_batch(problem, P, workers=workers, block=block)
+    m = res.meta
+    return {
+        "n": len(P),
+        "workers": workers,
+        "block": block,
+        "wall": m["wall_time"],
+        "setup": m["setup_time"],
+        "solves_per_s": len(P) / m["wall_time"],
+        "success": float(res.success.mean()),
+        "failed": int((~res.success).sum()),
+        "iterations_mean": float(res.iterations.mean()),
+        "attempts_mean": float(res.attempts.mean()),
+        "attempts_max": int(res.attempts.max()),
+        "time_sum": float(res.time.sum()),
+        "load_before": l0,
+        "load_after": load(),
+    }, res.q
+
+
+def run_many(problem, P) -> dict:
+    l0 = load()
+    t0 = time.perf_counter()
+    rs = solve_many(problem, list(P), "auto", {"history": False})
+    wall = time.perf_counter() - t0
+    per = np.array([r.solve_time for r in rs])
+    return {
+        "n": len(P),
+        "wall": wall,
+        "solves_per_s": len(P) / wall,
+        "solve_time_sum": float(per.sum()),
+        "limit_per_s": len(P) / float(per.sum()),
+        "solve_time_median": float(np.median(per)),
+        "success": float(np.mean([r.success for r in rs])),
+        "load_before": l0,
+        "load_after": load(),
+    }
+
+
+def memory(n: int, workers: int) -> dict:
+    """``nlpik batch`` of n Panda targets in a fresh process: its own peak RSS and its time."""
+    with tempfile.TemporaryDirectory() as tmp:
+        out = Path(tmp) / "r.parquet"
+        code = (
+            "import resource, sys, json\nfrom nlpik.cli import main\n"
+            f"c = main(['batch', 'panda', '--goals-template', 'pose:panda_hand_tcp', '--random', "
+            f"'{n}', '--seed', '{SEED}', '--out', {str(out)!r}, '--workers', '{workers}', "
+            "'--quiet', '--json'])\n"
+            "print('RSS', resource.getrusage(resource.RUSAGE_SELF).ru_maxrss, c, file=sys.stderr)"
+        )
+        l0 = load()
+        t0 = time.perf_counter()
+        p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+        wall = time.perf_counter() - t0
+        rss = int(p.stderr.split("RSS")[-1].split()[0]) * 1024
+        summary = json.loads(p.stdout)
+        size = out.stat().st_size
+    return {
+        "n": n,
+        "workers": workers,
+        "driver_peak_rss": rss,
+        "command_wall": wall,
+        "solve_wall": summary["wall_time"],
+        "success": summary["success_rate"],
+        "file_bytes": size,
+        "load_before": l0,
+        "load_after": load(),
+    }
+
+
+def study(quick: bool) -> dict:
+    sweep = QUICK if quick else FULL
+    out: dict = {"throughput": [], "solve_many": [], "identity": [], "memory": []}
+    for name, (ns, many_max) in sweep.items():
+        problem, P = targets(name, max(ns))
+        solve_batch(problem, P[:64])  # load (or build) the compiled code: setup, not throughput
+        for n in ns:
+            for w in (1, 2):
+                row, _ = run_batch(problem, P[:n], w)
+                out["throughput"].append({"problem": name, **row})
+                print(name, row, flush=True)
+            if n <= many_max:
+                row = run_many(problem, P[:n])
+                out["solve_many"].append({"problem": name, **row})
+                print(name, "solve_many", row, flush=True)
+        n = 1000 if quick else min(100_000, max(ns))
+        qs = {}
+        for w in (1, 2):
+            for block in (64, 4096):
+                row, qs[w, block] = run_batch(problem, P[:n], w, block)
+                out["identity"].append({"problem": name, **row})
+        ref = qs[1, 4096]
+        out["identity_equal"] = out.get("identity_equal", {})
+        out["identity_equal"][name] = {
+            f"{w}x{b}": bool(np.array_equal(q, ref)) for (w, b), q in qs.items()
+        }
+    for n in [1000] if quick else [10_000, 100_000, 1_000_000]:
+        row = memory(n, 2)
+        out["memory"].append(row)
+        print("memory", row, flush=True)
+    return out
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--quick", action="store_true")
+    ap.add_argument("--out", type=Path, default=ROOT / "reports" / "batch")
+    args = ap.parse_args(argv)
+    commit, dirty = metadata.git_commit(ROOT)
+    meta = {
+        "command": metadata.command_line(),
+        "git_commit": commit,
+        "git_dirty": dirty,
+        "date": metadata.now(),
+        "machine": metadata.machine(),
+        "versions": metadata.versions(),
+        "load_start": list(os.getloadavg()),
+    }
+    data = study(args.quick)
+    meta["load_end"] = list(os.getloadavg())
+    meta["self_peak_rss"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
+    args.out.mkdir(parents=True, exist_ok=True)
+    (args.out / "results.json").write_text(json.dumps({"meta": meta, **data}, indent=2) + "\n")
+    from report import write_report  # experiments/batch/report.py
+
+    write_report(args.out)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.path.insert(0, str(Path(__file__).parent))
+    sys.exit(main())
