@@ -143,12 +143,31 @@ def time_limit(settings: str) -> float:
     return float(v) if v else np.nan
 
 
+def stated_rule(text: str, res: pd.DataFrame) -> tuple[float, float | None]:
+    """(shift [s], penalty [s] or None for each failure at its own time limit) as the report states
+    them; a shift chosen by the study's rule is recomputed from the data and checked."""
+    if m := re.search(r"the study's shift of ([\d.]+) (µs|ms)", text):
+        shown = float(m.group(1)) * (1e-6 if m.group(2) == "µs" else 1e-3)
+        ok = res["success"].to_numpy(bool)
+        t = res["solve_time"].to_numpy(float)
+        t = t[ok & np.isfinite(t) & (t > 0)]
+        shift = 0.01 * float(np.quantile(t, 0.1))
+        assert close(m.group(1), shift / (1e-6 if m.group(2) == "µs" else 1e-3)), (shown, shift)
+    else:
+        shift = float(re.search(r"shift of ([\d.]+) ms", text).group(1)) / 1e3
+    if m := re.search(r"counts at one penalty, the study's time limit \(([\d.]+) s\)", text):
+        return shift, float(m.group(1))
+    if m := re.search(r"counts at the penalty ([\d.]+) s", text):
+        return shift, float(m.group(1))
+    return shift, None
+
+
 @pytest.mark.parametrize("d", [d for d in CHECKED if standard(d)], ids=rel)
 def test_standard_report_tables_are_recomputed_from_the_data(d):
     text = (d / "README.md").read_text()
     res = results_of(d)
     res = res[res["status"] != "refused"].assign(group=lambda r: group_of(r))
-    shift = float(re.search(r"shift of ([\d.]+) ms", text).group(1)) / 1e3
+    shift, penalty = stated_rule(text, res)
     checked = 0
     for heading, head, rows in tables(text):
         if heading == "Per solver":
@@ -166,12 +185,22 @@ def test_standard_report_tables_are_recomputed_from_the_data(d):
             assert int(row[col["solves"]]) == n, (key, row)
             assert row[col["success [%]"]] == f"{100 * k / n:.1f}", (key, row)
             lo, hi = interval(row[col["95 % CI [%]"]])
+            if "problems" in col:  # repetitions: the interval is over distinct problems
+                per = g.groupby(["figure", "goal_set", "target", "start", "start_seed"])["success"]
+                assert int(row[col["problems"]]) == per.ngroups, (key, row)
+                k, n = round(float(per.mean().sum())), per.ngroups  # deterministic repeats
             assert (lo, hi) == pytest.approx(wilson(k, n), abs=0.00051), (key, row)
             assert close(row[col["median time [ms]"]], 1e3 * g["solve_time"].median()), (key, row)
             assert close(row[col["median iterations"]], g["iterations"].median()), (key, row)
             t = g["solve_time"].to_numpy(float)
-            tl = g["settings"].map(time_limit).to_numpy(float)
-            t = np.where(~g["success"].to_numpy(bool) & np.isfinite(tl), np.fmax(t, tl), t)
+            failed = ~g["success"].to_numpy(bool)
+            if penalty is None:  # reports before the study rule: failures at their own limit
+                tl = g["settings"].map(time_limit).to_numpy(float)
+                t = np.where(failed & np.isfinite(tl), np.fmax(t, tl), t)
+            else:  # one penalty; a problem's time is the median over its repetitions
+                t = np.where(failed, penalty, t)
+                problem = ["figure", "goal_set", "target", "start", "start_seed"]
+                t = g.assign(_t=t).groupby(problem)["_t"].median().to_numpy(float)
             t = t[np.isfinite(t)]
             shgeom = np.exp(np.mean(np.log(t + shift))) - shift
             assert close(row[col["shifted geom. mean [ms]"]], 1e3 * shgeom), (key, row)

@@ -10,7 +10,7 @@ from experiment_helpers import chain3_config
 
 from nlpik.experiments import load_config
 from nlpik.reports.document import Note, Paragraph
-from nlpik.reports.report import budget_blocks
+from nlpik.reports.results_section import budget_blocks
 from nlpik.solvers import get_solver
 
 

@@ -86,7 +86,7 @@ def test_goal_sets_of_one_figure_are_separate_groups_and_a_single_one_is_the_fig
 
 def test_success_plot_and_tables_do_not_pool_two_goal_sets_of_one_figure():
     from nlpik.reports.document import Table
-    from nlpik.reports.report import result_blocks
+    from nlpik.reports.results_section import result_blocks
 
     soft = synthetic_results((7,), 8, seed=3)
     hard = synthetic_results((7,), 8, seed=4).assign(goal_set="hard")
@@ -96,7 +96,7 @@ def test_success_plot_and_tables_do_not_pool_two_goal_sets_of_one_figure():
     df = pd.concat([soft, hard], ignore_index=True)
     ax = SuccessPlot().plot(df).axes[0]
     assert [t.get_text() for t in ax.get_xticklabels()] == ["chain-7/hard", "chain-7/reach"]
-    tables = [b for b in result_blocks(df, 0.01, "time_limit") if isinstance(b, Table)]
+    tables = [b for b in result_blocks(df) if isinstance(b, Table)]
     per_group = next(t for t in tables if t.columns[0] == "figure and goal set")
     hard_rows = [r for r in per_group.rows if r[0] == "chain-7/hard"]
     # success [%] of the hard goal set alone

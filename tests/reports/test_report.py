@@ -126,7 +126,8 @@ def test_status_counts_and_success_rates_are_those_of_the_data(report):
 
 def test_report_states_shift_failure_policy_and_errors_of_failures(report):
     _, _, md, _ = report
-    assert "shift of 10 ms" in md and "count at the time limit (0.5 s)" in md
+    assert "the study's shift of" in md and "of the 10th percentile of the successful" in md
+    assert "every failed solve counts at one penalty, the study's time limit (0.5 s)" in md
     assert "### Errors of the failures" in md and "err_position [m]" in md
 
 

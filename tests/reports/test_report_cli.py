@@ -46,7 +46,9 @@ def test_report_writes_into_reports_run_name_by_default(capsys, tmp_path, monkey
     assert not (tmp_path / "reports" / "tiny-run" / "report.html").exists()
 
 
-@pytest.mark.parametrize("flag,value", [("--dpi", "0"), ("--shift-ms", "-1")])
+@pytest.mark.parametrize(
+    "flag,value", [("--dpi", "0"), ("--shift-ms", "-1"), ("--shift-ms", "0"), ("--penalty", "0")]
+)
 def test_bad_numbers_exit_2(capsys, tmp_path, flag, value):
     run = write_run_dir(tmp_path / "run", dofs=(7,), n_targets=2, history=False)
     assert flag in one_error_line(capsys, ["report", str(run), flag, value])

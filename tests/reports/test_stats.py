@@ -50,17 +50,16 @@ def test_shifted_geometric_mean_by_hand():
         30 ** (1 / 3) - 1, rel=1e-12
     )
     assert shifted_geometric_mean([1.0, 2.0, 4.0], shift=0.0) == pytest.approx(2.0, rel=1e-12)
-    # default shift 10 ms
-    assert shifted_geometric_mean([0.001, 0.1]) == pytest.approx(
+    assert shifted_geometric_mean([0.001, 0.1], 0.01) == pytest.approx(
         math.sqrt(0.011 * 0.11) - 0.01, rel=1e-12
     )
 
 
 def test_shifted_geometric_mean_refuses_nan_and_negative():
     with pytest.raises(ValueError):
-        shifted_geometric_mean([1.0, float("nan")])
+        shifted_geometric_mean([1.0, float("nan")], 0.01)
     with pytest.raises(ValueError):
-        shifted_geometric_mean([-1.0])
+        shifted_geometric_mean([-1.0], 0.01)
 
 
 def _rows(problem: int, solver: str, t: float, ok: bool) -> dict:

@@ -20,6 +20,7 @@ from nlpik.reports.tables import (
     status_counts,
     success_table,
     summary_table,
+    time_rule,
     time_table,
 )
 
@@ -53,7 +54,7 @@ def tiny() -> pd.DataFrame:
 def test_failures_count_at_the_time_limit_or_measured():
     t, how = effective_times(tiny(), "time_limit")
     np.testing.assert_allclose(t, [0.002, 1.0, 0.005, 0.020])
-    assert "time limit (1 s)" in how
+    assert "one penalty, the study's time limit (1 s)" in how
     t, how = effective_times(tiny(), "measured")
     np.testing.assert_allclose(t, [0.002, 0.1, 0.005, 0.020])
     assert "measured" in how
@@ -67,7 +68,7 @@ def test_without_any_time_limit_the_policy_says_measured():
 
 
 def test_time_table_shgeom_and_relative_by_hand():
-    t, _ = time_table(tiny(), shift=0.010)
+    t, _ = time_table(tiny(), rule=time_rule(tiny(), shift=0.010))
     t = t.set_index("solver_label")
     sa = math.sqrt((0.002 + 0.01) * (1.0 + 0.01)) - 0.01
     sb = math.sqrt((0.005 + 0.01) * (0.020 + 0.01)) - 0.01
@@ -168,7 +169,7 @@ def test_a_row_with_no_solve_time_counts_at_the_limit_or_is_left_out():
     )
     t, how = effective_times(df, "time_limit")
     assert t.iloc[-1] == 1.0 and "left out" not in how
-    table, how = time_table(df, failures="measured")
+    table, how = time_table(df, rule=time_rule(df, shift=0.010, failures="measured"))
     assert "1 solve(s) with no time" in how
     a = table.set_index("solver_label").loc["A"]
     assert a["n"] == 3 and a["shgeom"] == pytest.approx(math.sqrt(0.012 * 0.11) - 0.01, rel=1e-12)

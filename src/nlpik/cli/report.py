@@ -40,15 +40,24 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--shift-ms",
         type=float,
-        default=10.0,
+        default=None,
         metavar="MS",
-        help="shift of the geometric mean of times [ms] (default 10)",
+        help="shift of the geometric mean of times [ms] (default: the config's [report] shift, "
+        "else 1 %% of the 10th percentile of the study's successful solve times)",
+    )
+    p.add_argument(
+        "--penalty",
+        type=float,
+        default=None,
+        metavar="S",
+        help="time [s] every failed solve counts at, >= the study's time limit (default: the "
+        "config's [report] penalty, else the study's time limit)",
     )
     p.add_argument(
         "--failures",
         choices=("time_limit", "measured"),
         default="time_limit",
-        help="failed solves count at the time limit (default) or at their measured time",
+        help="failed solves count at the study's penalty (default) or at their measured time",
     )
     p.add_argument("--dpi", type=int, default=110, help="PNG resolution (default 110)")
     p.add_argument(
@@ -83,8 +92,10 @@ def cmd_report(args: argparse.Namespace) -> int:
     from nlpik.reports.report import write_report
 
     formats = parse_formats(args.format)
-    if not args.shift_ms >= 0:
-        raise NlpikError(f"--shift-ms must be >= 0; got {args.shift_ms}")
+    if args.shift_ms is not None and not args.shift_ms > 0:
+        raise NlpikError(f"--shift-ms must be > 0 [ms]; got {args.shift_ms}")
+    if args.penalty is not None and not args.penalty > 0:
+        raise NlpikError(f"--penalty must be > 0 [s]; got {args.penalty}")
     if args.dpi <= 0:
         raise NlpikError(f"--dpi must be positive; got {args.dpi}")
     out = write_report(
@@ -92,8 +103,9 @@ def cmd_report(args: argparse.Namespace) -> int:
         args.out,
         formats,
         svg=not args.no_svg,
-        shift=args.shift_ms / 1e3,
+        shift=None if args.shift_ms is None else args.shift_ms / 1e3,
         failures=args.failures,
+        penalty=args.penalty,
         dpi=args.dpi,
         data=not args.no_data,
     )

@@ -5,7 +5,10 @@ A *problem* is a case without its solver: every case key
 that does not name the solver — figure, goal set, target (and its seed), start (and its seed),
 repetition.  Every per-problem table (performance profiles, "best over back ends" comparisons)
 is built from :func:`problem_keys`, so two random starts of one target are two problems, never
-merged.
+merged.  Repetitions of one case are not independent trials (a deterministic solve repeated gives
+the same answer): success intervals and per-problem times count *distinct* problems
+(:data:`DISTINCT_KEYS`, the problem keys without the repetition), and a problem's repetitions
+only sharpen its time (their median).
 
 A *group* is what a summary row or a plot panel pools over targets and starts: the figure, or the
 figure and goal set (``figure/goal_set``) wherever more than one goal set applies to a figure
@@ -22,11 +25,18 @@ from nlpik.experiments.columns import CASE_KEYS
 SOLVER_KEYS = ("case_id", "solver", "solver_label", "settings")
 #: Case keys that identify a problem, in case-key order.
 PROBLEM_KEYS = tuple(c.name for c in CASE_KEYS if c.name not in SOLVER_KEYS)
+#: Problem keys that tell distinct problems apart: all but the repetition.
+DISTINCT_KEYS = tuple(k for k in PROBLEM_KEYS if k != "repetition")
 
 
 def problem_keys(results: pd.DataFrame) -> list[str]:
     """The :data:`PROBLEM_KEYS` present in ``results`` (a table may lack seeds, say)."""
     return [k for k in PROBLEM_KEYS if k in results.columns]
+
+
+def distinct_keys(results: pd.DataFrame) -> list[str]:
+    """The :data:`DISTINCT_KEYS` present in ``results``."""
+    return [k for k in DISTINCT_KEYS if k in results.columns]
 
 
 def check_one_row_per_problem(results: pd.DataFrame, solver_col: str = "solver_label") -> None:

@@ -10,21 +10,17 @@ from __future__ import annotations
 
 import dataclasses
 import io
-import math
 import os
 from pathlib import Path
 
 import pandas as pd
 
 from nlpik.experiments.problems import with_groups
-from nlpik.reports import fmt
 from nlpik.reports.document import (
     Block,
     Heading,
     Image,
     Note,
-    Paragraph,
-    Table,
     to_html,
     to_markdown,
 )
@@ -38,21 +34,9 @@ from nlpik.reports.plots import (
 )
 from nlpik.reports.plots.base import figure_order, solver_colors
 from nlpik.reports.provenance import history_subset, provenance_block, write_data
-from nlpik.reports.run_data import ERROR_COLUMNS, VIOLATION_COLUMNS, ReportError, RunData, load_run
+from nlpik.reports.results_section import result_blocks, study_rule
+from nlpik.reports.run_data import ReportError, RunData, load_run
 from nlpik.reports.setup_tables import run_summary, setup_blocks
-from nlpik.reports.tables import (
-    budgets,
-    build_times,
-    cap_stops,
-    error_messages,
-    failure_errors,
-    refusals,
-    setup_times,
-    status_counts,
-    summary_table,
-    taken,
-    time_split,
-)
 
 FORMATS = ("md", "html")
 
@@ -62,8 +46,9 @@ def write_report(
     out_dir: str | Path | None = None,
     formats=FORMATS,
     *,
-    shift: float = 0.010,
+    shift: float | None = None,
     failures: str = "time_limit",
+    penalty: float | None = None,
     dpi: int = 110,
     max_convergence_figures: int = 4,
     svg: bool = True,
@@ -76,8 +61,14 @@ def write_report(
         out_dir: where to write; created if needed.
         formats: any of ``"md"`` (``README.md``) and ``"html"`` (``report.html``).  The plots are
             written as ``<name>.png`` (and ``<name>.svg`` unless ``svg=False``).
-        shift: shift of the geometric mean of times [s] (qpbenchmark style).
-        failures: ``"time_limit"`` (failed solves count at their time limit) or ``"measured"``.
+        shift: shift of the geometric mean of times [s] (qpbenchmark style); None takes the
+            study config's ``[report] shift``, else the study's rule
+            (:func:`~nlpik.reports.stats.study_shift`).
+        failures: ``"time_limit"`` (every failed solve counts at the study's one penalty) or
+            ``"measured"``.
+        penalty: the time [s] a failed solve counts at; None takes the study config's
+            ``[report] penalty``, else the study's time limit
+            (:func:`~nlpik.reports.rates.time_rule`).
         dpi: resolution of the PNGs.
         max_convergence_figures: convergence plots are drawn per figure, for at most this many.
         svg: also write (and link) each plot as SVG; False keeps a committed report small.
@@ -117,6 +108,7 @@ def write_report(
         run,
         shift=shift,
         failures=failures,
+        penalty=penalty,
         dpi=dpi,
         max_convergence_figures=max_convergence_figures,
     )
@@ -157,8 +149,9 @@ def remove_stale_plots(out: Path, keep: set[str]) -> list[Path]:
 def build_blocks(
     data: RunData,
     *,
-    shift: float = 0.010,
+    shift: float | None = None,
     failures: str = "time_limit",
+    penalty: float | None = None,
     dpi: int = 110,
     max_convergence_figures: int = 4,
 ) -> list[Block]:
@@ -171,8 +164,8 @@ def build_blocks(
     blocks += [Note(n) for n in data.notes]
     blocks += setup_blocks(data.meta, res)
     blocks += figure_section(data)
-    blocks += result_blocks(res, shift, failures)
-    blocks += plot_blocks(data, dpi, shift, max_convergence_figures)
+    blocks += result_blocks(res, study_rule(data, shift, penalty, failures))
+    blocks += plot_blocks(data, dpi, max_convergence_figures)
     return blocks
 
 
@@ -184,281 +177,6 @@ def figure_section(data: RunData) -> list[Block]:
     except ImportError as exc:  # pyvista missing: the rest of the report does not need it
         return [Heading(2, "Figures"), Note(f"The figures are not drawn: {exc}.")]
     return figure_blocks(data)
-
-
-# ---- result tables ---------------------------------------------------------------------------
-def result_blocks(res: pd.DataFrame, shift: float, failures: str) -> list[Block]:
-    """The Results section: counts, per-solver and per-group tables, budgets, statuses, failures."""
-    ran = taken(res)
-    refused = len(res) - len(ran)
-    blocks: list[Block] = [
-        Heading(2, "Results"),
-        Paragraph(
-            f"{len(ran)} solves: {res['figure'].nunique()} figure(s), "
-            f"{res['goal_set'].nunique() if 'goal_set' in res else 1} goal set(s), "
-            f"{res['solver_label'].nunique()} solver label(s)"
-            + (
-                f"; {refused} case(s) refused (not run, not counted as failures: see below)."
-                if refused
-                else "."
-            )
-        ),
-    ]
-    head = [
-        "success [%]",
-        "95 % CI [%]",
-        "shifted geom. mean [ms]",
-        "relative [-]",
-        "median time [ms]",
-        "median iterations",
-    ]
-
-    def rows(t: pd.DataFrame, keys: list[str]) -> list[list[str]]:
-        return [
-            [
-                *(str(r[k]) for k in keys),
-                str(r["n"]),
-                fmt.pct(r["rate"]),
-                fmt.interval(r["ci_low"], r["ci_high"]),
-                fmt.ms(r["shgeom"]),
-                fmt.sig(r["relative"]),
-                fmt.ms(r["median"]),
-                fmt.sig(r.get("median_iterations")),
-            ]
-            for _, r in t.iterrows()
-        ]
-
-    overall, how = summary_table(res, ("solver_label",), shift, failures)
-    caption = (
-        f"Success judged on recomputed forward kinematics, with Wilson 95 % intervals. Times are "
-        f"per solve (setup and build excluded); the shifted geometric mean uses a shift of "
-        f"{shift * 1e3:g} ms and {how}; relative is to the fastest solver (1.0 is the best). The "
-        f"median time is of the measured times of all solves, failures included."
-    )
-    blocks += [
-        Heading(3, "Per solver"),
-        Table(
-            ["solver", "solves", *head],
-            rows(overall, ["solver_label"]),
-            caption,
-            numeric=set(range(1, 8)),
-        ),
-    ]
-    blocks += budget_blocks(res)
-    grouped = with_groups(res)
-    if grouped["group"].nunique() > 1:
-        by_fig, _ = summary_table(grouped, ("group", "solver_label"), shift, failures)
-        order = {f: i for i, f in enumerate(figure_order(grouped, "group"))}
-        by_fig = by_fig.sort_values(
-            ["group", "solver_label"], key=lambda s: s.map(order) if s.name == "group" else s
-        )
-        several = (grouped["group"] != grouped["figure"]).any()
-        what = "figure and goal set" if several else "figure"
-        blocks += [
-            Heading(3, f"Per solver and {what}"),
-            Table(
-                [what, "solver", "solves", *head],
-                rows(by_fig, ["group", "solver_label"]),
-                f"As above within each {what} (figure/goal set where a figure has several goal "
-                f"sets, which are never pooled); relative is to the fastest solver there.",
-                numeric=set(range(2, 9)),
-            ),
-        ]
-    counts = status_counts(res)
-    blocks += [
-        Heading(3, "Status counts"),
-        Table(
-            ["solver", *counts.columns],
-            [
-                [lab, *map(str, row)]
-                for lab, row in zip(counts.index, counts.to_numpy().tolist(), strict=True)
-            ],
-            "Unified status of every solve (success is judged on recomputed FK; the back end's "
-            "own status is kept in `raw_status`).",
-            numeric=set(range(1, counts.shape[1] + 1)),
-        ),
-    ]
-    rf = refusals(res)
-    if len(rf):
-        blocks += [
-            Heading(3, "Refused"),
-            Table(
-                ["solver", "goal set", "cases", "reason"],
-                [[r.solver_label, r.goal_set, str(r.cases), r.reason] for r in rf.itertuples()],
-                "Cases whose back end does not take the problem (a goal kind, hard goals or "
-                "constraint rows it cannot handle), found before anything ran. They are not "
-                "failures: they are left out of the success rates and times above.",
-                numeric={2},
-            ),
-        ]
-    em = error_messages(res)
-    if len(em):
-        blocks.append(
-            Table(
-                ["solver", "status", "solves", "message (first line)"],
-                [[r.solver_label, r.status, str(r.count), r.message] for r in em.itertuples()],
-                "The commonest messages of solves that raised or were killed.",
-                numeric={2},
-            )
-        )
-    fe = failure_errors(res)
-    units = {**ERROR_COLUMNS, **VIOLATION_COLUMNS}
-    cols = [c for c in fe.columns if c != "failures" and fe[c].notna().any()]
-    blocks += [
-        Heading(3, "Errors of the failures"),
-        Table(
-            ["solver", "failures", *(f"{c} [{units.get(c, '-')}]" for c in cols)],
-            [
-                [lab, str(int(r["failures"])), *(fmt.sig(r[c]) for c in cols)]
-                for lab, r in fe.iterrows()
-            ],
-            "Median over the failed solves of each solver of the largest per-goal error "
-            "(position, orientation, ...) and of the largest violation; – where none failed.",
-            numeric=set(range(1, len(cols) + 2)),
-        ),
-    ]
-    st = setup_times(res)
-    has_setup = "total_setup" in st.columns
-    blocks += [
-        Heading(3, "Setup and build times"),
-        Table(
-            [
-                "solver",
-                "solves",
-                *(["total setup [ms]", "largest setup [ms]"] if has_setup else []),
-                "median solve [ms]",
-            ],
-            [
-                [
-                    lab,
-                    str(int(r["solves"])),
-                    *([fmt.ms(r["total_setup"]), fmt.ms(r["max_setup"])] if has_setup else []),
-                    fmt.ms(r["median_solve"]),
-                ]
-                for lab, r in st.iterrows()
-            ],
-            "Preparing a back end for a problem (compilation, solver construction) is timed as "
-            "setup, apart from the solves; a prepared back end is reused for later solves.",
-            numeric=set(range(1, 5 if has_setup else 3)),
-        ),
-    ]
-    blocks += time_split_blocks(res)
-    bt = build_times(res)
-    if len(bt):
-        keys = [c for c in ("figure", "goal_set") if c in bt.columns]
-        blocks.append(
-            Table(
-                [*(k.replace("_", " ") for k in keys), "builds", "total build [ms]"],
-                [
-                    [*(str(r[k]) for k in keys), str(int(r["builds"])), fmt.ms(r["total_build"])]
-                    for _, r in bt.iterrows()
-                ],
-                "Building the NLP of a figure × goal set (symbols, CasADi functions) is timed "
-                "once per build and not included in any solve or setup time.",
-                numeric={len(keys), len(keys) + 1},
-            )
-        )
-    return blocks
-
-
-def time_split_blocks(res: pd.DataFrame) -> list[Block]:
-    """Where the solve time goes: function evaluations against the back end's own work."""
-    ts = time_split(res)
-    if ts.empty:
-        return []
-    blocks: list[Block] = [Heading(3, "Where the time goes")]
-    timed = ts[ts["timed"] > 0]
-    untimed = ts[ts["timed"] == 0]["solver_label"].tolist()
-    if timed.empty:
-        return blocks + [
-            Note(
-                "No solve's evaluations were timed: back ends on CasADi's nlpsol (IPOPT, SQP, "
-                "fatrop) report theirs, the others with `time_evals = true` in [experiment]."
-            )
-        ]
-    blocks.append(
-        Table(
-            [
-                "solver",
-                "timed solves",
-                "median solve [ms]",
-                "median in evaluations [ms]",
-                "in evaluations [%]",
-                "largest parts (share of the solve time)",
-            ],
-            [
-                [
-                    r.solver_label,
-                    f"{r.timed}/{r.solves}",
-                    fmt.ms(r.median_solve),
-                    fmt.ms(r.median_eval),
-                    fmt.pct(r.eval_share, 0),
-                    r.parts or "–",
-                ]
-                for r in timed.itertuples()
-            ],
-            "A solve's time split into CasADi function evaluations (f, gradient, Hessian, "
-            "Jacobians, the residual; CasADi's per-function `t_wall_*` for nlpsol back ends, each "
-            "buffered call timed for the others) and the back end's own work (its linear algebra, "
-            "QPs, line search and bookkeeping, and the history callback); the share is the median "
-            "over solves of evaluation time / solve time. Timing each call adds about 0.3 µs to "
-            "it.",
-            numeric={1, 2, 3, 4},
-        )
-    )
-    if untimed:
-        blocks.append(
-            Paragraph(
-                f"Not timed: {', '.join(untimed)} (a back end with its own loop is timed with "
-                f"`time_evals = true`)."
-            )
-        )
-    return blocks
-
-
-def _budget_text(max_iter: float, time_limit: float) -> str:
-    its = "no iteration cap" if math.isnan(max_iter) else f"at most {max_iter:.0f} iterations"
-    tl = "no time limit" if math.isnan(time_limit) else f"{time_limit:g} s"
-    return f"{its} and {tl} per solve"
-
-
-def budget_blocks(res: pd.DataFrame) -> list[Block]:
-    """The budget every solver ran with (the same for all unless an entry set its own), and a note
-    for each solver whose failures stopped on its iteration cap."""
-    b = budgets(res)
-    if b.empty:
-        return []
-    pairs = list(zip(b["max_iter"], b["time_limit"], strict=True))
-    common = max(set(pairs), key=pairs.count, default=None)
-    if len(set(pairs)) == 1:
-        text = f"Budget: every solver ran with the same budget, {_budget_text(*common)}."
-    else:
-        others = [
-            f"{lab}: {_budget_text(m, t)}"
-            for lab, m, t in zip(b.index, b["max_iter"], b["time_limit"], strict=True)
-            if (m, t) != common
-        ]
-        text = (
-            f"Budget: {_budget_text(*common)} for every solver but {len(others)}, whose entries "
-            f"set their own ({'; '.join(others)})."
-        )
-    text += (
-        " An iteration is each back end's own (an IPOPT or SQP iteration, a CCD or FABRIK sweep "
-        "over the joints, NLopt's evals_per_iter evaluations; summed over the attempts of "
-        "restarts)."
-    )
-    blocks: list[Block] = [Paragraph(text)]
-    caps = cap_stops(res)
-    for lab, r in caps[caps["at_cap"] > 0].iterrows():
-        blocks.append(
-            Note(
-                f"{lab} stopped on its iteration cap (max_iter = {r['max_iter']:.0f}) in "
-                f"{int(r['at_cap'])} of its {int(r['solves'])} solves ({int(r['at_cap'])} of its "
-                f"{int(r['failures'])} failures): its success rate is bounded by the budget, "
-                f"not only by its method."
-            )
-        )
-    return blocks
 
 
 # ---- plots -----------------------------------------------------------------------------------
@@ -485,7 +203,7 @@ def plot_block(plot: Plot, df: pd.DataFrame | None, dpi: int) -> list[Block]:
     return blocks + [Image(plot.name, plot.title, png, plot.caption(df), svg)]
 
 
-def plot_blocks(data: RunData, dpi: int, shift: float, max_convergence_figures: int) -> list[Block]:
+def plot_blocks(data: RunData, dpi: int, max_convergence_figures: int) -> list[Block]:
     """The Plots section: success, times, profile, scaling and convergence figures."""
     res, hist = data.results, data.history
     colors = solver_colors(sorted(res["solver_label"].unique()))

@@ -26,6 +26,23 @@ ERROR_COLUMNS = {m.column: m.unit for m in GOAL_MEASURES}
 VIOLATION_COLUMNS = {v.column: v.unit for v in VIOLATIONS}
 
 
+def settings_of(results: pd.DataFrame) -> pd.Series:
+    """The parsed ``settings`` JSON of each row ({} when absent or unreadable)."""
+    if "settings" not in results.columns:
+        return pd.Series([{}] * len(results), index=results.index, dtype=object)
+
+    def parse(s):
+        if isinstance(s, dict):
+            return s
+        try:
+            v = json.loads(s) if isinstance(s, str) and s else {}
+        except ValueError:
+            return {}
+        return v if isinstance(v, dict) else {}
+
+    return results["settings"].map(parse)
+
+
 class ReportError(NlpikError, ValueError):
     """A run directory cannot be reported: missing, empty, or not in the results schema."""
 

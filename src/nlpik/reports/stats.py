@@ -1,5 +1,12 @@
-"""Statistics for benchmark reports: Wilson intervals, shifted geometric means, Dolan–Moré
-performance profiles and power-law fits.  Plain numpy; no plotting here.
+"""Statistics for benchmark reports: Wilson intervals, shifted geometric means with the shift
+chosen per study from its solve times, Dolan–Moré performance profiles and power-law fits.  Plain
+numpy; no plotting here.
+
+The rule for the shift (:func:`study_shift`): 1 % of the 10th percentile of the study's successful
+solve times, over every back end.  The shifted geometric mean exists to keep a handful of tiny
+times from dominating; a shift much smaller than the solves themselves keeps the ratio of two back
+ends' means at the ratio of their times (a back end exactly 3x slower on solves of 0.1-25 ms shows
+2.99x with this rule; a fixed 10 ms shift shows 2.5-2.8x).
 """
 
 from __future__ import annotations
@@ -10,23 +17,39 @@ from statistics import NormalDist
 import numpy as np
 import pandas as pd
 
-from nlpik.experiments.problems import PROBLEM_KEYS, check_one_row_per_problem, problem_keys
+from nlpik.experiments.problems import (
+    PROBLEM_KEYS,
+    check_one_row_per_problem,
+    distinct_keys,
+)
 
 __all__ = [
     "PROBLEM_KEYS",
+    "SHIFT_FRACTION",
+    "SHIFT_QUANTILE",
     "clip_floor",
     "fit_power_law",
     "performance_profile",
     "performance_ratios",
     "shifted_geometric_mean",
+    "study_shift",
     "wilson_interval",
 ]
 
+#: The shift of a study's geometric means is this fraction ...
+SHIFT_FRACTION = 0.01
+#: ... of this quantile of its successful solve times (:func:`study_shift`).
+SHIFT_QUANTILE = 0.10
+#: The shift when a study has no positive solve time to take it from [s].
+SHIFT_FALLBACK = 1e-6
 
-def wilson_interval(successes: int, n: int, confidence: float = 0.95) -> tuple[float, float]:
+
+def wilson_interval(successes: float, n: int, confidence: float = 0.95) -> tuple[float, float]:
     """Wilson score interval for a binomial proportion ``successes / n``.
 
-    With p̂ = k/n and z the two-sided normal quantile,
+    ``n`` counts independent trials — distinct problems, not repetitions of one solve — and
+    ``successes`` may be fractional: the sum over problems of the share of their repetitions that
+    succeeded.  With p̂ = k/n and z the two-sided normal quantile,
     centre = (p̂ + z²/2n) / (1 + z²/n) and half-width = z/(1 + z²/n) · √(p̂(1−p̂)/n + z²/4n²).
 
     Returns:
@@ -46,12 +69,13 @@ def wilson_interval(successes: int, n: int, confidence: float = 0.95) -> tuple[f
     return max(0.0, centre - half), min(1.0, centre + half)
 
 
-def shifted_geometric_mean(values, shift: float = 0.010) -> float:
+def shifted_geometric_mean(values, shift: float) -> float:
     """exp(mean(log(v + shift))) − shift, as in qpbenchmark's ``shgeom``.
 
     Args:
         values: non-negative numbers (times [s]); NaN is an error, not silently dropped.
-        shift: added before the logarithm [same unit as ``values``]; damps small outliers.
+        shift: added before the logarithm [same unit as ``values``]; damps small outliers.  A
+            study's is :func:`study_shift` of its times.
     """
     v = np.asarray(values, dtype=float).ravel()
     if v.size == 0:
@@ -63,6 +87,26 @@ def shifted_geometric_mean(values, shift: float = 0.010) -> float:
     return float(np.exp(np.mean(np.log(v + shift))) - shift)
 
 
+def study_shift(times, success=None) -> float:
+    """The shift [s] of a study's shifted geometric means: :data:`SHIFT_FRACTION` of the
+    :data:`SHIFT_QUANTILE` quantile of its successful solve times (finite and positive), every back
+    end's together; of all its finite positive times when none succeeded, and
+    :data:`SHIFT_FALLBACK` when there are none.
+
+    Args:
+        times: measured solve times [s].
+        success: one flag per time (None: every time counts as a success).
+    """
+    t = np.asarray(times, dtype=float).ravel()
+    ok = np.isfinite(t) & (t > 0)
+    if success is not None:
+        won = ok & np.asarray(success, dtype=bool).ravel()
+        ok = won if won.any() else ok
+    if not ok.any():
+        return SHIFT_FALLBACK
+    return float(SHIFT_FRACTION * np.quantile(t[ok], SHIFT_QUANTILE))
+
+
 def performance_ratios(
     results: pd.DataFrame,
     solver_col: str = "solver_label",
@@ -71,17 +115,19 @@ def performance_ratios(
 ) -> pd.DataFrame:
     """Dolan–Moré performance ratios r[p, s] = t[p, s] / min_s t[p, s].
 
-    A problem is a case without its solver (:data:`~nlpik.experiments.problems.PROBLEM_KEYS`:
-    figure, goal set, target, start and its seed, repetition), so each (problem, solver) has one
-    row; two rows that share both are an error, never merged.  A failed solve (``success``
-    false) — and a solver with no row for a problem — counts as t = ∞, so its ratio is ∞; a
-    problem no solver solved has ∞ for every solver.  Times below ``floor`` [s] are raised to it
-    so a zero timer reading cannot divide by zero.
+    A problem is a case without its solver and its repetition
+    (:data:`~nlpik.experiments.problems.DISTINCT_KEYS`: figure, goal set, target, start and its
+    seed); t[p, s] is the median over the repetitions of solver s on p, a failed solve (``success``
+    false) counting as ∞ — repetitions sharpen the time, they are not further problems.  Two rows
+    that share a problem, a solver and a repetition are an error, never merged.  A solver with no
+    row for a problem counts as ∞, so its ratio is ∞; a problem no solver solved has ∞ for every
+    solver.  Times below ``floor`` [s] are raised to it so a zero timer reading cannot divide by
+    zero.
 
     Returns:
-        DataFrame indexed by problem (MultiIndex of the problem keys), one column per solver.
+        DataFrame indexed by problem (MultiIndex of the distinct keys), one column per solver.
     """
-    keys = problem_keys(results)
+    keys = distinct_keys(results)
     if not keys:
         raise ValueError(f"results have none of the problem keys {list(PROBLEM_KEYS)}")
     check_one_row_per_problem(results, solver_col)
@@ -93,7 +139,7 @@ def performance_ratios(
     )
     frame = results[keys + [solver_col]].assign(_t=t.to_numpy())
     table = frame.pivot_table(
-        index=keys, columns=solver_col, values="_t", aggfunc="first", observed=True
+        index=keys, columns=solver_col, values="_t", aggfunc="median", observed=True
     )
     table = table.fillna(np.inf)
     best = table.min(axis=1)
@@ -106,20 +152,26 @@ def performance_ratios(
 
 
 def performance_profile(ratios: pd.DataFrame, taus) -> pd.DataFrame:
-    """ρ_s(τ) = fraction of problems with r[p, s] ≤ τ, for each solver column and each τ.
+    """ρ_s(τ) = fraction of problems with a finite r[p, s] ≤ τ, for each solver column and τ.
+
+    A failure's ratio is ∞ and never counts, not even at τ = ∞, so ρ_s(∞) is the share of the
+    problems solver s solved; τ below 1 gives 0 and a NaN ratio counts as a failure.  NaN in
+    ``taus`` is an error; without problems every value is NaN.
 
     Returns:
         DataFrame indexed by τ, one column per solver, values in [0, 1].
     """
     taus = np.asarray(taus, dtype=float).ravel()
+    if np.isnan(taus).any():
+        raise ValueError("performance_profile: a tau is NaN; give numbers >= 1 (inf allowed)")
     r = ratios.to_numpy(dtype=float)
     n = r.shape[0]
     rho = np.full((taus.size, r.shape[1]), np.nan)
     if n:
-        for j in range(
-            r.shape[1]
-        ):  # count of r <= tau by bisection: O((n + taus) log n) memory-light
-            rho[:, j] = np.searchsorted(np.sort(r[:, j]), taus, side="right") / n
+        for j in range(r.shape[1]):  # count of finite r <= tau by bisection over the sorted ratios
+            col = r[:, j]
+            solved = np.sort(col[np.isfinite(col)])
+            rho[:, j] = np.searchsorted(solved, taus, side="right") / n
     return pd.DataFrame(rho, index=pd.Index(taus, name="tau"), columns=ratios.columns)
 
 

@@ -1,10 +1,10 @@
 """Summary tables of a run's results (pandas DataFrames; formatting is the writers' job).
 
-Success rates carry Wilson 95 % intervals; times are shifted geometric means with failures
-included (at the time limit, or at their measured time — :func:`effective_times` says which).
-Refused cases (status ``refused``: the back end does not take the problem, so nothing ran) are
-not failures: every rate and time here is over the cases that ran (:func:`taken`), and
-:func:`refusals` lists the refused ones apart.
+Success rates carry Wilson 95 % intervals over distinct problems; times are shifted geometric
+means with failures included at one penalty per study (:mod:`nlpik.reports.rates`, whose tables
+are re-exported here).  Refused cases (status ``refused``: the back end does not take the
+problem, so nothing ran) are not failures: every rate and time here is over the cases that ran
+(:func:`taken`), and :func:`refusals` lists the refused ones apart.
 """
 
 from __future__ import annotations
@@ -15,11 +15,48 @@ import math
 import numpy as np
 import pandas as pd
 
-from nlpik.reports.run_data import ERROR_COLUMNS, VIOLATION_COLUMNS
-from nlpik.reports.stats import shifted_geometric_mean, wilson_interval
+from nlpik.reports.rates import (
+    FAILURE_POLICIES,
+    REFUSED,
+    TimeRule,
+    effective_times,
+    success_table,
+    summary_table,
+    taken,
+    time_limits,
+    time_rule,
+    time_table,
+)
+from nlpik.reports.run_data import ERROR_COLUMNS, VIOLATION_COLUMNS, settings_of
 
-#: The status of a case whose back end does not take its problem (nothing ran).
-REFUSED = "refused"
+__all__ = [
+    "FAILURE_POLICIES",
+    "REFUSED",
+    "STATUS_ORDER",
+    "TimeRule",
+    "budgets",
+    "build_times",
+    "cap_stops",
+    "effective_times",
+    "error_messages",
+    "failure_errors",
+    "label_backends",
+    "label_settings",
+    "reference_settings",
+    "refusals",
+    "settings_of",
+    "settings_summary",
+    "setup_times",
+    "status_counts",
+    "success_table",
+    "summary_table",
+    "taken",
+    "time_limits",
+    "time_rule",
+    "time_split",
+    "time_table",
+]
+
 #: Unified statuses in report order (anything else a runner writes is listed after these).
 STATUS_ORDER = (
     "success",
@@ -31,15 +68,6 @@ STATUS_ORDER = (
     "timeout",
     REFUSED,
 )
-#: How failed solves enter time statistics.
-FAILURE_POLICIES = ("time_limit", "measured")
-
-
-def taken(results: pd.DataFrame) -> pd.DataFrame:
-    """The rows of cases that ran: every status but ``refused``."""
-    if "status" not in results.columns:
-        return results
-    return results[results["status"].astype(str) != REFUSED]
 
 
 def refusals(results: pd.DataFrame) -> pd.DataFrame:
@@ -64,146 +92,6 @@ def refusals(results: pd.DataFrame) -> pd.DataFrame:
         .reset_index()
     )
     return out[cols]
-
-
-def settings_of(results: pd.DataFrame) -> pd.Series:
-    """The parsed ``settings`` JSON of each row ({} when absent or unreadable)."""
-    if "settings" not in results.columns:
-        return pd.Series([{}] * len(results), index=results.index, dtype=object)
-
-    def parse(s):
-        if isinstance(s, dict):
-            return s
-        try:
-            v = json.loads(s) if isinstance(s, str) and s else {}
-        except ValueError:
-            return {}
-        return v if isinstance(v, dict) else {}
-
-    return results["settings"].map(parse)
-
-
-def time_limits(results: pd.DataFrame) -> pd.Series:
-    """Each row's ``time_limit`` setting [s] (NaN where none was set)."""
-
-    def tl(d):
-        v = d.get("time_limit")
-        return (
-            float(v)
-            if isinstance(v, (int, float)) and not isinstance(v, bool) and v > 0
-            else math.nan
-        )
-
-    return settings_of(results).map(tl).astype(float)
-
-
-def effective_times(results: pd.DataFrame, failures: str = "time_limit") -> tuple[pd.Series, str]:
-    """Solve times [s] for statistics, failures included, and a sentence saying how.
-
-    ``failures="time_limit"``: a failed solve counts at max(its time, its time limit) where a
-    limit was set (also when no solve ran and its time is NaN), else at its measured time.
-    ``"measured"``: every solve at its measured time.  Times still NaN (no solve ran, no limit)
-    stay NaN, and the sentence says how many; statistics leave them out.
-    """
-    if failures not in FAILURE_POLICIES:
-        raise ValueError(f"failures must be one of {FAILURE_POLICIES}; got {failures!r}")
-    t = results["solve_time"].astype(float)
-    if failures == "measured":
-        out, how = t, "failed solves count at their measured time"
-    else:
-        tl = time_limits(results)
-        failed = ~results["success"].astype(bool)
-        has = failed & tl.notna()
-        if not tl.notna().any():
-            out, how = t, "no time limit was set, so failed solves count at their measured time"
-        else:
-            out = t.where(~has, np.fmax(t, tl))
-            limits = sorted(set(tl[tl.notna()].round(9)))
-            shown = ", ".join(f"{v:g} s" for v in limits[:4]) + (" ..." if len(limits) > 4 else "")
-            rest = (
-                ""
-                if has.sum() == failed.sum()
-                else "; failures without a limit count at their measured time"
-            )
-            how = f"failed solves count at the time limit ({shown}){rest}"
-    missing = int(out.isna().sum())
-    if missing:
-        how += f"; {missing} solve(s) with no time (no solve ran) are left out"
-    return out, how
-
-
-def success_table(
-    results: pd.DataFrame, by=("solver_label",), confidence: float = 0.95
-) -> pd.DataFrame:
-    """Per group: ``n``, ``successes``, ``rate`` and the Wilson interval ``ci_low``, ``ci_high``,
-    over the cases that ran (refused ones left out: :func:`taken`)."""
-    results = taken(results)
-    rows = []
-    for key, g in results.groupby(list(by), sort=True):
-        key = key if isinstance(key, tuple) else (key,)
-        n, k = len(g), int(g["success"].sum())
-        lo, hi = wilson_interval(k, n, confidence)
-        rows.append(
-            {
-                **dict(zip(by, key, strict=True)),
-                "n": n,
-                "successes": k,
-                "rate": k / n,
-                "ci_low": lo,
-                "ci_high": hi,
-            }
-        )
-    return pd.DataFrame(rows)
-
-
-def time_table(
-    results: pd.DataFrame, by=("solver_label",), shift: float = 0.010, failures: str = "time_limit"
-) -> tuple[pd.DataFrame, str]:
-    """Shifted geometric mean of solve times [s] per group, failures included, and how they count.
-
-    Columns: ``shgeom`` [s], ``relative`` (to the best group; 1.0 is the fastest — within each
-    figure when ``by`` has ``figure``), ``median`` [s] of the *measured* times (failures
-    included at their measured time), ``n``.
-    """
-    results = taken(results)
-    t, how = effective_times(results, failures)
-    frame = results[list(by)].assign(_t=t, _measured=results["solve_time"].astype(float))
-    rows = []
-    for key, g in frame.groupby(list(by), sort=True):
-        key = key if isinstance(key, tuple) else (key,)
-        rows.append(
-            {
-                **dict(zip(by, key, strict=True)),
-                "n": len(g),
-                "shgeom": shifted_geometric_mean(g["_t"].dropna(), shift),
-                "median": float(g["_measured"].median()),
-            }
-        )
-    out = pd.DataFrame(rows)
-    if out.empty:
-        return out, how
-    within = [c for c in by if c != "solver_label"]
-    best = out.groupby(within)["shgeom"].transform("min") if within else out["shgeom"].min()
-    out["relative"] = out["shgeom"] / best
-    return out, how
-
-
-def summary_table(
-    results: pd.DataFrame, by=("solver_label",), shift: float = 0.010, failures: str = "time_limit"
-) -> tuple[pd.DataFrame, str]:
-    """Success rates (with Wilson CI) and shifted geometric mean times side by side."""
-    s = success_table(results, by)
-    t, how = time_table(results, by, shift, failures)
-    ran = taken(results)
-    it = (
-        ran.groupby(list(by), sort=True)["iterations"].median().rename("median_iterations")
-        if "iterations" in ran.columns
-        else None
-    )
-    out = s.merge(t.drop(columns="n"), on=list(by))
-    if it is not None:
-        out = out.merge(it.reset_index(), on=list(by))
-    return out, how
 
 
 def status_counts(results: pd.DataFrame) -> pd.DataFrame:
