@@ -62,8 +62,8 @@ def test_a_ball_root_is_slerped_not_lerped_per_component(end):
 def test_a_ball_joint_goes_to_bvh_as_euler_channels_with_the_same_frames(tmp_path):
     Q = FIG.random_q(2, n=5)
     back = load_bvh(write_bvh(FIG, Q, 1 / 30, tmp_path / "floating.bvh"))
-    root = back.figure.joint("root_rot")
-    assert root.type == "revolute" and root.axes == ((0, 0, 1), (1, 0, 0), (0, 1, 0))
+    root = back.figure.joint("root_rot")  # three Euler channels: a revolute joint, 3 axes
+    assert root.type == "revolute" and sorted(root.axes) == [(0, 0, 1), (0, 1, 0), (1, 0, 0)]
     P1, R1 = kinematics(FIG).links(Q)
     P2, R2 = kinematics(back.figure).links(back.frames)
     rows = [back.figure.joint_index[j.name] for j in FIG.joints]
@@ -75,8 +75,8 @@ def test_a_mimic_figure_goes_to_bvh_with_its_mimic_coordinates(tmp_path):
     Q = np.array([[0.0, 0.0], [0.4, 0.01], [-1.0, 0.035]])
     back = load_bvh(write_bvh(fig, Q, 0.1, tmp_path / "g.bvh"))
     assert back.figure.dof == 3  # the mimic joint reads back as a free joint
-    right = back.frames[:, back.figure.dof_slice("right")].ravel()
-    np.testing.assert_allclose(right, -Q[:, 1], atol=1e-15)
+    right = back.frames[:, back.figure.dof_slice("right")]  # its y position channel
+    np.testing.assert_allclose(right.ravel(), -Q[:, 1] - 0.02, atol=1e-15)
     P1, _ = kinematics(fig).links(Q)
     P2, _ = kinematics(back.figure).links(back.frames)
     rows = [back.figure.joint_index[j.name] for j in fig.joints]

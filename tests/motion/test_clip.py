@@ -47,9 +47,8 @@ def test_summary_counts_failed_frames_and_the_largest_jump():
 def test_bvh_through_the_clip(tmp_path):
     c = clip()
     back = load_bvh(c.write_bvh(tmp_path / "c.bvh"))
-    assert np.max(np.abs(back.frames - c.frames)) < 1e-9 and back.frame_time == pytest.approx(
-        1 / 24
-    )
+    assert np.max(np.abs(back.frames - c.frames)) < 1e-9 and back.frame_time == 1 / 24
+    assert "Frame Time: 0.041666666666666664" in (tmp_path / "c.bvh").read_text()
 
 
 def test_bad_clips_and_formats():

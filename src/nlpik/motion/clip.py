@@ -88,8 +88,16 @@ class Clip:
 
     @property
     def fps(self) -> float:
-        """Frames per second (from the median frame spacing)."""
-        return 1.0 / float(np.median(np.diff(self.times))) if self.n_frames > 1 else 1.0
+        """Frames per second: the median frame spacing's inverse to 10 significant digits, so
+        times made as k / fps give back that fps exactly (24, not 23.999999999999996)."""
+        if self.n_frames < 2:
+            return 1.0
+        return float(f"{1.0 / float(np.median(np.diff(self.times))):.10g}")
+
+    @property
+    def frame_time(self) -> float:
+        """Seconds between frames, 1 / :attr:`fps` (what a BVH file's ``Frame Time`` holds)."""
+        return 1.0 / self.fps
 
     @property
     def failed_frames(self) -> np.ndarray:
@@ -130,7 +138,7 @@ class Clip:
         """Write the figure and frames as BVH (``scale`` metres per file unit; frame time 1/fps)."""
         from nlpik.motion.bvh_export import write_bvh
 
-        return write_bvh(self.figure, self.frames, 1.0 / self.fps, path, scale)
+        return write_bvh(self.figure, self.frames, self.frame_time, path, scale)
 
     def summary(self) -> dict:
         """Frames, IK successes, failed frames, largest joint jump, time per frame, clamps."""
