@@ -113,7 +113,7 @@ def test_a_csv_target_file_and_its_bad_rows(tmp_path, capsys):
         (["--goals-template", "pose:nose", "--random", "3"], "no site 'nose'"),
         (["--random", "3"], "--goals-template KIND:SITE"),
         (
-            ["--goals-template", "pose:tip", "--random", "3", "--set", "time_limit=1"],
+            ["--goals-template", "pose:tip", "--random", "3", "--setting", "time_limit=1"],
             "time_limit is not taken",
         ),
     ],

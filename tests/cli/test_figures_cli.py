@@ -81,7 +81,7 @@ def test_fk_quarter_turn_puts_chain2_tip_on_y(capsys):
 
 
 def test_fk_set_changes_only_the_named_coordinate(capsys):
-    doc = run_json(capsys, ["fk", "chain-2", "--set", "j0=90deg", "--json", "--site", "tip"])
+    doc = run_json(capsys, ["fk", "chain-2", "--joint", "j0=90deg", "--json", "--site", "tip"])
     assert list(doc["sites"]) == ["tip"]
     assert doc["q"] == pytest.approx([math.pi / 2, 0.0])
     np.testing.assert_allclose(doc["sites"]["tip"]["position"], [0, 1, 0], atol=1e-12)
@@ -93,9 +93,9 @@ def test_fk_set_applies_after_q_and_takes_a_whole_joint(capsys):
         [
             "fk",
             "humanoid",
-            "--set",
+            "--joint",
             "left_elbow=-0.5",
-            "--set",
+            "--joint",
             "left_wrist=0.1,0.2",
             "--json",
             "--site",
@@ -130,14 +130,13 @@ def test_fk_reads_q_from_npy_and_text(capsys, tmp_path):
         (["fk", "chain-3", "--q", "0,nan,0"], ["non-finite", "j1"]),
         (["fk", "chain-3", "--q", "0,x,0"], ["'x'", "not a number"]),
         (["fk", "no-such-figure"], ["unknown built-in figure", "humanoid"]),
-        (["fk", "missing.urdf"], ["missing.urdf"]),
         (
-            ["fk", "humanoid", "--set", "elbow=1"],
+            ["fk", "humanoid", "--joint", "elbow=1"],
             ["no coordinate 'elbow'", "left_elbow", "right_knee"],
         ),
-        (["fk", "chain-3", "--set", "j0"], ["NAME=VALUE"]),
-        (["fk", "chain-3", "--set", "j0=inf"], ["not finite"]),
-        (["fk", "humanoid", "--set", "left_wrist=1"], ["2 coordinate", "1 value"]),
+        (["fk", "chain-3", "--joint", "j0"], ["NAME=VALUE"]),
+        (["fk", "chain-3", "--joint", "j0=inf"], ["not finite"]),
+        (["fk", "humanoid", "--joint", "left_wrist=1"], ["2 coordinate", "1 value"]),
         (["fk", "chain-3", "--site", "hand"], ["no site 'hand'", "tip"]),
     ],
 )
@@ -151,9 +150,25 @@ def test_fk_bad_input_exits_2_with_one_line_naming_the_problem(capsys, argv, wor
 def test_fk_bad_q_file_shape_is_an_error(capsys, tmp_path):
     np.save(tmp_path / "q.npy", np.zeros((4, 2)))
     assert "4 rows" in run_error(capsys, ["fk", "chain-2", "--q-file", str(tmp_path / "q.npy")])
-    assert "no such file" in run_error(
-        capsys, ["fk", "chain-2", "--q-file", str(tmp_path / "none.txt")]
-    )
+
+
+@pytest.mark.parametrize(
+    "argv",
+    [
+        ["fk", "missing.urdf"],
+        ["fk", "chain-2", "--q-file", "none.txt"],
+        ["solve", "chain-2", "--goals", "none.toml"],
+        ["render", "missing.bvh", "-o", "x.png"],
+        ["run", "none.toml", "--dry-run"],
+        ["report", "no-such-run"],
+        ["animate", "none.toml", "--no-video"],
+    ],
+)
+def test_a_missing_input_file_exits_3_naming_it(capsys, tmp_path, monkeypatch, argv):
+    monkeypatch.chdir(tmp_path)
+    assert main(argv) == 3
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and any(w in err for w in ("none", "missing", "no-such"))
 
 
 def test_demo_writes_a_png_and_prints_end_effectors(capsys, tmp_path):
@@ -167,3 +182,23 @@ def test_demo_writes_a_png_and_prints_end_effectors(capsys, tmp_path):
 def test_fk_q_with_leading_minus_via_equals_sign(capsys):
     doc = run_json(capsys, ["fk", "chain-2", "--q=-1.5708,0", "--json"])
     np.testing.assert_allclose(doc["sites"]["tip"]["position"], [0, -1, 0], atol=1e-5)
+
+
+def test_figures_describes_any_figure_file(capsys, tmp_path):
+    from nlpik.figure.io import sample_path
+
+    for spec, joints, sites in (
+        (str(sample_path("two_link.urdf")), {"shoulder", "elbow"}, {"tool"}),
+        (str(sample_path("walk.bvh")), {"Hips", "Hips_position"}, {"Hips_site"}),
+        ("chain-3", {"j0", "j2"}, {"tip"}),
+    ):
+        doc = run_json(capsys, ["figures", spec, "--json"])
+        assert joints <= {j["name"] for j in doc["joints"]}
+        assert sites <= {s["name"] for s in doc["sites"]}
+        assert doc["dof"] == sum(len(j["coordinates"]) for j in doc["joints"])
+    doc = run_json(capsys, ["figures", str(sample_path("two_link.urdf")), "--json"])
+    shoulder = next(j for j in doc["joints"] if j["name"] == "shoulder")
+    assert shoulder["type"] == "revolute" and shoulder["lower"][0] == pytest.approx(-1.5, abs=0.1)
+    assert main(["figures", str(sample_path("two_link.urdf"))]) == 0
+    out = capsys.readouterr().out
+    assert "2 DoF" in out and "shoulder" in out and "sites:" in out

@@ -39,9 +39,9 @@ def test_fk_floating_turns_the_whole_figure_with_the_root(capsys):
             "fk",
             "chain-2",
             "--floating",
-            "--set",
+            "--joint",
             "root_rot=0,0,90deg",
-            "--set",
+            "--joint",
             "root_xyz=0.1,0.2,0.3",
             "--json",
         ],
@@ -85,14 +85,14 @@ def test_solve_floating_humanoid_moves_the_pelvis_to_reach(capsys):
 def test_mimic_joints_follow_or_stay_free_from_the_command_line(capsys, tmp_path):
     path = tmp_path / "g.urdf"
     path.write_text(GRIPPER)
-    doc = _json(capsys, ["fk", str(path), "--set", "left=0.03", "--json"])
+    doc = _json(capsys, ["fk", str(path), "--joint", "left=0.03", "--json"])
     assert doc["dof_names"] == ["left"] and doc["full_dof_names"] == ["left", "right"]
     assert doc["full_q"] == [0.03, -0.03]
     np.testing.assert_allclose(doc["sites"]["right"]["position"], [0, -0.03, 0], atol=1e-15)
-    free = _json(capsys, ["fk", str(path), "--free-mimic", "--set", "right=-0.01", "--json"])
+    free = _json(capsys, ["fk", str(path), "--free-mimic", "--joint", "right=-0.01", "--json"])
     assert free["dof_names"] == ["left", "right"] and "full_q" not in free
     np.testing.assert_allclose(free["sites"]["right"]["position"], [0, -0.01, 0], atol=1e-15)
-    line = _error(capsys, ["fk", str(path), "--set", "right=0.01"])
+    line = _error(capsys, ["fk", str(path), "--joint", "right=0.01"])
     assert "'right' mimics 'left'" in line and "--free-mimic" in line
     line = _error(capsys, ["fk", str(tmp_path / "x.bvh"), "--floating"])
     assert "x.bvh" in line and "floating_base" in line

@@ -14,7 +14,7 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 from nlpik.cli import main
-from nlpik.cli.solve import parse_setting_value
+from nlpik.cli.options import parse_setting_value
 
 L = 1.0 / 3.0
 Q_STAR = np.array([0.4, -0.7, 1.1])
@@ -90,7 +90,7 @@ def test_solve_pose_goal_given_as_quaternion(capsys):
             "chain-3",
             "--goal",
             f"pose:tip:{vec(target)}:{vec(quat)}",
-            "--q0",
+            "--q",
             "0.3,-0.5,0.9",
             "--json",
         ],
@@ -114,9 +114,9 @@ def test_hard_goal_and_settings_from_the_command_line(capsys):
             f"position:tip:{vec(target)}!",
             "--solver",
             "ipopt",
-            "--set",
+            "--setting",
             "tol=1e-9",
-            "--set",
+            "--setting",
             "options.mu_strategy=adaptive",
             "--max-iter",
             "80",
@@ -135,7 +135,7 @@ def test_goals_from_a_toml_file_and_a_random_start(capsys, tmp_path):
     target, _ = chain3_tip(Q_STAR)
     path = tmp_path / "goals.toml"
     path.write_text(f'[[goal]]\nkind = "position"\nsite = "tip"\ntarget = [{vec(target)}]\n')
-    rc, doc = run(capsys, ["solve", "chain-3", "--goals", str(path), "--q0", "random:1", "--json"])
+    rc, doc = run(capsys, ["solve", "chain-3", "--goals", str(path), "--q", "random:1", "--json"])
     assert doc["q0_kind"] == "random (seed 1)"
     np.testing.assert_allclose(doc["q0"], np.random.default_rng(1).uniform(-2.6, 2.6, 3))
     if rc == 0:  # a limit-bound random start may end in a local minimum; then status says so
@@ -221,11 +221,11 @@ def test_malformed_goal_spec_names_the_valid_forms(capsys, spec, form):
 @pytest.mark.parametrize(
     "argv, text",
     [
-        (["--set", "foo=1"], "unknown setting 'foo'"),
-        (["--set", "max_iter"], "expected KEY=VALUE"),
-        (["--q0", "random"], "random:SEED"),
-        (["--q0", "1,2"], "--q0 has 2 values"),
-        (["--q0", "upright"], "valid forms"),
+        (["--setting", "foo=1"], "unknown setting 'foo'"),
+        (["--setting", "max_iter"], "expected KEY=VALUE"),
+        (["--q", "random"], "random:SEED"),
+        (["--q", "1,2"], "--q has 2 values"),
+        (["--q", "upright"], "valid forms"),
     ],
 )
 def test_bad_settings_and_start_points_exit_2(capsys, argv, text):

@@ -16,9 +16,10 @@ def one_error_line(capsys, argv) -> str:
     return err[0]
 
 
-def test_missing_run_dir_exits_2_with_one_line(capsys, tmp_path):
-    line = one_error_line(capsys, ["report", str(tmp_path / "nope")])
-    assert line.startswith("nlpik report: error:") and "does not exist" in line
+def test_missing_run_dir_exits_3_with_one_line(capsys, tmp_path):
+    assert main(["report", str(tmp_path / "nope")]) == 3  # a directory that cannot be read
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("nlpik report: error:") and "nope" in err[0]
 
 
 def test_a_file_or_a_directory_without_results_exits_2(capsys, tmp_path):

@@ -22,7 +22,7 @@ def test_render_a_pose_to_png(tmp_path, capsys):
             [
                 "render",
                 "humanoid",
-                "--set",
+                "--joint",
                 "left_shoulder[1]=80deg",
                 "-o",
                 str(out),
@@ -94,7 +94,7 @@ def test_render_errors_are_one_line(tmp_path, capsys):
         (["render", "chain-7", "--iterations", "-o", str(tmp_path / "x.gif")], "give goals"),
         (["render", "chain-7", "-o", str(tmp_path / "x.png"), "--size", "big"], "WIDTHxHEIGHT"),
         (
-            ["render", "chain-7", "--set", "j9=1", "-o", str(tmp_path / "x.png")],
+            ["render", "chain-7", "--joint", "j9=1", "-o", str(tmp_path / "x.png")],
             "no coordinate 'j9'",
         ),
         (

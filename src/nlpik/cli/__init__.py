@@ -44,6 +44,7 @@ def build_parser() -> argparse.ArgumentParser:
     """The top-level parser with every available subcommand."""
     parser = argparse.ArgumentParser(
         prog="nlpik",
+        allow_abbrev=False,
         description="Inverse kinematics as nonlinear programming (after Zhao & Badler 1994).",
         epilog="exit codes: " + "; ".join(f"{code} {what}" for code, what in EXIT_CODES.items()),
     )
@@ -51,6 +52,8 @@ def build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     for module in COMMAND_MODULES:
         module.register(sub)
+    for command in sub.choices.values():  # --set is not taken as the start of --setting
+        command.allow_abbrev = False
     return parser
 
 
@@ -65,7 +68,7 @@ def main(argv: list[str] | None = None) -> int:
         return int(args.func(args) or 0)
     except NlpikError as exc:
         print(f"nlpik {args.command}: error: {exc}", file=sys.stderr)
-        return 2
+        return 3 if isinstance(exc, OSError) else 2
     except OSError as exc:
         where = f"{exc.filename}: " if exc.filename else ""
         print(f"nlpik {args.command}: error: {where}{exc.strerror or exc}", file=sys.stderr)

@@ -19,6 +19,7 @@ from contextlib import nullcontext
 from importlib import resources
 from pathlib import Path
 
+from nlpik.cli.options import InputFileError
 from nlpik.errors import ConfigError
 
 BUNDLED = ("keyframes", "reach", "snake")
@@ -66,7 +67,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--solver",
         metavar="NAME",
-        help="IK back end for an IK-driven config (overrides ik.solver; see 'nlpik solvers')",
+        help="IK back end of an IK-driven config (default: the config's ik.solver, whose "
+        "default is auto; see 'nlpik solvers')",
     )
     p.add_argument(
         "--set",
@@ -77,7 +79,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         help="override a config value by dotted key path, e.g. motion.duration=2 or ik.solver=dls "
         "(value parsed as TOML); repeatable",
     )
-    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.add_argument("--quiet", action="store_true", help="no progress display")
     p.set_defaults(func=cmd_animate)
 
 
@@ -93,7 +95,8 @@ def motion_config_path(arg: str | None) -> Path:
     path = Path(arg)
     if not path.exists():
         hint = f"; shipped motion configs: {', '.join(BUNDLED)}" if not path.suffix else ""
-        raise ConfigError(f"{path}: no such motion config file{hint}")
+        # a misspelt shipped name is bad input (2); a file that is not there, exit code 3
+        raise (ConfigError if hint else InputFileError)(f"{path}: no such motion config file{hint}")
     return path
 
 

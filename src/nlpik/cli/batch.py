@@ -17,8 +17,13 @@ from pathlib import Path
 
 import numpy as np
 
-from nlpik.cli.options import add_figure_argument, add_figure_options
-from nlpik.cli.solve import Q0_FORMS, parse_settings, resolve_q0
+from nlpik.cli.options import (
+    Q_FORMS,
+    add_figure_argument,
+    add_figure_options,
+    parse_settings,
+    resolve_q_description,
+)
 from nlpik.errors import BatchError
 
 
@@ -55,21 +60,27 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument("--seed", type=int, default=0, help="seed of --random and of the restarts")
     p.add_argument("--out", type=Path, required=True, metavar="FILE.parquet", help="results file")
-    p.add_argument("--solver", default="auto", metavar="NAME", help="back end (default: auto)")
     p.add_argument(
-        "--set",
+        "--solver",
+        default="auto",
+        metavar="NAME",
+        help="back end (default: auto, the compiled fast path where it applies, else IPOPT; see "
+        "'nlpik solvers')",
+    )
+    p.add_argument(
+        "--setting",
         action="append",
         default=[],
         metavar="KEY=VALUE",
-        help="a solver setting "
+        help="one solver setting "
         "(as for nlpik solve; time_limit is refused on the compiled route: its budget is "
         "max_restarts attempts)",
     )
     p.add_argument(
-        "--q0",
+        "--q",
         default=None,
-        metavar="Q0",
-        help=f"start of every target: {Q0_FORMS} "
+        metavar="Q",
+        help=f"start of every target: {Q_FORMS} "
         "(default: the nearest library configuration, --starts)",
     )
     p.add_argument("--max-iter", type=int, metavar="N", help="iterations per target, all attempts")
@@ -89,7 +100,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument("--resume", action="store_true", help="go on with an interrupted batch")
     p.add_argument("--quiet", action="store_true", help="no progress display")
-    p.add_argument("--json", action="store_true", help="print the summary as JSON")
+    p.add_argument("--json", action="store_true", help="print JSON instead of a table")
     add_figure_options(p)
     p.set_defaults(func=cmd_batch)
 
@@ -157,7 +168,7 @@ def cmd_batch(args: argparse.Namespace) -> int:
     if args.out.suffix.lower() != ".parquet":
         raise BatchError(f"--out {args.out}: the results file is a .parquet file")
     cls = get_solver(args.solver)
-    settings = parse_settings(args.set, cls)
+    settings = parse_settings(args.setting, cls)
     if args.max_iter is not None:
         settings["max_iter"] = args.max_iter
     figure = load_named_figure(args.figure, **figure_options(args))
@@ -174,7 +185,7 @@ def cmd_batch(args: argparse.Namespace) -> int:
     if faults and args.bad_rows == "refuse":
         what = "; ".join(f"{why} in rows {rows[:10].tolist()}" for why, rows in faults.items())
         raise BatchError(f"bad targets ({what}); fix them or pass --bad-rows mark")
-    q0 = None if args.q0 is None else resolve_q0(args.q0, figure)[0]
+    q0 = None if args.q is None else resolve_q_description(args, figure)[0]
     bar = Bar(not args.quiet)
     try:
         summary = write_batch(

@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 import json
 
-from nlpik.cli.options import add_figure_options, console, figure_options
+from nlpik.cli.options import add_figure_options, console, figure_options, load_named_figure
 
 # Built-in figures ``nlpik figures`` shows: (name, note).  chain-7 stands for chain-N.
 BUILTIN_EXAMPLES: tuple[tuple[str, str], ...] = (
@@ -21,11 +21,20 @@ def register(sub: argparse._SubParsersAction) -> None:
     """Add the ``figures`` subcommand."""
     p = sub.add_parser(
         "figures",
-        help="list the built-in figures (DoF, joints, sites)",
-        description="List the built-in figures with DoF, joint count and site names.",
+        help="list the built-in figures, or describe one figure or figure file",
+        description="Without FIGURE: the built-in figures with DoF, joint count and site names. "
+        "With FIGURE (a built-in name or a .urdf/.xml/.bvh/.toml file): its joints (type, "
+        "parent, axes, limits, coordinates), DoF, sites and link masses where the file gives "
+        "them.",
+    )
+    p.add_argument(
+        "figure",
+        nargs="?",
+        metavar="FIGURE",
+        help="a built-in name or a figure file to describe (default: list the built-ins)",
     )
     p.add_argument("--json", action="store_true", help="print JSON instead of a table")
-    add_figure_options(p, mimic=False)
+    add_figure_options(p)
     p.set_defaults(func=cmd_figures)
 
 
@@ -56,7 +65,16 @@ def figure_rows(**options) -> list[dict]:
 
 
 def cmd_figures(args: argparse.Namespace) -> int:
-    """``nlpik figures``: list the built-in figures (a table, or JSON with ``--json``)."""
+    """``nlpik figures``: list the built-in figures, or describe one (a table, or JSON)."""
+    if args.figure is not None:
+        from nlpik.cli.describe import describe, print_description
+
+        figure = load_named_figure(args.figure, **figure_options(args))
+        if args.json:
+            print(json.dumps(describe(figure), indent=2))
+        else:
+            print_description(figure)
+        return 0
     rows = figure_rows(**figure_options(args))
     if args.json:
         print(json.dumps(rows, indent=2))

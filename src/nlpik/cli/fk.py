@@ -6,13 +6,13 @@ from __future__ import annotations
 import argparse
 import json
 import math
-from pathlib import Path
 
 import numpy as np
 
 from nlpik.cli.options import (
     add_figure_argument,
     add_figure_options,
+    add_pose_options,
     console,
     figure_options,
     load_named_figure,
@@ -27,27 +27,12 @@ def register(sub: argparse._SubParsersAction) -> None:
         help="forward kinematics of a figure at a joint vector",
         description="World position [m], rotation and 9D end effector e = (p, x-axis, y-axis) of "
         "each site. The joint vector is the rest pose unless --q/--q-file is given; "
-        "--set then changes single coordinates. Values are radians (metres for "
+        "--joint then changes single coordinates. Values are radians (metres for "
         "prismatic joints); a 'deg' suffix (e.g. 90deg) converts degrees. Write a "
         "list that starts with a minus sign as --q=-0.5,1,0.",
     )
     add_figure_argument(p)
-    src = p.add_mutually_exclusive_group()
-    src.add_argument(
-        "--q", metavar="V1,V2,...", help="the whole joint vector, comma separated (dof values)"
-    )
-    src.add_argument(
-        "--q-file", metavar="FILE", type=Path, help="joint vector from a .npy or text file"
-    )
-    src.add_argument("--rest", action="store_true", help="the rest pose (the default)")
-    p.add_argument(
-        "--set",
-        action="append",
-        default=[],
-        metavar="NAME=VALUE",
-        help="set one coordinate by name (see the figure's dof names; a multi-axis joint "
-        "also takes NAME=V1,V2,..); repeatable",
-    )
+    add_pose_options(p, role="the joint vector")
     p.add_argument(
         "--site",
         action="append",

@@ -12,50 +12,28 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from nlpik.cli.options import add_figure_argument
-from nlpik.errors import NlpikError
-
-GOAL_FORMS = (
-    "position:SITE:x,y,z  orientation:SITE:qw,qx,qy,qz  pose:SITE:x,y,z:qw,qx,qy,qz  "
-    "aim:SITE:x,y,z  line:SITE:p:d  plane:SITE:p:n  halfspace:SITE:p:n  box:SITE:lo:hi "
-    "(append @W for a weight, ! for a hard goal)"
+from nlpik.cli.options import (
+    add_figure_argument,
+    add_figure_options,
+    add_goal_options,
+    add_pose_options,
+    add_solver_options,
+    figure_options,
+    load_named_figure,
+    read_goals,
+    resolve_q,
+    settings_from_args,
 )
+from nlpik.errors import NlpikError, SolverError
 
 
 def _pose_args(p: argparse.ArgumentParser) -> None:
     add_figure_argument(p)
-    src = p.add_mutually_exclusive_group()
-    src.add_argument(
-        "--q", metavar="V1,V2,...", help="the joint vector (write --q=-0.5,... for a leading minus)"
-    )
-    src.add_argument(
-        "--q-file", metavar="FILE", type=Path, help="joint vector from .npy, text, .json or .toml"
-    )
-    p.add_argument(
-        "--set",
-        action="append",
-        default=[],
-        metavar="NAME=VALUE",
-        help="set one coordinate (a 'deg' suffix converts degrees); repeatable",
-    )
-    p.add_argument(
-        "--goal", action="append", default=[], metavar="SPEC", help=f"an inline goal: {GOAL_FORMS}"
-    )
-    p.add_argument(
-        "--goals",
-        type=Path,
-        metavar="FILE.toml",
-        help="goals from the [[goal]] tables of a TOML file",
-    )
-    p.add_argument("--solver", default=None, metavar="NAME", help="back end (see 'nlpik solvers')")
-    p.add_argument(
-        "--setting",
-        action="append",
-        default=[],
-        metavar="KEY=VALUE",
-        help="a solver setting, as for 'nlpik solve --set' (repeatable)",
-    )
+    add_pose_options(p, role="the pose (the start, with goals)")
+    add_goal_options(p)
+    add_solver_options(p)
     p.add_argument("--size", default=None, metavar="WxH", help="image or window size in pixels")
+    add_figure_options(p)
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -63,10 +41,11 @@ def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser(
         "render",
         help="render a figure (and a solve) to PNG, or a solve's iterates to MP4/GIF",
-        description="Render FIGURE off screen at a pose (the rest pose unless --q/--q-file/--set). "
-        "With goals, solve IK from that pose and draw start and result side by side with the goal "
-        "markers (green met, magenta missed, errors beside). With --iterations, write a video "
-        "(.mp4 or .gif) of the solve's iterates beside its objective curve.",
+        description="Render FIGURE off screen at a pose (the rest pose unless --q/--q-file/"
+        "--joint). With goals, solve IK from that pose (with --solver, default auto) and draw "
+        "start and result side by side with the goal markers (green met, magenta missed, a "
+        "legend with the errors). With --iterations, write a video (.mp4 or .gif) of the solve's "
+        "iterates beside its objective curve.",
     )
     _pose_args(p)
     p.add_argument(
@@ -83,7 +62,6 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--fps", type=float, default=8.0, help="frames per second of --iterations (default 8)"
     )
-    p.add_argument("--max-iter", type=int, metavar="N", help="iteration cap (the max_iter setting)")
     p.set_defaults(func=cmd_render)
 
     p = sub.add_parser(
@@ -125,19 +103,7 @@ def parse_size(text: str | None, default: tuple[int, int]) -> tuple[int, int]:
     return check_size((int(w), int(h)))
 
 
-def _settings(args: argparse.Namespace, solver: str) -> dict:
-    from nlpik.cli.solve import parse_settings
-    from nlpik.solvers import get_solver
-
-    settings = parse_settings(args.setting, get_solver(solver))
-    if getattr(args, "max_iter", None) is not None:
-        settings["max_iter"] = args.max_iter
-    return settings
-
-
 def _goals(args: argparse.Namespace) -> list:
-    from nlpik.cli.solve import read_goals
-
     if not args.goal and args.goals is None:
         return []
     soft, hard = read_goals(args)
@@ -146,7 +112,6 @@ def _goals(args: argparse.Namespace) -> list:
 
 def cmd_render(args: argparse.Namespace) -> int:
     """``nlpik render``: a PNG of a pose, of a solve's start and result, or a solve video."""
-    from nlpik.cli.options import load_named_figure, resolve_q
     from nlpik.viz.backend import VizError
 
     suffix = args.out.suffix.lower()
@@ -160,7 +125,7 @@ def cmd_render(args: argparse.Namespace) -> int:
         raise VizError(
             f"-o {args.out}: expected {' or '.join(want)}; got {suffix or 'no suffix'!r}{hint}"
         )
-    figure = load_named_figure(args.figure)
+    figure = load_named_figure(args.figure, **figure_options(args))
     q = resolve_q(args, figure)
     pairs = _goals(args)
     if args.iterations and not pairs:
@@ -182,13 +147,16 @@ def _render_solve(args: argparse.Namespace, figure, q0, pairs) -> int:
     from nlpik.solvers import resolve_settings, solve
     from nlpik.solvers.base import check_takes, get_solver
 
-    solver = args.solver or "ipopt"
-    settings = _settings(args, solver)
+    solver = args.solver
+    settings = settings_from_args(args, get_solver(solver))
     settings["history_q"] = bool(args.iterations)
     problem = build_problem(
         figure, [g for g, h in pairs if not h], constraints=[g for g, h in pairs if h]
     )
     cls = get_solver(solver)
+    ok, why = cls.available()
+    if not ok:
+        raise SolverError(f"solver {cls.name!r} is not available here: {why}")
     check_takes(cls(), problem, resolve_settings(cls, settings))
     result = solve(problem, solver, settings, q0=q0)
     goals = problem.goals_at()
@@ -238,22 +206,21 @@ def cmd_drag(args: argparse.Namespace) -> int:
             "nlpik drag needs a display (DISPLAY/WAYLAND_DISPLAY is not set); "
             "use 'nlpik render' for pictures without one"
         )
-    from nlpik.cli.options import load_named_figure, resolve_q
+    from nlpik.solvers import get_solver
     from nlpik.viz.drag import DragSession
     from nlpik.viz.viewer import KEYS, run_drag_window
 
     if not args.budget_ms > 0:
         raise NlpikError(f"--budget-ms must be > 0; got {args.budget_ms}")
-    figure = load_named_figure(args.figure)
+    figure = load_named_figure(args.figure, **figure_options(args))
     q = resolve_q(args, figure)
-    solver = args.solver or "dls"
     session = DragSession(
         figure,
         _goals(args),
-        solver=solver,
+        solver=args.solver,
         budget=args.budget_ms / 1e3,
         q0=q,
-        settings=_settings(args, solver),
+        settings=settings_from_args(args, get_solver(args.solver)),
     )
     session.resolve()
     print("keys: " + "; ".join(f"{k} {v}" for k, v in KEYS.items()))

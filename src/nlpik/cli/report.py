@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from nlpik.cli.options import input_path
 from nlpik.errors import NlpikError
 
 
@@ -91,6 +92,7 @@ def cmd_report(args: argparse.Namespace) -> int:
     """``nlpik report``: write the report of a run directory."""
     from nlpik.reports.report import write_report
 
+    input_path(args.run_dir, "RUN_DIR")
     formats = parse_formats(args.format)
     if args.shift_ms is not None and not args.shift_ms > 0:
         raise NlpikError(f"--shift-ms must be > 0 [ms]; got {args.shift_ms}")

@@ -14,6 +14,7 @@ import sys
 from importlib import resources
 from pathlib import Path
 
+from nlpik.cli.options import InputFileError
 from nlpik.errors import ConfigError
 
 BUNDLED = ("quickstart",)
@@ -119,7 +120,8 @@ def config_path(arg: str | None) -> Path:
     path = Path(arg)
     if not path.exists():
         hint = f"; bundled configs: {', '.join(BUNDLED)}" if not path.suffix else ""
-        raise ConfigError(f"{path}: no such config file{hint}")
+        # a misspelt shipped name is bad input (2); a file that is not there, exit code 3
+        raise (ConfigError if hint else InputFileError)(f"{path}: no such config file{hint}")
     return path
 
 

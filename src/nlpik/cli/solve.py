@@ -14,14 +14,20 @@ import json
 import math
 import sys
 import time
-from pathlib import Path
 
 import numpy as np
 
-from nlpik.cli.options import add_figure_argument, add_figure_options
-from nlpik.errors import FigureError, GoalError, SolverError, choices
-
-Q0_FORMS = "'rest', 'random:SEED' or a comma-separated joint vector v1,v2,..."
+from nlpik.cli.options import (
+    add_figure_argument,
+    add_figure_options,
+    add_goal_options,
+    add_pose_options,
+    add_solver_options,
+    read_goals,
+    resolve_q_description,
+    settings_from_args,
+)
+from nlpik.errors import SolverError
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -51,52 +57,17 @@ def register(sub: argparse._SubParsersAction) -> None:
         "Inline goals: position:SITE:x,y,z  orientation:SITE:qw,qx,qy,qz  "
         "pose:SITE:x,y,z:qw,qx,qy,qz  aim:SITE:x,y,z  line:SITE:p:d  plane:SITE:p:n  "
         "halfspace:SITE:p:n  box:SITE:lo:hi; append @W for a weight and ! for a hard goal "
-        "(a constraint). Exit code 0 on success, 1 when the goals were not met, 2 on bad input.",
+        "(a constraint). The start is --q/--q-file/--joint (default: the rest pose). Exit code 0 "
+        "on success, 1 when the goals were not met, 2 on bad input, 3 for a missing input file.",
     )
     add_figure_argument(p)
-    p.add_argument(
-        "--goal",
-        action="append",
-        default=[],
-        metavar="SPEC",
-        help="an inline goal, e.g. pose:right_hand:0.3,-0.2,1.1:1,0,0,0 (repeatable)",
-    )
-    p.add_argument(
-        "--goals",
-        type=Path,
-        metavar="FILE.toml",
-        help="goals from the [[goal]] tables of a TOML file",
-    )
-    p.add_argument(
-        "--solver",
-        default="auto",
-        metavar="NAME",
-        help=(
-            "back end (default: auto, which picks the compiled fast path or IPOPT; see 'nlpik "
-            "solvers')"
-        ),
-    )
-    p.add_argument(
-        "--set",
-        action="append",
-        default=[],
-        metavar="KEY=VALUE",
-        help='a solver setting; VALUE is read as JSON or TOML (1e-8, true, null, "text"), else '
-        "as plain text; KEY.SUB=VALUE sets one entry of a table setting such as "
-        "options.mu_strategy=adaptive (repeatable)",
-    )
-    p.add_argument(
-        "--q0",
-        default="rest",
-        metavar="Q0",
-        help=f"start point: {Q0_FORMS} (write --q0=-0.5,... for a leading minus; default: rest)",
-    )
-    p.add_argument("--max-iter", type=int, metavar="N", help="iteration cap (the max_iter setting)")
-    p.add_argument("--time-limit", type=float, metavar="S", help="wall-clock limit per solve [s]")
+    add_goal_options(p)
+    add_solver_options(p)
+    add_pose_options(p, role="the start of the solve")
     p.add_argument(
         "--history", action="store_true", help="with --json: include the per-iteration history"
     )
-    p.add_argument("--json", action="store_true", help="print JSON instead of tables")
+    p.add_argument("--json", action="store_true", help="print JSON instead of a table")
     add_figure_options(p)
     p.set_defaults(func=cmd_solve)
 
@@ -171,7 +142,7 @@ def cmd_solver_settings(args: argparse.Namespace) -> int:
     table = Table(
         title=f"settings of {escape(doc['name'])}",
         caption=escape(
-            "set with nlpik solve --set KEY=VALUE, or settings = {KEY = VALUE} in a config's "
+            "set with nlpik solve --setting KEY=VALUE, or settings = {KEY = VALUE} in a config's "
             "[[solvers]] entry (a list sweeps); in an experiment, max_iter and time_limit come "
             "from [experiment] unless the entry sets them"
         )
@@ -225,87 +196,6 @@ def cmd_solvers(args: argparse.Namespace) -> int:
     return 0
 
 
-# ---- solve: reading the arguments ----------------------------------------------------------
-def parse_setting_value(text: str):
-    """A setting value: JSON (numbers, true/false, null, lists, objects), else a TOML value, else
-    the text."""
-    import tomllib
-
-    try:
-        return json.loads(text)
-    except ValueError:
-        pass
-    try:
-        return tomllib.loads(f"v = {text}")["v"]
-    except tomllib.TOMLDecodeError:
-        return text
-
-
-def parse_settings(items: list[str], cls) -> dict:
-    """``--set KEY=VALUE`` items as a settings dict; ``KEY.SUB=VALUE`` fills a table setting."""
-    from nlpik.solvers import resolve_settings
-
-    defaults = resolve_settings(cls, None)
-    out: dict = {}
-    for item in items:
-        key, sep, value = item.partition("=")
-        key = key.strip()
-        if not sep or not key:
-            raise SolverError(
-                f"--set {item!r}: expected KEY=VALUE, e.g. --set tol=1e-8; "
-                f"settings of {cls.name!r}: {choices(sorted(defaults), limit=60)}"
-            )
-        head, dot, sub = key.partition(".")
-        val = parse_setting_value(value.strip())
-        if dot and isinstance(defaults.get(head), dict):
-            out[head] = {**defaults[head], **out.get(head, {}), sub: val}
-        else:
-            out[key] = val  # an unknown key is reported by resolve_settings with the valid ones
-    return out
-
-
-def read_goals(args: argparse.Namespace, figure=None) -> tuple[list, list]:
-    """(soft goals, hard goals) from ``--goal`` specs and the ``--goals`` file (checked against
-    ``figure`` when given)."""
-    from nlpik.goals.spec import goals_from_toml, parse_goal
-
-    soft, hard = [], []
-    if args.goals is not None:
-        s, h = goals_from_toml(args.goals, figure)
-        soft += s
-        hard += h
-    for spec in args.goal:
-        goal, is_hard = parse_goal(spec)
-        (hard if is_hard else soft).append(goal)
-    if not soft and not hard:
-        raise GoalError(
-            "no goals: give --goal SPEC (e.g. --goal position:tip:0.5,0.2,0) or --goals FILE.toml"
-        )
-    return soft, hard
-
-
-def resolve_q0(text: str, figure) -> tuple[np.ndarray, str]:
-    """(start joint vector, description) from ``--q0``."""
-    from nlpik.cli.options import check_joint_vector, parse_value
-
-    s = text.strip()
-    if s == "rest":
-        return figure.rest.copy(), "rest"
-    if s.startswith("random"):
-        _, sep, seed = s.partition(":")
-        if not sep or not seed.strip().isdigit():
-            raise FigureError(
-                f"--q0 {text!r}: a random start needs a seed, random:SEED (e.g. random:0); "
-                f"valid forms: {Q0_FORMS}"
-            )
-        return figure.random_q(int(seed)), f"random (seed {int(seed)})"
-    if not any(c.isdigit() for c in s):
-        raise FigureError(f"--q0 {text!r}: valid forms: {Q0_FORMS}")
-    parts = s.replace(";", ",").rstrip(",").split(",")
-    values = np.array([parse_value(t, f"--q0 entry {i}") for i, t in enumerate(parts)])
-    return check_joint_vector(values, figure, "--q0"), "given"
-
-
 # ---- solve ---------------------------------------------------------------------------------
 def cmd_solve(args: argparse.Namespace) -> int:
     """``nlpik solve``: build the goals' problem on a figure, solve it, print the result."""
@@ -316,17 +206,13 @@ def cmd_solve(args: argparse.Namespace) -> int:
     from nlpik.solvers.base import check_takes
 
     cls = get_solver(args.solver)  # unknown name: the error lists the valid ones
-    settings = parse_settings(args.set, cls)
-    if args.max_iter is not None:
-        settings["max_iter"] = args.max_iter
-    if args.time_limit is not None:
-        settings["time_limit"] = args.time_limit
+    settings = settings_from_args(args, cls)
     figure = load_named_figure(args.figure, **figure_options(args))
     soft, hard = read_goals(args, figure)
     ok, why = cls.available()
     if not ok:
         raise SolverError(f"solver {cls.name!r} is not available here: {why}")
-    q0, q0_desc = resolve_q0(args.q0, figure)
+    q0, q0_desc = resolve_q_description(args, figure)
     t0 = time.perf_counter()
     problem = build_problem(figure, soft, constraints=hard)  # unknown site: lists the valid ones
     build_time = time.perf_counter() - t0

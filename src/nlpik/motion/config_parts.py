@@ -205,7 +205,7 @@ def ik_spec(
     from nlpik.solvers import get_solver, resolve_settings
 
     t = Table(src, data, "ik", ("solver", "settings", "start", "warm", "tolerances", "goals"))
-    solver = t.get("solver", "str", "ipopt")
+    solver = t.get("solver", "str", "auto")
     try:
         cls = get_solver(solver)
     except NlpikError as exc:
