@@ -69,6 +69,14 @@ class BlockLoop:
         self._fns = (loop.start, loop.run)
         self._maps: dict[int, tuple] = {}
 
+    def prepare(self, largest: int) -> None:
+        """Build the maps of every power-of-two size up to ``largest`` now (about 8 ms each, per
+        process: before workers are forked, so that they inherit them)."""
+        size = 1
+        while size <= min(largest, MAX_MAP):
+            self._buffers(size)
+            size *= 2
+
     def parameters(self, p: np.ndarray) -> np.ndarray:
         """P of every row of ``p`` ``(k, n_p)``: the problem's parameters, then the rest of P."""
         P = np.empty((p.shape[0], self.n_par))

@@ -52,6 +52,7 @@ class BlockSolver:
         self.job = job
         pr = job.problem
         self.judge = BatchJudge(pr)
+        self.judge.fk(np.zeros((1, pr.dof)))  # its mapped FK built before any fork
         self.labels = goal_columns(pr)
         self.attempts = None
         if job.plan.route == "compiled":
@@ -59,6 +60,7 @@ class BlockSolver:
             self.starts = Starts(
                 pr, job.starts, job.plan.seed, job.library, job.neighbours, job.index
             )
+            self.loop.prepare(job.slots)  # built once here, inherited by forked workers
             self.attempts = Attempts(
                 self.loop, job.plan.rules, self.starts, self.judge.accept, job.slots
             )
