@@ -149,7 +149,7 @@ def _run(job, todo, block, workers, on_block, progress, total, done0=0):
 
     if progress is not None:
         progress(done0, total)
-    run_blocks(job, blocks_of(todo, block), each, workers, solver)
+    run_blocks(job, blocks_of(todo, block, workers), each, workers, solver)
     return setup, time.perf_counter() - t0 - setup
 
 
@@ -181,8 +181,9 @@ def solve_batch(
         solver: the back end, as for :func:`~nlpik.solvers.solve` (default ``auto``).
         settings: its settings (see :mod:`nlpik.batch.plan` for what the compiled route takes
             from them).
-        block: targets per block (the unit handed to a worker and, in :func:`write_batch`, of a
-            results part); the answers do not depend on it.
+        block: the most targets per block (the unit handed to a worker and, in
+            :func:`write_batch`, of a results part; with several workers the last blocks are cut
+            smaller); the answers do not depend on it.
         workers: processes (1: this one); the answers do not depend on it.
         starts: where attempts start: ``"library"``, ``"random"`` or ``"shared"``
             (:mod:`nlpik.batch.starts`).

@@ -29,18 +29,28 @@ from collections.abc import Callable
 from nlpik.batch.worker import BlockSolver, Job
 from nlpik.errors import BatchError
 
+#: The smallest block the tail of a batch is cut into.
+MIN_TAIL = 256
 #: The solver a forked worker inherits from the driver (set just before forking).
 _INHERITED: dict = {}
 
 
-def blocks_of(todo: list[tuple[int, int]], block: int) -> list[tuple[int, int, int]]:
+def blocks_of(
+    todo: list[tuple[int, int]], block: int, workers: int = 1
+) -> list[tuple[int, int, int]]:
     """Blocks (b, lo, hi) of at most ``block`` targets covering the ranges ``todo`` [lo, hi);
-    b numbers them from 0."""
-    out = []
-    for lo, hi in todo:
-        for a in range(lo, hi, block):
-            out.append((len(out), a, min(hi, a + block)))
-    return out
+    b numbers them from 0.  With several workers the last ``2 × workers`` blocks are cut in
+    quarters (of at least :data:`MIN_TAIL` targets), so that no worker idles long while another
+    finishes a whole block."""
+    spans = [(a, min(hi, a + block)) for lo, hi in todo for a in range(lo, hi, block)]
+    if workers > 1:
+        head, tail = spans[: -2 * workers], spans[-2 * workers :]
+        cut = []
+        for lo, hi in tail:
+            step = max(MIN_TAIL, -(-(hi - lo) // 4))
+            cut += [(a, min(hi, a + step)) for a in range(lo, hi, step)]
+        spans = head + cut
+    return [(b, lo, hi) for b, (lo, hi) in enumerate(spans)]
 
 
 def run_blocks(
