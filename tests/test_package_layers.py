@@ -14,7 +14,7 @@ LAYERS = (
     ("errors", "measures", "casadi_fast"),
     ("spatial", "config"),
     ("figure",),
-    ("kinematics",),
+    ("kinematics", "collision"),
     ("goals",),
     ("problem",),
     ("solvers",),

@@ -48,6 +48,26 @@ GOAL_MEASURES: tuple[Measure, ...] = (
     ),
     Measure("aim", "rad", 1e-2, "angle between a site's aim axis and the direction to its target"),
     Measure("distance", "m", 1e-3, "distance of a site from its line, plane or region"),
+    Measure(
+        "com",
+        "m",
+        1e-3,
+        "distance of the centre of mass (or its ground projection) from its target",
+    ),
+    Measure(
+        "support",
+        "m",
+        1e-3,
+        "how far the ground projection of the centre of mass lies outside the support polygon "
+        "shrunk by its margin",
+    ),
+    Measure(
+        "penetration",
+        "m",
+        1e-3,
+        "how far the closest collision pair is inside its minimum distance (d_min minus the "
+        "least distance, if positive)",
+    ),
 )
 
 #: Violations of the limits and constraints, judged against one tolerance.

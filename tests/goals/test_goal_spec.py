@@ -9,11 +9,14 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
+from nlpik.collision.obstacles import Obstacle
 from nlpik.errors import GoalError
 from nlpik.goals import (
     GOAL_KINDS,
     AimGoal,
     BoxRegionGoal,
+    CenterOfMassGoal,
+    CollisionGoal,
     HalfSpaceGoal,
     LineGoal,
     OrientationGoal,
@@ -21,6 +24,8 @@ from nlpik.goals import (
     PoseGoal,
     PositionGoal,
     PostureGoal,
+    RelativeGoal,
+    SupportGoal,
     goal_from_dict,
     goal_to_dict,
     goals_from_toml,
@@ -45,6 +50,18 @@ def one_of_each() -> list:
         HalfSpaceGoal("tip", (0.0, 0.0, 0.0), (0.0, -1.0, 0.0), 4.0),
         BoxRegionGoal("tip", (-0.1, -0.2, -0.3), (0.1, 0.2, 0.3)),
         PostureGoal((0.0, 0.1, -0.2), (1.0, 2.0, 0.5), 0.01),
+        CenterOfMassGoal((0.1, 0.0, 0.9), horizontal=True, weight=2.0),
+        SupportGoal(("left_foot", "right_foot", "left_toe_tip"), 0.02, 5.0),
+        CollisionGoal(
+            0.01,
+            (
+                Obstacle("sphere", (0.3, 0.0, 1.0, 0.1)),
+                Obstacle("box", (0.5, 0.0, 0.8, 0.1, 0.2, 0.3, 1.0, 0.0, 0.0, 0.0)),
+                Obstacle("halfspace", (0.0, 0.0, 1.0, 0.0)),
+            ),
+            exclude=(("left_hand", "pelvis"), "head"),
+        ),
+        RelativeGoal("right_hand", PositionGoal("left_hand", (0.0, 0.3, 0.0)), 3.0),
     ]
 
 
@@ -56,6 +73,8 @@ def _toml_value(v) -> str:
         return '"' + v.replace("\\", "\\\\").replace('"', '\\"') + '"'
     if isinstance(v, (list, tuple)):
         return "[" + ", ".join(_toml_value(x) for x in v) + "]"
+    if isinstance(v, dict):
+        return "{ " + ", ".join(f"{k} = {_toml_value(x)}" for k, x in v.items()) + " }"
     return repr(float(v))
 
 
@@ -82,7 +101,7 @@ def test_goal_to_dict_and_back_is_identity(goal):
 
 def test_goals_round_trip_through_toml_text(tmp_path):
     goals = one_of_each()
-    hard = [False, True, False, False, True, False, True, False, False]
+    hard = [False, True, False, False, True, False, True, False, False, True, True, True, False]
     path = tmp_path / "goals.toml"
     path.write_text(
         "# goals\n" + to_toml([goal_to_dict(g, h) for g, h in zip(goals, hard, strict=True)])

@@ -99,7 +99,7 @@ def test_solver_settings_show_what_differs_and_fold_the_rest(report):
 def test_tolerances_merge_defaults_experiment_and_goal_set(report):
     _, _, md, _ = report
     # defaults aim 0.01, distance 0.001; experiment position 2e-3; goal set 'reach' orientation 0.05
-    assert "| reach | 0.002 | 0.05 | 0.01 | 0.001 | 1e-06 |" in md
+    assert "| reach | 0.002 | 0.05 | 0.01 | 0.001 | 0.001 | 0.001 | 0.001 | 1e-06 |" in md
     assert "position [m]" in md and "orientation [rad]" in md
 
 

@@ -54,7 +54,7 @@ def test_run_then_report(tmp_path, capsys):
     )
     assert html.count("data:image/png;base64,") == len(refs)
     # the tolerance the config set, and the status counts of the real results
-    assert "| tip | 0.002 | 0.01 | 0.01 | 0.001 | 1e-06 | 0 |" in md
+    assert "| tip | 0.002 | 0.01 | 0.01 | 0.001 | 0.001 | 0.001 | 0.001 | 1e-06 | 0 |" in md
     counts = res.groupby("solver_label").status.value_counts().unstack(fill_value=0)
     header = next(line for line in md.splitlines() if line.startswith("| solver | success | "))
     names = [c.strip() for c in header.strip("|").split("|")][1:-1]

@@ -35,10 +35,10 @@ from nlpik.goals import (
     PositionGoal,
 )
 from nlpik.goals.verdict import BAND, MET, UNDECIDED, UNMET
-from nlpik.measures import ERROR_UNITS
+from nlpik.measures import DEFAULT_TOLERANCES, ERROR_UNITS
 
 MEASURES = tuple(ERROR_UNITS)
-TOL = {"position": 1e-3, "orientation": 1e-2, "aim": 1e-2, "distance": 1e-3}
+TOL = {m: DEFAULT_TOLERANCES[m] for m in MEASURES}
 Z = np.array([0.0, 0.0, 1.0])
 AXES = {
     "n_z=0 (x)": np.array([1.0, 0, 0]),
@@ -180,6 +180,7 @@ def test_certificate_and_judge_agree_on_random_poses():
             "orientation": float(rng.choice([10 ** rng.uniform(-6, 0.6), 4.0])),
             "aim": 1.0,
             "distance": 1.0,
+            **{m: 1.0 for m in ("com", "support", "penetration")},
         }
         scale = tuple(rng.choice([0.0, 1.0, rng.uniform(0.01, 3.0)], size=2, p=[0.1, 0.3, 0.6]))
         weight = float(rng.choice([0.0, 1.0, rng.uniform(0.01, 10.0)], p=[0.1, 0.3, 0.6]))

@@ -34,6 +34,7 @@ from nlpik.goals.marker import Marker, format_errors
 
 if TYPE_CHECKING:
     from nlpik.figure.figure import Figure
+    from nlpik.goals.frame_values import FrameValues
     from nlpik.goals.marker import MarkerView
 
 
@@ -42,15 +43,47 @@ _FIELD_NAMES: dict[type, tuple[str, ...]] = {}
 
 
 class GoalContext:
-    """What a goal's residual may use: symbolic site frames and the joint vector."""
+    """What a goal's residual may use: symbolic site frames and the joint vector; with the
+    figure's :class:`~nlpik.kinematics.fk.Kinematics`, also its link frames and centre of mass
+    (for kinds that read more than a site: collision capsules, the centre of mass)."""
 
-    def __init__(self, frame_of, q) -> None:
+    def __init__(self, frame_of, q, kinematics=None) -> None:
         self._frame_of = frame_of
         self.q = q
+        self.kinematics = kinematics
+        self._links = None
+        self._com = None
 
     def frame(self, site: str):
         """(R 3×3, p 3×1) of ``site`` in world coordinates, as expressions of :attr:`q`."""
         return self._frame_of(site)
+
+    @property
+    def figure(self) -> Figure:
+        """The figure (needs the kinematics)."""
+        return self._kin().figure
+
+    def link(self, joint: str | None):
+        """(R 3×3, p 3×1) of ``joint``'s link frame (the world's for None), expressions of q."""
+        if joint is None:
+            return ca.DM.eye(3), ca.DM.zeros(3, 1)
+        if self._links is None:
+            P, R = self._kin().links_fn(self.q)
+            self._links = (P, R)
+        i = self.figure.joint_index[joint]
+        P, R = self._links
+        return R[:, 3 * i : 3 * i + 3], P[:, i]
+
+    def com(self):
+        """The figure's centre of mass (3×1), an expression of q."""
+        if self._com is None:
+            self._com = self._kin().com_sym(self.q)
+        return self._com
+
+    def _kin(self):
+        if self.kinematics is None:
+            raise GoalError("this goal needs the figure's kinematics in its GoalContext")
+        return self.kinematics
 
 
 @dataclass(frozen=True)
@@ -96,6 +129,19 @@ class Goal(ABC):
     def errors(self, R: np.ndarray, p: np.ndarray, q: np.ndarray) -> dict[str, float]:
         """Error measures (names of :data:`nlpik.measures.GOAL_MEASURES`) at a numeric frame (R, p)
         and joints q."""
+
+    def errors_in(self, frames: FrameValues) -> dict[str, Any]:
+        """Error measures at numeric frames (:class:`~nlpik.goals.frame_values.FrameValues`: one
+        joint vector or a batch), which the judge calls for every goal.
+
+        Default: :meth:`errors` (or :meth:`errors_many` for a batch) at the goal's own site.  A
+        kind that reads more than its site — other sites, link frames, the centre of mass —
+        overrides this; its :meth:`errors` may then refuse to run alone.
+        """
+        R, p = frames.site(self.site)
+        if frames.batched:
+            return self.errors_many(R, p, frames.q)
+        return self.errors(R, p, frames.q)
 
     def errors_many(
         self, R: np.ndarray | None, p: np.ndarray | None, q: np.ndarray
@@ -233,6 +279,22 @@ class Goal(ABC):
 
     # ---- written forms ---------------------------------------------------------------------
     @classmethod
+    def parse_inline(cls, parts: list[str], weight: float, spec: str) -> Goal:
+        """The goal of an inline spec's parts after its kind (``spec`` whole, for messages).
+
+        Default: :attr:`inline` is ``kind:SITE:group:...``, the site and then one group of
+        comma-separated numbers per placeholder, as many as it names (:meth:`from_inline`).
+        """
+        form = cls.inline.split(":")[1:]
+        if len(parts) != len(form):
+            raise GoalError(f"goal {spec!r}: expected the form {cls.inline}")
+        groups = [
+            inline_numbers(text, len(ph.split(",")), _LABELS.get(ph, ph), spec)
+            for text, ph in zip(parts[1:], form[1:], strict=True)
+        ]
+        return cls.from_inline(parts[0], groups, weight)
+
+    @classmethod
     def from_inline(cls, site: str, values: list[list[float]], weight: float) -> Goal:
         """The goal of an inline spec: ``site`` and the number groups of :attr:`inline` in order."""
         return cls(site, *(tuple(v) for v in values), weight)
@@ -275,7 +337,8 @@ class Goal(ABC):
     ) -> Goal:
         """A goal of this kind met exactly by a pose in which ``site`` is at frame (R (3, 3),
         p (3,)) — the FK of a random joint vector
-        (:func:`~nlpik.goals.targets.random_reachable_goals`). ``options`` are the template's
+        (:func:`~nlpik.goals.targets.random_reachable_goals`), which is ``options["q"]`` (for
+        kinds that read more than a site); the other ``options`` are the template's
         :attr:`template_keys`; draw any randomness from ``rng``."""
         raise NotImplementedError(f"{cls.kind} goals have no target generator")
 
@@ -329,6 +392,24 @@ class Goal(ABC):
 
 
 # ---- validation helpers shared by the goal kinds -------------------------------------------
+
+#: How a number group is named in messages, where its placeholder is not plain enough.
+_LABELS = {"qw,qx,qy,qz": "quaternion"}
+
+
+def inline_numbers(text: str, n: int | None, what: str, spec: str) -> list[float]:
+    """``n`` finite comma-separated numbers (any count for None) of an inline spec's group."""
+    try:
+        vals = [float(x) for x in text.split(",")]
+    except ValueError:
+        raise GoalError(
+            f"goal {spec!r}: {what} must be comma-separated numbers; got {text!r}"
+        ) from None
+    if n is not None and len(vals) != n:
+        raise GoalError(f"goal {spec!r}: {what} needs {n} numbers; got {len(vals)}")
+    if not np.all(np.isfinite(vals)):
+        raise GoalError(f"goal {spec!r}: {what} must be finite; got {text!r}")
+    return vals
 
 
 def check_weight(goal: str, weight: float) -> float:

@@ -20,10 +20,8 @@ import dataclasses
 import tomllib
 from pathlib import Path
 
-import numpy as np
-
 from nlpik.errors import GoalError
-from nlpik.goals.base import Goal
+from nlpik.goals.base import Goal, inline_numbers
 from nlpik.goals.registry import GOAL_KINDS, goal_kind
 
 #: Keys every goal table may hold besides its kind's fields (success tolerances are per problem
@@ -105,30 +103,13 @@ def inline_forms() -> dict[str, str]:
     return {k: cls.inline for k, cls in GOAL_KINDS.items() if cls.inline}
 
 
-def _nums(text: str, n: int | None, what: str, spec: str) -> list[float]:
-    try:
-        vals = [float(x) for x in text.split(",")]
-    except ValueError:
-        raise GoalError(
-            f"goal {spec!r}: {what} must be comma-separated numbers; got {text!r}"
-        ) from None
-    if n is not None and len(vals) != n:
-        raise GoalError(f"goal {spec!r}: {what} needs {n} numbers; got {len(vals)}")
-    if not np.all(np.isfinite(vals)):
-        raise GoalError(f"goal {spec!r}: {what} must be finite; got {text!r}")
-    return vals
-
-
-#: How a number group is named in messages, where its placeholder is not plain enough.
-_LABELS = {"qw,qx,qy,qz": "quaternion"}
-
-
 def parse_goal(spec: str) -> tuple[Goal, bool]:
     """(goal, hard) from an inline spec such as ``pose:right_hand:0.3,0.2,1:1,0,0,0``.
 
     Append ``@W`` for a weight (``position:tip:1,0,0@2``) and ``!`` for a hard goal.  The forms
-    are the kinds' :attr:`~nlpik.goals.base.Goal.inline`; each number group after the site has as
-    many numbers as its placeholder names.
+    are the kinds' :attr:`~nlpik.goals.base.Goal.inline`; each kind reads the parts after its
+    name (:meth:`~nlpik.goals.base.Goal.parse_inline`: by default a site, then number groups of
+    as many numbers as their placeholders name).
     """
     s = spec.strip()
     hard = s.endswith("!")
@@ -136,7 +117,7 @@ def parse_goal(spec: str) -> tuple[Goal, bool]:
     weight = 1.0
     if "@" in s:
         s, w = s.rsplit("@", 1)
-        weight = _nums(w, 1, "weight", spec)[0]
+        weight = inline_numbers(w, 1, "weight", spec)[0]
     parts = s.split(":")
     forms = inline_forms()
     kind = parts[0]
@@ -144,11 +125,4 @@ def parse_goal(spec: str) -> tuple[Goal, bool]:
         raise GoalError(
             f"goal {spec!r}: unknown kind {kind!r}; inline forms: {'; '.join(forms.values())}"
         )
-    form = forms[kind].split(":")
-    if len(parts) != len(form):
-        raise GoalError(f"goal {spec!r}: expected the form {forms[kind]}")
-    groups = [
-        _nums(text, len(placeholder.split(",")), _LABELS.get(placeholder, placeholder), spec)
-        for text, placeholder in zip(parts[2:], form[2:], strict=True)
-    ]
-    return GOAL_KINDS[kind].from_inline(parts[1], groups, weight), hard
+    return GOAL_KINDS[kind].parse_inline(parts[1:], weight, spec), hard

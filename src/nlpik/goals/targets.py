@@ -79,7 +79,7 @@ def random_reachable_goals(
             frame = (R[i], P[i])
         options = {k: v for k, v in d.items() if k not in ("kind", "site", "weight")}
         goals.append(
-            cls.reachable(figure, site, *frame, rng, float(d.get("weight", 1.0)), **options)
+            cls.reachable(figure, site, *frame, rng, float(d.get("weight", 1.0)), q=q, **options)
         )
     return goals, q
 

@@ -91,7 +91,7 @@ def build_problem(
             frames[site] = kin.site_sym(site, x)[:2]
         return frames[site]
 
-    ctx = GoalContext(frame_of, x)
+    ctx = GoalContext(frame_of, x, kin)
     n_p = sum(1 + g.n_values for g in goals + constraints)
     p = ca.SX.sym("p", n_p)
     blocks, f_terms, r_terms, g_rows, lbg, ubg = [], [], [], [], [], []

@@ -75,7 +75,7 @@ def _terms(problem: Problem) -> _Terms:
             site_sym[site] = (ca.SX.sym(f"R_{site}", 3, 3), ca.SX.sym(f"p_{site}", 3, 1))
         return site_sym[site]
 
-    ctx = GoalContext(frame_of, x)
+    ctx = GoalContext(frame_of, x, problem.kinematics)
     h = ca.vertcat(
         *[
             ca.sqrt(p[b.p_slice.start])

@@ -27,6 +27,7 @@ from nlpik.casadi_fast import BufferedFunction, function_options
 from nlpik.errors import GoalError, ProblemError, choices
 from nlpik.figure.figure import Figure
 from nlpik.goals.base import Goal
+from nlpik.goals.frame_values import FrameValues
 from nlpik.kinematics.fk import Kinematics
 from nlpik.problem.linear import LinearConstraints
 
@@ -284,8 +285,16 @@ class Problem:
         P, R = self.cache.buffered("fk_sites", lambda: self.kinematics.sites_fn)(q)
         out = []
         index = self.figure.site_index
+        frames = None
         for goal, _ in self.goals_at(p):
-            if goal.site is None:
+            if _reads_more(goal):  # other sites, links, the CoM: through FrameValues
+                if frames is None:
+                    S = len(self.figure.sites)
+                    frames = FrameValues(
+                        self.figure, q, R.reshape(3, S, 3).transpose(1, 0, 2), P.T, self.kinematics
+                    )
+                out.append(goal.errors_in(frames))
+            elif goal.site is None:
                 out.append(goal.errors(None, None, q))
             else:
                 i = index[goal.site]
@@ -299,14 +308,8 @@ class Problem:
         n, S = Q.shape[0], len(self.figure.sites)
         P = P.transpose(0, 2, 1)  # (n, 3, S) -> (n, S, 3)
         R = R.reshape(n, 3, S, 3).transpose(0, 2, 1, 3)  # (n, 3, 3S) -> (n, S, 3, 3)
-        index = self.figure.site_index
-        out = []
-        for goal, _ in self.goals_at(p):
-            i = None if goal.site is None else index[goal.site]
-            out.append(
-                goal.errors_many(None if i is None else R[:, i], None if i is None else P[:, i], Q)
-            )
-        return out
+        frames = FrameValues(self.figure, Q, R, P, self.kinematics)
+        return [goal.errors_in(frames) for goal, _ in self.goals_at(p)]
 
     def violations_many(self, Q: np.ndarray, p: np.ndarray | None = None) -> dict[str, np.ndarray]:
         """:meth:`violations` at n joint vectors ``Q`` ``(n, dof)`` at once."""
@@ -419,6 +422,11 @@ class Problem:
         """True when every goal's errors are within tolerance and no limit or constraint is
         broken."""
         return self.assess(q, p, tolerances)[2]
+
+
+def _reads_more(goal: Goal) -> bool:
+    """Whether a goal's kind reads more than its own site's frame (it overrides errors_in)."""
+    return type(goal).errors_in is not Goal.errors_in
 
 
 def _within(errors: dict[str, float], tol: dict[str, float]) -> bool:

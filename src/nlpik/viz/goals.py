@@ -18,6 +18,7 @@ import numpy as np
 
 from nlpik.errors import GoalError
 from nlpik.goals.base import Goal
+from nlpik.goals.frame_values import FrameValues
 from nlpik.goals.marker import MARKER_RADIUS, Marker, MarkerView, Shape
 from nlpik.measures import DEFAULT_TOLERANCES
 from nlpik.viz.backend import pyvista
@@ -176,11 +177,11 @@ class GoalMarkers:
         q = self.figure.check_q(q)
         SP, SR = kinematics(self.figure).sites(q)
         view = MarkerView(self.figure, q, np.asarray(SR), np.asarray(SP), self.size)
+        frames = FrameValues(self.figure, q, view.site_R, view.site_p)
         right = self._screen_right()
         self.status = []
         for i, (goal, hard) in enumerate(self.pairs):
-            R, p = view.frame(goal.site)
-            errors = goal.errors(R, p, q)
+            errors = goal.errors_in(frames)
             met = is_met(errors, self.tolerances)
             self.status.append((errors, met))
             marker = goal.marker(view)

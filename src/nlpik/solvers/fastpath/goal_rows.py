@@ -21,7 +21,7 @@ def soft_rows(problem: Problem) -> list[tuple[GoalBlock, slice]]:
     """Every soft goal's block and its rows of the stacked residual, in stacking order."""
     q = ca.SX.sym("q", problem.dof)
     frame = (ca.SX.sym("R", 3, 3), ca.SX.sym("p", 3, 1))
-    ctx = GoalContext(lambda site: frame, q)
+    ctx = GoalContext(lambda site: frame, q, problem.kinematics)
     out, k = [], 0
     for b in problem.blocks:
         if not b.hard:
