@@ -8,10 +8,10 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from finite_differences import central_jacobian
 from scipy.spatial import ConvexHull
 from scipy.spatial.transform import Rotation
 
-from finite_differences import central_jacobian
 from nlpik.collision.obstacles import Obstacle, obstacle_from_inline
 from nlpik.errors import FigureError, GoalError
 from nlpik.figure import humanoid
