@@ -7,6 +7,8 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 from nlpik.figure.io import load_figure
+from nlpik.goals.base import Goal
+from nlpik.goals.frame_values import frames_at
 from nlpik.goals.registry import GOAL_KINDS
 from nlpik.goals.targets import random_reachable_goals
 
@@ -28,7 +30,11 @@ def _frames(seed: int):
     )
 
 
-@pytest.mark.parametrize("kind", sorted(GOAL_KINDS))
+#: Kinds that read only their own site (the others read more: errors_in, errors_rows_in).
+SITE_KINDS = sorted(k for k, c in GOAL_KINDS.items() if c.errors_in is Goal.errors_in)
+
+
+@pytest.mark.parametrize("kind", SITE_KINDS)
 def test_errors_rows_are_each_rows_own_goal_measured_alone(kind):
     goals = _goals(kind)
     values = np.array([g.values() for g in goals])
@@ -56,3 +62,16 @@ def test_pose_rows_match_scipy_angles_and_distances():
     # the targets differ from row to row: one goal's target for all rows gives other numbers
     same = goals[0].errors_many(R, p, q)
     assert not np.allclose(same["orientation"][1:], got["orientation"][1:])
+
+
+@pytest.mark.parametrize("kind", sorted(set(GOAL_KINDS) - set(SITE_KINDS)))
+def test_kinds_that_read_more_measure_each_row_at_its_own_values(kind):
+    fig = load_figure("chain-7")
+    goals = _goals(kind)
+    values = np.array([g.values() for g in goals])
+    Q = fig.random_q(np.random.default_rng(5), n=N)
+    got = goals[0].errors_rows_in(values, frames_at(fig, Q))
+    for i, g in enumerate(goals):
+        want = g.errors_in(frames_at(fig, Q[i]))
+        for k, v in want.items():
+            assert got[k][i] == pytest.approx(v, abs=1e-12), (kind, k, i)

@@ -13,6 +13,9 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 
+from nlpik.goals.base import Goal
+from nlpik.goals.frame_values import frames_at
+
 #: Rows per mapped FK call (the last call of a block is padded).
 FK_ROWS = 256
 
@@ -77,10 +80,15 @@ class BatchJudge:
         """Per goal (block order), each of its measures at every row: ``(k,)`` arrays."""
         P, R = self.fk(Q)
         out = []
+        frames = None
         for b in self.problem.blocks:
             values = p[:, b.p_slice.start + 1 : b.p_slice.stop]
             site = b.goal.site
-            if site is None:
+            if type(b.goal).errors_in is not Goal.errors_in:  # reads more than its site
+                if frames is None:  # every site, links and CM, from the kinematics' own FK
+                    frames = frames_at(self.problem.figure, Q)
+                out.append(b.goal.errors_rows_in(values, frames))
+            elif site is None:
                 out.append(b.goal.errors_rows(values, None, None, Q))
             else:
                 i = self.fk.column[site]

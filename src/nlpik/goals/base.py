@@ -178,6 +178,19 @@ class Goal(ABC):
         keys = rows[0].keys() if rows else ()
         return {k: np.array([r[k] for r in rows], dtype=float) for k in keys}
 
+    def errors_rows_in(self, values: np.ndarray, frames: FrameValues) -> dict[str, np.ndarray]:
+        """:meth:`errors_rows` at batched numeric frames (``frames.q`` ``(n, dof)``), for every
+        kind: a kind that reads only its site goes to :meth:`errors_rows`, one that reads more
+        (it overrides :meth:`errors_in`) is measured row by row at its own values."""
+        if type(self).errors_in is Goal.errors_in:
+            return self.errors_rows(values, *frames.site(self.site), frames.q)
+        rows = [
+            self.at_values(values[i], self.weight).errors_in(frames.row(i))
+            for i in range(frames.q.shape[0])
+        ]
+        keys = rows[0].keys() if rows else ()
+        return {k: np.array([r[k] for r in rows], dtype=float) for k in keys}
+
     def constraint(self, ctx: GoalContext, v, tol: float) -> tuple[ca.SX, np.ndarray, np.ndarray]:
         """Hard form: (g, lbg, ubg) with lbg ≤ g ≤ ubg.
 

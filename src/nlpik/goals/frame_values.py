@@ -41,6 +41,10 @@ class FrameValues:
         """Whether ``q`` is a batch ``(n, dof)``."""
         return self.q.ndim == 2
 
+    def row(self, i: int) -> FrameValues:
+        """The frames of row i of a batch."""
+        return FrameValues(self.figure, self.q[i], self.site_R[i], self.site_p[i], self.kin)
+
     def site(self, name: str | None) -> tuple[np.ndarray | None, np.ndarray | None]:
         """(R, p) of site ``name``; (None, None) for no site."""
         if name is None:
