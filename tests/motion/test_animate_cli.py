@@ -121,9 +121,9 @@ path = { kind = "linear", points = [[0.6, 0.3, 0.0], [3.0, 0.3, 0.0]] }
 @pytest.mark.parametrize(
     "args,needle",
     [
-        (["-o", "x.avi"], "unknown video format '.avi'"),
-        (["--bvh", "x.txt"], "must end in .bvh"),
-        (["--frames", "x.xlsx"], "unknown table format"),
+        (["-o", "x.avi"], "expected .mp4 or .gif; got '.avi'"),
+        (["--bvh", "x.txt"], "expected .bvh"),
+        (["--frames", "x.xlsx"], "expected .parquet or .csv"),
         (["--fps", "-1"], "--fps: must be a positive"),
         (["nosuch"], "no such motion config file; shipped motion configs: keyframes, reach, snake"),
     ],
@@ -133,3 +133,41 @@ def test_bad_arguments_exit_2_with_one_line(capsys, args, needle):
     assert main(argv) == 2
     err = capsys.readouterr().err.strip()
     assert needle in err and len(err.splitlines()) == 1
+
+
+def test_every_output_is_checked_before_the_first_frame(capsys, tmp_path, monkeypatch):
+    import sys
+
+    animate_module = sys.modules["nlpik.motion.animate"]
+
+    def no_frames(*a, **k):  # the refusals must come before any frame is made
+        raise AssertionError("a frame was made")
+
+    monkeypatch.setattr(animate_module, "animate", no_frames)
+    for extra, code, words in (
+        (["--bvh", str(tmp_path / "none" / "c.bvh")], 3, "does not exist"),
+        (["--frames", str(tmp_path / "none" / "c.parquet")], 3, "does not exist"),
+        (["--bvh", str(tmp_path / "c.txt")], 2, ".bvh"),
+        (["-o", str(tmp_path / "none" / "c.gif")], 3, "does not exist"),
+        (["--frames", str(tmp_path)], 3, "is a directory"),
+    ):
+        args = ["animate", "snake", "--quiet", *(["--no-video"] if "-o" not in extra else [])]
+        assert main([*args, *extra]) == code, extra
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1 and words in err[0], err
+
+
+def test_a_failed_output_leaves_the_others_whole(capsys, tmp_path, monkeypatch):
+    from nlpik.motion import clip as clip_module
+
+    def broken(self, path, scale=0.01):
+        raise OSError(28, "No space left on device")
+
+    monkeypatch.setattr(clip_module.Clip, "write_bvh", broken)
+    bvh, frames = tmp_path / "c.bvh", tmp_path / "c.parquet"
+    argv = ["animate", "snake", "--quiet", "--no-video", "--fps", "5"]
+    assert main([*argv, "--bvh", str(bvh), "--frames", str(frames)]) == 3
+    err = capsys.readouterr().err
+    assert "not written" in err and "No space left" in err and "written: frames" in err
+    assert frames.exists() and not bvh.exists()
+    assert not list(tmp_path.glob(".*part*"))  # no temporary file left behind

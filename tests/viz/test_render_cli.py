@@ -115,3 +115,10 @@ def test_demo_renders_the_two_poses_side_by_side(tmp_path, capsys):
     left, right = img[:, : w // 2 - 2], img[:, w // 2 + 2 :]
     assert foreground(left).mean() > 0.01 and foreground(right).mean() > 0.01
     assert np.any(left[:, : right.shape[1]] != right[:, : left.shape[1]])  # rest and wave differ
+
+
+def test_an_output_in_a_missing_folder_is_refused_before_the_solve(capsys, tmp_path):
+    out = tmp_path / "none" / "x.png"
+    assert main(["render", "chain-7", "--goal", "position:tip:0.5,0.3,0.2", "-o", str(out)]) == 3
+    err = capsys.readouterr()
+    assert "does not exist" in err.err and "iterations" not in err.out  # nothing was solved

@@ -20,6 +20,7 @@ from importlib import resources
 from pathlib import Path
 
 from nlpik.cli.options import InputFileError
+from nlpik.cli.outputs import check_output, write_outputs
 from nlpik.errors import ConfigError
 
 BUNDLED = ("keyframes", "reach", "snake")
@@ -101,25 +102,30 @@ def motion_config_path(arg: str | None) -> Path:
 
 
 def _outputs(args: argparse.Namespace, name: str) -> Path | None:
+    """The video path (None: no video); every requested output checked before any frame.
+
+    Formats, folders that exist and can be written (the default video folder is made), and for
+    a video that this machine can render off screen and encode its format."""
     from nlpik.motion.clip import FRAME_FORMATS
     from nlpik.motion.video import VIDEO_FORMATS
 
-    video = None if args.no_video else (args.out or Path("runs") / "motion" / f"{name}.gif")
-    if video is not None and video.suffix.lower() not in VIDEO_FORMATS:
-        raise ConfigError(
-            f"-o {video}: unknown video format {video.suffix!r}; valid: {', '.join(VIDEO_FORMATS)}"
-        )
-    if args.bvh is not None and args.bvh.suffix.lower() != ".bvh":
-        raise ConfigError(f"--bvh {args.bvh}: the file must end in .bvh")
-    if args.frames is not None and args.frames.suffix.lower() not in FRAME_FORMATS:
-        raise ConfigError(
-            f"--frames {args.frames}: unknown table format {args.frames.suffix!r}; valid: "
-            f"{', '.join(FRAME_FORMATS)}"
-        )
     if args.fps is not None and not args.fps > 0:
         raise ConfigError(
             f"--fps: must be a positive number of frames per second; got {args.fps:g}"
         )
+    default = args.out is None
+    video = None if args.no_video else (args.out or Path("runs") / "motion" / f"{name}.gif")
+    if video is not None:
+        check_output(video, "-o", VIDEO_FORMATS, made=default)
+        from nlpik.viz.backend import require_rendering
+        from nlpik.viz.video import check_video_writer
+
+        require_rendering()
+        check_video_writer(video)
+    if args.bvh is not None:
+        check_output(args.bvh, "--bvh", (".bvh",))
+    if args.frames is not None:
+        check_output(args.frames, "--frames", FRAME_FORMATS)
     return video
 
 
@@ -159,26 +165,31 @@ def cmd_animate(args: argparse.Namespace) -> int:
 
         clip = animate(config, fps=args.fps, progress=progress)
     wall = time.perf_counter() - t0
-    written = []
+    # the data first (cheap, and what the solving made), the video last; each written whole, and
+    # a failure of one leaves the others written
+    jobs = []
+    if args.frames is not None:
+        jobs.append((f"frames {args.frames}", lambda: clip.write_frames(args.frames)))
+    if args.bvh is not None:
+        jobs.append((f"BVH {args.bvh}", lambda: clip.write_bvh(args.bvh)))
     if video is not None:
         from nlpik.motion.video import write_clip_video
 
         v = config.video
-        tv = time.perf_counter()
-        busy = f"rendering {clip.n_frames} frames to {video} ..."
-        with nullcontext() if args.quiet else console.status(busy):
-            write_clip_video(
-                clip, video, fps=args.fps, size=v.size, elev=v.elev, azim=v.azim, trail=v.trail
-            )
-        written.append(f"video {video} ({time.perf_counter() - tv:.1f} s to render)")
-    if args.bvh is not None:
-        written.append(f"BVH {clip.write_bvh(args.bvh)}")
-    if args.frames is not None:
-        written.append(f"frames {clip.write_frames(args.frames)}")
+
+        def render() -> None:
+            busy = f"rendering {clip.n_frames} frames to {video} ..."
+            with nullcontext() if args.quiet else console.status(busy):
+                write_clip_video(
+                    clip, video, fps=args.fps, size=v.size, elev=v.elev, azim=v.azim, trail=v.trail
+                )
+
+        jobs.append((f"video {video}", render))
     s = clip.summary()
     print(summary_text(s, config.mode, wall))
     for note in clip.notes:
         print(f"note: {note}")
+    written = write_outputs(jobs)
     for w in written:
         print(f"wrote {w}")
     return 1 if s.get("failed_frames") else 0

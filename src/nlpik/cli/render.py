@@ -24,6 +24,7 @@ from nlpik.cli.options import (
     resolve_q,
     settings_from_args,
 )
+from nlpik.cli.outputs import check_output
 from nlpik.errors import NlpikError, SolverError
 
 
@@ -125,6 +126,7 @@ def cmd_render(args: argparse.Namespace) -> int:
         raise VizError(
             f"-o {args.out}: expected {' or '.join(want)}; got {suffix or 'no suffix'!r}{hint}"
         )
+    check_output(args.out, "-o")
     figure = load_named_figure(args.figure, **figure_options(args))
     q = resolve_q(args, figure)
     pairs = _goals(args)

@@ -6,6 +6,7 @@ import argparse
 from pathlib import Path
 
 from nlpik.cli.options import input_path
+from nlpik.cli.outputs import check_output_dir
 from nlpik.errors import NlpikError
 
 
@@ -93,6 +94,8 @@ def cmd_report(args: argparse.Namespace) -> int:
     from nlpik.reports.report import write_report
 
     input_path(args.run_dir, "RUN_DIR")
+    if args.out is not None:
+        check_output_dir(args.out, "--out")
     formats = parse_formats(args.format)
     if args.shift_ms is not None and not args.shift_ms > 0:
         raise NlpikError(f"--shift-ms must be > 0 [ms]; got {args.shift_ms}")

@@ -15,6 +15,7 @@ from importlib import resources
 from pathlib import Path
 
 from nlpik.cli.options import InputFileError
+from nlpik.cli.outputs import check_output_dir
 from nlpik.errors import ConfigError
 
 BUNDLED = ("quickstart",)
@@ -159,6 +160,9 @@ def cmd_run(args: argparse.Namespace) -> int:
     from nlpik.experiments.summary import summary_table
 
     config = _load(args)
+    for flag, where in (("--out", args.out), ("--report", args.report)):
+        if where is not None:
+            check_output_dir(where, flag)
     console = _console()
     if args.dry_run:
         from nlpik.experiments.refusals import find_refusals, refusal_table

@@ -39,6 +39,7 @@ import numpy as np
 from nlpik.errors import MotionError
 from nlpik.figure.figure import Figure
 from nlpik.figure.joint import Joint, Site
+from nlpik.files import atomic_path
 from nlpik.motion.joint_rotation import principal_angles, track_angles
 from nlpik.spatial import quat_from_axis_angle, quat_multiply, quat_to_matrix
 from nlpik.spatial.rotation_vector import rotvec_to_quat
@@ -285,8 +286,6 @@ def write_bvh(
     """Write :func:`bvh_text` to ``path`` (whole or not at all); returns the path."""
     path = Path(path)
     text = bvh_text(figure, frames, frame_time, scale)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(path.name + ".part")
-    tmp.write_text(text)
-    tmp.replace(path)
+    with atomic_path(path) as tmp:
+        tmp.write_text(text)
     return path

@@ -25,6 +25,7 @@ import pandas as pd
 
 from nlpik.errors import MotionError
 from nlpik.figure.figure import Figure
+from nlpik.files import atomic_path
 
 FRAME_FORMATS = (".parquet", ".csv")
 
@@ -126,12 +127,12 @@ class Clip:
             raise MotionError(
                 f"{path}: unknown frames format {path.suffix!r}; valid: {', '.join(FRAME_FORMATS)}"
             )
-        path.parent.mkdir(parents=True, exist_ok=True)
         table = self.frame_table()
-        if suffix == ".csv":
-            table.to_csv(path, index=False, float_format="%.17g")
-        else:
-            table.to_parquet(path, index=False)
+        with atomic_path(path) as tmp:
+            if suffix == ".csv":
+                table.to_csv(tmp, index=False, float_format="%.17g")
+            else:
+                table.to_parquet(tmp, index=False)
         return path
 
     def write_bvh(self, path: str | Path, scale: float = 0.01) -> Path:

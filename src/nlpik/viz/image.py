@@ -14,6 +14,7 @@ from pathlib import Path
 import numpy as np
 
 from nlpik.figure.figure import Figure
+from nlpik.files import atomic_path
 from nlpik.viz.backend import VizError, check_size, plotter, require_rendering
 from nlpik.viz.camera import CameraPose, frame_points, up_axis
 from nlpik.viz.goals import GoalMarkers, goal_pairs, handle_point
@@ -191,6 +192,7 @@ def save_png(image: np.ndarray, path: str | Path) -> Path:
     path = Path(path)
     if path.suffix.lower() != ".png":
         raise VizError(f"{path}: images are written as .png; got {path.suffix or 'no suffix'!r}")
-    path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_bytes(png_bytes(image))
+    data = png_bytes(image)
+    with atomic_path(path) as tmp:
+        tmp.write_bytes(data)
     return path

@@ -13,6 +13,7 @@ from pathlib import Path
 import numpy as np
 
 from nlpik.figure.figure import Figure
+from nlpik.files import atomic_path
 from nlpik.goals.base import Goal
 from nlpik.kinematics import kinematics
 from nlpik.viz.backend import VizError, check_size, pyvista
@@ -81,6 +82,17 @@ def write_video(
         )
     for site in trails:
         figure.site(site)  # an unknown site: the error lists the valid ones
+    with atomic_path(path) as tmp:
+        _frames_to(
+            tmp, fps, figure, q, (w, h), per_frame, captions, view, trails, tolerances, panel
+        )
+    return path
+
+
+def _frames_to(path, fps, figure, q, size, per_frame, captions, view, trails, tolerances, panel):
+    """Render the frames into the video file ``path``."""
+    w, h = size
+    n = q.shape[0]
     writer = video_writer(path, fps)
     try:
         with Renderer(
@@ -104,7 +116,6 @@ def write_video(
                 writer.append_data(img)
     finally:
         writer.close()
-    return path
 
 
 def _per_frame_goals(goals, n: int) -> list | None:
@@ -123,6 +134,22 @@ def _per_frame_goals(goals, n: int) -> list | None:
             f"got {len(goals)} lists"
         )
     return list(goals)
+
+
+def check_video_writer(path) -> None:
+    """Raise :class:`VizError` (one line) if this machine cannot encode ``path``'s format."""
+    try:
+        import imageio.v2  # noqa: F401
+    except ImportError:
+        raise VizError("videos need imageio: pip install 'nlpik[media]'") from None
+    if Path(path).suffix.lower() == ".mp4":
+        try:
+            import imageio_ffmpeg  # noqa: F401
+        except ImportError:
+            raise VizError(
+                f"{path}: MP4 needs imageio-ffmpeg (pip install 'nlpik[media]'); "
+                "a .gif needs only imageio"
+            ) from None
 
 
 def video_writer(path: Path, fps: float):
