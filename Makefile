@@ -29,9 +29,15 @@ system-deps:
 		echo "note: off-screen rendering needs $$missing (sudo apt-get install $$missing); rendering tests skip without them"; \
 	fi
 
-## The main job: run the embedded default config and write its report.
+## The main job: run the embedded default config, write its report to runs/quickstart/report
+## and print its numbers beside the committed reference report (reports/quickstart, which only
+## `make study-quickstart` rewrites).
 quickstart: $(STAMP) system-deps
-	$(BIN)/nlpik run --out runs/quickstart --report reports/quickstart
+	$(BIN)/nlpik run --out runs/quickstart --report runs/quickstart/report --compare reports/quickstart
+
+## The committed reference report of the quickstart (what `make quickstart` compares against).
+study-quickstart: $(STAMP)
+	$(BIN)/nlpik run --out runs/quickstart-reference --report reports/quickstart
 
 ## The whole test suite.
 test: $(STAMP) system-deps

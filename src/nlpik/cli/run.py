@@ -14,7 +14,7 @@ import sys
 from importlib import resources
 from pathlib import Path
 
-from nlpik.cli.options import InputFileError
+from nlpik.cli.options import InputFileError, input_path
 from nlpik.cli.outputs import check_output_dir
 from nlpik.errors import ConfigError
 
@@ -81,6 +81,13 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument(
         "--report", type=Path, metavar="DIR", help="write a report of the run to DIR at the end"
+    )
+    p.add_argument(
+        "--compare",
+        type=Path,
+        metavar="REF_DIR",
+        help="at the end, print this run's success rates and median times beside those of a "
+        "reference report or run directory (one with results.parquet, e.g. reports/quickstart)",
     )
     p.add_argument("--quiet", action="store_true", help="no progress display")
     p.set_defaults(func=cmd_run)
@@ -160,6 +167,8 @@ def cmd_run(args: argparse.Namespace) -> int:
     from nlpik.experiments.summary import summary_table
 
     config = _load(args)
+    if args.compare is not None:
+        input_path(args.compare / "results.parquet", "--compare")
     for flag, where in (("--out", args.out), ("--report", args.report)):
         if where is not None:
             check_output_dir(where, flag)
@@ -222,6 +231,10 @@ def cmd_run(args: argparse.Namespace) -> int:
     )
     if args.report is not None:
         _report(res.out, args.report)
+    if args.compare is not None:
+        from nlpik.reports.reference import print_comparison
+
+        print_comparison(res.out, args.compare)
     return 0
 
 
