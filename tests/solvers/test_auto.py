@@ -46,9 +46,10 @@ def test_hard_goals_and_linear_rows_go_to_ipopt():
 
 
 def test_time_limit_is_the_budget_of_the_whole_solve():
-    # out of reach: every attempt fails, so only the budget ends the restarts
+    # out of reach, with the local-minimum rule off: only the budget ends the restarts
     far = build_problem(FIG, [PositionGoal("tip", (3.0, 0.0, 0.0))])
-    res = solve(far, "auto", {"history": False, "time_limit": 0.05})
+    never = {"local_repeats": 0, "patience": 0}
+    res = solve(far, "auto", {"history": False, "time_limit": 0.05, "fast_settings": never})
     assert not res.success
     assert 0.05 <= res.solve_time < 0.05 + 0.05
     assert "restarts" in res.message and res.status.value == "time_limit"

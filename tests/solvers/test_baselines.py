@@ -262,7 +262,8 @@ def test_restarts_keep_the_best_when_the_budget_runs_out():
     fig = chain(4, length=1.0, axes="z", limit=0.3)
     # unreachable within the limits
     pr = build_problem(fig, [PositionGoal("tip", (-0.5, 0.2, 0.0))])
-    r = solve(pr, "restarts", {"inner": "ccd", "budget": 0.2, "max_restarts": 10**6})
+    never = {"local_repeats": 0, "patience": 0}  # no local-minimum stop: the budget ends it
+    r = solve(pr, "restarts", {"inner": "ccd", "budget": 0.2, "max_restarts": 10**6, **never})
     assert not r.success and r.status.value == "time_limit"
     assert r.solve_time < 1.0
     best = min(r.history.objective)

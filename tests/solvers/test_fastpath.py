@@ -112,7 +112,14 @@ def _step_problem(n=4):
 def _one_step(pr, q, lo, hi, lam, form="sx"):
     init, stp, lay, _ = step.build_step(pr, passes=1, form=form)
     opts = dict(
-        lam0=lam, lam_up=4.0, lam_down=1.0, lam_min=lam, lam_max=1e30, max_step=1e9, xtol=0.0
+        lam0=lam,
+        lam_up=4.0,
+        lam_down=1.0,
+        lam_min=lam,
+        lam_max=1e30,
+        max_step=1e9,
+        xtol=0.0,
+        tol=0.0,
     )
     P = np.concatenate(
         [pr.p0, lo, hi, [1e-12] * len(certificate.MEASURES), [opts[k] for k in step.OPTIONS], [1]]

@@ -5,8 +5,10 @@ Runs the ``inner`` back end from q0, then from seeded random joint vectors withi
 judged as :func:`~nlpik.solvers.solve` judges, by :meth:`~nlpik.problem.builder.Problem.success`
 on recomputed FK — or the solve's ``time_limit`` [s] (the wall-clock budget of all attempts, as
 it is the limit of the whole solve for every back end; ``budget`` is an old name for it),
-``max_iter`` (inner iterations over all attempts) or ``max_restarts`` runs out.  The best
-attempt is returned (a success, else the lowest objective).
+``max_iter`` (inner iterations over all attempts) or ``max_restarts`` runs out — or, when the
+goals cannot be met, as a local minimum (:mod:`~nlpik.solvers.multistart`: inner solves that
+converge by their own test with the goals unmet are stationary endings).  The best attempt is
+returned (a success, else the lowest objective).
 
 The inner back end is prepared once per problem (its own prepare cache, kept in this one's) and
 run directly through its ``run`` — no nested :func:`solve`, so no judging overhead per attempt.
@@ -27,6 +29,7 @@ from typing import Any, ClassVar
 import numpy as np
 
 from nlpik.errors import SolverError
+from nlpik.solvers import multistart
 from nlpik.solvers.base import Solver, Takes, freeze, get_solver, register, resolve_settings
 from nlpik.solvers.eval_timing import merge
 from nlpik.solvers.result import RawResult, Recorder, Status
@@ -51,6 +54,7 @@ class RestartsSolver(Solver):
         # max_iter caps the inner iterations summed over all attempts (each attempt is also
         # capped by inner_settings.max_iter); by default time_limit or max_restarts ends the search.
         "max_iter": 1_000_000,
+        **multistart.SETTINGS,  # when the search stops as a local minimum
     }
     #: ``budget`` was the wall-clock budget of all attempts beside ``time_limit``: one setting now.
     aliases: ClassVar[dict[str, str]] = {"budget": "time_limit"}
@@ -63,6 +67,7 @@ class RestartsSolver(Solver):
             "inner iterations summed over all attempts (each attempt is also capped by "
             "inner_settings.max_iter)"
         ),
+        **multistart.HELP,
     }
 
     def prepare_key(self, st):
@@ -104,6 +109,7 @@ class RestartsSolver(Solver):
             raise SolverError(
                 f"restarts: max_restarts must be an integer >= 0; got {st['max_restarts']!r}"
             )
+        multistart.check(self.name, st)
         cls, ist = self._inner_settings(st)
         inner = cls()
         return inner, inner.prepare(problem, ist), ist
@@ -116,10 +122,10 @@ class RestartsSolver(Solver):
             float("inf") if st["time_limit"] is None else float(st["time_limit"])
         )
         f_fn = problem.fast("f_fn")
-        best: tuple | None = None  # (success, f, q)
+        best = multistart.Multistart.from_settings(st)
         iterations = n_f = n_grad = 0
         inner_stats: dict = {}  # the inner back end's own timed parts (nlpsol stats), summed
-        attempts, status, raw = 0, Status.MAX_ITER, "max_restarts"
+        attempts, status, raw, message = 0, Status.MAX_ITER, "max_restarts", ""
         start = np.asarray(q0, dtype=float)
         for attempt in range(int(st["max_restarts"]) + 1):
             if attempt:
@@ -151,15 +157,23 @@ class RestartsSolver(Solver):
                 continue
             ok = problem.success(q, p)
             f = float(f_fn(q, p)[0][0, 0])
-            if best is None or (ok, -f) > (best[0], -best[1]):
-                best = (ok, f, q.copy())
+            best.offer(q, f, ok)
             if ok:
                 status, raw = Status.SUCCESS, "success"
+                break
+            # an inner solve that converged (by its own test) with the goals unmet: a local minimum
+            best.ended(f, res.status in (Status.SUCCESS, Status.LOCAL_MINIMUM))
+            why = best.local_minimum()
+            if why:
+                status, raw = Status.LOCAL_MINIMUM, "local_minimum"
+                message = f" ({why})"
                 break
         else:
             if time.perf_counter() > t_end:
                 status, raw = Status.TIME_LIMIT, "time_limit"
-        q_best = best[2] if best is not None else np.asarray(q0, dtype=float)
+            elif best.at_local_minimum():
+                status, raw = Status.LOCAL_MINIMUM, "local_minimum"
+        q_best = best.q if best.q is not None else np.asarray(q0, dtype=float)
         return RawResult(
             q=q_best,
             status=status,
@@ -167,6 +181,7 @@ class RestartsSolver(Solver):
             iterations=iterations,
             n_f=n_f,
             n_grad=n_grad,
-            message=f"{raw}: {attempts} attempts ({attempts - 1} restarts) of {st['inner']!r}",
+            message=f"{raw}{message}: {attempts} attempts ({attempts - 1} restarts) of "
+            f"{st['inner']!r}",
             eval_stats=inner_stats or None,
         )

@@ -25,7 +25,8 @@ limits [l, u]:
 The state the compiled loop carries is one vector (see :class:`Layout`): θ, r(θ), J(θ), λ, the
 certificate's verdict at θ (:mod:`nlpik.goals.verdict`), a status (0 running, 1 goals met by
 the certificate, 2 stalled: λ beyond ``lam_max`` or a step below ``xtol``, 3 the certificate
-cannot tell — the caller asks the judge) and the iteration count.  The settings are inputs, not
+cannot tell — the caller asks the judge, 4 stationary: the projected gradient below ``tol``, see
+:func:`stationary`) and the iteration count.  The settings are inputs, not
 constants, so one compiled artefact serves every setting.
 
 J is kept as its structural nonzeros, or — for a long chain whose goals read one site — as the
@@ -47,9 +48,18 @@ from nlpik.problem.jacobian import residual_factors, residual_jacobian
 from nlpik.solvers.fastpath.certificate import MEASURES, certificate
 
 #: The numeric settings the compiled functions take, in this order.
-OPTIONS: tuple[str, ...] = ("lam0", "lam_up", "lam_down", "lam_min", "lam_max", "max_step", "xtol")
+OPTIONS: tuple[str, ...] = (
+    "lam0",
+    "lam_up",
+    "lam_down",
+    "lam_min",
+    "lam_max",
+    "max_step",
+    "xtol",
+    "tol",
+)
 
-RUNNING, MET, STALLED, JUDGE = 0, 1, 2, 3
+RUNNING, MET, STALLED, JUDGE, STATIONARY = 0, 1, 2, 3, 4
 
 
 @dataclass(frozen=True)
@@ -137,6 +147,23 @@ class Jac:
     def if_else(self, cond, other: Jac) -> Jac:
         """This J where ``cond``, else ``other`` (same structure)."""
         return Jac(*[ca.if_else(cond, a, b) for a, b in zip(self.parts, other.parts, strict=True)])
+
+
+def stationary(J: Jac, r, q, lo, hi, tol):
+    """1 where θ is a stationary point of f = |r|² on the box [lo, hi], to ``tol``.
+
+    The projected gradient g_F (g = Jᵀr without the coordinates a limit holds) against the
+    scale of r and J, as MINPACK's ``gtol`` does: max |g_F,j| ≤ tol·|r|·‖J‖_F — the cosine of the
+    angle between r and J's columns, dimensionless (‖J‖_F is bounded by ‖T‖_F‖K‖_F for a
+    factored J, which only changes the scale).
+    """
+    g = J.tmul(r)
+    held = ca.logic_or(ca.logic_and(q <= lo, g > 0), ca.logic_and(q >= hi, g < 0))
+    gf2 = ca.mmax((g * (1 - held)) ** 2)
+    jn2 = 1
+    for part in J.parts:
+        jn2 = jn2 * ca.sumsqr(part)
+    return gf2 <= tol**2 * ca.sumsqr(r) * jn2
 
 
 def layout(problem: Problem, parts: tuple[ca.Sparsity, ...]) -> Layout:
@@ -323,11 +350,13 @@ def build_step(
     lam_new = ca.if_else(accept, ca.fmax(lam / o["lam_down"], o["lam_min"]), lam * o["lam_up"])
     q_new = ca.if_else(accept, q_try, q)
     r_new = ca.if_else(accept, r_try, r)
-    J_new = Jac(*J_try).if_else(accept, J).nz()
     stalled = ca.logic_or(lam_new > o["lam_max"], step < o["xtol"])
     v_try = verdict(r_try)
     v_new = ca.if_else(accept, v_try, v_now)
-    going = ca.if_else(stalled, STALLED, RUNNING)
+    J_at = Jac(*J_try).if_else(accept, J)
+    J_new = J_at.nz()
+    still = stationary(J_at, r_new, q_new, lo, hi, o["tol"])
+    going = ca.if_else(stalled, STALLED, ca.if_else(still, STATIONARY, RUNNING))
     status = ca.if_else(accept, status_of(v_try, going), going)
     X_new = ca.vertcat(q_new, r_new, J_new, lam_new, v_new, status, its + 1)
     finish = ca.Function("finish", [X, P, d_in], [X_new], ["X", "P", "d"], ["X_next"])
