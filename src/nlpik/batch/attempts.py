@@ -28,10 +28,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from nlpik.batch.compiled import JUDGE, MET, PROVED, RUNNING, UNDECIDED, BlockLoop
+from nlpik.batch.compiled import JUDGE, MET, RUNNING, STALLED, UNDECIDED, BlockLoop
+from nlpik.solvers.fastpath.search import RESUME_EVERY
+from nlpik.solvers.fastpath.step import STATIONARY
+from nlpik.solvers.multistart import Multistart
 
-#: Why a target ended (the ``reason`` column): goals met, attempts spent, iterations spent.
-REASONS = ("met", "max_restarts", "max_iter")
+#: Why a target ended (the ``reason`` column): goals met, attempts spent, iterations spent, a
+#: local minimum (fastpath's rule, :mod:`nlpik.solvers.multistart`).
+REASONS = ("met", "max_restarts", "max_iter", "local_minimum")
 
 
 @dataclass(frozen=True)
@@ -44,6 +48,9 @@ class AttemptRules:
     attempt_iter: int
     max_iter: int
     orientation_first: float
+    #: fastpath's local-minimum rule (repeats, rtol, patience; :mod:`nlpik.solvers.multistart`),
+    #: None without restarts
+    local: tuple[int, float, int] | None = None
 
 
 @dataclass
@@ -96,6 +103,12 @@ class Attempts:
         self.best_f, self.best_obj = np.zeros(S), np.zeros(S)
         self.best_ok, self.has_best = np.zeros(S, bool), np.zeros(S, bool)
         self.spent = np.zeros(S)
+        # fastpath's search per slot: the local-minimum rule, the best unfinished state (resumed
+        # after the first attempt and every second restart), whether the leg is such a resume
+        self.rule: list[Multistart | None] = [None] * S
+        self.paused: list[tuple[np.ndarray, float] | None] = [None] * S
+        self.resuming = np.zeros(S, bool)
+        self.local = np.zeros(S, bool)  # the target ended at a local minimum
         self.weight = float(rules.orientation_first)
         self.scaled = lp.scales.size > 0 and self.weight != 1.0
 
@@ -122,6 +135,10 @@ class Attempts:
             self.attempt[s] = self.iters[s] = 0
             self.has_best[s] = False
             self.spent[s] = 0.0
+            for i in s:
+                loc = self.rules.local or (0, 0.0, 0)
+                self.rule[i], self.paused[i] = Multistart(*loc), None
+            self.resuming[s] = self.local[s] = False
             self._begin(s, q0[:k], phase=0 if self.scaled else 1, attempt=True)
 
     def _begin(self, s: np.ndarray, q0: np.ndarray, phase: int, attempt: bool) -> None:
@@ -180,7 +197,15 @@ class Attempts:
         lp, rules, X = self.loop, self.rules, self.X
         self.iters[e] += X[e, lp.iterations].astype(np.int64)
         met = self.phase_ok[e] | (X[e, lp.status] == MET)
+        u = np.flatnonzero(~met)  # the judge's verdict at every leg's end, as fastpath's legs
+        if u.size:
+            if lp.certified:
+                v = X[e[u], lp.verdict]
+                u = u[v == UNDECIDED]
+            if u.size:
+                met[u] = self._accept(e[u])
         go_on = ~met & (self.phase[e] == 0) & (self.iters[e] < rules.max_iter)
+        go_on &= ~self.resuming[e]  # a resumed leg has no second phase
         if go_on.any():  # phase 1 goes on from where phase 0 stopped
             c = e[go_on]
             self._begin(c, X[c, : lp.n], phase=1, attempt=False)
@@ -190,14 +215,6 @@ class Attempts:
         r = X[a, lp.n : lp.n + lp.m]
         f = np.einsum("ij,ij->i", r, r)
         ok = met[~go_on]
-        if not ok.all():  # the judge's verdict: the certificate's where it decides
-            u = np.flatnonzero(~ok)
-            if lp.certified:
-                v = X[a[u], lp.verdict]
-                ok[u[v == PROVED]] = True
-                u = u[v == UNDECIDED]
-            if u.size:
-                ok[u] = self._accept(a[u])
         had, bok, bf = self.has_best[a], self.best_ok[a], self.best_f[a]
         better = ~had | (ok & ~bok) | ((ok == bok) & (f < bf))
         b = a[better]
@@ -209,9 +226,40 @@ class Attempts:
             zero = self.phase[a] == 0
             obj[zero] += np.einsum("ij,ij->i", ro[zero], ro[zero]) * (1.0 / self.weight**2 - 1.0)
         self.best_obj[b] = obj[better]
-        self.attempt[a] += 1
-        stop = ok | (self.iters[a] >= rules.max_iter) | (self.attempt[a] >= rules.attempts)
-        again = a[~stop]
+        fresh = ~self.resuming[a]
+        self.attempt[a[fresh]] += 1
+        stop = ok | (self.iters[a] >= rules.max_iter)
+        resume = np.zeros(a.size, bool)
+        for j, s in enumerate(a):  # fastpath's search (solvers/fastpath/search.py), slot by slot
+            if stop[j]:
+                continue
+            rule, still = self.rule[s], X[s, lp.status] in (STALLED, STATIONARY)
+            rule.offer(X[s, : lp.n], f[j], False)
+            rule.ended(f[j], still, bool(fresh[j]))
+            held = self.paused[s]
+            if still and held is not None and held[1] >= f[j]:
+                self.paused[s] = None
+            elif not still and (held is None or f[j] < held[1]):
+                self.paused[s] = (X[s].copy(), f[j])
+            if rules.local is not None and rule.local_minimum():
+                stop[j] = self.local[s] = True
+                continue
+            held = self.paused[s]
+            done_attempt = int(self.attempt[s]) - 1  # the attempt that just ended
+            resume[j] = bool(
+                fresh[j] and done_attempt % RESUME_EVERY == 0 and held and held[1] <= rule.f
+            )
+            if not resume[j] and self.attempt[s] >= rules.attempts:
+                stop[j] = True
+        self.resuming[a] = False
+        for s in a[resume]:  # the best unfinished point runs on, from its state
+            X[s] = self.paused[s][0]
+            self.paused[s] = None
+            X[s, lp.iterations] = 0.0
+            self._begin(np.array([s]), X[s, : lp.n], phase=1, attempt=True)
+            self.to_start[s] = False  # its state is X, not a new start
+            self.resuming[s] = True
+        again = a[~stop & ~resume]
         if again.size:
             q0 = self.starts(self.ids[again], self.attempt[again], self.p[again])
             self._begin(again, q0, phase=0 if self.scaled else 1, attempt=True)
@@ -224,9 +272,11 @@ class Attempts:
         return np.asarray(self.accept(self.X[s, : self.loop.n], self.p[s]), bool)
 
     def _finish(self, d: np.ndarray) -> Finished:
-        reason = np.where(
-            self.best_ok[d], 0, np.where(self.iters[d] >= self.rules.max_iter, 2, 1)
-        ).astype(np.int8)
+        why = np.where(self.iters[d] >= self.rules.max_iter, 2, np.where(self.local[d], 3, 1))
+        if self.rules.local is not None:  # every attempt ran: a local minimum if the best is one
+            at = np.array([self.rule[s].at_local_minimum() for s in d], bool)
+            why = np.where((why == 1) & at, 3, why)
+        reason = np.where(self.best_ok[d], 0, why).astype(np.int8)
         out = Finished(
             ids=self.ids[d].copy(),
             q=self.best_q[d].copy(),

@@ -93,5 +93,8 @@ def plan(problem, solver: str, settings: dict | None) -> Plan:
         attempt_iter=int(fst["attempt_iter"]),
         max_iter=int(fst["max_iter"]),
         orientation_first=float(fst["orientation_first"]),
+        local=(int(fst["local_repeats"]), float(fst["local_rtol"]), int(fst["patience"]))
+        if fst["restarts"]
+        else None,
     )
     return Plan(solver, "compiled", why, fast, rules, int(fst["seed"]), st)

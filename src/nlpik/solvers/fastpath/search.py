@@ -10,10 +10,10 @@ A *leg* runs compiled chunks from the state in buffer A until the status leaves 
 - **unfinished**: its iterations ran out (or the clock did).
 
 An *attempt* is one leg from q0 (the first) or a seeded random start, two legs when the
-continuation relaxes the orientation scales first (``orientation_first``).  After every second
-failed restart the best unfinished point — when it is the lowest f seen — is *resumed* for
-another leg, so an attempt converging slowly on a compromise finishes while restarts go on
-looking for a better one.
+continuation relaxes the orientation scales first (``orientation_first``).  After the first
+attempt and every second restart that fails, the best unfinished point — when it is the lowest
+f seen — is *resumed* for another leg, so an attempt converging slowly on a compromise finishes
+while restarts go on looking for a better one.
 
 The search stops at the first success; or as a **local minimum** when the best point is
 stationary and ``local_repeats`` stationary endings agree on its objective within ``local_rtol``
@@ -32,9 +32,9 @@ from nlpik.solvers.fastpath.step import JUDGE, MET, RUNNING, STALLED, STATIONARY
 from nlpik.solvers.multistart import Multistart
 from nlpik.solvers.result import RawResult, Recorder, Status
 
-#: The best unfinished point is resumed after every second failed restart: on 600 Panda poses
-#: (5 ms budget) resuming after every restart lost 2 successes to the fewer fresh starts, every
-#: second lost none and stopped the unreachable chain and humanoid goals as soon (median 8 ms),
+#: The best unfinished point is resumed after attempts 0, 2, 4, ...: on 600 Panda poses (5 ms
+#: budget) resuming after every attempt lost 2 successes to the fewer fresh starts, every second
+#: lost none and stopped the unreachable chain and humanoid goals as soon (median 8 ms),
 #: never resuming left 8 of 12 of them at the time limit.
 RESUME_EVERY = 2
 
@@ -79,7 +79,6 @@ def run(problem, pr, q0, p, st, recorder: Recorder) -> RawResult:
         """Chunks from the state in A: (final X, met)."""
         nonlocal iterations
         X = pr.A
-        P[pr.judge] = 1.0  # an undecided verdict stops the loop for the judge
         budget = min(attempt_iter, iter_cap - iterations)
         k, ok = 0, False
         while True:
@@ -145,6 +144,7 @@ def run(problem, pr, q0, p, st, recorder: Recorder) -> RawResult:
         else:
             pr.q0[:] = q0
         attempts += 1
+        P[pr.judge] = 1.0  # an undecided verdict stops the loop for the judge (until rejected)
         for phase in (0, 1) if scaled else (1,):
             if scaled:  # phase 0: orientation scales × orientation_first; 1: the goals' own
                 P[pr.scales] = p[pr.scales] * (weight if phase == 0 else 1.0)
@@ -168,6 +168,7 @@ def run(problem, pr, q0, p, st, recorder: Recorder) -> RawResult:
                 P[pr.scales] = p[pr.scales]
             pr.A[:] = paused[0]
             pr.A[-1] = 0.0  # X counts the iterations of this leg
+            P[pr.judge] = 1.0
             paused = None
             X, ok = leg(attempt)
             stop = ended(X, ok, float(X[n : n + m] @ X[n : n + m]), False)
