@@ -127,6 +127,62 @@ def plot_orientation(df: pd.DataFrame, out: Path) -> str:
     return "orientation.png"
 
 
+UNEVEN_COLORS = {
+    "squad in time": "tab:green",
+    "squad in its key parameter (before)": "tab:purple",
+    "slerp": "tab:blue",
+    "RotationSpline (scipy, reference)": "black",
+}
+
+
+def plot_uneven(df: pd.DataFrame, out: Path) -> str:
+    """Angular speed through keys at uneven times, per method, the keys marked."""
+    fig = Figure(figsize=(11, 3.8), layout="constrained")
+    ax = fig.subplots()
+    curve = df[df.side == "curve"]
+    for name, g in curve.groupby("method", sort=False):
+        ref = name.startswith("RotationSpline")
+        ax.plot(
+            g.t,
+            g.angular_speed,
+            color=UNEVEN_COLORS[name],
+            label=name,
+            lw=1.0 if ref else 1.8,
+            ls="--" if ref else "-",
+        )
+    keys = sorted(df[df.side != "curve"].t.unique())
+    for tk in keys:
+        ax.axvline(tk, color="0.6", lw=0.8, ls=":")
+    ax.set_xlabel(f"time [s] (keys at {', '.join(f'{k:g}' for k in keys)} s)")
+    ax.set_ylabel("angular speed |ω| [rad/s]")
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize=8, loc="upper right")
+    fig.suptitle("The same three key orientations at uneven times", fontsize=11)
+    fig.savefig(out / "orientation_uneven.png", dpi=100)
+    return "orientation_uneven.png"
+
+
+def uneven_table(df: pd.DataFrame) -> str:
+    """|ω| either side of the middle key, their ratio, and the largest difference from scipy's
+    RotationSpline at the keys, per method."""
+    keys = df[df.side != "curve"]
+    ref = keys[keys.method.str.startswith("RotationSpline")].set_index(["t", "side"])
+    mid = sorted(keys.t.unique())[1]
+    rows = [
+        r"| method | \|ω\| before the 1 s key [rad/s] | after [rad/s] | after / before "
+        r"| largest \|ω − ω_RotationSpline\| / \|ω_RotationSpline\| at the keys |",
+        "|:---|---:|---:|---:|---:|",
+    ]
+    for name, g in keys.groupby("method", sort=False):
+        g = g.set_index(["t", "side"])
+        w = g[["wx", "wy", "wz"]].to_numpy()
+        r = ref.loc[g.index, ["wx", "wy", "wz"]].to_numpy()
+        dev = np.max(np.linalg.norm(w - r, axis=1) / np.linalg.norm(r, axis=1))
+        b, a = g.loc[(mid, "before"), "angular_speed"], g.loc[(mid, "after"), "angular_speed"]
+        rows.append(f"| {name} | {b:.3f} | {a:.3f} | {a / b:.3f} | {100 * dev:.1f} % |")
+    return "\n".join(rows)
+
+
 def plot_ik(df: pd.DataFrame, out: Path) -> str:
     """Per-frame jump, iterations and solve time, warm against cold, one column per back end."""
     solvers = list(dict.fromkeys(df.solver))
@@ -286,7 +342,9 @@ def write_report(out: Path, meta: dict) -> None:
     root = out.parents[1]
     arc, speed = pd.read_csv(out / "arclength.csv"), pd.read_csv(out / "speed.csv")
     orient, ik = pd.read_csv(out / "orientation.csv"), pd.read_csv(out / "ik_frames.csv")
+    uneven = pd.read_csv(out / "orientation_uneven.csv")
     images = {
+        "uneven": plot_uneven(uneven, out),
         "arc": plot_arclength(arc, out),
         "speed": plot_speed(speed, out),
         "orient": plot_orientation(orient, out),
@@ -315,7 +373,8 @@ def write_report(out: Path, meta: dict) -> None:
 
 {header}
 
-Raw data beside this file: `arclength.csv`, `speed.csv`, `orientation.csv`, `ik_frames.csv`, and the
+Raw data beside this file: `arclength.csv`, `speed.csv`, `orientation.csv`,
+`orientation_uneven.csv`, `ik_frames.csv`, and the
 frames of the three shipped clips (`clip_keyframes.csv`, `clip_reach.csv`, `clip_snake.csv`); every
 number below is computed from them by `experiments/motion/report.py`.
 
@@ -379,6 +438,21 @@ Euler-angle
 lerp keeps det = 1 but turns unevenly. Slerp turns at constant angular velocity within a segment and
 jumps at the key; squad is C¹ (no jump at t = 1 s). Matrix and Euler lerp are there as labelled
 comparisons only (`matrix_lerp`, `euler_lerp` in `nlpik.motion.orientation`).
+
+### Keys at uneven times
+
+![orientation, uneven keys]({images["uneven"]})
+
+{uneven_table(uneven)}
+
+The same three orientations keyed at 0, 1 and 4 s (`orientation_uneven.csv`; angular velocity in
+the world frame by one-sided differences of 1e-6 s at the keys). Squad in its key parameter — the
+keys taken as evenly spaced and stretched to their times, as nlpik did before — keeps its tangent
+per unit of key parameter, so its angular speed drops at the 1 s key by the ratio of the two
+intervals (1 s and 3 s). Squad in time scales each key's inner control points by the intervals
+either side (`nlpik.spatial.squad`), so the angular velocity is the same either side of the key;
+scipy's `RotationSpline` (a C² cubic in rotation vectors, computed independently) is the reference
+it is compared with. Slerp jumps at the key whatever the spacing.
 
 ## 4. IK-driven clip: warm against cold starts
 

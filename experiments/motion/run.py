@@ -18,7 +18,10 @@ Four parts, each a CSV beside the report (every number in README.md is computed 
    naive timing u = σ(t / T), beside the velocity curve's own mean speed over each frame.
 3. ``orientation.csv`` — a body turned through three key orientations: det of the interpolated
    matrix (its volume scale) and the angular speed under matrix lerp, Euler-angle lerp (ZYX), slerp
-   and squad.
+   and squad; ``orientation_uneven.csv`` — the same keys at uneven times (0, 1 and 4 s): the
+   angular velocity [rad/s, world frame] of squad in time, of squad in its key parameter (keys
+   taken as evenly spaced, as before), of slerp and of scipy's ``RotationSpline`` (the
+   independent reference), and at the keys (``side`` = before/after) by one-sided differences.
 4. ``ik_frames.csv`` — the shipped ``reach`` clip (floating humanoid, hand along a figure-eight,
    feet planted, eyes on the hand) solved by five back ends (max_iter 100), warm-started from the
    previous frame and cold from the start pose (IPOPT warm also with its ``warm_start`` option):
@@ -220,6 +223,55 @@ def orientation_study() -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
+#: Key times of the uneven orientation study [s]: an animator's keys are uneven.
+UNEVEN_TIMES = (0.0, 1.0, 4.0)
+
+
+def uneven_keys_study() -> pd.DataFrame:
+    """Part 3b: angular velocity through keys at uneven times, four ways.
+
+    Rows: ``method``, ``t`` [s], ``wx``, ``wy``, ``wz``, ``angular_speed`` [rad/s] and ``side``:
+    ``curve`` for the sampled curve (central differences over 1 ms), ``before``/``after`` for
+    one-sided differences (1e-6 s) at each key.
+    """
+    from scipy.spatial.transform import RotationSpline
+
+    from nlpik.spatial import squad
+
+    keys_r = Rotation.from_euler("ZYX", [[0, 0, 0], [150, 40, 20], [200, -30, 120]], degrees=True)
+    keys = keys_r.as_quat(scalar_first=True)
+    kt = np.array(UNEVEN_TIMES)
+    spline = RotationSpline(kt, keys_r)
+    curves = {
+        "squad in time": lambda t: squad(keys, t, kt),
+        "squad in its key parameter (before)": lambda t: squad(keys, np.interp(t, kt, [0, 1, 2])),
+        "slerp": lambda t: interpolate_keys(keys, np.interp(t, kt, [0, 1, 2]), "slerp"),
+        "RotationSpline (scipy, reference)": lambda t: spline(t).as_quat(scalar_first=True),
+    }
+
+    def omega(curve, a, b):
+        ra = Rotation.from_quat(curve(np.atleast_1d(a)), scalar_first=True)
+        rb = Rotation.from_quat(curve(np.atleast_1d(b)), scalar_first=True)
+        return (rb * ra.inv()).as_rotvec() / (np.atleast_1d(b) - np.atleast_1d(a))[:, None]
+
+    rows = []
+    t = np.linspace(kt[0] + 5e-4, kt[-1] - 5e-4, 801)
+    for name, curve in curves.items():
+        w = omega(curve, t - 5e-4, t + 5e-4)
+        for tk, wk in zip(t, w, strict=True):
+            rows.append({"method": name, "t": tk, "side": "curve", **_w(wk)})
+        for tk in kt:
+            for side, (a, b) in (("before", (tk - 1e-6, tk)), ("after", (tk, tk + 1e-6))):
+                if kt[0] <= a and b <= kt[-1]:
+                    w = omega(curve, a, b)[0]
+                    rows.append({"method": name, "t": tk, "side": side, **_w(w)})
+    return pd.DataFrame(rows)
+
+
+def _w(w) -> dict:
+    return {"wx": w[0], "wy": w[1], "wz": w[2], "angular_speed": float(np.linalg.norm(w))}
+
+
 # ---- 4. IK-driven clip: warm vs cold ---------------------------------------------------------
 def ik_study(frames: int | None) -> pd.DataFrame:
     """Part 4: the reach clip per back end, warm and cold."""
@@ -291,6 +343,7 @@ def main(argv=None) -> int:
         speed_study().to_csv(OUT / "speed.csv", index=False)
         print("orientation ...", flush=True)
         orientation_study().to_csv(OUT / "orientation.csv", index=False)
+        uneven_keys_study().to_csv(OUT / "orientation_uneven.csv", index=False)
         print("IK-driven clips ...", flush=True)
         ik_study(args.frames).to_csv(OUT / "ik_frames.csv", index=False)
         for name in ("keyframes", "reach", "snake"):  # clips for the filmstrips

@@ -139,3 +139,21 @@ def test_bad_keyframes_are_one_line_errors(key, needle):
         and str(e.value).startswith("wave.toml: keyframes")
         and "\n" not in str(e.value)
     )
+
+
+def test_squad_inbetweens_are_c1_in_time_across_an_uneven_key():
+    # keys at t = 0, 1, 4 (an animator's keys are uneven): the shoulder's angular velocity, read
+    # from FK of the frames, is the same just before and just after the middle key
+    uneven = [
+        Keyframe(0.0, joints=(("right_shoulder", [0, -40, -30]),)),
+        Keyframe(1.0, joints=(("right_shoulder", [-30, -70, -60]),)),
+        Keyframe(4.0, joints=(("right_shoulder", [20, -20, 10]),)),
+    ]
+    k = resolve_keyframes(FIG, uneven, units="deg")
+    h = 1e-5
+    t = np.array([1 - 2 * h, 1 - h, 1.0, 1 + h, 1 + 2 * h])
+    R = local_rotation(inbetween(k, t, velocity_curve("constant")).frames, "right_shoulder")
+    left = (R[2] * R[1].inv()).as_rotvec() / h
+    right = (R[3] * R[2].inv()).as_rotvec() / h
+    assert np.linalg.norm(left) > 0.1
+    assert np.linalg.norm(left - right) <= 0.01 * np.linalg.norm(right), (left, right)

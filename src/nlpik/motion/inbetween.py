@@ -5,7 +5,8 @@ consecutive key times, :func:`~nlpik.motion.orientation.key_parameter`):
 
 * a 3-DoF revolute joint (axes a₁ ⊥ a₂ ⊥ a₃, every ball joint of the built-in and BVH figures):
   its rotation R(a₁, θ₁) R(a₂, θ₂) R(a₃, θ₃) at each key is a quaternion; the inbetween is
-  ``squad`` (default, C¹) or ``slerp`` of those at κ, converted back to the joint's angles nearest
+  ``squad`` (default; C¹ in time for keys at any times: the velocity curve's σ'(0) = σ'(1) keeps
+  it so across keys) or ``slerp`` of those at κ, converted back to the joint's angles nearest
   the previous frame's (:mod:`nlpik.motion.joint_rotation`) — not a per-angle lerp; a ``ball``
   joint (rotation-vector coordinates) likewise, back through
   :func:`~nlpik.figure.coordinates.ball_coordinates` nearest the previous frame's vector (the
@@ -118,7 +119,7 @@ def _joint(
                 if j.type == "ball"
                 else joint_quat(j.axes, Qk[a : b + 1])
             )
-            quats[m] = interpolate_keys(key_quats, kappa[m] - a, rotation)
+            quats[m] = interpolate_keys(key_quats, kappa[m] - a, rotation, kt[a : b + 1])
         else:
             out[m] = _scalar(kt[a : b + 1], Qk[a : b + 1], tw[m], scalar)
     out[still] = Qk[seg[still]]

@@ -3,7 +3,8 @@
 Keys are unit quaternions q_0 … q_{K−1} (w, x, y, z); an inbetween is asked for at a key
 parameter κ ∈ [0, K − 1] (segment i = ⌊κ⌋, local u = κ − i).  ``slerp`` is the seed's formula
 on each segment (continuous, constant angular velocity within a segment); ``squad`` is
-Shoemake's spline through the keys (C¹), both from :mod:`nlpik.spatial`.
+Shoemake's spline through the keys, C¹ in time when given the key times (its inner control points
+scaled by the neighbouring intervals), both from :mod:`nlpik.spatial`.
 
 How κ follows time: :func:`key_parameter` maps times to κ with the velocity curve easing each
 segment between consecutive key times (keys are hit exactly at their times, as in an animation
@@ -38,8 +39,13 @@ def consistent_signs(quats) -> np.ndarray:
     return q
 
 
-def interpolate_keys(quats, kappa, method: str = "squad") -> np.ndarray:
+def interpolate_keys(quats, kappa, method: str = "squad", key_times=None) -> np.ndarray:
     """Inbetweens ``kappa.shape + (4,)`` of keys ``(K, 4)`` at key parameters κ ∈ [0, K − 1].
+
+    With ``key_times`` (K,) increasing [s], key segment i spans h_i = t_{i+1} − t_i of time and
+    κ = i + u stands for t_i + u h_i: squad's inner control points are then scaled by the
+    neighbouring intervals, so the angular velocity is continuous across keys in *time* however
+    unevenly they are spaced (:mod:`nlpik.spatial.squad`); without them keys are evenly spaced.
 
     Raises:
         MotionError: an unknown method.
@@ -53,7 +59,11 @@ def interpolate_keys(quats, kappa, method: str = "squad") -> np.ndarray:
     if len(q) == 1:
         return np.broadcast_to(q[0], kappa.shape + (4,)).copy()
     if method == "squad":
-        return squad(q, kappa)
+        if key_times is None:
+            return squad(q, kappa)
+        kt = np.asarray(key_times, dtype=float)
+        i = np.clip(np.floor(kappa).astype(int), 0, len(q) - 2)
+        return squad(q, kt[i] + (kappa - i) * (kt[i + 1] - kt[i]), kt)
     i = np.clip(np.floor(kappa).astype(int), 0, len(q) - 2)
     return slerp(q[i], q[i + 1], kappa - i)
 

@@ -32,7 +32,8 @@ from nlpik.spatial.rotation_vector import (
     rotvec_to_matrix,
     rotvec_to_quat,
 )
-from nlpik.spatial.slerp import slerp, squad, squad_control_points
+from nlpik.spatial.slerp import slerp
+from nlpik.spatial.squad import squad, squad_control_points, squad_tangent_controls
 from nlpik.spatial.symbolic import axis_angle_matrix_sym, quat_to_matrix_sym, rotvec_matrix_sym
 
 __all__ = [
@@ -64,4 +65,5 @@ __all__ = [
     "slerp",
     "squad",
     "squad_control_points",
+    "squad_tangent_controls",
 ]

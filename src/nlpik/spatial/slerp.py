@@ -1,4 +1,4 @@
-"""Spherical linear interpolation, exactly as the seed writes it, and Shoemake's squad.
+"""Spherical linear interpolation as the seed writes it (squad: :mod:`nlpik.spatial.squad`).
 
     slerp(p, q, u) = p sin((1 − u)Ω) / sin Ω + q sin(Ωu) / sin Ω,   0 ≤ u ≤ 1
 
@@ -16,14 +16,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import ArrayLike
 
-from nlpik.errors import SpatialError
-from nlpik.spatial.quaternion import (
-    Array,
-    as_quat,
-    quat_conjugate,
-    quat_multiply,
-    quat_normalize,
-)
+from nlpik.spatial.quaternion import Array, quat_normalize
 
 _NLERP_BELOW = 1e-6  # Ω [rad] below which sin Ω is too small to divide by
 _HALF_TURN_WITHIN = 1e-6  # π − Ω [rad] within which the circle is taken from q's orthogonal part
@@ -69,59 +62,3 @@ def _half_turn(p: Array, q: Array, dot: Array, u: Array) -> Array:
     r = np.where(kept, perp / np.where(kept, s, 1.0), fixed)
     omega = np.arctan2(s, dot)
     return np.cos(omega * u) * p + np.sin(omega * u) * r
-
-
-def _log_unit(q: Array) -> Array:
-    """Pure-quaternion logarithm (0, θ/2 n) of unit q (w ≥ 0 is not required)."""
-    w = np.clip(q[..., :1], -1.0, 1.0)
-    v = q[..., 1:]
-    s = np.linalg.norm(v, axis=-1, keepdims=True)
-    half = np.arctan2(s, w)
-    scale = np.where(s > 1e-12, half / np.where(s > 1e-12, s, 1.0), 1.0)
-    return np.concatenate([np.zeros_like(w), scale * v], axis=-1)
-
-
-def _exp_pure(r: Array) -> Array:
-    v = r[..., 1:]
-    a = np.linalg.norm(v, axis=-1, keepdims=True)
-    sinc = np.where(a > 1e-12, np.sin(a) / np.where(a > 1e-12, a, 1.0), 1.0)
-    return np.concatenate([np.cos(a), sinc * v], axis=-1)
-
-
-def squad_control_points(keys: ArrayLike) -> Array:
-    """Shoemake's inner control points s_i for keys q_0..q_{n-1}, shape ``(n, 4)``.
-
-    s_i = q_i exp(−(log(q_i⁻¹ q_{i+1}) + log(q_i⁻¹ q_{i−1})) / 4), with the end keys as their own
-    control points.  Keys are first made sign-consistent (each on the hemisphere of the last).
-    """
-    q = quat_normalize(np.array(as_quat(keys), dtype=float))
-    for i in range(1, len(q)):
-        if np.dot(q[i - 1], q[i]) < 0:
-            q[i] = -q[i]
-    s = q.copy()
-    for i in range(1, len(q) - 1):
-        inv = quat_conjugate(q[i])
-        t = _log_unit(quat_multiply(inv, q[i + 1])) + _log_unit(quat_multiply(inv, q[i - 1]))
-        s[i] = quat_multiply(q[i], _exp_pure(-t / 4.0))
-    return s
-
-
-def squad(keys: ArrayLike, t: ArrayLike) -> Array:
-    """C¹-smooth interpolation through keys q_0..q_{n-1} at global parameter(s) t ∈ [0, n−1].
-
-    On segment i (t ∈ [i, i+1], u = t − i):
-    squad = slerp(slerp(q_i, q_{i+1}, u), slerp(s_i, s_{i+1}, u), 2u(1 − u)).
-    """
-    keys = quat_normalize(np.array(as_quat(keys), dtype=float))
-    for i in range(1, len(keys)):
-        if np.dot(keys[i - 1], keys[i]) < 0:
-            keys[i] = -keys[i]
-    if len(keys) < 2:
-        raise SpatialError(f"squad needs at least two keys; got {len(keys)}")
-    s = squad_control_points(keys)
-    t = np.asarray(t, dtype=float)
-    i = np.clip(np.floor(t).astype(int), 0, len(keys) - 2)
-    u = np.clip(t - i, 0.0, 1.0)
-    a = slerp(keys[i], keys[i + 1], u, shortest=False)
-    b = slerp(s[i], s[i + 1], u, shortest=False)
-    return slerp(a, b, 2.0 * u * (1.0 - u), shortest=False)
