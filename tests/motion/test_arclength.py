@@ -134,3 +134,49 @@ def test_bad_settings_are_errors():
         arc_length_table(path, order=1)
     with pytest.raises(MotionError, match="tol"):
         arc_length_table(path, tol=0)
+
+
+class Counted:
+    """A path whose derivative counts its calls (each call evaluates |Q'| at an array of u)."""
+
+    def __init__(self, path):  # noqa: D107
+        self.path, self.breaks, self.calls = path, path.breaks, 0
+
+    def derivative(self, u):  # noqa: D102
+        self.calls += 1
+        return self.path.derivative(u)
+
+
+def test_the_inverse_converges_in_a_few_newton_steps():
+    # Newton's method on s(u) - s converges quadratically from the table's linear guess: a few
+    # iterations, each one rule (1 call) and one speed (1 call) for all the distances at once.
+    # A step of the wrong sign leaves the bracket every time and bisection takes 30+ steps.
+    path = Counted(motion_path("catmull-rom", [[0, 0, 0], [1, 0, 0], [1.5, 1, 0.3], [0, 1, 1]]))
+    table = arc_length_table(path)
+    path.calls = 0
+    s = np.linspace(0, table.length, 501)
+    u = table.parameter(s)
+    assert np.max(np.abs(table.distance(u) - s)) <= 1e-12 * table.length
+    assert path.calls - 1 <= 2 * 5, path.calls  # at most 5 Newton iterations (less the check)
+
+
+@pytest.mark.filterwarnings("ignore::scipy.integrate.IntegrationWarning")  # quad's round-off note
+def test_a_varying_spline_length_at_1e12_against_a_fine_reference():
+    # low order, so each interval's error is not far below its halves test: the accepted
+    # intervals' errors add up, and each must stay within its share of tol x length
+    P = np.array([[0, 0, 0], [0.05, 0, 0], [2, 0.1, 0], [2.05, 1.5, 0.2], [-1, 1.6, 0.4]])
+    path = motion_path("catmull-rom", P)
+    ref = sum(
+        quad(
+            lambda x: np.linalg.norm(path.derivative(x)),
+            a,
+            b,
+            epsabs=1e-15,
+            epsrel=1e-15,
+            limit=800,
+        )[0]
+        for a, b in zip(path.breaks[:-1], path.breaks[1:], strict=False)
+    )
+    for order in (2, 3):
+        table = arc_length_table(path, tol=1e-12, order=order)
+        assert abs(table.length - ref) <= 1e-12 * ref, (order, table.length - ref)
