@@ -121,3 +121,23 @@ def test_a_run_records_refusals_without_running_them_and_reports_show_them_apart
     assert main(["report", str(out), "--out", str(tmp_path / "report"), "--format", "md"]) == 0
     text = (tmp_path / "report" / "README.md").read_text()
     assert "### Refused" in text and "15 case(s) refused" in text
+
+
+@pytest.mark.parametrize("solver", ["nlopt-mma", "nlopt-ccsaq"])
+def test_an_inequality_only_back_end_alone_is_refused_equality_rows(tmp_path, solver):
+    # With no other back end in the config nothing else builds the problem first: the refusal
+    # must come from the inequality-only back end itself (hard pose goals are equality rows; a
+    # hard slab and a linear row with bounds are inequalities; a linear row with eq is an equality)
+    text = CONFIG.split("[[solvers]]")[0] + (
+        '[[goal_sets]]\nname = "lin-eq"\ngoals = ["position:tip"]\ntargets = 1\n'
+        'linear = [{ coeffs = { j0 = 1.0, j1 = -1.0 }, eq = 0.0, name = "same" }]\n\n'
+        '[[goal_sets]]\nname = "lin-ineq"\ngoals = ["position:tip"]\ntargets = 1\n'
+        'linear = [{ coeffs = { j0 = 1.0 }, lb = -1.0, ub = 1.0, name = "box" }]\n\n'
+        f'[[solvers]]\nname = "{solver}"\n'
+    )
+    path = tmp_path / "alone.toml"
+    path.write_text(text)
+    refused = {r.goal_set: r.reason for r in find_refusals(load_config(path))}
+    assert set(refused) == {"hard", "lin-eq"}, refused
+    assert "equality rows" in refused["hard"] and "equality rows" in refused["lin-eq"]
+    assert main(["run", str(path), "--dry-run", "--out", str(tmp_path / "out")]) == 0
