@@ -41,6 +41,37 @@ class FakeSolvers(WorkerPlugin):
             register(cls)
 
 
+class SlowBuilds(WorkerPlugin):
+    """Make every problem build on the worker take ``seconds`` longer (a large figure's build),
+    restored at teardown."""
+
+    name = "nlpik-test-slow-builds"
+
+    def __init__(self, seconds: float) -> None:  # noqa: D107
+        self.seconds = seconds
+
+    def setup(self, worker) -> None:
+        """Wrap the worker module's ``build`` with a sleep."""
+        import time
+
+        from nlpik.experiments import worker as w
+
+        original = w.build
+
+        def slow(spec):
+            time.sleep(self.seconds)
+            return original(spec)
+
+        slow.original = original
+        w.build = slow
+
+    def teardown(self, worker) -> None:
+        """Put the original ``build`` back."""
+        from nlpik.experiments import worker as w
+
+        w.build = getattr(w.build, "original", w.build)
+
+
 def driver_command(helpers_dir: str) -> list[str]:
     """``python -c ...``: register the fake back ends, then run ``nlpik`` with the arguments."""
     import sys

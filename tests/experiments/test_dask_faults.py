@@ -92,6 +92,49 @@ def test_hung_case_is_timed_out_its_worker_restarted_and_the_run_goes_on(
     assert set(client.scheduler_info()["workers"]) != before
 
 
+def test_a_build_slower_than_the_case_limit_is_allowed_its_build_time(
+    tmp_path, cluster, fake_solvers
+):
+    # each problem build takes 3 s on the workers, twice a case's budget (0.5 s x 1 + 1 s); the
+    # build has its own allowance (build_timeout), so no case is taken for hung
+    from dask_helpers import SlowBuilds
+
+    cl, client = cluster
+    client.register_plugin(SlowBuilds(3.0))
+    try:
+        cfg = load_config(
+            chain3_config(
+                tmp_path, '[[solvers]]\nname = "ipopt"\n', targets=2, experiment=FAST_BUDGET
+            ),
+            # a seed no other test uses: a problem of its own, built (slowly) on every worker
+            ["experiment.time_limit=0.5", "experiment.build_timeout=30", "goal_sets[0].seed=977"],
+        )
+        res = run_experiment(
+            cfg, tmp_path / "out", executor="dask", scheduler=cl.scheduler_address, progress=False
+        )
+    finally:
+        client.unregister_worker_plugin(SlowBuilds.name)
+    assert (res.results.status == "success").all(), res.results[["status", "message"]]
+    stats = json.loads((tmp_path / "out" / "run.json").read_text())["executor_stats"]
+    assert stats["workers_restarted"] == 0
+
+
+def test_workers_serving_a_second_run_build_its_own_problems(tmp_path, cluster):
+    # a scheduler's workers outlive a run: a second config under the same figure and goal-set
+    # labels (pose goals instead of position goals) must not be solved with the first's problem
+    cl, _ = cluster
+    solvers = '[[solvers]]\nname = "ipopt"\n'
+    first = load_config(
+        chain3_config(tmp_path, solvers, targets=2), ['goal_sets[0].goals=["position:tip"]']
+    )
+    run = dict(executor="dask", scheduler=cl.scheduler_address, progress=False)
+    a = run_experiment(first, tmp_path / "a", **run).results
+    assert a["err_orientation"].isna().all()  # position goals only
+    second = load_config(chain3_config(tmp_path, solvers, targets=2, name="again"))  # pose:tip
+    b = run_experiment(second, tmp_path / "b", **run).results
+    assert b["err_orientation"].notna().all() and b["success"].all()
+
+
 def test_crashed_worker_marks_its_case_and_a_resumed_run_has_every_case_once(
     tmp_path, cluster, fake_solvers
 ):

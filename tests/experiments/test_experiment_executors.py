@@ -56,6 +56,26 @@ def test_process_pool_marks_raise_hang_and_crash(tmp_path, fake_solvers):
     assert len(workers) > 2  # crashed and killed workers were replaced
 
 
+def test_process_pool_allows_a_slow_build_its_build_time(tmp_path, monkeypatch):
+    # each problem build takes 3 s in the (forked) workers, twice a case's budget (0.5 s x 1 +
+    # 1 s); the first case of a problem has the build allowance too, so none is killed as hung
+    from nlpik.experiments import worker
+
+    original = worker.build
+    monkeypatch.setattr(worker, "build", lambda spec: (time.sleep(3.0), original(spec))[1])
+    cfg = load_config(
+        chain3_config(
+            tmp_path,
+            '[[solvers]]\nname = "ipopt"\n',
+            targets=2,
+            experiment="timeout_factor = 1.0\ntimeout_margin = 1.0\nbuild_timeout = 30.0",
+        ),
+        ["experiment.time_limit=0.5"],
+    )
+    res = run_experiment(cfg, tmp_path / "out", executor="process", workers=2, progress=False)
+    assert (res.results.status == "success").all(), res.results[["status", "message"]]
+
+
 def test_serial_marks_a_raising_case_and_goes_on(tmp_path, fake_solvers):
     solvers = '[[solvers]]\nname = "test-raise"\n\n[[solvers]]\nname = "ipopt"\n'
     res = run_experiment(

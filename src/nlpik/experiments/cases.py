@@ -8,9 +8,11 @@ of the same config, which is what ``--resume`` relies on.
 
 from __future__ import annotations
 
+import hashlib
 import json
 from collections import Counter
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass
+from functools import cached_property
 
 from nlpik.experiments.specs import Config, FigureSpec, GoalSetSpec, SolverSpec, StartSpec
 
@@ -27,6 +29,14 @@ class ProblemSpec:
     def key(self) -> tuple[str, str]:
         """(figure label, goal-set name)."""
         return (self.figure.label, self.goal_set.name)
+
+    @cached_property
+    def digest(self) -> str:
+        """A digest of everything the built problem depends on (figure source and params, the
+        goal set, the tolerances): a worker that outlives one run (a Dask worker, a notebook's
+        serial runs) never reuses a problem built for another config under the same labels."""
+        text = json.dumps(asdict(self), sort_keys=True, default=repr)
+        return hashlib.sha1(text.encode(), usedforsecurity=False).hexdigest()
 
 
 @dataclass(frozen=True)

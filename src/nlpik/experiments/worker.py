@@ -119,15 +119,16 @@ def build(spec: ProblemSpec) -> BuiltProblem:
 
 
 def problem_for(spec: ProblemSpec) -> BuiltProblem:
-    """This thread's built problem for ``spec`` (built on first use; a build error is cached and
-    re-raised)."""
+    """This thread's built problem for ``spec`` (built on first use, keyed by its labels and
+    :attr:`~nlpik.experiments.cases.ProblemSpec.digest`; a build error is cached and re-raised)."""
     cache = _cache()
-    if spec.key not in cache:
+    key = (spec.key, spec.digest)
+    if key not in cache:
         try:
-            cache[spec.key] = build(spec)
+            cache[key] = build(spec)
         except Exception as exc:  # noqa: BLE001 - every case of this problem reports it
-            cache[spec.key] = exc
-    built = cache[spec.key]
+            cache[key] = exc
+    built = cache[key]
     if isinstance(built, Exception):
         raise built
     return built
