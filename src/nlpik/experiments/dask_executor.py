@@ -37,7 +37,7 @@ from collections import deque
 from collections.abc import Iterator
 from dataclasses import dataclass
 
-from distributed import KilledWorker, wait
+from distributed import KilledWorker
 
 from nlpik.experiments.case_timing import CaseTimes
 from nlpik.experiments.cases import Case
@@ -142,8 +142,14 @@ class DaskExecutor:
         client, cluster = self._client()
         topic = f"nlpik-{uuid.uuid4().hex[:8]}"
         events: queue.SimpleQueue = queue.SimpleQueue()
-        client.subscribe_topic(topic, lambda ev: events.put((time.monotonic(), ev[1])))
-        sweep = _Sweep(self, client, topic, cases, events)
+        wake = threading.Event()  # set by the client's loop: a batch done, a worker's report
+
+        def on_event(ev) -> None:
+            events.put((time.monotonic(), ev[1]))
+            wake.set()
+
+        client.subscribe_topic(topic, on_event)
+        sweep = _Sweep(self, client, topic, cases, events, wake)
         try:
             yield from sweep.run()
         finally:
@@ -164,11 +170,17 @@ class _Sweep:
     """The client-side loop of one run: batches out, rows and hung-case reports in, faults."""
 
     def __init__(
-        self, ex: DaskExecutor, client, topic: str, cases: list[Case], events: queue.SimpleQueue
+        self,
+        ex: DaskExecutor,
+        client,
+        topic: str,
+        cases: list[Case],
+        events: queue.SimpleQueue,
+        wake: threading.Event,
     ) -> None:
         from nlpik.experiments.executors import grouped
 
-        self.ex, self.client, self.topic, self.events = ex, client, topic, events
+        self.ex, self.client, self.topic, self.events, self.wake = ex, client, topic, events, wake
         self.pending: deque[Case] = deque(grouped(cases))
         self.left = len(cases)
         self.done: set[str] = set()
@@ -236,7 +248,7 @@ class _Sweep:
                 pure=False,
             )
             self.out[bid] = b = _Batch(bid, cases, fut, sure=sure)
-            fut.add_done_callback(lambda _, b=b: setattr(b, "ended", time.monotonic()))
+            fut.add_done_callback(lambda _, b=b: self._ended(b))
             self.ex.n_tasks += 1
 
     def _again(self, cases: list[Case], why: str, alone: bool = False) -> Iterator[Outcome]:
@@ -252,6 +264,11 @@ class _Sweep:
             if alone:
                 self.alone.add(c.index)
             self.pending.appendleft(c)
+
+    def _ended(self, b: _Batch) -> None:
+        """On the client's loop: ``b``'s future is done; wake the loop of :meth:`run`."""
+        b.ended = time.monotonic()
+        self.wake.set()
 
     # ---- receiving -------------------------------------------------------------------------
     def _record(self, row: dict, outcome: Outcome | None = None) -> Outcome | None:
@@ -400,6 +417,7 @@ class _Sweep:
     def run(self) -> Iterator[Outcome | None]:
         """Yield outcomes until every case has one."""
         while self.left:
+            self.wake.clear()  # what happens from here on wakes _wait
             now = time.monotonic()
             self._refresh_threads(now)
             self._send()
@@ -417,15 +435,13 @@ class _Sweep:
                 yield None
 
     def _wait(self, timeout: float = 0.2) -> None:
-        """Until a batch finishes, a worker reports a hung case, or ``timeout`` s pass."""
-        futures = [b.future for b in self.out.values()]
-        if not futures:
-            time.sleep(0.01)
-            return
-        try:
-            wait(futures, timeout=timeout, return_when="FIRST_COMPLETED")
-        except TimeoutError:
-            pass
+        """Until a batch finishes, a worker reports a hung case, or ``timeout`` s pass.
+
+        The client's loop sets :attr:`wake` (a future's done callback, a topic event): no call
+        into the loop from here, which costs a round trip each time and could hang
+        (``distributed.wait`` with a timeout once never returned after a worker died).
+        """
+        self.wake.wait(timeout if self.out else 0.01)
 
     def cancel_all(self) -> None:
         """Cancel the batches still out (the run was interrupted)."""
