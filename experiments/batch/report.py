@@ -24,6 +24,11 @@ TARGETS = {
 }
 
 
+def _reasons(r: dict) -> str:
+    failed = {k: v for k, v in r.get("reasons", {}).items() if k != "met"}
+    return ", ".join(f"{v} {k}" for k, v in failed.items()) or "none"
+
+
 def yes(ok: bool) -> str:
     return "yes" if ok else "no"
 
@@ -48,25 +53,28 @@ def headline(d: dict) -> list[str]:
     hum = _row(thr, problem="humanoid", n=hn, workers=1)
     big = max(mem, key=lambda r: r["n"])
     same = d["identity_equal"]["panda"]
+    cpu_one = one["n"] / one["cpu"]
+    bound = 2 * one["cpu"] / two["cpu"]
     lines = [
-        "| target | measured | load (1 min) before / after | met |",
-        "|---|---:|---|---|",
-        f"| Panda 6D pose, {_k(n)} targets, 1 worker: ≥ 20,000 solves/s | {_k(one['solves_per_s'])}"
-        f" | {one['load_before']:.2f} / {one['load_after']:.2f} | "
-        f"{'yes' if one['solves_per_s'] >= TARGETS['panda_one'] else 'no'} |",
+        "| target | measured (wall) | per CPU-second of the batch's processes | load (1 min) "
+        "before / after | met (wall) |",
+        "|---|---:|---:|---|---|",
+        f"| Panda 6D pose, {_k(n)} targets, 1 worker: ≥ 20,000 solves/s | "
+        f"{_k(one['solves_per_s'])} | {_k(cpu_one)} | {one['load_before']:.2f} / "
+        f"{one['load_after']:.2f} | {yes(one['solves_per_s'] >= TARGETS['panda_one'])} |",
         f"| the same on 2 workers: ≥ 1.8× | {two['solves_per_s'] / one['solves_per_s']:.2f}× "
-        f"({_k(two['solves_per_s'])}) | {two['load_before']:.2f} / {two['load_after']:.2f} | "
+        f"({_k(two['solves_per_s'])}) | {bound:.2f}× (2 × CPU of 1 worker / CPU of 2) | "
+        f"{two['load_before']:.2f} / {two['load_after']:.2f} | "
         f"{yes(two['solves_per_s'] >= TARGETS['panda_ratio'] * one['solves_per_s'])} |",
-        f"| success on recomputed FK: ≥ 99.9 % | {one['success']:.3%} ({one['failed']} of {_k(n)}"
-        f" not met) | | {'yes' if one['success'] >= TARGETS['success'] else 'no'} |",
+        f"| success on recomputed FK: ≥ 99.9 % | {one['success']:.3%} ({one['failed']} of "
+        f"{_k(n)} not met: {_reasons(one)}) | | | {yes(one['success'] >= TARGETS['success'])} |",
         f"| identical joints for 1 and 2 workers, blocks 64 and 4096 | "
-        f"{', '.join(f'{k}: {v}' for k, v in same.items())} | | "
-        f"{'yes' if all(same.values()) else 'no'} |",
+        f"{', '.join(f'{k}: {v}' for k, v in same.items())} | | | {yes(all(same.values()))} |",
         f"| humanoid, five goals, 1 worker: ≥ 1500 solves/s | {_k(hum['solves_per_s'])} "
-        f"({_k(hn)} targets) | {hum['load_before']:.2f} / {hum['load_after']:.2f} | "
-        f"{'yes' if hum['solves_per_s'] >= TARGETS['humanoid_one'] else 'no'} |",
+        f"({_k(hn)} targets) | {_k(hum['n'] / hum['cpu'])} | {hum['load_before']:.2f} / "
+        f"{hum['load_after']:.2f} | {yes(hum['solves_per_s'] >= TARGETS['humanoid_one'])} |",
         f"| {_k(big['n'])} targets streamed to Parquet: driver ≤ 1 GiB | "
-        f"{big['driver_peak_rss'] / 2**20:,.0f} MiB | {big['load_before']:.2f} / "
+        f"{big['driver_peak_rss'] / 2**20:,.0f} MiB | | {big['load_before']:.2f} / "
         f"{big['load_after']:.2f} | {yes(big['driver_peak_rss'] <= TARGETS['memory'])} |",
     ]
     return lines
@@ -75,10 +83,10 @@ def headline(d: dict) -> list[str]:
 def throughput_table(d: dict, problem: str) -> list[str]:
     many = {r["n"]: r for r in d["solve_many"] if r["problem"] == problem}
     lines = [
-        "| N | batch, 1 worker [solves/s] | batch, 2 workers [solves/s] | 2 / 1 | solve_many "
-        "[solves/s] | N / Σ solve_many's solve times [solves/s] | batch success "
+        "| N | batch, 1 worker [solves/s] | batch, 2 workers [solves/s] | 2 / 1 | 2 × CPU₁ / CPU₂ "
+        "| solve_many [solves/s] | N / Σ solve_many's solve times [solves/s] | batch success "
         "| loads (1 w; 2 w) |",
-        "|---:|---:|---:|---:|---:|---:|---:|---|",
+        "|---:|---:|---:|---:|---:|---:|---:|---:|---|",
     ]
     for n in sorted({r["n"] for r in d["throughput"] if r["problem"] == problem}):
         a = _row(d["throughput"], problem=problem, n=n, workers=1)
@@ -86,7 +94,7 @@ def throughput_table(d: dict, problem: str) -> list[str]:
         m = many.get(n)
         lines.append(
             f"| {_k(n)} | {_k(a['solves_per_s'])} | {_k(b['solves_per_s'])} | "
-            f"{b['solves_per_s'] / a['solves_per_s']:.2f} | "
+            f"{b['solves_per_s'] / a['solves_per_s']:.2f} | {2 * a['cpu'] / b['cpu']:.2f} | "
             f"{_k(m['solves_per_s']) if m else '—'} | {_k(m['limit_per_s']) if m else '—'} | "
             f"{a['success']:.4%} | {a['load_before']:.2f}→{a['load_after']:.2f}; "
             f"{b['load_before']:.2f}→{b['load_after']:.2f} |"
@@ -157,7 +165,12 @@ def write_report(out: Path) -> None:
         "joints). *N / Σ solve times* is N over the sum of `solve_many`'s own per-solve times: "
         "the compiled path's rate if nothing else cost anything. Wall times exclude the one-off "
         "setup (loading the compiled code, building the start library), reported in "
-        "results.json. Setup: [experiments/batch](../../experiments/batch/README.md).",
+        "results.json. The machine's two cores are shared with other sessions, so beside each "
+        "wall-clock rate stands what the CPU time says: *per CPU-second* is N over the CPU time "
+        "of the batch's processes (driver and workers, setup excluded) — the rate of one free "
+        "core —, and *2 × CPU₁ / CPU₂* twice the CPU time of the 1-worker run over that of the "
+        "2-worker run — the speed-up two free cores would give. "
+        "Setup: [experiments/batch](../../experiments/batch/README.md).",
         "",
         "## Targets of the issue",
         "",

@@ -86,6 +86,10 @@ def run_batch(problem, P, workers: int, block: int = 4096) -> tuple[dict, np.nda
         "attempts_mean": float(res.attempts.mean()),
         "attempts_max": int(res.attempts.max()),
         "time_sum": float(res.time.sum()),
+        "cpu": m["run_cpu"],  # the driver's and its workers', setup excluded
+        "reasons": {
+            str(k): int(v) for k, v in zip(*np.unique(res.reason, return_counts=True), strict=True)
+        },
         "load_before": l0,
         "load_after": load(),
     }, res.q
@@ -94,13 +98,15 @@ def run_batch(problem, P, workers: int, block: int = 4096) -> tuple[dict, np.nda
 def run_many(problem, P) -> dict:
     l0 = load()
     t0 = time.perf_counter()
+    c0 = time.process_time()
     rs = solve_many(problem, list(P), "auto", {"history": False})
-    wall = time.perf_counter() - t0
+    wall, cpu = time.perf_counter() - t0, time.process_time() - c0
     per = np.array([r.solve_time for r in rs])
     return {
         "n": len(P),
         "wall": wall,
         "solves_per_s": len(P) / wall,
+        "cpu": cpu,
         "solve_time_sum": float(per.sum()),
         "limit_per_s": len(P) / float(per.sum()),
         "solve_time_median": float(np.median(per)),

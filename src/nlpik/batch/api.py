@@ -13,6 +13,7 @@ from __future__ import annotations
 import hashlib
 import os
 import platform
+import resource
 import time
 from collections.abc import Callable
 
@@ -135,7 +136,14 @@ def _meta(job: Job, block: int, workers: int) -> dict:
     }
 
 
-def _run(job, todo, block, workers, on_block, progress, total, done0=0):
+def _cpu_children() -> float:
+    r = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return r.ru_utime + r.ru_stime
+
+
+def _run(job, todo, block, workers, on_block, progress, total, done0=0) -> dict:
+    """Solve the ranges ``todo``; the times: ``setup_time``, ``wall_time`` [s] and the CPU time
+    of the run (``run_cpu``: this process and its workers, setup excluded)."""
     t0 = time.perf_counter()
     solver = BlockSolver(job)
     setup = time.perf_counter() - t0
@@ -149,8 +157,10 @@ def _run(job, todo, block, workers, on_block, progress, total, done0=0):
 
     if progress is not None:
         progress(done0, total)
+    c0, k0 = time.process_time(), _cpu_children()
     run_blocks(job, blocks_of(todo, block, workers), each, workers, solver)
-    return setup, time.perf_counter() - t0 - setup
+    cpu = time.process_time() - c0 + _cpu_children() - k0
+    return {"setup_time": setup, "wall_time": time.perf_counter() - t0 - setup, "run_cpu": cpu}
 
 
 def solve_batch(
@@ -220,10 +230,10 @@ def solve_batch(
     if n == 0:
         raise BatchError("targets is empty; give at least one row")
     parts: list[tuple[int, BatchResult]] = []
-    setup, wall = _run(
+    times = _run(
         job, [(0, n)], block, workers, lambda lo, hi, r: parts.append((lo, r)), progress, n
     )
-    meta.update(setup_time=setup, wall_time=wall, load_end=list(os.getloadavg()))
+    meta.update(times, load_end=list(os.getloadavg()))
     return BatchResult.concat([r for _, r in sorted(parts, key=lambda x: x[0])], meta)
 
 
@@ -302,12 +312,10 @@ def write_batch(
     def each(lo, hi, res):
         store.write(lo, hi, res, {k: v[lo:hi] for k, v in extra.items()})
 
-    setup = wall = 0.0
+    times = {"setup_time": 0.0, "wall_time": 0.0, "run_cpu": 0.0}
     if todo:
-        setup, wall = _run(job, todo, block, workers, each, progress, n, done0)
-    meta.update(
-        setup_time=setup, wall_time=wall, load_end=list(os.getloadavg()), resumed_targets=done0
-    )
+        times = _run(job, todo, block, workers, each, progress, n, done0)
+    meta.update(times, load_end=list(os.getloadavg()), resumed_targets=done0)
     store.finalize(meta)
     return {
         "out": str(out),
@@ -315,6 +323,5 @@ def write_batch(
         **store.summary(),
         "solved_now": n - done0,
         "resumed": done0,
-        "setup_time": setup,
-        "wall_time": wall,
+        **times,
     }

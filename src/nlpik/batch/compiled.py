@@ -21,9 +21,20 @@ import nlpik.solvers  # noqa: F401  (the registry complete)
 from nlpik.goals.verdict import MET as PROVED
 from nlpik.goals.verdict import UNDECIDED
 from nlpik.solvers.base import check_takes, get_solver, resolve_settings
-from nlpik.solvers.fastpath.step import JUDGE, MET, OPTIONS, RUNNING, STALLED
+from nlpik.solvers.fastpath.search import RESUME_EVERY
+from nlpik.solvers.fastpath.step import JUDGE, MET, OPTIONS, RUNNING, STALLED, STATIONARY
 
-__all__ = ["JUDGE", "MET", "PROVED", "RUNNING", "STALLED", "UNDECIDED", "BlockLoop"]
+__all__ = [
+    "JUDGE",
+    "MET",
+    "PROVED",
+    "RESUME_EVERY",
+    "RUNNING",
+    "STALLED",
+    "STATIONARY",
+    "UNDECIDED",
+    "BlockLoop",
+]
 
 #: The largest map: a block runs in pieces of at most this many targets per call.
 MAX_MAP = 4096

@@ -9,7 +9,8 @@ The compiled route reads no clock, so a target's answer is the same whatever the
 workers or the load.  Its budget per target is therefore a number of attempts, not
 ``time_limit``: ``1 + max_restarts`` attempts (``max_restarts`` from the settings when given —
 ``fast_settings.max_restarts`` for ``auto`` — else :data:`BATCH_RESTARTS`), each of the fast
-path's ``attempt_iter`` iterations, ``max_iter`` iterations in all.  A ``time_limit`` given in the
+path's ``attempt_iter`` iterations, ``max_iter`` iterations in all — and fastpath's
+local-minimum rule (:mod:`nlpik.solvers.multistart`).  A ``time_limit`` given in the
 settings is refused there (it would make the answers depend on the load); ``auto``'s default one
 does not apply.
 """
@@ -93,8 +94,9 @@ def plan(problem, solver: str, settings: dict | None) -> Plan:
         attempt_iter=int(fst["attempt_iter"]),
         max_iter=int(fst["max_iter"]),
         orientation_first=float(fst["orientation_first"]),
-        local=(int(fst["local_repeats"]), float(fst["local_rtol"]), int(fst["patience"]))
-        if fst["restarts"]
-        else None,
+        repeats=int(fst["local_repeats"]),
+        rtol=float(fst["local_rtol"]),
+        patience=int(fst["patience"]),
+        restarts=bool(fst["restarts"]),
     )
     return Plan(solver, "compiled", why, fast, rules, int(fst["seed"]), st)
