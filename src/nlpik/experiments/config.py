@@ -3,7 +3,7 @@
 ::
 
     [experiment]      name, description, repetitions, time_limit [s], max_iter, tolerances,
-                      executor, ...
+                      executor, restarts and stop_tolerances (equal terms), ...
     [[figures]]       name = "chain-7" (built-in, params = {...}) or file = "arm.urdf" (relative
                       to the config file); optional label
     [[goal_sets]]     name, figures (labels; default all), goals (template: "kind:site" or
@@ -11,8 +11,9 @@
                       hard (goal indices), linear (rows by coordinate name), equal (coordinate
                       groups), tolerances, hard_tolerance
     [starts]          kinds = ["rest", "random", "given"], seeds (one random start each), q
-    [[solvers]]       name (default "auto"), settings (a list value is a sweep), label;
-                      no [[solvers]] at all runs auto alone
+    [[solvers]]       name (default "auto"), settings (a list value is a sweep; restarts =
+                      true|false for any back end), label; no [[solvers]] at all runs auto alone
+    [report]          shift [s] of the shifted geometric means, penalty [s] of each failure
 
 List-valued figure params and solver settings expand to a cartesian product (a setting whose
 default is itself a list sweeps only over a list of lists).  Every error names the file, the key
@@ -48,6 +49,7 @@ from nlpik.experiments.specs import (
     ExperimentSpec,
     FigureSpec,
     GoalSetSpec,
+    ReportSpec,
     SolverSpec,
     StartSpec,
 )
@@ -73,7 +75,9 @@ def load_config(
 
 
 def _validate(src: Source, path: Path, text: str, overrides: tuple[str, ...], data: dict) -> Config:
-    top = Table(src, data, "", ("experiment", "figures", "goal_sets", "starts", "solvers"))
+    top = Table(
+        src, data, "", ("experiment", "figures", "goal_sets", "starts", "solvers", "report")
+    )
     experiment = _experiment(src, data.get("experiment", {}), path)
     figures = _figures(src, _array(top, "figures"), path.parent)
     entries = [
@@ -87,7 +91,42 @@ def _validate(src: Source, path: Path, text: str, overrides: tuple[str, ...], da
     solvers = _solvers(
         src, _array(top, "solvers") if "solvers" in data else [{"name": "auto"}], experiment
     )
-    return Config(str(path), text, overrides, data, experiment, figures, goal_sets, starts, solvers)
+    report = _report(src, data.get("report", {}), experiment, solvers)
+    return Config(
+        str(path), text, overrides, data, experiment, figures, goal_sets, starts, solvers, report
+    )
+
+
+def _report(src: Source, data: Any, experiment: ExperimentSpec, solvers) -> ReportSpec:
+    """The ``[report]`` table: a shift > 0 [s]; a penalty not below any time limit of the study
+    (a failure must not cost less than a slow success)."""
+    t = Table(src, data, "report", [f for f in ReportSpec.__dataclass_fields__])
+    shift = t.get(
+        "shift",
+        "float",
+        None,
+        lambda v: (
+            None
+            if 0 < v < float("inf")
+            else "must be a time > 0 [s] (added to every solve time before the geometric mean)"
+        ),
+    )
+    penalty = t.get(
+        "penalty",
+        "float",
+        None,
+        lambda v: None if 0 < v < float("inf") else "must be a time > 0 [s]",
+    )
+    limits = [experiment.time_limit] + [
+        float(s.settings["time_limit"]) for s in solvers if s.settings.get("time_limit")
+    ]
+    if penalty is not None and penalty < max(limits):
+        raise t.error(
+            "penalty",
+            f"{penalty:g} s is below the study's time limit {max(limits):g} s; give a penalty >= "
+            f"{max(limits):g} s (the time each failed solve counts at)",
+        )
+    return ReportSpec(shift, penalty)
 
 
 def _array(top: Table, key: str) -> list:
@@ -131,6 +170,8 @@ def _experiment(src: Source, data: Any, path: Path) -> ExperimentSpec:
         chunk_seconds=t.get("chunk_seconds", "float", 5.0, positive),
         history=t.get("history", "bool", True),
         time_evals=t.get("time_evals", "bool", False),
+        restarts=t.get("restarts", "bool", None),
+        stop_tolerances=tolerances(src, t, "stop_tolerances"),
     )
 
 

@@ -33,6 +33,8 @@ def solvers(src: Source, tables: list, experiment: ExperimentSpec) -> tuple[Solv
         if not ok:
             raise t.error("name", f"solver {name!r} is not available here: {why}")
         defaults = {**COMMON_SETTINGS, **cls.settings}
+        # restarts: the start terms, a setting of every back end (equal_terms)
+        defaults.setdefault("restarts", False)
         spath = t.at("settings")
         raw = t.get("settings", "table", {})
         for k in raw:
@@ -64,8 +66,9 @@ def solvers(src: Source, tables: list, experiment: ExperimentSpec) -> tuple[Solv
             chosen.setdefault("max_iter", experiment.max_iter)
             chosen.setdefault("history", experiment.history)
             chosen.setdefault("time_evals", experiment.time_evals)
+            runs, chosen = _equal_terms(src, t, name, cls, chosen, experiment)
             try:
-                resolved = resolve_settings(cls, chosen)
+                resolved = resolve_settings(get_solver(runs), chosen)
             except NlpikError as exc:
                 bad = next((k for k in keys if re.search(rf"\b{re.escape(k)}\b", str(exc))), None)
                 raise src.error(join(spath, bad) if bad else spath, str(exc)) from None
@@ -73,7 +76,7 @@ def solvers(src: Source, tables: list, experiment: ExperimentSpec) -> tuple[Solv
             full = label + (
                 "[" + ",".join(f"{k}={_fmt(v)}" for k, v in swept.items()) + "]" if swept else ""
             )
-            out.append((t.path, SolverSpec(name, full, resolved, swept)))
+            out.append((t.path, SolverSpec(runs, full, resolved, swept)))
     unique(
         src,
         [(p, s.label) for p, s in out],
@@ -83,7 +86,51 @@ def solvers(src: Source, tables: list, experiment: ExperimentSpec) -> tuple[Solv
     return tuple(s for _, s in out)
 
 
+def _equal_terms(
+    src: Source, t: Table, name: str, cls, chosen: dict, experiment: ExperimentSpec
+) -> tuple[str, dict]:
+    """(the back end that runs, its settings) for entry ``t`` of back end ``name`` under the
+    experiment's and the entry's start and stopping terms (:mod:`~nlpik.experiments.equal_terms`);
+    a back end that cannot take them is a one-line error at the key that asked."""
+    from nlpik.experiments.equal_terms import (
+        NATIVE_RESTARTS,
+        STOP_SETTING,
+        start_terms_refusal,
+        stop_terms_refusal,
+        with_restarts,
+    )
+
+    own = "restarts" in chosen
+    restarts = chosen.get("restarts") if own else experiment.restarts
+    if name not in NATIVE_RESTARTS:
+        chosen.pop("restarts", None)
+    where = join(t.at("settings"), "restarts") if own else "experiment.restarts"
+    if restarts is not None and (why := start_terms_refusal(name, bool(restarts))):
+        raise src.error(where, why)
+    if experiment.stop_tolerances:
+        if STOP_SETTING in chosen:
+            raise src.error(
+                join(t.at("settings"), STOP_SETTING),
+                "experiment.stop_tolerances sets every back end's stopping tolerances; give them "
+                "there or here, not both",
+            )
+        if why := stop_terms_refusal(name, {**cls.settings, **_common()}):
+            raise src.error("experiment.stop_tolerances", why)
+        chosen[STOP_SETTING] = dict(experiment.stop_tolerances)
+    if restarts is None:
+        return name, chosen
+    return with_restarts(name, chosen, bool(restarts))
+
+
+def _common() -> dict:
+    from nlpik.solvers import COMMON_SETTINGS
+
+    return COMMON_SETTINGS
+
+
 def _fmt(v: Any) -> str:
+    if isinstance(v, bool):
+        return "true" if v else "false"  # as in the TOML it came from
     return repr(v) if isinstance(v, str) else str(v)
 
 

@@ -32,6 +32,21 @@ class ExperimentSpec:
     chunk_seconds: float = 5.0
     history: bool = True  # record per-iteration history
     time_evals: bool = False  # time every CasADi evaluation (nlpsol back ends report theirs anyway)
+    #: Equal start terms: True gives every back end random restarts within its time limit, False
+    #: a single start (auto and fastpath with ``restarts = false``); None leaves each its own.
+    restarts: bool | None = None
+    #: Equal stopping terms: the goal tolerances every back end stops on (measure -> value); {}
+    #: leaves each back end its own stopping rule.
+    stop_tolerances: dict = field(default_factory=dict)
+
+
+@dataclass(frozen=True)
+class ReportSpec:
+    """The ``[report]`` table: how the study's statistics count times (None: the study's rule,
+    :func:`nlpik.reports.rates.time_rule`)."""
+
+    shift: float | None = None  # [s] shift of the shifted geometric means, > 0
+    penalty: float | None = None  # [s] the time each failure counts at, >= every time limit
 
 
 @dataclass(frozen=True)
@@ -116,6 +131,7 @@ class Config:
     goal_sets: tuple[GoalSetSpec, ...]
     starts: tuple[StartSpec, ...]
     solvers: tuple[SolverSpec, ...]
+    report: ReportSpec = field(default_factory=ReportSpec)
 
     def figure(self, label: str) -> FigureSpec:
         """The figure labelled ``label``."""
@@ -131,4 +147,5 @@ class Config:
             "goal_sets": [asdict(g) for g in self.goal_sets],
             "starts": [asdict(s) for s in self.starts],
             "solvers": [asdict(s) for s in self.solvers],
+            "report": asdict(self.report),
         }

@@ -71,7 +71,8 @@ def _stops(g: pd.DataFrame, st: dict) -> str:
     won = g[g["success"].astype(bool)]
     if "raw_status" not in won or won.empty:
         return "own rule"
-    counts = won["raw_status"].astype(str).value_counts()
+    # restarts reports its successful attempt's own status after "success/"
+    counts = won["raw_status"].astype(str).str.replace("success/", "", n=1).value_counts()
     top = ", ".join(f"{s} {100 * c / len(won):.0f} %" for s, c in counts.head(2).items())
     return f"own rule: {top}"
 

@@ -158,8 +158,8 @@ class RestartsSolver(Solver):
             ok = problem.success(q, p)
             f = float(f_fn(q, p)[0][0, 0])
             best.offer(q, f, ok)
-            if ok:
-                status, raw = Status.SUCCESS, "success"
+            if ok:  # the successful attempt's own reason, so a report can say what stopped it
+                status, raw = Status.SUCCESS, f"success/{res.raw_status}"
                 break
             # an inner solve that converged (by its own test) with the goals unmet: a local minimum
             best.ended(f, res.status in (Status.SUCCESS, Status.LOCAL_MINIMUM))
