@@ -32,7 +32,9 @@ def test_solvers_name_prints_each_setting_with_default_and_meaning(capsys):
         rows["max_iter"]["default"] == 1000 and rows["max_iter"]["origin"] == "common, own default"
     )
     assert rows["armijo"]["default"] == 1e-4 and "sufficient-decrease" in rows["armijo"]["meaning"]
-    assert rows["tol"]["origin"] == "common"
+    # its own default for the common tol: no objective threshold, it stops on the tolerances
+    assert rows["tol"]["origin"] == "common, own default" and rows["tol"]["default"] == 0.0
+    assert rows["time_limit"]["origin"] == "common"
     assert main(["solvers", "restarts"]) == 0
     text = capsys.readouterr().out
     assert (

@@ -460,7 +460,7 @@ def test_linear_constraints_of_the_wrong_width_are_an_error(chain5):
             {"tolerances": {"angle": 0.1}},
             r"unknown tolerance 'angle'; valid: 'position', 'orientation'",
         ),
-        ({"tolerances": {"position": 0.0}}, r"tolerance 'position' must be > 0"),
+        ({"tolerances": {"position": 0.0}}, r"tolerance 'position' must be a number > 0"),
     ],
 )
 def test_bad_options_are_problem_errors(chain5, kwargs, message):

@@ -140,7 +140,8 @@ def _check_axes(fig):
 def test_planar_two_link_reaches_the_closed_form_solution(solver):
     fig = chain(2, length=1.0, axes="z")  # links of 0.5 m
     target = np.array([0.55, 0.45, 0.0])
-    pr = build_problem(fig, [PositionGoal("tip", tuple(target))])
+    # the back ends stop on the tolerance asked for: 1e-5, within the 1e-4 checked below
+    pr = build_problem(fig, [PositionGoal("tip", tuple(target))], tolerances={"position": 1e-5})
     r = solve(pr, solver, {"max_iter": 500})
     assert r.success, (solver, r.message)
     np.testing.assert_allclose(planar_tip(r.q, 0.5), target, atol=1e-4)
@@ -154,7 +155,7 @@ def test_planar_five_link_reaches_targets_of_known_angles(solver):
     fig = chain(5, length=1.0, axes="z")
     for q_true in ([0.3, -0.4, 0.8, 0.2, -0.5], [1.2, 0.6, -0.9, 0.4, 0.7]):
         target = planar_tip(np.array(q_true), 0.2)
-        pr = build_problem(fig, [PositionGoal("tip", tuple(target))])
+        pr = build_problem(fig, [PositionGoal("tip", tuple(target))], tolerances={"position": 1e-5})
         r = solve(pr, solver, {"max_iter": 500})
         assert r.success, (solver, q_true, r.message)
         assert np.linalg.norm(planar_tip(r.q, 0.2) - target) < 1e-4

@@ -28,6 +28,7 @@ from nlpik.cli.options import (
     settings_from_args,
 )
 from nlpik.errors import SolverError
+from nlpik.measures import MEASURES
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -63,6 +64,15 @@ def register(sub: argparse._SubParsersAction) -> None:
     add_figure_argument(p)
     add_goal_options(p)
     add_solver_options(p)
+    p.add_argument(
+        "--tolerance",
+        action="append",
+        default=[],
+        metavar="MEASURE=VALUE",
+        help="a success tolerance, which every back end also stops on (position=1e-9); a number "
+        "> 0; repeatable; measures and defaults: "
+        + ", ".join(f"{m.name} {m.tolerance:g} [{m.unit}]" for m in MEASURES.values()),
+    )
     add_pose_options(p, role="the start of the solve")
     p.add_argument(
         "--history", action="store_true", help="with --json: include the per-iteration history"
@@ -117,6 +127,8 @@ def solver_settings(name: str) -> dict:
         "available": ok,
         "reason": why,
         "aliases": dict(cls.aliases),
+        "stops": cls.stops,
+        "ignores": dict(cls.ignores),
         "settings": [{**r, "default": _jsonable(r["default"])} for r in setting_rows(cls)],
     }
 
@@ -139,6 +151,10 @@ def cmd_solver_settings(args: argparse.Namespace) -> int:
         f"{escape(doc['description'])}; {avail}"
     )
     con.print(f"takes: {escape(doc['takes'])}")
+    if doc["stops"]:
+        con.print(f"stops: {escape(doc['stops'])}")
+    for k, why in doc["ignores"].items():
+        con.print(f"does not take {escape(k)!r}: {escape(why)}")
     table = Table(
         title=f"settings of {escape(doc['name'])}",
         caption=escape(
@@ -197,6 +213,23 @@ def cmd_solvers(args: argparse.Namespace) -> int:
 
 
 # ---- solve ---------------------------------------------------------------------------------
+def parse_tolerances(items: list[str]) -> dict:
+    """``--tolerance MEASURE=VALUE`` items as a tolerances dict (values checked by
+    :func:`~nlpik.problem.builder.check_tolerance`, before any work is done)."""
+    from nlpik.errors import ProblemError
+    from nlpik.problem.builder import check_tolerance
+
+    out = {}
+    for item in items:
+        key, sep, value = item.partition("=")
+        if not sep:
+            raise ProblemError(
+                f"--tolerance takes MEASURE=VALUE (measures: {', '.join(MEASURES)}); got {item!r}"
+            )
+        out[key.strip()] = check_tolerance(key.strip(), value.strip())
+    return out
+
+
 def cmd_solve(args: argparse.Namespace) -> int:
     """``nlpik solve``: build the goals' problem on a figure, solve it, print the result."""
     from nlpik.cli.options import figure_options, load_named_figure
@@ -214,7 +247,9 @@ def cmd_solve(args: argparse.Namespace) -> int:
         raise SolverError(f"solver {cls.name!r} is not available here: {why}")
     q0, q0_desc = resolve_q_description(args, figure)
     t0 = time.perf_counter()
-    problem = build_problem(figure, soft, constraints=hard)  # unknown site: lists the valid ones
+    tolerances = parse_tolerances(args.tolerance)
+    # unknown site: lists the valid ones; a bad tolerance: names it and the valid range
+    problem = build_problem(figure, soft, constraints=hard, tolerances=tolerances)
     build_time = time.perf_counter() - t0
     # the back end's refusal (goal kinds, hard goals, linear rows) as solve() would make it, but as
     # a bad-input error before solving

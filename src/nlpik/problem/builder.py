@@ -4,6 +4,7 @@
 
 from __future__ import annotations
 
+import math
 import time
 
 import casadi as ca
@@ -13,7 +14,7 @@ from nlpik.errors import ProblemError, unknown
 from nlpik.figure.figure import Figure
 from nlpik.goals.base import Goal, GoalContext
 from nlpik.kinematics.fk import kinematics
-from nlpik.measures import DEFAULT_TOLERANCES
+from nlpik.measures import DEFAULT_TOLERANCES, MEASURES
 from nlpik.problem.linear import LinearConstraints
 from nlpik.problem.problem import GoalBlock, Problem, pack_blocks
 
@@ -22,6 +23,24 @@ def _read_only(a: np.ndarray) -> np.ndarray:
     a = np.array(a, dtype=float)
     a.flags.writeable = False
     return a
+
+
+def check_tolerance(measure: str, value) -> float:
+    """A success tolerance of ``measure`` (:data:`nlpik.measures.MEASURES`) as a float: a
+    number > 0 (inf: that measure is not judged); else a one-line :class:`ProblemError` naming
+    the measure and the valid range."""
+    if measure not in DEFAULT_TOLERANCES:
+        raise ProblemError(unknown("tolerance", measure, DEFAULT_TOLERANCES))
+    unit = MEASURES[measure].unit
+    try:
+        x = float(value)
+    except (TypeError, ValueError):
+        x = math.nan
+    if isinstance(value, bool) or not x > 0:
+        raise ProblemError(
+            f"tolerance {measure!r} must be a number > 0 [{unit}] (inf: not judged); got {value!r}"
+        )
+    return x
 
 
 def build_problem(
@@ -76,11 +95,7 @@ def build_problem(
         raise ProblemError(f"hard_tolerance must be finite and >= 0; got {hard_tolerance}")
     tol = dict(DEFAULT_TOLERANCES)
     for k, v in (tolerances or {}).items():
-        if k not in DEFAULT_TOLERANCES:
-            raise ProblemError(unknown("tolerance", k, DEFAULT_TOLERANCES))
-        if not v > 0:
-            raise ProblemError(f"tolerance {k!r} must be > 0; got {v}")
-        tol[k] = float(v)
+        tol[k] = check_tolerance(k, v)
 
     kin = kinematics(figure)
     x = ca.SX.sym("q", figure.dof)

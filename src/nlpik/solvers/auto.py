@@ -49,6 +49,12 @@ class AutoSolver(Solver):
         "with restarts"
     )
     family = "wrapper"
+    stops = (
+        "as the back end it chooses: fastpath — every goal within the problem's tolerances "
+        "(raw 'fastpath/certified'), a local minimum ('fastpath/local_minimum'), time_limit; "
+        "the NLP route — restarts of nlp until an attempt the judge accepts or a local minimum, "
+        "time_limit"
+    )
     settings: ClassVar[dict[str, Any]] = {
         "time_limit": 1.0,  # wall-clock budget [s] of the whole solve, restarts included
         "restarts": True,  # random restarts within the budget
@@ -57,6 +63,7 @@ class AutoSolver(Solver):
         "fast_settings": {},  # settings of fastpath
         "nlp_settings": {},  # settings of the NLP back end
         "max_iter": 1_000_000,  # iterations summed over all attempts
+        "tol": None,  # None: the chosen back end's own (fastpath's stationarity test, IPOPT's)
     }
 
     aliases: ClassVar[dict[str, str]] = {"budget": "time_limit"}
@@ -68,6 +75,8 @@ class AutoSolver(Solver):
         "fast_settings": "settings passed to fastpath when it is chosen",
         "nlp_settings": "settings passed to the NLP back end when it is chosen",
         "max_iter": "iterations summed over all attempts",
+        "tol": "the chosen back end's own convergence tolerance (fastpath: its stationarity test; "
+        "the NLP back end: its KKT test); null: each one's default",
     }
 
     def prepare_key(self, st):
@@ -103,6 +112,8 @@ class AutoSolver(Solver):
         budget = float(st["time_limit"])
         route, why = choose(problem)
         common = {"history": st["history"], "max_iter": st["max_iter"]}
+        if st["tol"] is not None:
+            common["tol"] = st["tol"]
         if route == "fastpath":
             sub = {
                 **common,
@@ -113,7 +124,7 @@ class AutoSolver(Solver):
             }
             return "fastpath", why, "fastpath", sub
         nlp = st["nlp"]
-        inner = {"tol": st["tol"], **st["nlp_settings"]}
+        inner = {**({} if st["tol"] is None else {"tol": st["tol"]}), **st["nlp_settings"]}
         if not st["restarts"]:
             return nlp, why, nlp, {**inner, "history": st["history"], "time_limit": budget}
         inner.setdefault("max_iter", 200)

@@ -80,6 +80,12 @@ class Solver(ABC):
     setting_choices: ClassVar[dict[str, tuple]] = {}
     #: What it takes (every goal kind, every constraint row unless it says otherwise).
     takes: ClassVar[Takes] = Takes()
+    #: Common settings it has no use for, each with why: given explicitly, they are refused
+    #: (:func:`resolve_settings`), never silently ignored.
+    ignores: ClassVar[dict[str, str]] = {}
+    #: What ends a solve, in words: the criteria and the ``raw_status`` each gives
+    #: (``nlpik solvers NAME`` prints it).
+    stops: ClassVar[str] = ""
 
     @classmethod
     def available(cls) -> tuple[bool, str]:
@@ -165,7 +171,9 @@ def setting_rows(cls: type[Solver]) -> list[dict]:
     meaning = dict(COMMON_SETTING_HELP)
     for base in reversed(cls.__mro__):
         meaning.update(getattr(base, "setting_help", {}) or {})
-    defaults = {**COMMON_SETTINGS, **cls.settings}
+    defaults = {
+        k: v for k, v in {**COMMON_SETTINGS, **cls.settings}.items() if k not in cls.ignores
+    }
 
     def origin(k: str) -> str:
         if k not in COMMON_SETTINGS:
@@ -202,6 +210,8 @@ def resolve_settings(cls: type[Solver], settings: dict | None) -> dict:
     """COMMON_SETTINGS + the back end's defaults + ``settings``; unknown keys are an error."""
     merged = {**COMMON_SETTINGS, **cls.settings}
     for k, v in canonical_settings(cls, settings).items():
+        if k in cls.ignores:
+            raise SolverError(f"solver {cls.name!r} does not take {k!r}: {cls.ignores[k]}")
         if k not in merged:
             raise SolverError(
                 f"solver {cls.name!r}: unknown setting {k!r}{did_you_mean(k, merged)}; "
@@ -269,6 +279,31 @@ def takers(demands: Demands) -> list[str]:
         if unmet(takes, demands) is None:
             out.append(name)
     return out
+
+
+#: The goal precision the NLP back ends' default tolerances are meant for: the default position
+#: tolerance [m] (orientation's 1e-2 rad is looser).
+REFERENCE_PRECISION = 1e-3
+
+
+def goal_precision(problem: Problem) -> float:
+    """The tightest success tolerance of a measure the problem's soft goals report
+    (:meth:`~nlpik.goals.base.Goal.errors` at the rest pose names them); inf without one."""
+
+    def scan() -> float:
+        measures = {m for e in problem.goal_errors(problem.figure.rest) for m in e}
+        return min((problem.tolerances[m] for m in measures), default=float("inf"))
+
+    return problem.cache.prepared(("goal_precision",), scan)
+
+
+def scaled_tol(problem: Problem, tol: float, power: int = 1) -> float:
+    """A back end's own tolerance ``tol``, tightened for goals asked for more precisely than
+    :data:`REFERENCE_PRECISION`: ``tol · (precision / reference)**power`` (never loosened).
+    ``power`` says how the back end's criterion scales with the goals' errors (1: a gradient of
+    f = |r|², 2: f itself)."""
+    s = min(1.0, goal_precision(problem) / REFERENCE_PRECISION)
+    return float(tol) * s**power
 
 
 def freeze(v):

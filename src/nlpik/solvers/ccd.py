@@ -28,7 +28,9 @@ from typing import Any, ClassVar
 
 import numpy as np
 
+from nlpik.solvers import loop as iteration_loop
 from nlpik.solvers.base import Solver, Takes, register
+from nlpik.solvers.goals_met import GoalsMet
 from nlpik.solvers.loop import IterationLoop
 from nlpik.solvers.result import RawResult, Recorder, Status
 from nlpik.solvers.turns import clamp_turn, position_targets, turn_angle, turn_terms
@@ -44,11 +46,14 @@ class CCDSolver(Solver):
         "cyclic coordinate descent, closed-form per axis, position goals on chains and trees"
     )
     family = "baseline"
+    stops = iteration_loop.STOPS
     takes = Takes(goal_kinds=("position",), rows="none")
     settings: ClassVar[dict[str, Any]] = {
+        **iteration_loop.SETTINGS,  # no objective threshold: stop when the goals are met
         "ftol": 1e-12,  # stop when a sweep lowers f by less than ftol · f
     }
     setting_help: ClassVar[dict[str, str]] = {
+        **iteration_loop.HELP,
         "ftol": "stop when a sweep over the joints lowers f by less than ftol · f [-]",
     }
 
@@ -72,7 +77,7 @@ class CCDSolver(Solver):
         axes, site_of_goal, carried, order = prepared
         lo, hi = problem.lbx, problem.ubx
         targets, w = position_targets(problem, p)
-        loop = IterationLoop(st)
+        loop = IterationLoop(st, GoalsMet(problem, p))
         q = np.clip(np.asarray(q0, dtype=float), lo, hi)
 
         # The sweep is scalar Python on lists of [x, y, z]: a coordinate carries few goal sites,
@@ -86,7 +91,7 @@ class CCDSolver(Solver):
         qs = q.tolist()
         lol, hil = lo.tolist(), hi.tolist()
         ball = axes.ball.tolist()
-        while loop.next(f):
+        while loop.next(f, q):
             Ol, Wl = origins.T.tolist(), W.T.tolist()
             for k in order:
                 gi = carried[k]

@@ -26,7 +26,9 @@ from typing import Any, ClassVar
 
 import numpy as np
 
+from nlpik.solvers import loop as iteration_loop
 from nlpik.solvers.base import Solver, Takes, register
+from nlpik.solvers.goals_met import GoalsMet
 from nlpik.solvers.loop import IterationLoop
 from nlpik.solvers.residual import Residual, cap_step
 from nlpik.solvers.result import RawResult, Recorder, Status
@@ -45,9 +47,11 @@ def damped_step(J: np.ndarray, r: np.ndarray, lam: float) -> np.ndarray:
 
 class _DLS(Solver):
     family = "baseline"
+    stops = iteration_loop.STOPS
     takes = Takes(rows="none")
     adaptive = True
     settings: ClassVar[dict[str, Any]] = {
+        **iteration_loop.SETTINGS,  # no objective threshold: stop when the goals are met
         "damping": 0.1,  # λ (initial for dls, constant for dls-fixed) [residual units per rad]
         "damping_up": 4.0,
         "damping_down": 2.0,
@@ -58,6 +62,7 @@ class _DLS(Solver):
         "freeze_limits": True,  # leave coordinates pushed against a limit out of the step
     }
     setting_help: ClassVar[dict[str, str]] = {
+        **iteration_loop.HELP,
         "damping": (
             "λ of the damped step (JᵀJ + λ²I)Δθ = −Jᵀr: the initial λ (dls), the constant λ "
             "(dls-fixed) [residual units per rad]"
@@ -78,12 +83,12 @@ class _DLS(Solver):
     def run(self, problem, prepared, q0, p, st, recorder: Recorder) -> RawResult:
         residual = Residual(problem, p)
         lo, hi = problem.lbx, problem.ubx
-        loop = IterationLoop(st)
+        loop = IterationLoop(st, GoalsMet(problem, p))
         q = np.clip(np.asarray(q0, dtype=float), lo, hi)
         r, J, f = residual(q)
         lam = float(st["damping"])
         recorder.record(q, f, damping=lam, step=0.0)
-        while loop.next(f):
+        while loop.next(f, q, r):
             Jw = J
             if st["freeze_limits"]:
                 grad = J.T @ r

@@ -40,7 +40,9 @@ from typing import Any, ClassVar
 
 import numpy as np
 
+from nlpik.solvers import loop as iteration_loop
 from nlpik.solvers.base import Solver, Takes, register
+from nlpik.solvers.goals_met import GoalsMet
 from nlpik.solvers.loop import IterationLoop
 from nlpik.solvers.result import RawResult, Recorder, Status
 from nlpik.solvers.turns import best_turn, clamp_turn, position_targets
@@ -101,13 +103,16 @@ class FabrikSolver(Solver):
         "fit"
     )
     family = "baseline"
+    stops = iteration_loop.STOPS
     takes = Takes(goal_kinds=("position",), rows="none")
     settings: ClassVar[dict[str, Any]] = {
+        **iteration_loop.SETTINGS,  # no objective threshold: stop when the goals are met
         "fit_cycles": 1,  # cycles over a multi-axis joint's axes in the forward fit
         "ftol": 1e-9,  # relative improvement of the best f that resets the patience count
         "patience": 10,  # iterations without such an improvement before stopping
     }
     setting_help: ClassVar[dict[str, str]] = {
+        **iteration_loop.HELP,
         "fit_cycles": (
             "cycles over a multi-axis joint's axes when fitting its angles to the moved chain [-]"
         ),
@@ -125,7 +130,7 @@ class FabrikSolver(Solver):
         lo, hi = problem.lbx, problem.ubx
         targets, w = position_targets(problem, p)
         wp = sk.weights(w)
-        loop = IterationLoop(st)
+        loop = IterationLoop(st, GoalsMet(problem, p))
         q = np.clip(np.asarray(q0, dtype=float), lo, hi)
 
         def state(q):
@@ -141,7 +146,7 @@ class FabrikSolver(Solver):
         X, origins, W, f = state(q)
         best_q, best_f, stale = q.copy(), f, 0
         recorder.record(q, f)
-        while loop.next(best_f):
+        while loop.next(best_f, best_q):
             B = self._backward(X, targets, sk, wp)
             q = self._forward_fit(q, X, origins, W, B, sk, wp, axes, lo, hi, int(st["fit_cycles"]))
             X, origins, W, f = state(q)

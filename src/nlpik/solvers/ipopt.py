@@ -19,7 +19,7 @@ import numpy as np
 
 from nlpik.casadi_fast import function_options
 from nlpik.problem.problem import Problem
-from nlpik.solvers.base import Solver, register
+from nlpik.solvers.base import Solver, register, scaled_tol
 from nlpik.solvers.casadi_callback import IterationCallback
 from nlpik.solvers.eval_timing import casadi_stats
 from nlpik.solvers.result import RawResult, Recorder, Status
@@ -41,6 +41,10 @@ _STATUS = {
 
 class _Ipopt(Solver):
     family = "nlp"
+    stops = (
+        "its own convergence test at tol (tightened for goals asked more precisely than 1e-3: "
+        "nlpik.solvers.base.scaled_tol), max_iter, time_limit; success is judged apart"
+    )
     hessian = "exact"
     settings: ClassVar[dict[str, Any]] = {
         "warm_start": False,  # q0 is near a solution: start the barrier at mu_init = 1e-8
@@ -63,14 +67,17 @@ class _Ipopt(Solver):
             st["options"],
         )
 
-    def nlpsol_options(self, st: dict) -> dict:
-        """The ``casadi.nlpsol`` options for settings ``st`` (no iteration callback, no JIT)."""
+    def nlpsol_options(self, st: dict, problem: Problem | None = None) -> dict:
+        """The ``casadi.nlpsol`` options for settings ``st`` (no iteration callback, no JIT);
+        with ``problem``, ``tol`` tightened for goals asked for more precisely than 1e-3
+        (:func:`~nlpik.solvers.base.scaled_tol`)."""
+        tol = float(st["tol"]) if problem is None else scaled_tol(problem, st["tol"])
         opts = {
             "ipopt.print_level": 0,
             "ipopt.sb": "yes",
             "print_time": False,
             "ipopt.max_iter": int(st["max_iter"]),
-            "ipopt.tol": float(st["tol"]),
+            "ipopt.tol": tol,
             "ipopt.hessian_approximation": "exact" if self.hessian == "exact" else "limited-memory",
         }
         if st["time_limit"] is not None:
@@ -83,7 +90,7 @@ class _Ipopt(Solver):
 
     def prepare(self, problem: Problem, st: dict):
         """The nlpsol of ``problem`` with these settings, and its iteration callback."""
-        opts = self.nlpsol_options(st)
+        opts = self.nlpsol_options(st, problem)
         cb = None
         if st["history"]:
             cb = IterationCallback(

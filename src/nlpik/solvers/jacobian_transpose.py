@@ -19,7 +19,9 @@ from typing import Any, ClassVar
 
 import numpy as np
 
+from nlpik.solvers import loop as iteration_loop
 from nlpik.solvers.base import Solver, Takes, register
+from nlpik.solvers.goals_met import GoalsMet
 from nlpik.solvers.loop import IterationLoop
 from nlpik.solvers.residual import Residual, cap_step
 from nlpik.solvers.result import RawResult, Recorder, Status
@@ -32,13 +34,16 @@ class JacobianTransposeSolver(Solver):
     name = "jacobian-transpose"
     description = "Jacobian transpose, step <r,JJ'r>/|JJ'r|^2, limits by clipping"
     family = "baseline"
+    stops = iteration_loop.STOPS
     takes = Takes(rows="none")
     settings: ClassVar[dict[str, Any]] = {
+        **iteration_loop.SETTINGS,  # no objective threshold: stop when the goals are met
         "backtracks": 8,  # halvings of a step that increases f (0: never)
         "max_step": 0.5,  # cap on ‖Δθ‖∞ per step [rad or m], None for none
         "xtol": 1e-12,  # smallest step ‖Δθ‖∞ before stopping
     }
     setting_help: ClassVar[dict[str, str]] = {
+        **iteration_loop.HELP,
         "backtracks": "halvings of a step that increases f before giving up on it (0: never) [-]",
         "max_step": "cap on ‖Δθ‖∞ per step [rad or m]; null for none",
         "xtol": "stop when the step ‖Δθ‖∞ is below this [rad or m]",
@@ -53,11 +58,11 @@ class JacobianTransposeSolver(Solver):
         """Steps Δθ = −α Jᵀr, α minimising the linearised residual, halved until f drops."""
         residual = Residual(problem, p)
         lo, hi = problem.lbx, problem.ubx
-        loop = IterationLoop(st)
+        loop = IterationLoop(st, GoalsMet(problem, p))
         q = np.clip(np.asarray(q0, dtype=float), lo, hi)
         r, J, f = residual(q)
         recorder.record(q, f, alpha=0.0, step=0.0)
-        while loop.next(f):
+        while loop.next(f, q, r):
             g = J.T @ r
             Jg = J @ g
             denom = float(Jg @ Jg)

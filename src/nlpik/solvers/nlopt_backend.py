@@ -74,7 +74,7 @@ import numpy as np
 
 from nlpik.errors import SolverError, choices
 from nlpik.problem.problem import Problem
-from nlpik.solvers.base import Solver, Takes, register
+from nlpik.solvers.base import Solver, Takes, register, scaled_tol
 from nlpik.solvers.result import RawResult, Recorder, Status
 
 try:
@@ -238,6 +238,10 @@ class _Tracker:
 
 
 class _NLopt(Solver):
+    stops = (
+        "ftol_abs (tol) and xtol_rel (tightened for goals asked more precisely than 1e-3: "
+        "nlpik.solvers.base.scaled_tol), max_iter, time_limit; success is judged apart"
+    )
     """One NLopt algorithm; subclasses set ``algorithm`` (an NLopt name) and ``kind``."""
 
     family = "nlopt"
@@ -318,9 +322,11 @@ class _NLopt(Solver):
         return self.kind == "derivative-free"
 
     def _stopping(self, opt, problem: Problem, st: dict, top: bool, derivative_free: bool) -> None:
-        opt.set_ftol_abs(float(st["tol"] if st["ftol_abs"] is None else st["ftol_abs"]))
+        # f is a sum of squares: tol scales as the square of the goals' precision
+        ftol = scaled_tol(problem, st["tol"], 2) if st["ftol_abs"] is None else st["ftol_abs"]
+        opt.set_ftol_abs(float(ftol))
         if st["xtol_rel"] is not None:
-            opt.set_xtol_rel(float(st["xtol_rel"]))
+            opt.set_xtol_rel(scaled_tol(problem, st["xtol_rel"]))
         if st["ftol_rel"] is not None:
             opt.set_ftol_rel(float(st["ftol_rel"]))
         if st["xtol_abs"] is not None:

@@ -44,6 +44,13 @@ class RestartsSolver(Solver):
         "TRAC-IK style random restarts of an inner back end (default dls) within a time budget"
     )
     family = "wrapper"
+    stops = (
+        "an attempt the judge accepts (raw 'success'), a local minimum (inner solves converged "
+        "with the goals unmet: raw 'local_minimum'), max_restarts, max_iter, time_limit"
+    )
+    ignores: ClassVar[dict[str, str]] = {
+        "tol": "the inner back end's tolerance goes in inner_settings (inner_settings.tol)"
+    }
     # the default inner's (dls); what it takes is its inner's: capabilities()
     takes = Takes(rows="none")
     settings: ClassVar[dict[str, Any]] = {

@@ -79,7 +79,7 @@ import numpy as np
 from nlpik.casadi_fast import function_options
 from nlpik.errors import SolverError, choices
 from nlpik.problem.problem import Problem
-from nlpik.solvers.base import Solver, Takes, register
+from nlpik.solvers.base import Solver, Takes, register, scaled_tol
 from nlpik.solvers.casadi_callback import IterationCallback
 from nlpik.solvers.eval_timing import casadi_stats
 from nlpik.solvers.projection import LinearProjection
@@ -155,6 +155,10 @@ def _check_choice(name: str, key: str, value, valid) -> None:
 
 
 class _CasadiSqp(Solver):
+    stops = (
+        "its own convergence test at tol (tightened for goals asked more precisely than 1e-3: "
+        "nlpik.solvers.base.scaled_tol), max_iter, time_limit; success is judged apart"
+    )
     """sqpmethod / feasiblesqpmethod with a chosen Hessian, convexification and QP solver."""
 
     family = "nlp"
@@ -214,7 +218,7 @@ class _CasadiSqp(Solver):
         _check_choice(self.name, "hessian", st["hessian"], HESSIANS)
         _check_choice(self.name, "convexify", st["convexify"], CONVEXIFY)
         _check_choice(self.name, "qpsol", st["qpsol"], QP_SOLVERS)
-        tol = float(st["tol"])
+        tol = scaled_tol(problem, st["tol"], 2)  # tol_du is its square root: scales as the errors
         opts = {
             "print_time": False,
             "print_header": False,
@@ -374,6 +378,10 @@ class FatropSolver(Solver):
     name = "fatrop"
     description = "fatrop interior point (CasADi nlpsol, single stage), exact Hessian"
     family = "nlp"
+    stops = (
+        "its own convergence test at tol (tightened for goals asked more precisely than 1e-3: "
+        "nlpik.solvers.base.scaled_tol), max_iter, time_limit; success is judged apart"
+    )
     settings: ClassVar[dict[str, Any]] = {
         "warm_start": False,  # start the barrier at mu_init = 1e-8 (for q0 near a solution)
         "options": {},  # passed to fatrop as they are (e.g. {"mu_init": 1e-3})
@@ -389,7 +397,8 @@ class FatropSolver(Solver):
 
     def prepare(self, problem: Problem, st: dict):
         """The fatrop nlpsol over the problem's NLP."""
-        fopts = {"print_level": 0, "max_iter": int(st["max_iter"]), "tol": float(st["tol"])}
+        tol = scaled_tol(problem, st["tol"])
+        fopts = {"print_level": 0, "max_iter": int(st["max_iter"]), "tol": tol}
         if st["warm_start"]:
             fopts["mu_init"] = 1e-8
         fopts.update(dict(st["options"]))

@@ -57,7 +57,9 @@ import numpy as np
 
 from nlpik.errors import SolverError
 from nlpik.problem.problem import Problem
+from nlpik.solvers import loop as iteration_loop
 from nlpik.solvers.base import Solver, Takes, register
+from nlpik.solvers.goals_met import GoalsMet
 from nlpik.solvers.loop import IterationLoop
 from nlpik.solvers.projection import LinearProjection
 from nlpik.solvers.residual import cap_step
@@ -124,8 +126,10 @@ class ZhaoBadlerSolver(Solver):
         "linear rows"
     )
     family = "paper"
+    stops = iteration_loop.STOPS
     takes = Takes(rows="linear")  # joint limits and linear rows; hard (nonlinear) goals: no
     settings: ClassVar[dict[str, Any]] = {
+        **iteration_loop.SETTINGS,  # no objective threshold: stop when the goals are met
         "max_iter": 1000,  # BFGS needs a few times n iterations: 200 is too few at 50 DoF
         "gtol": 1e-9,  # stationarity ‖g − Nᵀλ‖∞ at a KKT point
         "xtol": 1e-12,  # smallest step ‖Δθ‖∞ [rad or m] before stopping
@@ -137,6 +141,7 @@ class ZhaoBadlerSolver(Solver):
         "max_step": 0.5,  # largest ‖Δθ‖∞ of any trial step [rad or m], None for none
     }
     setting_help: ClassVar[dict[str, str]] = {
+        **iteration_loop.HELP,
         "gtol": "stop at a KKT point: stationarity ‖g − Nᵀλ‖∞ below this",
         "xtol": "stop when the step ‖Δθ‖∞ is below this [rad or m]",
         "armijo": "sufficient-decrease constant c₁ of the line search [-]",
@@ -180,7 +185,7 @@ class ZhaoBadlerSolver(Solver):
         by their multipliers."""
         rows: LinearSet = prepared["rows"]
         grad = problem.fast("grad_fn")
-        loop = IterationLoop(st)
+        loop = IterationLoop(st, GoalsMet(problem, p))
         n = problem.dof
         x = self._feasible(problem, prepared, np.asarray(q0, dtype=float))
 
@@ -201,7 +206,7 @@ class ZhaoBadlerSolver(Solver):
         H = np.eye(n)
         scaled = False
         recorder.record(x, f, active=len(active), step=0.0, stationarity=np.nan)
-        while loop.next(f):
+        while loop.next(f, x):
             d, lam, stat = self._direction(H, g, rows.N[active])
             # release the row with the most negative multiplier (inequalities only)
             if active:

@@ -99,6 +99,16 @@ class FastPathSolver(Solver):
         "random restarts within time_limit"
     )
     family = "compiled"
+    stops = (
+        "every goal within the problem's tolerances (the certificate, or the judge where it "
+        "cannot tell: raw 'certified'), a local minimum (the best point stationary and "
+        "local_repeats stationary attempts at its objective, or patience attempts without a lower "
+        "one: raw 'local_minimum'), max_restarts, max_iter, time_limit (the backstop)"
+    )
+    ignores: ClassVar[dict[str, str]] = {
+        "time_evals": "its loop is one compiled call with no CasADi evaluations of its own to "
+        "time; solve_time is the loop"
+    }
     takes = Takes(rows="none")
     setting_help: ClassVar[dict[str, str]] = {
         "time_limit": "wall-clock budget of the whole solve, every restart included [s] (None: "
