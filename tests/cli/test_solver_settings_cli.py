@@ -17,7 +17,7 @@ from nlpik.solvers.base import setting_rows
 def test_every_setting_of_every_back_end_has_a_meaning(name):
     cls = get_solver(name)
     rows = {r["key"]: r for r in setting_rows(cls)}
-    assert set(rows) == set(COMMON_SETTINGS) | set(cls.settings)
+    assert set(rows) == (set(COMMON_SETTINGS) | set(cls.settings)) - set(cls.ignores)
     missing = [k for k, r in rows.items() if not r["meaning"].strip()]
     assert not missing, f"{name}: settings without a meaning (add them to setting_help): {missing}"
     for k, r in rows.items():  # the defaults shown are the ones solve() resolves

@@ -15,7 +15,9 @@ def test_consecutive_small_drags_give_small_joint_jumps_within_five_iterations()
     fig = builtin_figure("chain-7")
     kin = kinematics(fig)
     start = np.array([0.45, 0.45, 0.3])
-    session = DragSession(fig, [PositionGoal("tip", tuple(start))], solver="dls", budget=1.0)
+    # the back end stops on the tolerance asked for: 1e-5 m, within the 1e-4 m checked below
+    goal = [PositionGoal("tip", tuple(start))]
+    session = DragSession(fig, goal, solver="dls", budget=1.0, tolerances={"position": 1e-5})
     session.resolve()  # the first solve, with the back end's whole iteration budget
     session.settings = {"max_iter": 5}  # each drag event: 5 iterations from the current pose
     for k in range(1, 21):  # 20 steps of 4.5 mm
