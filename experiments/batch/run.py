@@ -121,11 +121,13 @@ def memory(n: int, workers: int) -> dict:
     with tempfile.TemporaryDirectory() as tmp:
         out = Path(tmp) / "r.parquet"
         code = (
-            "import resource, sys, json\nfrom nlpik.cli import main\n"
+            "import sys\nfrom nlpik.cli import main\n"
             f"c = main(['batch', 'panda', '--goals-template', 'pose:panda_hand_tcp', '--random', "
             f"'{n}', '--seed', '{SEED}', '--out', {str(out)!r}, '--workers', '{workers}', "
             "'--quiet', '--json'])\n"
-            "print('RSS', resource.getrusage(resource.RUSAGE_SELF).ru_maxrss, c, file=sys.stderr)"
+            # VmHWM: this process's own peak (ru_maxrss keeps the study's, from before exec)
+            "hwm = [ln for ln in open('/proc/self/status') if ln.startswith('VmHWM')][0]\n"
+            "print('RSS', hwm.split()[1], c, file=sys.stderr)"
         )
         l0 = load()
         t0 = time.perf_counter()

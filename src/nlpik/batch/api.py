@@ -32,6 +32,8 @@ from nlpik.batch.worker import BlockSolver, Job
 from nlpik.errors import BatchError
 
 Progress = Callable[[int, int], None]
+#: The batch options of :func:`solve_batch` that :func:`write_batch` takes as keywords.
+OPTIONS = ("block", "workers", "starts", "library", "neighbours", "slots", "bad_rows", "index")
 #: What must match for a batch to resume from the parts of an interrupted one.
 MANIFEST = (
     "solver",
@@ -58,24 +60,29 @@ def _positive(name: str, v, low: int = 1) -> int:
 def make_job(
     problem,
     targets,
-    q0,
-    solver,
-    settings,
+    q0=None,
+    solver: str = "auto",
+    settings: dict | None = None,
     *,
-    starts,
-    library,
-    neighbours,
-    slots,
-    bad_rows,
-    faults=None,
+    block: int = 4096,
+    workers: int = 1,
+    starts: str = "library",
+    library: int | None = None,
+    neighbours: int = 8,
+    slots: int = 1024,
+    bad_rows: str = "refuse",
     index=None,
-) -> Job:
-    """Check every input and return the :class:`~nlpik.batch.worker.Job` (nothing solved);
-    ``faults`` are rows already found bad, by why (a target file's rows, say): marked with it;
-    ``index`` the targets' own indices (see :func:`solve_batch`)."""
+    faults=None,
+) -> tuple[Job, int, int]:
+    """Check every input — the options as for :func:`solve_batch` — and return (the
+    :class:`~nlpik.batch.worker.Job`, block, workers), nothing solved; ``faults`` are rows
+    already found bad, by why (a target file's rows, say): marked with that reason."""
+    block, workers = _positive("block", block), _positive("workers", workers)
     if starts not in STARTS:
         raise BatchError(f"starts must be one of {STARTS}; got {starts!r}")
     P = tg.parameters(problem, targets)
+    if P.shape[0] == 0:
+        raise BatchError("targets is empty; give at least one row")
     Q0 = tg.starts(problem, q0, P.shape[0])
     mask = tg.check_rows(problem, P, Q0, bad_rows)
     why = None
@@ -94,7 +101,7 @@ def make_job(
             )
         index = index.astype(np.int64)
     pl = plan(problem, solver, settings)
-    return Job(
+    job = Job(
         problem,
         P,
         Q0,
@@ -107,6 +114,7 @@ def make_job(
         why,
         index,
     )
+    return job, block, workers
 
 
 def _meta(job: Job, block: int, workers: int) -> dict:
@@ -211,13 +219,14 @@ def solve_batch(
         A :class:`~nlpik.batch.BatchResult`, a row per target in the order given; ``result[i]``
         is row i's :class:`~nlpik.solvers.SolveResult`.
     """
-    block, workers = _positive("block", block), _positive("workers", workers)
-    job = make_job(
+    job, block, workers = make_job(
         problem,
         targets,
         q0,
         solver,
         settings,
+        block=block,
+        workers=workers,
         starts=starts,
         library=library,
         neighbours=neighbours,
@@ -227,8 +236,6 @@ def solve_batch(
     )
     n = job.P.shape[0]
     meta = _meta(job, block, workers)
-    if n == 0:
-        raise BatchError("targets is empty; give at least one row")
     parts: list[tuple[int, BatchResult]] = []
     times = _run(
         job, [(0, n)], block, workers, lambda lo, hi, r: parts.append((lo, r)), progress, n
@@ -258,44 +265,28 @@ def write_batch(
     solver: str = "auto",
     settings: dict | None = None,
     *,
-    block: int = 4096,
-    workers: int = 1,
-    starts: str = "library",
-    library: int | None = None,
-    neighbours: int = 8,
-    slots: int = 1024,
-    bad_rows: str = "refuse",
     resume: bool = False,
     progress: Progress | None = None,
     columns: dict | None = None,
     faults: dict | None = None,
+    **options,
 ) -> dict:
     """:func:`solve_batch` streamed to the Parquet file ``out``, block by block
     (:mod:`nlpik.batch.store`); ``resume`` goes on with an interrupted batch of the same targets
     and settings.  ``columns`` (name: ``(N,)`` array) are written beside each target's row (a
-    target file's own columns); ``faults`` are rows known bad, by why (marked with that reason).
+    target file's own columns); ``faults`` are rows known bad, by why (marked with that reason);
+    ``options`` are :func:`solve_batch`'s (``block``, ``workers``, ``starts``, ...).
 
     Returns:
         The summary: ``targets``, ``success_rate`` and ``statuses`` of the whole file, what was
-        solved now (``solved_now``, ``wall_time``, ``setup_time``), ``resumed`` and ``out``.
+        solved now (``solved_now``, ``wall_time``, ``setup_time``, ``run_cpu``), ``resumed`` and
+        ``out``.
     """
-    block, workers = _positive("block", block), _positive("workers", workers)
-    job = make_job(
-        problem,
-        targets,
-        q0,
-        solver,
-        settings,
-        starts=starts,
-        library=library,
-        neighbours=neighbours,
-        slots=slots,
-        bad_rows=bad_rows,
-        faults=faults,
-    )
+    unknown = sorted(set(options) - set(OPTIONS))
+    if unknown:
+        raise BatchError(f"write_batch: unknown option(s) {unknown}; valid: {sorted(OPTIONS)}")
+    job, block, workers = make_job(problem, targets, q0, solver, settings, faults=faults, **options)
     n = job.P.shape[0]
-    if n == 0:
-        raise BatchError("targets is empty; give at least one row")
     extra = {k: np.asarray(v) for k, v in (columns or {}).items()}
     for k, v in extra.items():
         if v.shape != (n,):
@@ -303,7 +294,11 @@ def write_batch(
     meta = _meta(job, block, workers)
     manifest = {k: meta[k] for k in MANIFEST}
     manifest.update(
-        targets_digest=digest(job.P), q0_digest=digest(job.Q0), bad_rows=bad_rows, dof=problem.dof
+        targets_digest=digest(job.P),
+        q0_digest=digest(job.Q0),
+        index_digest=digest(job.index),
+        bad_rows=options.get("bad_rows", "refuse"),
+        dof=problem.dof,
     )
     store = PartStore(out, manifest, resume)
     todo = store.todo(n)
