@@ -40,6 +40,11 @@ def register(sub: argparse._SubParsersAction) -> None:
         metavar="S",
         help="only these sites (repeatable, or comma separated)",
     )
+    p.add_argument(
+        "--com",
+        action="store_true",
+        help="also the centre of mass [m] and the total mass [kg] (the figure's mass model)",
+    )
     p.add_argument("--json", action="store_true", help="print JSON instead of a table")
     add_figure_options(p)
     p.set_defaults(func=cmd_fk)
@@ -67,6 +72,7 @@ def cmd_fk(args: argparse.Namespace) -> int:
     q = resolve_q(args, figure)
     wanted = [s.strip() for item in args.site for s in item.split(",") if s.strip()]
     frames = site_frames(figure, q, wanted or None)
+    com = centre_of_mass(figure, q) if args.com else None
     if args.json:
         doc = {
             "figure": figure.name,
@@ -78,10 +84,36 @@ def cmd_fk(args: argparse.Namespace) -> int:
         if figure.mimics:  # the full joint vector, mimic joints included
             doc["full_q"] = figure.expand(q).tolist()
             doc["full_dof_names"] = list(figure.full_dof_names)
+        if com is not None:
+            doc["com"] = com
         print(json.dumps(doc, indent=2))
         return 0
     print_fk_table(figure, q, frames)
+    if com is not None:
+        note = (
+            f"; massless, no mass given: {', '.join(com['undeclared'])}"
+            if com["undeclared"]
+            else ""
+        )
+        console().print(
+            f"centre of mass {vec_text(com['position'])} m, total mass {com['total_mass']:.6g} kg "
+            f"({com['links']} links{note})"
+        )
     return 0
+
+
+def centre_of_mass(figure, q: np.ndarray) -> dict:
+    """``position`` [m] of the centre of mass at ``q``, ``total_mass`` [kg], the number of
+    ``links`` with a mass and the ``undeclared`` ones (moving links the file gave no mass)."""
+    from nlpik.figure.mass import undeclared
+    from nlpik.kinematics.fk import kinematics
+
+    return {
+        "position": kinematics(figure).com(q).tolist(),
+        "total_mass": figure.total_mass,
+        "links": sum(1 for m in figure.masses if m.mass > 0),
+        "undeclared": undeclared(figure.masses),
+    }
 
 
 def vec_text(v, digits: int = 4) -> str:

@@ -304,6 +304,15 @@ def add_goal_options(p: argparse.ArgumentParser, required: bool = False) -> None
     p.add_argument(
         "--goals", type=Path, metavar="FILE.toml", help="goals from the [[goal]] tables of a file"
     )
+    p.add_argument(
+        "--obstacle",
+        action="append",
+        default=[],
+        metavar="SPEC",
+        help="a world obstacle for the collision goal(s): sphere:x,y,z:r, capsule:x,y,z:x,y,z:r, "
+        "box:x,y,z:hx,hy,hz[:qw,qx,qy,qz] or halfspace:nx,ny,nz:offset (the solid below "
+        "n.x = offset); needs --goal collision[:d_min]; repeatable",
+    )
 
 
 def add_solver_options(p: argparse.ArgumentParser, default: str = DEFAULT_SOLVER) -> None:
@@ -383,11 +392,28 @@ def read_goals(args: argparse.Namespace, figure=None) -> tuple[list, list]:
     for spec in args.goal:
         goal, is_hard = parse_goal(spec)
         (hard if is_hard else soft).append(goal)
+    obstacles = getattr(args, "obstacle", [])
+    if obstacles:
+        soft, hard = with_obstacles(soft, obstacles), with_obstacles(hard, obstacles)
     if not soft and not hard:
         raise GoalError(
             "no goals: give --goal SPEC (e.g. --goal position:tip:0.5,0.2,0) or --goals FILE.toml"
         )
+    if obstacles and not any(g.kind == "collision" for g in soft + hard):
+        raise GoalError(
+            "--obstacle needs a collision goal to keep the figure clear of it: add --goal "
+            "collision[:d_min] (with ! for a hard constraint)"
+        )
     return soft, hard
+
+
+def with_obstacles(goals: list, specs: list[str]) -> list:
+    """``goals`` with the ``--obstacle`` specs added to every collision goal; none: an error."""
+    from nlpik.goals.collision import CollisionGoal
+
+    if not any(isinstance(g, CollisionGoal) for g in goals):
+        return goals
+    return [g.with_obstacles(specs) if isinstance(g, CollisionGoal) else g for g in goals]
 
 
 def settings_from_args(args: argparse.Namespace, cls) -> dict:

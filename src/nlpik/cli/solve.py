@@ -28,6 +28,7 @@ from nlpik.cli.options import (
     settings_from_args,
 )
 from nlpik.errors import SolverError
+from nlpik.goals.spec import inline_forms
 from nlpik.measures import MEASURES
 
 
@@ -55,10 +56,9 @@ def register(sub: argparse._SubParsersAction) -> None:
         help="solve one IK problem: figure + goals -> joint vector",
         description="Build the IK problem for FIGURE and the goals, solve it with one back end and "
         "print the joint vector, status, iterations, times and every goal's errors. "
-        "Inline goals: position:SITE:x,y,z  orientation:SITE:qw,qx,qy,qz  "
-        "pose:SITE:x,y,z:qw,qx,qy,qz  aim:SITE:x,y,z  line:SITE:p:d  plane:SITE:p:n  "
-        "halfspace:SITE:p:n  box:SITE:lo:hi; append @W for a weight and ! for a hard goal "
-        "(a constraint). The start is --q/--q-file/--joint (default: the rest pose). Exit code 0 "
+        f"Inline goals: {' | '.join(inline_forms().values())}; append @W for a weight and ! for "
+        "a hard goal (a constraint); --obstacle adds world obstacles to the collision goal. "
+        "The start is --q/--q-file/--joint (default: the rest pose). Exit code 0 "
         "on success, 1 when the goals were not met, 2 on bad input, 3 for a missing input file.",
     )
     add_figure_argument(p)

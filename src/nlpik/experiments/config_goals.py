@@ -3,6 +3,7 @@ file, hard goals, linear rows by coordinate name, tolerances."""
 
 from __future__ import annotations
 
+import math
 import tomllib
 from pathlib import Path
 
@@ -65,12 +66,32 @@ def _template(src: Source, t: Table, key: str) -> tuple[dict, ...]:
             if k == "weight":  # a number, or an array of numbers: a sweep (goal_sweeps)
                 d[k] = numbers_or_sweep(src, join(path, k), d[k])
                 d[k] = d[k] if isinstance(item.get(k), list) else d[k][0]
+            elif isinstance(n, str):  # a kind's key of another type: "number", "name", ...
+                d[k] = _typed(src, join(path, k), d[k], n)
             elif n > 1:
                 d[k] = numbers(src, join(path, k), d[k], n)
             elif isinstance(d[k], bool) or not isinstance(d[k], (int, float)) or d[k] < 0:
                 raise src.error(join(path, k), f"must be a number >= 0; got {d[k]!r}")
         out.append(d)
     return tuple(out)
+
+
+def _typed(src: Source, path: str, value, tag: str):
+    """A template key of type ``tag`` (:attr:`~nlpik.goals.base.Goal.template_keys`): "number"
+    (any finite number), "bool", "name" (a string), "names" (a list of them) or "any" (checked by
+    the goal kind itself when the goals are drawn)."""
+    ok = {
+        "number": isinstance(value, (int, float))
+        and not isinstance(value, bool)
+        and math.isfinite(value),
+        "bool": isinstance(value, bool),
+        "name": isinstance(value, str) and bool(value),
+        "names": isinstance(value, list) and all(isinstance(v, str) and v for v in value),
+        "any": True,
+    }[tag]
+    if not ok:
+        raise src.error(path, f"must be a {tag}; got {value!r}")
+    return tuple(value) if tag == "names" else value
 
 
 def _file_targets(src: Source, t: Table, base: Path) -> tuple[str, tuple[tuple[dict, ...], ...]]:

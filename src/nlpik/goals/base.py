@@ -102,8 +102,10 @@ class Goal(ABC):
     inline: ClassVar[str | None] = None
     #: Table keys beside the dataclass fields (``quat`` for orientation and pose).
     table_extras: ClassVar[tuple[str, ...]] = ()
-    #: Keys a goal template may hold beside kind, site and weight, with their count of numbers.
-    template_keys: ClassVar[dict[str, int]] = {}
+    #: Keys a goal template may hold beside kind, site and weight: their count of numbers (1: a
+    #: number >= 0), or a type — "number" (any finite number), "bool", "name", "names" (a list)
+    #: or "any" (the kind checks it).
+    template_keys: ClassVar[dict[str, int | str]] = {}
     #: The fields packed into :meth:`values`, in order, with their lengths (what becomes NLP
     #: parameters; the other fields are part of the goal's structure).
     value_fields: ClassVar[tuple[tuple[str, int], ...]] = ()

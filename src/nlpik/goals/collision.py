@@ -18,7 +18,7 @@ Its marker draws the capsules it checks, the obstacles, and the closest pair's g
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import casadi as ca
 import numpy as np
@@ -50,6 +50,13 @@ class CollisionGoal(Goal):
     pairs: tuple[tuple[str, str], ...] | None = None
     weight: float = 1.0
 
+    template_keys = {
+        "d_min": "number",
+        "self_collision": "bool",
+        "exclude": "any",
+        "pairs": "any",
+        "obstacles": "any",
+    }
     kind = "collision"
     inline = "collision[:d_min] (obstacles: --obstacle)"
 
@@ -239,13 +246,29 @@ class CollisionGoal(Goal):
         return {"penetration": pen if frames.batched else float(pen)}
 
     @classmethod
-    def reachable(cls, figure, site, R, p, rng, weight=1.0, q=None, d_min=None, **options):
-        """Self-collision with d_min the least pair distance of the random pose ``q`` (at most
-        ``d_min``), so that the pose meets it."""
+    def reachable(
+        cls,
+        figure,
+        site,
+        R,
+        p,
+        rng,
+        weight=1.0,
+        q=None,
+        d_min=None,
+        obstacles=(),
+        self_collision=True,
+        exclude=(),
+        pairs=None,
+        **options,
+    ):
+        """The template's pairs and obstacles with d_min the least distance at the random pose
+        ``q`` (at most the template's ``d_min``), so that the pose meets it."""
         if q is None:
             raise GoalError("collision goals need the random pose to draw a reachable target")
-        least = float(cls(0.0).numeric_distances(frames_at(figure, q)).min())
-        return cls(least if d_min is None else min(float(d_min), least), weight=weight)
+        goal = cls(0.0, tuple(obstacles), self_collision, tuple(exclude), pairs, weight)
+        least = float(goal.numeric_distances(frames_at(figure, q)).min())
+        return replace(goal, d_min=least if d_min is None else min(float(d_min), least))
 
     # ---- the picture --------------------------------------------------------------------------
     def marker(self, view):

@@ -51,6 +51,7 @@ class CenterOfMassGoal(Goal):
 
     value_fields = (("target", 3),)
 
+    template_keys = {"horizontal": "bool"}
     kind = "com"
     inline = "com:x,y,z (or com:x,y, the ground projection)"
 

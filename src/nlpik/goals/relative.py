@@ -37,6 +37,7 @@ class RelativeGoal(Goal):
     goal: Goal
     weight: float = 1.0
 
+    template_keys = {"frame": "name", "goal": "name"}
     kind = "relative"
     inline = "relative:FRAME:<goal inline>"
 

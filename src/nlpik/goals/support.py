@@ -36,6 +36,7 @@ class SupportGoal(Goal):
     margin: float = 0.0
     weight: float = 1.0
 
+    template_keys = {"sites": "names", "margin": "number"}
     kind = "support"
     inline = "support:SITE,SITE,...[:margin]"
 
@@ -122,14 +123,17 @@ class SupportGoal(Goal):
         return {"support": out if frames.batched else float(out)}
 
     @classmethod
-    def reachable(cls, figure, site, R, p, rng, weight=1.0, q=None, sites=None, **options):
-        """The margin the random pose ``q`` meets exactly, on ``sites`` (default: the site)."""
+    def reachable(
+        cls, figure, site, R, p, rng, weight=1.0, q=None, sites=None, margin=None, **options
+    ):
+        """The margin the random pose ``q`` meets exactly (at most the template's ``margin``), on
+        ``sites`` (default: the site)."""
         if q is None:
             raise GoalError("support goals need the random pose to draw a reachable target")
         sites = tuple(sites) if sites else (site,)
         frames = frames_at(figure, q)
         d = support_distance(frames.com(), [frames.site(x)[1] for x in sites])
-        return cls(sites, -float(d), weight)
+        return cls(sites, -float(d) if margin is None else min(float(margin), -float(d)), weight)
 
     def marker(self, view):
         """The support polygon on the ground and the centre of mass's projection on it."""
