@@ -105,7 +105,11 @@ name = "humanoid"
 
 [[goal_sets]]
 name = "balance"
-goals = ["position:right_hand", { kind = "support", sites = ["left_foot", "right_foot", "left_toe_tip", "right_toe_tip"], margin = 0.02 }, { kind = "collision" }]
+goals = [
+    "position:right_hand",
+    { kind = "support", sites = ["left_foot", "right_foot", "left_toe_tip"], margin = 0.02 },
+    { kind = "collision" },
+]
 hard = [1, 2]
 targets = 1
 
