@@ -9,14 +9,14 @@ Three ways (``starts``):
 - ``"shared"``: the first attempt from q0, attempt a from row a − 1 of the one table of seeded
   random starts that ``fastpath`` draws for every solve (``numpy.random.default_rng(seed)``), so
   each target is solved exactly as :func:`~nlpik.solvers.solve` solves it alone.
-- ``"library"``: attempts 0 … ``neighbours`` − 1 from the ``neighbours`` configurations of a
-  seeded library of random joint vectors (:class:`Library`: 16 384, or 4096 where the goals
-  have more than 12 numbers to compare) whose goal sites come nearest the target (a
-  k-d tree on the sites' frames), the next ones as ``"random"``; a q0 given by the caller
-  replaces the nearest.  Nearness is the residual of the problem's position, orientation and pose
-  goals at their built weights and scales (their residuals are linear in the site's frame, so
-  the tree's distance is that residual exactly); other goal kinds do not steer the choice, and a
-  problem with none of these kinds starts as ``"random"``.
+- ``"library"``: attempts 0 … ``neighbours`` − 1 from a seeded library of 16 384 random joint
+  vectors (:class:`Library`), each limb from the configurations whose site comes nearest its
+  goal (a k-d tree per goal on its site's frames; rank a: each goal's (a+1)-th nearest), the next
+  attempts as ``"random"``; a q0 given by the caller replaces the first.  Nearness is the
+  residual of the problem's position, orientation and pose goals at their built weights and
+  scales (their residuals are linear in the site's frame, so the tree's distance is that residual
+  exactly); other goal kinds do not steer the choice, and a problem with none of these kinds
+  starts as ``"random"``.
 """
 
 from __future__ import annotations
@@ -27,8 +27,8 @@ from scipy.spatial import cKDTree
 from nlpik.batch.judge import SiteFK
 
 STARTS = ("random", "shared", "library")
-#: Library sizes: for features of at most LOW_DIMENSIONS numbers, and for more.
-LIBRARY_LOW, LIBRARY_HIGH, LOW_DIMENSIONS = 16384, 4096, 12
+#: Configurations in the start library (by default).
+LIBRARY = 16384
 
 _GOLDEN = np.uint64(0x9E3779B97F4A7C15)
 _M1, _M2 = np.uint64(0xBF58476D1CE4E5B9), np.uint64(0x94D049BB133111EB)
@@ -107,64 +107,78 @@ class Starts:
 
 
 class Library:
-    """Seeded random joint vectors and the frames of the problem's goal sites there (a k-d tree
-    over the features of the position, orientation and pose goals).
+    """Seeded random joint vectors, and per position, orientation or pose goal a k-d tree over
+    its site's frames there.
 
-    ``size`` None: :data:`LIBRARY_LOW` configurations where the features have at most
-    :data:`LOW_DIMENSIONS` numbers (one pose goal: 9), else :data:`LIBRARY_HIGH` — a k-d tree
-    query in 39 dimensions (the humanoid's four poses and a position) over 16 384 points took
-    270 µs here, over 4096 points 87 µs, for the same 18 iterations per target on average.
+    A start is put together goal by goal: every coordinate of the figure is given to one goal —
+    of the goals whose site's chain of joints holds it, the one with the shortest chain (the
+    first in block order on a tie) — and taken from that goal's nearest library configuration;
+    coordinates on no goal's chain keep the rest pose.  With one goal that is its nearest
+    configuration.  With several it is each limb's own nearest: on the humanoid with four poses
+    and a position, 8.7 iterations per target on average against 19.0 from the configuration
+    nearest all five goals at once (a k-d tree in 39 dimensions, also 6× slower to query;
+    2000 targets, same run).
     """
 
     def __init__(self, problem, size: int | None, seed: int) -> None:
-        p0 = problem.p0
-        self.features = []  # (p slice start, kind, √w, c_x, c_y)
+        fig, p0 = problem.figure, problem.p0
+        self.size = LIBRARY if size is None else int(size)
+        rng = np.random.default_rng([int(seed), 0x5EED])
+        self.Q = fig.random_q(rng, self.size)
+        self.rest = fig.rest.astype(float)
+        self.goals = []  # (p slice start, kind, √w, c_x, c_y, site, chain coordinates)
         for b in problem.blocks:
             kind, a = b.goal.kind, b.p_slice.start
             if b.hard or kind not in ("position", "orientation", "pose"):
                 continue
             w = float(np.sqrt(max(p0[a], 0.0)))
             c = {"pose": p0[a + 10 : a + 12], "orientation": p0[a + 7 : a + 9]}.get(kind, (0, 0))
-            self.features.append((a, kind, w, float(c[0]), float(c[1])))
-        dim = sum({"position": 3, "orientation": 6, "pose": 9}[f[1]] for f in self.features)
-        if size is None:
-            size = LIBRARY_LOW if dim <= LOW_DIMENSIONS else LIBRARY_HIGH
-        self.size = int(size)
-        rng = np.random.default_rng([int(seed), 0x5EED])
-        self.Q = problem.figure.random_q(rng, self.size)
-        self.tree = None
-        if not self.features:
+            chain = fig.chain_to(b.goal.site)
+            coords = {k for j in chain for k in range(*fig.dof_slice(j).indices(fig.dof))}
+            self.goals.append((a, kind, w, float(c[0]), float(c[1]), b.goal.site, coords))
+        self.features = bool(self.goals)
+        self.trees, self.owned = [], []
+        if not self.goals:
             return
         fk = SiteFK(problem)
         P, R = fk(self.Q)
-        sites = {b.p_slice.start: fk.column[b.goal.site] for b in problem.blocks if b.goal.site}
-        parts = []
-        for a, kind, w, cx, cy in self.features:
-            i = sites[a]
-            if kind in ("position", "pose"):
-                parts.append(w * P[:, i])
+        for g, (_, kind, w, cx, cy, site, coords) in enumerate(self.goals):
+            i = fk.column[site]
+            parts = [w * P[:, i]] if kind in ("position", "pose") else []
             if kind in ("orientation", "pose"):
                 parts += [w * cx * R[:, i, :, 0], w * cy * R[:, i, :, 1]]
-        self.tree = cKDTree(np.hstack(parts))
+            self.trees.append(cKDTree(np.hstack(parts)))
+            mine = [k for k in sorted(coords) if self._owner(k) == g]
+            self.owned.append(np.array(mine, dtype=np.int64))
 
-    def target_features(self, p: np.ndarray) -> np.ndarray:
-        """The same features of the targets ``p`` ``(k, n_p)``."""
-        parts = []
-        for a, kind, w, cx, cy in self.features:
-            v = p[:, a + 1 :]
-            if kind in ("position", "pose"):
-                parts.append(w * v[:, 0:3])
-            if kind == "pose":
-                parts += [w * cx * v[:, 3:6], w * cy * v[:, 6:9]]
-            if kind == "orientation":
-                parts += [w * cx * v[:, 0:3], w * cy * v[:, 3:6]]
+    def _owner(self, k: int) -> int:
+        """The goal that coordinate ``k`` is taken from: of the goals whose chain holds it, the
+        one with the shortest chain (the first on a tie)."""
+        cover = [h for h, x in enumerate(self.goals) if k in x[6]]
+        return min(cover, key=lambda h: (len(self.goals[h][6]), h))
+
+    def goal_features(self, g: int, p: np.ndarray) -> np.ndarray:
+        """Goal ``g``'s features of the targets ``p`` ``(k, n_p)`` (as its tree's)."""
+        a, kind, w, cx, cy, _, _ = self.goals[g]
+        v = p[:, a + 1 :]
+        parts = [w * v[:, 0:3]] if kind in ("position", "pose") else []
+        if kind == "pose":
+            parts += [w * cx * v[:, 3:6], w * cy * v[:, 6:9]]
+        if kind == "orientation":
+            parts += [w * cx * v[:, 0:3], w * cy * v[:, 3:6]]
         return np.hstack(parts)
 
     def nearest(self, p: np.ndarray, rank: np.ndarray, k: int) -> np.ndarray:
-        """The library configuration ``rank`` (0: the nearest) of the ``k`` nearest to each target
-        of ``p``.  The search is approximate (within a factor 2 of the true distances), and its
-        answer for one rank depends on ``k``: the caller fixes ``k`` so that a target's starts
-        do not depend on the targets queried with it."""
-        _, idx = self.tree.query(self.target_features(p), k=k, eps=1.0)
-        idx = idx.reshape(len(rank), k)
-        return self.Q[idx[np.arange(len(rank)), rank]]
+        """The start of rank ``rank`` (0: from each goal's nearest) of each target of ``p``, among
+        each goal's ``k`` nearest configurations.  The search is approximate (within a factor 2
+        of the true distances), and its answer for one rank depends on ``k``: the caller fixes
+        ``k`` so that a target's starts do not depend on the targets queried with it."""
+        out = np.broadcast_to(self.rest, (len(rank), self.rest.size)).copy()
+        rows = np.arange(len(rank))
+        for g, tree in enumerate(self.trees):
+            if not self.owned[g].size:
+                continue
+            _, idx = tree.query(self.goal_features(g, p), k=k, eps=1.0)
+            pick = idx.reshape(len(rank), k)[rows, rank]
+            out[:, self.owned[g]] = self.Q[pick][:, self.owned[g]]
+        return out
