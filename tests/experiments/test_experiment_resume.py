@@ -116,11 +116,12 @@ def test_resume_where_the_finished_cases_are_not_a_prefix(tmp_path):
     outcome = run_experiment(load_config(cfg), out, resume=True, progress=False)
     assert outcome.n_run == len(lost)  # exactly the missing ones ran
     resumed = pd.read_parquet(out / "results.parquet")
-    assert resumed.case_id.tolist() == sorted(clean.case_id) and resumed.case_id.is_unique
+    assert resumed.case_id.tolist() == order == clean.case_id.tolist()  # in expansion order
+    assert resumed.case_index.tolist() == list(range(len(order)))
     rows = pd.concat(
         [pd.read_parquet(p, columns=["case_id"]) for p in (out / "parts").glob("results-*.parquet")]
     )
     assert rows.case_id.value_counts().max() == 1 and set(rows.case_id) == set(clean.case_id)
     from experiment_helpers import comparable
 
-    pd.testing.assert_frame_equal(comparable(resumed), comparable(clean.sort_values("case_id")))
+    pd.testing.assert_frame_equal(comparable(resumed), comparable(clean))

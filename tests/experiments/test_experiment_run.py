@@ -60,7 +60,7 @@ def test_tables_follow_the_schema_doc(run_dir):
     assert list(res.columns) == doc_columns("results.parquet")
     assert list(hist.columns) == doc_columns("history.parquet")
     assert len(res) == 4 * 3  # 4 targets x (ipopt max_iter 3 and 100, ipopt-lbfgs)
-    assert list(res.case_id) == sorted(res.case_id)
+    assert list(res.case_index) == list(range(len(res)))  # in expansion order
     assert set(res.solver_label) == {"ipopt[max_iter=3]", "ipopt[max_iter=100]", "ipopt-lbfgs"}
     assert (res.dof == 3).all() and (res.n_goals == 1).all() and (res.worker == "serial").all()
     assert res.build_time.gt(0).sum() == 1  # built once, reported on the case that built it
@@ -69,10 +69,11 @@ def test_tables_follow_the_schema_doc(run_dir):
     assert (
         its.loc[res.set_index("case_id").index] <= res.set_index("case_id").iterations + 1
     ).all()
-    cases = json.loads((out / "cases.json").read_text())
-    assert [c["case_id"] for c in cases] and sorted(c["case_id"] for c in cases) == list(
-        res.case_id
+    cases = pd.read_parquet(out / "cases.parquet")
+    assert list(cases.case_id) == list(res.case_id) and list(cases.case_index) == list(
+        res.case_index
     )
+    assert (cases.settings.astype(str) == res.settings).all()
 
 
 def test_success_agrees_with_independent_fk(run_dir):

@@ -24,6 +24,7 @@ def _case(cid: str, n: int, seed: int) -> tuple[dict, dict | None]:
         if c.empty is None:
             keys[c.name] = cid if c.name == "case_id" else (seed if c.type_name == "int" else cid)
     keys |= {"figure": f"fig-{seed % 2}", "solver": f"s{seed}", "target": seed, "repetition": 1}
+    keys["case_index"] = ord(cid[-1]) - ord("a")  # c/a, c/b, ... in expansion order
     row = empty_row(keys) | {"iterations": n}
     if n == 0:
         return row, None
@@ -47,7 +48,7 @@ def _expected(cases: list[tuple[dict, dict | None]]) -> pd.DataFrame:
                 {k: row[k] for k in HISTORY_KEYS} | {name: hist[name][i] for name in MEASURED}
             )
     df = pd.DataFrame(rows, columns=HISTORY_SCHEMA.names)
-    return df.sort_values(["case_id", "iteration"], kind="stable").reset_index(drop=True)
+    return df.sort_values(["case_index", "iteration"], kind="stable").reset_index(drop=True)
 
 
 @pytest.mark.parametrize("keep_bytes", [256 * 2**20, 0])  # parts from memory, from disk
@@ -64,13 +65,11 @@ def test_history_rows_carry_their_cases_keys_across_sessions(tmp_path, keep_byte
     store.add(row_c, hist_c)
     row_d, hist_d = _case("c/d", 4, 7)
     store.add(row_d, hist_d)
-    results, history = store.finalize()
+    assert store.finalize(group_rows=2) == (5, 3 + 2 + 4 + 2)  # row groups of 2 cases
     kept = [first[0], first[1], (row_c, hist_c), (row_d, hist_d), first[3]]
-    pd.testing.assert_frame_equal(history.to_pandas(), _expected(kept))
-    res = results.to_pandas()
+    history = pd.read_parquet(tmp_path / "history.parquet")
+    pd.testing.assert_frame_equal(history, _expected(kept))
+    res = pd.read_parquet(tmp_path / "results.parquet")
     assert list(res.case_id) == ["c/a", "c/b", "c/c", "c/d", "c/f"]
     its = {"c/a": 0, "c/b": 3, "c/c": 2, "c/d": 4, "c/f": 2}
     assert res.set_index("case_id").iterations.to_dict() == its
-    # what finalize wrote is what it returned
-    on_disk = pd.read_parquet(tmp_path / "history.parquet")
-    pd.testing.assert_frame_equal(on_disk, _expected(kept))

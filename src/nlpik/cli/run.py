@@ -164,7 +164,7 @@ def cmd_run(args: argparse.Namespace) -> int:
     """``nlpik run``: expand a config into cases, run them and write the results (and report)."""
     from nlpik.experiments.cases import expand
     from nlpik.experiments.runner import plan_table, run_experiment
-    from nlpik.experiments.summary import summary_table
+    from nlpik.experiments.summary import SUMMARY_COLUMNS, read_results, summary_table
 
     config = _load(args)
     if args.compare is not None:
@@ -221,10 +221,9 @@ def cmd_run(args: argparse.Namespace) -> int:
             file=sys.stderr,
         )
         return 130
-    if res.results is not None and len(res.results):
-        console.print(
-            summary_table(res.results, title=f"{config.experiment.name}: {res.n_done} cases")
-        )
+    if res.n_done:
+        results, _ = read_results(res.out, SUMMARY_COLUMNS)  # the columns it shows, not all
+        console.print(summary_table(results, title=f"{config.experiment.name}: {res.n_done} cases"))
     print(
         f"{res.n_run} cases run in {res.wall_time:.1f} s; {res.n_done}/{res.n_cases} done; results "
         f"in {res.out}"
@@ -262,9 +261,9 @@ def _report(run_dir: Path, out: Path) -> None:
 
 def cmd_show(args: argparse.Namespace) -> int:
     """``nlpik show``: print the summary table of a run directory."""
-    from nlpik.experiments.summary import read_results, summary_table
+    from nlpik.experiments.summary import SUMMARY_COLUMNS, read_results, summary_table
 
-    results, complete = read_results(args.run_dir)
+    results, complete = read_results(args.run_dir, SUMMARY_COLUMNS)
     title = f"{args.run_dir}: {len(results)} cases" + (
         "" if complete else " (run not finished; from its parts)"
     )

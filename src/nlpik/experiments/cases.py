@@ -39,7 +39,7 @@ class ProblemSpec:
         return hashlib.sha1(text.encode(), usedforsecurity=False).hexdigest()
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, slots=True)
 class Case:
     """One solve of an experiment."""
 
@@ -69,14 +69,10 @@ class Case:
             "start_seed": self.start.seed,
             "solver": self.solver.name,
             "solver_label": self.solver.label,
-            "settings": settings_json(self.solver.settings),
+            "settings": self.solver.settings_json,
             "repetition": self.repetition,
+            "case_index": self.index,
         }
-
-
-def settings_json(settings: dict) -> str:
-    """Resolved settings as canonical JSON (sorted keys; non-JSON values by repr)."""
-    return json.dumps(settings, sort_keys=True, default=repr)
 
 
 def target_seed(goal_set: GoalSetSpec, target: int) -> int:

@@ -54,7 +54,7 @@ def _float(name: str, meaning: str, empty: Any = math.nan) -> Column:
     return Column(name, pa.float64(), meaning, empty)
 
 
-#: The columns that identify a case (``Case.keys()`` fills them; ``cases.json`` lists them).
+#: The columns that identify a case (``Case.keys()`` fills them; ``cases.parquet`` lists them).
 CASE_KEYS: tuple[Column, ...] = (
     _str("case_id", "stable id: `figure/goal_set/t<target>/<start>/<solver_label>/r<rep>`"),
     _str("figure", "figure label (e.g. `chain-7`, `humanoid`)"),
@@ -71,6 +71,11 @@ CASE_KEYS: tuple[Column, ...] = (
     _str("solver_label", "name plus swept settings, e.g. `dls[damping=0.1]`"),
     _str("settings", "JSON of the resolved settings"),
     _int("repetition", "repetition index"),
+    _int(
+        "case_index",
+        "the case's position in the config's expansion (`cases.parquet`): the order of "
+        "`results.parquet`",
+    ),
 )
 
 #: One row per solve.
@@ -134,7 +139,16 @@ RESULT_COLUMNS: tuple[Column, ...] = (
 )
 
 #: The case keys a history row repeats.
-HISTORY_KEYS = ("case_id", "figure", "goal_set", "solver", "solver_label", "target", "repetition")
+HISTORY_KEYS = (
+    "case_id",
+    "figure",
+    "goal_set",
+    "solver",
+    "solver_label",
+    "target",
+    "repetition",
+    "case_index",
+)
 
 #: One row per recorded iteration of each solve.
 HISTORY_COLUMNS: tuple[Column, ...] = (

@@ -22,7 +22,7 @@ import pandas as pd
 from nlpik.experiments.columns import CASE_KEYS
 
 #: Case keys that name the solver (and the case itself); every other case key names the problem.
-SOLVER_KEYS = ("case_id", "solver", "solver_label", "settings")
+SOLVER_KEYS = ("case_id", "solver", "solver_label", "settings", "case_index")
 #: Case keys that identify a problem, in case-key order.
 PROBLEM_KEYS = tuple(c.name for c in CASE_KEYS if c.name not in SOLVER_KEYS)
 #: Problem keys that tell distinct problems apart: all but the repetition.

@@ -1,39 +1,42 @@
 """Run an experiment: expand its cases, skip those already finished (``resume``), run the rest on
 an executor, store rows in chunks as they come, and finish with sorted tables, run.json and a
-summary.  See ``docs/results-schema.md`` for the run directory.
+summary.  See ``docs/results-schema.md`` for the run directory.  A run holds its output folder
+for its whole length (:mod:`~nlpik.experiments.run_lock`): a second run into it is refused.
 """
 
 from __future__ import annotations
 
-import json
 import os
+import resource
 import sys
 import time
 from dataclasses import dataclass
+from functools import cached_property
 from pathlib import Path
 
+import numpy as np
 import pandas as pd
 
-from nlpik.errors import NlpikError
 from nlpik.experiments import batches, metadata
 from nlpik.experiments.cases import Case, count_table, expand
 from nlpik.experiments.executors import make_executor
 from nlpik.experiments.process_pool import Budget
 from nlpik.experiments.progress import Progress
 from nlpik.experiments.refusals import find_refusals
+from nlpik.experiments.run_dir import RunError, open_run_dir
+from nlpik.experiments.run_lock import RunLock
 from nlpik.experiments.specs import Config
-from nlpik.experiments.store import ResultStore, write_json
+from nlpik.experiments.store import write_json
 from nlpik.experiments.worker import failed_row
 
-
-class RunError(NlpikError, RuntimeError):
-    """A run cannot start or continue: an output directory that holds another run, a changed
-    config."""
+__all__ = ["RunError", "RunOutcome", "plan_table", "run_experiment"]
 
 
 @dataclass
 class RunOutcome:
-    """What :func:`run_experiment` did."""
+    """What :func:`run_experiment` did; :attr:`results` reads the final table when asked (a
+    million-case run's would not fit in memory beside the run: read columns of
+    ``out/results.parquet`` instead)."""
 
     out: Path
     n_cases: int
@@ -43,7 +46,11 @@ class RunOutcome:
     first_result: (
         float  # [s] from the start of this session to its first finished case (NaN if none)
     )
-    results: pd.DataFrame | None  # the final table (None for a dry run)
+
+    @cached_property
+    def results(self) -> pd.DataFrame:
+        """The whole of ``results.parquet``, sorted by case index."""
+        return pd.read_parquet(self.out / "results.parquet")
 
 
 def plan_table(cases: list[Case], refused=()):
@@ -63,72 +70,6 @@ def plan_table(cases: list[Case], refused=()):
         table.add_row(escape(fig), escape(gs), escape(solver), str(n), *note)
     table.add_row("[bold]total", "", "", f"[bold]{len(cases)}")
     return table
-
-
-def _n_parts_rows(out: Path) -> int:
-    try:
-        return len(ResultStore(out).finished_ids())
-    except OSError:
-        return 0
-
-
-def _case_list(cases: list[Case]) -> list[dict]:
-    return [c.keys() for c in cases]
-
-
-def _open_out(
-    out: Path, config: Config, cases: list[Case], resume: bool
-) -> tuple[dict, ResultStore]:
-    """Check ``out`` against ``resume``; write cases.json and a first run.json; return
-    (meta, store)."""
-    run_json, cases_json = out / "run.json", out / "cases.json"
-    exists = (
-        cases_json.exists()
-        or (out / "parts").is_dir()
-        and any((out / "parts").glob("results-*.parquet"))
-    )
-    listed = _case_list(cases)
-    meta = {}
-    if exists and not resume and _n_parts_rows(out) == 0 and not (out / "results.parquet").exists():
-        exists = False  # a run that never finished a case: nothing to keep, start it afresh
-    if exists and not resume:
-        prev = json.loads(run_json.read_text()) if run_json.exists() else {}
-        if not prev.get("finished"):
-            raise RunError(
-                f"{out} holds an unfinished run ({_n_parts_rows(out)} cases done); continue it "
-                "with --resume, or choose another --out"
-            )
-        # A finished run is kept, moved aside, and a fresh one starts (``make quickstart`` twice
-        # works).
-        aside = out.with_name(f"{out.name}.{prev['finished'].replace(':', '-')}")
-        out.rename(aside)
-        print(f"nlpik run: note: {out} held a finished run; moved it to {aside}", file=sys.stderr)
-        exists = False
-    if exists:
-        if cases_json.exists():
-            old = json.loads(cases_json.read_text())
-            if old != listed:
-                before, now = {c["case_id"]: c for c in old}, {c["case_id"]: c for c in listed}
-                changed = sum(1 for k in now.keys() & before.keys() if now[k] != before[k])
-                raise RunError(
-                    f"{out}: the config does not match the run being resumed "
-                    f"({len(now.keys() - before.keys())} cases added, "
-                    f"{len(before.keys() - now.keys())} removed, {changed} changed in settings or "
-                    "seeds); resume with the same config, or choose another --out"
-                )
-        if run_json.exists():
-            meta = json.loads(run_json.read_text())
-    out.mkdir(parents=True, exist_ok=True)
-    store = ResultStore(out, config.experiment.chunk_size, config.experiment.chunk_seconds)
-    store.remove_orphans()
-    _write_cases(cases_json, listed)
-    return meta, store
-
-
-def _write_cases(path: Path, listed: list[dict]) -> None:
-    from nlpik.experiments.store import atomic_write
-
-    atomic_write(path, lambda tmp: Path(tmp).write_text(json.dumps(listed, indent=1) + "\n"))
 
 
 def _meta(
@@ -170,13 +111,21 @@ def run_experiment(
     dask_processes: bool = True,
 ) -> RunOutcome:
     """Run ``config`` into ``out`` (default ``runs/<name>``); see the module docstring."""
+    out = Path(out or Path("runs") / config.experiment.name)
+    with RunLock(out):  # one run at a time in out, held until its tables are written
+        return _run(config, out, executor, workers, scheduler, resume, progress, dask_processes)
+
+
+def _run(config, out, executor, workers, scheduler, resume, progress, dask_processes):
     exp = config.experiment
-    out = Path(out or Path("runs") / exp.name)
     cases = expand(config)
     refused = {(r.figure, r.goal_set, r.solver_label): r.reason for r in find_refusals(config)}
-    old, store = _open_out(out, config, cases, resume)
-    finished = store.finished_ids()
-    todo = [c for c in cases if c.case_id not in finished]
+    old, store = open_run_dir(out, config, cases, resume)
+    done = np.zeros(len(cases), bool)
+    done[store.finished_indices()] = True
+    finished = int(done.sum())
+    todo = [c for c in cases if not done[c.index]]
+    del done
     if refused:
         pairs = "; ".join(f"{s} on {f}/{g}" for f, g, s in refused)
         print(
@@ -195,7 +144,7 @@ def run_experiment(
         name,
         1 if name == "serial" else (ex.workers or os.cpu_count()),
         len(cases),
-        len(finished),
+        finished,
     )
     write_json(out / "run.json", meta)
     bar = Progress(len(cases), len(cases) - len(todo), show=progress)
@@ -233,21 +182,23 @@ def run_experiment(
             store.flush()
             bar.close()
     except BaseException:
-        meta["n_done"] = len(finished) + n_run
+        meta["n_done"] = finished + n_run
         meta["workers"] = ex.workers if name != "serial" else 1
         write_json(out / "run.json", meta)
         raise
     wall = time.perf_counter() - t0
-    results, _ = store.finalize()
+    n_done, _ = store.finalize()
     meta.update(
         {
             "finished": metadata.now(),
-            "n_done": results.num_rows,
+            "n_done": n_done,
             "workers": ex.workers if name != "serial" else 1,
             "wall_time": wall,
+            # [MiB] this process's peak resident memory (workers are other processes)
+            "driver_max_rss_mib": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024,
         }
     )
     if hasattr(ex, "stats"):  # per-case wall/CPU time in the workers (a loaded machine shows)
         meta["executor_stats"] = ex.stats()
     write_json(out / "run.json", meta)
-    return RunOutcome(out, len(cases), results.num_rows, n_run, wall, first, results.to_pandas())
+    return RunOutcome(out, len(cases), n_done, n_run, wall, first)

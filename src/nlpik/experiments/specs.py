@@ -3,7 +3,9 @@
 
 from __future__ import annotations
 
+import json
 from dataclasses import asdict, dataclass, field
+from functools import cached_property
 
 EXECUTORS = ("serial", "process", "dask")
 GENERATORS = ("reachable", "beyond", "conflict", "file")
@@ -115,6 +117,12 @@ class SolverSpec:
     label: str
     settings: dict
     swept: dict
+
+    @cached_property
+    def settings_json(self) -> str:
+        """The resolved settings as canonical JSON (sorted keys; non-JSON values by repr): each
+        case's ``settings`` column, made once per solver label, not once per case."""
+        return json.dumps(self.settings, sort_keys=True, default=repr)
 
 
 @dataclass(frozen=True)

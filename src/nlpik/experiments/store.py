@@ -6,10 +6,15 @@ part on disk means its history is there too.  Killing the process loses at most 
 rows.  A case's history comes as arrays of its measured columns (the worker takes them from the
 solve's history); the store repeats the case keys beside them from the results row, so the
 process that stores every case joins arrays rather than converting one dict per iteration.
-:meth:`ResultStore.finished_ids` reads the case_ids of the results parts (what ``--resume``
-skips); :meth:`ResultStore.finalize` writes ``results.parquet`` sorted by case_id and
-``history.parquet`` sorted by (case_id, iteration), so a resumed run's tables equal an
-uninterrupted run's apart from timing and worker columns.  The schemas are
+
+:meth:`ResultStore.finished_indices` reads the ``case_index`` column of the results parts (what
+``--resume`` skips).  :meth:`ResultStore.finalize` writes ``results.parquet`` sorted by case
+index (the config's expansion order) and ``history.parquet`` sorted by (case index, iteration),
+so a resumed run's tables equal an uninterrupted run's apart from timing and worker columns.  It
+streams: one pass reads the case indices of every part (8 bytes a row), the next writes the
+tables a row group at a time from the parts that hold its rows — the cases finish in about their
+expansion order, so each group reads a few parts — and memory stays bounded by a row group and
+the parts it draws on, for a million cases as for ten.  The schemas are
 :mod:`nlpik.experiments.columns`'.
 """
 
@@ -24,6 +29,7 @@ from pathlib import Path
 
 import numpy as np
 import pyarrow as pa
+import pyarrow.compute as pc
 import pyarrow.parquet as pq
 
 from nlpik.experiments.columns import HISTORY_KEYS, HISTORY_SCHEMA, RESULTS_SCHEMA
@@ -103,6 +109,14 @@ class ResultStore:
         """Numbers k of the results parts on disk."""
         return sorted(int(m.group(1)) for p in self.parts.iterdir() if (m := _PART.match(p.name)))
 
+    def finished_indices(self) -> np.ndarray:
+        """Case indices (int64, unsorted, maybe repeated) of the rows in the results parts on
+        disk."""
+        out = [np.empty(0, np.int64)]
+        for k in self.part_numbers():
+            out.append(self._indices(k))
+        return np.concatenate(out)
+
     def finished_ids(self) -> set[str]:
         """case_ids in the results parts on disk."""
         ids: set[str] = set()
@@ -113,6 +127,17 @@ class ResultStore:
                 .to_pylist()
             )
         return ids
+
+    def _indices(self, k: int) -> np.ndarray:
+        if k in self._kept:
+            return self._kept[k][0].column("case_index").to_numpy()
+        path = self.parts / f"results-{k}.parquet"
+        if "case_index" not in pq.read_schema(path).names:
+            raise StoreError(
+                f"{path} was written by an earlier nlpik (no case_index column); run the config "
+                "again into a new --out"
+            )
+        return pq.read_table(path, columns=["case_index"]).column(0).to_numpy()
 
     def remove_orphans(self) -> list[str]:
         """Delete history parts without their results part and stale temporary files (from a
@@ -159,58 +184,92 @@ class ResultStore:
         self._rows, self._hist = [], []
 
     def _read_part(self, k: int) -> tuple[pa.Table, pa.Table | None]:
-        """Part k's results and history (None if its history part is gone) from disk."""
+        """Part k's results and history (None if its history part is gone), from memory if this
+        session wrote it, else from disk."""
+        if k in self._kept:
+            return self._kept[k]
         r = pq.read_table(self.parts / f"results-{k}.parquet").cast(RESULTS_SCHEMA)
         hp = self.parts / f"history-{k}.parquet"
         return r, (pq.read_table(hp).cast(HISTORY_SCHEMA) if hp.exists() else None)
 
-    def finalize(self) -> tuple[pa.Table, pa.Table]:
-        """Write results.parquet and history.parquet from all parts, sorted; returns both tables.
+    def finalize(self, group_rows: int = 8192) -> tuple[int, int]:
+        """Write results.parquet and history.parquet from all parts, sorted by case index (and
+        iteration), ``group_rows`` cases per row group, streaming (module docstring).  Returns
+        the rows written to each.
 
-        Should a case_id appear in several parts (two runs on one directory), the latest part wins,
-        with its own history rows.
+        Should a case appear in several parts (two sessions on one directory), the latest part
+        wins, with its own history rows.
         """
         self.flush()
-        res, hist = [], []
-        for k in self.part_numbers():
-            r, h = self._kept.get(k) or self._read_part(k)
-            res.append(r.append_column("_part", pa.array([k] * r.num_rows, pa.int64())))
-            if h is not None:
-                hist.append(h.append_column("_part", pa.array([k] * h.num_rows, pa.int64())))
-        results = (
-            pa.concat_tables(res)
-            if res
-            else RESULTS_SCHEMA.empty_table().append_column("_part", pa.array([], pa.int64()))
-        )
-        history = (
-            pa.concat_tables(hist)
-            if hist
-            else HISTORY_SCHEMA.empty_table().append_column("_part", pa.array([], pa.int64()))
-        )
-        results, history = _latest(results, history)
-        results = results.sort_by([("case_id", "ascending")]).drop_columns(["_part"])
-        history = history.sort_by(
-            [("case_id", "ascending"), ("iteration", "ascending")]
-        ).drop_columns(["_part"])
-        atomic_write(self.out / "results.parquet", lambda tmp: pq.write_table(results, tmp))
-        atomic_write(self.out / "history.parquet", lambda tmp: pq.write_table(history, tmp))
-        return results, history
+        numbers = self.part_numbers()
+        idx = [self._indices(k) for k in numbers]
+        part = np.repeat(np.array(numbers, np.int64), [len(i) for i in idx])
+        row = np.concatenate([np.arange(len(i)) for i in idx] or [np.empty(0, np.int64)])
+        idx = np.concatenate(idx or [np.empty(0, np.int64)])
+        order = np.lexsort((-part, idx))  # by case index, the latest part first
+        first = np.r_[True, idx[order][1:] != idx[order][:-1]] if order.size else order > 0
+        keep = order[first]
+        part, row, idx = part[keep], row[keep], idx[keep]
+        n_hist = 0
+        with (
+            _Writer(self.out / "results.parquet", RESULTS_SCHEMA) as res,
+            _Writer(self.out / "history.parquet", HISTORY_SCHEMA) as hist,
+        ):
+            loaded: dict[int, tuple[pa.Table, pa.Table | None]] = {}
+            for lo in range(0, len(idx), group_rows):
+                p, r, i = (
+                    part[lo : lo + group_rows],
+                    row[lo : lo + group_rows],
+                    idx[lo : lo + group_rows],
+                )
+                wanted = list(dict.fromkeys(p.tolist()))
+                loaded = {k: loaded.get(k) or self._read_part(k) for k in wanted}
+                rows, hrows, at = [], [], []
+                for k in wanted:
+                    m = np.flatnonzero(p == k)
+                    results, history = loaded[k]
+                    rows.append(results.take(pa.array(r[m])))
+                    at.append(m)
+                    if history is not None and history.num_rows:
+                        mask = pc.is_in(history.column("case_index"), value_set=pa.array(i[m]))
+                        hrows.append(history.filter(mask))
+                group = pa.concat_tables(rows).take(pa.array(np.argsort(np.concatenate(at))))
+                res.write(group)
+                if hrows:
+                    h = pa.concat_tables(hrows).sort_by(
+                        [("case_index", "ascending"), ("iteration", "ascending")]
+                    )
+                    hist.write(h)
+                    n_hist += h.num_rows
+        return len(idx), n_hist
 
 
-def _latest(results: pa.Table, history: pa.Table) -> tuple[pa.Table, pa.Table]:
-    """Keep each case_id's rows from its latest part only."""
-    ids = results.column("case_id").to_pylist()
-    if len(set(ids)) == len(ids):
-        return results, history
-    parts = results.column("_part").to_pylist()
-    latest: dict[str, int] = {}
-    for cid, k in zip(ids, parts, strict=True):
-        latest[cid] = max(k, latest.get(cid, -1))
-    keep_r = [latest[c] == k for c, k in zip(ids, parts, strict=True)]
-    keep_h = [
-        latest.get(c) == k
-        for c, k in zip(
-            history.column("case_id").to_pylist(), history.column("_part").to_pylist(), strict=True
+class StoreError(OSError):
+    """A run directory's parts cannot be read as this version writes them."""
+
+
+class _Writer:
+    """A Parquet file written a row group at a time into a temporary file, moved into place when
+    the ``with`` block ends without an error (an empty table if nothing was written)."""
+
+    def __init__(self, path: Path, schema: pa.Schema) -> None:
+        self.path, self.schema = path, schema
+
+    def __enter__(self) -> _Writer:
+        fd, self.tmp = tempfile.mkstemp(
+            dir=self.path.parent, prefix=f".{self.path.name}.", suffix=".tmp"
         )
-    ]
-    return results.filter(pa.array(keep_r)), history.filter(pa.array(keep_h))
+        os.close(fd)
+        self.writer = pq.ParquetWriter(self.tmp, self.schema)
+        return self
+
+    def write(self, table: pa.Table) -> None:
+        """Append ``table`` as a row group."""
+        self.writer.write_table(table.cast(self.schema))
+
+    def __exit__(self, kind, exc, tb) -> None:
+        self.writer.close()
+        if kind is None:
+            os.replace(self.tmp, self.path)
+        elif os.path.exists(self.tmp):
+            os.unlink(self.tmp)

@@ -18,12 +18,27 @@ class RunDirError(NlpikError, ValueError):
     """A directory holds no run results."""
 
 
-def read_results(run_dir: str | Path) -> tuple[pd.DataFrame, bool]:
-    """(results, complete): results.parquet, or the parts of a run still going or interrupted."""
+#: The result columns :func:`summarize` and :func:`status_counts` read.
+SUMMARY_COLUMNS = (
+    "case_id",
+    "figure",
+    "goal_set",
+    "solver_label",
+    "status",
+    "success",
+    "solve_time",
+    "iterations",
+)
+
+
+def read_results(run_dir: str | Path, columns=None) -> tuple[pd.DataFrame, bool]:
+    """(results, complete): results.parquet, or the parts of a run still going or interrupted;
+    only ``columns`` when given (a million rows' summary reads what it needs)."""
     run_dir = Path(run_dir)
     final = run_dir / "results.parquet"
+    columns = list(columns) if columns is not None else None
     if final.exists():
-        return pd.read_parquet(final), True
+        return pd.read_parquet(final, columns=columns), True
     parts = (
         sorted((run_dir / "parts").glob("results-*.parquet"))
         if (run_dir / "parts").is_dir()
@@ -36,7 +51,7 @@ def read_results(run_dir: str | Path) -> tuple[pd.DataFrame, bool]:
             else "holds no results.parquet or parts/results-*.parquet"
         )
         raise RunDirError(f"{run_dir}: {what} (is it a run directory from 'nlpik run'?)")
-    df = pd.concat([pd.read_parquet(p) for p in parts], ignore_index=True)
+    df = pd.concat([pd.read_parquet(p, columns=columns) for p in parts], ignore_index=True)
     return df.drop_duplicates("case_id", keep="last").sort_values(
         "case_id", ignore_index=True
     ), False

@@ -23,7 +23,7 @@ import numpy as np
 import pandas as pd
 
 from nlpik.experiments.problems import distinct_keys
-from nlpik.reports.run_data import ReportError, settings_of
+from nlpik.reports.run_data import ReportError, setting_values
 from nlpik.reports.stats import (
     SHIFT_FRACTION,
     SHIFT_QUANTILE,
@@ -56,7 +56,7 @@ def time_limits(results: pd.DataFrame) -> pd.Series:
             else math.nan
         )
 
-    return settings_of(results).map(tl).astype(float)
+    return pd.Series(setting_values(results, tl), index=results.index, dtype=float)
 
 
 @dataclass(frozen=True)

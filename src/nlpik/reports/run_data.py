@@ -11,6 +11,7 @@ import json
 from dataclasses import dataclass, field
 from pathlib import Path
 
+import numpy as np
 import pandas as pd
 
 from nlpik.errors import NlpikError, choices
@@ -26,21 +27,40 @@ ERROR_COLUMNS = {m.column: m.unit for m in GOAL_MEASURES}
 VIOLATION_COLUMNS = {v.column: v.unit for v in VIOLATIONS}
 
 
-def settings_of(results: pd.DataFrame) -> pd.Series:
-    """The parsed ``settings`` JSON of each row ({} when absent or unreadable)."""
+def _parse_settings(s) -> dict:
+    if isinstance(s, dict):
+        return s
+    try:
+        v = json.loads(s) if isinstance(s, str) and s else {}
+    except ValueError:
+        return {}
+    return v if isinstance(v, dict) else {}
+
+
+def settings_codes(results: pd.DataFrame) -> tuple[np.ndarray, list[dict]]:
+    """(code per row, the distinct parsed settings): row i's settings are ``distinct[code[i]]``.
+
+    Each distinct ``settings`` string is parsed once (a sweep of a million cases has a few), so
+    what is read per row is an integer.
+    """
     if "settings" not in results.columns:
-        return pd.Series([{}] * len(results), index=results.index, dtype=object)
+        return np.zeros(len(results), np.int64), [{}]
+    codes, uniques = pd.factorize(results["settings"].astype(object), use_na_sentinel=False)
+    return np.asarray(codes, np.int64), [_parse_settings(u) for u in uniques]
 
-    def parse(s):
-        if isinstance(s, dict):
-            return s
-        try:
-            v = json.loads(s) if isinstance(s, str) and s else {}
-        except ValueError:
-            return {}
-        return v if isinstance(v, dict) else {}
 
-    return results["settings"].map(parse)
+def setting_values(results: pd.DataFrame, value) -> np.ndarray:
+    """``value(settings)`` of each row's parsed settings as a float array, computed once per
+    distinct settings string."""
+    codes, distinct = settings_codes(results)
+    return np.array([value(d) for d in distinct], dtype=float)[codes]
+
+
+def settings_of(results: pd.DataFrame) -> pd.Series:
+    """The parsed ``settings`` JSON of each row ({} when absent or unreadable); rows with the
+    same settings share one dict (do not change it)."""
+    codes, distinct = settings_codes(results)
+    return pd.Series([distinct[c] for c in codes], index=results.index, dtype=object)
 
 
 class ReportError(NlpikError, ValueError):

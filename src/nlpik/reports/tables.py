@@ -27,7 +27,13 @@ from nlpik.reports.rates import (
     time_rule,
     time_table,
 )
-from nlpik.reports.run_data import ERROR_COLUMNS, VIOLATION_COLUMNS, settings_of
+from nlpik.reports.run_data import (
+    ERROR_COLUMNS,
+    VIOLATION_COLUMNS,
+    setting_values,
+    settings_codes,
+    settings_of,
+)
 
 __all__ = [
     "FAILURE_POLICIES",
@@ -178,7 +184,11 @@ def label_settings(results: pd.DataFrame) -> dict[str, dict[str, str]]:
     When one label ran with several settings (it should not), the values are joined by ' | '.
     """
     seen: dict[str, dict[str, set]] = {}
-    for label, d in zip(results["solver_label"], settings_of(results), strict=True):
+    codes, distinct = settings_codes(results)
+    pairs = pd.DataFrame({"label": results["solver_label"].to_numpy(), "code": codes})
+    pairs = pairs.drop_duplicates()  # each label's distinct settings, not every row's
+    for label, code in zip(pairs["label"], pairs["code"], strict=True):
+        d = distinct[code]
         row = seen.setdefault(label, {})
         for k, v in d.items():
             row.setdefault(k, set()).add(json.dumps(v, sort_keys=True, default=repr))
@@ -249,12 +259,11 @@ def budgets(results: pd.DataFrame) -> pd.DataFrame:
     """Per solver_label: the iteration cap ``max_iter`` and ``time_limit`` [s] it ran with (NaN
     where none was set; the largest where rows differ)."""
     frame = taken(results)
-    st = settings_of(frame)
     out = pd.DataFrame(
         {
             "solver_label": frame["solver_label"].to_numpy(),
-            "max_iter": st.map(lambda d: _setting(d, "max_iter")).to_numpy(float),
-            "time_limit": st.map(lambda d: _setting(d, "time_limit")).to_numpy(float),
+            "max_iter": setting_values(frame, lambda d: _setting(d, "max_iter")),
+            "time_limit": setting_values(frame, lambda d: _setting(d, "time_limit")),
         }
     )
     return out.groupby("solver_label", sort=True).max()
@@ -268,7 +277,7 @@ def cap_stops(results: pd.DataFrame) -> pd.DataFrame:
     succeeds: a report says so beside its success rate.
     """
     frame = taken(results)
-    cap = settings_of(frame).map(lambda d: _setting(d, "max_iter")).to_numpy(float)
+    cap = setting_values(frame, lambda d: _setting(d, "max_iter"))
     failed = ~frame["success"].astype(bool).to_numpy()
     it = (
         frame["iterations"].to_numpy(float)
