@@ -1,10 +1,17 @@
 """Root of the test suite.  Its presence puts ``tests/`` on ``sys.path`` (pytest's default import
 mode), so every test folder can import the shared ``finite_differences`` module; the small
-built-in figures shared by several folders are built here once per session."""
+built-in figures shared by several folders are built here once per session.  Background builds
+of compiled code are off in the suite (``$NLPIK_BUILD``)."""
 
 from __future__ import annotations
 
+import os
+
 import pytest
+
+# No background builds in the suite: a new structure runs in CasADi's VM (no compiler left running
+# at the end, no wait); the tests of background builds switch them on themselves.
+os.environ.setdefault("NLPIK_BUILD", "off")
 
 from nlpik.figure import chain, humanoid
 

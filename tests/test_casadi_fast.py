@@ -8,7 +8,7 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from nlpik.casadi_fast import BufferedFunction
+from nlpik.compiled.buffered import BufferedFunction
 from nlpik.figure import humanoid
 from nlpik.kinematics import kinematics
 

@@ -7,7 +7,7 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from nlpik.casadi_fast import BufferedFunction
+from nlpik.compiled.buffered import BufferedFunction
 
 
 def direct(fn: ca.Function, *args) -> list[np.ndarray]:

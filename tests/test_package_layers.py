@@ -11,7 +11,7 @@ import nlpik
 
 #: From the bottom up; packages on one line are peers and must not import each other.
 LAYERS = (
-    ("errors", "measures", "casadi_fast", "files"),
+    ("errors", "measures", "compiled", "files"),
     ("spatial", "config"),
     ("figure",),
     ("kinematics", "collision"),

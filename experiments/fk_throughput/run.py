@@ -27,7 +27,7 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
-from nlpik.casadi_fast import BufferedFunction
+from nlpik.compiled.buffered import BufferedFunction
 from nlpik.figure.io import load_figure
 from nlpik.kinematics.fk import Kinematics
 

@@ -20,12 +20,13 @@ import numpy as np
 import pytest
 from finite_differences import central_gradient, central_jacobian
 
+from nlpik.compiled import cache
 from nlpik.figure.builtin import chain, octopus
 from nlpik.goals import PoseGoal, PositionGoal, random_reachable_goals
 from nlpik.kinematics.fk import kinematics
 from nlpik.problem.builder import build_problem
 from nlpik.solvers import solve
-from nlpik.solvers.fastpath import build, cache, certificate, step
+from nlpik.solvers.fastpath import build, certificate, step
 
 QUIET = {"history": False}
 
@@ -166,7 +167,7 @@ def test_step_is_the_damped_gauss_newton_step_of_a_finite_difference_jacobian(fo
 def test_second_build_loads_from_disk_and_a_changed_structure_misses(cache_dir, monkeypatch):
     fig = chain(3, axes="zy")
     pr = build_problem(fig, [PositionGoal("tip", (0.5, 0.2, 0.1))])
-    first = build.compiled_loop(pr)
+    first = build.compiled_loop(pr, compile="wait")
     assert first.compiled
     files = sorted(cache_dir.glob("*.so"))
     assert len(files) == 1
@@ -183,7 +184,7 @@ def test_second_build_loads_from_disk_and_a_changed_structure_misses(cache_dir, 
     monkeypatch.setenv("NLPIK_CACHE_DIR", str(cache_dir.parent))
     # another goal kind on the same figure: another artefact
     pr3 = build_problem(fig, [PoseGoal.from_quat("tip", (0.5, 0.2, 0.1), (1, 0, 0, 0))])
-    other = build.compiled_loop(pr3)
+    other = build.compiled_loop(pr3, compile="wait")
     assert other.key != first.key
     assert len(sorted(cache_dir.glob("*.so"))) == 2
 
@@ -195,7 +196,7 @@ def test_without_a_compiler_it_runs_in_the_vm_and_says_so_once(cache_dir, monkey
     target = (0.4, 0.3, 0.1)
     pr = build_problem(fig, [PositionGoal("tip", target)])
     with pytest.warns(RuntimeWarning, match="CasADi's VM"):
-        res = solve(pr, "fastpath", QUIET)
+        res = solve(pr, "fastpath", {**QUIET, "compile": "wait"})
     assert res.success and "CasADi VM" in res.message
     tip = kinematics(fig).pose(res.q, "tip")[:3, 3]
     assert np.linalg.norm(tip - target) <= 1e-3
@@ -203,7 +204,7 @@ def test_without_a_compiler_it_runs_in_the_vm_and_says_so_once(cache_dir, monkey
     pr2 = build_problem(fig, [PoseGoal.from_quat("tip", target, (1, 0, 0, 0))])
     with warnings.catch_warnings():
         warnings.simplefilter("error")
-        solve(pr2, "fastpath", QUIET)  # no second warning
+        solve(pr2, "fastpath", {**QUIET, "compile": "wait"})  # no second warning
 
 
 def test_history_and_counts():
@@ -249,8 +250,8 @@ def test_the_judge_evaluates_the_kinematics_own_fk_not_the_fast_paths_code():
     fig = chain(9, axes="zy")
     goals, _ = random_reachable_goals(fig, ["position:tip"], 4)
     pr = build_problem(fig, goals)
-    res = solve(pr, "fastpath", QUIET)
-    assert res.success
+    res = solve(pr, "fastpath", {**QUIET, "compile": "wait"})
+    assert res.success and "compiled" in res.message
     judge_fk = pr.cache.functions()["fk_sites"].fn
     assert judge_fk.class_name() != "External"
     assert judge_fk.name() == kinematics(fig).sites_fn.name()
@@ -274,6 +275,9 @@ def test_a_step_too_long_to_write_out_takes_the_matrix_form(cache_dir, monkeypat
         f.unlink()
     cache.forget_warnings()
     with pytest.warns(RuntimeWarning, match="more than the 10"):
-        vm = build.compiled_loop(pr)
+        vm = build.compiled_loop(pr, compile="wait")
     assert not vm.compiled and vm.form == "mx"
+    assert solve(pr, "fastpath", {**QUIET, "compile": "wait"}).success
+    vm = build.compiled_loop(pr)  # the default: at once in the VM form (no background here)
+    assert not vm.compiled and vm.form == "vm" and vm.pending is None
     assert solve(pr, "fastpath", QUIET).success

@@ -8,7 +8,7 @@ import argparse
 import sys
 
 import nlpik
-from nlpik.cli import animate, batch, demo, figures, fk, render, report, run, solve
+from nlpik.cli import animate, batch, cache, demo, figures, fk, render, report, run, solve
 from nlpik.errors import NlpikError
 
 #: Exit codes of every subcommand (``nlpik --help`` lists them).
@@ -37,6 +37,7 @@ COMMAND_MODULES = (
     report,  # report
     animate,  # animate
     render,  # render, drag
+    cache,  # cache
 )
 
 

@@ -233,11 +233,15 @@ def parse_tolerances(items: list[str]) -> dict:
 def cmd_solve(args: argparse.Namespace) -> int:
     """``nlpik solve``: build the goals' problem on a figure, solve it, print the result."""
     from nlpik.cli.options import figure_options, load_named_figure
+    from nlpik.compiled import background
     from nlpik.goals.spec import goal_to_dict
     from nlpik.problem.builder import build_problem
     from nlpik.solvers import get_solver, resolve_settings, solve
     from nlpik.solvers.base import check_takes
 
+    # one solve and exit: a library built in the background would be ended unfinished at exit;
+    # the solve runs from the cache or in CasADi's VM, never waiting on a compiler
+    background.set_enabled(False)
     cls = get_solver(args.solver)  # unknown name: the error lists the valid ones
     settings = settings_from_args(args, cls)
     figure = load_named_figure(args.figure, **figure_options(args))

@@ -26,7 +26,7 @@ from typing import TYPE_CHECKING
 import casadi as ca
 import numpy as np
 
-from nlpik.casadi_fast import BufferedFunction
+from nlpik.compiled.buffered import BufferedFunction
 from nlpik.errors import FigureError
 from nlpik.figure.coordinates import ball_turn
 from nlpik.figure.figure import Figure

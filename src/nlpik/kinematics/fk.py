@@ -23,7 +23,7 @@ from dataclasses import dataclass, field
 import casadi as ca
 import numpy as np
 
-from nlpik.casadi_fast import BufferedFunction
+from nlpik.compiled.buffered import BufferedFunction
 from nlpik.errors import FigureError
 from nlpik.figure.figure import Figure
 from nlpik.kinematics.axes import JointAxes, build_joint_axes

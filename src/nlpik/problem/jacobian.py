@@ -95,6 +95,11 @@ def _terms(problem: Problem) -> _Terms:
     return _Terms(h, site_sym, frame_vals, vals[-2], vals[-1], ca.jacobian(h, x))
 
 
+def _shared_terms(problem: Problem) -> _Terms:
+    """:func:`_terms`, built once per problem (both routes above start from it)."""
+    return problem.cache.prepared(("jacobian_terms",), lambda: _terms(problem))
+
+
 def _carried(problem: Problem, site: str) -> list[int]:
     """The coordinates whose motion carries ``site``."""
     parent = problem.figure.site(site).parent
@@ -132,7 +137,7 @@ def residual_jacobian(problem: Problem) -> tuple[ca.SX, ca.SX]:
     x, r = problem.x, problem.residual
     if not geometric(problem) or r.shape[0] == 0:
         return r, ca.jacobian(r, x)
-    t = _terms(problem)
+    t = _shared_terms(problem)
     J = t.direct
     for site in t.site_sym:
         T, K = _site_factors(problem, t, site)
@@ -147,7 +152,7 @@ def residual_factors(problem: Problem) -> tuple[ca.SX, ca.SX, ca.SX] | None:
     one site and nothing else (no posture goal)."""
     if not geometric(problem) or problem.residual.shape[0] == 0:
         return None
-    t = _terms(problem)
+    t = _shared_terms(problem)
     if len(t.site_sym) != 1 or t.direct.nnz() > 0:
         return None
     (site,) = t.site_sym

@@ -23,7 +23,7 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
-from nlpik.casadi_fast import BufferedFunction, function_options
+from nlpik.compiled.buffered import BufferedFunction, function_options
 from nlpik.errors import GoalError, ProblemError, choices
 from nlpik.figure.figure import Figure
 from nlpik.goals.base import Goal

@@ -54,7 +54,8 @@ def merge(*tables: dict[str, dict] | None) -> dict[str, dict]:
 
 
 class EvalTimer:
-    """Times every ``eval`` of a set of :class:`~nlpik.casadi_fast.BufferedFunction` while active.
+    """Times every ``eval`` of a set of :class:`~nlpik.compiled.buffered.BufferedFunction`
+    while active.
 
     Use as a context manager around a back end's run: :meth:`wrap` replaces a function's
     ``eval`` (which its ``__call__`` and the back ends' hot loops both use) with a timed one;
@@ -107,7 +108,7 @@ def buffered_in(prepared, depth: int = 2) -> list[tuple[str, object]]:
     """(name, function) of the buffered Functions a back end's prepared state holds directly or in
     a tuple, list or dict, or as the ``fn`` of an object in them (the joint axes of CCD and
     FABRIK), ``depth`` levels deep."""
-    from nlpik.casadi_fast import BufferedFunction
+    from nlpik.compiled.buffered import BufferedFunction
 
     out = []
 

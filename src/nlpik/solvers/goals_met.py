@@ -26,12 +26,13 @@ from nlpik.problem.problem import Problem
 
 def _verdict_function(problem: Problem) -> ca.Function:
     """verdict(r, p): the certificate at the problem's own tolerances (constants)."""
-    from nlpik.solvers.fastpath.certificate import MEASURES, certificate
+    from nlpik.solvers.fastpath.certificate import MEASURES, certificate_function
 
     r = ca.SX.sym("r", problem.residual.shape[0])
     tol = ca.DM([problem.tolerances.get(m, np.inf) for m in MEASURES])
-    v = certificate(problem, r, problem.p, tol)
-    return ca.Function("verdict", [r, problem.p], [ca.SX(UNDECIDED) if v is None else v])
+    fn = certificate_function(problem)
+    v = ca.SX(UNDECIDED) if fn is None else fn(r, problem.p, tol)
+    return ca.Function("verdict", [r, problem.p], [v])
 
 
 class GoalsMet:

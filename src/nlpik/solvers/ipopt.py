@@ -17,7 +17,7 @@ from typing import Any, ClassVar
 import casadi as ca
 import numpy as np
 
-from nlpik.casadi_fast import function_options
+from nlpik.compiled.buffered import function_options
 from nlpik.problem.problem import Problem
 from nlpik.solvers.base import Solver, register, scaled_tol
 from nlpik.solvers.casadi_callback import IterationCallback

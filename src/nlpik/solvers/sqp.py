@@ -76,7 +76,7 @@ from typing import Any, ClassVar
 import casadi as ca
 import numpy as np
 
-from nlpik.casadi_fast import function_options
+from nlpik.compiled.buffered import function_options
 from nlpik.errors import SolverError, choices
 from nlpik.problem.problem import Problem
 from nlpik.solvers.base import Solver, Takes, register, scaled_tol

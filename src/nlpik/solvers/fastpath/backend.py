@@ -26,20 +26,26 @@ those problems to an NLP back end).
 from __future__ import annotations
 
 import math
+import time
+from dataclasses import replace
 from typing import Any, ClassVar
 
 import numpy as np
 
+from nlpik.compiled import cache
+from nlpik.compiled.build import compiled_function
 from nlpik.errors import SolverError
 from nlpik.solvers import multistart
 from nlpik.solvers.base import Solver, Takes, register
 from nlpik.solvers.fastpath import search
-from nlpik.solvers.fastpath.build import CompiledLoop, compiled_loop
+from nlpik.solvers.fastpath.build import CompiledLoop, cached_library, compiled_loop
 from nlpik.solvers.fastpath.certificate import MEASURES
 from nlpik.solvers.fastpath.goal_rows import relaxed_scales
 from nlpik.solvers.fastpath.step import OPTIONS
 from nlpik.solvers.result import RawResult, Recorder
 
+#: How often [s] a solve looks for the library a background build is making.
+UPGRADE_EVERY = 0.05
 _POSITIVE = ("lam0", "lam_up", "lam_down", "lam_min", "lam_max", "max_step")
 
 
@@ -60,15 +66,55 @@ class Prepared:
         self.options: list | None = None  # the option values P holds
         self.q0 = np.zeros(n)
         self.A, self.B = np.zeros(loop.n_x), np.zeros(loop.n_x)
+        self._bind_all()
+        self.next_check = 0.0  # when to look for the background build next
+        # the judge's FK compiled on its own (the kinematics' Function, not this back end's code)
+        fk, self.judge_job = compiled_function("fk", problem.kinematics.sites_fn)
+        if fk is not None:
+            problem.cache.offer("fk_sites", fk)
+        self.starts: dict[int, np.ndarray] = {}
+        self.judge = loop.n_par - 1  # P's judge flag (step.Layout)
+        # the goals' relaxed scales (Goal.relaxed_scales): where they sit in p, the rows they scale
+        self.scales, self.scaled_rows = relaxed_scales(problem)
+
+    def _bind_all(self) -> None:
+        loop = self.loop
         self.start = self._bind(loop.start, self.q0, self.A)
         self.run_ab = self._bind(loop.run, self.A, self.B)
         self.run_ba = self._bind(loop.run, self.B, self.A)
         self.one_ab = self._bind(loop.one, self.A, self.B)
         self.one_ba = self._bind(loop.one, self.B, self.A)
-        self.starts: dict[int, np.ndarray] = {}
-        self.judge = loop.n_par - 1  # P's judge flag (step.Layout)
-        # the goals' relaxed scales (Goal.relaxed_scales): where they sit in p, the rows they scale
-        self.scales, self.scaled_rows = relaxed_scales(problem)
+
+    def upgrade(self, passes: int) -> bool:
+        """Switch to the compiled library once its background build has put it in the cache
+        (checked at most every :data:`UPGRADE_EVERY` seconds); True when it switched."""
+        job = self.loop.pending
+        now = time.perf_counter()
+        if now < self.next_check:
+            return False
+        self.next_check = now + UPGRADE_EVERY
+        if self.judge_job is not None and self.judge_job.ready():
+            fk = cache.load("fk", self.judge_job.key, [self.problem.kinematics.sites_fn.name()])
+            if fk is not None:
+                self.problem.cache.offer("fk_sites", fk[0])
+            self.judge_job = None
+        if job is None:
+            return False
+        if not (job.ready() or not job.running()):
+            return False
+        hit = cached_library(self.problem, passes, self.loop.chunk)
+        if hit is None:  # the build failed: the VM it stays
+            self.loop = replace(self.loop, pending=None)
+            return False
+        form, (start, run, one) = hit
+        if int(start.nnz_out(0)) != self.loop.n_x or int(start.nnz_in(1)) != self.loop.n_par:
+            self.loop = replace(self.loop, pending=None)  # not this layout: keep the VM
+            return False
+        self.loop = replace(
+            self.loop, start=start, run=run, one=one, compiled=True, form=form, pending=None
+        )
+        self._bind_all()
+        return True
 
     def _bind(self, fn, x_in: np.ndarray, x_out: np.ndarray):
         buf, ev = fn.buffer()
@@ -135,8 +181,9 @@ class FastPathSolver(Solver):
         "passes": "1: project the damped step on the limits; 2: re-solve on the face it hits "
         "(compiled in)",
         "chunk": "iterations per compiled call (compiled in) [-]",
-        "compile": "True: generate C and build it (cached on disk); 'always': whatever its size; "
-        "False: CasADi's virtual machine",
+        "compile": "true: the cached library, else run in CasADi's VM at once and build the "
+        'library in the background (switched to when ready); "wait": build it now (up to '
+        '100 000 instructions); "always": now, whatever its size; false: the VM only',
     }
     settings: ClassVar[dict[str, Any]] = {
         "restarts": True,  # random restarts after the first attempt until success or the budget
@@ -174,9 +221,9 @@ class FastPathSolver(Solver):
             low = 0 if k == "max_restarts" else 1
             if not (isinstance(v, (int, np.integer)) and not isinstance(v, bool) and v >= low):
                 raise SolverError(f"solver 'fastpath': {k} must be an integer >= {low}; got {v!r}")
-        if st["compile"] not in (True, False, "always"):
+        if st["compile"] not in (True, False, "wait", "always"):
             raise SolverError(
-                "solver 'fastpath': compile must be true, false or \"always\"; "
+                'solver \'fastpath\': compile must be true, false, "wait" or "always"; '
                 f"got {st['compile']!r}"
             )
         w = st["orientation_first"]
@@ -197,6 +244,8 @@ class FastPathSolver(Solver):
     def run(self, problem, prepared: Prepared, q0, p, st, recorder: Recorder) -> RawResult:
         """Run the attempts within the budget (:mod:`~nlpik.solvers.fastpath.search`)."""
         pr = prepared
+        if pr.loop.pending is not None or pr.judge_job is not None:
+            pr.upgrade(int(st["passes"]))
         pr.P[: pr.loop.n_p] = p
         options = [st[k] for k in OPTIONS]
         if options != pr.options:  # written once per change of settings

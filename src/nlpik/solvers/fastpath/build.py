@@ -1,10 +1,20 @@
-"""Build (or load from the disk cache) the compiled functions of one problem's fast path.
+"""The fast path's functions for one problem: loaded from the disk cache, or made now.
 
 :func:`compiled_loop` returns a :class:`CompiledLoop`: ``start(θ₀, P) -> X``, ``run(X, P) -> X``
 (``chunk`` iterations, early exit) and ``one(X, P) -> X`` (a single iteration, for recorded
 histories), with the sizes needed to read X.  On a cache hit nothing symbolic is built beyond the
-hash of the problem's residual.  The judge does not use this code: it evaluates the kinematics'
-own FK (a back end is not judged by its own code).
+hash of the problem's residual.
+
+**No solve waits on a C compiler.**  On a miss (``compile=True``, the default) the loop is built
+at once in its ``"vm"`` form — matrix operations around r and J, CasADi's own linear solver, run
+in its virtual machine: tens of milliseconds to build, no code generated — and the compiled
+library is built in a background process (:func:`build_library` through
+:mod:`nlpik.compiled.background`); the back end switches to it between solves once it is in the
+cache (:attr:`CompiledLoop.pending`), and later processes load it at once.  ``compile="wait"``
+builds it in the foreground (at most :data:`MAX_COMPILE_INSTRUCTIONS` instructions, else the VM),
+``"always"`` whatever its size, ``False`` never.  All forms share one layout of X and P, so a
+switch changes nothing but speed.  The judge does not use this code: it evaluates the
+kinematics' own FK (a back end is not judged by its own code).
 """
 
 from __future__ import annotations
@@ -14,10 +24,12 @@ from dataclasses import dataclass
 
 import casadi as ca
 
+from nlpik.compiled import background, cache
+from nlpik.compiled.build import compile_functions
 from nlpik.goals import verdict
 from nlpik.kinematics import fk
 from nlpik.problem import Problem, jacobian
-from nlpik.solvers.fastpath import cache, certificate, goal_rows, loop, step
+from nlpik.solvers.fastpath import certificate, goal_rows, loop, step
 
 #: Steps written out scalar by scalar with more CasADi instructions than this take the matrix
 #: form, and code of more than this is not compiled unless asked (``compile="always"``): gcc -O2
@@ -26,6 +38,8 @@ from nlpik.solvers.fastpath import cache, certificate, goal_rows, loop, step
 #: written out (520 k; 19 MB of C); that chain's matrix form (its r and J, 51 k) took 100 s.
 #: Above the limit the loop runs in CasADi's VM.
 MAX_COMPILE_INSTRUCTIONS = 100_000
+#: The functions of a fast-path library.
+NAMES = ("start", "run_chunk", "run_one")
 
 
 @dataclass(frozen=True)
@@ -44,7 +58,13 @@ class CompiledLoop:
     certified: bool
     compiled: bool
     key: str
-    form: str  # "sx": the step written out scalar by scalar; "mx": matrix operations
+    form: str  # "sx": the step written out scalar by scalar; "mx": matrix operations; "vm"
+    pending: background.Job | None = None  # the background build of the compiled library
+
+    @property
+    def names(self) -> list[str]:
+        """The functions of the library."""
+        return list(NAMES)
 
     @property
     def status_index(self) -> int:
@@ -64,51 +84,78 @@ def _key(problem: Problem, passes: int, chunk: int, form: str) -> str:
     return cache.artefact_key(res, kinds, src, f"passes={passes}", f"chunk={chunk}", f"form={form}")
 
 
+def _is_certified(problem: Problem) -> bool:
+    return certificate.certificate_function(problem) is not None
+
+
+def _functions(init, stp, lay, chunk: int) -> list[ca.Function]:
+    start, run = loop.build_loop(init, stp, lay, chunk)
+    _, one = loop.build_loop(init, stp, lay, 1)
+    one = ca.Function("run_one", one.mx_in(), one.call(one.mx_in()), ["X", "P"], ["X_next"])
+    return [start, run, one]
+
+
+def _written_form(problem: Problem, passes: int):
+    """(form, init, step, layout, size): the step scalar by scalar, or in matrix form when that
+    has more than :data:`MAX_COMPILE_INSTRUCTIONS` instructions."""
+    init, stp, lay, size = step.build_step(problem, passes, "sx")
+    if size <= MAX_COMPILE_INSTRUCTIONS:
+        return "sx", init, stp, lay, size
+    init, stp, lay, size = step.build_step(problem, passes, "mx")
+    return "mx", init, stp, lay, size
+
+
+def build_library(problem: Problem, passes: int, chunk: int) -> None:
+    """Build the compiled library of ``problem``'s loop into the cache, whatever its size (what
+    a background builder runs)."""
+    form, init, stp, lay, _ = _written_form(problem, passes)
+    compile_functions(
+        "fastpath", _key(problem, passes, chunk, form), _functions(init, stp, lay, chunk)
+    )
+
+
+def cached_library(problem: Problem, passes: int, chunk: int):
+    """(form, functions) of ``problem``'s loop loaded from the cache, or None."""
+    for form in ("sx", "mx"):
+        fns = cache.load("fastpath", _key(problem, passes, chunk, form), list(NAMES))
+        if fns is not None:
+            return form, fns
+    return None
+
+
 def compiled_loop(
     problem: Problem, passes: int = 2, chunk: int = 10, compile: bool | str = True
 ) -> CompiledLoop:
-    """The fast path's functions for ``problem`` (see the module docstring).
-
-    The step is written scalar by scalar (:func:`~nlpik.solvers.fastpath.step.build_step`'s
-    ``"sx"`` form) unless that has more than :data:`MAX_COMPILE_INSTRUCTIONS` instructions; then
-    its matrix form (``"mx"``: loops in C, r and J written once).  ``compile=True`` loads the
-    cached library or builds it when the form's code has at most
-    :data:`MAX_COMPILE_INSTRUCTIONS` instructions (else the VM, with a warning once);
-    ``"always"`` builds it whatever its size; ``False`` keeps CasADi's virtual machine.
-    """
-    names = ["start", "run_chunk", "run_one"]
-    keys = {form: _key(problem, passes, chunk, form) for form in ("sx", "mx")}
-    fns, form = None, "sx"
-    if compile:  # a library built earlier, of either form
-        hits = ((f, cache.load("fastpath", k, names)) for f, k in keys.items())
-        form, fns = next(((f, h) for f, h in hits if h is not None), ("sx", None))
-    certified = (
-        certificate.certificate(
-            problem,
-            ca.SX.sym("r", problem.residual.shape[0]),
-            problem.p,
-            ca.SX.sym("tol", len(certificate.MEASURES)),
-        )
-        is not None
-    )
-    compiled = fns is not None
-    if fns is None:
-        init, stp, lay, size = step.build_step(problem, passes, "sx")
-        if size > MAX_COMPILE_INSTRUCTIONS:
-            form = "mx"
-            init, stp, lay, size = step.build_step(problem, passes, form)
-        start, run = loop.build_loop(init, stp, lay, chunk)
-        _, one = loop.build_loop(init, stp, lay, 1)
-        one = ca.Function("run_one", one.mx_in(), one.call(one.mx_in()), ["X", "P"], ["X_next"])
-        fns = [start, run, one]
-        if compile is True and size > MAX_COMPILE_INSTRUCTIONS:
-            cache.warn_once(
+    """The fast path's functions for ``problem`` (see the module docstring for ``compile``)."""
+    hit = cached_library(problem, passes, chunk) if compile else None
+    pending = None
+    if hit is not None:
+        form, fns = hit
+        compiled = True
+    elif compile in ("wait", "always"):
+        form, init, stp, lay, size = _written_form(problem, passes)
+        fns = _functions(init, stp, lay, chunk)
+        compiled = False
+        if compile == "wait" and size > MAX_COMPILE_INSTRUCTIONS:
+            cache.warn_vm(
                 f"its step has {size} instructions, more than the {MAX_COMPILE_INSTRUCTIONS} "
-                'compiled without asking (gcc takes minutes); set compile = "always" to build '
-                "it once (cached)"
+                "built in the foreground (gcc takes minutes); compile = true builds it in the "
+                'background, "always" here'
             )
-        elif compile:
-            fns, compiled = cache.compile_functions("fastpath", keys[form], fns)
+        else:
+            fns, compiled = compile_functions("fastpath", _key(problem, passes, chunk, form), fns)
+    else:
+        form = "vm"
+        init, stp, lay, _ = step.build_step(problem, passes, "vm")
+        fns = _functions(init, stp, lay, chunk)
+        compiled = False
+        if compile:
+            pending = background.request(
+                "fastpath",
+                _key(problem, passes, chunk, "sx"),  # the form it gets is found when loading
+                "nlpik.solvers.fastpath.build:build_library",
+                (problem, passes, chunk),
+            )
     start, run, one = fns
     n, m = problem.dof, int(problem.residual.shape[0])
     return CompiledLoop(
@@ -121,8 +168,9 @@ def compiled_loop(
         int(start.nnz_in(1)),
         int(problem.p.shape[0]),
         chunk,
-        certified,
+        _is_certified(problem),
         compiled,
-        keys[form],
+        "" if form == "vm" else _key(problem, passes, chunk, form),
         form,
+        pending,
     )

@@ -26,6 +26,19 @@ from nlpik.solvers.fastpath.goal_rows import soft_rows
 MEASURES: tuple[str, ...] = tuple(ERROR_UNITS)
 
 
+def certificate_function(problem: Problem) -> ca.Function | None:
+    """verdict(r, p, tol): :func:`certificate` as a Function, built once per problem; None
+    when some goal kind gives no verdict."""
+
+    def make():
+        r = ca.SX.sym("r", problem.residual.shape[0])
+        tol = ca.SX.sym("tol", len(MEASURES))
+        v = certificate(problem, r, problem.p, tol)
+        return None if v is None else ca.Function("cert", [r, problem.p, tol], [v])
+
+    return problem.cache.prepared(("certificate",), make)
+
+
 def certificate(problem: Problem, r: ca.SX, p: ca.SX, tol: ca.SX) -> ca.SX | None:
     """The verdict (:mod:`nlpik.goals.verdict`) on every soft goal at once, an SX expression.
 

@@ -45,7 +45,7 @@ from nlpik.goals.verdict import MET as PROVED
 from nlpik.goals.verdict import UNDECIDED, UNMET
 from nlpik.problem import Problem
 from nlpik.problem.jacobian import residual_factors, residual_jacobian
-from nlpik.solvers.fastpath.certificate import MEASURES, certificate
+from nlpik.solvers.fastpath.certificate import MEASURES, certificate_function
 
 #: The numeric settings the compiled functions take, in this order.
 OPTIONS: tuple[str, ...] = (
@@ -277,8 +277,8 @@ def build_step(
     once: the C stays small for a chain of a thousand joints, and the size is those two
     functions' instructions.
     """
-    if form not in ("sx", "mx"):
-        raise ValueError(f"form must be 'sx' or 'mx'; got {form!r}")
+    if form not in ("sx", "mx", "vm"):
+        raise ValueError(f"form must be 'sx', 'mx' or 'vm'; got {form!r}")
     S = ca.SX if form == "sx" else ca.MX
     x, p_sym = problem.x, problem.p
     res, parts = residual_parts(problem)
@@ -288,10 +288,9 @@ def build_step(
     P = S.sym("P", lay.n_par)
     p, lo, hi, tol, opt, judge = lay.split_p(P)
     o = dict(zip(OPTIONS, ca.vertsplit(opt), strict=True))
-    cert_r, tol_s = ca.SX.sym("r", lay.m), ca.SX.sym("tol", len(MEASURES))
-    cert = certificate(problem, cert_r, p_sym, tol_s)
-    cert_fn = None if cert is None else ca.Function("cert", [cert_r, p_sym, tol_s], [cert])
-    solve_fn = _solver_for(lay) if form == "mx" else None
+    cert_fn = certificate_function(problem)
+    solve_fn = {"sx": None, "mx": _solver_for, "vm": _linsol_for}[form]
+    solve_fn = None if solve_fn is None else solve_fn(lay)
 
     def verdict(r):
         return S(UNMET) if cert_fn is None else cert_fn(r, p, tol)
@@ -367,7 +366,7 @@ def build_step(
     for _ in range(passes - 1):
         dm, cm = branch(cm, Xm, Pm, dm, fm)
     step_fn = ca.Function("step", [Xm, Pm], [finish(Xm, Pm, dm)], ["X", "P"], ["X_next"])
-    if form == "mx":
+    if form != "sx":
         return init, step_fn, lay, rj.n_instructions() + solve_fn.n_instructions()
     size = first.n_instructions() + (passes - 1) * repass.n_instructions()
     return init, step_fn, lay, size + finish.n_instructions()
@@ -380,6 +379,18 @@ def _solver_for(lay: Layout) -> ca.Function:
     A, b = ca.SX.sym("A", k, k), ca.SX.sym("b", k)
     low = [[A[i, j] for j in range(i + 1)] for i in range(k)]
     return ca.Function("spd_solve", [A, b], [cholesky_solve(low, b)], ["A", "b"], ["x"])
+
+
+#: The linear solver plugin of the "vm" form (native code in CasADi: nothing to generate).
+VM_LINSOL = "ldl"
+
+
+def _linsol_for(lay: Layout) -> ca.Function:
+    """``solve(A, b) = A⁻¹ b`` by CasADi's own linear solver (:data:`VM_LINSOL`): built in
+    microseconds, run natively — the form for the virtual machine."""
+    k = min(lay.m, lay.n)
+    A, b = ca.MX.sym("A", k, k), ca.MX.sym("b", k)
+    return ca.Function("spd_solve", [A, b], [ca.solve(A, b, VM_LINSOL)], ["A", "b"], ["x"])
 
 
 def _damped_step_mx(J: Jac, r, free, lam, spd_solve: ca.Function):
