@@ -40,9 +40,17 @@ def test_a_video_has_the_expected_frame_count_and_size(tmp_path, suffix):
     back = [np.asarray(f)[..., :3] for f in imageio.mimread(path, memtest=False)]
     assert len(back) == 6
     assert all(f.shape == (120, 160, 3) for f in back)
-    # the figure moves: the first and last frames differ clearly, neighbours less so
-    d = [np.abs(back[i + 1].astype(int) - back[i].astype(int)).mean() for i in range(5)]
-    assert np.abs(back[-1].astype(int) - back[0].astype(int)).mean() > max(d) > 0
+    # the figure moves away from its first pose, more with every frame (below the
+    # caption and the legend, whose text changes with every frame)
+    # caption and the legend, whose text changes with every frame); pixels that changed clearly,
+    # not the GIF palette's dithering or the MP4 codec's noise
+    scene = [f[50:].astype(int) for f in back]
+
+    def moved(a, b):
+        return (np.abs(a - b).max(axis=-1) > 80).mean()
+
+    away = [moved(scene[i], scene[0]) for i in range(6)]  # the figure moves on, frame by frame
+    assert away[-1] > 0.01 and all(b > a for a, b in zip(away, away[1:], strict=False))
 
 
 def test_per_frame_goals_move_the_marker(tmp_path):

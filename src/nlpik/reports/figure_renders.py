@@ -18,7 +18,7 @@ from nlpik.reports.document import Block, Heading, Image, Note, Paragraph
 
 #: Figures drawn per report at most (the smallest and largest by DoF are kept).
 MAX_FIGURES = 8
-SIZE = (960, 360)
+SIZE = (1600, 600)  # wide enough for a paper column pair, with a legend per panel
 
 
 def figure_blocks(data, size=SIZE) -> list[Block]:

@@ -19,13 +19,16 @@ import numpy as np
 from nlpik.errors import GoalError
 from nlpik.goals.base import Goal
 from nlpik.goals.frame_values import FrameValues
-from nlpik.goals.marker import MARKER_RADIUS, Marker, MarkerView, Shape
+from nlpik.goals.marker import Marker, MarkerView, Shape
 from nlpik.measures import DEFAULT_TOLERANCES
 from nlpik.viz.backend import pyvista
+from nlpik.viz.overlay import MARGIN, box, fit, text_actor
 
 MET_COLOR = (0.05, 0.75, 0.30)
+_TEXT_MET = (0.0, 0.50, 0.20)  # the legend's text: the marker colours, darker to read
 MISSED_COLOR = (0.90, 0.10, 0.70)
 GAZE_COLOR = (0.35, 0.35, 0.35)
+_TEXT_MISSED = (0.70, 0.0, 0.52)
 
 
 def goal_pairs(goals) -> list[tuple[Goal, bool]]:
@@ -95,6 +98,11 @@ class GoalMarkers:
         self._sphere = pyvista().Sphere(radius=1.0, theta_resolution=16, phi_resolution=12)
         self.parts: list[dict[str, _Part]] = [{} for _ in self.pairs]
         self.texts = [self._text() for _ in self.pairs] if labels else []
+        self.top_offset = 0.0  # [px] kept free above the legend (the caption's height)
+        self.header = self._text() if labels else None
+        if self.header is not None:
+            self.header.SetInput("goals (green met, magenta missed)")
+            self.header.GetTextProperty().SetColor(0.25, 0.25, 0.25)
         self._colors: list[tuple] = [MET_COLOR] * len(self.pairs)
         self.status: list[tuple[dict, bool]] = []
 
@@ -148,18 +156,33 @@ class GoalMarkers:
                 part.actor.SetVisibility(False)
 
     def _text(self):
-        """A 2D text overlay anchored at a world point (cheaper to draw than a 3D billboard)."""
-        from vtkmodules.vtkRenderingCore import vtkTextActor
+        """A legend line (top right, in pixels; placed by :meth:`_layout`)."""
+        font = max(10, int(self.plotter.window_size[1] / 36))
+        return text_actor(self.plotter.renderer, font, right=True)
 
-        actor = vtkTextActor()
-        actor.GetPositionCoordinate().SetCoordinateSystemToWorld()
-        prop = actor.GetTextProperty()
-        prop.SetFontSize(max(10, int(self.plotter.window_size[1] / 36)))
-        prop.SetColor(0.1, 0.1, 0.1)
-        prop.SetJustificationToLeft()
-        prop.SetVerticalJustificationToCentered()
-        self.plotter.renderer.AddViewProp(actor)
-        return actor
+    def _layout(self) -> None:
+        """Stack the visible legend lines at the top right, below :attr:`top_offset`, the font
+        shrunk until every line fits half the width and all of them the height."""
+        shown = [t for t in self.texts if t.GetVisibility()]
+        self.header.SetVisibility(bool(shown))
+        if not shown:
+            return
+        shown = [self.header, *shown]
+        ren = self.plotter.renderer
+        W, H = self.plotter.window_size
+        top = H - MARGIN - self.top_offset
+        font = max(10, int(H / 36))
+        while True:
+            for t in shown:
+                fit(t, ren, 0.55 * W - MARGIN, H, font)
+            heights = [box(t, ren)[3] - box(t, ren)[2] for t in shown]
+            if sum(heights) + 2 * len(shown) <= top - MARGIN or font <= 7:
+                break
+            font -= 1
+        y = top
+        for t, h in zip(shown, heights, strict=True):
+            t.SetPosition(W - MARGIN, y)
+            y -= h + 2
 
     # ---- posing ------------------------------------------------------------------------------
     def update(self, q, goals=None) -> list[tuple[dict, bool]]:
@@ -178,7 +201,6 @@ class GoalMarkers:
         SP, SR = kinematics(self.figure).sites(q)
         view = MarkerView(self.figure, q, np.asarray(SR), np.asarray(SP), self.size)
         frames = FrameValues(self.figure, q, view.site_R, view.site_p)
-        right = self._screen_right()
         self.status = []
         for i, (goal, hard) in enumerate(self.pairs):
             errors = goal.errors_in(frames)
@@ -193,22 +215,15 @@ class GoalMarkers:
                         part.actor.GetProperty().SetColor(*color)
             self._draw(i, marker)
             if self.texts:
-                text, anchor = self.texts[i], marker.anchor
-                label = goal.marker_label(errors, hard)
+                text = self.texts[i]
+                label = f"{goal.name}: {goal.marker_label(errors, hard)}"
                 if text.GetInput() != label:  # re-rasterised only when it changes
                     text.SetInput(label)
-                text.SetVisibility(anchor is not None and bool(errors))
-                if anchor is not None:
-                    radius = MARKER_RADIUS * self.size
-                    text.GetPositionCoordinate().SetValue(*(anchor + 2.5 * radius * right))
+                    text.GetTextProperty().SetColor(*(_TEXT_MET if met else _TEXT_MISSED))
+                text.SetVisibility(bool(errors))
+        if self.texts:
+            self._layout()
         return self.status
-
-    def _screen_right(self) -> np.ndarray:
-        cam = self.plotter.camera
-        d = np.asarray(cam.focal_point) - np.asarray(cam.position)
-        right = np.cross(d, np.asarray(cam.up))
-        n = np.linalg.norm(right)
-        return right / n if n > 0 else np.array([1.0, 0.0, 0.0])
 
 
 def _same_layout(old: Shape, new: Shape) -> bool:

@@ -18,6 +18,7 @@ from nlpik.files import atomic_path
 from nlpik.viz.backend import VizError, check_size, plotter, require_rendering
 from nlpik.viz.camera import CameraPose, frame_points, up_axis
 from nlpik.viz.goals import GoalMarkers, goal_pairs, handle_point
+from nlpik.viz.overlay import MARGIN, box, fit, text_actor
 from nlpik.viz.scene import FigureScene, figure_points
 
 
@@ -37,6 +38,8 @@ class Renderer:
         ground: draw the ground grid.
         anti_aliasing: smooth edges (8× multisampling; off for speed: software rendering off
             screen costs about 2.5× as much with it).
+        triads: the sites drawn with axis triads: ``"goals"`` (default: the sites the goals
+            name), ``"all"``, or a list of site names (``[]``: none).
     """
 
     def __init__(
@@ -50,6 +53,7 @@ class Renderer:
         off_screen: bool = True,
         ground: bool = True,
         anti_aliasing: bool = True,
+        triads="goals",
     ) -> None:
         if not isinstance(figure, Figure):
             raise VizError(f"Renderer needs a Figure; got {type(figure).__name__}")
@@ -66,7 +70,13 @@ class Renderer:
         self.pairs = goal_pairs(goals)
         handles = [h for h in (handle_point(g) for g, _ in self.pairs) if h is not None]
         framed = np.concatenate([pts, np.array(handles)]) if handles else pts
-        self.scene = FigureScene(figure, self.plotter, self.up, extent_points=framed, ground=ground)
+        if isinstance(triads, str) and triads == "goals":
+            triads = list(dict.fromkeys(g.site for g, _ in self.pairs if g.site is not None))
+        elif isinstance(triads, str) and triads == "all":
+            triads = None
+        self.scene = FigureScene(
+            figure, self.plotter, self.up, extent_points=framed, ground=ground, triads=triads
+        )
         self.markers = (
             GoalMarkers(self.plotter, figure, self.pairs, self.scene.size, tolerances, labels)
             if self.pairs
@@ -74,13 +84,10 @@ class Renderer:
         )
         self.camera = frame_points(framed, self.up, self.size[0] / self.size[1])
         self.set_camera(self.camera)
-        font = max(9, self.size[1] // 28)
-        self._caption = self.plotter.add_text(
-            " ", position="upper_left", font_size=font, color="black", name="caption"
-        )
-        self._caption_text = " "
-        self._caption.SetMaximumFontSize(font)  # one size whatever the text's length
-        self._caption.SetMinimumFontSize(font)
+        self._font = max(10, self.size[1] // 28)
+        self._caption = text_actor(self.plotter.renderer, self._font)
+        self._caption.SetPosition(MARGIN, self.size[1] - MARGIN)
+        self._caption_text = ""
         self.status: list[tuple[dict, bool]] = []
 
     def set_camera(self, pose: CameraPose) -> None:
@@ -97,12 +104,18 @@ class Renderer:
     def draw(self, q, goals=None, caption: str | None = None) -> None:
         """Pose the figure at ``q`` (dof,) and the goal markers (new targets: ``goals``)."""
         self.scene.update(q)
+        text = caption or ""
+        if text != self._caption_text:  # re-rasterised only when it changes
+            self._caption.SetInput(text)
+            self._caption_text = text
+            w, h = self.size
+            fit(self._caption, self.plotter.renderer, w - 2 * MARGIN, h / 4, self._font)
+            x0, x1, y0, y1 = box(self._caption, self.plotter.renderer)
+            if self.markers is not None:
+                self.markers.top_offset = (y1 - y0 + 4) if text else 0.0
+        self._caption.SetVisibility(bool(text))
         if self.markers is not None:
             self.status = self.markers.update(self.scene.q, goals)
-        text = caption or " "
-        if text != self._caption_text:  # re-rasterised only when it changes
-            self._caption.SetText(2, text)  # 2: upper left corner
-            self._caption_text = text
 
     def render(self) -> None:
         """Render the current state into the window (off screen: into its buffer)."""

@@ -1,4 +1,5 @@
-"""A posed figure as pyvista meshes: links as tubes, joints as spheres, sites as axis triads.
+"""A posed figure as pyvista meshes: a URDF robot's visual meshes, links without one as tubes,
+joints as spheres, sites as axis triads.
 
 The scene is a view of a joint vector: :meth:`FigureScene.update` recomputes forward kinematics
 and overwrites the points (and colours) of a fixed set of meshes in place, so redrawing a new
@@ -8,7 +9,8 @@ pose costs one FK evaluation and a few numpy operations, not new actors.
 * Joints: a sphere at each joint origin, coloured by how near the joint is to its limits —
   light grey in the middle of its range, orange from 60 % of the half-range out, red at a limit
   (the largest over a multi-axis joint's axes; unlimited axes count as free).
-* Sites: three short lines along the site's x (red), y (green) and z (blue) axes.
+* Sites: three short lines along the site's x (red), y (green) and z (blue) axes (the sites
+  asked for: a :class:`~nlpik.viz.image.Renderer` draws its goals' sites unless told otherwise).
 * Ground: a square grid just below the lowest point, perpendicular to the figure's up axis.
 """
 
@@ -20,6 +22,7 @@ from nlpik.figure.figure import Figure
 from nlpik.kinematics.fk import kinematics
 from nlpik.viz.backend import pyvista
 from nlpik.viz.camera import basis, ground_level
+from nlpik.viz.meshes import link_meshes
 
 LINK_COLOR = (0.36, 0.47, 0.66)
 GROUND_COLOR = (0.80, 0.80, 0.80)
@@ -132,6 +135,9 @@ class FigureScene:
         extent_points: points (n, 3) [m] the ground grid and sizes are scaled to (the poses a
             video or comparison will show); the rest pose's when omitted.
         ground: draw the ground grid.
+        triads: the sites drawn with axis triads (default: every site).
+        meshes: draw a URDF robot's visual meshes (:mod:`nlpik.viz.meshes`), sticks only where
+            a link has none.
     """
 
     def __init__(
@@ -141,6 +147,8 @@ class FigureScene:
         up: str,
         extent_points: np.ndarray | None = None,
         ground: bool = True,
+        triads=None,
+        meshes: bool = True,
     ) -> None:
         pv = pyvista()
         self.figure, self.plotter, self.up = figure, plotter, up
@@ -157,7 +165,21 @@ class FigureScene:
         self.parents = np.array(
             [figure.joint_index[j.parent] if j.parent is not None else -1 for j in figure.joints]
         )
-        self.link_ids = np.flatnonzero(self.parents >= 0)
+        self.meshes = link_meshes(figure) if meshes else []
+        self.mesh_actors = []
+        for i, m in enumerate(self.meshes):
+            actor = plotter.add_mesh(m.mesh, color=m.color, specular=0.2, name=f"mesh-{i}")
+            k = -1 if m.joint is None else figure.joint_index[m.joint]
+            self.mesh_actors.append((k, actor))
+        drawn = {m.joint for m in self.meshes}  # links with a mesh: no stick through them
+        self.link_ids = np.array(
+            [
+                i
+                for i in np.flatnonzero(self.parents >= 0)
+                if figure.joints[self.parents[i]].name not in drawn
+            ],
+            dtype=int,
+        )
         tube = _tube_template(12)
         self.links = _Instanced(tube[0], tube[1], len(self.link_ids))
         sphere = pv.Sphere(radius=1.0, theta_resolution=14, phi_resolution=10)
@@ -168,8 +190,10 @@ class FigureScene:
             plotter.add_mesh(self.links.mesh, color=LINK_COLOR, name="links", specular=0.3)
         plotter.add_mesh(self.joints.mesh, scalars="rgb", rgb=True, name="joints")
         self.sites_mesh = None
-        if figure.sites:
-            n = len(figure.sites)
+        names = [s.name for s in figure.sites] if triads is None else list(triads)
+        self.triad_ids = np.array([figure.site_index[n] for n in names], dtype=int)
+        if len(self.triad_ids):
+            n = len(self.triad_ids)
             lines = np.concatenate([[2, 2 * i, 2 * i + 1] for i in range(3 * n)])
             self.sites_mesh = pv.PolyData(np.zeros((6 * n, 3)), lines=lines)
             self.sites_mesh.cell_data["rgb"] = (np.tile(AXIS_COLORS, (n, 1)) * 255).astype(np.uint8)
@@ -189,7 +213,12 @@ class FigureScene:
     def update(self, q) -> None:
         """Pose the meshes at joint vector ``q`` (dof,) [rad or m]."""
         q = self.figure.check_q(q)
-        P, _ = self.kin.links(q)
+        P, R = self.kin.links(q)
+        for k, actor in self.mesh_actors:
+            if k >= 0:
+                M = np.eye(4)
+                M[:3, :3], M[:3, 3] = R[k], P[k]
+                actor.user_matrix = M
         if len(self.link_ids):
             a, b = P[self.parents[self.link_ids]], P[self.link_ids]
             points, normals = _tube_points(self.links.t, a, b, self.link_radius)
@@ -203,6 +232,7 @@ class FigureScene:
         )
         if self.sites_mesh is not None:
             SP, SR = self.kin.sites(q)
+            SP, SR = SP[self.triad_ids], SR[self.triad_ids]
             tips = SP[:, None, :] + self.site_length * SR.transpose(0, 2, 1)  # (S, 3 axes, 3)
             seg = np.stack([np.repeat(SP[:, None, :], 3, axis=1), tips], axis=2)  # (S, 3, 2, 3)
             self.sites_mesh.points = seg.reshape(-1, 3)
