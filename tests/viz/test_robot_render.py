@@ -70,3 +70,11 @@ def test_a_missing_mesh_is_one_warning_naming_it_and_the_link_a_stick(tmp_path):
             r.frame(fig.rest)
             assert r.scene.meshes == [] and len(r.scene.link_ids) == 1  # j2's stick, in arm
     assert len([w for w in caught if "no_such_arm" in str(w.message)]) == 1
+
+
+def test_collada_meshes_are_read_ur5():
+    from nlpik.viz.meshes import link_meshes
+
+    fig = load_figure(robot_urdf("ur_description/urdf/ur5_robot.urdf"))
+    meshes = link_meshes(fig)  # its seven visuals are .dae files
+    assert len(meshes) == 7 and all(m.mesh.n_cells > 100 for m in meshes)
