@@ -15,8 +15,9 @@ $(STAMP): pyproject.toml
 install: $(STAMP) system-deps
 
 ## Debian/Ubuntu packages that off-screen rendering (VTK through EGL, Mesa's software driver)
-## needs; installed only when missing, with apt-get as root. Elsewhere: a one-line note (README).
-RENDER_DEBS := libegl1 libegl-mesa0 libgl1-mesa-dri
+## and the browser tests (Chromium, driven by Playwright) need; installed only when missing, with
+## apt-get as root. Elsewhere: a one-line note (README).
+RENDER_DEBS := libegl1 libegl-mesa0 libgl1-mesa-dri chromium
 system-deps:
 	@command -v dpkg-query >/dev/null || exit 0; \
 	missing=$$(for p in $(RENDER_DEBS); do \

@@ -55,7 +55,8 @@ def register(sub: argparse._SubParsersAction) -> None:
         required=True,
         type=Path,
         metavar="OUT",
-        help="output: .png, or .mp4/.gif with --iterations",
+        help="output: .png, .html (an interactive 3D view, offline), or .mp4/.gif with "
+        "--iterations",
     )
     p.add_argument(
         "--iterations", action="store_true", help="a video of the solve's iterates (needs goals)"
@@ -116,7 +117,7 @@ def cmd_render(args: argparse.Namespace) -> int:
     from nlpik.viz.backend import VizError
 
     suffix = args.out.suffix.lower()
-    want = (".mp4", ".gif") if args.iterations else (".png",)
+    want = (".mp4", ".gif") if args.iterations else (".png", ".html")
     if suffix not in want:
         hint = (
             ""
@@ -132,6 +133,12 @@ def cmd_render(args: argparse.Namespace) -> int:
     pairs = _goals(args)
     if args.iterations and not pairs:
         raise VizError("--iterations draws a solve: give goals with --goal or --goals")
+    if not pairs and suffix == ".html":
+        from nlpik.viz.html_view import write_view_html
+
+        write_view_html(figure, args.out, q, title=figure.name)
+        print(f"wrote {args.out}")
+        return 0
     if not pairs:
         from nlpik.viz.image import render_image, save_png
 
@@ -179,6 +186,12 @@ def _render_solve(args: argparse.Namespace, figure, q0, pairs) -> int:
             size=parse_size(args.size, (960, 480)),
             tolerances=problem.tolerances,
             title=f"{solver}  ",
+        )
+    elif args.out.suffix.lower() == ".html":
+        from nlpik.viz.html_view import write_view_html
+
+        write_view_html(
+            figure, args.out, result.q, goals, title=line, tolerances=problem.tolerances
         )
     else:
         from nlpik.viz.image import render_pair, save_png
