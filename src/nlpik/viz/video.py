@@ -154,20 +154,12 @@ def check_video_writer(path) -> None:
 
 def video_writer(path: Path, fps: float):
     """An imageio writer for ``path`` (.gif or .mp4, its folder made) at ``fps``; close it after."""
-    try:
-        import imageio.v2 as imageio
-    except ImportError:
-        raise VizError("videos need imageio: pip install 'nlpik[media]'") from None
+    check_video_writer(path)  # imageio, and imageio-ffmpeg's binary for MP4
+    import imageio.v2 as imageio
+
     path.parent.mkdir(parents=True, exist_ok=True)
     if path.suffix.lower() == ".gif":
         return imageio.get_writer(path, mode="I", duration=1000.0 / fps, loop=0)
-    try:
-        import imageio_ffmpeg  # noqa: F401 - the MP4 writer's ffmpeg binary
-    except ImportError:
-        raise VizError(
-            f"{path}: MP4 needs imageio-ffmpeg (pip install 'nlpik[media]'); "
-            "a .gif needs only imageio"
-        ) from None
     return imageio.get_writer(
         path, fps=fps, codec="libx264", quality=7, macro_block_size=2, ffmpeg_log_level="error"
     )
