@@ -56,7 +56,8 @@ def test_a_new_structure_runs_in_the_vm_at_once_then_switches_to_its_library(bui
         assert res.success
     assert "compiled" in res.message, "the background build never switched in"
     assert len(list(builds.glob("fastpath-*.so"))) == 1
-    assert not list(builds.glob("*.lock")) and not list(builds.glob(".*.part"))
+    # the loop's builder is done and gone (the judge's FK builds after it, in turn)
+    assert not list(builds.glob("fastpath-*.lock")) and not list(builds.glob(".fastpath-*.part"))
 
 
 def test_a_build_ended_before_it_finishes_leaves_nothing(builds):

@@ -62,6 +62,7 @@ class Job:
     proc: subprocess.Popen | None = None
     owner: int = field(default_factory=os.getpid)
     files: tuple[Path, ...] = ()  # the lock and job files this process made
+    queued: tuple | None = None  # (target, args) while it waits for the builder before it
 
     @property
     def path(self) -> Path:
@@ -69,11 +70,17 @@ class Job:
         return cache.library_path(self.prefix, self.key)
 
     def ready(self) -> bool:
-        """Whether the library is in the cache now."""
+        """Whether the library is in the cache now (and, if not, the next queued build is
+        started when no builder of this process runs)."""
+        _pump()
         return self.path.is_file()
 
     def running(self) -> bool:
-        """Whether a builder is still at work (this process's, or another's lock)."""
+        """Whether a builder is at work on it or it waits for its turn (this process's, or
+        another's lock)."""
+        _pump()
+        if self.queued is not None:
+            return True
         if self.proc is not None:
             return self.proc.poll() is None
         return _lock_holder(_lock(self.prefix, self.key)) is not None
@@ -152,17 +159,42 @@ def _lock_holder(lock: Path) -> int | None:
 def request(prefix: str, key: str, target: str, args: tuple) -> Job | None:
     """Build artefact ``prefix``-``key`` in the background by calling ``target``
     (``"module:function"``) with ``args`` in a builder process.  None when background builds
-    are off; the same job when it was requested before in this process."""
+    are off; the same job when it was requested before in this process.  One builder runs at
+    a time per process (the others wait in turn, at a lower priority than the solves: the
+    machine keeps a core for them)."""
     job = _jobs.get(f"{prefix}-{key}")
     if job is not None:
         return job
     if not enabled():
         return None
+    job = Job(prefix, key, queued=(target, args))
+    _jobs[f"{prefix}-{key}"] = job
+    _pump()
+    return job
+
+
+def _pump() -> None:
+    """Start the oldest queued build when no builder of this process runs."""
+    mine = [j for j in _jobs.values() if j.owner == os.getpid()]
+    if any(j.proc is not None and j.proc.poll() is None for j in mine):
+        return
+    for job in mine:
+        if job.queued is not None:
+            target, args = job.queued
+            job.queued = None
+            _start(job, target, args)
+            if job.proc is not None:
+                return
+
+
+def _start(job: Job, target: str, args: tuple) -> None:
+    """Spawn the builder of ``job`` unless its library is there or another process holds its
+    lock."""
+    prefix, key = job.prefix, job.key
     folder = cache.cache_dir()
     folder.mkdir(parents=True, exist_ok=True, mode=0o700)
     lock = _lock(prefix, key)
-    job = Job(prefix, key)
-    if not job.ready():
+    if not job.path.is_file():
         if _lock_holder(lock) is None:
             lock.unlink(missing_ok=True)  # stale: its builder is gone
             try:
@@ -183,9 +215,7 @@ def request(prefix: str, key: str, target: str, args: tuple) -> Job | None:
                     env={**os.environ, cache.EXACT_ENV: str(folder), ENV: "off"},
                 )
                 lock.write_text(f"{proc.pid}\n")
-                job = Job(prefix, key, proc, files=(lock, spec))
-    _jobs[f"{prefix}-{key}"] = job
-    return job
+                job.proc, job.files = proc, (lock, spec)
 
 
 def jobs() -> list[Job]:

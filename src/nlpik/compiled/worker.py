@@ -1,15 +1,17 @@
 """A builder process: ``python -m nlpik.compiled.worker JOB LOCK`` (started by
 :func:`nlpik.compiled.background.request`).
 
-It reads the job (a pickled ``("module:function", args)``), calls that function — which builds an
-artefact into the cache and stores it under a temporary name first — and removes the job and the
-lock when it ends, however it ends.  A SIGTERM from its parent ends it through ``SystemExit``, so
-its temporary folders are removed too.
+At a lower priority than the solves beside it, it reads the job (a pickled
+``("module:function", args)``), calls that function — which builds an artefact into the cache and
+stores it under a temporary name first — and removes the job and the lock when it ends, however
+it ends.  A SIGTERM from its parent ends it through ``SystemExit``, so its temporary folders are
+removed too.
 """
 
 from __future__ import annotations
 
 import importlib
+import os
 import pickle
 import signal
 import sys
@@ -24,6 +26,7 @@ def main(argv: list[str]) -> int:
     """Run the job in ``argv[0]``, then remove it and the lock ``argv[1]``."""
     spec, lock = Path(argv[0]), Path(argv[1])
     signal.signal(signal.SIGTERM, _terminated)
+    os.nice(10)  # the solves beside it come first
     try:
         target, args = pickle.loads(spec.read_bytes())
         module, _, name = target.partition(":")

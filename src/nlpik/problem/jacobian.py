@@ -49,6 +49,7 @@ class _Terms:
     """The goals' residual h with free symbols for the site frames, and what the FK says."""
 
     h: ca.SX
+    pieces: list  # each soft goal's rows of h, in order
     site_sym: dict  # site -> (R, p) symbols
     frame_vals: dict  # site -> (R, p) in problem.x
     W: ca.SX  # (3, n) axes (revolute) or directions (prismatic)
@@ -76,14 +77,12 @@ def _terms(problem: Problem) -> _Terms:
         return site_sym[site]
 
     ctx = GoalContext(frame_of, x, problem.kinematics)
-    h = ca.vertcat(
-        *[
-            ca.sqrt(p[b.p_slice.start])
-            * b.goal.residual(ctx, p[b.p_slice.start + 1 : b.p_slice.stop])
-            for b in problem.blocks
-            if not b.hard
-        ]
-    )
+    pieces = [
+        ca.sqrt(p[b.p_slice.start]) * b.goal.residual(ctx, p[b.p_slice.start + 1 : b.p_slice.stop])
+        for b in problem.blocks
+        if not b.hard
+    ]
+    h = ca.vertcat(*pieces)
     # what the kinematics say, as a Function of the kinematics' own symbol, called on x
     names = list(site_sym)
     outs = [e for s in names for e in frames.sites[s]]
@@ -92,7 +91,7 @@ def _terms(problem: Problem) -> _Terms:
     fk = ca.Function("fk_axes", [problem.kinematics.q], [*outs, ca.horzcat(*ws), ca.horzcat(*os_)])
     vals = fk(x)
     frame_vals = {s: (vals[2 * i], vals[2 * i + 1]) for i, s in enumerate(names)}
-    return _Terms(h, site_sym, frame_vals, vals[-2], vals[-1], ca.jacobian(h, x))
+    return _Terms(h, pieces, site_sym, frame_vals, vals[-2], vals[-1], ca.jacobian(h, x))
 
 
 def _shared_terms(problem: Problem) -> _Terms:
@@ -109,13 +108,19 @@ def _carried(problem: Problem, site: str) -> list[int]:
 def _site_factors(problem: Problem, t: _Terms, site: str) -> tuple[ca.SX, ca.SX]:
     """(T, K) of one site: ∂h/∂θ through that site's frame is T K (the module docstring)."""
     Rs, ps = t.site_sym[site]
-    h = t.h
-    TR = ca.SX(h.shape[0], 3)
-    for i in range(3):
-        HR = ca.jacobian(h, Rs[:, i])
-        if HR.nnz():
-            TR = TR - ca.mtimes(HR, ca.skew(Rs[:, i]))
-    T = ca.horzcat(ca.jacobian(h, ps), TR)
+    frame = ca.vertcat(ca.vec(Rs), ps)
+    rows = []
+    for h in t.pieces:  # only the goals that read this site's frame have rows in T
+        if not ca.depends_on(h, frame):
+            rows.append(ca.SX(h.shape[0], 6))
+            continue
+        TR = ca.SX(h.shape[0], 3)
+        for i in range(3):
+            HR = ca.jacobian(h, Rs[:, i])
+            if HR.nnz():
+                TR = TR - ca.mtimes(HR, ca.skew(Rs[:, i]))
+        rows.append(ca.horzcat(ca.jacobian(h, ps), TR))
+    T = ca.vertcat(*rows)
     kinds = [c[0] for c in problem.kinematics.frames.coords]
     cols = [ca.SX(6, 1) for _ in range(problem.dof)]
     for k in _carried(problem, site):

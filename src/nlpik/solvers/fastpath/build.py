@@ -19,6 +19,7 @@ kinematics' own FK (a back end is not judged by its own code).
 
 from __future__ import annotations
 
+import functools
 import sys
 from dataclasses import dataclass
 
@@ -73,15 +74,29 @@ class CompiledLoop:
 
 
 def _key(problem: Problem, passes: int, chunk: int, form: str) -> str:
+    """The library's name: a hash of the residual, the goal kinds, the source of the modules
+    that write the loop and the structural settings (the per-problem part computed once)."""
+    return cache.artefact_key(
+        problem.cache.prepared(("fastpath_structure",), lambda: _structure(problem)),
+        f"passes={passes}",
+        f"chunk={chunk}",
+        f"form={form}",
+    )
+
+
+def _structure(problem: Problem) -> str:
     res = ca.Function("r", [problem.x, problem.p], [problem.residual]).serialize()
     kinds = ",".join(f"{b.goal.kind}{'!' if b.hard else ''}" for b in problem.blocks)
     # the joint axes the Jacobian is made of come from fk.py, beside the residual; each goal
     # kind's module writes its certificate into the loop
     goal_modules = sorted({sys.modules[type(b.goal).__module__] for b in problem.blocks}, key=str)
-    src = cache.source_digest(
-        step, loop, certificate, goal_rows, verdict, jacobian, fk, *goal_modules
-    )
-    return cache.artefact_key(res, kinds, src, f"passes={passes}", f"chunk={chunk}", f"form={form}")
+    src = _sources(step, loop, certificate, goal_rows, verdict, jacobian, fk, *goal_modules)
+    return cache.artefact_key(res, kinds, src)
+
+
+@functools.cache
+def _sources(*modules) -> str:
+    return cache.source_digest(*modules)
 
 
 def _is_certified(problem: Problem) -> bool:
