@@ -10,9 +10,8 @@ import pytest
 from nlpik.cli import main
 from nlpik.errors import ConfigError
 from nlpik.experiments.config import load_config
-from nlpik.experiments.equal_terms import MAX_RESTARTS, STOP_SETTING
+from nlpik.experiments.equal_terms import MAX_RESTARTS
 from nlpik.experiments.runner import run_experiment
-from nlpik.solvers import COMMON_SETTINGS, get_solver, solver_names
 
 BASE = """
 [experiment]
@@ -115,20 +114,10 @@ def test_the_penalty_must_not_be_below_a_back_ends_own_time_limit(tmp_path):
         load_config(write(tmp_path, solvers=solvers, report="[report]\npenalty = 2.0\n"))
 
 
-def test_stop_tolerances_reach_every_back_end_or_are_refused(tmp_path):
-    path = write(tmp_path, "stop_tolerances = { position = 1e-9 }")
-    takers = [
-        n
-        for n in ("ipopt", "auto")
-        if STOP_SETTING in {**COMMON_SETTINGS, **get_solver(n).settings}
-    ]
-    if len(takers) < 2:
-        with pytest.raises(ConfigError, match="experiment.stop_tolerances: solver '"):
-            load_config(path)
-    else:
-        for s in load_config(path).solvers:
-            assert s.settings[STOP_SETTING] == {"position": 1e-9}
-    assert "restarts" in solver_names()
+def test_stop_tolerances_are_the_problems_tolerances_not_a_key_of_their_own(tmp_path):
+    # every back end stops on the tolerances success is judged on: no second set to disagree
+    with pytest.raises(ConfigError, match="experiment.stop_tolerances: unknown key"):
+        load_config(write(tmp_path, "stop_tolerances = { position = 1e-9 }"))
 
 
 def test_the_report_states_each_rows_starts_and_takes_the_configs_shift_and_penalty(tmp_path):

@@ -276,13 +276,14 @@ target = [0.1, 0.6, 0.0]
         load_config(path)
 
 
-def test_bundled_quickstart_names_four_back_ends():
+def test_bundled_quickstart_names_auto_with_and_without_restarts_and_four_others():
     from nlpik.cli.run import bundled_config
 
     path = bundled_config("quickstart")
     data = tomllib.loads(path.read_text())
     names = [s["name"] for s in data["solvers"]]
-    assert names == ["ipopt", "nlopt-slsqp", "zhao-badler", "dls"]
+    assert names == ["auto", "auto", "ipopt", "nlopt-slsqp", "zhao-badler", "dls"]
+    assert data["solvers"][1]["settings"] == {"restarts": False}
     missing = [n for n in names if n not in solver_names()]
     if missing:  # back ends still being written: the error must say which one
         with pytest.raises(ConfigError, match=f"unknown solver '{missing[0]}'"):
@@ -290,4 +291,4 @@ def test_bundled_quickstart_names_four_back_ends():
     else:
         cfg = load_config(path)
         assert {f.label for f in cfg.figures} == {"chain-7", "humanoid"}
-        assert len(expand(cfg)) == (8 + 8) * 4
+        assert len(expand(cfg)) == (8 + 8) * 6

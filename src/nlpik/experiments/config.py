@@ -3,7 +3,7 @@
 ::
 
     [experiment]      name, description, repetitions, time_limit [s], max_iter, tolerances,
-                      executor, restarts and stop_tolerances (equal terms), ...
+                      executor, restarts (equal start terms), ...
     [[figures]]       name = "chain-7" (built-in, params = {...}) or file = "arm.urdf" (relative
                       to the config file); optional label
     [[goal_sets]]     name, figures (labels; default all), goals (template: "kind:site" or
@@ -171,7 +171,6 @@ def _experiment(src: Source, data: Any, path: Path) -> ExperimentSpec:
         history=t.get("history", "bool", True),
         time_evals=t.get("time_evals", "bool", False),
         restarts=t.get("restarts", "bool", None),
-        stop_tolerances=tolerances(src, t, "stop_tolerances"),
     )
 
 

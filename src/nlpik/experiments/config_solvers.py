@@ -90,15 +90,9 @@ def _equal_terms(
     src: Source, t: Table, name: str, cls, chosen: dict, experiment: ExperimentSpec
 ) -> tuple[str, dict]:
     """(the back end that runs, its settings) for entry ``t`` of back end ``name`` under the
-    experiment's and the entry's start and stopping terms (:mod:`~nlpik.experiments.equal_terms`);
-    a back end that cannot take them is a one-line error at the key that asked."""
-    from nlpik.experiments.equal_terms import (
-        NATIVE_RESTARTS,
-        STOP_SETTING,
-        start_terms_refusal,
-        stop_terms_refusal,
-        with_restarts,
-    )
+    experiment's and the entry's start terms (:mod:`~nlpik.experiments.equal_terms`); a back end
+    that cannot take them is a one-line error at the key that asked."""
+    from nlpik.experiments.equal_terms import NATIVE_RESTARTS, start_terms_refusal, with_restarts
 
     own = "restarts" in chosen
     restarts = chosen.get("restarts") if own else experiment.restarts
@@ -107,25 +101,9 @@ def _equal_terms(
     where = join(t.at("settings"), "restarts") if own else "experiment.restarts"
     if restarts is not None and (why := start_terms_refusal(name, bool(restarts))):
         raise src.error(where, why)
-    if experiment.stop_tolerances:
-        if STOP_SETTING in chosen:
-            raise src.error(
-                join(t.at("settings"), STOP_SETTING),
-                "experiment.stop_tolerances sets every back end's stopping tolerances; give them "
-                "there or here, not both",
-            )
-        if why := stop_terms_refusal(name, {**cls.settings, **_common()}):
-            raise src.error("experiment.stop_tolerances", why)
-        chosen[STOP_SETTING] = dict(experiment.stop_tolerances)
     if restarts is None:
         return name, chosen
     return with_restarts(name, chosen, bool(restarts))
-
-
-def _common() -> dict:
-    from nlpik.solvers import COMMON_SETTINGS
-
-    return COMMON_SETTINGS
 
 
 def _fmt(v: Any) -> str:

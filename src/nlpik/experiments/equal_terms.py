@@ -1,5 +1,5 @@
-"""Equal terms for a comparison: the same start budget and the same stopping rule for every back
-end, set once in ``[experiment]`` or per back end, refused where a back end cannot take them.
+"""Equal start terms for a comparison: the same start budget for every back end, set once in
+``[experiment]`` or per back end, refused where a back end cannot take them.
 
 - **Starts.**  ``restarts`` (``[experiment] restarts = true|false``, or a setting of any
   ``[[solvers]]`` entry, sweepable: ``settings = { restarts = [false, true] }``) gives a back end
@@ -8,9 +8,11 @@ end, set once in ``[experiment]`` or per back end, refused where a back end cann
   inside ``restarts`` (TRAC-IK style: from q0, then from seeded random starts until a success or
   the time limit; each attempt capped by the back end's ``max_iter``).  A back end that draws its
   own starts (:data:`OWN_STARTS`) cannot be given equal start terms: refused.
-- **Stopping.**  ``[experiment] stop_tolerances = { position = 1e-9, orientation = 1e-9 }`` is
-  given to every back end as its :data:`STOP_SETTING`, the goal tolerances it stops on; a back
-  end without that setting is refused (its own rule would decide, not the comparison's).
+- **Stopping.**  Every back end stops on the problem's tolerances — the experiment's (and goal
+  set's) ``tolerances``, the ones success is judged on: the back ends with their own loop when
+  every goal is met within them, the NLP back ends by their own tolerance tightened for goals
+  asked below 1e-3 (:func:`~nlpik.solvers.base.scaled_tol`), auto's fast path by its certificate.
+  A comparison at 1e-9 sets ``tolerances`` to 1e-9; the report states what stopped each row.
 
 Each refusal is one line naming the key, the back end and what would be valid.
 """
@@ -19,8 +21,6 @@ from __future__ import annotations
 
 from typing import Any
 
-#: The setting that carries the goal tolerances a back end is asked to stop on.
-STOP_SETTING = "tolerance"
 #: Back ends that restart by their own ``restarts`` setting.
 NATIVE_RESTARTS = ("auto", "fastpath")
 #: Back ends whose starts are their own method, so no one else's start budget applies.
@@ -64,13 +64,3 @@ def with_restarts(name: str, settings: dict, restarts: bool) -> tuple[str, dict]
         "max_restarts": MAX_RESTARTS,
         "seed": 0,
     }
-
-
-def stop_terms_refusal(name: str, defaults: dict) -> str | None:
-    """Why back end ``name`` (settings ``defaults``) cannot be asked to stop on goal tolerances."""
-    if STOP_SETTING in defaults:
-        return None
-    return (
-        f"solver {name!r} does not take a stopping tolerance (setting {STOP_SETTING!r}): it stops "
-        f"by its own rule; drop it from this comparison or drop stop_tolerances"
-    )

@@ -37,9 +37,6 @@ class ExperimentSpec:
     #: Equal start terms: True gives every back end random restarts within its time limit, False
     #: a single start (auto and fastpath with ``restarts = false``); None leaves each its own.
     restarts: bool | None = None
-    #: Equal stopping terms: the goal tolerances every back end stops on (measure -> value); {}
-    #: leaves each back end its own stopping rule.
-    stop_tolerances: dict = field(default_factory=dict)
 
 
 @dataclass(frozen=True)

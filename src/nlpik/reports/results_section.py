@@ -112,15 +112,17 @@ def result_blocks(res: pd.DataFrame, rule: TimeRule | None = None) -> list[Block
         f"and build excluded); {how}; relative is to the fastest solver (1.0 is the best). The "
         f"median time is of the measured times of all solves, failures included. Each row's terms: "
         f"its starts (1, or random restarts within the time limit with the attempts made), what "
-        f"stops it (the goal tolerances every back end was asked to stop on, or the back end's own "
-        f"rule with the commonest raw status of its successes) and the error of its successes — a "
-        f"lead that comes from restarts or from stopping at the success tolerance shows here."
+        f"stopped its successes (the commonest raw statuses; every back end stops on the "
+        f"tolerances above, the ones with their own loop when every goal is met, the NLP back "
+        f"ends by their own tolerance, tightened for goals asked below 1e-3) and the error of its "
+        f"successes — a lead that comes from restarts or from stopping at the success tolerance "
+        f"shows here."
     )
     n_num = len(head) + 1
     blocks += [
         Heading(3, "Per solver"),
         Table(
-            ["solver", "solves", *head, "starts", "stops on", *acc_head],
+            ["solver", "solves", *head, "starts", "stopped by", *acc_head],
             rows(overall, ["solver_label"], True),
             caption,
             numeric=set(range(1, n_num + 1)) | set(range(n_num + 3, n_num + 3 + len(acc))),

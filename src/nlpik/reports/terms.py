@@ -7,10 +7,10 @@ converge to 1e-10, wins by its terms, not its method.  :func:`terms_table` makes
 
 - ``starts``: ``1``, or restarts within the time limit with the attempts observed (median and
   largest, from the solves' messages: ``N attempts``);
-- ``stops``: the goal tolerances every back end was asked to stop on (the experiment's
-  ``stop_tolerances``, in each label's settings as :data:`STOP_SETTING`) or, without them, the
-  back end's own rule, shown by the commonest raw status of its successes (``fastpath/certified``
-  is a certificate at the success tolerance; ``Solve_Succeeded`` IPOPT's own ``tol``);
+- ``stops``: what ended its successful solves, as the back end reports it (the commonest raw
+  statuses: ``fastpath/certified`` is the fast path's certificate at the problem's tolerances,
+  ``Solve_Succeeded`` IPOPT's own convergence test); every back end stops on the problem's
+  tolerances, in its own way (:mod:`nlpik.experiments.equal_terms`);
 - the error of its successes per measure, median and worst, so a looser stop shows as errors
   near the tolerance rather than near zero.
 """
@@ -27,8 +27,6 @@ from nlpik.measures import GOAL_MEASURES
 from nlpik.reports.rates import taken
 from nlpik.reports.run_data import settings_of
 
-#: The setting that carries the goal tolerances a back end stops on (measure -> value).
-STOP_SETTING = "tolerance"
 #: Back ends that restart on their own when their ``restarts`` setting is true.
 RESTARTING = ("auto", "fastpath")
 _ATTEMPTS = re.compile(r"(\d+) attempts")
@@ -61,20 +59,13 @@ def _starts(g: pd.DataFrame, st: dict, solver: str) -> str:
     return f"{within} (median {n.median():g}, max {n.max():g})"
 
 
-def _stops(g: pd.DataFrame, st: dict) -> str:
-    tol = st.get(STOP_SETTING)
-    if isinstance(tol, dict) and tol:
-        units = {m.name: m.unit for m in GOAL_MEASURES}
-        return "goal errors ≤ " + ", ".join(
-            f"{k} {v:g} {units.get(k, '')}".rstrip() for k, v in sorted(tol.items())
-        )
+def _stops(g: pd.DataFrame) -> str:
     won = g[g["success"].astype(bool)]
     if "raw_status" not in won or won.empty:
-        return "own rule"
+        return "–"
     # restarts reports its successful attempt's own status after "success/"
     counts = won["raw_status"].astype(str).str.replace("success/", "", n=1).value_counts()
-    top = ", ".join(f"{s} {100 * c / len(won):.0f} %" for s, c in counts.head(2).items())
-    return f"own rule: {top}"
+    return ", ".join(f"{s} {100 * c / len(won):.0f} %" for s, c in counts.head(2).items())
 
 
 def accuracy_columns(results: pd.DataFrame) -> list[tuple[str, str, str]]:
@@ -101,7 +92,7 @@ def terms_table(results: pd.DataFrame, by=("solver_label",)) -> pd.DataFrame:
         s = st.loc[g.index[0]]
         solver = str(g["solver"].iloc[0]) if "solver" in g else ""
         row = {**dict(zip(by, key, strict=True)), "starts": _starts(g, s, solver)}
-        row["stops"] = _stops(g, s)
+        row["stops"] = _stops(g)
         won = g[g["success"].astype(bool)]
         for c, _, _ in cols:
             v = won[c].to_numpy(float) if c in won else np.array([])
