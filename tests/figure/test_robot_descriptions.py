@@ -69,7 +69,7 @@ def quadruped_frames(q) -> dict[str, np.ndarray]:
 
 
 def test_a_joint_and_a_link_may_share_a_name_and_fk_stays_exact():
-    fig = load_urdf(QUADRUPED)
+    fig = load_urdf(QUADRUPED, all_links=True)
     assert fig.dof == 5 and fig.dof_names == ("FL_hip", "FL_thigh", "FL_calf", "RR_hip", "RR_thigh")
     # each shared name is a joint and a site; the site of a link sits on the joint that moves it
     for name in ("FL_hip", "FL_thigh", "FL_calf", "FL_foot", "RR_hip", "RR_thigh"):
@@ -129,7 +129,7 @@ def gripper_frames(wrist: float, knuckle: float) -> dict[str, np.ndarray]:
 
 
 def test_mimic_joints_follow_their_source_inside_the_one_fk():
-    fig = load_urdf(GRIPPER)
+    fig = load_urdf(GRIPPER, all_links=True)
     assert fig.dof == 2 and fig.dof_names == ("wrist", "left_knuckle")
     assert fig.full_dof == 5 and set(fig.full_dof_names) == {
         "wrist",

@@ -64,7 +64,7 @@ def _rz(angle: float) -> np.ndarray:
 
 
 def test_panda_fk_matches_modified_dh_at_random_joints():
-    fig = builtin_figure("panda")
+    fig = builtin_figure("panda", all_links=True)
     kin = kinematics(fig)
     rng = np.random.default_rng(7)
     for q in fig.random_q(rng, n=25):
@@ -81,12 +81,21 @@ def test_panda_has_published_limits_and_seven_dof():
     assert fig.dof_names == tuple(f"panda_joint{i}" for i in range(1, 8))
     np.testing.assert_array_equal(fig.lower, [lo for lo, _ in PANDA_LIMITS])
     np.testing.assert_array_equal(fig.upper, [hi for _, hi in PANDA_LIMITS])
-    assert [s.name for s in fig.sites] == [f"panda_link{i}" for i in range(9)] + [
+    # the root, the two pure frames on fixed joints and the leaf (every link: all_links=True)
+    assert [s.name for s in fig.sites] == [
+        "panda_link0",
+        "panda_link8",
         "panda_hand",
         "panda_hand_tcp",
     ]
     assert fig.site("panda_link0").parent is None
-    assert fig.site("panda_link3").parent == "panda_joint3"
+    assert fig.site("panda_hand_tcp").parent == "panda_hand_tcp_joint"
+    every = builtin_figure("panda", all_links=True)
+    assert [s.name for s in every.sites] == [f"panda_link{i}" for i in range(9)] + [
+        "panda_hand",
+        "panda_hand_tcp",
+    ]
+    assert every.site("panda_link3").parent == "panda_joint3"
 
 
 def test_panda_tcp_at_zero_is_above_the_base_by_the_summed_link_lengths():

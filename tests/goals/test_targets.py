@@ -105,7 +105,10 @@ def test_given_joints_are_used(chain5):
         (["position"], r"goal template \[0\]: a position goal needs a site"),
         ([{"kind": "aim"}], r"a aim goal needs a site"),
         ([], r"goal template is empty"),
-        (["position:hand"], r"figure 'chain-5' has no site 'hand'; valid: 'base', 'mid', 'tip'"),
+        (
+            ["position:hand"],
+            r"figure 'chain-5' has no site 'hand'; valid sites: 'base', 'mid', 'tip'",
+        ),
     ],
 )
 def test_bad_templates_are_goal_errors(chain5, template, message):

@@ -21,10 +21,10 @@ CAPTION = "Talos (example-robot-data) with its meshes: one hand's goal met, the 
 def test_talos_is_drawn_with_its_meshes_goals_met_and_missed_and_no_text_clipped():
     fig = load_figure(robot_urdf("talos_data/robots/talos_reduced.urdf"))
     P, _ = kinematics(fig).sites(fig.rest)
-    left = P[fig.site_index["gripper_left_base_link"]]
-    goals = [
-        PositionGoal("gripper_left_base_link", tuple(left)),
-        PositionGoal("gripper_right_base_link", (0.5, -0.3, 0.2)),
+    left = P[fig.site_index["gripper_left_fingertip_1_link"]]
+    goals = [  # on its default sites (root, leaf and frame links): fingertips and soles
+        PositionGoal("gripper_left_fingertip_1_link", tuple(left)),
+        PositionGoal("gripper_right_fingertip_1_link", (0.5, -0.3, 0.2)),
         PositionGoal("left_sole_link", (0.2, 0.4, -0.9)),
     ]
     size = (800, 500)
@@ -38,7 +38,7 @@ def test_talos_is_drawn_with_its_meshes_goals_met_and_missed_and_no_text_clipped
             triads = len(r.scene.triad_ids)
     assert n_meshes >= 40  # its STL meshes, read through trimesh
     assert status == [True, False, False]
-    assert triads == 3  # triads on the goal sites only, not on its 60 links
+    assert len(fig.sites) == 17 and triads == 3  # on the goal sites only, not on every site
     texts = [t for t, _ in boxes]
     assert CAPTION in texts and sum(t.startswith("position:") for t in texts) == 3
     w, h = size

@@ -28,7 +28,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         metavar="DIR",
         help="directory for the PNG (default: reports/demo)",
     )
-    add_figure_options(p, mimic=False)
+    add_figure_options(p, files=False)
     p.set_defaults(func=cmd_demo)
 
 

@@ -39,6 +39,7 @@ def describe(figure) -> dict:
         "dof": figure.dof,
         "joints": joints,
         "sites": [{"name": s.name, "parent": s.parent, "xyz": list(s.xyz)} for s in figure.sites],
+        "links_not_sites": list((figure.meta or {}).get("links_not_sites", ())),
         "masses": [
             {"link": m.name, "parent": m.parent, "mass": m.mass, "declared": m.declared}
             for m in getattr(figure, "masses", ())
@@ -83,6 +84,13 @@ def print_description(figure) -> None:
         )  # fmt: skip
     con.print(table)
     con.print("sites: " + escape(", ".join(s.name for s in figure.sites)))
+    if doc["links_not_sites"]:
+        con.print(
+            f"{len(doc['links_not_sites'])} more links are not sites (a URDF's sites are its root, "
+            "leaf and frame links): "
+            + escape(", ".join(doc["links_not_sites"]))
+            + "; --all-links makes every link a site"
+        )
     if doc["masses"]:
         masses = Table(title="link masses")
         for col in ("link", "on joint", "mass [kg]"):

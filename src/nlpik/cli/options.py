@@ -1,6 +1,7 @@
 """What the commands share, defined once so that every command spells them alike.
 
-* FIGURE (a built-in name or a file) with ``--floating`` (and ``--free-mimic``);
+* FIGURE (a built-in name or a file) with ``--floating``, ``--all-links`` (and
+  ``--free-mimic``);
 * the joint vector: ``--q V1,V2,...|rest|random:SEED``, ``--q-file FILE`` and
   ``--joint NAME=VALUE`` (one coordinate), read by :func:`resolve_q` — the pose to draw or
   evaluate, and the start of a command that solves;
@@ -51,8 +52,9 @@ def add_figure_argument(p: argparse.ArgumentParser) -> None:
     )
 
 
-def add_figure_options(p: argparse.ArgumentParser, mimic: bool = True) -> None:
-    """The options of every command that loads a figure: ``--floating`` (and ``--free-mimic``)."""
+def add_figure_options(p: argparse.ArgumentParser, files: bool = True) -> None:
+    """The options of every command that loads a figure: ``--floating``, ``--all-links`` (and
+    ``--free-mimic``); ``files=False`` for a command of built-in figures only (``--floating``)."""
     p.add_argument(
         "--floating",
         action="store_true",
@@ -61,7 +63,13 @@ def add_figure_options(p: argparse.ArgumentParser, mimic: bool = True) -> None:
         "no gimbal lock); built-in, URDF and TOML figures (a BVH root has its own "
         "channels)",
     )
-    if mimic:
+    if files:
+        p.add_argument(
+            "--all-links",
+            action="store_true",
+            help="make every link of a URDF a site (default: its root, leaf and frame links, "
+            "e.g. tool0, flange, feet)",
+        )
         p.add_argument(
             "--free-mimic",
             action="store_true",
@@ -77,6 +85,8 @@ def figure_options(args: argparse.Namespace) -> dict:
         out["floating_base"] = True
     if getattr(args, "free_mimic", False):
         out["mimic"] = False
+    if getattr(args, "all_links", False):
+        out["all_links"] = True
     return out
 
 

@@ -377,12 +377,13 @@ def octopus(arms: int = 8, links: int = 12, arm_length: float = 0.9) -> Figure:
     )
 
 
-def panda() -> Figure:
-    """The 7-DoF Franka Emika Panda arm, from the shipped URDF (published DH parameters)."""
+def panda(all_links: bool = False) -> Figure:
+    """The 7-DoF Franka Emika Panda arm, from the shipped URDF (published DH parameters); its
+    sites are the URDF's default ones (``all_links=True``: every link)."""
     from nlpik.figure.io import sample_path
     from nlpik.figure.urdf import load_urdf
 
-    return load_urdf(sample_path("panda.urdf"))
+    return load_urdf(sample_path("panda.urdf"), all_links=all_links)
 
 
 BUILTIN_FIGURES: dict[str, Callable[..., Figure]] = {
@@ -426,6 +427,11 @@ def builtin_figure(spec: str, **params) -> Figure:
     for key, value in (("floating_base", floating), ("mimic", mimic)):
         if not isinstance(value, bool):
             raise FigureError(f"{key} must be true or false; got {value!r}")
+    if "all_links" in params and base != "panda":
+        raise FigureError(
+            f"built-in figure {base!r} takes no all_links (--all-links): that is an option of "
+            "URDF figures (files and the built-in 'panda')"
+        )
     if floating and base in ("humanoid", "humanoid-hands"):
         params["floating_base"] = True
     try:

@@ -204,10 +204,23 @@ class Figure:
         try:
             return self.sites[self.site_index[name]]
         except KeyError:
-            raise FigureError(
-                f"figure {self.name!r} has no site {name!r}{did_you_mean(name, self.site_index)}; "
-                f"valid sites: {closest(name, self.site_index)}"
-            ) from None
+            raise FigureError(self.no_site(name)) from None
+
+    def no_site(self, name: str) -> str:
+        """Why ``name`` is not a site, in one line: the closest valid names or, for a URDF link
+        left out of the default sites (:mod:`nlpik.figure.urdf_sites`), how to ask for every
+        link."""
+        if name in self.meta.get("links_not_sites", ()):
+            return (
+                f"figure {self.name!r} has no site {name!r}: it is a link, but a URDF's sites are "
+                f"its root, leaf and frame links ({closest(name, self.site_index)}); load it with "
+                "--all-links (a config's [figure]: params = { all_links = true }) to make every "
+                "link a site"
+            )
+        return (
+            f"figure {self.name!r} has no site {name!r}{did_you_mean(name, self.site_index)}; "
+            f"valid sites: {closest(name, self.site_index)}"
+        )
 
     @cached_property
     def children(self) -> dict[str | None, tuple[str, ...]]:

@@ -23,7 +23,7 @@ def sample_path(name: str) -> Path:
 
 #: Keyword options a figure file takes, by format (built-ins take their builder's parameters).
 FILE_OPTIONS: dict[str, tuple[str, ...]] = {
-    ".urdf": ("floating_base", "mimic", "massless"),
+    ".urdf": ("floating_base", "mimic", "massless", "all_links"),
     ".xml": ("floating_base",),
     ".bvh": (),
     ".toml": ("floating_base", "mimic"),
@@ -36,7 +36,8 @@ def load_figure(spec: str | Path, **params) -> Figure:
 
     ``params`` go to the built-in builder; ``floating_base=True`` puts a built-in, URDF or TOML
     figure on a free root (:func:`~nlpik.figure.floating.with_floating_base`), and ``mimic=False``
-    keeps a URDF's or TOML figure's mimic joints free.  A BVH root already carries its own
+    keeps a URDF's or TOML figure's mimic joints free; ``all_links=True`` makes every link of a
+    URDF a site (default: its root, leaf and frame links).  A BVH root already carries its own
     position and rotation channels, so a BVH file takes no options.  For a BVH file only the
     figure is returned; use :func:`nlpik.figure.bvh.load_bvh` for the motion frames too.
     """

@@ -7,7 +7,9 @@ Mapping (URDF → nlpik):
   with no limits, ``fixed`` is a rigid offset.  ``floating`` and ``planar`` are refused.
 * ``<origin xyz rpy>`` is ``T_parent_joint``; rpy are fixed-axis roll, pitch, yaw,
   R = Rz(yaw) Ry(pitch) Rx(roll).  ``<axis xyz>`` defaults to (1, 0, 0).
-* every ``<link>`` becomes a :class:`Site` named after the link: the child link of a joint is
+* the root link, the leaf links and the pure frame links (fixed-joint children without
+  geometry or inertia: ``tool0``, ``flange``) become :class:`Site` s named after the link
+  (:mod:`nlpik.figure.urdf_sites`; ``all_links=True``: every link): the child link of a joint is
   a site on that joint with identity offset; the root link is a site fixed to the world.  A
   joint whose parent link is the root has parent ``None``: the root link is the world frame.
   URDF keeps joint and link names apart, and so does nlpik: a joint and a site may share a name
@@ -42,13 +44,18 @@ from nlpik.errors import FigureError, FileFormatError, choices, did_you_mean
 from nlpik.figure.figure import Figure
 from nlpik.figure.joint import Joint, Site
 from nlpik.figure.urdf_body import link_bodies
+from nlpik.figure.urdf_sites import site_links
 from nlpik.spatial.quaternion import quat_from_rpy
 
 URDF_JOINT_TYPES: tuple[str, ...] = ("revolute", "continuous", "prismatic", "fixed")
 
 
 def load_urdf(
-    source: str | Path, floating_base: bool = False, mimic: bool = True, massless: bool = False
+    source: str | Path,
+    floating_base: bool = False,
+    mimic: bool = True,
+    massless: bool = False,
+    all_links: bool = False,
 ) -> Figure:
     """Load a URDF robot as a figure.
 
@@ -59,10 +66,11 @@ def load_urdf(
             every joint a free coordinate.
         massless: a link moved by a joint but without ``<inertial>`` is massless on purpose
             (default: undeclared, and a centre-of-mass goal is refused naming it).
+        all_links: make every link a site (default: the root, leaf and pure frame links).
 
     Returns:
         The figure, named after ``<robot name>``, with ``meta = {"source": ..., "format": "urdf",
-        "root_link": ..., "mimic": {...}}``.
+        "root_link": ..., "mimic": {...}, "links_not_sites": (...)}``.
 
     Raises:
         FileFormatError: the file is missing, is not XML, or its tree is malformed; the message
@@ -84,7 +92,7 @@ def load_urdf(
             f"{where}: the root element is <{root.tag}>; a URDF file has <robot> at its root"
         )
     name = root.get("name") or (Path(where).stem if where != "<string>" else "urdf")
-    figure = _build(root, name, where, bool(mimic), bool(massless))
+    figure = _build(root, name, where, bool(mimic), bool(massless), bool(all_links))
     if floating_base:
         from nlpik.figure.floating import with_floating_base
 
@@ -107,7 +115,9 @@ def _read(source: str | Path) -> tuple[str, str]:
         raise FileFormatError(f"{path}: cannot read URDF file ({exc})") from None
 
 
-def _build(robot: Element, name: str, where: str, honour_mimic: bool, massless: bool) -> Figure:
+def _build(
+    robot: Element, name: str, where: str, honour_mimic: bool, massless: bool, all_links: bool
+) -> Figure:
     links: list[str] = []
     for i, el in enumerate(robot.findall("link")):
         link = el.get("name")
@@ -181,11 +191,13 @@ def _build(robot: Element, name: str, where: str, honour_mimic: bool, massless: 
             )
         except FigureError as exc:
             raise FileFormatError(f"{where}: joint {spec['name']!r}: {exc}") from None
-    sites = [Site(link, child_of.get(link)) for link in links]
+    kept, left_out = site_links(robot, links, parsed, root_link, all_links)
+    sites = [Site(link, child_of.get(link)) for link in kept]
     fixed = {spec["name"] for spec in parsed if spec["type"] == "fixed"}
     parent_joint = {link: child_of.get(link) for link in links}
     masses, shapes, meshes = link_bodies(robot, parent_joint, fixed, where, _numbers, massless)
     meta = {"source": where, "format": "urdf", "root_link": root_link, "mimic": mimic}
+    meta["links_not_sites"] = left_out
     if meshes:
         meta["collision_meshes_skipped"] = meshes
     try:

@@ -29,7 +29,7 @@ from typing import TYPE_CHECKING, Any, ClassVar
 import casadi as ca
 import numpy as np
 
-from nlpik.errors import GoalError, closest, did_you_mean
+from nlpik.errors import GoalError
 from nlpik.goals.marker import Marker, format_errors
 
 if TYPE_CHECKING:
@@ -332,11 +332,7 @@ class Goal(ABC):
         """Raise :class:`~nlpik.errors.GoalError` if the goal cannot apply to ``figure``
         (default: its site must exist)."""
         if self.site is not None and self.site not in figure.site_index:
-            raise GoalError(
-                f"{self.name}: figure {figure.name!r} has no site {self.site!r}"
-                f"{did_you_mean(self.site, figure.site_index)}; valid sites: "
-                f"{closest(self.site, figure.site_index)}"
-            )
+            raise GoalError(f"{self.name}: {figure.no_site(self.site)}")
 
     # ---- target generation -----------------------------------------------------------------
     @classmethod

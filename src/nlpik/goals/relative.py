@@ -21,7 +21,7 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from nlpik.errors import GoalError, closest, did_you_mean
+from nlpik.errors import GoalError
 from nlpik.goals.base import Goal, GoalContext, check_weight
 from nlpik.goals.frame_values import frames_at
 from nlpik.goals.marker import Marker, MarkerView
@@ -123,11 +123,7 @@ class RelativeGoal(Goal):
         """Both sites must exist (the inner goal checks its own)."""
         self.goal.check(figure)
         if self.frame not in figure.site_index:
-            raise GoalError(
-                f"{self.name}: figure {figure.name!r} has no site {self.frame!r}"
-                f"{did_you_mean(self.frame, figure.site_index)}; valid sites: "
-                f"{closest(self.frame, figure.site_index)}"
-            )
+            raise GoalError(f"{self.name}: {figure.no_site(self.frame)}")
 
     # ---- the NLP: the inner goal over the relative frame ----------------------------------------
     def _relative(self, ctx: GoalContext) -> GoalContext:

@@ -16,7 +16,7 @@ import casadi as ca
 import numpy as np
 
 from nlpik.collision.support import support_distance
-from nlpik.errors import GoalError, closest, did_you_mean
+from nlpik.errors import GoalError
 from nlpik.goals import verdict
 from nlpik.goals.base import Goal, check_weight, inline_numbers
 from nlpik.goals.com import check_mass_declared
@@ -104,11 +104,7 @@ class SupportGoal(Goal):
         """Every contact site must exist, and the figure's centre of mass be known."""
         for s in self.sites:
             if s not in figure.site_index:
-                raise GoalError(
-                    f"{self.name}: figure {figure.name!r} has no site {s!r}"
-                    f"{did_you_mean(s, figure.site_index)}; valid sites: "
-                    f"{closest(s, figure.site_index)}"
-                )
+                raise GoalError(f"{self.name}: {figure.no_site(s)}")
         check_mass_declared(figure, self.name)
 
     def errors(self, R, p, q):

@@ -20,7 +20,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from nlpik.errors import GoalError, choices, closest, did_you_mean
+from nlpik.errors import GoalError, choices, did_you_mean
 from nlpik.figure.figure import Figure
 from nlpik.goals.base import Goal
 from nlpik.goals.registry import GOAL_KINDS, goal_kind
@@ -71,11 +71,7 @@ def random_reachable_goals(
         if site is not None:
             i = figure.site_index.get(site)
             if i is None:
-                raise GoalError(
-                    f"goal template: figure {figure.name!r} has no site "
-                    f"{site!r}{did_you_mean(site, figure.site_index)}; valid: "
-                    f"{closest(site, figure.site_index)}"
-                )
+                raise GoalError(f"goal template: {figure.no_site(site)}")
             frame = (R[i], P[i])
         options = {k: v for k, v in d.items() if k not in ("kind", "site", "weight")}
         goals.append(

@@ -268,11 +268,7 @@ def video_spec(src: Source, data, figure: Figure) -> VideoSpec:
     trail = t.get("trail", "list", [])
     for i, s in enumerate(trail):
         if s not in figure.site_index:
-            raise src.error(
-                join(t.at("trail"), i),
-                f"figure {figure.name!r} has no site {s!r}; valid sites: "
-                + ", ".join(repr(n) for n in list(figure.site_index)[:20]),
-            )
+            raise src.error(join(t.at("trail"), i), figure.no_site(s))
     return VideoSpec(
         size, t.get("elev", "float", 15.0), t.get("azim", "float", -60.0), tuple(trail)
     )

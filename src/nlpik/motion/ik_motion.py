@@ -22,7 +22,6 @@ pose if the back end returned none), and the next frame starts from it.
 
 from __future__ import annotations
 
-import difflib
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -92,12 +91,7 @@ def check_tracks(figure: Figure, tracks: list[GoalTrack], what: str = "ik.goals"
                 f"{where}.kind: a {t.mode} goal is one of {choices(kinds)}; got {t.kind!r}"
             )
         if t.site not in figure.site_index:
-            close = difflib.get_close_matches(t.site, list(figure.site_index), n=1)
-            hint = f" (did you mean {close[0]!r}?)" if close else ""
-            raise MotionError(
-                f"{where}.site: figure {figure.name!r} has no site {t.site!r}{hint}; "
-                f"valid sites: {choices(figure.site_index)}"
-            )
+            raise MotionError(f"{where}.site: {figure.no_site(t.site)}")
         if t.mode == "follow":
             if t.follow not in names or t.follow == t.name:
                 raise MotionError(
