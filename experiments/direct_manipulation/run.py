@@ -390,7 +390,6 @@ def render_figures(paths: list[Path_], out: Path) -> list[str]:
             fig.rest,
             p.q_base,
             goals,
-            size=(960, 360),
             captions=("rest pose", "base pose: step 0 solved"),
         )
         name = f"figure-{p.name.replace(' ', '_')}.png"

@@ -166,7 +166,6 @@ def render_figure(n: int) -> str:
         fig.rest,
         q_base,
         goals,
-        size=(960, 360),
         captions=("rest pose", "base pose, goals met"),
     )
     save_png(img, OUT / "figure-humanoid.png")

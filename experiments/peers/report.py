@@ -128,7 +128,6 @@ def render_figures(out: Path) -> list[str]:
             fig.rest,
             q,
             goals,
-            size=(720, 300),
             captions=(f"{model}: rest pose", "target 0's pose"),
         )
         save_png(img, out / f"figure-{model}.png")

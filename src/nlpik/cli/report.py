@@ -71,6 +71,12 @@ def register(sub: argparse._SubParsersAction) -> None:
         help="do not write the data beside the report (by default results.parquet, run.json and "
         "history.parquet, a documented subset when large, so that its numbers can be checked)",
     )
+    p.add_argument(
+        "--figures-only",
+        action="store_true",
+        help="redraw only the rendered figures (rest and solved poses) of the report already in "
+        "--out (default RUN_DIR), in README.md and report.html; every other line stays as it was",
+    )
     p.set_defaults(func=cmd_report)
 
 
@@ -94,6 +100,12 @@ def cmd_report(args: argparse.Namespace) -> int:
     from nlpik.reports.report import write_report
 
     input_path(args.run_dir, "RUN_DIR")
+    if args.figures_only:
+        from nlpik.reports.redraw import redraw_figures
+
+        for path in redraw_figures(args.run_dir, args.out or args.run_dir):
+            print(f"wrote {path}")
+        return 0
     if args.out is not None:
         check_output_dir(args.out, "--out")
     formats = parse_formats(args.format)

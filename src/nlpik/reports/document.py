@@ -152,12 +152,13 @@ def to_html(blocks: list[Block], title: str) -> str:
     return (
         '<!DOCTYPE html>\n<html lang="en">\n<head>\n<meta charset="utf-8">\n'
         f"<title>{html.escape(title)}</title>\n<style>{_CSS}</style>\n</head>\n<body>\n"
-        + _html_body(blocks)
+        + html_body(blocks)
         + "\n</body>\n</html>\n"
     )
 
 
-def _html_body(blocks: list[Block]) -> str:
+def html_body(blocks: list[Block]) -> str:
+    """The HTML of ``blocks``, one element per line (what :func:`to_html` puts in ``<body>``)."""
     body: list[str] = []
     for b in blocks:
         if isinstance(b, Heading):
@@ -194,7 +195,7 @@ def _html_body(blocks: list[Block]) -> str:
             )
         elif isinstance(b, Details):
             body.append(
-                f"<details><summary>{_inline(b.summary)}</summary>\n{_html_body(b.blocks)}\n</details>"
+                f"<details><summary>{_inline(b.summary)}</summary>\n{html_body(b.blocks)}\n</details>"
             )
         else:  # pragma: no cover
             raise TypeError(f"unknown block {b!r}")

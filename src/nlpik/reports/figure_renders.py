@@ -41,8 +41,9 @@ def figure_blocks(data, size=SIZE) -> list[Block]:
     blocks.append(
         Paragraph(
             "Each figure at its rest pose (left) and at a solved pose (right) with that "
-            "case's goals: green met, magenta missed, the errors beside; joints are "
-            "grey in mid-range, orange near and red at a limit."
+            "case's goals; the legend at the top right of each panel names every goal with its "
+            "error, green where met and magenta where missed; joints are grey in mid-range, "
+            "orange near and red at a limit."
         )
     )
     cases = _CaseIndex(data.meta)
@@ -64,7 +65,7 @@ def _figure_block(label: str, rows, meta: dict, cases: _CaseIndex, size) -> list
         q, goals, what = figure.rest, None, "no solve returned a joint vector"
     else:
         q = figure.check_q(np.asarray(row["q"], dtype=float))
-        goals, why = cases.goals(row["case_id"], figure)
+        goals, why = cases.goals(row, figure)
         outcome = "solved" if bool(row["success"]) else f"best attempt ({row['status']})"
         what = f"{outcome}: {row['solver_label']}, {row['goal_set']} target {row['target']}"
         if goals is None:
@@ -107,36 +108,48 @@ def _pick(rows):
 
 
 class _CaseIndex:
-    """The run's cases by id, expanded once from the config in run.json (lazily)."""
+    """The run's problems by (figure label, goal set), from the config in run.json (lazily).
+
+    A case's goals depend on its problem and target only, not on its solver: a config whose
+    solver tables no longer validate (a setting a back end has since dropped) is read again with
+    one plain solver, so the goals of an old run can still be drawn.
+    """
 
     def __init__(self, meta: dict) -> None:
         self.meta = meta
-        self._cases: dict | None = None
+        self._problems: dict | None = None
         self._error = ""
 
-    def goals(self, case_id: str, figure) -> tuple[list | None, str]:
-        """((goal, hard) pairs of ``case_id``, "") or (None, why not)."""
-        if self._cases is None:
+    def goals(self, row, figure) -> tuple[list | None, str]:
+        """((goal, hard) pairs of ``row``'s case, "") or (None, why not)."""
+        if self._problems is None:
             self._expand()
-        case = (self._cases or {}).get(case_id)
-        if case is None:
-            return None, self._error or f"case {case_id!r} is not in the run's config"
+        spec = (self._problems or {}).get((row["figure"], row["goal_set"]))
+        if spec is None:
+            return None, self._error or f"case {row['case_id']!r} is not in the run's config"
         from nlpik.experiments.worker import target_goals
 
-        soft, hard = target_goals(case.problem, figure, case.target)
+        soft, hard = target_goals(spec, figure, int(row["target"]))
         return [(g, False) for g in soft] + [(g, True) for g in hard], ""
 
     def _expand(self) -> None:
-        self._cases = {}
+        self._problems = {}
         text, path = self.meta.get("config_given"), self.meta.get("config_path")
         if not text or not path:
             self._error = "run.json holds no config"
             return
-        try:
-            from nlpik.experiments.cases import expand
-            from nlpik.experiments.config import load_config
+        from nlpik.experiments.cases import expand
+        from nlpik.experiments.config import load_config
 
-            config = load_config(path, tuple(self.meta.get("overrides") or ()), text=text)
-            self._cases = {c.case_id: c for c in expand(config)}
-        except Exception as exc:  # noqa: BLE001 - e.g. a figure file referenced by the config is gone
-            self._error = f"the run's config does not load here ({type(exc).__name__}: {exc})"
+        overrides = tuple(self.meta.get("overrides") or ())
+        for extra in ((), ('solvers=[{ name = "ipopt" }]',)):
+            try:
+                config = load_config(path, overrides + extra, text=text)
+                self._problems = {c.key: c.problem for c in expand(config)}
+                self._error = ""
+                return
+            except Exception as exc:  # noqa: BLE001 - e.g. a figure file the config names is gone
+                if not self._error:
+                    self._error = (
+                        f"the run's config does not load here ({type(exc).__name__}: {exc})"
+                    )

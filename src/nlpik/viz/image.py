@@ -21,6 +21,9 @@ from nlpik.viz.goals import GoalMarkers, goal_pairs, handle_point
 from nlpik.viz.overlay import MARGIN, box, fit, text_actor
 from nlpik.viz.scene import FigureScene, figure_points
 
+#: (width, height) [px] of a report's rest | solved picture: two 800 x 600 panels.
+REPORT_SIZE = (1600, 600)
+
 
 class Renderer:
     """An off-screen view of ``figure``; use as a context manager or call :meth:`close`.
@@ -170,13 +173,14 @@ def render_pair(
     q_left,
     q_right,
     goals=None,
-    size=(1280, 480),
+    size=REPORT_SIZE,
     captions: tuple[str, str] = ("start", "result"),
     tolerances: dict | None = None,
 ) -> np.ndarray:
     """Two panels side by side: ``figure`` at ``q_left`` and at ``q_right``, the same goals.
 
-    Each panel is half of ``size``'s width; one camera frames both poses.  Returns
+    Each panel is half of ``size``'s width (default :data:`REPORT_SIZE`); one camera frames both
+    poses.  Returns
     (height, width, 3) uint8.
     """
     w, h = check_size(size)
