@@ -59,29 +59,64 @@ def write_cases(path: Path, cases: list[Case]) -> None:
     atomic_write(path, write)
 
 
-def check_cases(out: Path, cases: list[Case]) -> None:
-    """Raise :class:`RunError` unless ``out``'s cases.parquet lists exactly ``cases``."""
-    old = pq.read_table(out / CASES_FILE)
-    new = pa.concat_tables(case_table(cases[lo : lo + CHUNK]) for lo in range(0, len(cases), CHUNK))
+def _codes(column: pa.ChunkedArray) -> np.ndarray:
+    """A settings column as strings' positions in its own dictionary, and that dictionary — read
+    without materialising a million copies of a few strings."""
+    arr = column.combine_chunks()
+    if not pa.types.is_dictionary(arr.type):
+        arr = arr.dictionary_encode()
+    return arr.indices.to_numpy(zero_copy_only=False), arr.dictionary.to_pylist()
+
+
+def _settings_equal(a, b) -> bool:
+    (ai, ad), (bi, bd) = _codes(pa.chunked_array([a])), _codes(pa.chunked_array([b]))
+    where = {s: i for i, s in enumerate(bd)}
+    mapped = np.array([where.get(x, -1) for x in ad], np.int64)[ai] if len(ai) else ai
+    return np.array_equal(mapped, bi)
+
+
+def _same_cases(path: Path, cases: list[Case]) -> bool:
+    """Whether cases.parquet at ``path`` lists ``cases``, read :data:`CHUNK` rows at a time."""
     names = [c.name for c in CASE_KEYS]
-    old, new = old.select(names).combine_chunks(), new.select(names).combine_chunks()
-    if old.num_rows == new.num_rows and all(
-        old.column(n)
-        .cast(pa.string() if n == "settings" else old.column(n).type)
-        .equals(new.column(n).cast(pa.string() if n == "settings" else new.column(n).type))
-        for n in names
-    ):
+    listed = pq.ParquetFile(path, read_dictionary=["settings"])
+    if listed.metadata.num_rows != len(cases) or listed.schema_arrow.names[: len(names)] != names:
+        return False
+    lo = 0
+    for batch in listed.iter_batches(batch_size=CHUNK, columns=names):
+        new = case_table(cases[lo : lo + batch.num_rows])
+        lo += batch.num_rows
+        for n in names:
+            a, b = batch.column(n), new.column(n).combine_chunks()
+            if not (_settings_equal(a, b) if n == "settings" else a.equals(b)):
+                return False
+    return True
+
+
+def check_cases(out: Path, cases: list[Case]) -> None:
+    """Raise :class:`RunError` unless ``out``'s cases.parquet lists exactly ``cases`` (a chunk at a
+    time; only a config that differs is read whole, to count what changed)."""
+    if _same_cases(out / CASES_FILE, cases):
         return
+    names = [c.name for c in CASE_KEYS]
+    old = pq.read_table(out / CASES_FILE, read_dictionary=["settings"]).select(names)
+    new = pa.concat_tables(
+        case_table(cases[lo : lo + CHUNK]) for lo in range(0, len(cases), CHUNK)
+    ).select(names)
+    old, new = old.unify_dictionaries(), new.unify_dictionaries()
+    (oi, od), (ni, nd) = _codes(old.column("settings")), _codes(new.column("settings"))
+    where = {s: i for i, s in enumerate(nd)}
+    old_in_new = np.array([where.get(s, -1) for s in od], np.int64)[oi] if len(oi) else oi
     before = dict(zip(old.column("case_id").to_pylist(), range(old.num_rows), strict=True))
     now = dict(zip(new.column("case_id").to_pylist(), range(new.num_rows), strict=True))
     both = np.array([(before[k], now[k]) for k in now.keys() & before.keys()], dtype=np.int64)
     changed = 0
     if both.size:
-        a, b = old.take(pa.array(both[:, 0])), new.take(pa.array(both[:, 1]))
-        diff = np.zeros(len(both), bool)
+        diff = old_in_new[both[:, 0]] != ni[both[:, 1]]
         for n in names:
-            x, y = a.column(n).to_pylist(), b.column(n).to_pylist()
-            diff |= np.array([u != v for u, v in zip(x, y, strict=True)])
+            if n != "settings":
+                x = old.column(n).take(pa.array(both[:, 0])).to_pylist()
+                y = new.column(n).take(pa.array(both[:, 1])).to_pylist()
+                diff |= np.array([u != v for u, v in zip(x, y, strict=True)])
         changed = int(diff.sum())
     raise RunError(
         f"{out}: the config does not match the run being resumed "

@@ -89,7 +89,7 @@ class ResultStore:
         out: str | Path,
         chunk_size: int = 500,
         chunk_seconds: float = 5.0,
-        keep_bytes: int = 256 * 2**20,
+        keep_bytes: int = 64 * 2**20,
     ) -> None:
         self.out = Path(out)
         self.parts = self.out / "parts"

@@ -45,7 +45,12 @@ def settings_codes(results: pd.DataFrame) -> tuple[np.ndarray, list[dict]]:
     """
     if "settings" not in results.columns:
         return np.zeros(len(results), np.int64), [{}]
-    codes, uniques = pd.factorize(results["settings"].astype(object), use_na_sentinel=False)
+    col = results["settings"]
+    if isinstance(col.dtype, pd.CategoricalDtype):  # read as a dictionary: the codes are there
+        codes = np.asarray(col.cat.codes, np.int64)
+        distinct = [_parse_settings(u) for u in col.cat.categories] + [{}]
+        return np.where(codes < 0, len(distinct) - 1, codes), distinct
+    codes, uniques = pd.factorize(col.astype(object), use_na_sentinel=False)
     return np.asarray(codes, np.int64), [_parse_settings(u) for u in uniques]
 
 
@@ -150,11 +155,11 @@ def _read_table(path: Path, kind: str, notes: list[str]) -> tuple[pd.DataFrame |
     whole = path / f"{kind}.parquet"
     try:
         if whole.exists():
-            return pd.read_parquet(whole), True
+            return _read(whole), True
         parts = sorted((path / "parts").glob(f"{kind}-*.parquet"), key=_part_number)
         if not parts:
             return None, False
-        frames = [pd.read_parquet(p) for p in parts]
+        frames = [_read(p) for p in parts]
     except (OSError, ValueError) as exc:  # pyarrow's errors derive from these
         raise ReportError(
             f"{path}: cannot read {kind} table: {type(exc).__name__}: {exc}"
@@ -163,6 +168,30 @@ def _read_table(path: Path, kind: str, notes: list[str]) -> tuple[pd.DataFrame |
     if not frames:
         return pd.DataFrame(), False
     return pd.concat(frames, ignore_index=True), False
+
+
+#: String columns with a few distinct values in a million rows: read as categoricals, each
+#: distinct string once in memory (a sweep's settings JSON is about 1 kB a row as plain strings).
+CATEGORICAL = (
+    "figure",
+    "goal_set",
+    "start",
+    "solver",
+    "solver_label",
+    "settings",
+    "status",
+    "raw_status",
+    "worker",
+)
+
+
+def _read(path: Path) -> pd.DataFrame:
+    """A results or history table, its few-valued string columns as categoricals."""
+    import pyarrow.parquet as pq
+
+    names = set(pq.read_schema(path).names)
+    table = pq.read_table(path, read_dictionary=[c for c in CATEGORICAL if c in names])
+    return table.to_pandas()
 
 
 def _part_number(p: Path) -> tuple[int, str]:
