@@ -5,6 +5,7 @@ Run from the repository root (``make study-fair``):
 
     python experiments/fair/run.py                # the run (a few minutes) and its report
     python experiments/fair/run.py --report-only  # the report from runs/fair as it is
+    python experiments/fair/run.py --resume       # go on with an interrupted run
 
 The URDFs are example-robot-data's (a test dependency: ``pip install -e '.[test]'``); this script
 finds them and gives their paths to ``experiments/fair/config.toml`` as ``--set`` overrides, so
@@ -44,10 +45,13 @@ def main(argv: list[str] | None = None) -> int:
     """Run the comparison (unless --report-only) and write its report."""
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--report-only", action="store_true", help="only the report, from runs/fair")
+    ap.add_argument("--resume", action="store_true", help="go on with runs/fair where it stopped")
     args = ap.parse_args(argv)
     out = ROOT / "runs" / "fair"
     if not args.report_only:
-        res = run_experiment(load_config(HERE / "config.toml", overrides()), out)
+        res = run_experiment(
+            load_config(HERE / "config.toml", overrides()), out, resume=args.resume
+        )
         print(f"{res.n_run} cases in {res.wall_time:.0f} s -> {out}", flush=True)
     write_report(out, ROOT / "reports" / "fair", svg=False)
     print("report: reports/fair/README.md", flush=True)

@@ -139,3 +139,16 @@ def test_the_report_states_each_rows_starts_and_takes_the_configs_shift_and_pena
     starts = head.index("starts")
     assert set(rows) == {"| auto", "| dls"}
     assert all(r[starts].startswith("restarts ≤ 0.5 s (median ") for r in rows.values()), rows
+
+
+def test_back_ends_run_inside_restarts_solve_their_cases(tmp_path):
+    # the wrapper's resolved settings (its common tol among them) must resolve again in the worker
+    solvers = '[[solvers]]\nname = "ipopt"\n\n[[solvers]]\nname = "dls"\n'
+    out = run_experiment(
+        load_config(write(tmp_path, "restarts = true", solvers)),
+        progress=False,
+        out=tmp_path / "run",
+    )
+    res = out.results
+    assert set(res["solver"]) == {"restarts"} and len(res) == 4
+    assert (res["status"] == "success").all(), res[["solver_label", "status", "message"]]

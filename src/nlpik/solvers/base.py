@@ -210,7 +210,7 @@ def resolve_settings(cls: type[Solver], settings: dict | None) -> dict:
     """COMMON_SETTINGS + the back end's defaults + ``settings``; unknown keys are an error."""
     merged = {**COMMON_SETTINGS, **cls.settings}
     for k, v in canonical_settings(cls, settings).items():
-        if k in cls.ignores:
+        if k in cls.ignores and v != merged[k]:  # its default (resolved settings) passes
             raise SolverError(f"solver {cls.name!r} does not take {k!r}: {cls.ignores[k]}")
         if k not in merged:
             raise SolverError(
