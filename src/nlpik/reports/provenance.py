@@ -62,13 +62,24 @@ def history_subset(
     )
 
 
+def _write_plain(frame: pd.DataFrame, path: Path) -> None:
+    """``frame`` as parquet whose string columns read back as strings: the few-valued columns the
+    report reads as categoricals are written from their dictionaries (each distinct string once)
+    but without the Arrow schema that would make a reader's pandas return categoricals."""
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    table = pa.Table.from_pandas(frame, preserve_index=False)
+    pq.write_table(table, path, compression="zstd", store_schema=False)
+
+
 def write_data(out: Path, results: pd.DataFrame, history: pd.DataFrame | None, meta: dict) -> None:
     """``results.parquet``, ``history.parquet`` (as given: already a subset where large) and
     ``run.json`` into ``out``; a stale history file is removed when there is none."""
     out.mkdir(parents=True, exist_ok=True)
-    results.to_parquet(out / "results.parquet", index=False, compression="zstd")
+    _write_plain(results, out / "results.parquet")
     if history is not None:
-        history.to_parquet(out / "history.parquet", index=False, compression="zstd")
+        _write_plain(history, out / "history.parquet")
     elif (out / "history.parquet").exists():
         (out / "history.parquet").unlink()
     (out / "run.json").write_text(json.dumps(meta, indent=2, default=str) + "\n", encoding="utf-8")
