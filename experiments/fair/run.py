@@ -9,7 +9,8 @@ Run from the repository root (``make study-fair``):
 
 The URDFs are example-robot-data's (a test dependency: ``pip install -e '.[test]'``); this script
 finds them and gives their paths to ``experiments/fair/config.toml`` as ``--set`` overrides, so
-``run.json`` records them.  The run goes to ``runs/fair``, its report to ``reports/fair``.
+``run.json`` records them.  The run goes to ``runs/fair``, its report to ``reports/fair``, with
+``equal_terms.md`` (summary.py) beside it.
 """
 
 from __future__ import annotations
@@ -55,6 +56,10 @@ def main(argv: list[str] | None = None) -> int:
         print(f"{res.n_run} cases in {res.wall_time:.0f} s -> {out}", flush=True)
     write_report(out, ROOT / "reports" / "fair", svg=False)
     print("report: reports/fair/README.md", flush=True)
+    sys.path.insert(0, str(HERE))
+    from summary import main as summary  # experiments/fair/summary.py: equal_terms.md
+
+    summary()
     return 0
 
 
