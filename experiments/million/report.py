@@ -24,12 +24,20 @@ def write_readme(out: Path, s: dict) -> str:
         and c["missing_from_parts"] == 0
         and set(c["statuses"]) <= {"success", "local_minimum", "max_iter"}
     )
-    load = ", ".join(f"{x:.2f}" for x in s["load_before"])
+    load = "; ".join(
+        f"{what} {', '.join(f'{x:.2f}' for x in s[key])}"
+        for what, key in (
+            ("before the run", "load_before"),
+            ("before the resume", "load_before_resume"),
+            ("before the report", "load_before_report"),
+        )
+        if key in s
+    )
     head = textwrap.fill(
         f"Command: `{s['command']}` (`make study-million`). Run of {s['finished']}, git "
         f"{str(s['git_commit'])[:10]}{' (dirty)' if s['git_dirty'] else ''}; "
         f"{s['machine']['cpu']}, {s['machine']['nproc']} cores shared with other sessions (load "
-        f"average {load} before); whole study {s['wall_s']:.0f} s.",
+        f"average {load}); the three nlpik processes {s['wall_s']:.0f} s in all.",
         100,
         break_on_hyphens=False,
     )

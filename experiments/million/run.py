@@ -2,8 +2,11 @@
 
 Run from the repository root (``make study-million``):
 
-    python experiments/million/run.py                    # 10^6 cases, about 10 minutes here
+    python experiments/million/run.py                    # 10^6 cases, about 12 minutes here
     python experiments/million/run.py --targets 500      # 10^4 cases (the test suite's size)
+    python experiments/million/run.py --part 1           # the same in three shorter jobs:
+    python experiments/million/run.py --part 2           # killed session, resumed one,
+    python experiments/million/run.py --part 3           # report and check
 
 Steps, each a separate ``nlpik`` process as a user would type it:
 
@@ -120,47 +123,63 @@ def _sets(n_cases: int) -> list[str]:
 
 
 def main(argv=None) -> int:
-    """Run, kill, resume, report, check; write reports/million."""
+    """Run, kill, resume, report, check; write reports/million.  ``--part`` splits it into three
+    shorter jobs (1: the killed session, 2: the resumed one, 3: report and check), each reading
+    what the one before left in ``runs/million-study.json``."""
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--targets", type=int, default=50_000, help="targets (x 20 cases each)")
     ap.add_argument("--kill-at", type=float, default=0.5, help="fraction stored before SIGKILL")
     ap.add_argument("--out", type=Path, default=ROOT / "reports" / "million")
     ap.add_argument("--runs", type=Path, default=ROOT / "runs")
+    ap.add_argument("--part", type=int, choices=(1, 2, 3), help="only this part (default: all)")
     args = ap.parse_args(argv)
     n = args.targets * 20
     run_dir, rep_dir = args.runs / "million", args.runs / "million-report"
-    for d in (run_dir, rep_dir):
-        shutil.rmtree(d, ignore_errors=True)
+    state_file = args.runs / "million-study.json"
     nlpik = [sys.executable, "-m", "nlpik"]
     base = [*nlpik, "run", str(CONFIG), "--out", str(run_dir), "--quiet", "--set", *_sets(n)]
-    load0 = os.getloadavg()
-    commit, dirty = metadata.git_commit(ROOT)
-    t0 = time.perf_counter()
-    first = timed(base, stop=lambda: stored(run_dir) >= args.kill_at * n)
-    killed_at = stored(run_dir)
-    second = timed([*base, "--resume"])
-    meta = json.loads((run_dir / "run.json").read_text())
-    report = timed([*nlpik, "report", str(run_dir), "--out", str(rep_dir), "--no-svg"])
-    result = check(run_dir, n, killed_at)
-    summary = {
-        "cases": n,
-        "killed_session": {**first, "cases_stored": killed_at},
-        "resumed_session": {
+    parts = (1, 2, 3) if args.part is None else (args.part,)
+    if 1 in parts:
+        for d in (run_dir, rep_dir):
+            shutil.rmtree(d, ignore_errors=True)
+        commit, dirty = metadata.git_commit(ROOT)
+        state = {"cases": n, "load_before": os.getloadavg(), "git_commit": commit}
+        state["git_dirty"] = dirty
+        state["killed_session"] = timed(base, stop=lambda: stored(run_dir) >= args.kill_at * n)
+        state["killed_session"]["cases_stored"] = stored(run_dir)
+    else:
+        state = json.loads(state_file.read_text())
+        if state["cases"] != n:
+            raise SystemExit(f"{state_file}: a study of {state['cases']} cases, not {n}")
+    if 2 in parts:
+        state["load_before_resume"] = os.getloadavg()
+        second = timed([*base, "--resume"])
+        meta = json.loads((run_dir / "run.json").read_text())
+        state["resumed_session"] = {
             **second,
-            "cases_run": n - killed_at,
+            "cases_run": n - state["killed_session"]["cases_stored"],
             "driver_max_rss_mib": meta.get("driver_max_rss_mib"),
-        },
+        }
+    if 3 not in parts:
+        args.runs.mkdir(parents=True, exist_ok=True)
+        state_file.write_text(json.dumps(state, indent=1, default=str) + "\n")
+        print(f"part {args.part} done: {state_file}")
+        return 0
+    state["load_before_report"] = os.getloadavg()
+    report = timed([*nlpik, "report", str(run_dir), "--out", str(rep_dir), "--no-svg"])
+    result = check(run_dir, n, state["killed_session"]["cases_stored"])
+    wall = sum(state[k]["wall_s"] for k in ("killed_session", "resumed_session")) + report["wall_s"]
+    summary = {
+        **state,
         "report": report,
         "check": result,
         "results_mib": (run_dir / "results.parquet").stat().st_size / 2**20,
         "cases_mib": (run_dir / "cases.parquet").stat().st_size / 2**20,
-        "wall_s": time.perf_counter() - t0,
-        "load_before": load0,
+        "wall_s": wall,
         "load_after": os.getloadavg(),
         "command": "python experiments/million/run.py"
-        + (f" --targets {args.targets}" if args.targets != 50_000 else ""),
-        "git_commit": commit,
-        "git_dirty": dirty,
+        + (f" --targets {args.targets}" if args.targets != 50_000 else "")
+        + ("" if args.part is None else " --part 1, then --part 2, then --part 3"),
         "finished": metadata.now(),
         "machine": metadata.machine(),
         "versions": metadata.versions(),
