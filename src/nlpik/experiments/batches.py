@@ -21,8 +21,6 @@ from itertools import groupby
 
 import numpy as np
 
-from nlpik.batch import solve_batch
-from nlpik.batch.plan import plan
 from nlpik.experiments.cases import Case
 from nlpik.experiments.worker import base_row, build, failed_row, start_q, target_goals
 from nlpik.measures import GOAL_MEASURES, VIOLATIONS
@@ -45,6 +43,13 @@ def split(cases: list[Case]) -> tuple[list[list[Case]], list[Case]]:
 
 def run_groups(groups: list[list[Case]], workers: int, add: Callable[[dict], None]) -> None:
     """Solve each group as one batch; ``add(row)`` gets every case's row."""
+    if not groups:
+        return
+    # imported here: the batch engine (scipy.spatial's k-d trees among it) costs 0.4 s to import,
+    # which every `nlpik run` paid before its first case though few configs have batch goal sets
+    from nlpik.batch import solve_batch
+    from nlpik.batch.plan import plan
+
     built: dict = {}
     for cases in groups:
         spec = cases[0].problem
