@@ -213,7 +213,7 @@ def readme(s: dict) -> str:
         f"Command: `{s['command']}`, git {s['git_commit'][:10]}, {s['finished']}. Each bug is put "
         "into a copy of the code alone, the tests named beside it are run on that copy, and the "
         f"code is restored; every number here is in `results.json`. {caught} of {len(rows)} "
-        f"caught. Before any bug: {s['baseline']['last']!s}.",
+        f"caught. Before any bug, all {len(s['baseline']['tests'])} test paths named here pass.",
         "",
         "| # | planted bug | file | caught by (failing tests) |",
         "|---:|:---|:---|:---|",
