@@ -260,12 +260,14 @@ def goal_set(
 
 def _batch(src: Source, t: Table) -> dict:
     """``batch = true`` or ``batch = {block = N, starts = "random"}``: {} for no batch."""
-    from nlpik.batch.starts import STARTS
     from nlpik.experiments.batches import DEFAULTS
 
     v = t.data.get("batch", False)
     if isinstance(v, bool):
         return dict(DEFAULTS) if v else {}
+    # imported only here: the batch engine it lives in costs every other config 0.25 s to import
+    from nlpik.batch.starts import STARTS
+
     if not isinstance(v, dict):
         raise t.error("batch", f"must be true, false or a table {{block, starts}}; got {v!r}")
     b = Table(src, v, t.at("batch"), ("block", "starts"))
