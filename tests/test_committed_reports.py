@@ -150,7 +150,8 @@ def stated_rule(text: str, res: pd.DataFrame) -> tuple[float, float | None]:
         shown = float(m.group(1)) * (1e-6 if m.group(2) == "µs" else 1e-3)
         ok = res["success"].to_numpy(bool)
         t = res["solve_time"].to_numpy(float)
-        t = t[ok & np.isfinite(t) & (t > 0)]
+        timed = np.isfinite(t) & (t > 0)
+        t = t[ok & timed] if (ok & timed).any() else t[timed]  # none succeeded: every time
         shift = 0.01 * float(np.quantile(t, 0.1))
         assert close(m.group(1), shift / (1e-6 if m.group(2) == "µs" else 1e-3)), (shown, shift)
     else:

@@ -107,10 +107,15 @@ def time_rule(
     if shift is None:
         success = ran["success"].astype(bool) if "success" in ran else None
         shift = study_shift(ran["solve_time"].astype(float), success)
+        which = (
+            "successful solve times"
+            if success is None or success.any()
+            else "solve times: none succeeded"
+        )
         shift_how = (
             f"the shifted geometric mean uses the study's shift of {_ms(shift)} "
             f"({100 * SHIFT_FRACTION:g} % of the {100 * SHIFT_QUANTILE:g}th percentile of the "
-            f"successful solve times)"
+            f"{which})"
         )
     else:
         if not (isinstance(shift, (int, float)) and shift > 0 and math.isfinite(shift)):
