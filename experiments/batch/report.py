@@ -80,6 +80,31 @@ def headline(d: dict) -> list[str]:
     return lines
 
 
+def reading(d: dict) -> list[str]:
+    """What the targets table says, in words, from the data."""
+    thr = d["throughput"]
+    n = max(r["n"] for r in thr if r["problem"] == "panda" and r["n"] <= 100_000)
+    one = _row(thr, problem="panda", n=n, workers=1)
+    two = _row(thr, problem="panda", n=n, workers=2)
+    loads = [r[k] for r in thr for k in ("load_before", "load_after")]
+    many = _row(d["solve_many"], problem="panda", n=n)
+    text = (
+        f"Reading: the load average stayed between {min(loads):.1f} and {max(loads):.1f} during "
+        "the measurements — other sessions kept both cores busy — so a second worker found no "
+        f"free core: on {_k(n)} Panda targets two workers took {two['wall'] / one['wall']:.2f}× "
+        f"the wall time of one; they used {100 * (two['cpu'] / one['cpu'] - 1):.0f} % more CPU "
+        f"time for the same targets, so two free cores would have given at most "
+        f"{2 * one['cpu'] / two['cpu']:.2f}×. The 1.8× target is not shown by this run. One worker "
+        f"solved {one['n'] / one['wall'] / many['solves_per_s']:.1f}× as many targets per second "
+        f"as solve_many, and {one['n'] / one['wall'] / many['limit_per_s']:.1f}× the rate of "
+        "solve_many's own per-solve times: the batch's starts take fewer iterations "
+        f"({one['iterations_mean']:.1f} per target on average) than restarts from the rest pose. "
+        f"The targets not met ({_reasons(one)}) end at fastpath's local-minimum rule (five "
+        "stationary attempts at one objective) on reachable targets."
+    )
+    return [text, ""]
+
+
 def throughput_table(d: dict, problem: str) -> list[str]:
     many = {r["n"]: r for r in d["solve_many"] if r["problem"] == problem}
     lines = [
@@ -141,7 +166,7 @@ def figures(d: dict, out: Path) -> None:
     ax.set_xlabel("targets N (Panda, 6D pose)")
     ax.set_ylabel("MiB")
     ax.grid(True, which="both", alpha=0.3)
-    ax.legend(fontsize=8)
+    ax.legend(fontsize=8, loc="center left")
     fig.savefig(out / "memory.png", dpi=110)
     plt.close(fig)
 
@@ -176,6 +201,7 @@ def write_report(out: Path) -> None:
         "",
         *headline(d),
         "",
+        *reading(d),
         "## Throughput against N",
         "",
         "![solves per second against N](solves_per_s.png)",
