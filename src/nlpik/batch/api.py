@@ -151,7 +151,8 @@ def _cpu_children() -> float:
 
 def _run(job, todo, block, workers, on_block, progress, total, done0=0) -> dict:
     """Solve the ranges ``todo``; the times: ``setup_time``, ``wall_time`` [s] and the CPU time
-    of the run (``run_cpu``: this process and its workers, setup excluded)."""
+    of the run (``run_cpu``: this process and its workers, setup excluded), and the compiled
+    route's ``form`` (``"sx"``/``"mx"``: the compiled library; ``"vm"``: CasADi's VM)."""
     t0 = time.perf_counter()
     solver = BlockSolver(job)
     setup = time.perf_counter() - t0
@@ -168,7 +169,13 @@ def _run(job, todo, block, workers, on_block, progress, total, done0=0) -> dict:
     c0, k0 = time.process_time(), _cpu_children()
     run_blocks(job, blocks_of(todo, block, workers), each, workers, solver)
     cpu = time.process_time() - c0 + _cpu_children() - k0
-    return {"setup_time": setup, "wall_time": time.perf_counter() - t0 - setup, "run_cpu": cpu}
+    loop = getattr(solver, "loop", None)
+    return {
+        "setup_time": setup,
+        "wall_time": time.perf_counter() - t0 - setup,
+        "run_cpu": cpu,
+        "form": None if loop is None else loop.form,
+    }
 
 
 def solve_batch(
@@ -307,7 +314,7 @@ def write_batch(
     def each(lo, hi, res):
         store.write(lo, hi, res, {k: v[lo:hi] for k, v in extra.items()})
 
-    times = {"setup_time": 0.0, "wall_time": 0.0, "run_cpu": 0.0}
+    times = {"setup_time": 0.0, "wall_time": 0.0, "run_cpu": 0.0, "form": None}
     if todo:
         times = _run(job, todo, block, workers, each, progress, n, done0)
     meta.update(times, load_end=list(os.getloadavg()), resumed_targets=done0)

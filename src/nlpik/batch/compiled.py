@@ -11,9 +11,18 @@ A mapped call costs about as much for a finished column as for a running one (ab
 chunk for the Panda, measured), so :meth:`BlockLoop.run` is handed only the rows still running:
 they are copied into the buffers of maps of power-of-two sizes (k = 1000 runs as
 512 + 256 + 128 + 64 + 32 + 8), so no map runs a column that is not asked for.
+
+A batch runs in one form from its first target to its last (the compiled library's and the VM's
+rounding differ, and the rows must not depend on which worker solved them when).  When the
+library is not in the cache yet, ``fastpath`` runs in CasADi's VM while a background process
+builds it; a batch of at least :data:`WAIT_FROM` targets waits for that build (the humanoid with
+five goals: about 300 targets/s in the VM, 2400/s compiled, 20–30 s to build), a smaller one runs
+in the VM.
 """
 
 from __future__ import annotations
+
+import time
 
 import numpy as np
 
@@ -38,6 +47,8 @@ __all__ = [
 
 #: The largest map: a block runs in pieces of at most this many targets per call.
 MAX_MAP = 4096
+#: A batch of at least this many targets waits for a background build of the compiled library.
+WAIT_FROM = 5000
 
 
 class BlockLoop:
@@ -49,17 +60,20 @@ class BlockLoop:
     index of P's flag that makes an undecided verdict stop the loop with status ``JUDGE``,
     ``chunk`` iterations per call, ``certified`` whether the goal kinds give a certificate,
     ``scales`` the indices in p of the scales the first phase relaxes, ``scaled_rows`` the
-    residual rows they multiply, ``settings`` the resolved fastpath settings.
+    residual rows they multiply, ``settings`` the resolved fastpath settings, ``form`` the
+    loop's (``"sx"``, ``"mx"``: compiled; ``"vm"``).
     """
 
-    def __init__(self, problem, settings: dict | None = None) -> None:
-        """Prepare (build or load from the disk cache) the fast path of ``problem``."""
+    def __init__(self, problem, settings: dict | None = None, targets: int = 0) -> None:
+        """Prepare (build or load from the disk cache) the fast path of ``problem`` for a batch
+        of ``targets`` (from :data:`WAIT_FROM` on, it waits for a background build)."""
         cls = get_solver("fastpath")
         st = resolve_settings(cls, settings)
         backend = cls()
         check_takes(backend, problem, st)
         key = ("fastpath", backend.prepare_key(st))
         prepared = problem.cache.prepared(key, lambda: backend.prepare(problem, st))
+        _switch(prepared, int(st["passes"]), targets >= WAIT_FROM)
         loop = prepared.loop
         self.settings = st
         self.n, self.m, self.n_x, self.n_par, self.n_p = (
@@ -72,6 +86,7 @@ class BlockLoop:
         self.status, self.iterations = loop.status_index, loop.n_x - 1
         self.verdict, self.judge = loop.status_index - 1, int(prepared.judge)
         self.chunk, self.certified, self.compiled = loop.chunk, loop.certified, loop.compiled
+        self.form = loop.form
         self.scales = np.array(prepared.scales, dtype=int)
         self.scaled_rows = np.array(prepared.scaled_rows, dtype=int)
         base = np.array(prepared.P, dtype=float)  # limits and tolerances in place
@@ -138,3 +153,13 @@ class BlockLoop:
             got = (evs[0], evs[1], q_in, p_in, x_in, p_in, x_out)
             self._maps[size] = got
         return got
+
+
+def _switch(prepared, passes: int, wait: bool) -> None:
+    """Switch ``prepared`` to its compiled library if a background build has made it — after
+    waiting for that build when ``wait``."""
+    job = prepared.loop.pending
+    while wait and job is not None and job.running() and not job.ready():
+        time.sleep(0.05)
+    prepared.next_check = 0.0  # look now
+    prepared.upgrade(passes)

@@ -56,7 +56,7 @@ class BlockSolver:
         self.labels = goal_columns(pr)
         self.attempts = None
         if job.plan.route == "compiled":
-            self.loop = BlockLoop(pr, job.plan.fast_settings)
+            self.loop = BlockLoop(pr, job.plan.fast_settings, len(job.P))
             self.starts = Starts(
                 pr, job.starts, job.plan.seed, job.library, job.neighbours, job.index
             )
