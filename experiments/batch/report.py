@@ -42,19 +42,51 @@ def _row(rows, **match):
     return got[0] if got else None
 
 
+def _median(xs: list[float]) -> float:
+    xs = sorted(xs)
+    k = len(xs) // 2
+    return xs[k] if len(xs) % 2 else (xs[k - 1] + xs[k]) / 2
+
+
+def two_workers(d: dict, n: int) -> dict:
+    """The 2-worker figures of the Panda at ``n`` targets: the median of the alternated pairs'
+    ratios where the study ran them (else the sweep's one pair)."""
+    thr = d["throughput"]
+    got = [p for p in d.get("pairs", []) if p["problem"] == "panda" and p["one"]["n"] == n]
+    if not got:
+        one, two = (
+            _row(thr, problem="panda", n=n, workers=1),
+            _row(thr, problem="panda", n=n, workers=2),
+        )
+        got = [{"one": one, "two": two, "ratio": one["wall"] / two["wall"]}]
+    ratios = [p["ratio"] for p in got]
+    cpu = [2 * p["one"]["cpu"] / p["two"]["cpu"] for p in got]
+    loads = [p[w][k] for p in got for w in ("one", "two") for k in ("load_before", "load_after")]
+    best = max(got, key=lambda p: p["ratio"])
+    return {
+        "pairs": len(got),
+        "ratio": _median(ratios),
+        "ratio_min": min(ratios),
+        "ratio_max": max(ratios),
+        "cpu_ratio": _median(cpu),
+        "rate": _median([n / p["two"]["wall"] for p in got]),
+        "load_min": min(loads),
+        "load_max": max(loads),
+        "best": best,
+    }
+
+
 def headline(d: dict) -> list[str]:
     thr, mem = d["throughput"], d["memory"]
     n = max(r["n"] for r in thr if r["problem"] == "panda" and r["n"] <= 100_000)
-    one, two = (
-        _row(thr, problem="panda", n=n, workers=1),
-        _row(thr, problem="panda", n=n, workers=2),
-    )
+    one = _row(thr, problem="panda", n=n, workers=1)
+    two = two_workers(d, n)
     hn = max(r["n"] for r in thr if r["problem"] == "humanoid")
     hum = _row(thr, problem="humanoid", n=hn, workers=1)
     big = max(mem, key=lambda r: r["n"])
     same = d["identity_equal"]["panda"]
     cpu_one = one["n"] / one["cpu"]
-    bound = 2 * one["cpu"] / two["cpu"]
+    pairs = f"median of {two['pairs']} alternated pairs" if two["pairs"] > 1 else "one pair"
     lines = [
         "| target | measured (wall) | per CPU-second of the batch's processes | load (1 min) "
         "before / after | met (wall) |",
@@ -62,10 +94,11 @@ def headline(d: dict) -> list[str]:
         f"| Panda 6D pose, {_k(n)} targets, 1 worker: ≥ 20,000 solves/s | "
         f"{_k(one['solves_per_s'])} | {_k(cpu_one)} | {one['load_before']:.2f} / "
         f"{one['load_after']:.2f} | {yes(one['solves_per_s'] >= TARGETS['panda_one'])} |",
-        f"| the same on 2 workers: ≥ 1.8× | {two['solves_per_s'] / one['solves_per_s']:.2f}× "
-        f"({_k(two['solves_per_s'])}) | {bound:.2f}× (2 × CPU of 1 worker / CPU of 2) | "
-        f"{two['load_before']:.2f} / {two['load_after']:.2f} | "
-        f"{yes(two['solves_per_s'] >= TARGETS['panda_ratio'] * one['solves_per_s'])} |",
+        f"| the same on 2 workers: ≥ 1.8× | {two['ratio']:.2f}× ({pairs}: "
+        f"{two['ratio_min']:.2f}–{two['ratio_max']:.2f}×; {_k(two['rate'])}/s) | "
+        f"{two['cpu_ratio']:.2f}× (2 × CPU of 1 worker / CPU of 2) | "
+        f"{two['load_min']:.2f} – {two['load_max']:.2f} | "
+        f"{yes(two['ratio'] >= TARGETS['panda_ratio'])} |",
         f"| success on recomputed FK: ≥ 99.9 % | {one['success']:.3%} ({one['failed']} of "
         f"{_k(n)} not met: {_reasons(one)}) | | | {yes(one['success'] >= TARGETS['success'])} |",
         f"| identical joints for 1 and 2 workers, blocks 64 and 4096 | "
@@ -85,24 +118,59 @@ def reading(d: dict) -> list[str]:
     thr = d["throughput"]
     n = max(r["n"] for r in thr if r["problem"] == "panda" and r["n"] <= 100_000)
     one = _row(thr, problem="panda", n=n, workers=1)
-    two = _row(thr, problem="panda", n=n, workers=2)
-    loads = [r[k] for r in thr for k in ("load_before", "load_after")]
+    two = two_workers(d, n)
     many = _row(d["solve_many"], problem="panda", n=n)
+    met = two["ratio"] >= TARGETS["panda_ratio"]
+    busy = two["load_min"] > 1.5
     text = (
-        f"Reading: the load average stayed between {min(loads):.1f} and {max(loads):.1f} during "
-        "the measurements — other sessions kept both cores busy — so a second worker found no "
-        f"free core: on {_k(n)} Panda targets two workers took {two['wall'] / one['wall']:.2f}× "
-        f"the wall time of one; they used {100 * (two['cpu'] / one['cpu'] - 1):.0f} % more CPU "
-        f"time for the same targets, so two free cores would have given at most "
-        f"{2 * one['cpu'] / two['cpu']:.2f}×. The 1.8× target is not shown by this run. One worker "
-        f"solved {one['n'] / one['wall'] / many['solves_per_s']:.1f}× as many targets per second "
-        f"as solve_many, and {one['n'] / one['wall'] / many['limit_per_s']:.1f}× the rate of "
-        "solve_many's own per-solve times: the batch's starts take fewer iterations "
-        f"({one['iterations_mean']:.1f} per target on average) than restarts from the rest pose. "
-        f"The targets not met ({_reasons(one)}) end at fastpath's local-minimum rule (five "
-        "stationary attempts at one objective) on reachable targets."
+        f"Reading: on {_k(n)} Panda targets two workers solved {two['ratio']:.2f}× as many "
+        f"targets per second (wall) as one ({'median of ' if two['pairs'] > 1 else ''}"
+        f"{two['pairs']} pair{'s' * (two['pairs'] > 1)}, each a 1-worker run then a 2-worker "
+        f"run; load {two['load_min']:.1f}–{two['load_max']:.1f}); by CPU time — what two free "
+        f"cores would give — {two['cpu_ratio']:.2f}×. "
     )
+    if not met and busy:
+        text += (
+            "With the load above 1.5 throughout, other processes held part of the two cores, "
+            "so the wall ratio is below what the CPU times allow and the 1.8× target is not "
+            "shown by this run. "
+        )
+    elif not met:
+        text += "The 1.8× target is not met. "
+    text += (
+        f"One worker solved {one['n'] / one['wall'] / many['solves_per_s']:.1f}× as many targets "
+        f"per second as solve_many, and {one['n'] / one['wall'] / many['limit_per_s']:.1f}× the "
+        "rate of solve_many's own per-solve times: the batch's starts take fewer iterations "
+        f"({one['iterations_mean']:.1f} per target on average) than restarts from the rest pose."
+    )
+    if one["failed"]:
+        text += (
+            f" The targets not met ({_reasons(one)}) are reachable (the FK of random joints): "
+            "local_minimum is fastpath's rule (five stationary attempts at one objective)."
+        )
     return [text, ""]
+
+
+def pairs_table(d: dict) -> list[str]:
+    got = [p for p in d.get("pairs", []) if p["problem"] == "panda"]
+    if not got:
+        return []
+    lines = [
+        f"## One worker against two, alternated (Panda, {_k(got[0]['one']['n'])} targets)",
+        "",
+        "| pair | 1 worker [solves/s] | 2 workers [solves/s] | 2 / 1 (wall) | 2 × CPU₁ / CPU₂ "
+        "| load (1 w; 2 w) |",
+        "|---:|---:|---:|---:|---:|---|",
+    ]
+    for p in got:
+        a, b = p["one"], p["two"]
+        lines.append(
+            f"| {p['pair']} | {_k(a['solves_per_s'])} | {_k(b['solves_per_s'])} | "
+            f"{a['wall'] / b['wall']:.2f} | {2 * a['cpu'] / b['cpu']:.2f} | "
+            f"{a['load_before']:.2f}→{a['load_after']:.2f}; "
+            f"{b['load_before']:.2f}→{b['load_after']:.2f} |"
+        )
+    return [*lines, ""]
 
 
 def throughput_table(d: dict, problem: str) -> list[str]:
@@ -171,12 +239,38 @@ def figures(d: dict, out: Path) -> None:
     plt.close(fig)
 
 
+def forms(d: dict) -> str:
+    """The loop forms the batch rows ran in (sx/mx: the compiled library; vm: CasADi's VM)."""
+    got = sorted({str(r.get("form")) for r in d["throughput"] + d["identity"]})
+    names = {
+        "sx": "the compiled library (sx)",
+        "mx": "the compiled library (mx)",
+        "vm": "CasADi's VM",
+    }
+    return " / ".join(names.get(f, f"{f} (not recorded)") for f in got)
+
+
+def runs(meta: dict) -> list[str]:
+    """Where each part's numbers come from: its command, commit, date and load."""
+    lines = [
+        "| part | command | commit | date | load (1, 5, 15 min) at start → end |",
+        "|---|---|---|---|---|",
+    ]
+    for part, r in meta["parts"].items():
+        dirty = " (uncommitted changes)" if r.get("git_dirty") else ""
+        lines.append(
+            f"| {part} | `{r['command']}` | `{(r['git_commit'] or '')[:12]}`{dirty} | {r['date']} "
+            f"| {', '.join(f'{x:.2f}' for x in r['load_start'])} → "
+            f"{', '.join(f'{x:.2f}' for x in r['load_end'])} |"
+        )
+    return [*lines, ""]
+
+
 def write_report(out: Path) -> None:
     d = json.loads((out / "results.json").read_text())
     meta = d["meta"]
     figures(d, out)
     m = meta["machine"]
-    dirty = " (with uncommitted changes)" if meta.get("git_dirty") else ""
     ident = [r for r in d["identity"] if r["problem"] == "panda"]
     same = d["identity_equal"]["panda"]
     lines = [
@@ -195,7 +289,8 @@ def write_report(out: Path) -> None:
         "of the batch's processes (driver and workers, setup excluded) — the rate of one free "
         "core —, and *2 × CPU₁ / CPU₂* twice the CPU time of the 1-worker run over that of the "
         "2-worker run — the speed-up two free cores would give. "
-        "Setup: [experiments/batch](../../experiments/batch/README.md).",
+        "Setup: [experiments/batch](../../experiments/batch/README.md). The fast path's loop ran "
+        f"as {forms(d)} in every batch row.",
         "",
         "## Targets of the issue",
         "",
@@ -214,6 +309,7 @@ def write_report(out: Path) -> None:
         "",
         *throughput_table(d, "humanoid"),
         "",
+        *pairs_table(d),
         f"## Workers and block sizes (Panda, {_k(ident[0]['n'])} targets)",
         "",
         "| workers | block | solves/s | success | joints identical to 1 worker, block 4096 "
@@ -239,13 +335,11 @@ def write_report(out: Path) -> None:
             for r in d["memory"]
         ],
         "",
-        f"Command: `{meta['command']}` at commit `{(meta['git_commit'] or '')[:12]}`{dirty}, "
-        f"{meta['date']}. Raw data: [results.json](results.json) (every measurement, with the "
-        "load average before and after it).",
-        "",
-        f"Machine: {m.get('cpu')}, {m.get('nproc')} cores shared with other sessions; load "
-        f"average {meta['load_start']} at the start, {meta['load_end']} at the end (above about "
-        "1, other processes shared the two cores during the measurement).",
+        *runs(meta),
+        f"Machine: {m.get('cpu')}, {m.get('nproc')} cores shared with other sessions (a load "
+        "average above about 1 means other processes shared the two cores). Raw data: "
+        "[results.json](results.json) (every measurement, with the load average before and after "
+        "it).",
         "",
     ]
     (out / "README.md").write_text("\n".join(lines))

@@ -3,11 +3,14 @@ sum of its per-solve times, and the driver's memory against N (streamed to Parqu
 
 Run from the repository root:
 
-    python experiments/batch/run.py            # the full study, about 10 minutes
-    python experiments/batch/run.py --quick    # N up to 10^3, a few seconds of timing
+    python experiments/batch/run.py                  # the whole study, about 12 minutes
+    python experiments/batch/run.py --part panda     # one part (panda, humanoid, memory): the
+                                                     # rest of results.json is kept
+    python experiments/batch/run.py --quick          # N up to 10^3, a few seconds of timing
 
-Every number comes from this one run; the load average is recorded before and after each
-measurement.  Writes reports/batch/README.md, results.json (every measurement) and the figures.
+Every number of a part comes from one run of it; the load average is recorded before and after
+each measurement.  Writes reports/batch/README.md, results.json (every measurement, with each
+part's commit, date and load) and the figures.
 """
 
 from __future__ import annotations
@@ -24,7 +27,7 @@ from pathlib import Path
 
 import numpy as np
 
-from nlpik.batch import solve_batch
+from nlpik.batch import compiled, solve_batch
 from nlpik.batch import table as tb
 from nlpik.experiments import metadata
 from nlpik.figure import builtin_figure
@@ -53,6 +56,9 @@ FULL = {
 }
 QUICK = {"panda": ([100, 1000], 1000), "humanoid": ([100], 100)}
 SEED = 2024
+PARTS = ("panda", "humanoid", "memory")
+#: 1-worker / 2-worker pairs of the Panda at 10^5 targets, run alternately: the median ratio.
+PAIRS = 5
 
 
 def load() -> float:
@@ -87,6 +93,7 @@ def run_batch(problem, P, workers: int, block: int = 4096) -> tuple[dict, np.nda
         "attempts_max": int(res.attempts.max()),
         "time_sum": float(res.time.sum()),
         "cpu": m["run_cpu"],  # the driver's and its workers', setup excluded
+        "form": m["form"],  # the loop's: sx/mx compiled, vm CasADi's VM
         "reasons": {
             str(k): int(v) for k, v in zip(*np.unique(res.reason, return_counts=True), strict=True)
         },
@@ -149,59 +156,102 @@ def memory(n: int, workers: int) -> dict:
     }
 
 
-def study(quick: bool) -> dict:
-    sweep = QUICK if quick else FULL
-    out: dict = {"throughput": [], "solve_many": [], "identity": [], "memory": []}
-    for name, (ns, many_max) in sweep.items():
-        problem, P = targets(name, max(ns))
-        solve_batch(problem, P[:64])  # load (or build) the compiled code: setup, not throughput
-        for n in ns:
-            for w in (1, 2):
-                row, _ = run_batch(problem, P[:n], w)
-                out["throughput"].append({"problem": name, **row})
-                print(name, row, flush=True)
-            if n <= many_max:
-                row = run_many(problem, P[:n])
-                out["solve_many"].append({"problem": name, **row})
-                print(name, "solve_many", row, flush=True)
-        n = 1000 if quick else min(100_000, max(ns))
-        qs = {}
-        for w in (1, 2):
-            for block in (64, 4096):
-                row, qs[w, block] = run_batch(problem, P[:n], w, block)
-                out["identity"].append({"problem": name, **row})
-        ref = qs[1, 4096]
-        out["identity_equal"] = out.get("identity_equal", {})
-        out["identity_equal"][name] = {
-            f"{w}x{b}": bool(np.array_equal(q, ref)) for (w, b), q in qs.items()
-        }
-    for n in [1000] if quick else [10_000, 100_000, 1_000_000]:
-        row = memory(n, 2)
-        out["memory"].append(row)
-        print("memory", row, flush=True)
+def pairs(problem, P, count: int) -> list[dict]:
+    """``count`` pairs of 1-worker and 2-worker runs of the same targets, one after the other (the
+    load moves less within a pair than across the study)."""
+    out = []
+    for k in range(count):
+        one, _ = run_batch(problem, P, 1)
+        two, _ = run_batch(problem, P, 2)
+        out.append({"pair": k, "one": one, "two": two, "ratio": one["wall"] / two["wall"]})
+        print("pair", k, f"{out[-1]['ratio']:.3f}", one["load_before"], two["load_after"])
     return out
+
+
+def problem_part(name: str, quick: bool) -> dict:
+    """Throughput against N and workers, solve_many, the identity rows (and the Panda's pairs)."""
+    ns, many_max = (QUICK if quick else FULL)[name]
+    out: dict = {"throughput": [], "solve_many": [], "identity": [], "pairs": []}
+    problem, P = targets(name, max(ns))
+    # load the compiled code (a batch this large waits for its build): setup, not throughput
+    solve_batch(problem, P[: compiled.WAIT_FROM])
+    for n in ns:
+        for w in (1, 2):
+            row, _ = run_batch(problem, P[:n], w)
+            out["throughput"].append({"problem": name, **row})
+            print(name, row, flush=True)
+        if n <= many_max:
+            row = run_many(problem, P[:n])
+            out["solve_many"].append({"problem": name, **row})
+            print(name, "solve_many", row, flush=True)
+    n = 1000 if quick else min(100_000, max(ns))
+    if name == "panda":
+        out["pairs"] = [
+            {"problem": name, **r} for r in pairs(problem, P[:n], 2 if quick else PAIRS)
+        ]
+    qs = {}
+    for w in (1, 2):
+        for block in (64, 4096):
+            row, qs[w, block] = run_batch(problem, P[:n], w, block)
+            out["identity"].append({"problem": name, **row})
+    ref = qs[1, 4096]
+    out["identity_equal"] = {
+        name: {f"{w}x{b}": bool(np.array_equal(q, ref)) for (w, b), q in qs.items()}
+    }
+    return out
+
+
+def memory_part(quick: bool) -> dict:
+    rows = []
+    for n in [1000] if quick else [10_000, 100_000, 1_000_000]:
+        rows.append(memory(n, 2))
+        print("memory", rows[-1], flush=True)
+    return {"memory": rows}
+
+
+def merge(old: dict, part: str, new: dict) -> dict:
+    """``old`` results with ``part``'s measurements replaced by ``new``."""
+    d = dict(old)
+    for key in ("throughput", "solve_many", "identity", "pairs"):
+        kept = [r for r in d.get(key, []) if r.get("problem") != part]
+        d[key] = kept + new.get(key, [])
+    if part == "memory":
+        d["memory"] = new["memory"]
+    d.setdefault("memory", [])
+    d["identity_equal"] = {**d.get("identity_equal", {}), **new.get("identity_equal", {})}
+    return d
 
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true")
+    ap.add_argument("--part", choices=PARTS, action="append", help="run only this part")
     ap.add_argument("--out", type=Path, default=ROOT / "reports" / "batch")
     args = ap.parse_args(argv)
     commit, dirty = metadata.git_commit(ROOT)
-    meta = {
-        "command": metadata.command_line(),
-        "git_commit": commit,
-        "git_dirty": dirty,
-        "date": metadata.now(),
-        "machine": metadata.machine(),
-        "versions": metadata.versions(),
-        "load_start": list(os.getloadavg()),
-    }
-    data = study(args.quick)
-    meta["load_end"] = list(os.getloadavg())
-    meta["self_peak_rss"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
-    args.out.mkdir(parents=True, exist_ok=True)
-    (args.out / "results.json").write_text(json.dumps({"meta": meta, **data}, indent=2) + "\n")
+    path = args.out / "results.json"
+    d = json.loads(path.read_text()) if args.part and path.exists() else {}
+    meta = d.get("meta", {})
+    meta.update(machine=metadata.machine(), versions=metadata.versions())
+    meta.setdefault("parts", {})
+    for part in args.part or PARTS:
+        run = {
+            "command": metadata.command_line(),
+            "git_commit": commit,
+            "git_dirty": dirty,
+            "date": metadata.now(),
+            "load_start": list(os.getloadavg()),
+        }
+        new = memory_part(args.quick) if part == "memory" else problem_part(part, args.quick)
+        run["load_end"] = list(os.getloadavg())
+        run["self_peak_rss"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
+        meta["parts"][part] = run
+        d = merge(d, part, new)
+        d["meta"] = meta
+        args.out.mkdir(parents=True, exist_ok=True)
+        tmp = path.with_suffix(".json.tmp")  # each part kept as soon as it is done, whole
+        tmp.write_text(json.dumps(d, indent=2) + "\n")
+        os.replace(tmp, path)
     from report import write_report  # experiments/batch/report.py
 
     write_report(args.out)

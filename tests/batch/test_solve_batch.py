@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from nlpik.batch import solve_batch
+from nlpik.batch import engine, solve_batch
 from nlpik.batch.compiled import MET, BlockLoop
 from nlpik.goals import PoseGoal, PositionGoal, random_reachable_goals
 from nlpik.kinematics.fk import kinematics
@@ -62,17 +62,33 @@ def test_an_undecided_certificate_is_judged_as_solve_judges_it(chain7):
 
 
 @pytest.mark.parametrize("starts", ["random", "library"])
-def test_answers_do_not_depend_on_blocks_slots_or_workers(pose_problem, starts):
+def test_answers_do_not_depend_on_blocks_slots_or_workers(pose_problem, starts, monkeypatch):
     pr, P = pose_problem
+    monkeypatch.setattr(engine, "MIN_PER_WORKER", 1)  # 60 targets on two forked workers
     runs = [
         solve_batch(pr, P, starts=starts, block=b, slots=s, workers=w)
         for b, s, w in ((64, 1024, 1), (7, 16, 1), (9, 8, 2))
     ]
+    assert [r.meta["workers_used"] for r in runs] == [1, 1, 2]
     for r in runs[1:]:
         np.testing.assert_array_equal(r.q, runs[0].q)
         np.testing.assert_array_equal(r.iterations, runs[0].iterations)
         np.testing.assert_array_equal(r.status, runs[0].status)
     assert runs[0].success_rate == 1.0
+
+
+def test_a_small_batch_runs_on_one_process_per_min_per_worker_targets(pose_problem, monkeypatch):
+    """Forking a worker costs more than it saves on a few targets: 60 targets with
+    MIN_PER_WORKER = 40 run on one process whatever ``workers`` says, 80 on two, 120 on three."""
+    pr, P = pose_problem
+    monkeypatch.setattr(engine, "MIN_PER_WORKER", 40)
+    used = [
+        solve_batch(pr, T, workers=w, block=16).meta["workers_used"]
+        for T, w in ((P, 4), (np.vstack([P, P[:20]]), 4), (np.vstack([P, P]), 4), (P, 1))
+    ]
+    assert used == [1, 2, 3, 1]
+    # and never more than the blocks: 120 targets in one block run in this process
+    assert solve_batch(pr, np.vstack([P, P]), workers=4).meta["workers_used"] == 1
 
 
 def test_restart_starts_follow_the_target_not_its_neighbours(pose_problem):

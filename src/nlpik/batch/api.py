@@ -22,7 +22,7 @@ import numpy as np
 
 import nlpik
 from nlpik.batch import targets as tg
-from nlpik.batch.engine import blocks_of, run_blocks
+from nlpik.batch.engine import blocks_of, run_blocks, workers_for
 from nlpik.batch.judge import goal_columns
 from nlpik.batch.plan import plan
 from nlpik.batch.result import BatchResult
@@ -151,8 +151,9 @@ def _cpu_children() -> float:
 
 def _run(job, todo, block, workers, on_block, progress, total, done0=0) -> dict:
     """Solve the ranges ``todo``; the times: ``setup_time``, ``wall_time`` [s] and the CPU time
-    of the run (``run_cpu``: this process and its workers, setup excluded), and the compiled
-    route's ``form`` (``"sx"``/``"mx"``: the compiled library; ``"vm"``: CasADi's VM)."""
+    of the run (``run_cpu``: this process and its workers, setup excluded), the compiled
+    route's ``form`` (``"sx"``/``"mx"``: the compiled library; ``"vm"``: CasADi's VM) and the
+    worker processes used (``workers_used``: fewer than ``workers`` for a small batch)."""
     t0 = time.perf_counter()
     solver = BlockSolver(job)
     setup = time.perf_counter() - t0
@@ -167,7 +168,10 @@ def _run(job, todo, block, workers, on_block, progress, total, done0=0) -> dict:
     if progress is not None:
         progress(done0, total)
     c0, k0 = time.process_time(), _cpu_children()
-    run_blocks(job, blocks_of(todo, block, workers), each, workers, solver)
+    used = workers_for(sum(hi - lo for lo, hi in todo), workers)
+    blocks = blocks_of(todo, block, used)
+    used = min(used, len(blocks))  # as run_blocks does
+    run_blocks(job, blocks, each, used, solver)
     cpu = time.process_time() - c0 + _cpu_children() - k0
     loop = getattr(solver, "loop", None)
     return {
@@ -175,6 +179,7 @@ def _run(job, todo, block, workers, on_block, progress, total, done0=0) -> dict:
         "wall_time": time.perf_counter() - t0 - setup,
         "run_cpu": cpu,
         "form": None if loop is None else loop.form,
+        "workers_used": used,
     }
 
 
@@ -209,7 +214,9 @@ def solve_batch(
         block: the most targets per block (the unit handed to a worker and, in
             :func:`write_batch`, of a results part; with several workers the last blocks are cut
             smaller); the answers do not depend on it.
-        workers: processes (1: this one); the answers do not depend on it.
+        workers: the most processes (1: this one; a batch uses one per
+            :data:`~nlpik.batch.engine.MIN_PER_WORKER` targets at most); the answers do not
+            depend on it.
         starts: where attempts start: ``"library"``, ``"random"`` or ``"shared"``
             (:mod:`nlpik.batch.starts`).
         library: the library's size (``starts="library"``).
@@ -314,7 +321,7 @@ def write_batch(
     def each(lo, hi, res):
         store.write(lo, hi, res, {k: v[lo:hi] for k, v in extra.items()})
 
-    times = {"setup_time": 0.0, "wall_time": 0.0, "run_cpu": 0.0, "form": None}
+    times = {"setup_time": 0.0, "wall_time": 0.0, "run_cpu": 0.0, "form": None, "workers_used": 0}
     if todo:
         times = _run(job, todo, block, workers, each, progress, n, done0)
     meta.update(times, load_end=list(os.getloadavg()), resumed_targets=done0)

@@ -31,8 +31,17 @@ from nlpik.errors import BatchError
 
 #: The smallest block the tail of a batch is cut into.
 MIN_TAIL = 256
+#: The fewest targets per worker process: a smaller batch runs on fewer of them (forking and
+#: starting a worker costs 10–30 ms, the time of 200–600 Panda targets; measured).
+MIN_PER_WORKER = 2048
 #: The solver a forked worker inherits from the driver (set just before forking).
 _INHERITED: dict = {}
+
+
+def workers_for(targets: int, workers: int) -> int:
+    """The worker processes a batch of ``targets`` runs on: at most ``workers``, at least one,
+    at most one per :data:`MIN_PER_WORKER` targets."""
+    return max(1, min(workers, targets // MIN_PER_WORKER))
 
 
 def blocks_of(
@@ -80,8 +89,9 @@ def _forked(solver: BlockSolver, blocks, on_block, workers: int) -> None:
     for _ in range(workers):
         tasks.put(None)
     _INHERITED["solver"] = solver
-    gc.collect()
-    gc.freeze()  # the workers' collectors leave the inherited objects alone (copy on write)
+    # the workers' collectors leave the inherited objects alone (copy on write); no collection
+    # first: it took 70-90 ms of the driver per batch (Panda, 88 k objects), more than a fork
+    gc.freeze()
     procs = []
     try:
         for w in range(workers):
