@@ -252,6 +252,10 @@ def main(argv=None) -> int:
         tmp = path.with_suffix(".json.tmp")  # each part kept as soon as it is done, whole
         tmp.write_text(json.dumps(d, indent=2) + "\n")
         os.replace(tmp, path)
+    missing = [p for p in PARTS if p not in meta["parts"]]
+    if missing:
+        print(f"results.json lacks the parts {missing}: the report waits for them")
+        return 0
     from report import write_report  # experiments/batch/report.py
 
     write_report(args.out)
