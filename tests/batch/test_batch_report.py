@@ -7,6 +7,7 @@ import json
 import re
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 REPORT = Path(__file__).resolve().parents[2] / "reports" / "batch"
@@ -86,9 +87,14 @@ def test_the_targets_table_says_met_exactly_when_the_data_meet_them():
     one = _find(d["throughput"], problem="panda", n=panda, workers=1)
     two = _find(d["throughput"], problem="panda", n=panda, workers=2)
     big = max(d["memory"], key=lambda r: r["n"])
+    pairs = [p for p in d.get("pairs", []) if p["problem"] == "panda" and p["one"]["n"] == panda]
+    ratios = sorted(p["one"]["wall"] / p["two"]["wall"] for p in pairs) or [
+        one["wall"] / two["wall"]
+    ]
+    median = float(np.median(ratios))
     want = [
         panda / one["wall"] >= 20_000,
-        one["wall"] / two["wall"] >= 1.8,
+        median >= 1.8,
         one["success"] >= 0.999,
         all(d["identity_equal"]["panda"].values()),
         None,  # humanoid: checked below
@@ -97,6 +103,7 @@ def test_the_targets_table_says_met_exactly_when_the_data_meet_them():
     for cells, ok in zip(rows, want, strict=True):
         if ok is not None:
             assert cells[-1] == ("yes" if ok else "no"), cells[0]
+    assert _n(rows[1][1]) == pytest.approx(median, abs=0.006)
     assert _n(rows[0][1]) == round(panda / one["wall"])
     assert _n(rows[0][2]) == round(panda / one["cpu"])
     assert _n(rows[5][1]) == round(big["driver_peak_rss"] / 2**20)

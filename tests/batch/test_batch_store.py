@@ -2,12 +2,15 @@
 
 from __future__ import annotations
 
+import os
+
 import numpy as np
 import pyarrow.parquet as pq
 import pytest
 
-from nlpik.batch import read_batch, solve_batch, write_batch
+from nlpik.batch import engine, read_batch, solve_batch, write_batch
 from nlpik.batch.store import PartStore
+from nlpik.batch.worker import BlockSolver
 from nlpik.errors import BatchError
 from nlpik.goals import random_reachable_goals
 from nlpik.problem.builder import build_problem
@@ -68,6 +71,39 @@ def test_an_interrupted_batch_keeps_its_blocks_and_resumes(batch, tmp_path, monk
         write_batch(pr, P, out, starts="library", block=8, resume=True)
     summary = write_batch(pr, P, out, starts="random", block=13, resume=True)
     assert summary["resumed"] == 16 and summary["solved_now"] == 34
+    _same(read_batch(out), want)
+
+
+def test_a_worker_that_dies_keeps_every_finished_block(batch, tmp_path, monkeypatch):
+    """Two forked workers, a block of 8 at a time; the one that takes block 3 (targets 24-31)
+    dies there: the other goes on with the queue, the batch then ends
+    with an error naming that block, the blocks finished by then are in parts, and a resume
+    solves the rest to the uninterrupted answers."""
+    pr, P, want = batch
+    out = tmp_path / "r.parquet"
+    monkeypatch.setattr(engine, "MIN_PER_WORKER", 1)
+    real = BlockSolver._open
+
+    def die_on_3(self, b, lo, hi):
+        if b == 3:
+            os._exit(9)  # killed, as by the OOM killer: no exception, no message
+        return real(self, b, lo, hi)
+
+    monkeypatch.setattr(BlockSolver, "_open", die_on_3)
+    with pytest.raises(
+        BatchError, match=r"1 batch worker\(s\) died \(exit code 9\) while solving blocks \[.*3"
+    ):
+        write_batch(pr, P, out, starts="random", block=8, workers=2, slots=8)
+    kept = [
+        tuple(int(x) for x in p.stem.split("-")[1:])
+        for p in (tmp_path / "r.parquet.parts").glob("part-*.parquet")
+    ]
+    assert (24, 32) not in kept and not out.exists()
+    assert len(kept) >= 7 - 3  # the dead worker held at most 3 blocks (8 slots, 8 a block)
+    monkeypatch.setattr(BlockSolver, "_open", real)
+    summary = write_batch(pr, P, out, starts="random", block=8, workers=2, slots=8, resume=True)
+    done = sum(hi - lo for lo, hi in kept)
+    assert summary["resumed"] == done and summary["solved_now"] == 50 - done
     _same(read_batch(out), want)
 
 

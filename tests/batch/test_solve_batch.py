@@ -142,6 +142,29 @@ def test_a_target_out_of_reach_marks_its_own_row(chain7, pose_problem):
     assert res.success[np.arange(10) != 4].all()
 
 
+def test_a_failing_compiled_call_marks_its_own_block_and_the_rest_is_solved(
+    pose_problem, monkeypatch
+):
+    """The first compiled chunk raises: the targets in flight then (block 0: one block of 8
+    fills the 8 slots) end ``error`` with the reason, every other block is solved as before."""
+    pr, P = pose_problem
+    want = solve_batch(pr, P, starts="random", block=8, slots=8)
+    real, calls = BlockLoop.run, []
+
+    def fail_once(self, X, Pm):
+        calls.append(len(X))
+        if len(calls) == 1:
+            raise RuntimeError("compiled call failed")
+        return real(self, X, Pm)
+
+    monkeypatch.setattr(BlockLoop, "run", fail_once)
+    res = solve_batch(pr, P, starts="random", block=8, slots=8)
+    assert list(set(res.statuses[:8])) == ["error"]
+    assert res.reason[0] == "error: RuntimeError: compiled call failed"
+    np.testing.assert_array_equal(res.q[8:], want.q[8:])
+    assert res.success[8:].all() and not res.success[:8].any()
+
+
 def test_per_target_route_is_solve_row_by_row(pose_problem):
     pr, P = pose_problem
     res = solve_batch(pr, P[:8], solver="dls", settings={"max_iter": 50}, q0=pr.figure.rest)

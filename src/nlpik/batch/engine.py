@@ -4,16 +4,17 @@ One worker solves the blocks in this process.  With more, the driver builds the
 :class:`~nlpik.batch.worker.BlockSolver` (so the compiled code is loaded or built once), forks
 the workers (each inherits it: nothing is pickled or compiled again), hands out block numbers on
 a queue — a worker takes another whenever its slots have room — and receives each finished block
-on a second queue, in whatever order they finish; ``on_block`` sees each exactly once.
+on the worker's own pipe, in whatever order they finish; ``on_block`` sees each exactly once.
 
 Threads are not used: CasADi's buffered evaluators release the GIL, but two threads evaluating
 mapped calls of the same compiled library at once corrupted the heap (measured, casadi 3.8.2);
 processes share nothing.  A target's answer does not depend on where it runs (see
 :mod:`.attempts`), so the results are the same for any number of workers.
 
-A worker that dies (killed, out of memory) ends the batch with a :class:`~nlpik.errors.BatchError`
-naming its blocks, after every block that finished has been handed to ``on_block``; Ctrl-C in the
-driver stops the workers the same way.
+A worker that dies (killed, out of memory) loses only the blocks it held: the others go on with
+the queue, every finished block is handed to ``on_block``, and the batch then ends with a
+:class:`~nlpik.errors.BatchError` naming the lost blocks (a resume solves them).  Ctrl-C in the
+driver stops the workers; the blocks handed over by then are kept.
 """
 
 from __future__ import annotations
@@ -21,10 +22,10 @@ from __future__ import annotations
 import gc
 import multiprocessing as mp
 import os
-import queue
 import signal
 import traceback
 from collections.abc import Callable
+from multiprocessing.connection import wait
 
 from nlpik.batch.worker import BlockSolver, Job
 from nlpik.errors import BatchError
@@ -83,7 +84,7 @@ def run_blocks(
 
 def _forked(solver: BlockSolver, blocks, on_block, workers: int) -> None:
     ctx = mp.get_context("fork")
-    tasks, results = ctx.Queue(), ctx.Queue()
+    tasks = ctx.Queue()
     for blk in blocks:
         tasks.put(blk)
     for _ in range(workers):
@@ -92,53 +93,74 @@ def _forked(solver: BlockSolver, blocks, on_block, workers: int) -> None:
     # the workers' collectors leave the inherited objects alone (copy on write); no collection
     # first: it took 70-90 ms of the driver per batch (Panda, 88 k objects), more than a fork
     gc.freeze()
-    procs = []
+    procs, pipes = [], []
     try:
         for w in range(workers):
-            proc = ctx.Process(target=_worker, args=(w, tasks, results), daemon=True)
+            # a pipe per worker: send() has written the message when it returns (a Queue's
+            # feeder thread dies unflushed with a killed worker, and with it the block it took)
+            reader, writer = ctx.Pipe(duplex=False)
+            proc = ctx.Process(target=_worker, args=(w, tasks, writer), daemon=True)
             proc.start()
+            writer.close()
             procs.append(proc)
+            pipes.append(reader)
     finally:
         gc.unfreeze()
         _INHERITED.clear()
     taken: dict[int, int] = {}  # block -> worker
-    left = len(blocks)
+    lost: list[int] = []  # blocks of workers that died
+    codes: list = []
+    left, live = len(blocks), dict(enumerate(pipes))
     try:
-        while left:
-            try:
-                msg = results.get(timeout=1.0)
-            except queue.Empty:
-                dead = [p for p in procs if p.exitcode not in (None, 0)]
-                if dead:
-                    lost = sorted(b for b, w in taken.items() if procs[w] in dead)
-                    raise BatchError(
-                        f"a batch worker died (exit code {dead[0].exitcode}) while solving blocks "
-                        f"{lost[:10]}; every finished block is kept — run again to resume"
-                    ) from None
-                continue
-            kind = msg[0]
-            if kind == "took":
-                taken[msg[1]] = msg[2]
-            elif kind == "done":
-                b, res = msg[1], msg[2]
-                taken.pop(b, None)
-                _, lo, hi = blocks[b]
-                on_block(lo, hi, res)
-                left -= 1
-            else:  # "fatal": the worker could not start
-                raise BatchError(f"a batch worker failed: {msg[1]}")
+        while left and live:
+            for conn in wait(list(live.values()), timeout=1.0):
+                w = pipes.index(conn)
+                try:
+                    msg = conn.recv()
+                except EOFError:  # the worker is gone: the others go on with the queue
+                    procs[w].join(timeout=5)
+                    codes.append(procs[w].exitcode)
+                    mine = sorted(b for b, at in taken.items() if at == w)
+                    lost += mine
+                    left -= len(mine)
+                    for b in mine:
+                        taken.pop(b)
+                    live.pop(w)
+                    continue
+                kind = msg[0]
+                if kind == "took":
+                    taken[msg[1]] = w
+                elif kind == "done":
+                    b, res = msg[1], msg[2]
+                    taken.pop(b, None)
+                    _, lo, hi = blocks[b]
+                    on_block(lo, hi, res)
+                    left -= 1
+                elif kind == "end":
+                    live.pop(w)
+                else:  # "fatal": the worker could not start
+                    raise BatchError(f"a batch worker failed: {msg[1]}")
+        if lost or left:
+            raise BatchError(
+                f"{len(codes)} batch worker(s) died (exit code {codes[0] if codes else None}) "
+                f"while solving blocks {sorted(lost)[:10]}"
+                f"{f' ({left} more blocks unsolved)' if left else ''}; every finished block is "
+                "kept — run again to resume"
+            )
     finally:
         for p in procs:
             if p.is_alive():
                 p.terminate()
         for p in procs:
             p.join(timeout=5)
+        for conn in pipes:
+            conn.close()
         tasks.close()
-        results.close()
 
 
-def _worker(w: int, tasks, results) -> None:
-    """A worker process: solve the blocks taken from ``tasks``, report them on ``results``."""
+def _worker(w: int, tasks, out) -> None:
+    """A worker process: solve the blocks taken from ``tasks``, report them on the pipe
+    ``out``."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the driver's to handle
     try:
         solver = _INHERITED["solver"]
@@ -146,14 +168,14 @@ def _worker(w: int, tasks, results) -> None:
         def take():
             blk = tasks.get()
             if blk is not None:
-                results.put(("took", blk[0], w))
+                out.send(("took", blk[0], w))
             return blk
 
         for b, res in solver.blocks(take):
-            results.put(("done", b, res))
+            out.send(("done", b, res))
+        out.send(("end",))
     except BaseException:  # noqa: BLE001  (reported to the driver, which ends the batch)
-        results.put(("fatal", traceback.format_exc(limit=5)))
+        out.send(("fatal", traceback.format_exc(limit=5)))
     finally:
-        results.close()
-        results.join_thread()
+        out.close()
         os._exit(0)

@@ -75,6 +75,10 @@ class BlockSolver:
         more = True
         A = self.attempts
         while True:
+            # finished blocks go out before more are taken: a worker killed while it takes one
+            # has handed over every block it finished
+            for b in [b for b, o in open_blocks.items() if o["left"] == 0]:
+                yield b, self._close(open_blocks.pop(b))
             while more and A.pending < A.used.size:
                 blk = take()
                 if blk is None:
@@ -83,8 +87,6 @@ class BlockSolver:
                 open_blocks[blk[0]] = self._open(*blk)
             if not open_blocks:
                 return
-            for b in [b for b, o in open_blocks.items() if o["left"] == 0]:
-                yield b, self._close(open_blocks.pop(b))
             if not A.pending:
                 continue
             try:
