@@ -63,7 +63,9 @@ def two_workers(d: dict, n: int) -> dict:
     cpu = [2 * p["one"]["cpu"] / p["two"]["cpu"] for p in got]
     loads = [p[w][k] for p in got for w in ("one", "two") for k in ("load_before", "load_after")]
     best = max(got, key=lambda p: p["ratio"])
+    halves = [p["one"]["wall"] / max(p["twins"]["walls"]) for p in got if p.get("twins")]
     return {
+        "halves": _median(halves) if halves else None,
         "pairs": len(got),
         "ratio": _median(ratios),
         "ratio_min": min(ratios),
@@ -129,6 +131,11 @@ def reading(d: dict) -> list[str]:
         f"run; load {two['load_min']:.1f}–{two['load_max']:.1f}); by CPU time — what two free "
         f"cores would give — {two['cpu_ratio']:.2f}×. "
     )
+    if two["halves"] is not None:
+        text += (
+            "Two independent 1-worker processes on half the targets each, in the same rounds, "
+            f"gave {two['halves']:.2f}× (median): what the machine offered two processes then. "
+        )
     if not met and busy:
         text += (
             "With the load above 1.5 throughout, other processes held part of the two cores, "
@@ -158,17 +165,24 @@ def pairs_table(d: dict) -> list[str]:
     lines = [
         f"## One worker against two, alternated (Panda, {_k(got[0]['one']['n'])} targets)",
         "",
-        "| pair | 1 worker [solves/s] | 2 workers [solves/s] | 2 / 1 (wall) | 2 × CPU₁ / CPU₂ "
-        "| load (1 w; 2 w) |",
-        "|---:|---:|---:|---:|---:|---|",
+        "Each round: one worker, two workers, then two independent 1-worker processes at once "
+        "on half the targets each (*halves*: forked after the setup, each timing its own run — "
+        "what the machine gives two processes that share nothing, the limit of any 2-worker "
+        "engine on it at that load).",
+        "",
+        "| round | 1 worker [solves/s] | 2 workers [solves/s] | 2 / 1 (wall) | 2 × CPU₁ / CPU₂ "
+        "| halves: 1 w / slower half (wall) | load (1 w; 2 w; halves) |",
+        "|---:|---:|---:|---:|---:|---:|---|",
     ]
     for p in got:
-        a, b = p["one"], p["two"]
+        a, b, t = p["one"], p["two"], p.get("twins")
+        halves = f"{a['wall'] / max(t['walls']):.2f}" if t else "—"
+        tl = f"; {t['load_before']:.2f}→{t['load_after']:.2f}" if t else ""
         lines.append(
             f"| {p['pair']} | {_k(a['solves_per_s'])} | {_k(b['solves_per_s'])} | "
-            f"{a['wall'] / b['wall']:.2f} | {2 * a['cpu'] / b['cpu']:.2f} | "
+            f"{a['wall'] / b['wall']:.2f} | {2 * a['cpu'] / b['cpu']:.2f} | {halves} | "
             f"{a['load_before']:.2f}→{a['load_after']:.2f}; "
-            f"{b['load_before']:.2f}→{b['load_after']:.2f} |"
+            f"{b['load_before']:.2f}→{b['load_after']:.2f}{tl} |"
         )
     return [*lines, ""]
 

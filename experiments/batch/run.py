@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import multiprocessing as mp
 import os
 import resource
 import subprocess
@@ -156,15 +157,57 @@ def memory(n: int, workers: int) -> dict:
     }
 
 
+def _half(problem, P, lo: int, hi: int, conn) -> None:
+    res = solve_batch(problem, P[lo:hi], workers=1, index=np.arange(lo, hi))
+    conn.send((res.meta["wall_time"], res.meta["run_cpu"]))
+    conn.close()
+    os._exit(0)
+
+
+def twins(problem, P) -> dict:
+    """Two independent 1-worker processes at once, each on half the targets (forked after the
+    setup, each timing its own run): what the machine gives two processes that share nothing —
+    the limit of any 2-worker engine here."""
+    ctx = mp.get_context("fork")
+    half, l0 = len(P) // 2, load()
+    procs, conns = [], []
+    for lo, hi in ((0, half), (half, len(P))):
+        a, b = ctx.Pipe(duplex=False)
+        procs.append(ctx.Process(target=_half, args=(problem, P, lo, hi, b)))
+        conns.append(a)
+    for p in procs:
+        p.start()
+    got = [c.recv() for c in conns]
+    for p in procs:
+        p.join()
+    return {
+        "walls": [w for w, _ in got],
+        "cpus": [c for _, c in got],
+        "load_before": l0,
+        "load_after": load(),
+    }
+
+
 def pairs(problem, P, count: int) -> list[dict]:
-    """``count`` pairs of 1-worker and 2-worker runs of the same targets, one after the other (the
-    load moves less within a pair than across the study)."""
+    """``count`` rounds of a 1-worker run, a 2-worker run and two independent 1-worker processes
+    on half the targets each (:func:`twins`), one after the other (the load moves less within a
+    round than across the study)."""
     out = []
     for k in range(count):
         one, _ = run_batch(problem, P, 1)
         two, _ = run_batch(problem, P, 2)
-        out.append({"pair": k, "one": one, "two": two, "ratio": one["wall"] / two["wall"]})
-        print("pair", k, f"{out[-1]['ratio']:.3f}", one["load_before"], two["load_after"])
+        twin = twins(problem, P)
+        out.append(
+            {
+                "pair": k,
+                "one": one,
+                "two": two,
+                "twins": twin,
+                "ratio": one["wall"] / two["wall"],
+                "twins_ratio": one["wall"] / max(twin["walls"]),
+            }
+        )
+        print("pair", k, f"{out[-1]['ratio']:.3f} twins {out[-1]['twins_ratio']:.3f}", flush=True)
     return out
 
 
