@@ -266,16 +266,14 @@ def forms(d: dict) -> str:
 
 def runs(meta: dict) -> list[str]:
     """Where each part's numbers come from: its command, commit, date and load."""
-    lines = [
-        "| part | command | commit | date | load (1, 5, 15 min) at start → end |",
-        "|---|---|---|---|---|",
-    ]
+    lines = []
     for part, r in meta["parts"].items():
-        dirty = " (uncommitted changes)" if r.get("git_dirty") else ""
+        dirty = " (with uncommitted changes)" if r.get("git_dirty") else ""
         lines.append(
-            f"| {part} | `{r['command']}` | `{(r['git_commit'] or '')[:12]}`{dirty} | {r['date']} "
-            f"| {', '.join(f'{x:.2f}' for x in r['load_start'])} → "
-            f"{', '.join(f'{x:.2f}' for x in r['load_end'])} |"
+            f"- {part}: Command: `{r['command']}` at commit `{(r['git_commit'] or '')[:12]}`"
+            f"{dirty}, {r['date']}; load average (1, 5, 15 min) "
+            f"{', '.join(f'{x:.2f}' for x in r['load_start'])} at the start, "
+            f"{', '.join(f'{x:.2f}' for x in r['load_end'])} at the end."
         )
     return [*lines, ""]
 

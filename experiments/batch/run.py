@@ -274,6 +274,8 @@ def main(argv=None) -> int:
     commit, dirty = metadata.git_commit(ROOT)
     path = args.out / "results.json"
     d = json.loads(path.read_text()) if args.part and path.exists() else {}
+    if "parts" not in d.get("meta", {}):
+        d = {}  # an older run of the whole study at once: replaced, not merged
     meta = d.get("meta", {})
     meta.update(machine=metadata.machine(), versions=metadata.versions())
     meta.setdefault("parts", {})
