@@ -19,6 +19,7 @@ driver stops the workers; the blocks handed over by then are kept.
 
 from __future__ import annotations
 
+import fcntl
 import gc
 import multiprocessing as mp
 import os
@@ -26,6 +27,7 @@ import signal
 import traceback
 from collections.abc import Callable
 from multiprocessing.connection import wait
+from pathlib import Path
 
 from nlpik.batch.worker import BlockSolver, Job
 from nlpik.errors import BatchError
@@ -99,6 +101,7 @@ def _forked(solver: BlockSolver, blocks, on_block, workers: int) -> None:
             # a pipe per worker: send() has written the message when it returns (a Queue's
             # feeder thread dies unflushed with a killed worker, and with it the block it took)
             reader, writer = ctx.Pipe(duplex=False)
+            _widen(writer)
             proc = ctx.Process(target=_worker, args=(w, tasks, writer), daemon=True)
             proc.start()
             writer.close()
@@ -156,6 +159,18 @@ def _forked(solver: BlockSolver, blocks, on_block, workers: int) -> None:
         for conn in pipes:
             conn.close()
         tasks.close()
+
+
+def _widen(conn) -> None:
+    """Give the pipe the system's largest buffer (1 MiB here; 64 KiB by default), so that a
+    worker's send of a finished block (0.78 MiB for 4096 Panda targets) returns without waiting
+    for the driver to be scheduled and read it: on a loaded machine the workers spent 6 % of
+    their wall time blocked in send."""
+    try:
+        size = int(Path("/proc/sys/fs/pipe-max-size").read_text())
+        fcntl.fcntl(conn.fileno(), fcntl.F_SETPIPE_SZ, size)
+    except (OSError, ValueError, AttributeError):  # not Linux, or not allowed: the default
+        pass
 
 
 def _worker(w: int, tasks, out) -> None:
