@@ -72,6 +72,9 @@ def two_workers(d: dict, n: int) -> dict:
         "ratio_max": max(ratios),
         "cpu_ratio": _median(cpu),
         "rate": _median([n / p["two"]["wall"] for p in got]),
+        "one_rate": _median([n / p["one"]["wall"] for p in got]),
+        "one_cpu_rate": _median([n / p["one"]["cpu"] for p in got]),
+        "one_loads": [p["one"][k] for p in got for k in ("load_before", "load_after")],
         "load_min": min(loads),
         "load_max": max(loads),
         "best": best,
@@ -94,8 +97,10 @@ def headline(d: dict) -> list[str]:
         "before / after | met (wall) |",
         "|---|---:|---:|---|---|",
         f"| Panda 6D pose, {_k(n)} targets, 1 worker: ≥ 20,000 solves/s | "
-        f"{_k(one['solves_per_s'])} | {_k(cpu_one)} | {one['load_before']:.2f} / "
-        f"{one['load_after']:.2f} | {yes(one['solves_per_s'] >= TARGETS['panda_one'])} |",
+        f"{_k(two['one_rate'])} ({pairs}; the sweep's run: {_k(one['solves_per_s'])}) | "
+        f"{_k(two['one_cpu_rate'])} (the sweep's: {_k(cpu_one)}) | "
+        f"{min(two['one_loads']):.2f} – {max(two['one_loads']):.2f} | "
+        f"{yes(two['one_rate'] >= TARGETS['panda_one'])} |",
         f"| the same on 2 workers: ≥ 1.8× | {two['ratio']:.2f}× ({pairs}: "
         f"{two['ratio_min']:.2f}–{two['ratio_max']:.2f}×; {_k(two['rate'])}/s) | "
         f"{two['cpu_ratio']:.2f}× (2 × CPU of 1 worker / CPU of 2) | "
@@ -267,7 +272,8 @@ def forms(d: dict) -> str:
 def runs(meta: dict) -> list[str]:
     """Where each part's numbers come from: its command, commit, date and load."""
     lines = []
-    for part, r in meta["parts"].items():
+    parts = meta.get("parts") or {"the whole study": meta}  # a run before --part: one part
+    for part, r in parts.items():
         dirty = " (with uncommitted changes)" if r.get("git_dirty") else ""
         lines.append(
             f"- {part}: Command: `{r['command']}` at commit `{(r['git_commit'] or '')[:12]}`"

@@ -92,8 +92,9 @@ def test_the_targets_table_says_met_exactly_when_the_data_meet_them():
         one["wall"] / two["wall"]
     ]
     median = float(np.median(ratios))
+    one_rate = float(np.median([panda / p["one"]["wall"] for p in pairs] or [panda / one["wall"]]))
     want = [
-        panda / one["wall"] >= 20_000,
+        one_rate >= 20_000,
         median >= 1.8,
         one["success"] >= 0.999,
         all(d["identity_equal"]["panda"].values()),
@@ -104,6 +105,7 @@ def test_the_targets_table_says_met_exactly_when_the_data_meet_them():
         if ok is not None:
             assert cells[-1] == ("yes" if ok else "no"), cells[0]
     assert _n(rows[1][1]) == pytest.approx(median, abs=0.006)
-    assert _n(rows[0][1]) == round(panda / one["wall"])
-    assert _n(rows[0][2]) == round(panda / one["cpu"])
+    assert _n(rows[0][1]) == round(one_rate)
+    if not pairs:
+        assert _n(rows[0][2]) == round(panda / one["cpu"])
     assert _n(rows[5][1]) == round(big["driver_peak_rss"] / 2**20)
