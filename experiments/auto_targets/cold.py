@@ -91,8 +91,9 @@ def goals():
 pr = build_problem(fig, goals(), tolerances=TOL)
 t0 = time.perf_counter(); rows = []; switched = None
 while time.perf_counter() - t0 < 400 and (switched is None or len(rows) < switched_at + 200):
+    p = pr.pack(goals())
     t = time.perf_counter()
-    r = solve(pr, "auto", {"history": False, "time_limit": 0.02}, q0=mid(fig), p=pr.pack(goals()))
+    r = solve(pr, "auto", {"history": False, "time_limit": 0.02}, q0=mid(fig), p=p)
     rows.append((t - t0, time.perf_counter() - t, r.success, "compiled" in r.message))
     if switched is None and rows[-1][3]:
         switched, switched_at = t - t0, len(rows) - 1

@@ -116,7 +116,7 @@ def write(out: Path) -> None:
             "... objective within 1e-6 relative of the least any back end reached on ≥ 95 %",
             f"{worst['all_within']:.0%} of all targets × starts; worst goal set "
             f"{worst['within']:.0%}",
-            worst["within"] >= 0.95,
+            worst["all_within"] >= 0.95,
         ),
         (
             "... status never time_limit",

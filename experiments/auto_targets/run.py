@@ -33,6 +33,7 @@ import cold  # noqa: E402
 import report  # noqa: E402
 import warm  # noqa: E402
 
+SECTIONS = ("cold", "cli", "switch", "race", "unreachable", "near_tolerance", "tolerance")
 #: The CLI command's two goals (a pose and a position), as the issue timed it.
 CLI_GOALS = ["pose:right_hand:0.35,-0.25,1.25:1,0,0,0", "position:left_hand:0.3,0.3,1.2"]
 
@@ -88,6 +89,11 @@ def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--report-only", action="store_true")
     ap.add_argument("--targets", type=int, default=200, help="targets per race model")
+    ap.add_argument(
+        "--sections",
+        default=",".join(SECTIONS),
+        help=f"the sections to run again (the others' data is kept): {','.join(SECTIONS)}",
+    )
     args = ap.parse_args()
     if args.report_only:
         report.write(OUT)
@@ -97,6 +103,7 @@ def main() -> int:
     dirty = subprocess.run(
         ["git", "status", "--porcelain", "src"], capture_output=True, text=True, cwd=ROOT
     )
+    old = OUT / "machine.json"
     meta = {
         "command": "python experiments/auto_targets/run.py",
         "git_commit": commit.stdout.strip(),
@@ -104,12 +111,16 @@ def main() -> int:
         "cpu": platform.processor() or platform.machine(),
         "cores": os.cpu_count(),
         "date": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()),
-        "sections": {},
+        "sections": json.loads(old.read_text())["sections"] if old.exists() else {},
     }
+    want = set(args.sections.split(","))
     n = args.targets
-    section(meta, "cold", lambda: cold_section(5)).to_csv(OUT / "cold.csv", index=False)
-    section(meta, "cli", lambda: cli_section(5)).to_csv(OUT / "cli.csv", index=False)
-    section(meta, "switch", switch_section).to_csv(OUT / "switch.csv", index=False)
+    if "cold" in want:
+        section(meta, "cold", lambda: cold_section(5)).to_csv(OUT / "cold.csv", index=False)
+    if "cli" in want:
+        section(meta, "cli", lambda: cli_section(5)).to_csv(OUT / "cli.csv", index=False)
+    if "switch" in want:
+        section(meta, "switch", switch_section).to_csv(OUT / "switch.csv", index=False)
 
     def races():
         rows = []
@@ -121,18 +132,22 @@ def main() -> int:
         rows += [{**r, "route": "vm, 1 s"} for r in warm.race("humanoid", n, vm, budget=1.0)]
         return pd.DataFrame(rows)
 
-    section(meta, "race", races).to_csv(OUT / "race.csv", index=False)
+    if "race" in want:
+        section(meta, "race", races).to_csv(OUT / "race.csv", index=False)
 
     def unreachable():
         rows, reach = warm.unreachable()
         pd.DataFrame(reach).to_csv(OUT / "reachable.csv", index=False)
         return pd.DataFrame(rows)
 
-    section(meta, "unreachable", unreachable).to_csv(OUT / "unreachable.csv", index=False)
-    near = section(meta, "near_tolerance", lambda: pd.DataFrame(warm.near_tolerance()))
-    near.to_csv(OUT / "near_tolerance.csv", index=False)
-    tol = section(meta, "tolerance", lambda: pd.DataFrame(warm.tolerance()))
-    tol.to_csv(OUT / "tolerance.csv", index=False)
+    if "unreachable" in want:
+        section(meta, "unreachable", unreachable).to_csv(OUT / "unreachable.csv", index=False)
+    if "near_tolerance" in want:
+        near = section(meta, "near_tolerance", lambda: pd.DataFrame(warm.near_tolerance()))
+        near.to_csv(OUT / "near_tolerance.csv", index=False)
+    if "tolerance" in want:
+        tol = section(meta, "tolerance", lambda: pd.DataFrame(warm.tolerance()))
+        tol.to_csv(OUT / "tolerance.csv", index=False)
     (OUT / "machine.json").write_text(json.dumps(meta, indent=2) + "\n")
     report.write(OUT)
     return 0

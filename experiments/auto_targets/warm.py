@@ -8,6 +8,7 @@ import time
 
 import numpy as np
 
+from nlpik.compiled import background
 from nlpik.figure.builtin import builtin_figure, chain, panda
 from nlpik.goals import OrientationGoal, PoseGoal, random_reachable_goals, unreachable_goals
 from nlpik.kinematics.fk import kinematics
@@ -48,6 +49,14 @@ def mid(fig) -> np.ndarray:
     return np.where(np.isfinite(lo) & np.isfinite(hi), (lo + hi) / 2, 0.0)
 
 
+def idle(limit: float = 600.0) -> None:
+    """Wait until no background build of this process runs (a builder beside a timed pass
+    takes a core from it)."""
+    end = time.perf_counter() + limit
+    while any(j.running() for j in background.jobs()) and time.perf_counter() < end:
+        time.sleep(0.2)
+
+
 def race(name: str, n: int, settings: dict | None = None, budget: float | None = None) -> list:
     """The held-out race for one model: ``n`` targets in a row (the block pass), one row each
     (``budget``: another time limit than the race's)."""
@@ -61,6 +70,7 @@ def race(name: str, n: int, settings: dict | None = None, budget: float | None =
     pr = build_problem(fig, goals0, tolerances={"position": tp, "orientation": tr})
     st = {**QUIET, **(settings or {})}
     solve(pr, "auto", st)  # prepared (and its library loaded) before the timed pass
+    idle()
     q0, rows = mid(fig), []
     for i, T in enumerate(targets):
         p = pr.pack([PoseGoal.from_matrix(f, X) for f, X in zip(frames, T, strict=True)])
@@ -87,6 +97,7 @@ def unreachable() -> tuple[list[dict], list[dict]]:
             problems.append(build_problem(fig, goals))
         # the compiled library built first (foreground), so that every solve timed is compiled
         solve(problems[0], "auto", {**QUIET, "fast_settings": {"compile": "wait"}})
+        idle()
         for i, pr in enumerate(problems):
             for start in ("rest", "random"):
                 q0 = fig.rest if start == "rest" else fig.random_q(np.random.default_rng(i))
@@ -98,7 +109,8 @@ def unreachable() -> tuple[list[dict], list[dict]]:
                          "status": r.status.value, "raw_status": r.raw_status}
                     )  # fmt: skip
         pr = problems[0]
-        full = template * (2 if mode == "conflict" else 1)  # the same structure, reachable
+        # the same structure, reachable (a conflict pairs each template goal with a second one)
+        full = [g for g in template for _ in range(2 if mode == "conflict" else 1)]
         for i in range(30):
             goals, _ = random_reachable_goals(fig, full, 900 + i)
             p = pr.pack(goals)
@@ -119,7 +131,9 @@ def near_tolerance(n: int = 100) -> list[dict]:
     kin = kinematics(fig)
     R = kin.pose(np.array([0.0, 0.0, 0.008]), "tip")[:3, :3]
     pr = build_problem(
-        fig, [OrientationGoal("tip", tuple(R[:, 0]), tuple(R[:, 1]))], {"orientation": 0.01}
+        fig,
+        [OrientationGoal("tip", tuple(R[:, 0]), tuple(R[:, 1]))],
+        tolerances={"orientation": 0.01},
     )
     solve(pr, "auto", QUIET)
     rows = []

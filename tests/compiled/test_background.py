@@ -56,7 +56,11 @@ def test_a_new_structure_runs_in_the_vm_at_once_then_switches_to_its_library(bui
         assert res.success
     assert "compiled" in res.message, "the background build never switched in"
     assert len(list(builds.glob("fastpath-*.so"))) == 1
-    # the loop's builder is done and gone (the judge's FK builds after it, in turn)
+    # the loop's builder is done and gone (the judge's FK builds after it, in turn); it removes
+    # its lock just after the library is in place, so give it a moment
+    deadline = time.perf_counter() + 10
+    while list(builds.glob("fastpath-*.lock")) and time.perf_counter() < deadline:
+        time.sleep(0.05)
     assert not list(builds.glob("fastpath-*.lock")) and not list(builds.glob(".fastpath-*.part"))
 
 
@@ -109,3 +113,32 @@ def test_one_builder_per_artefact(builds):
     assert job.proc is None and job.running() and not job.ready()
     (builds / "fastpath-held.lock").write_text("999999999\n")  # its holder is gone: stale
     assert not job.running()
+
+
+def test_a_builder_whose_parent_is_killed_ends_itself(builds):
+    """A parent killed outright cannot end its builders: they watch for that and end their own
+    process group (the compiler too)."""
+    code = textwrap.dedent(
+        """
+        import os, signal, sys
+        from nlpik.compiled import background
+        from nlpik.figure.builtin import chain
+        from nlpik.goals import PoseGoal
+        from nlpik.problem.builder import build_problem
+        from nlpik.solvers import solve
+        background.set_enabled(True)
+        pr = build_problem(chain(40), [PoseGoal.from_quat("tip", (0.5, 0.3, 0.2), (1, 0, 0, 0))])
+        solve(pr, "fastpath", {"history": False})
+        print(background.jobs()[0].proc.pid, flush=True)
+        os.kill(os.getpid(), signal.SIGKILL)
+        """
+    )
+    env = {**os.environ, "NLPIK_CACHE_DIR": str(builds.parent)}
+    out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True)
+    pid = int(out.stdout.split()[0])
+    deadline = time.perf_counter() + 3  # its build alone takes longer
+    while not _gone(pid) and time.perf_counter() < deadline:
+        time.sleep(0.1)
+    assert _gone(pid)
+    assert not list(builds.glob(".*.part")) and not list(builds.glob(".*.job"))
+    assert not list(builds.glob("*.lock")) and not list(builds.glob("*.so"))

@@ -207,7 +207,14 @@ def _start(job: Job, target: str, args: tuple) -> None:
                 spec = folder / f".{prefix}-{key}.{os.getpid()}.job"
                 spec.write_bytes(pickle.dumps((target, args)))
                 proc = subprocess.Popen(
-                    [sys.executable, "-m", "nlpik.compiled.worker", str(spec), str(lock)],
+                    [
+                        sys.executable,
+                        "-m",
+                        "nlpik.compiled.worker",
+                        str(spec),
+                        str(lock),
+                        str(os.getpid()),
+                    ],  # fmt: skip
                     stdin=subprocess.DEVNULL,
                     stdout=subprocess.DEVNULL,
                     stderr=subprocess.DEVNULL,
