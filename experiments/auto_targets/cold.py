@@ -89,14 +89,18 @@ def goals():
     q = fig.random_q(rng)
     return [PoseGoal.from_matrix(f, kin.pose(q, f)) for f in FRAMES]
 pr = build_problem(fig, goals(), tolerances=TOL)
-t0 = time.perf_counter(); rows = []; switched = None
-while time.perf_counter() - t0 < 400 and (switched is None or len(rows) < switched_at + 200):
+from nlpik.compiled import background
+t0 = time.perf_counter(); rows = []; switched = None; done_at = None
+while time.perf_counter() - t0 < 400 and (done_at is None or len(rows) < done_at + 200):
     p = pr.pack(goals())
+    idle = not any(j.running() for j in background.jobs())  # the judge's FK builds last
     t = time.perf_counter()
     r = solve(pr, "auto", {"history": False, "time_limit": 0.02}, q0=mid(fig), p=p)
-    rows.append((t - t0, time.perf_counter() - t, r.success, "compiled" in r.message))
+    rows.append((t - t0, time.perf_counter() - t, r.success, "compiled" in r.message, idle))
     if switched is None and rows[-1][3]:
-        switched, switched_at = t - t0, len(rows) - 1
+        switched = t - t0
+    if done_at is None and rows[-1][3] and idle:
+        done_at = len(rows) - 1
 print(json.dumps({"imports": t_imports, "switched": switched, "rows": rows}))
 """,
 }

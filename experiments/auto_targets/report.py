@@ -26,9 +26,12 @@ def unreachable_table(u: pd.DataFrame, reach: pd.DataFrame) -> tuple[list[str], 
         med, rmed = g.solve_time.median(), r.solve_time.median()
         within = float((g.rel <= 1e-6).mean())
         statuses = ", ".join(f"{k} {v}" for k, v in g.status.value_counts().items())
+        others = u[(u.figure == fig) & (u.goal_set == gs) & (u.solver != "auto")]
+        peer = others.groupby("solver").solve_time.median()
         lines.append(
             f"| {fig} / {gs} | {len(g)} | {med * MS:.2f} | {rmed * MS:.3f} | {med / rmed:.0f} "
-            f"| {within:.0%} | {g.rel.max():.1e} | {statuses} |"
+            f"| {within:.0%} | {g.rel.max():.1e} | {statuses} | {peer.idxmin()} "
+            f"{peer.min() * MS:.2f} |"
         )
         worst["ratio"] = max(worst["ratio"], med / rmed)
         worst["within"] = min(worst["within"], within)
@@ -58,7 +61,9 @@ def write(out: Path) -> None:
     _, vm_ok, vm_med = model("humanoid", "vm")
     _, vm1_ok, vm1_med = model("humanoid", "vm, 1 s")
     switched = float(sw.switched.iloc[0]) if sw.switched.notna().any() else float("nan")
-    after = sw[sw.compiled]
+    after = sw[sw.compiled & ~sw.builds_done]  # the judge's FK still building beside them
+    done = sw[sw.compiled & sw.builds_done]
+    done_at = float(done.t.iloc[0]) if len(done) else float("nan")
     lines, worst = unreachable_table(u, reach)
     near_med = near.solve_time.median()
     rows = [
@@ -79,10 +84,11 @@ def write(out: Path) -> None:
         ),
         (
             "... solves after it as fast as the cached path (≤ 0.7 ms median)",
-            f"the library switched in {switched:.0f} s after the first solve (built in the "
-            f"background); the {len(after)} solves after it: median "
-            f"{after.wall.median() * MS:.3f} ms",
-            after.wall.median() <= 0.7e-3,
+            f"the loop's library switched in {switched:.0f} s after the first solve (built in "
+            f"the background), the judge's FK library built by {done_at:.0f} s; the "
+            f"{len(after)} solves between: median {after.wall.median() * MS:.3f} ms; the "
+            f"{len(done)} solves after every build: median {done.wall.median() * MS:.3f} ms",
+            done.wall.median() <= 0.7e-3,
         ),
         (
             "A second goal structure on a figure already seen: first solve ≤ 50 ms",
@@ -148,6 +154,28 @@ def write(out: Path) -> None:
                 (want_ok is None or ok >= want_ok) and med * MS <= want_ms,
             )
         )
+    base_lines = []
+    if (out / "baseline.csv").exists():
+        b = pd.read_csv(out / "baseline.csv")
+        for name, g in b.groupby("model", sort=False):
+            med = g.groupby("code").wall.median()
+            back = g.groupby("code").solve_time.median()
+            ok = g.groupby("code").success.mean()
+            turns = g.groupby(["turn", "code"]).wall.median().unstack()
+            ratio = med["new"] / med["old"]
+            base_lines.append(
+                f"| {name} | {ok['new']:.1%} | {ok['old']:.1%} | {med['new'] * MS:.3f} | "
+                f"{med['old'] * MS:.3f} | {back['new'] * MS:.3f} | {back['old'] * MS:.3f} | "
+                f"{ratio:.2f} | {', '.join(f'{x:.2f}' for x in turns['new'] / turns['old'])} |"
+            )
+            rows.append(
+                (
+                    f"Held out, {name}: no regression against the code before issue 20 (same run)",
+                    f"median {med['new'] * MS:.3f} ms against {med['old'] * MS:.3f} ms: "
+                    f"{ratio:.2f}×; solved {ok['new']:.1%} against {ok['old']:.1%}",
+                    ratio <= 1.05 and ok["new"] >= ok["old"] - 0.005,
+                )
+            )
     tol_lines = []
     for s, g in tol.groupby("solver", sort=False):
         within = (g.position <= g.tolerance) & (g.orientation <= g.tolerance * (1 + 1e-6))
@@ -184,6 +212,25 @@ def write(out: Path) -> None:
         "the whole command, `nlpik solve humanoid --goal pose:right_hand:... --goal "
         "position:left_hand:... --json`, on a new empty cache and on one holding its libraries.",
         "",
+        *(
+            [
+                "## Held-out speed against the code before issue 20",
+                "",
+                "The race above for this checkout (*new*) and for the main branch before issue "
+                "20's first commit (*old*, `experiments/auto_targets/baseline.py`), each in a "
+                "fresh process, in turns new, old, new, old on one compiled cache filled first "
+                "(`baseline.csv`). *No regression*: the new median within 5 % of the old and as "
+                "many solved (one target in 200 aside).",
+                "",
+                "| model | solved new | solved old | median new [ms] | median old [ms] | back end "
+                "new [ms] | back end old [ms] | new / old | per turn |",
+                "|---|---:|---:|---:|---:|---:|---:|---:|---|",
+                *base_lines,
+                "",
+            ]
+            if base_lines
+            else []
+        ),
         "## Unreachable and conflicting goals",
         "",
         "The unreachable study's goal sets (`experiments/unreachable/config.toml`: positions 1.5× "
@@ -194,8 +241,8 @@ def write(out: Path) -> None:
         "reachable targets × 2 starts of the same figure and goal structure (`reachable.csv`).",
         "",
         "| goal set | solves | auto median [ms] | reachable median [ms] | ratio | within 1e-6 "
-        "of the least | worst relative | auto's status |",
-        "|---|---:|---:|---:|---:|---:|---:|---|",
+        "of the least | worst relative | auto's status | fastest other back end, median [ms] |",
+        "|---|---:|---:|---:|---:|---:|---:|---|---|",
         *lines,
         "",
         "## Tolerance as asked: 1e-9 m and 1e-9 rad",

@@ -29,11 +29,14 @@ ROOT = HERE.parents[1]
 OUT = ROOT / "reports" / "auto_targets"
 sys.path.insert(0, str(HERE))
 
+import baseline  # noqa: E402
 import cold  # noqa: E402
 import report  # noqa: E402
 import warm  # noqa: E402
 
-SECTIONS = ("cold", "cli", "switch", "race", "unreachable", "near_tolerance", "tolerance")
+SECTIONS = (
+    "cold", "cli", "switch", "race", "baseline", "unreachable", "near_tolerance", "tolerance",
+)  # fmt: skip
 #: The CLI command's two goals (a pose and a position), as the issue timed it.
 CLI_GOALS = ["pose:right_hand:0.35,-0.25,1.25:1,0,0,0", "position:left_hand:0.3,0.3,1.2"]
 
@@ -80,7 +83,7 @@ def cli_section(pairs: int) -> pd.DataFrame:
 
 def switch_section() -> pd.DataFrame:
     doc = cold.run_script("switch", 400)
-    rows = pd.DataFrame(doc["rows"], columns=["t", "wall", "success", "compiled"])
+    rows = pd.DataFrame(doc["rows"], columns=["t", "wall", "success", "compiled", "builds_done"])
     rows["switched"] = doc["switched"]
     return rows
 
@@ -134,6 +137,10 @@ def main() -> int:
 
     if "race" in want:
         section(meta, "race", races).to_csv(OUT / "race.csv", index=False)
+
+    if "baseline" in want:
+        base = section(meta, "baseline", lambda: pd.DataFrame(baseline.turns(ROOT, n)))
+        base.to_csv(OUT / "baseline.csv", index=False)
 
     def unreachable():
         rows, reach = warm.unreachable()
