@@ -25,9 +25,9 @@ limits [l, u]:
 The state the compiled loop carries is one vector (see :class:`Layout`): θ, r(θ), J(θ), λ, the
 certificate's verdict at θ (:mod:`nlpik.goals.verdict`), a status (0 running, 1 goals met by
 the certificate, 2 stalled: λ beyond ``lam_max`` or a step below ``xtol``, 3 the certificate
-cannot tell — the caller asks the judge, 4 stationary: the projected gradient below ``tol``, see
-:func:`stationary`) and the iteration count.  The settings are inputs, not
-constants, so one compiled artefact serves every setting.
+cannot tell — the caller asks the judge, 4 stationary: the projected gradient at θ below ``tol``,
+see :func:`stationary`; θ then stays where it is) and the iteration count.  The settings are
+inputs, not constants, so one compiled artefact serves every setting.
 
 J is kept as its structural nonzeros, or — for a long chain whose goals read one site — as the
 factors T (m × 6) and K (6 × n) of J = T K (:func:`~nlpik.problem.jacobian.residual_factors`),
@@ -149,20 +149,16 @@ class Jac:
         return Jac(*[ca.if_else(cond, a, b) for a, b in zip(self.parts, other.parts, strict=True)])
 
 
-def stationary(J: Jac, r, q, lo, hi, tol):
+def stationary(r, g, held, jn2, tol):
     """1 where θ is a stationary point of f = |r|² on the box [lo, hi], to ``tol``.
 
-    The projected gradient g_F (g = Jᵀr without the coordinates a limit holds) against the
-    scale of r and J, as MINPACK's ``gtol`` does: max |g_F,j| ≤ tol·|r|·‖J‖_F — the cosine of the
-    angle between r and J's columns, dimensionless (‖J‖_F is bounded by ‖T‖_F‖K‖_F for a
-    factored J, which only changes the scale).
+    The projected gradient g_F (g = Jᵀr without the coordinates a limit holds, ``held``)
+    against the scale of r and J, as MINPACK's ``gtol`` does: max |g_F,j| ≤ tol·|r|·‖J_F‖_F —
+    the cosine of the angle between r and J's free columns, dimensionless.  ``jn2`` = ‖J_F‖²_F
+    comes from the damped step's normal matrix (:func:`damped_step`): summing J's nonzeros
+    again here cost as much as the rest of a chain-100 iteration.
     """
-    g = J.tmul(r)
-    held = ca.logic_or(ca.logic_and(q <= lo, g > 0), ca.logic_and(q >= hi, g < 0))
     gf2 = ca.mmax((g * (1 - held)) ** 2)
-    jn2 = 1
-    for part in J.parts:
-        jn2 = jn2 * ca.sumsqr(part)
     return gf2 <= tol**2 * ca.sumsqr(r) * jn2
 
 
@@ -213,8 +209,10 @@ def cholesky_solve(A: list[list[ca.SX]], b: ca.SX) -> ca.SX:
     return ca.vertcat(*x)
 
 
-def damped_step(J: Jac | ca.SX, r: ca.SX, free: ca.SX, lam: ca.SX) -> ca.SX:
-    """The damped step −(J_Fᵀ J_F + λI)⁻¹ J_Fᵀ r over the columns where ``free`` is 1.
+def damped_step(J: Jac | ca.SX, r: ca.SX, free: ca.SX, lam: ca.SX) -> tuple[ca.SX, ca.SX]:
+    """(d, ‖J_F‖²_F): the damped step −(J_Fᵀ J_F + λI)⁻¹ J_Fᵀ r over the columns where ``free``
+    is 1, and the squared Frobenius norm of those columns — the trace of the normal matrix
+    before λ, which the step forms anyway (:func:`stationary` scales by it).
 
     Held columns get 0; J may be sparse or factored (:class:`Jac`), and the smaller normal
     system is solved.
@@ -234,19 +232,25 @@ def damped_step(J: Jac | ca.SX, r: ca.SX, free: ca.SX, lam: ca.SX) -> ca.SX:
                 G[j, i] = low[i][j]
         TG = ca.mtimes(T, G)
         A = [[ca.mtimes(TG[i, :], T[j, :].T) for j in range(i + 1)] for i in range(m)]
-        for i in range(m):
-            A[i][i] = A[i][i] + lam
-        return -ca.mtimes(KF.T, ca.mtimes(T.T, cholesky_solve(A, r)))
+        norm = _trace_then_damp(A, lam)
+        return -ca.mtimes(KF.T, ca.mtimes(T.T, cholesky_solve(A, r))), norm
     JF = J.parts[0] * ca.repmat(free.T, m, 1)
     if m < n:
         A = gram(JF)
-        for i in range(m):
-            A[i][i] = A[i][i] + lam
-        return -ca.mtimes(JF.T, cholesky_solve(A, r))
+        norm = _trace_then_damp(A, lam)
+        return -ca.mtimes(JF.T, cholesky_solve(A, r)), norm
     A = gram(JF.T)
-    for i in range(n):
+    norm = _trace_then_damp(A, lam)
+    return -cholesky_solve(A, ca.mtimes(JF.T, r)), norm
+
+
+def _trace_then_damp(A: list[list[ca.SX]], lam: ca.SX) -> ca.SX:
+    """The trace of the lower-triangle rows ``A``, then λ added to their diagonal (in place)."""
+    trace = ca.SX(0)
+    for i in range(len(A)):
+        trace = trace + A[i][i]
         A[i][i] = A[i][i] + lam
-    return -cholesky_solve(A, ca.mtimes(JF.T, r))
+    return trace
 
 
 def residual_parts(problem: Problem) -> tuple[ca.SX, tuple[ca.SX, ...]]:
@@ -327,24 +331,34 @@ def build_step(
     g = J.tmul(r)
     held = ca.logic_or(ca.logic_and(q <= lo, g > 0), ca.logic_and(q >= hi, g < 0))
     free = 1 - held
-    d = capped(damped(J, r, free, mu))
+    d, jn2 = damped(J, r, free, mu)
+    d = capped(d)
+    # stationarity of the point X itself, from the g, active set and normal matrix its step
+    # uses (at the trial point it would cost another Jᵀr and ‖J‖ every iteration): a stationary
+    # X stays, one iteration on
+    still = stationary(r, g, held, jn2, o["tol"])
     first = ca.Function(
-        "first", [X, P], [d, free, crosses(d, free)], ["X", "P"], ["d", "free", "c"]
+        "first",
+        [X, P],
+        [d, free, crosses(d, free), still],
+        ["X", "P"],
+        ["d", "free", "c", "still"],
     )
     # 2. free coordinates the step carries past a limit stop on it; the rest is solved again
     d_in, free_in = S.sym("d", n), S.sym("free", n)
     target = q + d_in
     out = free_in * ca.logic_or(target < lo, target > hi)
     d_fixed = out * (ca.fmin(ca.fmax(target, lo), hi) - q)
-    d2 = d_fixed + capped(damped(J, r + J.mul(d_fixed), free_in * (1 - out), mu))
+    d2 = d_fixed + capped(damped(J, r + J.mul(d_fixed), free_in * (1 - out), mu)[0])
     names = (["X", "P", "d", "free"], ["d_next", "c"])
     repass = ca.Function("repass", [X, P, d_in, free_in], [d2, crosses(d2, free_in)], *names)
     keep = ca.Function("keep", [X, P, d_in, free_in], [d_in, S(0)], *names)
-    # 3. the trial point, accepted if it lowers f
-    q_try = ca.fmin(ca.fmax(q + d_in, lo), hi)
+    # 3. the trial point, accepted if it lowers f (a stationary X has none: it stays)
+    still_in = S.sym("still")
+    q_try = ca.fmin(ca.fmax(q + d_in * (1 - still_in), lo), hi)
     r_try, *J_try = rj(q_try, p)
     f, f_try = ca.sumsqr(r), ca.sumsqr(r_try)
-    accept = f_try < f
+    accept = ca.logic_and(f_try < f, 1 - still_in)
     step = ca.mmax(ca.fabs(q_try - q))
     lam_new = ca.if_else(accept, ca.fmax(lam / o["lam_down"], o["lam_min"]), lam * o["lam_up"])
     q_new = ca.if_else(accept, q_try, q)
@@ -352,20 +366,20 @@ def build_step(
     stalled = ca.logic_or(lam_new > o["lam_max"], step < o["xtol"])
     v_try = verdict(r_try)
     v_new = ca.if_else(accept, v_try, v_now)
-    J_at = Jac(*J_try).if_else(accept, J)
-    J_new = J_at.nz()
-    still = stationary(J_at, r_new, q_new, lo, hi, o["tol"])
-    going = ca.if_else(stalled, STALLED, ca.if_else(still, STATIONARY, RUNNING))
+    J_new = Jac(*J_try).if_else(accept, J).nz()
+    going = ca.if_else(still_in, STATIONARY, ca.if_else(stalled, STALLED, RUNNING))
     status = ca.if_else(accept, status_of(v_try, going), going)
     X_new = ca.vertcat(q_new, r_new, J_new, lam_new, v_new, status, its + 1)
-    finish = ca.Function("finish", [X, P, d_in], [X_new], ["X", "P", "d"], ["X_next"])
+    finish = ca.Function(
+        "finish", [X, P, d_in, still_in], [X_new], ["X", "P", "d", "still"], ["X_next"]
+    )
     # the step: first, (passes − 1) conditional re-solves, finish
     Xm, Pm = ca.MX.sym("X", lay.n_x), ca.MX.sym("P", lay.n_par)
-    dm, fm, cm = first(Xm, Pm)
+    dm, fm, cm, sm = first(Xm, Pm)
     branch = ca.Function.conditional("resolve", [keep], repass)  # 0: keep the step, else re-solve
     for _ in range(passes - 1):
         dm, cm = branch(cm, Xm, Pm, dm, fm)
-    step_fn = ca.Function("step", [Xm, Pm], [finish(Xm, Pm, dm)], ["X", "P"], ["X_next"])
+    step_fn = ca.Function("step", [Xm, Pm], [finish(Xm, Pm, dm, sm)], ["X", "P"], ["X_next"])
     if form != "sx":
         return init, step_fn, lay, rj.n_instructions() + solve_fn.n_instructions()
     size = first.n_instructions() + (passes - 1) * repass.n_instructions()
@@ -399,11 +413,12 @@ def _damped_step_mx(J: Jac, r, free, lam, spd_solve: ca.Function):
     if J.factored:
         T, K = J.parts
         KF = K * ca.repmat(free.T, K.shape[0], 1)
-        A = ca.mtimes(ca.mtimes(T, ca.mtimes(KF, KF.T)), T.T) + lam * ca.DM.eye(m)
-        return -ca.mtimes(KF.T, ca.mtimes(T.T, spd_solve(ca.densify(A), r)))
+        N = ca.mtimes(ca.mtimes(T, ca.mtimes(KF, KF.T)), T.T)
+        d = -ca.mtimes(KF.T, ca.mtimes(T.T, spd_solve(ca.densify(N + lam * ca.DM.eye(m)), r)))
+        return d, ca.trace(N)
     JF = J.parts[0] * ca.repmat(free.T, m, 1)
     if m < n:
-        A = ca.mtimes(JF, JF.T) + lam * ca.DM.eye(m)
-        return -ca.mtimes(JF.T, spd_solve(ca.densify(A), r))
-    A = ca.mtimes(JF.T, JF) + lam * ca.DM.eye(n)
-    return -spd_solve(ca.densify(A), ca.mtimes(JF.T, r))
+        N = ca.mtimes(JF, JF.T)
+        return -ca.mtimes(JF.T, spd_solve(ca.densify(N + lam * ca.DM.eye(m)), r)), ca.trace(N)
+    N = ca.mtimes(JF.T, JF)
+    return -spd_solve(ca.densify(N + lam * ca.DM.eye(n)), ca.mtimes(JF.T, r)), ca.trace(N)
