@@ -65,6 +65,38 @@ def test_a_corrupt_library_is_rebuilt_and_said_once(cache_dir):
     assert cache.entries()[0].checksum == "ok"
 
 
+def test_a_solve_on_a_corrupt_library_warns_rebuilds_and_succeeds(cache_dir):
+    """The fast path's own library, truncated in the cache: the solve says so once, builds it
+    again and meets its goal with it."""
+    from nlpik.figure.builtin import chain
+    from nlpik.goals import PositionGoal
+    from nlpik.problem.builder import build_problem
+    from nlpik.solvers import solve
+
+    code = textwrap.dedent(
+        """
+        from nlpik.figure.builtin import chain
+        from nlpik.goals import PositionGoal
+        from nlpik.problem.builder import build_problem
+        from nlpik.solvers import solve
+        pr = build_problem(chain(3, axes="zy"), [PositionGoal("tip", (0.4, 0.3, 0.1))])
+        r = solve(pr, "fastpath", {"history": False, "compile": "wait"})
+        print("compiled" in r.message)
+        """
+    )
+    env = {**os.environ, "NLPIK_CACHE_DIR": str(cache_dir.parent)}
+    out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True)
+    assert out.stdout.strip() == "True", out.stderr
+    (lib,) = cache_dir.glob("fastpath-*.so")
+    lib.write_bytes(lib.read_bytes()[: lib.stat().st_size // 3])
+    pr = build_problem(chain(3, axes="zy"), [PositionGoal("tip", (0.4, 0.3, 0.1))])
+    with pytest.warns(RuntimeWarning, match="corrupt") as seen:
+        res = solve(pr, "fastpath", {"history": False, "compile": "wait"})
+    assert sum("corrupt" in str(w.message) for w in seen) == 1
+    assert res.success and "compiled" in res.message
+    assert cache.entries()[0].checksum == "ok"
+
+
 def test_a_library_without_its_checksum_is_not_loaded(cache_dir):
     key = cache.artefact_key("square-2")
     _built_elsewhere(cache_dir, "t", key)

@@ -55,3 +55,26 @@ def test_time_limit_is_the_budget_of_the_whole_solve():
     assert "restarts" in res.message and res.status.value == "time_limit"
     res = solve(far, "auto", {"history": False, "time_limit": 0.05, "restarts": False})
     assert "1 attempts" in res.message and res.solve_time < 0.05
+
+
+def test_drag_and_ik_motion_default_to_auto():
+    """A drag session and an IK motion made without naming a back end run auto (the fastest
+    warm-started back end of reports/direct_manipulation), and follow their goals."""
+    from nlpik.motion.ik_motion import GoalTrack, goals_per_frame, solve_motion
+    from nlpik.motion.paths import motion_path
+    from nlpik.motion.trajectory import frame_times, path_motion
+    from nlpik.motion.velocity import velocity_curve
+    from nlpik.viz.drag import DRAG_SOLVERS, DragSession
+
+    session = DragSession(FIG, [PositionGoal("tip", TARGET)])
+    session.resolve()
+    assert session.solver == "auto" and DRAG_SOLVERS[0] == "auto"
+    assert session.last.solver == "auto" and session.last.success
+    assert np.linalg.norm(_tip(session.q) - TARGET) <= 1e-3
+    path = motion_path("catmull-rom", [[0.0, 0, 0], [-0.05, 0.1, 0.05], [-0.1, 0.15, 0.1]])
+    m = path_motion(path, velocity_curve("sine"), 1.0)
+    tracks = [GoalTrack("tip", "path", "position", "tip", motion=m, origin="start")]
+    soft, hard = goals_per_frame(FIG, tracks, frame_times(1.0, 5), FIG.rest)
+    seen = []
+    res = solve_motion(FIG, soft, hard, FIG.rest, progress=lambda k, r: seen.append(r.solver))
+    assert res.diagnostics["ok"].all() and set(seen) == {"auto"}

@@ -207,6 +207,31 @@ def test_without_a_compiler_it_runs_in_the_vm_and_says_so_once(cache_dir, monkey
         solve(pr2, "fastpath", {**QUIET, "compile": "wait"})  # no second warning
 
 
+def test_without_a_compiler_the_answers_are_the_compiled_ones(tmp_path, monkeypatch):
+    """The VM runs the same step as the compiled library: same joints, iterations and status on
+    each target (restarts included), only slower."""
+    fig = chain(6, axes="zy")
+    goals, _ = random_reachable_goals(fig, ["pose:tip"], 11)
+    pr_c = build_problem(fig, goals)
+    targets = [random_reachable_goals(fig, ["pose:tip"], 20 + i)[0] for i in range(6)]
+    monkeypatch.setenv("NLPIK_CACHE_DIR", str(tmp_path / "with"))
+    runs = {}
+    runs["compiled"] = [solve(pr_c, "fastpath", {**QUIET, "compile": "wait"}, p=pr_c.pack(g))
+                        for g in targets]  # fmt: skip
+    monkeypatch.setenv("NLPIK_CACHE_DIR", str(tmp_path / "without"))
+    monkeypatch.setenv("CC", "nlpik-no-such-compiler")
+    cache.forget_warnings()
+    pr_v = build_problem(fig, goals)
+    with pytest.warns(RuntimeWarning, match="CasADi's VM"):
+        runs["vm"] = [solve(pr_v, "fastpath", {**QUIET, "compile": "wait"}, p=pr_v.pack(g))
+                      for g in targets]  # fmt: skip
+    for c, v in zip(runs["compiled"], runs["vm"], strict=True):
+        assert "compiled" in c.message and "CasADi VM" in v.message
+        assert c.success and v.success
+        assert (c.iterations, c.raw_status) == (v.iterations, v.raw_status)
+        np.testing.assert_allclose(v.q, c.q, rtol=0, atol=1e-9)
+
+
 def test_history_and_counts():
     fig = chain(3, axes="zy")
     pr = build_problem(fig, [PositionGoal("tip", (0.4, 0.3, 0.1))])

@@ -170,7 +170,7 @@ def solve_motion(
     soft: list,
     hard: list,
     q_start,
-    solver: str = "ipopt",
+    solver: str = "auto",
     settings: dict | None = None,
     warm: bool = True,
     tolerances: dict | None = None,

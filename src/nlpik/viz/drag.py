@@ -31,8 +31,11 @@ from nlpik.viz.backend import VizError
 from nlpik.viz.goals import goal_pairs, handle_point, is_met, with_handle
 
 #: Back ends ``nlpik drag`` cycles through, fastest warm-started first (see
-#: reports/direct_manipulation); those unavailable or not taking the problem are skipped.
-DRAG_SOLVERS = ("dls", "sqp-gauss-newton", "ipopt", "zhao-badler", "nlopt-lbfgs", "nlopt-slsqp")
+#: reports/direct_manipulation: auto 0.043 ms a step on the humanoid circle, dls 0.43 ms); those
+#: unavailable or not taking the problem are skipped.
+DRAG_SOLVERS = (
+    "auto", "dls", "sqp-gauss-newton", "ipopt", "zhao-badler", "nlopt-lbfgs", "nlopt-slsqp",
+)  # fmt: skip
 POSE_SUFFIXES = (".toml", ".json")
 
 
@@ -54,7 +57,7 @@ class DragSession:
         self,
         figure: Figure,
         goals,
-        solver: str = "dls",
+        solver: str = "auto",
         budget: float = 0.02,
         q0=None,
         settings: dict | None = None,
