@@ -89,7 +89,9 @@ def _race(src: Path, code: str, n: int, cache: Path) -> list[dict]:
 def turns(root: Path, n: int, pairs: int = 2) -> list[dict]:
     """The race of this checkout ('new') and of ``BASELINE`` ('old'), ``pairs`` turns each."""
     folder = Path(tempfile.mkdtemp(prefix="nlpik-baseline-"))
-    cache = folder / "cache"
+    # NLPIK_BASELINE_CACHE: a cache folder an earlier run filled (the old code's libraries take
+    # minutes to build; the turns are timed after the fill either way)
+    cache = Path(os.environ.get("NLPIK_BASELINE_CACHE") or folder / "cache")
     new, old = root / "src", _old_source(root, folder)
     for code, src in (("new", new), ("old", old)):  # fill the cache first (not timed)
         _race(src, code, 1, cache)
