@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from nlpik.batch import solve_batch
+from nlpik.batch import engine, solve_batch
 from nlpik.batch.compiled import MET, BlockLoop
 from nlpik.goals import PoseGoal, PositionGoal, random_reachable_goals
 from nlpik.kinematics.fk import kinematics
@@ -62,17 +62,33 @@ def test_an_undecided_certificate_is_judged_as_solve_judges_it(chain7):
 
 
 @pytest.mark.parametrize("starts", ["random", "library"])
-def test_answers_do_not_depend_on_blocks_slots_or_workers(pose_problem, starts):
+def test_answers_do_not_depend_on_blocks_slots_or_workers(pose_problem, starts, monkeypatch):
     pr, P = pose_problem
+    monkeypatch.setattr(engine, "MIN_PER_WORKER", 1)  # 60 targets on two forked workers
     runs = [
         solve_batch(pr, P, starts=starts, block=b, slots=s, workers=w)
         for b, s, w in ((64, 1024, 1), (7, 16, 1), (9, 8, 2))
     ]
+    assert [r.meta["workers_used"] for r in runs] == [1, 1, 2]
     for r in runs[1:]:
         np.testing.assert_array_equal(r.q, runs[0].q)
         np.testing.assert_array_equal(r.iterations, runs[0].iterations)
         np.testing.assert_array_equal(r.status, runs[0].status)
     assert runs[0].success_rate == 1.0
+
+
+def test_a_small_batch_runs_on_one_process_per_min_per_worker_targets(pose_problem, monkeypatch):
+    """Forking a worker costs more than it saves on a few targets: 60 targets with
+    MIN_PER_WORKER = 40 run on one process whatever ``workers`` says, 80 on two, 120 on three."""
+    pr, P = pose_problem
+    monkeypatch.setattr(engine, "MIN_PER_WORKER", 40)
+    used = [
+        solve_batch(pr, T, workers=w, block=16).meta["workers_used"]
+        for T, w in ((P, 4), (np.vstack([P, P[:20]]), 4), (np.vstack([P, P]), 4), (P, 1))
+    ]
+    assert used == [1, 2, 3, 1]
+    # and never more than the blocks: 120 targets in one block run in this process
+    assert solve_batch(pr, np.vstack([P, P]), workers=4).meta["workers_used"] == 1
 
 
 def test_restart_starts_follow_the_target_not_its_neighbours(pose_problem):
@@ -124,6 +140,29 @@ def test_a_target_out_of_reach_marks_its_own_row(chain7, pose_problem):
     assert not res.success[4] and res.statuses[4] == "local_minimum"
     assert res.attempts[4] == 4
     assert res.success[np.arange(10) != 4].all()
+
+
+def test_a_failing_compiled_call_marks_its_own_block_and_the_rest_is_solved(
+    pose_problem, monkeypatch
+):
+    """The first compiled chunk raises: the targets in flight then (block 0: one block of 8
+    fills the 8 slots) end ``error`` with the reason, every other block is solved as before."""
+    pr, P = pose_problem
+    want = solve_batch(pr, P, starts="random", block=8, slots=8)
+    real, calls = BlockLoop.run, []
+
+    def fail_once(self, X, Pm):
+        calls.append(len(X))
+        if len(calls) == 1:
+            raise RuntimeError("compiled call failed")
+        return real(self, X, Pm)
+
+    monkeypatch.setattr(BlockLoop, "run", fail_once)
+    res = solve_batch(pr, P, starts="random", block=8, slots=8)
+    assert list(set(res.statuses[:8])) == ["error"]
+    assert res.reason[0] == "error: RuntimeError: compiled call failed"
+    np.testing.assert_array_equal(res.q[8:], want.q[8:])
+    assert res.success[8:].all() and not res.success[:8].any()
 
 
 def test_per_target_route_is_solve_row_by_row(pose_problem):
