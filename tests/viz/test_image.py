@@ -68,7 +68,8 @@ def test_a_position_goal_marker_lands_where_its_target_projects_missed_then_met(
             img = r.frame(q)
             ((col, row),) = project(r, [target])
         pixel = img[int(row), int(col)].astype(int)
-        np.testing.assert_allclose(pixel, np.array(color) * 255, atol=12)
+        # (met, the chain's last link ends at the target inside the translucent marker)
+        np.testing.assert_allclose(pixel, np.array(color) * 255, atol=30)
         # and the marker is small: a point well away from it shows no marker colour
         far = img[int(row), int(col) + 25 if col < SIZE[0] - 30 else int(col) - 25].astype(int)
         assert np.abs(far - np.array(color) * 255).max() > 40
@@ -141,7 +142,7 @@ def test_every_goal_kind_is_drawn_in_the_colour_of_its_state():
         (LineGoal("tip", (0.3, 0.5, 0.0), (0, 0, 1)), LineGoal("tip", tuple(tip), (0, 0, 1))),
         (PlaneGoal("tip", (0.0, 0.0, 0.3), (0, 0, 1)), PlaneGoal("tip", tuple(tip), (0, 0, 1))),
         (
-            HalfSpaceGoal("tip", (0.5, 0.0, 0.0), (1, 0, 0)),
+            HalfSpaceGoal("tip", (0.5, 0.3, 0.2), (1, 0, 0)),  # its arrow off the chain
             HalfSpaceGoal("tip", (1.5, 0.0, 0.0), (1, 0, 0)),
         ),
         (

@@ -180,13 +180,30 @@ class FigureScene:
             ],
             dtype=int,
         )
+        # a leaf link's end: from its joint to each site set off from it (a chain's tip, a hand,
+        # a BVH End Site), or the figure would look a link short
+        leaves = set(range(len(figure.joints))) - set(self.parents[self.parents >= 0].tolist())
+        self.stub_ids = np.array(
+            [
+                i
+                for i, site in enumerate(figure.sites)
+                if site.parent is not None
+                and figure.joint_index[site.parent] in leaves
+                and site.parent not in drawn
+                and np.linalg.norm(site.xyz) > 1e-9
+            ],
+            dtype=int,
+        )
+        self.stub_joints = np.array(
+            [figure.joint_index[figure.sites[i].parent] for i in self.stub_ids], dtype=int
+        )
         tube = _tube_template(12)
-        self.links = _Instanced(tube[0], tube[1], len(self.link_ids))
+        self.links = _Instanced(tube[0], tube[1], len(self.link_ids) + len(self.stub_ids))
         sphere = pv.Sphere(radius=1.0, theta_resolution=14, phi_resolution=10)
         self.joints = _Instanced(
             np.asarray(sphere.points), np.asarray(sphere.faces), len(figure.joints)
         )
-        if len(self.link_ids):
+        if len(self.link_ids) + len(self.stub_ids):
             plotter.add_mesh(self.links.mesh, color=LINK_COLOR, name="links", specular=0.3)
         plotter.add_mesh(self.joints.mesh, scalars="rgb", rgb=True, name="joints")
         self.sites_mesh = None
@@ -219,8 +236,16 @@ class FigureScene:
                 M = np.eye(4)
                 M[:3, :3], M[:3, 3] = R[k], P[k]
                 actor.user_matrix = M
-        if len(self.link_ids):
-            a, b = P[self.parents[self.link_ids]], P[self.link_ids]
+        SP = SR = None
+        if len(self.stub_ids) or self.sites_mesh is not None:
+            SP, SR = self.kin.sites(q)
+        if len(self.link_ids) + len(self.stub_ids):
+            a = np.concatenate([P[self.parents[self.link_ids]], P[self.stub_joints]])
+            b = (
+                np.concatenate([P[self.link_ids], SP[self.stub_ids]])
+                if len(self.stub_ids)
+                else P[self.link_ids]
+            )
             points, normals = _tube_points(self.links.t, a, b, self.link_radius)
             self.links.set(points, normals=normals)
         rgb = nearness_colors(limit_nearness(self.figure, q))
@@ -231,7 +256,6 @@ class FigureScene:
             np.broadcast_to(unit, (len(P), *self.joints.t.shape)),
         )
         if self.sites_mesh is not None:
-            SP, SR = self.kin.sites(q)
             SP, SR = SP[self.triad_ids], SR[self.triad_ids]
             tips = SP[:, None, :] + self.site_length * SR.transpose(0, 2, 1)  # (S, 3 axes, 3)
             seg = np.stack([np.repeat(SP[:, None, :], 3, axis=1), tips], axis=2)  # (S, 3, 2, 3)
