@@ -222,42 +222,46 @@ def plot_ik(df: pd.DataFrame, out: Path) -> str:
     return "ik_warm_cold.png"
 
 
-def plot_filmstrip(name: str, config: Path, out: Path, n: int = 6) -> str:
-    """Six frames of a shipped clip from its frames CSV."""
-    from nlpik.kinematics import kinematics
+def render_clip(name: str, config: Path, out: Path, tiles: int = 8) -> list[str]:
+    """A shipped clip from its frames CSV, rendered with pyvista as ``nlpik animate`` renders it
+    (its config's view, size and trails): ``clip_NAME.png``, a contact sheet of ``tiles``
+    frames spread evenly over the clip, and ``clip_NAME.mp4``, every frame.  The README lines
+    that show them, or a note where this machine cannot render or encode."""
+    from nlpik.motion.clip import Clip
     from nlpik.motion.config import load_motion_config
+    from nlpik.motion.video import write_clip_sheet, write_clip_video
+    from nlpik.viz import rendering_problem
 
     cfg = load_motion_config(config)
     table = pd.read_csv(out / f"clip_{name}.csv")
-    fig_ = cfg.figure
-    Q = table[list(fig_.dof_names)].to_numpy()
-    P, _ = kinematics(fig_).links(Q)
-    S, _ = kinematics(fig_).sites(Q)
-    lo, hi = P.reshape(-1, 3).min(0), P.reshape(-1, 3).max(0)
-    c, half = (lo + hi) / 2, (hi - lo).max() / 2 * 1.05
-    pick = np.linspace(0, len(Q) - 1, n).round().astype(int)
-    fig = Figure(figsize=(2.6 * n, 3.3), layout="constrained")
-    trail = [fig_.site_index[s] for s in cfg.video.trail]
-    for k, f in enumerate(pick):
-        ax = fig.add_subplot(1, n, k + 1, projection="3d")
-        for j in fig_.joints:
-            if j.parent is not None:
-                a, b = P[f, fig_.joint_index[j.parent]], P[f, fig_.joint_index[j.name]]
-                ax.plot(*np.stack([a, b]).T, color="tab:blue", lw=1.8)
-        for i in trail:
-            ax.plot(*S[:, i].T, color="0.6", lw=0.7)
-            ax.plot(*S[f, i][:, None], "o", color="tab:orange", ms=3)
-        for d, m in zip("xyz", c, strict=False):
-            getattr(ax, f"set_{d}lim")(m - half, m + half)
-        ax.set_box_aspect((1, 1, 1))
-        ax.view_init(cfg.video.elev, cfg.video.azim)
-        ax.set_xticklabels([])
-        ax.set_yticklabels([])
-        ax.set_zticklabels([])
-        ax.set_title(f"t = {table.time[f]:.2f} s", fontsize=9)
-    fig.suptitle(f"{cfg.name}: {cfg.description}", fontsize=10)
-    fig.savefig(out / f"clip_{name}.png", dpi=100)
-    return f"clip_{name}.png"
+    clip = Clip(
+        cfg.name,
+        cfg.figure,
+        table["time"].to_numpy(),
+        table[list(cfg.figure.dof_names)].to_numpy(),
+        {k: table[k].to_numpy() for k in ("ok", "status") if k in table},
+    )
+    v = cfg.video
+    head = (
+        f"**{cfg.name}** ({config.relative_to(out.parents[1])}: {cfg.description}; "
+        f"{clip.n_frames} frames, {clip.duration:g} s):"
+    )
+    why = rendering_problem()
+    if why:
+        return [head, "", f"(Not rendered here: {why}.)", ""]
+    view = {"elev": v.elev, "azim": v.azim, "trail": v.trail}
+    write_clip_sheet(clip, out / f"clip_{name}.png", tiles, **view)
+    lines = [head, "", f"![{cfg.name}: {tiles} frames of the clip](clip_{name}.png)", ""]
+    try:
+        write_clip_video(clip, out / f"clip_{name}.mp4", size=v.size, **view)
+    except Exception as exc:  # noqa: BLE001 - e.g. no imageio-ffmpeg: the sheet still stands
+        return [*lines, f"(The video is not written here: {exc}.)", ""]
+    w, h = v.size
+    return [
+        *lines,
+        f"The video: [clip_{name}.mp4](clip_{name}.mp4) ({w}×{h}, {clip.fps:g} fps).",
+        "",
+    ]
 
 
 def _tables(arc, speed, orient, ik) -> dict[str, str]:
@@ -350,10 +354,11 @@ def write_report(out: Path, meta: dict) -> None:
         "orient": plot_orientation(orient, out),
         "ik": plot_ik(ik, out),
     }
-    strips = [
-        plot_filmstrip(n, root / "configs" / f"motion_{n}.toml", out)
+    clips = "\n".join(
+        line
         for n in ("keyframes", "reach", "snake")
-    ]
+        for line in render_clip(n, root / "configs" / f"motion_{n}.toml", out)
+    )
     t = _tables(arc, speed, orient, ik)
     inv = arc[arc.method == "inverse u(s), default table"].rel_error.iloc[0]
     m = meta
@@ -380,13 +385,12 @@ number below is computed from them by `experiments/motion/report.py`.
 
 ## The shipped clips
 
-![wave]({strips[0]})
+Each clip rendered from its frames here as `nlpik animate keyframes|reach|snake -o OUT.mp4`
+renders it (pyvista, off screen; one camera framing every frame, the config's view and trails in
+grey): a contact sheet of eight frames spread evenly over the clip, first and last included, and
+the video of every frame.
 
-![reach]({strips[1]})
-
-![snake]({strips[2]})
-
-`nlpik animate keyframes|reach|snake -o OUT.mp4` renders them (configs/motion_*.toml).
+{clips}
 
 ## 1. Arc length: accuracy against cost
 

@@ -26,7 +26,7 @@ from nlpik.motion.orientation import euler_lerp, interpolate_keys, key_parameter
 from nlpik.motion.paths import MotionPath, motion_path
 from nlpik.motion.trajectory import PathMotion, frame_times, path_motion
 from nlpik.motion.velocity import VelocityCurve, velocity_curve
-from nlpik.motion.video import write_clip_video
+from nlpik.motion.video import write_clip_sheet, write_clip_video
 
 __all__ = [
     "ArcLengthTable",
@@ -63,5 +63,6 @@ __all__ = [
     "track_angles",
     "velocity_curve",
     "write_bvh",
+    "write_clip_sheet",
     "write_clip_video",
 ]

@@ -1,7 +1,8 @@
 """Pictures of figures and goals with pyvista, off screen by default; videos through imageio.
 
 ``render_image`` gives one RGB frame of a figure at a pose with its goals; ``write_video`` a
-clip of joint vectors (MP4 or GIF); ``write_solve_video`` a solve's iterates beside its
+clip of joint vectors (MP4 or GIF), ``contact_sheet`` chosen frames of one as a grid image;
+``write_solve_video`` a solve's iterates beside its
 objective curve; :class:`DragSession` is the state behind ``nlpik drag``.  Names are imported on
 first use, so ``import nlpik.viz`` does not load VTK.
 """
@@ -23,6 +24,7 @@ _EXPORTS = {
     "save_png": "nlpik.viz.image",
     "write_video": "nlpik.viz.video",
     "write_solve_video": "nlpik.viz.video",
+    "contact_sheet": "nlpik.viz.sheet",
     "DragSession": "nlpik.viz.drag",
 }
 

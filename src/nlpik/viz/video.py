@@ -15,11 +15,8 @@ import numpy as np
 from nlpik.figure.figure import Figure
 from nlpik.files import atomic_path
 from nlpik.goals.base import Goal
-from nlpik.kinematics import kinematics
-from nlpik.viz.backend import VizError, check_size, pyvista
-from nlpik.viz.camera import frame_points
-from nlpik.viz.image import Renderer
-from nlpik.viz.scene import figure_points
+from nlpik.viz.backend import VizError, check_size
+from nlpik.viz.sheet import clip_renderer
 
 VIDEO_SUFFIXES = (".mp4", ".gif")
 
@@ -95,16 +92,8 @@ def _frames_to(path, fps, figure, q, size, per_frame, captions, view, trails, to
     n = q.shape[0]
     writer = video_writer(path, fps)
     try:
-        with Renderer(
-            figure, (w, h), per_frame[0] if per_frame else None, poses=q, tolerances=tolerances
-        ) as r:
-            if view is not None:
-                r.set_camera(frame_points(figure_points(figure, q), r.up, w / h, *view))
-            if trails:
-                S, _ = kinematics(figure).sites(q)  # (N, S, 3)
-                for site in trails:
-                    line = pyvista().lines_from_points(S[:, figure.site_index[site]])
-                    r.plotter.add_mesh(line, color="#7f7f7f", line_width=2)
+        first = per_frame[0] if per_frame else None
+        with clip_renderer(figure, q, (w, h), first, tolerances, view, trails) as r:
             for i in range(n):
                 img = r.frame(
                     q[i],
