@@ -41,6 +41,19 @@ def clip_renderer(
         yield r
 
 
+def check_frames(figure: Figure, frames) -> np.ndarray:
+    """``frames`` as an (N, dof) float array of joint vectors of ``figure``, N >= 1, within its
+    limits; else :class:`VizError` (one line)."""
+    q = np.asarray(frames, dtype=float)
+    if q.ndim != 2 or q.shape[1] != figure.dof or q.shape[0] < 1:
+        raise VizError(
+            f"frames must be an (N, {figure.dof}) array for figure {figure.name!r}; "
+            f"got shape {q.shape}"
+        )
+    figure.check_q(q, "frames")
+    return q
+
+
 def sheet_picks(n_frames: int, n: int) -> np.ndarray:
     """``n`` frame indices spread evenly over ``n_frames`` frames, the first and the last
     included (every frame when there are no more than ``n``)."""
@@ -80,13 +93,7 @@ def contact_sheet(
         Raises :class:`VizError` (one line) for bad frames, picks, captions, sizes or sites.
     """
     tw, th = check_size(tile)
-    q = np.asarray(frames, dtype=float)
-    if q.ndim != 2 or q.shape[1] != figure.dof or q.shape[0] < 1:
-        raise VizError(
-            f"frames must be an (N, {figure.dof}) array for figure {figure.name!r}; "
-            f"got shape {q.shape}"
-        )
-    figure.check_q(q, "frames")
+    q = check_frames(figure, frames)
     picks = np.asarray(picks)
     if picks.ndim != 1 or len(picks) == 0 or picks.dtype.kind not in "iu":
         raise VizError(f"picks must be a non-empty list of frame indices; got {picks!r}")

@@ -16,7 +16,7 @@ from nlpik.figure.figure import Figure
 from nlpik.files import atomic_path
 from nlpik.goals.base import Goal
 from nlpik.viz.backend import VizError, check_size
-from nlpik.viz.sheet import clip_renderer
+from nlpik.viz.sheet import check_frames, clip_renderer
 
 VIDEO_SUFFIXES = (".mp4", ".gif")
 
@@ -63,13 +63,7 @@ def write_video(
         raise VizError(f"{path}: MP4 needs an even width and height; got {w}x{h}")
     if not (isinstance(fps, (int, float)) and np.isfinite(fps) and fps > 0):
         raise VizError(f"fps must be a positive number; got {fps!r}")
-    q = np.asarray(frames, dtype=float)
-    if q.ndim != 2 or q.shape[1] != figure.dof or q.shape[0] < 1:
-        raise VizError(
-            f"frames must be an (N, {figure.dof}) array for figure {figure.name!r}; "
-            f"got shape {q.shape}"
-        )
-    figure.check_q(q, "frames")
+    q = check_frames(figure, frames)
     n = q.shape[0]
     per_frame = _per_frame_goals(goals, n)
     if captions is not None and (isinstance(captions, str) or len(captions) != n):
