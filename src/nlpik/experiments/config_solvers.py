@@ -50,7 +50,10 @@ def solvers(src: Source, tables: list, experiment: ExperimentSpec) -> tuple[Solv
         except NlpikError as exc:
             raise src.error(spath, str(exc)) from None
         keys = list(settings)
-        grids = [_grid(src, join(spath, k), settings[k], defaults[k]) for k in keys]
+        extra = cls.setting_choices
+        grids = [
+            _grid(src, join(spath, k), settings[k], defaults[k], extra.get(k, ())) for k in keys
+        ]
         label = t.get(
             "label",
             "str",
@@ -112,8 +115,9 @@ def _fmt(v: Any) -> str:
     return repr(v) if isinstance(v, str) else str(v)
 
 
-def _grid(src: Source, path: str, value: Any, default: Any) -> list:
-    """The values a setting sweeps over; each checked against the type of its default."""
+def _grid(src: Source, path: str, value: Any, default: Any, extra: tuple = ()) -> list:
+    """The values a setting sweeps over; each checked against the type of its default (or one of
+    the ``extra`` values its back end also takes)."""
     list_default = isinstance(default, (list, tuple))
     if isinstance(value, list) and (
         not list_default or (value and all(isinstance(v, list) for v in value))
@@ -125,7 +129,8 @@ def _grid(src: Source, path: str, value: Any, default: Any) -> list:
         values = [value]
     for j, v in enumerate(values):
         where = join(path, j) if len(values) > 1 or values is value else path
-        _check_setting(src, where, v, default)
+        if not any(v == x and type(v) is type(x) for x in extra):
+            _check_setting(src, where, v, default)
     return values
 
 

@@ -75,8 +75,9 @@ class Solver(ABC):
     #: Old setting names still accepted, and the setting each now is (``resolve_settings`` maps
     #: them).
     aliases: ClassVar[dict[str, str]] = {}
-    #: Settings whose value is one of a few names: setting -> the valid values (checked by
-    #: ``resolve_settings``, with the closest name offered for a misspelt one).
+    #: Settings whose value is one of a few: setting -> the valid values (checked by
+    #: ``resolve_settings``, with the closest name offered for a misspelt one; a config may give
+    #: any of them even where the default is of another type, as the fast path's compile).
     setting_choices: ClassVar[dict[str, tuple]] = {}
     #: What it takes (every goal kind, every constraint row unless it says otherwise).
     takes: ClassVar[Takes] = Takes()
@@ -210,7 +211,7 @@ def resolve_settings(cls: type[Solver], settings: dict | None) -> dict:
     """COMMON_SETTINGS + the back end's defaults + ``settings``; unknown keys are an error."""
     merged = {**COMMON_SETTINGS, **cls.settings}
     for k, v in canonical_settings(cls, settings).items():
-        if k in cls.ignores:
+        if k in cls.ignores and v != COMMON_SETTINGS.get(k):  # its default asks nothing of it
             raise SolverError(f"solver {cls.name!r} does not take {k!r}: {cls.ignores[k]}")
         if k not in merged:
             raise SolverError(

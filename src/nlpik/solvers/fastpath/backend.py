@@ -156,6 +156,7 @@ class FastPathSolver(Solver):
         "time; solve_time is the loop"
     }
     takes = Takes(rows="none")
+    setting_choices: ClassVar[dict[str, tuple]] = {"compile": (True, False, "wait", "always")}
     setting_help: ClassVar[dict[str, str]] = {
         "time_limit": "wall-clock budget of the whole solve, every restart included [s] (None: "
         "until max_restarts)",
