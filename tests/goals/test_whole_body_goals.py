@@ -31,7 +31,7 @@ from nlpik.solvers import solve
 from nlpik.spatial.quaternion import quat_from_matrix
 
 coal = pytest.importorskip("coal")
-FEET = ("left_foot", "right_foot", "left_toe_tip", "right_toe_tip")
+FEET = ("left_heel", "left_toe_tip", "right_heel", "right_toe_tip")
 #: A few pairs a reaching hand meets: quick to build, and enough to block the straight path.
 HAND_PAIRS = tuple(
     ("right_hand", other) for other in ("chest", "abdomen", "pelvis", "left_thigh", "left_forearm")

@@ -168,6 +168,8 @@ def _side(s: float, side: str, hands: bool) -> tuple[list[Joint], list[Site]]:
     )
     S.append(Site(f"{side}_foot", f"{side}_ankle", (0.05, 0, -0.07)))
     S.append(Site(f"{side}_toe_tip", f"{side}_toe", (0.05, 0, 0)))
+    # the back of the sole: with the toe tips, the corners of a support polygon
+    S.append(Site(f"{side}_heel", f"{side}_ankle", (-0.05, 0, -0.07)))
     return J, S
 
 
@@ -248,7 +250,9 @@ def humanoid(
     Spine: four vertebra groups (lower/upper lumbar, lower/upper thoracic) of 3 DoF each;
     neck (3) and head (3) with ``eyes`` (x axis = gaze direction) and ``head_top`` sites;
     per side: clavicle (2), shoulder ball (3), elbow, forearm twist, wrist (2), hip ball (3),
-    knee, ankle (2), toe.  ``hands=True`` adds five 4-DoF fingers per hand (fingertip sites).
+    knee, ankle (2), toe, with ``<side>_heel`` and ``<side>_toe_tip`` sites at the sole's back and
+    front (the corners of a support polygon).  ``hands=True`` adds five 4-DoF fingers per hand
+    (fingertip sites).
     ``root="floating"`` (or ``floating_base=True``) prepends a 6-DoF free base at the pelvis:
     ``root_xyz``, 3 translations (±2 m about the rest position), and ``root_rot``, a ball joint
     whose rotation vector turns the whole body about the pelvis without gimbal lock.  The
