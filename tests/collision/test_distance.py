@@ -182,3 +182,53 @@ def test_capsule_against_half_space_equals_coal():
         a, b, r = rng.uniform(-1, 1, 3), rng.uniform(-1, 1, 3), rng.uniform(0, 0.2)
         expected = coal_distance(*coal_capsule(a, b, r), coal.Halfspace(n, o), coal.Transform3s())
         assert float(capsule_halfspace(a, b, r, n, o)) == pytest.approx(expected, abs=1e-9)
+
+
+def turned(pair, R, shift):
+    """The pair (a₁, b₁, r₁, a₂, b₂, r₂) turned by R and moved by ``shift``."""
+    a1, b1, r1, a2, b2, r2 = pair
+    move = [R @ np.asarray(p, float) + shift for p in (a1, b1, a2, b2)]
+    return move[0], move[1], r1, move[2], move[3], r2
+
+
+@pytest.mark.parametrize("what", ["parallel side by side", "antiparallel", "collinear overlapping"])
+def test_turned_parallel_pairs_equal_coal_and_their_derivatives_finite_differences(what):
+    """Parallel segments off the coordinate axes, where d₁ × d₂ is rounding noise rather than 0:
+    the value equals coal's and its derivative along rigid motions equals finite differences (the
+    collinear pair, whose axes are 0 apart, needs the smoothed root for it)."""
+    f = symbolic_distance()
+    rng = np.random.default_rng(7)
+    for k in range(20):
+        a1, b1, r1, a2, b2, r2 = turned(
+            dict(special_pairs())[what],
+            Rotation.random(random_state=k).as_matrix(),
+            rng.normal(size=3),
+        )
+        expected = coal_distance(*coal_capsule(a1, b1, r1), *coal_capsule(a2, b2, r2))
+        assert ours(a1, b1, r1, a2, b2, r2) == pytest.approx(expected, abs=1e-9), k
+        x = np.concatenate([a1, b1, a2, b2])
+        _, g = f(x, [r1, r2])
+        for direction in np.eye(3):
+            move = np.concatenate([np.zeros(6), direction, direction])
+            fd = float(f(x + 1e-6 * move, [r1, r2])[0]) - float(f(x - 1e-6 * move, [r1, r2])[0])
+            assert float(np.asarray(g).ravel() @ move) == pytest.approx(fd / 2e-6, abs=1e-6), k
+
+
+def test_gradients_are_finite_where_the_axes_meet():
+    """Crossing axes and a sphere's centre on a segment: the distance of the axes is 0, where √
+    has no derivative; the smoothed root keeps the gradient finite (an NLP step must not see NaN),
+    and just beside that point AD still equals finite differences."""
+    f = symbolic_distance()
+    pairs = [
+        ([-1, 0, 0], [1, 0, 0], [0, -1, 0], [0, 1, 0]),  # crossing axes
+        ([0.3, 0, 0], [0.3, 0, 0], [0, 0, 0], [1, 0, 0]),  # a sphere's centre on the segment
+    ]
+    for a1, b1, a2, b2 in pairs:
+        x = np.concatenate([a1, b1, a2, b2]).astype(float)
+        d, g = f(x, [0.1, 0.1])
+        assert float(d) == pytest.approx(-0.2, abs=1e-9)
+        assert np.all(np.isfinite(np.asarray(g)))
+        beside = x + np.concatenate([np.zeros(6), [0, 0, 1e-3], [0, 0, 1e-3]])
+        _, g = f(beside, [0.1, 0.1])
+        fd = central(lambda y: float(f(y, [0.1, 0.1])[0]), beside)
+        np.testing.assert_allclose(np.asarray(g).ravel(), fd, atol=1e-6)
