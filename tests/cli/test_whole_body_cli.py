@@ -86,13 +86,6 @@ def test_a_com_goal_on_a_urdf_without_inertials_names_the_links(capsys):
     assert "left_upperleg_virtual" in err and "massless=True" in err
 
 
-def test_an_mjcf_include_loop_exits_2(tmp_path, capsys):
-    (tmp_path / "a.xml").write_text('<mujoco><include file="b.xml"/></mujoco>')
-    (tmp_path / "b.xml").write_text('<mujoco><include file="a.xml"/><worldbody/></mujoco>')
-    assert main(["fk", str(tmp_path / "a.xml")]) == 2
-    assert "loops back: a.xml -> b.xml -> a.xml" in capsys.readouterr().err
-
-
 def test_dry_run_refuses_back_ends_that_cannot_take_hard_collision_or_support(tmp_path, capsys):
     cfg = tmp_path / "wb.toml"
     cfg.write_text(
@@ -129,3 +122,35 @@ name = "ccd"
     for name in ("dls", "ccd"):
         assert any(name in line and "balance" in line for line in out.splitlines()), out
     assert not any("ipopt" in line and "refus" in line for line in out.splitlines())
+
+
+def _one_line_exit_2(argv, capsys, message):
+    assert main(argv) == 2
+    err = capsys.readouterr().err.strip()
+    assert message in err and "\n" not in err, err
+
+
+def test_an_mjcf_include_outside_its_folder_exits_2_in_one_line(tmp_path, capsys):
+    (tmp_path / "other.xml").write_text("<mujoco><worldbody/></mujoco>")
+    (tmp_path / "model").mkdir()
+    (tmp_path / "model" / "m.xml").write_text('<mujoco><include file="../other.xml"/></mujoco>')
+    _one_line_exit_2(
+        ["fk", str(tmp_path / "model" / "m.xml")], capsys, "outside the model's folder"
+    )
+
+
+def test_an_mjcf_include_loop_is_one_line(tmp_path, capsys):
+    (tmp_path / "a.xml").write_text('<mujoco><include file="b.xml"/></mujoco>')
+    (tmp_path / "b.xml").write_text('<mujoco><include file="a.xml"/><worldbody/></mujoco>')
+    _one_line_exit_2(["fk", str(tmp_path / "a.xml")], capsys, "loops back: a.xml -> b.xml -> a.xml")
+
+
+def test_a_capsule_of_negative_radius_exits_2_in_one_line(tmp_path, capsys):
+    obstacle = ["--goal", "collision", "--obstacle", "capsule:0,0,1:0,0,1.5:-0.05"]
+    _one_line_exit_2(["solve", "humanoid", *obstacle], capsys, "radius must be >= 0")
+    model = tmp_path / "neg.xml"
+    model.write_text(
+        '<mujoco><worldbody><body name="b"><joint name="j"/><geom name="g" type="capsule" '
+        'fromto="0 0 0 0 0 1" size="-0.1"/></body></worldbody></mujoco>'
+    )
+    _one_line_exit_2(["fk", str(model)], capsys, '<geom name="g">: size="-0.1" must be >= 0')
