@@ -58,7 +58,7 @@ study-%: $(STAMP)
 		$(BIN)/nlpik run experiments/$*/config.toml --out runs/$* --report reports/$*; \
 	fi
 
-STUDIES := comparison scaling unreachable constraints direct_manipulation arm_protocol motion drag_rate
+STUDIES := comparison scaling unreachable constraints direct_manipulation arm_protocol motion drag_rate whole_body
 
 ## Every shipped study (reports/NAME/ for each); long: see each experiments/NAME/README.md.
 studies: $(addprefix study-,$(STUDIES))

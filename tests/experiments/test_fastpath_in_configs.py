@@ -50,7 +50,7 @@ def test_compile_refuses_anything_else_naming_the_valid_values(tmp_path, value):
     assert "\n" not in str(e.value)
 
 
-@pytest.mark.parametrize("study", ["arm_protocol", "scaling"])
+@pytest.mark.parametrize("study", ["arm_protocol", "scaling", "whole_body"])
 def test_the_shipped_studies_with_the_fast_path_load(study):
     cfg = load_config(ROOT / "experiments" / study / "config.toml")
     assert any(s.name == "fastpath" for s in cfg.solvers)
