@@ -368,3 +368,47 @@ def test_constraints_readme_is_its_data():
         assert close(row[col["max viol_bounds"]], ran["viol_bounds"].max(), 2) or (
             row[col["max viol_bounds"]] == "0" and ran["viol_bounds"].max() == 0
         ), row
+
+
+def test_whole_body_readme_is_its_data():
+    """The plausible-pose table, the success check and the time table of the whole-body study,
+    recomputed from results.parquet and geometry.parquet with pandas alone."""
+    d = REPORTS / "whole_body"
+    text = (d / "README.md").read_text()
+    res = results_of(d).merge(pd.read_parquet(d / "geometry.parquet"), on="case_id", how="left")
+    ran = res[res["status"] != "refused"].copy()
+    ran["plausible"] = (
+        (ran["hand_error"] <= 1e-3)
+        & (ran["feet_position_error"] <= 1e-3)
+        & (ran["feet_orientation_error"] <= 1e-2)
+        & (ran["com_margin"] >= 0.02 - 1e-6)
+        & (ran["min_distance_reach_pairs"] >= -1e-6)
+    )
+    ((_, head, rows),) = [t for t in tables(text) if t[0].startswith("Plausible poses")]
+    col = {h: i for i, h in enumerate(head)}
+    assert len(rows) == res.groupby(["goal_set", "solver_label"]).ngroups
+    for row in rows:
+        g = ran[(ran["goal_set"] == row[0]) & (ran["solver_label"] == row[1])]
+        if row[col["plausible"]] == "refused":
+            assert not len(g), row
+            continue
+        assert row[col["plausible"]] == f"{int(g['plausible'].sum())}/{len(g)}", row
+        assert row[col["judged success"]] == f"{int(g['success'].sum())}/{len(g)}", row
+        assert close(row[col["median time [ms]"]], 1e3 * g["solve_time"].median()), row
+    ((_, head, rows),) = [t for t in tables(text) if t[0].startswith("Without and with")]
+    for row in rows:
+        g = ran[ran["goal_set"].str.startswith(row[0].removesuffix("-*") + "-")]
+        ok = g[g["success"]]
+        shown = [int(x) for x in row[1:]]
+        assert shown[:3] == [len(g), len(ok), int(g["plausible"].sum())], row
+        assert shown[3] == int((ok["min_distance_reach_pairs"] < -1e-6).sum()), row
+        assert shown[4] == int((ok["com_margin"] < 0.02 - 1e-6).sum()), row
+    wb = ran[ran["goal_set"].str.startswith("wb") & ran["success"]]
+    bad = int(((wb["min_distance_reach_pairs"] < -1e-6) | (wb["com_margin"] < 0.02 - 1e-6)).sum())
+    assert f"by more than 1e-6 m: **{bad}**" in text
+    assert bad == 0  # the study's target: no constrained success penetrates or leaves the support
+    wbr = ran[ran["goal_set"].str.startswith("wb")].copy()
+    wbr["variant"] = wbr["goal_set"].str.rsplit("-", n=1).str[0]
+    med = wbr.groupby(["variant", "solver_label"])["solve_time"].median().sort_values()
+    (variant, best), fastest = med.index[0], med.iloc[0]
+    assert f"**{best}** on `{variant}-*`, median {1e3 * fastest:.3g} ms over its" in text
