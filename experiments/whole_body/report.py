@@ -152,7 +152,6 @@ def images(d: pd.DataFrame, out: Path) -> list[str]:
             np.asarray(row.q_f),
             np.asarray(row.q_w),
             goals,
-            size=(1120, 560),
             captions=("without support and self-collision", "with support and self-collision"),
         )
         name = f"pose-{region}.png"
