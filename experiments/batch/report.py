@@ -192,12 +192,18 @@ def pairs_table(d: dict) -> list[str]:
     return [*lines, ""]
 
 
+def used(r: dict) -> int:
+    """The worker processes a row ran on (recorded; in rows without the record, the rule of the
+    code that ran them: one per 2048 targets at most)."""
+    return r.get("workers_used") or max(1, min(r["workers"], r["n"] // 2048))
+
+
 def throughput_table(d: dict, problem: str) -> list[str]:
     many = {r["n"]: r for r in d["solve_many"] if r["problem"] == problem}
     lines = [
-        "| N | batch, 1 worker [solves/s] | batch, 2 workers [solves/s] | 2 / 1 | 2 × CPU₁ / CPU₂ "
-        "| solve_many [solves/s] | N / Σ solve_many's solve times [solves/s] | batch success "
-        "| loads (1 w; 2 w) |",
+        "| N | batch, 1 worker [solves/s] | batch, workers = 2 [solves/s] | 2 / 1 "
+        "| 2 × CPU₁ / CPU₂ | solve_many [solves/s] | N / Σ solve_many's solve times [solves/s] "
+        "| batch success | loads (1 w; 2 w) |",
         "|---:|---:|---:|---:|---:|---:|---:|---:|---|",
     ]
     for n in sorted({r["n"] for r in d["throughput"] if r["problem"] == problem}):
@@ -205,7 +211,8 @@ def throughput_table(d: dict, problem: str) -> list[str]:
         b = _row(d["throughput"], problem=problem, n=n, workers=2)
         m = many.get(n)
         lines.append(
-            f"| {_k(n)} | {_k(a['solves_per_s'])} | {_k(b['solves_per_s'])} | "
+            f"| {_k(n)} | {_k(a['solves_per_s'])} | {_k(b['solves_per_s'])}"
+            f"{' (1 process)' if used(b) < b['workers'] else ''} | "
             f"{b['solves_per_s'] / a['solves_per_s']:.2f} | {2 * a['cpu'] / b['cpu']:.2f} | "
             f"{_k(m['solves_per_s']) if m else '—'} | {_k(m['limit_per_s']) if m else '—'} | "
             f"{a['success']:.4%} | {a['load_before']:.2f}→{a['load_after']:.2f}; "

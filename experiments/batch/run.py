@@ -95,6 +95,7 @@ def run_batch(problem, P, workers: int, block: int = 4096) -> tuple[dict, np.nda
         "time_sum": float(res.time.sum()),
         "cpu": m["run_cpu"],  # the driver's and its workers', setup excluded
         "form": m["form"],  # the loop's: sx/mx compiled, vm CasADi's VM
+        "workers_used": m["workers_used"],  # fewer than asked for a small batch
         "reasons": {
             str(k): int(v) for k, v in zip(*np.unique(res.reason, return_counts=True), strict=True)
         },
