@@ -227,7 +227,10 @@ def figures(d: dict, out: Path) -> None:
         rows = [r for r in d["throughput"] if r["problem"] == problem]
         for w, style in ((1, "o-"), (2, "s-")):
             pts = sorted((r["n"], r["solves_per_s"]) for r in rows if r["workers"] == w)
-            ax.plot(*zip(*pts, strict=True), style, label=f"solve_batch, {w} worker{'s' * (w > 1)}")
+            label = (
+                "solve_batch, 1 worker" if w == 1 else "solve_batch, workers = 2 (1 process < 4096)"
+            )
+            ax.plot(*zip(*pts, strict=True), style, label=label)
         many = sorted(
             (r["n"], r["solves_per_s"], r["limit_per_s"])
             for r in d["solve_many"]
