@@ -169,7 +169,7 @@ BUGS = [
     (
         "restarts refuses its own resolved default tol (found by the fair study)",
         "src/nlpik/solvers/base.py",
-        "if k in cls.ignores and v != merged[k]:",
+        "if k in cls.ignores and v != COMMON_SETTINGS.get(k):",
         "if k in cls.ignores:",
         ["tests/experiments/test_equal_terms.py"],
     ),
