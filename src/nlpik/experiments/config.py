@@ -220,7 +220,13 @@ def _figures(src: Source, tables: list, base: Path) -> tuple[FigureSpec, ...]:
                 (
                     t.path,
                     FigureSpec(
-                        name, source, p, fig.dof, tuple(fig.site_index), tuple(fig.dof_names)
+                        name,
+                        source,
+                        p,
+                        fig.dof,
+                        tuple(fig.site_index),
+                        tuple(fig.dof_names),
+                        tuple(fig.meta.get("links_not_sites", ())),
                     ),
                 )
             )

@@ -19,6 +19,7 @@ from nlpik.config.validate import (
 from nlpik.errors import ConfigError, NlpikError, choices, closest, did_you_mean
 from nlpik.experiments.goal_sweeps import expand, numbers_or_sweep, swept_tolerances
 from nlpik.experiments.specs import GENERATORS, FigureSpec, GoalSetSpec
+from nlpik.figure.figure import no_site_message
 
 
 # ---- goal sets -------------------------------------------------------------------------------
@@ -246,9 +247,8 @@ def goal_set(
             if site is not None and site not in fig.sites:
                 raise src.error(
                     where,
-                    f"figure {label!r} has no site {site!r}{did_you_mean(site, fig.sites)}; "
-                    f"valid sites: {closest(site, fig.sites)} "
-                    "(limit the goal set with figures = [...])",
+                    no_site_message(label, site, fig.sites, fig.links_not_sites)
+                    + " (or limit the goal set with figures = [...])",
                 )
         _check_linear(src, t, spec, fig)
     weights = {

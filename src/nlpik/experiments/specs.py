@@ -58,6 +58,9 @@ class FigureSpec:
     dof: int
     sites: tuple[str, ...]
     dof_names: tuple[str, ...]
+    #: A URDF's links that are not sites (``Figure.meta["links_not_sites"]``), for the "no site"
+    #: message's all_links hint.
+    links_not_sites: tuple[str, ...] = ()
 
 
 @dataclass(frozen=True)

@@ -207,19 +207,9 @@ class Figure:
             raise FigureError(self.no_site(name)) from None
 
     def no_site(self, name: str) -> str:
-        """Why ``name`` is not a site, in one line: the closest valid names or, for a URDF link
-        left out of the default sites (:mod:`nlpik.figure.urdf_sites`), how to ask for every
-        link."""
-        if name in self.meta.get("links_not_sites", ()):
-            return (
-                f"figure {self.name!r} has no site {name!r}: it is a link, but a URDF's sites are "
-                f"its root, leaf and frame links ({closest(name, self.site_index)}); load it with "
-                "--all-links (a config's [figure]: params = { all_links = true }) to make every "
-                "link a site"
-            )
-        return (
-            f"figure {self.name!r} has no site {name!r}{did_you_mean(name, self.site_index)}; "
-            f"valid sites: {closest(name, self.site_index)}"
+        """Why ``name`` is not a site, in one line (:func:`no_site_message`)."""
+        return no_site_message(
+            self.name, name, self.site_index, self.meta.get("links_not_sites", ())
         )
 
     @cached_property
@@ -337,3 +327,20 @@ def _topological(figure: str, joints: tuple[Joint, ...]) -> tuple[Joint, ...]:
             state[name] = 2
             out.append(by_name[name])
     return tuple(out)
+
+
+def no_site_message(figure: str, name: str, sites, links_not_sites=()) -> str:
+    """Why ``name`` is not one of figure ``figure``'s ``sites``, in one line: the closest valid
+    names or, for a URDF link left out of the default sites (:mod:`nlpik.figure.urdf_sites`), how
+    to ask for every link. The one message of every place that looks a site up."""
+    if name in links_not_sites:
+        return (
+            f"figure {figure!r} has no site {name!r}: it is a link, but a URDF's sites are "
+            f"its root, leaf and frame links ({closest(name, sites)}); load it with "
+            "--all-links (a config's [figure]: params = { all_links = true }) to make every "
+            "link a site"
+        )
+    return (
+        f"figure {figure!r} has no site {name!r}{did_you_mean(name, sites)}; "
+        f"valid sites: {closest(name, sites)}"
+    )
