@@ -83,8 +83,9 @@ def test_bvh_figures_render_upright_head_above_feet():
     with Renderer(fig, SIZE, ground=False) as r:
         img = r.frame(fig.rest)
         (hc, hr), (fc, fr) = project(r, [head, foot])
+        scene = img[:, : SIZE[0] - r.layout.panel]  # not the side panel with the joint key
     assert hr < fr - 0.4 * SIZE[1], f"head row {hr:.0f}, foot row {fr:.0f}"
-    rows = np.nonzero(foreground(img))[0]
+    rows = np.nonzero(foreground(scene))[0]
     assert abs(rows.min() - hr) < 0.1 * SIZE[1]  # the drawn figure's top is the head
 
 

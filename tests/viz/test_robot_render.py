@@ -3,6 +3,7 @@ text inside the image; a mesh that is missing is one warning naming it and a sti
 
 from __future__ import annotations
 
+import os
 import warnings
 
 import numpy as np
@@ -12,10 +13,13 @@ from robot_models import robot_urdf
 from nlpik.figure.io import load_figure
 from nlpik.goals import PositionGoal
 from nlpik.kinematics import kinematics
-from nlpik.viz.image import Renderer
+from nlpik.viz.image import Renderer, save_png
 from nlpik.viz.overlay import text_boxes
 
 CAPTION = "Talos (example-robot-data) with its meshes: one hand's goal met, the other's missed"
+
+
+SAVE = os.environ.get("NLPIK_SAVE_TALOS")  # a path: keep the picture to look at
 
 
 def test_talos_is_drawn_with_its_meshes_goals_met_and_missed_and_no_text_clipped():
@@ -32,10 +36,13 @@ def test_talos_is_drawn_with_its_meshes_goals_met_and_missed_and_no_text_clipped
         warnings.simplefilter("ignore")  # a few of Talos' visuals name files it does not ship
         with Renderer(fig, size, goals) as r:
             img = r.frame(fig.rest, caption=CAPTION)
+            if SAVE:
+                save_png(img, SAVE)
             boxes = text_boxes(r.plotter.renderer)
             n_meshes = len(r.scene.meshes)
             status = [met for _, met in r.status]
             triads = len(r.scene.triad_ids)
+            sw = size[0] - r.layout.panel  # the scene's part, left of the side panel
     assert n_meshes >= 40  # its STL meshes, read through trimesh
     assert status == [True, False, False]
     assert len(fig.sites) == 17 and triads == 3  # on the goal sites only, not on every site
@@ -48,7 +55,7 @@ def test_talos_is_drawn_with_its_meshes_goals_met_and_missed_and_no_text_clipped
         if ta != CAPTION and tb != CAPTION:
             assert a[3] <= b[2] + 1 or b[3] <= a[2] + 1, (ta, tb)
     # the meshes are drawn: grey and dark pixels of the robot fill a good part of the middle
-    body = np.abs(img[:, w // 3 : 2 * w // 3].astype(int) - 255).max(axis=-1) > 40
+    body = np.abs(img[:, sw // 3 : 2 * sw // 3].astype(int) - 255).max(axis=-1) > 40
     assert body.mean() > 0.15
 
 

@@ -41,9 +41,9 @@ def figure_blocks(data, size=SIZE) -> list[Block]:
     blocks.append(
         Paragraph(
             "Each figure at its rest pose (left) and at a solved pose (right) with that "
-            "case's goals; the legend at the top right of each panel names every goal with its "
-            "error, green where met and magenta where missed; joints are grey in mid-range, "
-            "orange near and red at a limit."
+            "case's goals; the side panel of each picture lists every goal with its error, "
+            "green where met and magenta where missed, and keys the joints' colours: grey in "
+            "mid-range, orange near and red at a limit."
         )
     )
     cases = _CaseIndex(data.meta)

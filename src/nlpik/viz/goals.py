@@ -22,7 +22,7 @@ from nlpik.goals.frame_values import FrameValues
 from nlpik.goals.marker import Marker, MarkerView, Shape
 from nlpik.measures import DEFAULT_TOLERANCES
 from nlpik.viz.backend import pyvista
-from nlpik.viz.overlay import MARGIN, box, fit, text_actor
+from nlpik.viz.overlay import Layout, stack, text_actor
 
 MET_COLOR = (0.05, 0.75, 0.30)
 _TEXT_MET = (0.0, 0.50, 0.20)  # the legend's text: the marker colours, darker to read
@@ -80,7 +80,8 @@ class GoalMarkers:
         goals: goals or (goal, hard) pairs.
         size: the scene's size [m] (sets marker radii and lengths).
         tolerances: success tolerances per error measure.
-        labels: write each goal's errors beside it.
+        labels: write each goal's errors in a legend (in :attr:`area`, the side panel's top
+            by default).
     """
 
     def __init__(
@@ -98,10 +99,11 @@ class GoalMarkers:
         self._sphere = pyvista().Sphere(radius=1.0, theta_resolution=16, phi_resolution=12)
         self.parts: list[dict[str, _Part]] = [{} for _ in self.pairs]
         self.texts = [self._text() for _ in self.pairs] if labels else []
-        self.top_offset = 0.0  # [px] kept free above the legend (the caption's height)
+        #: (x0, x1, y0, y1) [px] the legend stays in (set by the Renderer to its side panel)
+        self.area = Layout.of(plotter.window_size, True, False, 0).panel_box
         self.header = self._text() if labels else None
         if self.header is not None:
-            self.header.SetInput("goals (green met, magenta missed)")
+            self.header.SetInput("goals: green met,\nmagenta missed")
             self.header.GetTextProperty().SetColor(0.25, 0.25, 0.25)
         self._colors: list[tuple] = [MET_COLOR] * len(self.pairs)
         self.status: list[tuple[dict, bool]] = []
@@ -156,33 +158,19 @@ class GoalMarkers:
                 part.actor.SetVisibility(False)
 
     def _text(self):
-        """A legend line (top right, in pixels; placed by :meth:`_layout`)."""
-        font = max(10, int(self.plotter.window_size[1] / 36))
-        return text_actor(self.plotter.renderer, font, right=True)
+        """A legend entry (in :attr:`area`, in pixels; placed by :meth:`_layout`)."""
+        return text_actor(self.plotter.renderer, self._font())
+
+    def _font(self) -> int:
+        return max(10, int(self.plotter.window_size[1] / 36))
 
     def _layout(self) -> None:
-        """Stack the visible legend lines at the top right, below :attr:`top_offset`, the font
-        shrunk until every line fits half the width and all of them the height."""
+        """Stack the visible legend entries from the top of :attr:`area`, the font shrunk until
+        every line fits its width and all of them its height."""
         shown = [t for t in self.texts if t.GetVisibility()]
         self.header.SetVisibility(bool(shown))
-        if not shown:
-            return
-        shown = [self.header, *shown]
-        ren = self.plotter.renderer
-        W, H = self.plotter.window_size
-        top = H - MARGIN - self.top_offset
-        font = max(10, int(H / 36))
-        while True:
-            for t in shown:
-                fit(t, ren, 0.55 * W - MARGIN, H, font)
-            heights = [box(t, ren)[3] - box(t, ren)[2] for t in shown]
-            if sum(heights) + 2 * len(shown) <= top - MARGIN or font <= 7:
-                break
-            font -= 1
-        y = top
-        for t, h in zip(shown, heights, strict=True):
-            t.SetPosition(W - MARGIN, y)
-            y -= h + 2
+        if shown:
+            stack([self.header, *shown], self.plotter.renderer, self.area, self._font())
 
     # ---- posing ------------------------------------------------------------------------------
     def update(self, q, goals=None) -> list[tuple[dict, bool]]:
@@ -216,7 +204,7 @@ class GoalMarkers:
             self._draw(i, marker)
             if self.texts:
                 text = self.texts[i]
-                label = f"{goal.name}: {goal.marker_label(errors, hard)}"
+                label = f"{goal.name}:\n  {goal.marker_label(errors, hard)}"
                 if text.GetInput() != label:  # re-rasterised only when it changes
                     text.SetInput(label)
                     text.GetTextProperty().SetColor(*(_TEXT_MET if met else _TEXT_MISSED))

@@ -18,8 +18,8 @@ from nlpik.files import atomic_path
 from nlpik.viz.backend import VizError, check_size, plotter, require_rendering
 from nlpik.viz.camera import CameraPose, frame_points, up_axis
 from nlpik.viz.goals import GoalMarkers, goal_pairs, handle_point
-from nlpik.viz.overlay import MARGIN, box, fit, text_actor
-from nlpik.viz.scene import FigureScene, figure_points
+from nlpik.viz.overlay import MARGIN, Layout, backdrop, fit, stack, text_actor
+from nlpik.viz.scene import JOINT_KEY, FigureScene, figure_points
 
 #: (width, height) [px] of a report's rest | solved picture: two 800 x 600 panels.
 REPORT_SIZE = (1600, 600)
@@ -36,13 +36,15 @@ class Renderer:
         poses: joint vectors (dof,) or (N, dof) the camera must frame (default: the rest pose);
             the goals' points are framed too.
         tolerances: success tolerances per error measure, for met / missed.
-        labels: write the goals' errors beside them.
+        labels: write the goals' errors in a legend and the joint colours' key, both in a side
+            panel at the right that the scene is kept out of (the caption in a band at the top).
         off_screen: False opens a window (needs a display; see ``nlpik drag``).
         ground: draw the ground grid.
         anti_aliasing: smooth edges (8× multisampling; off for speed: software rendering off
             screen costs about 2.5× as much with it).
         triads: the sites drawn with axis triads: ``"goals"`` (default: the sites the goals
             name), ``"all"``, or a list of site names (``[]``: none).
+        key: with ``labels``, the key to the joint spheres' colours (nearness to their limits).
     """
 
     def __init__(
@@ -57,6 +59,7 @@ class Renderer:
         ground: bool = True,
         anti_aliasing: bool = True,
         triads="goals",
+        key: bool = True,
     ) -> None:
         if not isinstance(figure, Figure):
             raise VizError(f"Renderer needs a Figure; got {type(figure).__name__}")
@@ -80,24 +83,51 @@ class Renderer:
         self.scene = FigureScene(
             figure, self.plotter, self.up, extent_points=framed, ground=ground, triads=triads
         )
+        self._font = max(10, self.size[1] // 28)
+        legend = bool(labels and self.pairs)
+        #: where the scene, the caption and the panel's legend and key go
+        self.layout = Layout.of(self.size, legend, bool(labels and key), self._font)
+        backdrop(self.plotter.renderer, self.layout)
         self.markers = (
             GoalMarkers(self.plotter, figure, self.pairs, self.scene.size, tolerances, labels)
             if self.pairs
             else None
         )
-        self.camera = frame_points(framed, self.up, self.size[0] / self.size[1])
+        self.key, below = self._joint_key() if labels and key else ([], 0.0)
+        if self.markers is not None:  # the legend from the panel's top down to the key
+            x0, x1, y0, y1 = self.layout.panel_box
+            self.markers.area = (x0, x1, y0 + (below + 3 * MARGIN if self.key else 0), y1)
+        self.camera = frame_points(framed, self.up, self.layout.aspect)
         self.set_camera(self.camera)
-        self._font = max(10, self.size[1] // 28)
         self._caption = text_actor(self.plotter.renderer, self._font)
         self._caption.SetPosition(MARGIN, self.size[1] - MARGIN)
         self._caption_text = ""
         self.status: list[tuple[dict, bool]] = []
 
+    def _joint_key(self) -> tuple[list, float]:
+        """The key to the joint colours at the bottom of the side panel: (its lines, their
+        height [px])."""
+        out = []
+        for text, color in JOINT_KEY:
+            actor = text_actor(self.plotter.renderer, 14, color)
+            actor.SetInput(text)
+            out.append(actor)
+        font = max(9, self.size[1] // 40)
+        return out, stack(out, self.plotter.renderer, self.layout.panel_box, font, top=False)
+
+    @property
+    def aspect(self) -> float:
+        """Width / height of the part of the image the scene is drawn in: a camera pose for
+        :meth:`set_camera` is framed for this aspect (:func:`~nlpik.viz.camera.frame_points`)."""
+        return self.layout.aspect
+
     def set_camera(self, pose: CameraPose) -> None:
-        """Use camera ``pose`` from now on."""
+        """Use camera ``pose`` (framed for :attr:`aspect`) from now on, drawn in the scene's part
+        of the image: left of the side panel, below the caption's band."""
         self.camera = pose
         self.plotter.camera_position = [pose.position, pose.focal_point, pose.view_up]
-        self.plotter.camera.view_angle = pose.view_angle
+        self.plotter.camera.view_angle = self.layout.view_angle(pose.view_angle)
+        self.plotter.camera.SetWindowCenter(*self.layout.window_center())
         # A fixed clipping range around everything framed (a line goal runs one scene size
         # beyond it): no per-frame bounds computation, which costs a pipeline update.
         d = float(np.linalg.norm(np.subtract(pose.position, pose.focal_point)))
@@ -111,11 +141,8 @@ class Renderer:
         if text != self._caption_text:  # re-rasterised only when it changes
             self._caption.SetInput(text)
             self._caption_text = text
-            w, h = self.size
-            fit(self._caption, self.plotter.renderer, w - 2 * MARGIN, h / 4, self._font)
-            x0, x1, y0, y1 = box(self._caption, self.plotter.renderer)
-            if self.markers is not None:
-                self.markers.top_offset = (y1 - y0 + 4) if text else 0.0
+            w, h = self.layout.scene[0], self.layout.top or self.size[1] / 4
+            fit(self._caption, self.plotter.renderer, w - 2 * MARGIN, h - MARGIN, self._font)
         self._caption.SetVisibility(bool(text))
         if self.markers is not None:
             self.status = self.markers.update(self.scene.q, goals)

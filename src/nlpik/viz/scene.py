@@ -8,7 +8,8 @@ pose costs one FK evaluation and a few numpy operations, not new actors.
 * Links: one tube (an open cylinder) from each joint's parent origin to its own origin.
 * Joints: a sphere at each joint origin, coloured by how near the joint is to its limits —
   light grey in the middle of its range, orange from 60 % of the half-range out, red at a limit
-  (the largest over a multi-axis joint's axes; unlimited axes count as free).
+  (the largest over a multi-axis joint's axes; unlimited axes count as free); a picture keys
+  these colours with :data:`JOINT_KEY`.
 * Sites: three short lines along the site's x (red), y (green) and z (blue) axes (the sites
   asked for: a :class:`~nlpik.viz.image.Renderer` draws its goals' sites unless told otherwise).
 * Ground: a square grid just below the lowest point, perpendicular to the figure's up axis.
@@ -32,6 +33,14 @@ AXIS_COLORS = np.array([(0.85, 0.15, 0.15), (0.15, 0.60, 0.15), (0.15, 0.30, 0.9
 _NEAR_T = np.array([0.0, 0.6, 0.9, 1.0])
 _NEAR_RGB = np.array(
     [(0.82, 0.82, 0.82), (0.82, 0.82, 0.82), (1.0, 0.62, 0.10), (0.85, 0.05, 0.05)]
+)
+#: The key to the joint colours a picture shows beside its legend: (line, text colour), the
+#: colours those of :data:`_NEAR_RGB` (the grey darkened to be read on white).
+JOINT_KEY = (
+    ("joints, by range used:", (0.25, 0.25, 0.25)),
+    ("grey: mid-range (< 60 %)", (0.45, 0.45, 0.45)),
+    ("orange: near a limit (90 %)", tuple(_NEAR_RGB[2] * (0.9, 0.8, 1.0))),
+    ("red: at a limit", tuple(_NEAR_RGB[3])),
 )
 
 

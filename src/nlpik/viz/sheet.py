@@ -32,7 +32,7 @@ def clip_renderer(
     w, h = size
     with Renderer(figure, (w, h), goals, poses=q, tolerances=tolerances, ground=ground) as r:
         if view is not None:
-            r.set_camera(frame_points(figure_points(figure, q), r.up, w / h, *view))
+            r.set_camera(frame_points(figure_points(figure, q), r.up, r.aspect, *view))
         if trails:
             S, _ = kinematics(figure).sites(q)  # (N, S, 3)
             for site in trails:
