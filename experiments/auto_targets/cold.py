@@ -72,7 +72,7 @@ from nlpik.figure.urdf import load_urdf
 t = time.perf_counter()
 talos = "/ROBOTS/talos_data/robots/talos_reduced.urdf"
 urdf = [p for d in site.getsitepackages() for p in glob.glob(d + talos)][0]
-fig = load_urdf(urdf); kin = kinematics(fig)
+fig = load_urdf(urdf, all_links=True); kin = kinematics(fig)  # the hands are inner links
 q = fig.random_q(np.random.default_rng(SEED))
 hands = ("gripper_left_base_link", "gripper_right_base_link")
 pr = build_problem(fig, [PoseGoal.from_matrix(h, kin.pose(q, h)) for h in hands], tolerances=TOL)
