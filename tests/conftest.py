@@ -13,6 +13,7 @@ import pytest
 # at the end, no wait); the tests of background builds switch them on themselves.
 os.environ.setdefault("NLPIK_BUILD", "off")
 
+from nlpik.compiled import background, cache
 from nlpik.figure import chain, humanoid
 
 
@@ -32,3 +33,16 @@ def chain7():
 def human():
     """The fixed-root humanoid, 50 DoF."""
     return humanoid()
+
+
+@pytest.fixture()
+def builds(tmp_path, monkeypatch):
+    """Background builds switched on, into a private cache under ``tmp_path``; yields the folder
+    the compiled artefacts go to, and ends every builder afterwards."""
+    monkeypatch.setenv("NLPIK_CACHE_DIR", str(tmp_path))
+    cache.forget_warnings()
+    background.set_enabled(True)
+    yield tmp_path / "compiled"
+    background.end_all()
+    background.set_enabled(None)
+    cache.forget_warnings()

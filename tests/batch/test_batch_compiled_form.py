@@ -4,24 +4,11 @@ makes, a small one runs in CasADi's VM; the result says which."""
 from __future__ import annotations
 
 import numpy as np
-import pytest
 
 from nlpik.batch import compiled, solve_batch
-from nlpik.compiled import background, cache
 from nlpik.figure.builtin import chain
 from nlpik.goals import random_reachable_goals
 from nlpik.problem.builder import build_problem
-
-
-@pytest.fixture()
-def builds(tmp_path, monkeypatch):
-    monkeypatch.setenv("NLPIK_CACHE_DIR", str(tmp_path))
-    cache.forget_warnings()
-    background.set_enabled(True)
-    yield tmp_path / "compiled"
-    background.end_all()
-    background.set_enabled(None)
-    cache.forget_warnings()
 
 
 def _problem():

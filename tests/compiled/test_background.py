@@ -16,26 +16,13 @@ import sys
 import textwrap
 import time
 
-import pytest
-
-from nlpik.compiled import background, cache
+from nlpik.compiled import background
 from nlpik.figure.builtin import chain
 from nlpik.goals import PoseGoal, PositionGoal, random_reachable_goals
 from nlpik.problem.builder import build_problem
 from nlpik.solvers import solve
 
 QUIET = {"history": False}
-
-
-@pytest.fixture()
-def builds(tmp_path, monkeypatch):
-    monkeypatch.setenv("NLPIK_CACHE_DIR", str(tmp_path))
-    cache.forget_warnings()
-    background.set_enabled(True)
-    yield tmp_path / "compiled"
-    background.end_all()
-    background.set_enabled(None)
-    cache.forget_warnings()
 
 
 def _gone(pid: int) -> bool:
